@@ -1,0 +1,37 @@
+cmake_minimum_required(VERSION 3.25)
+project(rgbdcal VERSION 0.1.0 LANGUAGES CXX)
+
+option(RGBDCAL_BUILD_TESTS "Build the GoogleTest unit and end-to-end tests" ON)
+option(RGBDCAL_BUILD_BENCHMARKS "Build the Google Benchmark binary rgbdcal_bench" ON)
+option(RGBDCAL_FUZZ "Build libFuzzer targets (needs clang and libclang-rt-14-dev)" OFF)
+option(RGBDCAL_WERROR "Treat compiler warnings as errors" OFF)
+set(RGBDCAL_SANITIZE "" CACHE STRING
+    "Comma-separated sanitizers to build with, e.g. 'address,undefined' or 'thread'")
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/lib)
+set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/lib)
+list(APPEND CMAKE_MODULE_PATH ${PROJECT_SOURCE_DIR}/cmake)
+
+include(RgbdcalDependencies)
+include(RgbdcalHelpers)
+
+if(RGBDCAL_BUILD_TESTS)
+  enable_testing()
+endif()
+
+add_subdirectory(src/rgbdcal)
+add_subdirectory(apps/rgbdcal)
+if(RGBDCAL_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()
+if(RGBDCAL_FUZZ)
+  add_subdirectory(fuzz)
+endif()
+if(RGBDCAL_BUILD_TESTS)
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,31 @@
+// The subcommand table of the rgbdcal CLI.
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <functional>
+#include <vector>
+
+namespace rgbdcal::cli {
+
+// Flags every subcommand understands (given before or after the subcommand name).
+struct GlobalOptions {
+  bool quiet = false;  // no progress bars, no informational output on stderr
+  int threads = 0;     // worker threads; 0 = all cores
+};
+
+// What a subcommand's setup returns: the action to run once the command line has been parsed.
+// It returns the process exit code; it throws rgbdcal::InputError for bad input (exit 2).
+using CommandAction = std::function<int()>;
+
+struct Command {
+  const char* name;
+  const char* summary;
+  // Adds the subcommand's flags to `app` (bound to state the action captures) and returns its
+  // action.
+  CommandAction (*setup)(CLI::App& app, const GlobalOptions& globals);
+};
+
+// Every subcommand, in the order `rgbdcal --help` lists them.
+const std::vector<Command>& Commands();
+
+}  // namespace rgbdcal::cli

@@ -1,0 +1,74 @@
+// rgbdcal: calibrate and evaluate the poses of RGB-D camera views for point-cloud fusion.
+//
+// Exit codes: 0 success, 1 internal failure, 2 bad input or usage.
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <exception>
+#include <iostream>
+#include <map>
+#include <string>
+
+#include "commands.h"
+#include "rgbdcal/util/error.h"
+#include "rgbdcal/util/version.h"
+
+namespace {
+
+constexpr int kExitInternal = 1;
+constexpr int kExitBadInput = 2;
+
+int Run(int argc, char** argv) {
+  using rgbdcal::cli::CommandAction;
+  CLI::App app(
+      "rgbdcal: where is each RGB-D camera, how accurate is the fused cloud (mm), and which pose "
+      "method to trust.",
+      "rgbdcal");
+  app.set_version_flag("--version", std::string("rgbdcal ") + rgbdcal::kVersion);
+  app.require_subcommand(0, 1);
+  app.fallthrough();
+
+  rgbdcal::cli::GlobalOptions globals;
+  app.add_flag("-q,--quiet", globals.quiet, "No progress bars or informational messages");
+  app.add_option("-j,--threads", globals.threads, "Worker threads (0 = all cores)")
+      ->check(CLI::NonNegativeNumber);
+
+  std::map<CLI::App*, CommandAction> actions;
+  for (const rgbdcal::cli::Command& command : rgbdcal::cli::Commands()) {
+    CLI::App* sub = app.add_subcommand(command.name, command.summary);
+    actions[sub] = command.setup(*sub, globals);
+  }
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::cerr << "rgbdcal: " << e.what() << "\n\n" << app.help();
+    return kExitBadInput;
+  }
+
+  for (const auto& [sub, action] : actions) {
+    if (sub->parsed()) return action();
+  }
+  // No subcommand: show what there is.
+  std::cout << app.help();
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    return Run(argc, argv);
+  } catch (const rgbdcal::InputError& e) {
+    std::cerr << "rgbdcal: error: " << e.what() << "\n";
+    return kExitBadInput;
+  } catch (const std::exception& e) {
+    std::cerr << "rgbdcal: internal error: " << e.what() << "\n";
+    return kExitInternal;
+  }
+}

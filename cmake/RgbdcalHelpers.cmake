@@ -1,0 +1,57 @@
+# One helper per target kind. Every target gets the same warnings and sanitizer flags.
+
+add_library(rgbdcal_build_flags INTERFACE)
+target_compile_options(rgbdcal_build_flags INTERFACE -Wall -Wextra -Wpedantic -Wno-unused-parameter)
+if(RGBDCAL_WERROR)
+  target_compile_options(rgbdcal_build_flags INTERFACE -Werror)
+endif()
+if(RGBDCAL_SANITIZE)
+  target_compile_options(rgbdcal_build_flags INTERFACE -fsanitize=${RGBDCAL_SANITIZE}
+                         -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  target_link_options(rgbdcal_build_flags INTERFACE -fsanitize=${RGBDCAL_SANITIZE})
+endif()
+
+# rgbdcal_add_library(<module> SOURCES ... [DEPS ...]) -> target rgbdcal_<module>, alias rgbdcal::<module>.
+function(rgbdcal_add_library module)
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS;PRIVATE_DEPS" ${ARGN})
+  set(target rgbdcal_${module})
+  add_library(${target} STATIC ${ARG_SOURCES})
+  add_library(rgbdcal::${module} ALIAS ${target})
+  target_include_directories(${target} PUBLIC ${PROJECT_SOURCE_DIR}/src ${PROJECT_BINARY_DIR}/src)
+  target_link_libraries(${target} PUBLIC ${ARG_DEPS} PRIVATE rgbdcal_build_flags ${ARG_PRIVATE_DEPS})
+  set_target_properties(${target} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+endfunction()
+
+# rgbdcal_add_test(<module> <name> SOURCES ... DEPS ... [LABELS ...]) -> CTest test <module>/<name>,
+# labelled "unit" unless LABELS says otherwise.
+function(rgbdcal_add_test module name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS;LABELS" ${ARGN})
+  if(NOT RGBDCAL_BUILD_TESTS)
+    return()
+  endif()
+  set(target ${module}_${name})
+  add_executable(${target} ${ARG_SOURCES})
+  target_link_libraries(${target} PRIVATE ${ARG_DEPS} GTest::gmock GTest::gtest_main rgbdcal_build_flags)
+  set_target_properties(${target} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
+  add_test(NAME ${module}/${name} COMMAND ${target})
+  set(labels unit)
+  if(ARG_LABELS)
+    set(labels ${ARG_LABELS})
+  endif()
+  set_tests_properties(${module}/${name} PROPERTIES LABELS "${labels}"
+                       ENVIRONMENT "RGBDCAL_SOURCE_DIR=${PROJECT_SOURCE_DIR};RGBDCAL_BINARY_DIR=${PROJECT_BINARY_DIR}")
+endfunction()
+
+# rgbdcal_add_fuzzer(<name> SOURCES ... DEPS ...) -> libFuzzer binary build/bin/<name>.
+function(rgbdcal_add_fuzzer name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_compile_options(${name} PRIVATE -fsanitize=fuzzer)
+  target_link_options(${name} PRIVATE -fsanitize=fuzzer)
+  target_link_libraries(${name} PRIVATE ${ARG_DEPS} rgbdcal_build_flags)
+endfunction()
+
+if(RGBDCAL_FUZZ)
+  # Coverage instrumentation for everything the fuzzers link; the fuzzer main comes from -fsanitize=fuzzer.
+  target_compile_options(rgbdcal_build_flags INTERFACE -fsanitize=fuzzer-no-link)
+endif()

@@ -1,0 +1,42 @@
+#!/usr/bin/env bash
+# Installs every Debian 12 package rgbdcal needs to build, test, benchmark and fuzz.
+# Idempotent: does nothing when all packages are present; runs `apt-get update` only when one is missing.
+set -euo pipefail
+
+packages=(
+  # toolchain
+  build-essential cmake make pkg-config git python3 clang clang-format libclang-rt-14-dev
+  # core maths and optimisation
+  libeigen3-dev libceres-dev
+  # vision
+  libopencv-dev libopencv-contrib-dev libopen3d-dev
+  # RealSense bag container (ROS bag storage) and the message headers it needs
+  librosbag-storage-dev libroslz4-dev liblz4-dev libsensor-msgs-dev libgeometry-msgs-dev libstd-msgs-dev
+  libdiagnostic-msgs-dev librcpputils-dev librcutils-dev libament-index-cpp-dev
+  # configuration, output, CLI, threads
+  libyaml-cpp-dev nlohmann-json3-dev libcli11-dev libfmt-dev libtbb-dev
+  # tests and benchmarks
+  googletest libgtest-dev libgmock-dev libbenchmark-dev
+)
+
+missing=()
+for p in "${packages[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  fi
+done
+
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "install-deps: all ${#packages[@]} packages present"
+  exit 0
+fi
+
+sudo=""
+if [ "$(id -u)" -ne 0 ]; then
+  command -v sudo >/dev/null || { echo "install-deps: need root or sudo to install: ${missing[*]}" >&2; exit 1; }
+  sudo="sudo"
+fi
+echo "install-deps: installing ${#missing[@]} packages: ${missing[*]}"
+export DEBIAN_FRONTEND=noninteractive
+$sudo apt-get update -qq
+$sudo apt-get install -y -qq --no-install-recommends "${missing[@]}"

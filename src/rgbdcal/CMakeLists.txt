@@ -1,0 +1,5 @@
+# One library target per module; the order is the layer order of docs (DESIGN.md): a module links only
+# modules above it.
+add_subdirectory(util)
+add_subdirectory(geometry)
+add_subdirectory(sensor)

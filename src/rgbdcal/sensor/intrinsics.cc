@@ -1,0 +1,133 @@
+#include "rgbdcal/sensor/intrinsics.h"
+
+#include <Eigen/LU>
+#include <cmath>
+#include <limits>
+
+namespace rgbdcal {
+
+std::string_view DistortionModelName(DistortionModel model) {
+  switch (model) {
+    case DistortionModel::kNone:
+      return "none";
+    case DistortionModel::kBrownConrady:
+      return "brown_conrady";
+    case DistortionModel::kModifiedBrownConrady:
+      return "modified_brown_conrady";
+    case DistortionModel::kInverseBrownConrady:
+      return "inverse_brown_conrady";
+  }
+  return "none";
+}
+
+std::string_view RealSenseDistortionName(DistortionModel model) {
+  switch (model) {
+    case DistortionModel::kNone:
+      return "None";
+    case DistortionModel::kBrownConrady:
+      return "Brown Conrady";
+    case DistortionModel::kModifiedBrownConrady:
+      return "Modified Brown Conrady";
+    case DistortionModel::kInverseBrownConrady:
+      return "Inverse Brown Conrady";
+  }
+  return "None";
+}
+
+std::optional<DistortionModel> ParseDistortionModel(std::string_view name) {
+  for (DistortionModel model :
+       {DistortionModel::kNone, DistortionModel::kBrownConrady,
+        DistortionModel::kModifiedBrownConrady, DistortionModel::kInverseBrownConrady}) {
+    if (name == DistortionModelName(model) || name == RealSenseDistortionName(model)) return model;
+  }
+  return std::nullopt;
+}
+
+bool Intrinsics::IsValid(std::string* why) const {
+  auto fail = [&](const char* reason) {
+    if (why) *why = reason;
+    return false;
+  };
+  if (width <= 0 || height <= 0) return fail("image size must be positive");
+  if (!std::isfinite(fx) || !std::isfinite(fy) || fx <= 0 || fy <= 0) {
+    return fail("focal lengths must be positive and finite");
+  }
+  if (!std::isfinite(cx) || !std::isfinite(cy)) return fail("principal point must be finite");
+  for (double c : coeffs) {
+    if (!std::isfinite(c)) return fail("distortion coefficients must be finite");
+  }
+  return true;
+}
+
+bool Intrinsics::HasDistortion() const {
+  if (model == DistortionModel::kNone) return false;
+  for (double c : coeffs) {
+    if (c != 0) return true;
+  }
+  return false;
+}
+
+Eigen::Vector2d Intrinsics::Distort(const Eigen::Vector2d& undistorted) const {
+  if (!HasDistortion()) return undistorted;
+  const double k1 = coeffs[0], k2 = coeffs[1], p1 = coeffs[2], p2 = coeffs[3], k3 = coeffs[4];
+  const double x = undistorted.x(), y = undistorted.y();
+  const double r2 = x * x + y * y;
+  const double f = 1 + r2 * (k1 + r2 * (k2 + r2 * k3));
+  if (model == DistortionModel::kBrownConrady) {
+    return {x * f + 2 * p1 * x * y + p2 * (r2 + 2 * x * x),
+            y * f + 2 * p2 * x * y + p1 * (r2 + 2 * y * y)};
+  }
+  // Modified / inverse Brown-Conrady: tangential terms on the radially scaled point.
+  const double xs = x * f, ys = y * f;
+  return {xs + 2 * p1 * xs * ys + p2 * (r2 + 2 * xs * xs),
+          ys + 2 * p2 * xs * ys + p1 * (r2 + 2 * ys * ys)};
+}
+
+Eigen::Vector2d Intrinsics::Undistort(const Eigen::Vector2d& distorted) const {
+  if (!HasDistortion()) return distorted;
+  // Newton's method on Distort(x) = distorted, with a central-difference Jacobian; starts at the
+  // distorted point, which is the exact answer for zero distortion.
+  Eigen::Vector2d x = distorted;
+  constexpr double kStep = 1e-7;
+  for (int iteration = 0; iteration < 50; ++iteration) {
+    const Eigen::Vector2d residual = Distort(x) - distorted;
+    if (residual.lpNorm<Eigen::Infinity>() < 1e-15) break;
+    Eigen::Matrix2d jacobian;
+    for (int axis = 0; axis < 2; ++axis) {
+      Eigen::Vector2d step = Eigen::Vector2d::Zero();
+      step(axis) = kStep;
+      jacobian.col(axis) = (Distort(x + step) - Distort(x - step)) / (2 * kStep);
+    }
+    const Eigen::Vector2d update = jacobian.partialPivLu().solve(residual);
+    if (!update.allFinite()) break;
+    x -= update;
+  }
+  return x;
+}
+
+Eigen::Vector2d Intrinsics::Project(const Eigen::Vector3d& point_in_cam) const {
+  if (!(point_in_cam.z() > 0)) {
+    return Eigen::Vector2d::Constant(std::numeric_limits<double>::quiet_NaN());
+  }
+  const Eigen::Vector2d normalized = Distort(
+      Eigen::Vector2d(point_in_cam.x() / point_in_cam.z(), point_in_cam.y() / point_in_cam.z()));
+  return {normalized.x() * fx + cx, normalized.y() * fy + cy};
+}
+
+Eigen::Vector3d Intrinsics::Deproject(const Eigen::Vector2d& pixel, double z_m) const {
+  const Eigen::Vector2d normalized =
+      Undistort(Eigen::Vector2d((pixel.x() - cx) / fx, (pixel.y() - cy) / fy));
+  return {normalized.x() * z_m, normalized.y() * z_m, z_m};
+}
+
+bool Intrinsics::Contains(const Eigen::Vector2d& pixel) const {
+  return pixel.x() >= -0.5 && pixel.x() < width - 0.5 && pixel.y() >= -0.5 &&
+         pixel.y() < height - 0.5;
+}
+
+bool Intrinsics::operator==(const Intrinsics& other) const {
+  return width == other.width && height == other.height && fx == other.fx && fy == other.fy &&
+         cx == other.cx && cy == other.cy && model == other.model && coeffs == other.coeffs;
+}
+
+}  // namespace rgbdcal

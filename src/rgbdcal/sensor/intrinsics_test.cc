@@ -1,0 +1,119 @@
+#include "rgbdcal/sensor/intrinsics.h"
+
+#include <gtest/gtest.h>
+
+namespace rgbdcal {
+namespace {
+
+Intrinsics D415Color(DistortionModel model, std::array<double, 5> coeffs) {
+  Intrinsics intrinsics;
+  intrinsics.width = 1280;
+  intrinsics.height = 720;
+  intrinsics.fx = 921.4;
+  intrinsics.fy = 919.8;
+  intrinsics.cx = 638.2;
+  intrinsics.cy = 361.7;
+  intrinsics.model = model;
+  intrinsics.coeffs = coeffs;
+  return intrinsics;
+}
+
+// Coefficients of the size colour lenses have (a few per cent of radial distortion at the corners).
+constexpr std::array<double, 5> kLensCoeffs = {0.12, -0.25, 0.0012, -0.0008, 0.09};
+
+class RoundTrip : public ::testing::TestWithParam<DistortionModel> {};
+
+TEST_P(RoundTrip, ProjectOfDeprojectIsIdentityOverTheFullImage) {
+  const Intrinsics intrinsics = D415Color(GetParam(), kLensCoeffs);
+  double worst_px = 0;
+  // Every 4th pixel of the image including all borders and corners, at several depths.
+  for (int v = 0; v < intrinsics.height; v += (v + 4 < intrinsics.height ? 4 : 1)) {
+    for (int u = 0; u < intrinsics.width; u += (u + 4 < intrinsics.width ? 4 : 1)) {
+      for (double z : {0.3, 1.0, 4.0}) {
+        const Eigen::Vector2d pixel(u, v);
+        const Eigen::Vector3d point = intrinsics.Deproject(pixel, z);
+        ASSERT_DOUBLE_EQ(point.z(), z);
+        worst_px = std::max(worst_px, (intrinsics.Project(point) - pixel).norm());
+      }
+    }
+  }
+  EXPECT_LT(worst_px, 1e-6) << DistortionModelName(GetParam());
+}
+
+TEST_P(RoundTrip, DeprojectOfProjectIsIdentity) {
+  const Intrinsics intrinsics = D415Color(GetParam(), kLensCoeffs);
+  for (double x = -0.6; x <= 0.6; x += 0.05) {
+    for (double y = -0.35; y <= 0.35; y += 0.05) {
+      const Eigen::Vector3d point(x, y, 1.0);
+      EXPECT_LT((intrinsics.Deproject(intrinsics.Project(point), 1.0) - point).norm(), 1e-9);
+    }
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(AllModels, RoundTrip,
+                         ::testing::Values(DistortionModel::kNone, DistortionModel::kBrownConrady,
+                                           DistortionModel::kModifiedBrownConrady,
+                                           DistortionModel::kInverseBrownConrady),
+                         [](const auto& info) {
+                           return std::string(DistortionModelName(info.param));
+                         });
+
+TEST(Intrinsics, PinholeMatchesThePaperEquations) {
+  // Paper eq. 5-7: x = (u - cx) / fx * z, y = (v - cy) / fy * z.
+  const Intrinsics intrinsics = D415Color(DistortionModel::kBrownConrady, {0, 0, 0, 0, 0});
+  EXPECT_FALSE(intrinsics.HasDistortion());
+  const Eigen::Vector3d point = intrinsics.Deproject({1000, 100}, 1.5);
+  EXPECT_DOUBLE_EQ(point.x(), (1000 - 638.2) / 921.4 * 1.5);
+  EXPECT_DOUBLE_EQ(point.y(), (100 - 361.7) / 919.8 * 1.5);
+  EXPECT_TRUE(intrinsics.Project({0, 0, 2}).isApprox(Eigen::Vector2d(638.2, 361.7)));
+  EXPECT_TRUE(intrinsics.Project({0, 0, -1}).hasNaN());
+}
+
+TEST(Intrinsics, ModelsDifferOnlyInTheTangentialTerm) {
+  // Hand-computed at x = 0.3, y = -0.2 with k1 = 0.1, p1 = 0.01 and the rest zero:
+  // r2 = 0.13, f = 1.013. Brown: x_d = 0.3039 + 2*0.01*0.3*(-0.2) = 0.3027,
+  // y_d = -0.2026 + 0.01*(0.13 + 0.08) = -0.2005. Modified: xs = 0.3039, ys = -0.2026,
+  // x_d = 0.3039 + 2*0.01*0.3039*(-0.2026) = 0.302668..., y_d = -0.2026 + 0.01*(0.13 + 2*0.2026^2).
+  const std::array<double, 5> coeffs = {0.1, 0, 0.01, 0, 0};
+  const Eigen::Vector2d brown =
+      D415Color(DistortionModel::kBrownConrady, coeffs).Distort({0.3, -0.2});
+  EXPECT_NEAR(brown.x(), 0.3027, 1e-12);
+  EXPECT_NEAR(brown.y(), -0.2005, 1e-12);
+  const Eigen::Vector2d modified =
+      D415Color(DistortionModel::kInverseBrownConrady, coeffs).Distort({0.3, -0.2});
+  EXPECT_NEAR(modified.x(), 0.3039 + 2 * 0.01 * 0.3039 * -0.2026, 1e-12);
+  EXPECT_NEAR(modified.y(), -0.2026 + 0.01 * (0.13 + 2 * 0.2026 * 0.2026), 1e-12);
+  EXPECT_EQ(D415Color(DistortionModel::kNone, coeffs).Distort({0.3, -0.2}),
+            Eigen::Vector2d(0.3, -0.2));
+}
+
+TEST(Intrinsics, ModelNamesRoundTripInBothSpellings) {
+  for (DistortionModel model :
+       {DistortionModel::kNone, DistortionModel::kBrownConrady,
+        DistortionModel::kModifiedBrownConrady, DistortionModel::kInverseBrownConrady}) {
+    EXPECT_EQ(ParseDistortionModel(DistortionModelName(model)), model);
+    EXPECT_EQ(ParseDistortionModel(RealSenseDistortionName(model)), model);
+  }
+  EXPECT_EQ(RealSenseDistortionName(DistortionModel::kInverseBrownConrady),
+            "Inverse Brown Conrady");
+  EXPECT_FALSE(ParseDistortionModel("Kannala Brandt4").has_value());
+}
+
+TEST(Intrinsics, ValidityNamesTheProblem) {
+  Intrinsics intrinsics = D415Color(DistortionModel::kNone, {});
+  EXPECT_TRUE(intrinsics.IsValid());
+  std::string why;
+  intrinsics.fx = -1;
+  EXPECT_FALSE(intrinsics.IsValid(&why));
+  EXPECT_NE(why.find("focal"), std::string::npos);
+  intrinsics = D415Color(DistortionModel::kNone, {});
+  intrinsics.width = 0;
+  EXPECT_FALSE(intrinsics.IsValid(&why));
+  intrinsics = D415Color(DistortionModel::kBrownConrady, {0, std::nan(""), 0, 0, 0});
+  EXPECT_FALSE(intrinsics.IsValid(&why));
+  EXPECT_TRUE(D415Color(DistortionModel::kNone, {}).Contains({-0.5, 719.4}));
+  EXPECT_FALSE(D415Color(DistortionModel::kNone, {}).Contains({1279.5, 0}));
+}
+
+}  // namespace
+}  // namespace rgbdcal

@@ -1,0 +1,100 @@
+#include "rgbdcal/util/atomic_file.h"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cerrno>
+#include <cstring>
+#include <string>
+#include <system_error>
+
+#include "rgbdcal/util/error.h"
+
+namespace rgbdcal {
+namespace fs = std::filesystem;
+namespace {
+
+// A name next to `path` that no other writer in this or another process uses.
+fs::path TemporaryPathFor(const fs::path& path) {
+  static std::atomic<unsigned> counter{0};
+  const std::string tag =
+      ".tmp-" + std::to_string(::getpid()) + "-" + std::to_string(counter.fetch_add(1));
+  fs::path temp = path;
+  temp.replace_filename("." + path.stem().string() + tag + path.extension().string());
+  return temp;
+}
+
+std::string ErrnoText(int error) { return std::strerror(error); }
+
+void CheckParentExists(const fs::path& path) {
+  const fs::path parent = path.has_parent_path() ? path.parent_path() : fs::path(".");
+  std::error_code ec;
+  if (!fs::is_directory(parent, ec)) {
+    throw InputError(path, "cannot write: folder " + parent.string() + " does not exist");
+  }
+}
+
+void RenameInto(const fs::path& temp, const fs::path& path) {
+  std::error_code ec;
+  fs::rename(temp, path, ec);
+  if (ec) {
+    fs::remove(temp, ec);
+    throw InputError(path, "cannot write: " + ec.message());
+  }
+}
+
+}  // namespace
+
+void WriteFileAtomically(const fs::path& path, std::string_view contents) {
+  WriteFileAtomically(path, [&](const fs::path& temp) {
+    const int fd = ::open(temp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+    if (fd < 0) throw InputError(path, "cannot write: " + ErrnoText(errno));
+    size_t written = 0;
+    while (written < contents.size()) {
+      const ssize_t n = ::write(fd, contents.data() + written, contents.size() - written);
+      if (n < 0 && errno == EINTR) continue;
+      if (n <= 0) {
+        const int error = errno;
+        ::close(fd);
+        throw InputError(path, "cannot write: " + ErrnoText(error));
+      }
+      written += static_cast<size_t>(n);
+    }
+    if (::close(fd) != 0) throw InputError(path, "cannot write: " + ErrnoText(errno));
+  });
+}
+
+void WriteFileAtomically(const fs::path& path,
+                         const std::function<void(const fs::path& temp_path)>& write) {
+  CheckParentExists(path);
+  const fs::path temp = TemporaryPathFor(path);
+  try {
+    write(temp);
+  } catch (...) {
+    std::error_code ec;
+    fs::remove(temp, ec);
+    throw;
+  }
+  std::error_code ec;
+  if (!fs::is_regular_file(temp, ec)) {
+    throw InputError(path, "cannot write: the writer produced no file");
+  }
+  RenameInto(temp, path);
+}
+
+void EnsureWritableDirectory(const fs::path& dir) {
+  std::error_code ec;
+  if (fs::exists(dir, ec) && !fs::is_directory(dir, ec)) {
+    throw InputError(dir, "cannot write: exists and is not a folder");
+  }
+  fs::create_directories(dir, ec);
+  if (ec) throw InputError(dir, "cannot create folder: " + ec.message());
+  const fs::path probe = TemporaryPathFor(dir / "write-probe");
+  const int fd = ::open(probe.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
+  if (fd < 0) throw InputError(dir, "cannot write into folder: " + ErrnoText(errno));
+  ::close(fd);
+  fs::remove(probe, ec);
+}
+
+}  // namespace rgbdcal

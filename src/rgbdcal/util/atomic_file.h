@@ -1,0 +1,30 @@
+// Writing output files so that a reader never sees a half-written one.
+//
+// Every output of the tool is first written to a temporary file in the destination's folder and
+// renamed over the destination only once it is complete (rename is atomic on POSIX within one file
+// system). A failure at any point leaves the destination as it was and removes the temporary file.
+#pragma once
+
+#include <filesystem>
+#include <functional>
+#include <string_view>
+
+namespace rgbdcal {
+
+// Writes `contents` to `path` atomically. Throws InputError naming `path` if the folder is missing
+// or not writable, or the write fails (e.g. disk full).
+void WriteFileAtomically(const std::filesystem::path& path, std::string_view contents);
+
+// For writers that want a path of their own (OpenCV's imwrite, a PLY writer, rosbag): calls
+// `write(temp_path)`, which must create `temp_path`, then renames it to `path`. If `write` throws,
+// the temporary file is removed and the exception propagates. The temporary keeps `path`'s
+// extension, since some writers choose the format by it.
+void WriteFileAtomically(const std::filesystem::path& path,
+                         const std::function<void(const std::filesystem::path& temp_path)>& write);
+
+// Creates `dir` (and parents) if needed and checks that files can be created in it. Throws
+// InputError naming `dir` otherwise. Call before long work so that an unwritable output fails
+// first, not last.
+void EnsureWritableDirectory(const std::filesystem::path& dir);
+
+}  // namespace rgbdcal

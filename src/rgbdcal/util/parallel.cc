@@ -1,0 +1,51 @@
+#include "rgbdcal/util/parallel.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/info.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <exception>
+#include <vector>
+
+#include "rgbdcal/util/error.h"
+
+namespace rgbdcal {
+
+int EffectiveNumThreads(const ParallelOptions& options) {
+  THROW_CHECK(options.Check()) << "num_threads must be >= 0, got " << options.num_threads;
+  if (options.num_threads > 0) return options.num_threads;
+  return std::max(1, tbb::info::default_concurrency());
+}
+
+void ParallelFor(size_t count, const std::function<void(size_t i)>& fn,
+                 const ParallelOptions& options) {
+  const int num_threads = EffectiveNumThreads(options);
+  // One slot per item keeps exception capture free of locks and makes the rethrown one
+  // deterministic.
+  std::vector<std::exception_ptr> errors(count);
+  auto run_one = [&](size_t i) {
+    try {
+      fn(i);
+    } catch (...) {
+      errors[i] = std::current_exception();
+    }
+  };
+  if (num_threads == 1 || count <= 1) {
+    for (size_t i = 0; i < count; ++i) run_one(i);
+  } else {
+    tbb::task_arena arena(num_threads);
+    arena.execute([&] {
+      // Grain size 1: items are coarse (a whole view), so balance beats amortised scheduling.
+      tbb::parallel_for(tbb::blocked_range<size_t>(0, count, 1),
+                        [&](const tbb::blocked_range<size_t>& range) {
+                          for (size_t i = range.begin(); i != range.end(); ++i) run_one(i);
+                        });
+    });
+  }
+  for (const std::exception_ptr& error : errors) {
+    if (error) std::rethrow_exception(error);
+  }
+}
+
+}  // namespace rgbdcal

@@ -1,0 +1,7 @@
+# End-to-end tests: the real CLI on small inputs (unit tests live beside the code).
+add_library(rgbdcal_cli_runner STATIC e2e/cli_runner.cc)
+target_include_directories(rgbdcal_cli_runner PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(rgbdcal_cli_runner PRIVATE rgbdcal_build_flags)
+
+rgbdcal_add_test(e2e cli_test SOURCES e2e/cli_test.cc DEPS rgbdcal_cli_runner rgbdcal::util
+                 LABELS e2e)

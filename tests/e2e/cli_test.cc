@@ -1,0 +1,47 @@
+// The CLI contract (DESIGN.md): --help and --version on stdout with exit 0; unknown subcommands and
+// bad flags print usage on stderr and exit 2.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "rgbdcal/util/version.h"
+#include "tests/e2e/cli_runner.h"
+
+namespace rgbdcal::testing {
+namespace {
+
+using ::testing::HasSubstr;
+
+TEST(Cli, HelpListsUsageOnStdout) {
+  const CliResult result = RunCli({"--help"});
+  EXPECT_EQ(result.exit_code, 0) << result.err;
+  EXPECT_THAT(result.out, HasSubstr("Usage:"));
+  EXPECT_THAT(result.out, HasSubstr("--quiet"));
+  EXPECT_THAT(result.out, HasSubstr("--version"));
+  EXPECT_EQ(result.err, "");
+}
+
+TEST(Cli, VersionPrintsTheProjectVersion) {
+  const CliResult result = RunCli({"--version"});
+  EXPECT_EQ(result.exit_code, 0);
+  EXPECT_THAT(result.out, HasSubstr(std::string("rgbdcal ") + kVersion));
+}
+
+TEST(Cli, UnknownSubcommandIsAUsageError) {
+  const CliResult result = RunCli({"frobnicate", "x.bag"});
+  EXPECT_EQ(result.exit_code, 2);
+  EXPECT_THAT(result.err, HasSubstr("frobnicate"));
+  EXPECT_THAT(result.err, HasSubstr("Usage:"));
+  EXPECT_EQ(result.out, "");
+}
+
+TEST(Cli, BadFlagIsAUsageError) {
+  const CliResult unknown = RunCli({"--no-such-flag"});
+  EXPECT_EQ(unknown.exit_code, 2);
+  EXPECT_THAT(unknown.err, HasSubstr("--no-such-flag"));
+  const CliResult negative = RunCli({"--threads", "-3"});
+  EXPECT_EQ(negative.exit_code, 2);
+  EXPECT_THAT(negative.err, HasSubstr("threads"));
+}
+
+}  // namespace
+}  // namespace rgbdcal::testing
