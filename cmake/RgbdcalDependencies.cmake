@@ -5,6 +5,7 @@ find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc imgcodecs)
 find_package(TBB REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
+find_package(RosbagStorage REQUIRED)  # cmake/FindRosbagStorage.cmake
 
 if(RGBDCAL_BUILD_TESTS)
   find_package(GTest REQUIRED)

@@ -3,3 +3,4 @@
 add_subdirectory(util)
 add_subdirectory(geometry)
 add_subdirectory(sensor)
+add_subdirectory(io)

@@ -8,6 +8,7 @@
 #include <cstring>
 #include <string>
 #include <system_error>
+#include <utility>
 
 #include "rgbdcal/util/error.h"
 
@@ -65,22 +66,31 @@ void WriteFileAtomically(const fs::path& path, std::string_view contents) {
   });
 }
 
+AtomicOutputPath::AtomicOutputPath(fs::path path) : path_(std::move(path)) {
+  CheckParentExists(path_);
+  temp_path_ = TemporaryPathFor(path_);
+}
+
+AtomicOutputPath::~AtomicOutputPath() {
+  if (committed_) return;
+  std::error_code ec;
+  fs::remove(temp_path_, ec);
+}
+
+void AtomicOutputPath::Commit() {
+  std::error_code ec;
+  if (!fs::is_regular_file(temp_path_, ec)) {
+    throw InputError(path_, "cannot write: the writer produced no file");
+  }
+  RenameInto(temp_path_, path_);
+  committed_ = true;
+}
+
 void WriteFileAtomically(const fs::path& path,
                          const std::function<void(const fs::path& temp_path)>& write) {
-  CheckParentExists(path);
-  const fs::path temp = TemporaryPathFor(path);
-  try {
-    write(temp);
-  } catch (...) {
-    std::error_code ec;
-    fs::remove(temp, ec);
-    throw;
-  }
-  std::error_code ec;
-  if (!fs::is_regular_file(temp, ec)) {
-    throw InputError(path, "cannot write: the writer produced no file");
-  }
-  RenameInto(temp, path);
+  AtomicOutputPath output(path);
+  write(output.temp_path());
+  output.Commit();
 }
 
 void EnsureWritableDirectory(const fs::path& dir) {

@@ -22,6 +22,28 @@ void WriteFileAtomically(const std::filesystem::path& path, std::string_view con
 void WriteFileAtomically(const std::filesystem::path& path,
                          const std::function<void(const std::filesystem::path& temp_path)>& write);
 
+// For outputs written over many calls (a .bag recording): a temporary path next to `path` that
+// Commit() renames to `path`. Destroyed uncommitted, it removes the temporary file. Throws
+// InputError naming `path` if its folder does not exist.
+class AtomicOutputPath {
+ public:
+  explicit AtomicOutputPath(std::filesystem::path path);
+  ~AtomicOutputPath();
+  AtomicOutputPath(const AtomicOutputPath&) = delete;
+  AtomicOutputPath& operator=(const AtomicOutputPath&) = delete;
+
+  const std::filesystem::path& path() const { return path_; }
+  // Where to write; keeps `path`'s extension, since some writers choose the format by it.
+  const std::filesystem::path& temp_path() const { return temp_path_; }
+  // Renames the temporary file to path(). Throws InputError if it is missing or cannot be moved.
+  void Commit();
+
+ private:
+  std::filesystem::path path_;
+  std::filesystem::path temp_path_;
+  bool committed_ = false;
+};
+
 // Creates `dir` (and parents) if needed and checks that files can be created in it. Throws
 // InputError naming `dir` otherwise. Call before long work so that an unwritable output fails
 // first, not last.

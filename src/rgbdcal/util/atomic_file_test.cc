@@ -74,6 +74,21 @@ TEST_F(AtomicFileTest, WriterThatCreatesNothingIsAnError) {
   EXPECT_EQ(CountEntries(), 0u);
 }
 
+TEST_F(AtomicFileTest, OutputPathCommitsOrCleansUp) {
+  const fs::path path = dir_ / "cam_0_1.bag";
+  {
+    AtomicOutputPath output(path);
+    std::ofstream(output.temp_path()) << "partial";
+    EXPECT_FALSE(fs::exists(path));
+  }  // abandoned: nothing is left
+  EXPECT_EQ(CountEntries(), 0u);
+  AtomicOutputPath output(path);
+  std::ofstream(output.temp_path()) << "whole";
+  output.Commit();
+  EXPECT_EQ(Read(path), "whole");
+  EXPECT_EQ(CountEntries(), 1u);
+}
+
 TEST_F(AtomicFileTest, MissingFolderNamesThePath) {
   const fs::path path = dir_ / "no" / "such" / "out.json";
   try {

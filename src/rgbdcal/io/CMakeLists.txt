@@ -1,0 +1,21 @@
+rgbdcal_add_library(io
+  SOURCES
+    bag_container.cc
+    realsense_bag.cc
+  DEPS
+    rgbdcal::sensor
+    rgbdcal::geometry
+    rgbdcal::util
+  PRIVATE_DEPS
+    RosbagStorage::RosbagStorage
+    rgbdcal_opencv_core
+)
+
+if(RGBDCAL_BUILD_TESTS)
+  # Writers of valid and deliberately broken recordings, shared by the io tests and the fuzz seeds.
+  add_library(rgbdcal_io_test_util STATIC bag_test_util.cc)
+  target_link_libraries(rgbdcal_io_test_util PUBLIC rgbdcal::io RosbagStorage::RosbagStorage
+                        rgbdcal_opencv_core PRIVATE rgbdcal_build_flags)
+endif()
+rgbdcal_add_test(io realsense_bag_test SOURCES realsense_bag_test.cc
+                 DEPS rgbdcal_io_test_util RosbagStorage::RosbagStorage)

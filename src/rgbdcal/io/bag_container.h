@@ -1,0 +1,38 @@
+// A structural check of a ROS bag v2.0 container (realsense.md A.1), independent of ROS.
+//
+// The ROS bag library trusts the offsets and sizes a file declares; a cut-off or corrupted
+// recording would make it read past buffers or allocate gigabytes. Every .bag is therefore scanned
+// here first: the magic, every record's lengths against the file size, the bag header's index
+// position and counts, each chunk's declared compression and uncompressed size, and each index
+// entry's offset against its chunk. Only data sizes are read; chunk payloads are skipped, so the
+// scan costs a few page reads.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <string>
+
+namespace rgbdcal {
+
+struct BagContainerInfo {
+  uint64_t file_size = 0;
+  uint64_t index_pos = 0;  // offset of the connection and chunk-info records
+  uint32_t connection_count = 0;
+  uint32_t chunk_count = 0;
+  // Chunks per compression ("none", "lz4", "bz2").
+  std::map<std::string, uint32_t> chunks_by_compression;
+  uint64_t message_count = 0;        // index entries over all chunks
+  uint64_t largest_chunk_bytes = 0;  // uncompressed
+};
+
+// Limits on what one chunk may declare. RealSense chunks hold about one image (768 KiB threshold),
+// so 512 MiB is far beyond any real file while keeping a corrupt size from exhausting memory.
+inline constexpr uint64_t kMaxChunkBytes = 512ull << 20;
+
+// Throws InputError naming `path`, the byte offset and the problem: not a ROS bag v2.0 (including
+// rosbag2 / MCAP files), truncated, missing index (a recording that was not closed), inconsistent
+// counts or offsets, unknown compression.
+BagContainerInfo ScanBagContainer(const std::filesystem::path& path);
+
+}  // namespace rgbdcal

@@ -1,0 +1,829 @@
+#include "rgbdcal/io/realsense_bag.h"
+
+#include <diagnostic_msgs/KeyValue.h>
+#include <geometry_msgs/Transform.h>
+#include <rosbag/bag.h>
+#include <rosbag/view.h>
+#include <sensor_msgs/CameraInfo.h>
+#include <std_msgs/Float32.h>
+#include <std_msgs/String.h>
+#include <std_msgs/UInt32.h>
+
+#include <algorithm>
+#include <cmath>
+#include <mutex>
+#include <opencv2/imgproc.hpp>
+#include <regex>
+#include <sstream>
+
+#include "rgbdcal/io/bag_container.h"
+#include "rgbdcal/io/realsense_msgs.h"
+#include "rgbdcal/util/atomic_file.h"
+#include "rgbdcal/util/error.h"
+
+namespace rgbdcal {
+namespace fs = std::filesystem;
+using internal::RsImage;
+using internal::RsStreamInfo;
+
+// --- Formats -------------------------------------------------------------------------------------
+
+namespace {
+
+struct FormatRow {
+  PixelFormat format;
+  const char* name;
+  const char* encoding;
+  int cv_type;
+  int bytes_per_pixel;
+};
+
+constexpr FormatRow kFormats[] = {
+    {PixelFormat::kZ16, "Z16", "mono16", CV_16UC1, 2},
+    {PixelFormat::kY16, "Y16", "16UC1", CV_16UC1, 2},
+    {PixelFormat::kY8, "Y8", "8UC1", CV_8UC1, 1},
+    {PixelFormat::kRgb8, "RGB8", "rgb8", CV_8UC3, 3},
+    {PixelFormat::kBgr8, "BGR8", "bgr8", CV_8UC3, 3},
+    {PixelFormat::kRgba8, "RGBA8", "rgba8", CV_8UC4, 4},
+    {PixelFormat::kBgra8, "BGRA8", "bgra8", CV_8UC4, 4},
+};
+
+const FormatRow& Row(PixelFormat format) {
+  for (const FormatRow& row : kFormats) {
+    if (row.format == format) return row;
+  }
+  return kFormats[0];
+}
+
+}  // namespace
+
+std::string_view StreamTypeName(StreamType type) {
+  switch (type) {
+    case StreamType::kDepth:
+      return "Depth";
+    case StreamType::kColor:
+      return "Color";
+    case StreamType::kInfrared:
+      return "Infrared";
+  }
+  return "Depth";
+}
+
+std::string_view PixelFormatName(PixelFormat format) { return Row(format).name; }
+std::string_view PixelFormatEncoding(PixelFormat format) { return Row(format).encoding; }
+int PixelFormatCvType(PixelFormat format) { return Row(format).cv_type; }
+
+std::optional<PixelFormat> PixelFormatFromEncoding(std::string_view encoding) {
+  for (const FormatRow& row : kFormats) {
+    if (encoding == row.encoding) return row.format;
+  }
+  if (encoding == "mono8") return PixelFormat::kY8;  // RAW8 / older Y8 spelling
+  return std::nullopt;
+}
+
+namespace internal {
+bool EncodingLayout(const std::string& encoding, int* bytes_per_pixel, int* cv_type) {
+  const std::optional<PixelFormat> format = PixelFormatFromEncoding(encoding);
+  if (!format) return false;
+  *bytes_per_pixel = Row(*format).bytes_per_pixel;
+  *cv_type = Row(*format).cv_type;
+  return true;
+}
+}  // namespace internal
+
+std::string BagStreamInfo::Name() const {
+  return std::string(StreamTypeName(type)) + "_" + std::to_string(index);
+}
+
+// --- Reader --------------------------------------------------------------------------------------
+
+namespace {
+
+// SDK < 2.26 wrote option names with spaces, later ones with underscores (A.3): keep the spaces.
+std::string OptionNameWithSpaces(std::string name) {
+  std::replace(name.begin(), name.end(), '_', ' ');
+  return name;
+}
+
+double ToSeconds(const ros::Time& time) { return time.sec + time.nsec * 1e-9; }
+
+}  // namespace
+
+struct RealSenseBagReader::Impl {
+  fs::path path;
+  BagReaderOptions options;
+  BagInfo info;
+  mutable std::mutex mutex;  // rosbag::Bag shares one file handle and chunk cache
+  mutable rosbag::Bag bag;
+  // Per stream (same order as info.streams): the frame messages in record-time order.
+  std::vector<std::vector<rosbag::MessageInstance>> frames;
+  // Depth Units option over time (record time, value), for frames without a trailer.
+  std::vector<std::pair<uint64_t, double>> depth_units_option;
+  int depth_stream = -1;
+  int color_stream = -1;
+
+  [[noreturn]] void Fail(const std::string& topic, const std::string& reason) const {
+    throw InputError(path, topic.empty() ? reason : topic + ": " + reason);
+  }
+
+  template <typename T>
+  std::vector<std::pair<ros::Time, boost::shared_ptr<T>>> ReadTopic(
+      const std::string& topic) const {
+    std::vector<std::pair<ros::Time, boost::shared_ptr<T>>> messages;
+    rosbag::View view(bag, rosbag::TopicQuery(topic));
+    for (const rosbag::MessageInstance& instance : view) {
+      boost::shared_ptr<T> message = Instantiate<T>(instance, topic);
+      messages.emplace_back(instance.getTime(), message);
+    }
+    return messages;
+  }
+
+  // Decodes one message, turning every way it can fail into an InputError naming the topic.
+  template <typename T>
+  boost::shared_ptr<T> Instantiate(const rosbag::MessageInstance& instance,
+                                   const std::string& what) const {
+    boost::shared_ptr<T> message;
+    try {
+      message = instance.instantiate<T>();
+    } catch (const internal::MessageFormatError& e) {
+      Fail(what, e.what());
+    } catch (const ros::serialization::StreamOverrunException&) {
+      Fail(what, "message is truncated (shorter than its fields)");
+    } catch (const rosbag::BagException& e) {
+      Fail(what, std::string("corrupt data: ") + e.what());
+    } catch (const std::bad_alloc&) {
+      Fail(what, "corrupt data: message declares an impossible size");
+    } catch (const std::length_error&) {
+      Fail(what, "corrupt data: message declares an impossible size");
+    }
+    if (!message) {
+      Fail(what, "has type " + instance.getDataType() + " (md5 " + instance.getMD5Sum() +
+                     "), expected " + ros::message_traits::datatype<T>());
+    }
+    return message;
+  }
+
+  void Open();
+  void ReadStreams(const std::vector<const rosbag::ConnectionInfo*>& connections);
+  double DepthUnitsAt(uint64_t record_time_ns, const RsImage& image) const;
+  VideoFrame Decode(size_t stream, size_t k) const;
+};
+
+void RealSenseBagReader::Impl::Open() {
+  const BagContainerInfo container = ScanBagContainer(path);
+  info.file_size_bytes = container.file_size;
+  info.chunk_count = container.chunk_count;
+  for (const auto& [kind, count] : container.chunks_by_compression) {
+    info.compression += (info.compression.empty() ? "" : "+") + kind;
+  }
+  if (info.compression.empty()) info.compression = "none";
+
+  try {
+    bag.open(path.string(), rosbag::bagmode::Read);
+  } catch (const rosbag::BagException& e) {
+    Fail("", std::string("cannot open as a ROS bag: ") + e.what());
+  }
+
+  std::vector<const rosbag::ConnectionInfo*> connections;
+  std::set<std::string> topics;
+  {
+    rosbag::View all(bag);
+    connections = all.getConnections();
+  }
+  for (const rosbag::ConnectionInfo* connection : connections) topics.insert(connection->topic);
+
+  // File version (A.11).
+  if (topics.count("/FILE_VERSION")) {
+    Fail("/FILE_VERSION", "legacy RealSense file format (version 1, 2017) is not supported");
+  }
+  if (!topics.count("/file_version")) {
+    Fail("", "no /file_version topic: a ROS bag, but not a RealSense SDK recording");
+  }
+  const auto versions = ReadTopic<std_msgs::UInt32>("/file_version");
+  if (versions.size() != 1) Fail("/file_version", "expected one message");
+  info.file_version = versions[0].second->data;
+  if (info.file_version < 2 || info.file_version > 4) {
+    Fail("/file_version", "unsupported RealSense file version " +
+                              std::to_string(info.file_version) + " (2-4 are supported)");
+  }
+
+  // Device and sensor info (A.7).
+  if (topics.count("/device_0/info")) {
+    for (const auto& [time, kv] : ReadTopic<diagnostic_msgs::KeyValue>("/device_0/info")) {
+      info.device.all[kv->key] = kv->value;
+    }
+  }
+  auto device_value = [&](const char* key) {
+    const auto it = info.device.all.find(key);
+    return it == info.device.all.end() ? std::string() : it->second;
+  };
+  info.device.name = device_value("Name");
+  info.device.serial_number = device_value("Serial Number");
+  info.device.product_id = device_value("Product Id");
+  info.device.firmware_version = device_value("Firmware Version");
+
+  static const std::regex kSensorInfo(R"(/device_0/sensor_(\d+)/info)");
+  static const std::regex kOptionValue(R"(/device_0/sensor_(\d+)/option/(.+)/value)");
+  static const std::regex kProperty(R"(/device_0/sensor_(\d+)/property)");
+  static const std::regex kPostProcessing(R"(/device_0/sensor_(\d+)/post_processing)");
+  for (const std::string& topic : topics) {
+    std::smatch match;
+    if (std::regex_match(topic, match, kSensorInfo)) {
+      const int sensor = std::stoi(match[1]);
+      for (const auto& [time, kv] : ReadTopic<diagnostic_msgs::KeyValue>(topic)) {
+        if (kv->key == "Name") info.sensor_names[sensor] = kv->value;
+      }
+    } else if (std::regex_match(topic, match, kOptionValue)) {
+      const int sensor = std::stoi(match[1]);
+      const std::string name = OptionNameWithSpaces(match[2]);
+      const auto values = ReadTopic<std_msgs::Float32>(topic);
+      if (values.empty()) continue;
+      info.options[sensor][name] = values.front().second->data;
+      if (name == "Depth Units") {
+        for (const auto& [time, value] : values) {
+          depth_units_option.emplace_back(time.toNSec(), value->data);
+        }
+      }
+    } else if (std::regex_match(topic, match, kProperty)) {
+      // File version 2 stored options as KeyValue properties.
+      const int sensor = std::stoi(match[1]);
+      for (const auto& [time, kv] : ReadTopic<diagnostic_msgs::KeyValue>(topic)) {
+        char* end = nullptr;
+        const float value = std::strtof(kv->value.c_str(), &end);
+        if (end == kv->value.c_str()) continue;
+        const std::string name = OptionNameWithSpaces(kv->key);
+        info.options[sensor][name] = value;
+        if (name == "Depth Units") depth_units_option.emplace_back(time.toNSec(), value);
+      }
+    } else if (std::regex_match(topic, match, kPostProcessing)) {
+      for (const auto& [time, text] : ReadTopic<std_msgs::String>(topic)) {
+        info.post_processing.push_back(text->data);
+      }
+    }
+  }
+  std::sort(depth_units_option.begin(), depth_units_option.end());
+
+  ReadStreams(connections);
+
+  // Depth units of the recording: the first depth frame's trailer, else the option, else 1 mm.
+  if (depth_stream >= 0 && !frames[depth_stream].empty()) {
+    const auto image = Instantiate<RsImage>(
+        frames[depth_stream].front(), info.streams[depth_stream].topic + "/image/data frame 0");
+    if (image->has_depth_units && image->depth_units > 0 && std::isfinite(image->depth_units)) {
+      info.depth_units_m = image->depth_units;
+      info.depth_units_source = "trailer";
+    } else if (!depth_units_option.empty()) {
+      info.depth_units_m = depth_units_option.front().second;
+      info.depth_units_source = "option";
+    } else {
+      info.depth_units_m = 0.001;
+      info.depth_units_source = "default";
+      info.warnings.push_back(
+          "no depth units in the images or the Depth Units option: assuming 0.001 m");
+    }
+    if (!(info.depth_units_m > 0) || !std::isfinite(info.depth_units_m)) {
+      Fail(info.streams[depth_stream].topic, "depth units must be positive");
+    }
+  }
+
+  double first = INFINITY, last = -INFINITY;
+  for (const BagStreamInfo& stream : info.streams) {
+    if (stream.frame_count == 0) continue;
+    first = std::min(first, stream.first_record_time_s);
+    last = std::max(last, stream.last_record_time_s);
+  }
+  info.duration_s = std::isfinite(first) ? last - first : 0;
+
+  if (options.require_depth_and_color) {
+    if (depth_stream < 0) Fail("", "no depth stream (no /device_0/sensor_*/Depth_*/info topic)");
+    if (color_stream < 0) Fail("", "no colour stream (no /device_0/sensor_*/Color_*/info topic)");
+    if (frames[depth_stream].empty()) {
+      Fail(info.streams[depth_stream].topic + "/image/data", "the depth stream has no frames");
+    }
+    if (frames[color_stream].empty()) {
+      Fail(info.streams[color_stream].topic + "/image/data", "the colour stream has no frames");
+    }
+  } else if (info.streams.empty()) {
+    Fail("", "no video stream");
+  }
+}
+
+void RealSenseBagReader::Impl::ReadStreams(
+    const std::vector<const rosbag::ConnectionInfo*>& connections) {
+  static const std::regex kStreamInfo(R"(/device_0/sensor_(\d+)/([A-Za-z]+)_(\d+)/info)");
+  std::map<std::string, const rosbag::ConnectionInfo*> by_topic;
+  for (const rosbag::ConnectionInfo* connection : connections)
+    by_topic[connection->topic] = connection;
+
+  for (const auto& [topic, connection] : by_topic) {
+    std::smatch match;
+    if (!std::regex_match(topic, match, kStreamInfo)) continue;
+    if (connection->datatype != "realsense_msgs/StreamInfo") continue;
+    BagStreamInfo stream;
+    const std::string type_name = match[2];
+    if (type_name == "Depth") {
+      stream.type = StreamType::kDepth;
+    } else if (type_name == "Color") {
+      stream.type = StreamType::kColor;
+    } else if (type_name == "Infrared") {
+      stream.type = StreamType::kInfrared;
+    } else {
+      info.warnings.push_back("stream " + type_name + "_" + std::string(match[3]) +
+                              " is not a depth, colour or infrared stream: ignored");
+      continue;
+    }
+    stream.sensor_index = std::stoi(match[1]);
+    stream.index = std::stoi(match[3]);
+    stream.topic = topic.substr(0, topic.size() - std::string("/info").size());
+
+    const auto stream_infos = ReadTopic<RsStreamInfo>(topic);
+    if (stream_infos.empty()) Fail(topic, "stream info topic has no message");
+    const RsStreamInfo& stream_info = *stream_infos.front().second;
+    const std::optional<PixelFormat> format = PixelFormatFromEncoding(stream_info.encoding);
+    if (!format) Fail(topic, "unknown encoding '" + stream_info.encoding + "'");
+    stream.format = *format;
+    stream.fps = static_cast<int>(stream_info.fps);
+    stream.is_recommended = stream_info.is_recommended != 0;
+
+    const std::string camera_info_topic = stream.topic + "/info/camera_info";
+    if (!by_topic.count(camera_info_topic)) {
+      Fail(camera_info_topic, "missing: the stream has no camera_info (intrinsics)");
+    }
+    const auto camera_infos = ReadTopic<sensor_msgs::CameraInfo>(camera_info_topic);
+    if (camera_infos.empty()) Fail(camera_info_topic, "camera_info topic has no message");
+    const sensor_msgs::CameraInfo& camera_info = *camera_infos.front().second;
+    Intrinsics& intrinsics = stream.intrinsics;
+    intrinsics.width = static_cast<int>(camera_info.width);
+    intrinsics.height = static_cast<int>(camera_info.height);
+    intrinsics.fx = camera_info.K[0];
+    intrinsics.fy = camera_info.K[4];
+    intrinsics.cx = camera_info.K[2];
+    intrinsics.cy = camera_info.K[5];
+    const std::optional<DistortionModel> model = ParseDistortionModel(camera_info.distortion_model);
+    if (!model) {
+      info.warnings.push_back(camera_info_topic + ": distortion model '" +
+                              camera_info.distortion_model + "' is not supported: using none");
+    }
+    intrinsics.model = model.value_or(DistortionModel::kNone);
+    for (size_t i = 0; i < std::min<size_t>(5, camera_info.D.size()); ++i) {
+      intrinsics.coeffs[i] = camera_info.D[i];
+    }
+    std::string why;
+    if (!intrinsics.IsValid(&why)) Fail(camera_info_topic, "invalid intrinsics: " + why);
+
+    // Extrinsics: exactly one tf/<group> (A.9).
+    std::vector<std::string> tf_topics;
+    for (const auto& [other, unused] : by_topic) {
+      if (other.rfind(stream.topic + "/tf/", 0) == 0) tf_topics.push_back(other);
+    }
+    if (tf_topics.empty()) {
+      if (stream.type != StreamType::kDepth) {
+        info.warnings.push_back(stream.topic + ": no tf extrinsics: assuming identity");
+      }
+    } else {
+      if (tf_topics.size() > 1) {
+        info.warnings.push_back(stream.topic + ": several tf groups: using " + tf_topics.front());
+      }
+      const auto transforms = ReadTopic<geometry_msgs::Transform>(tf_topics.front());
+      if (transforms.empty()) Fail(tf_topics.front(), "tf topic has no message");
+      const geometry_msgs::Transform& tf = *transforms.front().second;
+      try {
+        // The SDK may store -q (A.9); Rigid3d normalises and q, -q are the same rotation.
+        stream.stream_from_reference = Rigid3d::FromQuaternionXyzw(
+            tf.rotation.x, tf.rotation.y, tf.rotation.z, tf.rotation.w,
+            Eigen::Vector3d(tf.translation.x, tf.translation.y, tf.translation.z));
+      } catch (const std::invalid_argument& e) {
+        Fail(tf_topics.front(), e.what());
+      }
+      if (!stream.stream_from_reference.translation.allFinite()) {
+        Fail(tf_topics.front(), "translation is not finite");
+      }
+    }
+
+    std::vector<rosbag::MessageInstance> stream_frames;
+    const std::string data_topic = stream.topic + "/image/data";
+    if (by_topic.count(data_topic)) {
+      rosbag::View view(bag, rosbag::TopicQuery(data_topic));
+      for (const rosbag::MessageInstance& instance : view) stream_frames.push_back(instance);
+    }
+    stream.frame_count = stream_frames.size();
+    if (!stream_frames.empty()) {
+      stream.first_record_time_s = ToSeconds(stream_frames.front().getTime());
+      stream.last_record_time_s = ToSeconds(stream_frames.back().getTime());
+    }
+
+    const int position = static_cast<int>(info.streams.size());
+    if (stream.type == StreamType::kDepth &&
+        (depth_stream < 0 || stream.index < info.streams[depth_stream].index)) {
+      depth_stream = position;
+    }
+    if (stream.type == StreamType::kColor &&
+        (color_stream < 0 || stream.index < info.streams[color_stream].index)) {
+      color_stream = position;
+    }
+    info.streams.push_back(stream);
+    frames.push_back(std::move(stream_frames));
+  }
+}
+
+double RealSenseBagReader::Impl::DepthUnitsAt(uint64_t record_time_ns, const RsImage& image) const {
+  if (image.has_depth_units && image.depth_units > 0 && std::isfinite(image.depth_units)) {
+    return image.depth_units;
+  }
+  // The last option value at or before the frame (A.5 reading rule).
+  double units = 0;
+  for (const auto& [time, value] : depth_units_option) {
+    if (time > record_time_ns) break;
+    units = value;
+  }
+  if (units > 0) return units;
+  return info.depth_units_m;
+}
+
+VideoFrame RealSenseBagReader::Impl::Decode(size_t stream_position, size_t k) const {
+  const BagStreamInfo& stream = info.streams[stream_position];
+  if (k >= frames[stream_position].size()) {
+    throw std::out_of_range(stream.Name() + " has " + std::to_string(stream.frame_count) +
+                            " frames, asked for frame " + std::to_string(k));
+  }
+  const rosbag::MessageInstance& instance = frames[stream_position][k];
+  const std::string what = stream.topic + "/image/data frame " + std::to_string(k);
+  std::lock_guard<std::mutex> lock(mutex);
+  const boost::shared_ptr<RsImage> image = Instantiate<RsImage>(instance, what);
+  const std::optional<PixelFormat> format = PixelFormatFromEncoding(image->encoding);
+  if (format != stream.format) {
+    Fail(what, "encoding '" + image->encoding + "' differs from the stream's '" +
+                   std::string(PixelFormatEncoding(stream.format)) + "'");
+  }
+  if (static_cast<int>(image->width) != stream.intrinsics.width ||
+      static_cast<int>(image->height) != stream.intrinsics.height) {
+    Fail(what, "image is " + std::to_string(image->width) + "x" + std::to_string(image->height) +
+                   " but camera_info says " + std::to_string(stream.intrinsics.width) + "x" +
+                   std::to_string(stream.intrinsics.height));
+  }
+  VideoFrame frame;
+  frame.data = image->pixels;
+  frame.format = *format;
+  frame.stamp.frame_number = image->seq;
+  frame.stamp.timestamp_ms = image->stamp_sec * 1e3 + image->stamp_nsec * 1e-6;
+  frame.record_time_ns = instance.getTime().toNSec();
+  if (stream.type == StreamType::kDepth) {
+    frame.depth_units_m = DepthUnitsAt(frame.record_time_ns, *image);
+  }
+  if (options.read_metadata) {
+    const std::string metadata_topic = stream.topic + "/image/metadata";
+    rosbag::View view(bag, rosbag::TopicQuery(metadata_topic), instance.getTime(),
+                      instance.getTime());
+    for (const rosbag::MessageInstance& entry : view) {
+      const auto kv = Instantiate<diagnostic_msgs::KeyValue>(entry, metadata_topic);
+      frame.metadata[kv->key] = kv->value;
+    }
+  }
+  return frame;
+}
+
+RealSenseBagReader::RealSenseBagReader(const fs::path& path, BagReaderOptions options)
+    : impl_(std::make_unique<Impl>()) {
+  impl_->path = path;
+  impl_->options = options;
+  impl_->Open();
+}
+
+RealSenseBagReader::~RealSenseBagReader() = default;
+RealSenseBagReader::RealSenseBagReader(RealSenseBagReader&&) noexcept = default;
+RealSenseBagReader& RealSenseBagReader::operator=(RealSenseBagReader&&) noexcept = default;
+
+const fs::path& RealSenseBagReader::path() const { return impl_->path; }
+const BagInfo& RealSenseBagReader::info() const { return impl_->info; }
+
+const BagStreamInfo* RealSenseBagReader::FindStream(StreamType type) const {
+  const int position = type == StreamType::kDepth   ? impl_->depth_stream
+                       : type == StreamType::kColor ? impl_->color_stream
+                                                    : -1;
+  if (position >= 0) return &impl_->info.streams[position];
+  for (const BagStreamInfo& stream : impl_->info.streams) {
+    if (stream.type == type) return &stream;
+  }
+  return nullptr;
+}
+
+VideoFrame RealSenseBagReader::ReadFrame(const BagStreamInfo& stream, size_t k) const {
+  const auto& streams = impl_->info.streams;
+  THROW_CHECK(&stream >= streams.data() && &stream < streams.data() + streams.size())
+      << "stream does not belong to this reader";
+  return impl_->Decode(static_cast<size_t>(&stream - streams.data()), k);
+}
+
+size_t RealSenseBagReader::FrameSetCount() const {
+  return impl_->depth_stream < 0 ? 0 : impl_->frames[impl_->depth_stream].size();
+}
+
+RealSenseBagReader::FrameSet RealSenseBagReader::ReadFrameSet(size_t k) const {
+  THROW_CHECK(impl_->depth_stream >= 0 && impl_->color_stream >= 0)
+      << "framesets need a depth and a colour stream";
+  const auto& depth_frames = impl_->frames[impl_->depth_stream];
+  const auto& color_frames = impl_->frames[impl_->color_stream];
+  if (k >= depth_frames.size()) {
+    throw std::out_of_range("recording has " + std::to_string(depth_frames.size()) +
+                            " framesets, asked for " + std::to_string(k));
+  }
+  // Nearest colour frame in record time: binary search over the time-ordered colour frames.
+  const uint64_t t = depth_frames[k].getTime().toNSec();
+  const auto later = std::lower_bound(
+      color_frames.begin(), color_frames.end(), t,
+      [](const rosbag::MessageInstance& m, uint64_t time) { return m.getTime().toNSec() < time; });
+  size_t color_index = static_cast<size_t>(later - color_frames.begin());
+  if (color_index == color_frames.size() ||
+      (color_index > 0 && t - color_frames[color_index - 1].getTime().toNSec() <
+                              color_frames[color_index].getTime().toNSec() - t)) {
+    --color_index;
+  }
+  FrameSet set;
+  set.depth_index = k;
+  set.color_index = color_index;
+  const VideoFrame depth = impl_->Decode(impl_->depth_stream, k);
+  const VideoFrame color = impl_->Decode(impl_->color_stream, color_index);
+  set.gap_ms = std::abs(static_cast<double>(color.record_time_ns) -
+                        static_cast<double>(depth.record_time_ns)) *
+               1e-6;
+  set.frame.depth.data = depth.data;
+  set.frame.depth.depth_units_m = depth.depth_units_m;
+  set.frame.depth.stamp = depth.stamp;
+  set.frame.color.stamp = color.stamp;
+  switch (color.format) {
+    case PixelFormat::kRgb8:
+      set.frame.color.data = color.data;
+      break;
+    case PixelFormat::kBgr8:
+      cv::cvtColor(color.data, set.frame.color.data, cv::COLOR_BGR2RGB);
+      break;
+    case PixelFormat::kRgba8:
+      cv::cvtColor(color.data, set.frame.color.data, cv::COLOR_RGBA2RGB);
+      break;
+    case PixelFormat::kBgra8:
+      cv::cvtColor(color.data, set.frame.color.data, cv::COLOR_BGRA2RGB);
+      break;
+    case PixelFormat::kY8:
+      cv::cvtColor(color.data, set.frame.color.data, cv::COLOR_GRAY2RGB);
+      break;
+    default:
+      impl_->Fail(impl_->info.streams[impl_->color_stream].topic,
+                  "colour stream format " + std::string(PixelFormatName(color.format)) +
+                      " cannot be used as colour");
+  }
+  return set;
+}
+
+RgbdGeometry RealSenseBagReader::Geometry() const {
+  const BagStreamInfo* depth = FindStream(StreamType::kDepth);
+  const BagStreamInfo* color = FindStream(StreamType::kColor);
+  THROW_CHECK(depth && color) << "geometry needs a depth and a colour stream";
+  RgbdGeometry geometry;
+  geometry.depth_intrinsics = depth->intrinsics;
+  geometry.color_intrinsics = color->intrinsics;
+  // A.9: T(a -> b) = T(ref -> b) * T(ref -> a)^-1.
+  geometry.color_from_depth = color->stream_from_reference * depth->stream_from_reference.Inverse();
+  return geometry;
+}
+
+// --- Writer --------------------------------------------------------------------------------------
+
+namespace {
+
+const ros::Time kStaticTime(0, 1);  // ros::TIME_MIN, where the SDK writes static information
+
+struct WriterStream {
+  StreamType type;
+  int index;
+  int sensor;
+  PixelFormat format;
+  Intrinsics intrinsics;
+  Rigid3d stream_from_reference;
+  int fps;
+  std::string topic;
+  uint64_t last_record_time_ns = 0;
+  uint64_t frames = 0;
+};
+
+}  // namespace
+
+struct RealSenseBagWriter::Impl {
+  BagWriterOptions options;
+  AtomicOutputPath output;
+  rosbag::Bag bag;
+  std::vector<WriterStream> streams;
+  bool static_written = false;
+  bool closed = false;
+
+  Impl(const fs::path& path, BagWriterOptions writer_options)
+      : options(std::move(writer_options)), output(path) {}
+
+  template <typename T>
+  void Write(const std::string& topic, const ros::Time& time, const T& message) {
+    try {
+      bag.write(topic, time, message);
+    } catch (const rosbag::BagException& e) {
+      throw InputError(output.path(), std::string("cannot write: ") + e.what());
+    }
+  }
+
+  void WriteKeyValue(const std::string& topic, const ros::Time& time, const std::string& key,
+                     const std::string& value) {
+    diagnostic_msgs::KeyValue kv;
+    kv.key = key;
+    kv.value = value;
+    Write(topic, time, kv);
+  }
+
+  void WriteOption(int sensor, const std::string& name, float value, const std::string& text) {
+    const std::string prefix = "/device_0/sensor_" + std::to_string(sensor) + "/option/" + name;
+    std_msgs::Float32 number;
+    number.data = value;
+    Write(prefix + "/value", kStaticTime, number);
+    std_msgs::String description;
+    description.data = text;
+    Write(prefix + "/description", kStaticTime, description);
+  }
+
+  // Everything the SDK writes at TIME_MIN (A.13 steps 1-7).
+  void WriteStatic() {
+    std_msgs::UInt32 version;
+    version.data = 4;
+    Write("/file_version", kStaticTime, version);
+    WriteKeyValue("/device_0/info", kStaticTime, "Name", options.device_name);
+    WriteKeyValue("/device_0/info", kStaticTime, "Serial Number", options.serial_number);
+    WriteKeyValue("/device_0/info", kStaticTime, "Firmware Version", options.firmware_version);
+    WriteKeyValue("/device_0/info", kStaticTime, "Product Id", options.product_id);
+    WriteKeyValue("/device_0/info", kStaticTime, "Product Line", "D400");
+    WriteKeyValue("/device_0/sensor_0/info", kStaticTime, "Name", "Stereo Module");
+    WriteKeyValue("/device_0/sensor_1/info", kStaticTime, "Name", "RGB Camera");
+    WriteOption(0, "Depth_Units", static_cast<float>(options.depth_units_m),
+                "Number of meters represented by a single depth unit");
+    WriteOption(0, "Stereo_Baseline", static_cast<float>(options.stereo_baseline_mm),
+                "Distance in mm between the stereo imagers");
+    if (options.write_post_processing) {
+      for (const char* block :
+           {"Decimation Filter", "Threshold Filter", "Depth to Disparity", "Spatial Filter",
+            "Temporal Filter", "Hole Filling Filter", "Disparity to Depth"}) {
+        std_msgs::String name;
+        name.data = block;
+        Write("/device_0/sensor_0/post_processing", kStaticTime, name);
+      }
+    }
+    for (const WriterStream& stream : streams) {
+      RsStreamInfo stream_info;
+      stream_info.fps = static_cast<uint32_t>(stream.fps);
+      stream_info.encoding = std::string(PixelFormatEncoding(stream.format));
+      stream_info.is_recommended = 1;
+      Write(stream.topic + "/info", kStaticTime, stream_info);
+
+      sensor_msgs::CameraInfo camera_info;  // header, R, P, binning and roi stay zero (A.5)
+      camera_info.width = static_cast<uint32_t>(stream.intrinsics.width);
+      camera_info.height = static_cast<uint32_t>(stream.intrinsics.height);
+      camera_info.distortion_model = std::string(RealSenseDistortionName(stream.intrinsics.model));
+      camera_info.D.assign(stream.intrinsics.coeffs.begin(), stream.intrinsics.coeffs.end());
+      camera_info.K = {stream.intrinsics.fx,
+                       0,
+                       stream.intrinsics.cx,
+                       0,
+                       stream.intrinsics.fy,
+                       stream.intrinsics.cy,
+                       0,
+                       0,
+                       1};
+      Write(stream.topic + "/info/camera_info", kStaticTime, camera_info);
+
+      geometry_msgs::Transform tf;
+      tf.translation.x = stream.stream_from_reference.translation.x();
+      tf.translation.y = stream.stream_from_reference.translation.y();
+      tf.translation.z = stream.stream_from_reference.translation.z();
+      tf.rotation.x = stream.stream_from_reference.rotation.x();
+      tf.rotation.y = stream.stream_from_reference.rotation.y();
+      tf.rotation.z = stream.stream_from_reference.rotation.z();
+      tf.rotation.w = stream.stream_from_reference.rotation.w();
+      Write(stream.topic + "/tf/0", kStaticTime, tf);
+    }
+    static_written = true;
+  }
+};
+
+RealSenseBagWriter::RealSenseBagWriter(const fs::path& path, BagWriterOptions options)
+    : impl_(std::make_unique<Impl>(path, std::move(options))) {
+  THROW_CHECK(impl_->options.depth_units_m > 0) << impl_->options.depth_units_m;
+  try {
+    impl_->bag.open(impl_->output.temp_path().string(), rosbag::bagmode::Write);
+  } catch (const rosbag::BagException& e) {
+    throw InputError(path, std::string("cannot write: ") + e.what());
+  }
+  impl_->bag.setCompression(impl_->options.lz4 ? rosbag::compression::LZ4
+                                               : rosbag::compression::Uncompressed);
+}
+
+RealSenseBagWriter::~RealSenseBagWriter() {
+  if (impl_ && !impl_->closed) {
+    try {
+      impl_->bag.close();
+    } catch (...) {
+      // The temporary file is removed by AtomicOutputPath either way.
+    }
+  }
+}
+
+int RealSenseBagWriter::AddStream(StreamType type, int index, PixelFormat format,
+                                  const Intrinsics& intrinsics,
+                                  const Rigid3d& stream_from_reference, int fps) {
+  THROW_CHECK(!impl_->static_written) << "add every stream before the first frame";
+  std::string why;
+  THROW_CHECK(intrinsics.IsValid(&why)) << why;
+  THROW_CHECK(fps > 0) << fps;
+  WriterStream stream{type,   index,      type == StreamType::kColor ? 1 : 0,
+                      format, intrinsics, stream_from_reference,
+                      fps,    "",         0,
+                      0};
+  stream.topic = "/device_0/sensor_" + std::to_string(stream.sensor) + "/" +
+                 std::string(StreamTypeName(type)) + "_" + std::to_string(index);
+  for (const WriterStream& other : impl_->streams) {
+    THROW_CHECK(other.topic != stream.topic) << "stream " << stream.topic << " added twice";
+  }
+  impl_->streams.push_back(stream);
+  return static_cast<int>(impl_->streams.size()) - 1;
+}
+
+void RealSenseBagWriter::WriteFrame(int stream_handle, const cv::Mat& data, const FrameStamp& stamp,
+                                    uint64_t record_time_ns) {
+  THROW_CHECK(!impl_->closed) << "writer is closed";
+  THROW_CHECK(stream_handle >= 0 && stream_handle < static_cast<int>(impl_->streams.size()));
+  WriterStream& stream = impl_->streams[stream_handle];
+  THROW_CHECK(data.type() == PixelFormatCvType(stream.format))
+      << stream.topic << ": frame type " << data.type() << " does not match the stream's format";
+  THROW_CHECK(data.cols == stream.intrinsics.width && data.rows == stream.intrinsics.height)
+      << stream.topic << ": frame is " << data.cols << "x" << data.rows;
+  THROW_CHECK(record_time_ns >= 1 && record_time_ns > stream.last_record_time_ns)
+      << stream.topic << ": record times must increase and be >= 1 ns";
+  if (!impl_->static_written) impl_->WriteStatic();
+
+  RsImage image;
+  image.seq = static_cast<uint32_t>(stamp.frame_number);
+  const double seconds = stamp.timestamp_ms * 1e-3;
+  image.stamp_sec = static_cast<uint32_t>(std::floor(seconds));
+  image.stamp_nsec = static_cast<uint32_t>(
+      std::min(999999999.0, std::round((seconds - std::floor(seconds)) * 1e9)));
+  image.frame_id = "1";  // SDK >= 2.49: the depth-units trailer follows the pixels
+  image.width = static_cast<uint32_t>(data.cols);
+  image.height = static_cast<uint32_t>(data.rows);
+  image.encoding = std::string(PixelFormatEncoding(stream.format));
+  image.step = static_cast<uint32_t>(data.cols * data.elemSize());
+  image.pixels = data;
+  image.depth_units =
+      stream.type == StreamType::kDepth ? static_cast<float>(impl_->options.depth_units_m) : 0.0f;
+  ros::Time time;
+  time.fromNSec(record_time_ns);
+  impl_->Write(stream.topic + "/image/data", time, image);
+
+  // Per-frame metadata at the image's record time (A.6).
+  const std::string metadata = stream.topic + "/image/metadata";
+  char system_time[64];
+  std::snprintf(system_time, sizeof(system_time), "%f", stamp.timestamp_ms);
+  impl_->WriteKeyValue(metadata, time, "system_time", system_time);
+  impl_->WriteKeyValue(metadata, time, "timestamp_domain", "System Time");
+  impl_->WriteKeyValue(metadata, time, "Frame Counter", std::to_string(stamp.frame_number));
+  impl_->WriteKeyValue(
+      metadata, time, "Frame Timestamp",
+      std::to_string(static_cast<int64_t>(std::llround(stamp.timestamp_ms * 1e3))));
+  stream.last_record_time_ns = record_time_ns;
+  ++stream.frames;
+}
+
+void RealSenseBagWriter::Close() {
+  THROW_CHECK(!impl_->closed) << "writer is closed";
+  if (!impl_->static_written) impl_->WriteStatic();
+  try {
+    impl_->bag.close();
+  } catch (const rosbag::BagException& e) {
+    throw InputError(impl_->output.path(), std::string("cannot write: ") + e.what());
+  }
+  impl_->closed = true;
+  impl_->output.Commit();
+}
+
+void WriteRgbdBag(const fs::path& path, const RgbdGeometry& geometry,
+                  const std::vector<RgbdFrame>& frames, const BagWriterOptions& options) {
+  BagWriterOptions effective = options;
+  if (!frames.empty()) effective.depth_units_m = frames.front().depth.depth_units_m;
+  RealSenseBagWriter writer(path, effective);
+  const int depth = writer.AddStream(StreamType::kDepth, 0, PixelFormat::kZ16,
+                                     geometry.depth_intrinsics, Rigid3d::Identity());
+  const int color = writer.AddStream(StreamType::kColor, 0, PixelFormat::kRgb8,
+                                     geometry.color_intrinsics, geometry.color_from_depth);
+  constexpr uint64_t kFramePeriodNs = 33333333;  // 30 fps
+  for (size_t k = 0; k < frames.size(); ++k) {
+    THROW_CHECK(frames[k].depth.depth_units_m == effective.depth_units_m)
+        << "every frame of a recording has the same depth units";
+    const uint64_t t = 1000 + k * kFramePeriodNs;
+    writer.WriteFrame(depth, frames[k].depth.data, frames[k].depth.stamp, t);
+    writer.WriteFrame(color, frames[k].color.data, frames[k].color.stamp, t + 1000000);
+  }
+  writer.Close();
+}
+
+}  // namespace rgbdcal

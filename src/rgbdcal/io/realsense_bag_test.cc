@@ -1,0 +1,465 @@
+#include "rgbdcal/io/realsense_bag.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <rosbag/bag.h>
+#include <rosbag/view.h>
+#include <sensor_msgs/Image.h>
+
+#include <opencv2/core.hpp>
+
+#include <fstream>
+#include <map>
+
+#include "rgbdcal/geometry/rigid3_matchers.h"
+#include "rgbdcal/io/bag_test_util.h"
+#include "rgbdcal/util/error.h"
+
+namespace rgbdcal {
+namespace {
+namespace fs = std::filesystem;
+using testing::BrokenBagSpec;
+using ::testing::HasSubstr;
+using testing::TempDir;
+
+bool SameBits(const cv::Mat& a, const cv::Mat& b) {
+  if (a.size() != b.size() || a.type() != b.type()) return false;
+  for (int row = 0; row < a.rows; ++row) {
+    if (std::memcmp(a.ptr(row), b.ptr(row), a.cols * a.elemSize()) != 0) return false;
+  }
+  return true;
+}
+
+fs::path SourceDir() {
+  const char* dir = std::getenv("RGBDCAL_SOURCE_DIR");
+  return dir ? fs::path(dir) : fs::path(".");
+}
+
+// --- Round trips ---------------------------------------------------------------------------------
+
+struct RoundTripCase {
+  PixelFormat format;
+  bool lz4;
+  int frames;
+};
+
+class BagRoundTrip : public ::testing::TestWithParam<RoundTripCase> {};
+
+// Every encoding, compressed and not, several frame counts: what the writer stores the reader
+// returns bit for bit (pixels, stamps, intrinsics, depth units) and the extrinsics to rounding.
+TEST_P(BagRoundTrip, ReaderReturnsWhatTheWriterWrote) {
+  const RoundTripCase c = GetParam();
+  TempDir dir("bag_roundtrip");
+  const fs::path path = dir / "roundtrip.bag";
+  const RgbdGeometry geometry = testing::D415Geometry(64, 48);
+  // The stream under test is colour for colour formats, infrared for Y8/Y16, depth for Z16.
+  const bool is_color = c.format == PixelFormat::kRgb8 || c.format == PixelFormat::kBgr8 ||
+                        c.format == PixelFormat::kRgba8 || c.format == PixelFormat::kBgra8;
+  const StreamType type = c.format == PixelFormat::kZ16 ? StreamType::kDepth
+                          : is_color                    ? StreamType::kColor
+                                                        : StreamType::kInfrared;
+  std::mt19937 rng(static_cast<unsigned>(c.frames * 31 + static_cast<int>(c.format)));
+  BagWriterOptions options;
+  options.lz4 = c.lz4;
+  options.depth_units_m = 0.0001;
+  std::vector<cv::Mat> written_depth, written_test;
+  std::vector<FrameStamp> stamps;
+  {
+    RealSenseBagWriter writer(path, options);
+    const int depth = writer.AddStream(StreamType::kDepth, 0, PixelFormat::kZ16,
+                                       geometry.depth_intrinsics, Rigid3d::Identity());
+    const int color =
+        writer.AddStream(StreamType::kColor, 0, is_color ? c.format : PixelFormat::kRgb8,
+                         geometry.color_intrinsics, geometry.color_from_depth);
+    const int test = type == StreamType::kDepth ? depth
+                     : type == StreamType::kColor
+                         ? color
+                         : writer.AddStream(StreamType::kInfrared, 1, c.format,
+                                            geometry.depth_intrinsics, Rigid3d::Identity());
+    for (int k = 0; k < c.frames; ++k) {
+      const FrameStamp stamp{static_cast<uint64_t>(7 + k), 123456.789 + 33.333333 * k};
+      stamps.push_back(stamp);
+      written_depth.push_back(testing::RandomPixels(64, 48, CV_16UC1, rng));
+      const uint64_t t = 1 + static_cast<uint64_t>(k) * 33333333;
+      writer.WriteFrame(depth, written_depth.back(), stamp, t);
+      if (test != depth) {
+        written_test.push_back(testing::RandomPixels(64, 48, PixelFormatCvType(c.format), rng));
+        writer.WriteFrame(test, written_test.back(), stamp, t + 5);
+      }
+      if (color != test) {
+        writer.WriteFrame(color, testing::RandomPixels(64, 48, CV_8UC3, rng), stamp, t + 7);
+      }
+    }
+    writer.Close();
+  }
+  if (type == StreamType::kDepth) written_test = written_depth;
+
+  const RealSenseBagReader reader(path);
+  const BagInfo& info = reader.info();
+  EXPECT_EQ(info.file_version, 4u);
+  EXPECT_EQ(info.compression, c.lz4 ? "lz4" : "none");
+  EXPECT_EQ(info.device.name, "Intel RealSense D415");
+  EXPECT_EQ(info.device.product_id, "0AD3");
+  EXPECT_DOUBLE_EQ(info.depth_units_m, static_cast<float>(0.0001));
+  EXPECT_EQ(info.depth_units_source, "trailer");
+  EXPECT_FLOAT_EQ(info.options.at(0).at("Stereo Baseline"), 55.0f);
+  EXPECT_TRUE(info.warnings.empty()) << info.warnings.front();
+
+  const BagStreamInfo* stream = nullptr;
+  for (const BagStreamInfo& s : info.streams) {
+    if (s.type == type && s.format == c.format) stream = &s;
+  }
+  ASSERT_NE(stream, nullptr);
+  EXPECT_EQ(stream->frame_count, static_cast<size_t>(c.frames));
+  EXPECT_EQ(stream->fps, 30);
+  EXPECT_EQ(stream->intrinsics,
+            type == StreamType::kColor ? geometry.color_intrinsics : geometry.depth_intrinsics);
+  for (int k = 0; k < c.frames; ++k) {
+    const VideoFrame frame = reader.ReadFrame(*stream, static_cast<size_t>(k));
+    EXPECT_TRUE(SameBits(frame.data, written_test[static_cast<size_t>(k)])) << "frame " << k;
+    EXPECT_EQ(frame.format, c.format);
+    EXPECT_EQ(frame.stamp.frame_number, stamps[static_cast<size_t>(k)].frame_number);
+    // Stamps are stored as ROS time, i.e. at nanosecond resolution.
+    EXPECT_NEAR(frame.stamp.timestamp_ms, stamps[static_cast<size_t>(k)].timestamp_ms, 1e-6);
+  }
+  EXPECT_THROW(reader.ReadFrame(*stream, static_cast<size_t>(c.frames)), std::out_of_range);
+  const RgbdGeometry read_geometry = reader.Geometry();
+  EXPECT_EQ(read_geometry.depth_intrinsics, geometry.depth_intrinsics);
+  EXPECT_EQ(read_geometry.color_intrinsics, geometry.color_intrinsics);
+  EXPECT_THAT(read_geometry.color_from_depth, Rigid3dNear(geometry.color_from_depth, 1e-15, 0));
+}
+
+std::vector<RoundTripCase> AllRoundTripCases() {
+  std::vector<RoundTripCase> cases;
+  for (PixelFormat format :
+       {PixelFormat::kZ16, PixelFormat::kY16, PixelFormat::kY8, PixelFormat::kRgb8,
+        PixelFormat::kBgr8, PixelFormat::kRgba8, PixelFormat::kBgra8}) {
+    for (bool lz4 : {true, false}) {
+      for (int frames : {1, 3}) cases.push_back({format, lz4, frames});
+    }
+  }
+  cases.push_back({PixelFormat::kZ16, true, 12});
+  return cases;
+}
+
+INSTANTIATE_TEST_SUITE_P(AllEncodings, BagRoundTrip, ::testing::ValuesIn(AllRoundTripCases()),
+                         [](const auto& info) {
+                           return std::string(PixelFormatName(info.param.format)) +
+                                  (info.param.lz4 ? "_lz4_" : "_none_") +
+                                  std::to_string(info.param.frames);
+                         });
+
+TEST(BagWriter, RgbdFramesRoundTripThroughFramesets) {
+  TempDir dir("bag_framesets");
+  const RgbdGeometry geometry = testing::D415Geometry(80, 60);
+  const std::vector<RgbdFrame> frames = testing::RandomRgbdFrames(geometry, 5, 3);
+  WriteRgbdBag(dir / "view.bag", geometry, frames);
+  const RealSenseBagReader reader(dir / "view.bag");
+  ASSERT_EQ(reader.FrameSetCount(), 5u);
+  for (size_t k = 0; k < 5; ++k) {
+    const RealSenseBagReader::FrameSet set = reader.ReadFrameSet(k);
+    EXPECT_EQ(set.color_index, k);
+    EXPECT_NEAR(set.gap_ms, 1.0, 1e-9);
+    EXPECT_TRUE(SameBits(set.frame.depth.data, frames[k].depth.data));
+    EXPECT_TRUE(SameBits(set.frame.color.data, frames[k].color.data));
+    EXPECT_EQ(set.frame.depth.stamp.frame_number, frames[k].depth.stamp.frame_number);
+    EXPECT_EQ(set.frame.color.stamp.frame_number, frames[k].color.stamp.frame_number);
+    EXPECT_DOUBLE_EQ(set.frame.depth.depth_units_m, static_cast<float>(0.001));
+  }
+}
+
+TEST(BagWriter, ColourFormatsAreConvertedToRgbInFramesets) {
+  TempDir dir("bag_bgr");
+  const RgbdGeometry geometry = testing::D415Geometry(16, 12);
+  std::mt19937 rng(5);
+  const cv::Mat bgra = testing::RandomPixels(16, 12, CV_8UC4, rng);
+  {
+    RealSenseBagWriter writer(dir / "bgra.bag");
+    const int depth = writer.AddStream(StreamType::kDepth, 0, PixelFormat::kZ16,
+                                       geometry.depth_intrinsics, Rigid3d::Identity());
+    const int color = writer.AddStream(StreamType::kColor, 0, PixelFormat::kBgra8,
+                                       geometry.color_intrinsics, geometry.color_from_depth);
+    writer.WriteFrame(depth, cv::Mat(12, 16, CV_16UC1, cv::Scalar(900)), {}, 10);
+    writer.WriteFrame(color, bgra, {}, 20);
+    writer.Close();
+  }
+  const RealSenseBagReader reader(dir / "bgra.bag");
+  const cv::Mat rgb = reader.ReadFrameSet(0).frame.color.data;
+  ASSERT_EQ(rgb.type(), CV_8UC3);
+  const cv::Vec4b in = bgra.at<cv::Vec4b>(3, 5);
+  const cv::Vec3b out = rgb.at<cv::Vec3b>(3, 5);
+  EXPECT_EQ(out[0], in[2]);
+  EXPECT_EQ(out[1], in[1]);
+  EXPECT_EQ(out[2], in[0]);
+}
+
+// What the SDK's reader relies on (realsense.md A.4, A.13): the topic names, types and md5 sums,
+// static messages at TIME_MIN, depth images with the units trailer. Read with the ROS bag library
+// itself, independently of our reader.
+TEST(BagWriter, TopicsTypesAndMd5sumsMatchTheSpecification) {
+  TempDir dir("bag_topics");
+  const RgbdGeometry geometry = testing::D415Geometry(32, 24);
+  WriteRgbdBag(dir / "view.bag", geometry, testing::RandomRgbdFrames(geometry, 2, 9));
+  rosbag::Bag bag((dir / "view.bag").string());
+  std::map<std::string, std::pair<std::string, std::string>> seen;  // topic -> (type, md5)
+  std::map<std::string, std::string> definitions;
+  for (const rosbag::ConnectionInfo* connection : rosbag::View(bag).getConnections()) {
+    seen[connection->topic] = {connection->datatype, connection->md5sum};
+    definitions[connection->datatype] = connection->msg_def;
+  }
+  const std::string kKeyValue = "cf57fdc6617a881a88c16e768132149c";
+  const std::map<std::string, std::pair<std::string, std::string>> expected = {
+      {"/file_version", {"std_msgs/UInt32", "304a39449588c7f8ce2df6e8001c5fce"}},
+      {"/device_0/info", {"diagnostic_msgs/KeyValue", kKeyValue}},
+      {"/device_0/sensor_0/info", {"diagnostic_msgs/KeyValue", kKeyValue}},
+      {"/device_0/sensor_1/info", {"diagnostic_msgs/KeyValue", kKeyValue}},
+      {"/device_0/sensor_0/option/Depth_Units/value",
+       {"std_msgs/Float32", "73fcbf46b49191e672908e50842a83d4"}},
+      {"/device_0/sensor_0/option/Depth_Units/description",
+       {"std_msgs/String", "992ce8a1687cec8c8bd883ec73ca41d1"}},
+      {"/device_0/sensor_0/option/Stereo_Baseline/value",
+       {"std_msgs/Float32", "73fcbf46b49191e672908e50842a83d4"}},
+      {"/device_0/sensor_0/option/Stereo_Baseline/description",
+       {"std_msgs/String", "992ce8a1687cec8c8bd883ec73ca41d1"}},
+      {"/device_0/sensor_0/post_processing",
+       {"std_msgs/String", "992ce8a1687cec8c8bd883ec73ca41d1"}},
+      {"/device_0/sensor_0/Depth_0/info",
+       {"realsense_msgs/StreamInfo", "311d7e24eac31bb87271d041bf70ff7d"}},
+      {"/device_0/sensor_0/Depth_0/info/camera_info",
+       {"sensor_msgs/CameraInfo", "c9a58c1b0b154e0e6da7578cb991d214"}},
+      {"/device_0/sensor_0/Depth_0/tf/0",
+       {"geometry_msgs/Transform", "ac9eff44abf714214112b05d54a3cf9b"}},
+      {"/device_0/sensor_0/Depth_0/image/data",
+       {"sensor_msgs/Image", "060021388200f6f0f447d0fcd9c64743"}},
+      {"/device_0/sensor_0/Depth_0/image/metadata", {"diagnostic_msgs/KeyValue", kKeyValue}},
+      {"/device_0/sensor_1/Color_0/info",
+       {"realsense_msgs/StreamInfo", "311d7e24eac31bb87271d041bf70ff7d"}},
+      {"/device_0/sensor_1/Color_0/info/camera_info",
+       {"sensor_msgs/CameraInfo", "c9a58c1b0b154e0e6da7578cb991d214"}},
+      {"/device_0/sensor_1/Color_0/tf/0",
+       {"geometry_msgs/Transform", "ac9eff44abf714214112b05d54a3cf9b"}},
+      {"/device_0/sensor_1/Color_0/image/data",
+       {"sensor_msgs/Image", "060021388200f6f0f447d0fcd9c64743"}},
+      {"/device_0/sensor_1/Color_0/image/metadata", {"diagnostic_msgs/KeyValue", kKeyValue}},
+  };
+  EXPECT_EQ(seen, expected);
+  EXPECT_THAT(definitions["realsense_msgs/StreamInfo"], HasSubstr("uint32 fps"));
+  EXPECT_THAT(definitions["realsense_msgs/StreamInfo"], HasSubstr("bool is_recommended"));
+  EXPECT_THAT(definitions["sensor_msgs/Image"], HasSubstr("uint8[] data"));
+
+  // Static information at TIME_MIN = (0 s, 1 ns); frames later.
+  for (const rosbag::MessageInstance& m : rosbag::View(bag, rosbag::TopicQuery("/device_0/info"))) {
+    EXPECT_EQ(m.getTime(), ros::Time(0, 1));
+  }
+  // Depth images: frame_id "1" and 4 trailing bytes beyond the standard Image (A.5); the standard
+  // message type still reads them.
+  for (const rosbag::MessageInstance& m :
+       rosbag::View(bag, rosbag::TopicQuery("/device_0/sensor_0/Depth_0/image/data"))) {
+    EXPECT_GT(m.getTime(), ros::Time(0, 1));
+    const auto image = m.instantiate<sensor_msgs::Image>();
+    ASSERT_TRUE(image);
+    EXPECT_EQ(image->header.frame_id, "1");
+    EXPECT_EQ(image->encoding, "mono16");
+    EXPECT_EQ(m.size(), ros::serialization::serializationLength(*image) + 4);
+  }
+}
+
+TEST(BagWriter, AbandonedWriterLeavesNoFile) {
+  TempDir dir("bag_abandoned");
+  const RgbdGeometry geometry = testing::D415Geometry(16, 12);
+  {
+    RealSenseBagWriter writer(dir / "partial.bag");
+    const int depth = writer.AddStream(StreamType::kDepth, 0, PixelFormat::kZ16,
+                                       geometry.depth_intrinsics, Rigid3d::Identity());
+    writer.WriteFrame(depth, cv::Mat(12, 16, CV_16UC1, cv::Scalar(1)), {}, 1);
+  }
+  EXPECT_TRUE(fs::is_empty(dir.path()));
+  EXPECT_THROW(RealSenseBagWriter(dir / "missing" / "x.bag"), InputError);
+}
+
+// --- A recording made by the real SDK (tests/data/realsense/README.md)
+// -----------------------------
+
+// Reference values from the recording's own documentation and an independent decoding of its
+// messages (realsense.md A.2, A.9, A.10 quote the same file).
+TEST(RealSenseSample, ReadsTheSdkRecording) {
+  const fs::path path = SourceDir() / "tests/data/realsense/single_depth_color_640x480.bag";
+  ASSERT_TRUE(fs::exists(path)) << path;
+  BagReaderOptions options;
+  options.read_metadata = true;
+  const RealSenseBagReader reader(path, options);
+  const BagInfo& info = reader.info();
+  EXPECT_EQ(info.file_version, 3u);
+  EXPECT_EQ(info.compression, "lz4");
+  EXPECT_EQ(info.device.product_id, "0B07");
+  EXPECT_THAT(info.device.name, HasSubstr("D435"));
+  EXPECT_EQ(info.device.firmware_version, "05.09.14.00");
+  EXPECT_EQ(info.sensor_names.at(0), "Stereo Module");
+  EXPECT_EQ(info.sensor_names.at(1), "RGB Camera");
+  // Old files have no trailer: units come from the "Depth Units" option (with spaces: SDK < 2.26).
+  EXPECT_EQ(info.depth_units_source, "option");
+  EXPECT_NEAR(info.depth_units_m, 0.001, 1e-9);
+
+  const BagStreamInfo* depth = reader.FindStream(StreamType::kDepth);
+  const BagStreamInfo* color = reader.FindStream(StreamType::kColor);
+  ASSERT_TRUE(depth && color);
+  EXPECT_EQ(depth->frame_count, 2u);
+  EXPECT_EQ(color->frame_count, 1u);
+  EXPECT_EQ(depth->fps, 6);
+  EXPECT_EQ(depth->format, PixelFormat::kZ16);
+  EXPECT_EQ(color->format, PixelFormat::kRgb8);
+  EXPECT_EQ(depth->intrinsics.width, 640);
+  EXPECT_EQ(depth->intrinsics.height, 480);
+  EXPECT_EQ(depth->intrinsics.model, DistortionModel::kBrownConrady);
+  EXPECT_EQ(color->intrinsics.model, DistortionModel::kBrownConrady);  // 2018 SDKs wrote this
+
+  // Depth -> colour extrinsics of the sample D435 (A.9): t = (0.01431, 0.00060, 0.00061) m and
+  // q = (-5.3e-5, 0.00646, 0.00515, 0.99997).
+  const Rigid3d color_from_depth = reader.Geometry().color_from_depth;
+  EXPECT_NEAR(color_from_depth.translation.x(), 0.01431, 5e-6);
+  EXPECT_NEAR(color_from_depth.translation.y(), 0.00060, 5e-6);
+  EXPECT_NEAR(color_from_depth.translation.z(), 0.00061, 5e-6);
+  const Rigid3d expected_rotation = Rigid3d::FromQuaternionXyzw(-5.3e-5, 0.00646, 0.00515, 0.99997);
+  EXPECT_LT(RotationDistanceRad(color_from_depth, expected_rotation), 2e-5);
+
+  // Record times (A.2): first depth frame at 1.5 us, colour at 54.4 ms, second depth at 167.9 ms.
+  EXPECT_NEAR(depth->first_record_time_s, 1.5e-6, 1e-6);
+  EXPECT_NEAR(color->first_record_time_s, 0.0544, 1e-4);
+  EXPECT_NEAR(depth->last_record_time_s, 0.1679, 1e-4);
+
+  const VideoFrame first = reader.ReadFrame(*depth, 0);
+  EXPECT_EQ(first.stamp.frame_number, 169u);
+  EXPECT_EQ(first.data.type(), CV_16UC1);
+  EXPECT_EQ(first.data.cols, 640);
+  EXPECT_GT(cv::countNonZero(first.data), 640 * 480 / 4);
+  // header.stamp is the frame timestamp in ms as ROS time; the metadata's Frame Timestamp is in us.
+  ASSERT_TRUE(first.metadata.count("Frame Timestamp"));
+  EXPECT_NEAR(first.stamp.timestamp_ms, std::stod(first.metadata.at("Frame Timestamp")) * 1e-3,
+              1e-3);
+  EXPECT_EQ(reader.ReadFrame(*depth, 1).stamp.frame_number, 170u);
+  const RealSenseBagReader::FrameSet set = reader.ReadFrameSet(1);
+  EXPECT_EQ(set.color_index, 0u);
+  EXPECT_EQ(set.frame.color.data.type(), CV_8UC3);
+}
+
+// --- Bad input -----------------------------------------------------------------------------------
+
+void ExpectInputError(const fs::path& path, const std::string& reason_part) {
+  try {
+    RealSenseBagReader reader(path);
+    // Opening may succeed for damage inside frame data; reading every frame must then fail.
+    for (const BagStreamInfo& stream : reader.info().streams) {
+      for (size_t k = 0; k < stream.frame_count; ++k) reader.ReadFrame(stream, k);
+    }
+    ADD_FAILURE() << path << ": no error, expected one containing '" << reason_part << "'";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.file(), path);
+    EXPECT_THAT(e.what(), HasSubstr(reason_part)) << path;
+  }
+}
+
+void WriteBytes(const fs::path& path, const std::string& bytes) {
+  std::ofstream(path, std::ios::binary) << bytes;
+}
+
+std::string ReadBytes(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+TEST(BagBadInput, EmptyRandomAndForeignFiles) {
+  TempDir dir("bag_bad");
+  WriteBytes(dir / "empty.bag", "");
+  ExpectInputError(dir / "empty.bag", "empty");
+  std::mt19937 rng(1);
+  std::string noise(5000, '\0');
+  for (char& c : noise) c = static_cast<char>(rng());
+  WriteBytes(dir / "noise.bag", noise);
+  ExpectInputError(dir / "noise.bag", "not a ROS bag");
+  WriteBytes(dir / "v12.bag", "#ROSBAG V1.2\n" + noise);
+  ExpectInputError(dir / "v12.bag", "unsupported ROS bag version");
+  WriteBytes(dir / "mcap.bag", "\x89MCAP0\r\n" + noise);
+  ExpectInputError(dir / "mcap.bag", "rosbag2");
+  ExpectInputError(dir / "missing.bag", "does not exist");
+  ExpectInputError(dir.path(), "folder");
+}
+
+TEST(BagBadInput, TruncatedAtEveryKindOfOffsetIsAClearError) {
+  TempDir dir("bag_truncated");
+  const RgbdGeometry geometry = testing::D415Geometry(64, 48);
+  WriteRgbdBag(dir / "whole.bag", geometry, testing::RandomRgbdFrames(geometry, 3, 4));
+  const std::string whole = ReadBytes(dir / "whole.bag");
+  // Every 97th offset through the file plus the first and last bytes.
+  std::vector<size_t> cuts = {1, 12, 13, 14, 20, 4096, 4100, whole.size() - 1};
+  for (size_t cut = 97; cut < whole.size(); cut += 97) cuts.push_back(cut);
+  for (size_t cut : cuts) {
+    const fs::path path = dir / ("cut_" + std::to_string(cut) + ".bag");
+    WriteBytes(path, whole.substr(0, cut));
+    try {
+      RealSenseBagReader reader(path);
+      ADD_FAILURE() << "truncated at " << cut << " of " << whole.size() << " opened without error";
+    } catch (const InputError& e) {
+      EXPECT_EQ(e.file(), path);
+    }
+    fs::remove(path);
+  }
+}
+
+TEST(BagBadInput, CorruptChunkIsNamed) {
+  TempDir dir("bag_corrupt");
+  const RgbdGeometry geometry = testing::D415Geometry(64, 48);
+  WriteRgbdBag(dir / "whole.bag", geometry, testing::RandomRgbdFrames(geometry, 2, 4));
+  std::string bytes = ReadBytes(dir / "whole.bag");
+  // Overwrite a run of bytes in the middle of the chunk section (past the 4 KiB header).
+  for (size_t i = 6000; i < 6400; ++i) bytes[i] = static_cast<char>(0x5a);
+  WriteBytes(dir / "corrupt.bag", bytes);
+  ExpectInputError(dir / "corrupt.bag", "corrupt");
+}
+
+TEST(BagBadInput, MissingStreamsCameraInfoAndBadImages) {
+  TempDir dir("bag_broken");
+  const fs::path path = dir / "broken.bag";
+  BrokenBagSpec spec;
+  testing::WriteHandBuiltBag(path, spec);
+  EXPECT_NO_THROW(RealSenseBagReader{path});  // the hand-built baseline is valid
+
+  spec = {};
+  spec.depth_stream = false;
+  testing::WriteHandBuiltBag(path, spec);
+  ExpectInputError(path, "no depth stream");
+
+  spec = {};
+  spec.color_stream = false;
+  testing::WriteHandBuiltBag(path, spec);
+  ExpectInputError(path, "no colour stream");
+
+  spec = {};
+  spec.depth_camera_info = false;
+  testing::WriteHandBuiltBag(path, spec);
+  ExpectInputError(path, "/device_0/sensor_0/Depth_0/info/camera_info: missing");
+
+  spec = {};
+  spec.color_encoding = "yuv411p";
+  testing::WriteHandBuiltBag(path, spec);
+  ExpectInputError(path, "unknown encoding 'yuv411p'");
+
+  for (int delta : {-7, 5}) {
+    spec = {};
+    spec.depth_data_bytes_delta = delta;
+    testing::WriteHandBuiltBag(path, spec);
+    ExpectInputError(path, "step * height");
+  }
+
+  spec = {};
+  spec.depth_image_width_delta = 2;
+  testing::WriteHandBuiltBag(path, spec);
+  ExpectInputError(path, "camera_info says 32x24");
+
+  spec = {};
+  spec.file_version = false;
+  testing::WriteHandBuiltBag(path, spec);
+  ExpectInputError(path, "not a RealSense SDK recording");
+}
+
+}  // namespace
+}  // namespace rgbdcal

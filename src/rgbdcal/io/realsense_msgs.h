@@ -1,0 +1,198 @@
+// ROS 1 wire types of the RealSense SDK's .bag files that Debian's message headers do not provide
+// (realsense.md A.4, A.5, A.14). Internal to io/: nothing outside this module includes ROS headers.
+//
+//  - RsImage: sensor_msgs/Image as SDK >= 2.49 writes it, with the undeclared float32 depth-units
+//    trailer after the pixel data when header.frame_id == "1". Its md5sum, datatype and definition
+//    are those of the standard sensor_msgs/Image, so other ROS tools read the same messages. Pixels
+//    are (de)serialised straight into a cv::Mat, without an intermediate byte vector.
+//  - RsStreamInfo: realsense_msgs/StreamInfo.
+#pragma once
+
+#include <ros/serialization.h>
+#include <sensor_msgs/Image.h>
+
+#include <cstdint>
+#include <cstring>
+#include <opencv2/core/mat.hpp>
+#include <stdexcept>
+#include <string>
+
+namespace rgbdcal::internal {
+
+// Thrown while deserialising a message whose content contradicts itself.
+class MessageFormatError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct RsImage {
+  uint32_t seq = 0;
+  uint32_t stamp_sec = 0;
+  uint32_t stamp_nsec = 0;
+  std::string frame_id;  // "1" marks the depth-units trailer
+  uint32_t height = 0;
+  uint32_t width = 0;
+  std::string encoding;
+  uint8_t is_bigendian = 0;
+  uint32_t step = 0;
+  // height x width pixels of the type `encoding` names (CV_16UC1, CV_8UC1, CV_8UC3, CV_8UC4),
+  // packed rows. On write, `step` must be width * bytes per pixel.
+  cv::Mat pixels;
+  float depth_units = 0;  // metres per unit; 0 when absent
+  bool has_depth_units = false;
+};
+
+// Bytes per pixel and OpenCV type of a RealSense encoding string; false if unknown.
+bool EncodingLayout(const std::string& encoding, int* bytes_per_pixel, int* cv_type);
+
+struct RsStreamInfo {
+  uint32_t fps = 0;
+  std::string encoding;
+  uint8_t is_recommended = 0;
+};
+
+inline constexpr const char* kStreamInfoDefinition =
+    "# This message defines meta information for a stream\n"
+    "# The stream type is expressed in the topic name\n"
+    "\n"
+    "uint32 fps        # The nominal streaming rate, defined in Hz\n"
+    "string encoding   # Stream's data format\n"
+    "bool is_recommended # Is this stream recommended by RealSense SDK\n";
+
+}  // namespace rgbdcal::internal
+
+namespace ros::message_traits {
+
+template <>
+struct MD5Sum<rgbdcal::internal::RsImage> {
+  static const char* value() { return MD5Sum<sensor_msgs::Image>::value(); }
+  static const char* value(const rgbdcal::internal::RsImage&) { return value(); }
+};
+template <>
+struct DataType<rgbdcal::internal::RsImage> {
+  static const char* value() { return DataType<sensor_msgs::Image>::value(); }
+  static const char* value(const rgbdcal::internal::RsImage&) { return value(); }
+};
+template <>
+struct Definition<rgbdcal::internal::RsImage> {
+  static const char* value() { return Definition<sensor_msgs::Image>::value(); }
+  static const char* value(const rgbdcal::internal::RsImage&) { return value(); }
+};
+template <>
+struct HasHeader<rgbdcal::internal::RsImage> : TrueType {};
+
+template <>
+struct MD5Sum<rgbdcal::internal::RsStreamInfo> {
+  static const char* value() { return "311d7e24eac31bb87271d041bf70ff7d"; }
+  static const char* value(const rgbdcal::internal::RsStreamInfo&) { return value(); }
+};
+template <>
+struct DataType<rgbdcal::internal::RsStreamInfo> {
+  static const char* value() { return "realsense_msgs/StreamInfo"; }
+  static const char* value(const rgbdcal::internal::RsStreamInfo&) { return value(); }
+};
+template <>
+struct Definition<rgbdcal::internal::RsStreamInfo> {
+  static const char* value() { return rgbdcal::internal::kStreamInfoDefinition; }
+  static const char* value(const rgbdcal::internal::RsStreamInfo&) { return value(); }
+};
+
+}  // namespace ros::message_traits
+
+namespace ros::serialization {
+
+template <>
+struct Serializer<rgbdcal::internal::RsImage> {
+  using RsImage = rgbdcal::internal::RsImage;
+
+  template <typename Stream>
+  static void write(Stream& stream, const RsImage& m) {
+    stream.next(m.seq);
+    stream.next(m.stamp_sec);
+    stream.next(m.stamp_nsec);
+    stream.next(m.frame_id);
+    stream.next(m.height);
+    stream.next(m.width);
+    stream.next(m.encoding);
+    stream.next(m.is_bigendian);
+    stream.next(m.step);
+    const uint32_t size = m.step * m.height;
+    stream.next(size);
+    if (size > 0) {
+      uint8_t* out = stream.advance(size);
+      const size_t row_bytes = m.pixels.cols * m.pixels.elemSize();
+      for (int row = 0; row < m.pixels.rows; ++row) {
+        std::memcpy(out + row * row_bytes, m.pixels.ptr(row), row_bytes);
+      }
+    }
+    if (m.frame_id == "1") stream.next(m.depth_units);
+  }
+
+  template <typename Stream>
+  static void read(Stream& stream, RsImage& m) {
+    stream.next(m.seq);
+    stream.next(m.stamp_sec);
+    stream.next(m.stamp_nsec);
+    stream.next(m.frame_id);
+    stream.next(m.height);
+    stream.next(m.width);
+    stream.next(m.encoding);
+    stream.next(m.is_bigendian);
+    stream.next(m.step);
+    uint32_t size = 0;
+    stream.next(size);
+    int bytes_per_pixel = 0, cv_type = 0;
+    if (!rgbdcal::internal::EncodingLayout(m.encoding, &bytes_per_pixel, &cv_type)) {
+      throw rgbdcal::internal::MessageFormatError("unknown image encoding '" + m.encoding + "'");
+    }
+    if (static_cast<uint64_t>(m.step) * m.height != size) {
+      throw rgbdcal::internal::MessageFormatError(
+          "image data holds " + std::to_string(size) + " bytes, but step * height = " +
+          std::to_string(m.step) + " * " + std::to_string(m.height));
+    }
+    if (static_cast<uint64_t>(m.width) * bytes_per_pixel > m.step) {
+      throw rgbdcal::internal::MessageFormatError(
+          "image step " + std::to_string(m.step) + " is less than width * " +
+          std::to_string(bytes_per_pixel) + " bytes for " + std::to_string(m.width) + " pixels");
+    }
+    if (m.is_bigendian != 0 && bytes_per_pixel == 2) {
+      throw rgbdcal::internal::MessageFormatError("big-endian 16-bit images are not supported");
+    }
+    const uint8_t* data = stream.advance(size);  // throws StreamOverrunException if short
+    if (m.width == 0 || m.height == 0) {
+      m.pixels.release();
+    } else {
+      m.pixels.create(static_cast<int>(m.height), static_cast<int>(m.width), cv_type);
+      const size_t row_bytes = static_cast<size_t>(m.width) * bytes_per_pixel;
+      for (uint32_t row = 0; row < m.height; ++row) {
+        std::memcpy(m.pixels.ptr(static_cast<int>(row)), data + static_cast<size_t>(row) * m.step,
+                    row_bytes);
+      }
+    }
+    m.has_depth_units = false;
+    m.depth_units = 0;
+    if (m.frame_id == "1" && stream.getLength() >= 4) {
+      stream.next(m.depth_units);
+      m.has_depth_units = true;
+    }
+  }
+
+  static uint32_t serializedLength(const RsImage& m) {
+    return 4 * 3 + 4 + static_cast<uint32_t>(m.frame_id.size()) + 4 * 2 + 4 +
+           static_cast<uint32_t>(m.encoding.size()) + 1 + 4 + 4 + m.step * m.height +
+           (m.frame_id == "1" ? 4 : 0);
+  }
+};
+
+template <>
+struct Serializer<rgbdcal::internal::RsStreamInfo> {
+  template <typename Stream, typename T>
+  static void allInOne(Stream& stream, T m) {
+    stream.next(m.fps);
+    stream.next(m.encoding);
+    stream.next(m.is_recommended);
+  }
+  ROS_DECLARE_ALLINONE_SERIALIZER
+};
+
+}  // namespace ros::serialization
