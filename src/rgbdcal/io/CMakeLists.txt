@@ -1,8 +1,11 @@
 rgbdcal_add_library(io
   SOURCES
     bag_container.cc
+    image_folder.cc
     realsense_bag.cc
+    rgbd_source.cc
   DEPS
+    nlohmann_json::nlohmann_json
     rgbdcal::sensor
     rgbdcal::geometry
     rgbdcal::util
@@ -17,5 +20,6 @@ if(RGBDCAL_BUILD_TESTS)
   target_link_libraries(rgbdcal_io_test_util PUBLIC rgbdcal::io RosbagStorage::RosbagStorage
                         rgbdcal_opencv_core PRIVATE rgbdcal_build_flags)
 endif()
+rgbdcal_add_test(io image_folder_test SOURCES image_folder_test.cc DEPS rgbdcal_io_test_util)
 rgbdcal_add_test(io realsense_bag_test SOURCES realsense_bag_test.cc
                  DEPS rgbdcal_io_test_util RosbagStorage::RosbagStorage)

@@ -1,0 +1,132 @@
+#include "rgbdcal/io/image_folder.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <opencv2/imgcodecs.hpp>
+
+#include "rgbdcal/geometry/rigid3_matchers.h"
+#include "rgbdcal/io/bag_test_util.h"
+#include "rgbdcal/util/error.h"
+
+namespace rgbdcal {
+namespace {
+namespace fs = std::filesystem;
+using ::testing::HasSubstr;
+using testing::TempDir;
+
+ImageFolderMetadata Metadata() {
+  ImageFolderMetadata metadata;
+  metadata.geometry = testing::D415Geometry(40, 30);
+  metadata.geometry.color_intrinsics.coeffs = {0.01, -0.02, 0.001, 0.0005, 0.003};
+  metadata.depth_units_m = 0.00025;
+  metadata.filters = {"spatial", "temporal"};
+  return metadata;
+}
+
+bool SameBits(const cv::Mat& a, const cv::Mat& b) {
+  return a.size() == b.size() && a.type() == b.type() &&
+         cv::countNonZero(a.reshape(1) != b.reshape(1)) == 0;
+}
+
+TEST(ImageFolder, WriteThenReadIsExact) {
+  TempDir dir("folder_roundtrip");
+  const ImageFolderMetadata metadata = Metadata();
+  const std::vector<RgbdFrame> frames = testing::RandomRgbdFrames(metadata.geometry, 3, 11);
+  WriteImageFolder(dir / "view", metadata, frames);
+  EXPECT_TRUE(fs::exists(dir / "view" / "depth_0002.png"));
+  EXPECT_TRUE(fs::exists(dir / "view" / "color_0000.png"));
+
+  const std::unique_ptr<RgbdSource> source = OpenRgbdSource(dir / "view");
+  ASSERT_EQ(source->NumFrames(), 3u);
+  EXPECT_EQ(source->geometry().depth_intrinsics, metadata.geometry.depth_intrinsics);
+  EXPECT_EQ(source->geometry().color_intrinsics, metadata.geometry.color_intrinsics);
+  EXPECT_THAT(source->geometry().color_from_depth,
+              Rigid3dNear(metadata.geometry.color_from_depth, 1e-15, 0));
+  EXPECT_EQ(source->applied_filters(), metadata.filters);
+  for (size_t k = 0; k < 3; ++k) {
+    const RgbdFrame frame = source->ReadFrame(k);
+    EXPECT_TRUE(SameBits(frame.depth.data, frames[k].depth.data)) << k;
+    EXPECT_TRUE(SameBits(frame.color.data, frames[k].color.data)) << k;  // RGB order preserved
+    EXPECT_EQ(frame.depth.depth_units_m, 0.00025);
+  }
+  EXPECT_THROW(source->ReadFrame(3), std::out_of_range);
+  // Nothing but the frames and intrinsics.json is left (no staging folder).
+  EXPECT_EQ(std::distance(fs::directory_iterator(dir / "view"), {}), 7);
+}
+
+TEST(ImageFolder, IntrinsicsJsonHasTheDocumentedKeys) {
+  const nlohmann::json json = nlohmann::json::parse(IntrinsicsJsonText(Metadata()));
+  for (const char* key :
+       {"depth", "color", "depth_units", "color_from_depth", "aligned_to_color", "filters"}) {
+    EXPECT_TRUE(json.contains(key)) << key;
+  }
+  EXPECT_EQ(json["color"]["model"], "inverse_brown_conrady");
+  EXPECT_EQ(json["color"]["coeffs"].size(), 5u);
+  EXPECT_EQ(json["color_from_depth"]["rotation_xyzw"].size(), 4u);
+}
+
+class ImageFolderBadInput : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    WriteImageFolder(dir_.path(), Metadata(), testing::RandomRgbdFrames(Metadata().geometry, 2, 3));
+  }
+  void WriteJson(const std::string& text) { std::ofstream(dir_ / "intrinsics.json") << text; }
+  void ExpectError(const std::string& reason, bool at_read = false) {
+    try {
+      const ImageFolderSource source(dir_.path());
+      if (at_read) {
+        for (size_t k = 0; k < source.NumFrames(); ++k) source.ReadFrame(k);
+      }
+      ADD_FAILURE() << "no error; expected '" << reason << "'";
+    } catch (const InputError& e) {
+      EXPECT_THAT(e.what(), HasSubstr(reason));
+      EXPECT_THAT(e.file().string(), HasSubstr(dir_.path().string()));
+    }
+  }
+  std::string JsonWith(const std::string& from, const std::string& to) {
+    std::string text = IntrinsicsJsonText(Metadata());
+    const size_t at = text.find(from);
+    EXPECT_NE(at, std::string::npos) << from;
+    return text.replace(at, from.size(), to);
+  }
+  TempDir dir_{"folder_bad"};
+};
+
+TEST_F(ImageFolderBadInput, MissingOrMalformedIntrinsics) {
+  fs::remove(dir_ / "intrinsics.json");
+  ExpectError("no intrinsics.json");
+  WriteJson("{ not json");
+  ExpectError("not valid JSON");
+  WriteJson(JsonWith("\"filters\"", "\"filterz\""));
+  ExpectError("unknown key 'filterz'");
+  WriteJson(JsonWith("\"inverse_brown_conrady\"", "\"fisheye\""));
+  ExpectError("'color.model' is 'fisheye'");
+  WriteJson(JsonWith("\"depth_units\": 0.00025", "\"depth_units\": -1"));
+  ExpectError("'depth_units' must be positive");
+  WriteJson(JsonWith("\"width\": 40", "\"width\": \"forty\""));
+  ExpectError("must be a number");
+}
+
+TEST_F(ImageFolderBadInput, UnpairedGappedAndBadImages) {
+  fs::remove(dir_ / "color_0001.png");
+  ExpectError("has no matching color_0001.png");
+  fs::rename(dir_ / "depth_0001.png", dir_ / "depth_0002.png");
+  fs::copy_file(dir_ / "color_0000.png", dir_ / "color_0002.png");
+  ExpectError("without gaps");
+  fs::remove(dir_ / "depth_0002.png");
+  fs::remove(dir_ / "color_0002.png");
+  // An 8-bit depth image.
+  cv::imwrite((dir_ / "depth_0000.png").string(), cv::Mat(30, 40, CV_8UC1, cv::Scalar(7)));
+  ExpectError("16-bit single-channel", true);
+  // The right depth type at the wrong size.
+  cv::imwrite((dir_ / "depth_0000.png").string(), cv::Mat(31, 40, CV_16UC1, cv::Scalar(7)));
+  ExpectError("is 40x31 but intrinsics.json says 40x30", true);
+  // Not an image at all.
+  std::ofstream(dir_ / "depth_0000.png") << "garbage";
+  ExpectError("cannot read as an image", true);
+}
+
+}  // namespace
+}  // namespace rgbdcal

@@ -1,0 +1,35 @@
+#include "rgbdcal/io/rgbd_source.h"
+
+#include "rgbdcal/io/image_folder.h"
+#include "rgbdcal/io/realsense_bag.h"
+#include "rgbdcal/util/error.h"
+
+namespace rgbdcal {
+namespace fs = std::filesystem;
+namespace {
+
+class BagRgbdSource : public RgbdSource {
+ public:
+  explicit BagRgbdSource(const fs::path& path) : reader_(path), geometry_(reader_.Geometry()) {}
+
+  const fs::path& path() const override { return reader_.path(); }
+  const RgbdGeometry& geometry() const override { return geometry_; }
+  size_t NumFrames() const override { return reader_.FrameSetCount(); }
+  RgbdFrame ReadFrame(size_t k) const override { return reader_.ReadFrameSet(k).frame; }
+  std::vector<std::string> warnings() const override { return reader_.info().warnings; }
+
+ private:
+  RealSenseBagReader reader_;
+  RgbdGeometry geometry_;
+};
+
+}  // namespace
+
+std::unique_ptr<RgbdSource> OpenRgbdSource(const fs::path& path) {
+  std::error_code ec;
+  if (fs::is_directory(path, ec)) return std::make_unique<ImageFolderSource>(path);
+  if (!fs::exists(path, ec)) throw InputError(path, "does not exist");
+  return std::make_unique<BagRgbdSource>(path);
+}
+
+}  // namespace rgbdcal

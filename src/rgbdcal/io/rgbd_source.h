@@ -1,0 +1,38 @@
+// One interface over every kind of RGB-D recording the tool reads: a RealSense .bag file, or an
+// image folder (color_NNNN.png, depth_NNNN.png, intrinsics.json; see image_folder.h) for users of
+// other cameras (Azure Kinect, Orbbec, ZED, ...) and for exports.
+#pragma once
+
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "rgbdcal/sensor/image.h"
+
+namespace rgbdcal {
+
+class RgbdSource {
+ public:
+  virtual ~RgbdSource() = default;
+
+  virtual const std::filesystem::path& path() const = 0;
+  // Intrinsics of both streams and color_from_depth; depth_aligned_to_color says whether depth is
+  // already in the colour camera.
+  virtual const RgbdGeometry& geometry() const = 0;
+  // Number of framesets (depth frames, each paired with a colour frame).
+  virtual size_t NumFrames() const = 0;
+  // Frameset k, colour in RGB. Throws InputError naming the file for unreadable frames and
+  // std::out_of_range for k >= NumFrames().
+  virtual RgbdFrame ReadFrame(size_t k) const = 0;
+  // Depth filters already applied to the stored depth (image folders written by `export`).
+  virtual std::vector<std::string> applied_filters() const { return {}; }
+  // Things the reader noticed and worked around (e.g. default depth units).
+  virtual std::vector<std::string> warnings() const { return {}; }
+};
+
+// Opens `path`: a .bag file (RealSense SDK recording) or a folder holding intrinsics.json.
+// Throws InputError naming the path if it is neither, or is unreadable.
+std::unique_ptr<RgbdSource> OpenRgbdSource(const std::filesystem::path& path);
+
+}  // namespace rgbdcal
