@@ -5,3 +5,5 @@ target_link_libraries(rgbdcal_cli_runner PRIVATE rgbdcal_build_flags)
 
 rgbdcal_add_test(e2e cli_test SOURCES e2e/cli_test.cc DEPS rgbdcal_cli_runner rgbdcal::util
                  LABELS e2e)
+rgbdcal_add_test(e2e inspect_export_test SOURCES e2e/inspect_export_test.cc
+                 DEPS rgbdcal_cli_runner rgbdcal_io_test_util LABELS e2e)

@@ -3,5 +3,7 @@
 add_executable(rgbdcal
   main.cc
   commands.cc
+  export.cc
+  inspect.cc
 )
-target_link_libraries(rgbdcal PRIVATE rgbdcal::util CLI11::CLI11 rgbdcal_build_flags)
+target_link_libraries(rgbdcal PRIVATE rgbdcal::io rgbdcal::util CLI11::CLI11 rgbdcal_build_flags)

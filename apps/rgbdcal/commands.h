@@ -28,4 +28,8 @@ struct Command {
 // Every subcommand, in the order `rgbdcal --help` lists them.
 const std::vector<Command>& Commands();
 
+// One per subcommand file.
+CommandAction SetupInspect(CLI::App& app, const GlobalOptions& globals);
+CommandAction SetupExport(CLI::App& app, const GlobalOptions& globals);
+
 }  // namespace rgbdcal::cli

@@ -1,0 +1,121 @@
+// rgbdcal inspect FILE.bag [--json]: what a recording holds.
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <nlohmann/json.hpp>
+
+#include "commands.h"
+#include "rgbdcal/io/image_folder.h"
+#include "rgbdcal/io/realsense_bag.h"
+
+namespace rgbdcal::cli {
+namespace {
+
+std::string Lower(std::string_view text) {
+  std::string lower(text);
+  for (char& c : lower) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return lower;
+}
+
+nlohmann::json InspectJson(const RealSenseBagReader& reader) {
+  const BagInfo& info = reader.info();
+  nlohmann::json streams = nlohmann::json::array();
+  for (const BagStreamInfo& stream : info.streams) {
+    streams.push_back({{"type", Lower(StreamTypeName(stream.type))},
+                       {"name", stream.Name()},
+                       {"sensor", stream.sensor_index},
+                       {"width", stream.intrinsics.width},
+                       {"height", stream.intrinsics.height},
+                       {"format", std::string(PixelFormatName(stream.format))},
+                       {"fps", stream.fps},
+                       {"frames", stream.frame_count},
+                       {"intrinsics", IntrinsicsToJson(stream.intrinsics)},
+                       {"stream_from_reference", RigidToJson(stream.stream_from_reference)}});
+  }
+  nlohmann::json options = nlohmann::json::object();
+  for (const auto& [sensor, values] : info.options) {
+    for (const auto& [name, value] : values) options[std::to_string(sensor)][name] = value;
+  }
+  nlohmann::json result = {{"file", reader.path().string()},
+                           {"size_bytes", info.file_size_bytes},
+                           {"file_version", info.file_version},
+                           {"compression", info.compression},
+                           {"chunks", info.chunk_count},
+                           {"device",
+                            {{"name", info.device.name},
+                             {"serial_number", info.device.serial_number},
+                             {"product_id", info.device.product_id},
+                             {"firmware_version", info.device.firmware_version}}},
+                           {"sensors", info.sensor_names},
+                           {"streams", streams},
+                           {"depth_units", info.depth_units_m},
+                           {"depth_units_source", info.depth_units_source},
+                           {"duration_s", info.duration_s},
+                           {"options", options},
+                           {"post_processing", info.post_processing},
+                           {"warnings", info.warnings}};
+  if (reader.FindStream(StreamType::kDepth) && reader.FindStream(StreamType::kColor)) {
+    result["color_from_depth"] = RigidToJson(reader.Geometry().color_from_depth);
+  }
+  return result;
+}
+
+void PrintText(const RealSenseBagReader& reader) {
+  const BagInfo& info = reader.info();
+  std::printf("file         %s\n", reader.path().string().c_str());
+  std::printf("             %.2f MB, RealSense file version %u, %u chunks (%s)\n",
+              info.file_size_bytes / 1e6, info.file_version, info.chunk_count,
+              info.compression.c_str());
+  std::printf("device       %s, serial %s, product id %s, firmware %s\n", info.device.name.c_str(),
+              info.device.serial_number.c_str(), info.device.product_id.c_str(),
+              info.device.firmware_version.c_str());
+  std::printf("duration     %.3f s\n", info.duration_s);
+  std::printf("depth units  %g m (from the %s)\n", info.depth_units_m,
+              info.depth_units_source == "trailer"  ? "image trailer"
+              : info.depth_units_source == "option" ? "Depth Units option"
+                                                    : "default: none recorded");
+  std::printf("streams\n");
+  for (const BagStreamInfo& stream : info.streams) {
+    const Intrinsics& k = stream.intrinsics;
+    std::printf("  %-11s %dx%d %-5s %3d fps %5zu frames  sensor %d\n", stream.Name().c_str(),
+                k.width, k.height, std::string(PixelFormatName(stream.format)).c_str(), stream.fps,
+                stream.frame_count, stream.sensor_index);
+    std::printf("              fx %.3f fy %.3f cx %.3f cy %.3f, %s [%g %g %g %g %g]\n", k.fx, k.fy,
+                k.cx, k.cy, std::string(DistortionModelName(k.model)).c_str(), k.coeffs[0],
+                k.coeffs[1], k.coeffs[2], k.coeffs[3], k.coeffs[4]);
+  }
+  if (reader.FindStream(StreamType::kDepth) && reader.FindStream(StreamType::kColor)) {
+    const Rigid3d color_from_depth = reader.Geometry().color_from_depth;
+    const Eigen::AngleAxisd rotation(color_from_depth.rotation);
+    const Eigen::Vector3d t_mm = color_from_depth.translation * 1e3;
+    std::printf(
+        "color_from_depth  t = [%.3f %.3f %.3f] mm, rotation %.4f deg about [%.3f %.3f %.3f]\n",
+        t_mm.x(), t_mm.y(), t_mm.z(), RadToDeg(rotation.angle()), rotation.axis().x(),
+        rotation.axis().y(), rotation.axis().z());
+  }
+  for (const std::string& warning : info.warnings)
+    std::printf("warning      %s\n", warning.c_str());
+}
+
+}  // namespace
+
+CommandAction SetupInspect(CLI::App& app, const GlobalOptions&) {
+  struct State {
+    std::string file;
+    bool json = false;
+  };
+  auto state = std::make_shared<State>();
+  app.add_option("FILE", state->file, "RealSense recording (.bag)")->required();
+  app.add_flag("--json", state->json, "Print one JSON object on stdout (keys: see README)");
+  return [state] {
+    const RealSenseBagReader reader(state->file);
+    if (state->json) {
+      std::cout << InspectJson(reader).dump(2) << "\n";
+    } else {
+      PrintText(reader);
+    }
+    return 0;
+  };
+}
+
+}  // namespace rgbdcal::cli

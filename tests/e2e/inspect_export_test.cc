@@ -1,0 +1,133 @@
+// `rgbdcal inspect` and `rgbdcal export` on the real SDK sample, simulated-format recordings and
+// bad input, through the real CLI.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+
+#include "rgbdcal/io/bag_test_util.h"
+#include "rgbdcal/io/image_folder.h"
+#include "rgbdcal/io/realsense_bag.h"
+#include "tests/e2e/cli_runner.h"
+
+namespace rgbdcal::testing {
+namespace {
+namespace fs = std::filesystem;
+using ::testing::HasSubstr;
+
+fs::path SampleBag() {
+  return fs::path(std::getenv("RGBDCAL_SOURCE_DIR")) /
+         "tests/data/realsense/single_depth_color_640x480.bag";
+}
+
+size_t CountLines(const std::string& text) { return std::count(text.begin(), text.end(), '\n'); }
+
+TEST(Inspect, SummarisesTheSdkSample) {
+  const CliResult result = RunCli({"inspect", SampleBag().string()});
+  ASSERT_EQ(result.exit_code, 0) << result.err;
+  EXPECT_THAT(result.out, HasSubstr("Intel RealSense D435"));
+  EXPECT_THAT(result.out, HasSubstr("Depth_0     640x480 Z16"));
+  EXPECT_THAT(result.out, HasSubstr("Color_0     640x480 RGB8"));
+  EXPECT_THAT(result.out, HasSubstr("file version 3"));
+  EXPECT_THAT(result.out, HasSubstr("t = [14.311 0.602 0.611] mm"));
+}
+
+TEST(Inspect, JsonHasTheDocumentedKeys) {
+  const CliResult result = RunCli({"inspect", SampleBag().string(), "--json"});
+  ASSERT_EQ(result.exit_code, 0) << result.err;
+  const nlohmann::json json = nlohmann::json::parse(result.out);
+  EXPECT_EQ(json["device"]["name"], "Intel RealSense D435");
+  ASSERT_EQ(json["streams"].size(), 2u);
+  for (const auto& stream : json["streams"]) {
+    for (const char* key : {"type", "width", "height", "format", "fps", "frames", "intrinsics"}) {
+      EXPECT_TRUE(stream.contains(key)) << key;
+    }
+    for (const char* key : {"fx", "fy", "cx", "cy", "model", "coeffs"}) {
+      EXPECT_TRUE(stream["intrinsics"].contains(key)) << key;
+    }
+  }
+  EXPECT_EQ(json["streams"][0]["type"], "depth");
+  EXPECT_DOUBLE_EQ(json["depth_units"].get<double>(), static_cast<float>(0.001));
+  EXPECT_EQ(json["color_from_depth"]["translation_m"].size(), 3u);
+  EXPECT_EQ(json["color_from_depth"]["rotation_xyzw"].size(), 4u);
+  EXPECT_EQ(json["file_version"], 3);
+  EXPECT_EQ(json["compression"], "lz4");
+}
+
+TEST(Inspect, BadInputIsOneLineAndExitTwo) {
+  TempDir dir("e2e_inspect_bad");
+  std::ofstream(dir / "empty.bag").close();
+  std::ofstream(dir / "text.bag") << "hello, not a bag\n";
+  const RgbdGeometry geometry = D415Geometry(32, 24);
+  WriteRgbdBag(dir / "whole.bag", geometry, RandomRgbdFrames(geometry, 2, 1));
+  std::ifstream in(dir / "whole.bag", std::ios::binary);
+  const std::string whole((std::istreambuf_iterator<char>(in)), {});
+  std::ofstream(dir / "cut.bag", std::ios::binary) << whole.substr(0, whole.size() / 2);
+  BrokenBagSpec no_camera_info;
+  no_camera_info.depth_camera_info = false;
+  WriteHandBuiltBag(dir / "no_camera_info.bag", no_camera_info);
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"empty.bag", "file is empty"},
+      {"text.bag", "not a ROS bag"},
+      {"cut.bag", "truncated"},
+      {"missing.bag", "does not exist"},
+      {"no_camera_info.bag", "camera_info"},
+  };
+  for (const auto& [name, reason] : cases) {
+    const CliResult result = RunCli({"inspect", (dir / name).string()});
+    EXPECT_EQ(result.exit_code, 2) << name;
+    EXPECT_EQ(CountLines(result.err), 1u) << result.err;
+    EXPECT_THAT(result.err, HasSubstr((dir / name).string())) << name;
+    EXPECT_THAT(result.err, HasSubstr(reason)) << name;
+    EXPECT_EQ(result.out, "") << name;
+  }
+  EXPECT_EQ(RunCli({"inspect"}).exit_code, 2);  // FILE is required
+}
+
+TEST(Export, WritesTheImageFolderLayoutExactly) {
+  TempDir dir("e2e_export");
+  const RgbdGeometry geometry = D415Geometry(48, 36);
+  const std::vector<RgbdFrame> frames = RandomRgbdFrames(geometry, 3, 8);
+  WriteRgbdBag(dir / "view.bag", geometry, frames);
+  const CliResult result =
+      RunCli({"export", (dir / "view.bag").string(), "--out", (dir / "out").string(), "--quiet"});
+  ASSERT_EQ(result.exit_code, 0) << result.err;
+  EXPECT_EQ(result.err, "");
+  const ImageFolderSource folder(dir / "out");
+  ASSERT_EQ(folder.NumFrames(), 3u);
+  EXPECT_EQ(folder.geometry().depth_intrinsics, geometry.depth_intrinsics);
+  EXPECT_FALSE(folder.geometry().depth_aligned_to_color);
+  for (size_t k = 0; k < 3; ++k) {
+    const RgbdFrame frame = folder.ReadFrame(k);
+    EXPECT_EQ(cv::countNonZero(frame.depth.data != frames[k].depth.data), 0);
+    EXPECT_EQ(cv::countNonZero(frame.color.data.reshape(1) != frames[k].color.data.reshape(1)), 0);
+  }
+  // The SDK sample exports too (old format: units from the option).
+  const CliResult sample =
+      RunCli({"export", SampleBag().string(), "--out", (dir / "sample").string(), "-q"});
+  ASSERT_EQ(sample.exit_code, 0) << sample.err;
+  EXPECT_EQ(ImageFolderSource(dir / "sample").NumFrames(), 2u);
+}
+
+TEST(Export, UnwritableOutputFailsCleanly) {
+  TempDir dir("e2e_export_bad");
+  const RgbdGeometry geometry = D415Geometry(16, 12);
+  WriteRgbdBag(dir / "view.bag", geometry, RandomRgbdFrames(geometry, 1, 2));
+  std::ofstream(dir / "occupied") << "a file where the folder should go";
+  const CliResult result =
+      RunCli({"export", (dir / "view.bag").string(), "--out", (dir / "occupied").string()});
+  EXPECT_EQ(result.exit_code, 2);
+  EXPECT_THAT(result.err, HasSubstr("occupied"));
+  EXPECT_EQ(CountLines(result.err), 1u) << result.err;
+  // A corrupt input leaves no output folder contents behind.
+  std::ofstream(dir / "bad.bag") << "junk";
+  const CliResult bad =
+      RunCli({"export", (dir / "bad.bag").string(), "--out", (dir / "never").string()});
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_FALSE(fs::exists(dir / "never"));
+}
+
+}  // namespace
+}  // namespace rgbdcal::testing
