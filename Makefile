@@ -7,8 +7,6 @@ CMAKE_FLAGS    ?=
 FUZZ_SECONDS   ?= 60
 BENCH_ARGS     ?=
 CTEST_ARGS     ?=
-# The ROS bag config runs python3 helpers that need Debian's own interpreter, not a pyenv one.
-PYTHON_FLAGS   := -DPython3_EXECUTABLE=/usr/bin/python3
 CXX_SOURCES     = $(shell git ls-files --cached --others --exclude-standard '*.h' '*.cc')
 
 .PHONY: all deps configure build test bench fuzz format format-check sanitize clean
@@ -19,7 +17,7 @@ deps:
 	@bash scripts/install-deps.sh
 
 configure: deps
-	cmake -S . -B $(BUILD_DIR) -DCMAKE_BUILD_TYPE=Release $(PYTHON_FLAGS) $(CMAKE_FLAGS)
+	cmake -S . -B $(BUILD_DIR) -DCMAKE_BUILD_TYPE=Release $(CMAKE_FLAGS)
 
 build: configure
 	cmake --build $(BUILD_DIR) -j $(JOBS)
@@ -32,7 +30,7 @@ bench: build
 
 # AddressSanitizer + UndefinedBehaviorSanitizer build of everything; runs the unit and e2e tests.
 sanitize: deps
-	cmake -S . -B $(ASAN_DIR) -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS=-O1 $(PYTHON_FLAGS) \
+	cmake -S . -B $(ASAN_DIR) -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS=-O1 \
 	  -DRGBDCAL_SANITIZE=address,undefined -DRGBDCAL_BUILD_BENCHMARKS=OFF $(CMAKE_FLAGS)
 	cmake --build $(ASAN_DIR) -j $(JOBS)
 	cd $(ASAN_DIR) && ASAN_OPTIONS=detect_leaks=1:abort_on_error=0 UBSAN_OPTIONS=print_stacktrace=1 \
@@ -41,9 +39,9 @@ sanitize: deps
 # Each libFuzzer target for FUZZ_SECONDS (60 s by default), seeded from fuzz/corpus/<target>.
 fuzz: deps
 	cmake -S . -B $(FUZZ_DIR) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++ \
-	  $(PYTHON_FLAGS) -DRGBDCAL_FUZZ=ON -DRGBDCAL_SANITIZE=address,undefined \
+	  -DRGBDCAL_FUZZ=ON -DRGBDCAL_SANITIZE=address,undefined \
 	  -DRGBDCAL_BUILD_TESTS=OFF -DRGBDCAL_BUILD_BENCHMARKS=OFF $(CMAKE_FLAGS)
-	cmake --build $(FUZZ_DIR) -j $(JOBS)
+	cmake --build $(FUZZ_DIR) -j $(JOBS) --target rgbdcal_fuzzers
 	@bash scripts/run-fuzzers.sh $(FUZZ_DIR)/bin $(FUZZ_SECONDS)
 
 format:

@@ -1,6 +1,12 @@
 # All benchmarks in one Google Benchmark binary: build/bin/rgbdcal_bench (--benchmark_filter selects).
 add_executable(rgbdcal_bench
+  bag_bench.cc
   geometry_bench.cc
 )
 target_link_libraries(rgbdcal_bench PRIVATE rgbdcal::geometry rgbdcal::sensor benchmark::benchmark_main
                       rgbdcal_build_flags)
+# The bare-decompression baseline of the bag reader uses liblz4's frame API directly.
+find_path(LZ4_INCLUDE_DIR lz4frame.h REQUIRED)
+find_library(LZ4_LIBRARY lz4 REQUIRED)
+target_include_directories(rgbdcal_bench SYSTEM PRIVATE ${LZ4_INCLUDE_DIR})
+target_link_libraries(rgbdcal_bench PRIVATE rgbdcal::io ${LZ4_LIBRARY})

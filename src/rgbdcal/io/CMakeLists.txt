@@ -14,7 +14,7 @@ rgbdcal_add_library(io
     rgbdcal_opencv_core
 )
 
-if(RGBDCAL_BUILD_TESTS)
+if(RGBDCAL_BUILD_TESTS OR RGBDCAL_FUZZ)
   # Writers of valid and deliberately broken recordings, shared by the io tests and the fuzz seeds.
   add_library(rgbdcal_io_test_util STATIC bag_test_util.cc)
   target_link_libraries(rgbdcal_io_test_util PUBLIC rgbdcal::io RosbagStorage::RosbagStorage

@@ -211,10 +211,18 @@ BagContainerInfo ScanBagContainer(const std::filesystem::path& path) {
     if (uncompressed > kMaxChunkBytes) {
       scanner.Fail(chunk_pos, "chunk declares " + std::to_string(uncompressed) + " bytes");
     }
+    // LZ4 cannot expand data by more than ~255:1, so a larger claim is corruption; checking it here
+    // keeps a damaged size field from making the bag library allocate hundreds of megabytes.
+    if (kind == "lz4" && uncompressed > 255ull * chunk.data_len + 65536) {
+      scanner.Fail(chunk_pos, "LZ4 chunk of " + std::to_string(chunk.data_len) +
+                                  " bytes cannot hold the " + std::to_string(uncompressed) +
+                                  " bytes it declares");
+    }
     if (kind == "none" && uncompressed != chunk.data_len) {
       scanner.Fail(chunk_pos, "uncompressed chunk size differs from its data length");
     }
     ++info.chunks_by_compression[kind];
+    info.chunks.push_back({chunk.data_offset, chunk.data_len, uncompressed, kind});
     info.largest_chunk_bytes = std::max<uint64_t>(info.largest_chunk_bytes, uncompressed);
 
     // Index-data records follow the chunk, one per connection in it, until the next chunk or index.

@@ -12,8 +12,16 @@
 #include <filesystem>
 #include <map>
 #include <string>
+#include <vector>
 
 namespace rgbdcal {
+
+struct BagChunk {
+  uint64_t data_offset = 0;  // where the (compressed) payload starts in the file
+  uint32_t data_bytes = 0;   // stored payload size
+  uint32_t uncompressed_bytes = 0;
+  std::string compression;  // "none", "lz4", "bz2"
+};
 
 struct BagContainerInfo {
   uint64_t file_size = 0;
@@ -24,6 +32,7 @@ struct BagContainerInfo {
   std::map<std::string, uint32_t> chunks_by_compression;
   uint64_t message_count = 0;        // index entries over all chunks
   uint64_t largest_chunk_bytes = 0;  // uncompressed
+  std::vector<BagChunk> chunks;      // in the order of the chunk-info records
 };
 
 // Limits on what one chunk may declare. RealSense chunks hold about one image (768 KiB threshold),

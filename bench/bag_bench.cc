@@ -1,0 +1,176 @@
+// Reading RealSense recordings (issue: RealSense recordings).
+//
+// BM_BagReadAllFrames reads every frame of a 30-frame 1280x720 depth + colour LZ4 recording,
+// opening included; BM_BagLz4DecompressOnly decompresses the same file's LZ4 chunk payloads,
+// already in memory, with liblz4's frame decoder: the floor any reader of this file pays. Both
+// report bytes_per_second of pixel data (30 x (1280 x 720 x 2 + 1280 x 720 x 3) bytes), so their
+// ratio is the reader's overhead. BM_BagIterate300Frames streams a 300-frame recording frame by
+// frame and reports the process's peak resident memory (run it alone for a meaningful figure:
+// --benchmark_filter=BM_BagIterate300Frames).
+#include <benchmark/benchmark.h>
+#include <lz4frame.h>
+#include <sys/resource.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <vector>
+
+#include "rgbdcal/io/bag_container.h"
+#include "rgbdcal/io/realsense_bag.h"
+
+namespace rgbdcal {
+namespace {
+namespace fs = std::filesystem;
+
+constexpr int kWidth = 1280, kHeight = 720;
+
+// D415-like content, so LZ4 compresses it as it would a real recording: a tilted plane at ~1 m with
+// per-pixel noise for depth, a textured gradient with sensor noise for colour.
+RgbdFrame SyntheticFrame(int k, std::mt19937& rng) {
+  std::normal_distribution<double> depth_noise(0, 1.5);
+  std::normal_distribution<double> color_noise(0, 3);
+  RgbdFrame frame;
+  frame.depth = DepthImage(kWidth, kHeight, 0.001);
+  frame.color = ColorImage(kWidth, kHeight);
+  for (int v = 0; v < kHeight; ++v) {
+    auto* depth = frame.depth.data.ptr<uint16_t>(v);
+    auto* color = frame.color.data.ptr<cv::Vec3b>(v);
+    for (int u = 0; u < kWidth; ++u) {
+      depth[u] = u < 52 ? 0 : static_cast<uint16_t>(900 + 0.2 * u + 0.1 * v + depth_noise(rng));
+      const int checker = ((u / 40 + v / 40 + k) % 2) * 120;
+      for (int c = 0; c < 3; ++c) {
+        color[u][c] = cv::saturate_cast<uint8_t>(60 + checker + 20 * c + color_noise(rng));
+      }
+    }
+  }
+  frame.depth.stamp = {static_cast<uint64_t>(k), 33.3 * k};
+  frame.color.stamp = {static_cast<uint64_t>(k), 33.3 * k + 1};
+  return frame;
+}
+
+fs::path WriteRecording(int frames) {
+  const fs::path path = fs::temp_directory_path() / ("rgbdcal_bench_" + std::to_string(frames) +
+                                                     "_" + std::to_string(::getpid()) + ".bag");
+  if (fs::exists(path)) return path;
+  RgbdGeometry geometry;
+  geometry.depth_intrinsics = {
+      kWidth, kHeight, 942.8, 942.8, 640, 360, DistortionModel::kBrownConrady, {}};
+  geometry.color_intrinsics = {
+      kWidth, kHeight, 921, 920, 641, 359, DistortionModel::kInverseBrownConrady, {}};
+  geometry.color_from_depth.translation = Eigen::Vector3d(0.015, 0, 0);
+  RealSenseBagWriter writer(path);
+  const int depth = writer.AddStream(StreamType::kDepth, 0, PixelFormat::kZ16,
+                                     geometry.depth_intrinsics, Rigid3d::Identity());
+  const int color = writer.AddStream(StreamType::kColor, 0, PixelFormat::kRgb8,
+                                     geometry.color_intrinsics, geometry.color_from_depth);
+  std::mt19937 rng(415);
+  // Eight distinct frames, repeated: the content statistics matter, not uniqueness, and generating
+  // 300 noisy frames would dominate the set-up.
+  std::vector<RgbdFrame> distinct;
+  for (int k = 0; k < std::min(frames, 8); ++k) distinct.push_back(SyntheticFrame(k, rng));
+  for (int k = 0; k < frames; ++k) {
+    const RgbdFrame& frame = distinct[static_cast<size_t>(k) % distinct.size()];
+    const uint64_t t = 1000 + static_cast<uint64_t>(k) * 33333333;
+    writer.WriteFrame(depth, frame.depth.data, {static_cast<uint64_t>(k), t * 1e-6}, t);
+    writer.WriteFrame(color, frame.color.data, {static_cast<uint64_t>(k), t * 1e-6 + 1},
+                      t + 1000000);
+  }
+  writer.Close();
+  return path;
+}
+
+// Written once per process and removed at exit.
+struct TemporaryRecording {
+  explicit TemporaryRecording(int frames) : path(WriteRecording(frames)) {}
+  ~TemporaryRecording() {
+    std::error_code ec;
+    fs::remove(path, ec);
+  }
+  fs::path path;
+};
+
+const fs::path& Recording30() {
+  static const TemporaryRecording recording(30);
+  return recording.path;
+}
+
+constexpr int64_t kPixelBytesPerFrame = int64_t{kWidth} * kHeight * (2 + 3);
+
+void BM_BagReadAllFrames(benchmark::State& state) {
+  const fs::path& path = Recording30();
+  size_t frames = 0;
+  for (auto _ : state) {
+    const RealSenseBagReader reader(path);
+    frames = 0;
+    for (const BagStreamInfo& stream : reader.info().streams) {
+      for (size_t k = 0; k < stream.frame_count; ++k) {
+        benchmark::DoNotOptimize(reader.ReadFrame(stream, k).data.data);
+        ++frames;
+      }
+    }
+  }
+  state.SetBytesProcessed(state.iterations() * 30 * kPixelBytesPerFrame);
+  state.counters["frames"] = static_cast<double>(frames);
+}
+BENCHMARK(BM_BagReadAllFrames)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_BagLz4DecompressOnly(benchmark::State& state) {
+  const fs::path& path = Recording30();
+  const BagContainerInfo container = ScanBagContainer(path);
+  std::ifstream in(path, std::ios::binary);
+  std::vector<std::vector<char>> payloads;
+  size_t largest = 0;
+  for (const BagChunk& chunk : container.chunks) {
+    if (chunk.compression != "lz4") continue;
+    std::vector<char> bytes(chunk.data_bytes);
+    in.seekg(static_cast<std::streamoff>(chunk.data_offset));
+    in.read(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+    payloads.push_back(std::move(bytes));
+    largest = std::max<size_t>(largest, chunk.uncompressed_bytes);
+  }
+  std::vector<char> output(largest);
+  LZ4F_dctx* context = nullptr;
+  LZ4F_createDecompressionContext(&context, LZ4F_VERSION);
+  for (auto _ : state) {
+    for (const std::vector<char>& payload : payloads) {
+      LZ4F_resetDecompressionContext(context);
+      size_t out_size = output.size(), in_size = payload.size();
+      const size_t status =
+          LZ4F_decompress(context, output.data(), &out_size, payload.data(), &in_size, nullptr);
+      if (LZ4F_isError(status)) state.SkipWithError(LZ4F_getErrorName(status));
+      benchmark::DoNotOptimize(output.data());
+    }
+  }
+  LZ4F_freeDecompressionContext(context);
+  state.SetBytesProcessed(state.iterations() * 30 * kPixelBytesPerFrame);
+  state.counters["chunks"] = static_cast<double>(payloads.size());
+}
+BENCHMARK(BM_BagLz4DecompressOnly)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+double PeakRssMb() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return usage.ru_maxrss / 1024.0;  // kilobytes on Linux
+}
+
+void BM_BagIterate300Frames(benchmark::State& state) {
+  const fs::path path = WriteRecording(300);
+  const double before_mb = PeakRssMb();
+  for (auto _ : state) {
+    const RealSenseBagReader reader(path);
+    for (size_t k = 0; k < reader.FrameSetCount(); ++k) {
+      benchmark::DoNotOptimize(reader.ReadFrameSet(k).frame.depth.data.data);
+    }
+  }
+  state.counters["peak_rss_mb"] = PeakRssMb();
+  state.counters["peak_rss_before_mb"] = before_mb;
+  state.counters["file_mb"] = static_cast<double>(fs::file_size(path)) / 1e6;
+  state.SetBytesProcessed(state.iterations() * 300 * kPixelBytesPerFrame);
+  fs::remove(path);
+}
+BENCHMARK(BM_BagIterate300Frames)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
+
+}  // namespace
+}  // namespace rgbdcal
