@@ -4,6 +4,7 @@ rgbdcal_add_library(io
     image_folder.cc
     realsense_bag.cc
     rgbd_source.cc
+    robtarget.cc
   DEPS
     nlohmann_json::nlohmann_json
     rgbdcal::sensor
@@ -20,6 +21,7 @@ if(RGBDCAL_BUILD_TESTS OR RGBDCAL_FUZZ)
   target_link_libraries(rgbdcal_io_test_util PUBLIC rgbdcal::io RosbagStorage::RosbagStorage
                         rgbdcal_opencv_core PRIVATE rgbdcal_build_flags)
 endif()
+rgbdcal_add_test(io robtarget_test SOURCES robtarget_test.cc DEPS rgbdcal::io)
 rgbdcal_add_test(io image_folder_test SOURCES image_folder_test.cc DEPS rgbdcal_io_test_util)
 rgbdcal_add_test(io realsense_bag_test SOURCES realsense_bag_test.cc
                  DEPS rgbdcal_io_test_util RosbagStorage::RosbagStorage)

@@ -1,0 +1,147 @@
+#include "rgbdcal/io/robtarget.h"
+
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+#include <vector>
+
+#include "rgbdcal/util/error.h"
+
+namespace rgbdcal {
+namespace {
+
+class Parser {
+ public:
+  Parser(std::string_view text, const std::filesystem::path& file) : text_(text), file_(file) {}
+
+  [[noreturn]] void Fail(size_t at, const std::string& reason) const {
+    size_t line = 1;
+    for (size_t i = 0; i < at && i < text_.size(); ++i) line += text_[i] == '\n';
+    throw InputError(file_, "line " + std::to_string(line) + ": " + reason);
+  }
+
+  // Reads the outer group and returns the numbers of each of its first `groups` inner groups.
+  std::vector<std::vector<double>> Groups(size_t groups) {
+    const size_t open = text_.find('[');
+    if (open == std::string_view::npos)
+      Fail(0, "no robtarget ('[[x,y,z],[q1,q2,q3,q4],...]') found");
+    pos_ = open + 1;
+    std::vector<std::vector<double>> result;
+    while (result.size() < groups) {
+      SkipSpace();
+      if (Peek() != '[') {
+        Fail(pos_, "expected '[' to open group " + std::to_string(result.size() + 1) +
+                       " (position [x,y,z] in mm, then quaternion [q1,q2,q3,q4] as w,x,y,z)");
+      }
+      ++pos_;
+      result.push_back(Numbers());
+      SkipSpace();
+      if (result.size() < groups) {
+        if (Peek() != ',') Fail(pos_, "expected ',' after group " + std::to_string(result.size()));
+        ++pos_;
+      }
+    }
+    // The rest (configuration, external axes) is ignored, but the brackets must balance.
+    int depth = 1;
+    for (; pos_ < text_.size() && depth > 0; ++pos_) {
+      depth += text_[pos_] == '[';
+      depth -= text_[pos_] == ']';
+    }
+    if (depth != 0) Fail(pos_, "unbalanced brackets: the robtarget is cut off");
+    return result;
+  }
+
+ private:
+  char Peek() const { return pos_ < text_.size() ? text_[pos_] : '\0'; }
+  void SkipSpace() {
+    while (pos_ < text_.size() && std::isspace(static_cast<unsigned char>(text_[pos_]))) ++pos_;
+  }
+
+  std::vector<double> Numbers() {
+    std::vector<double> numbers;
+    while (true) {
+      SkipSpace();
+      if (Peek() == ']') {
+        ++pos_;
+        return numbers;
+      }
+      if (!numbers.empty()) {
+        if (Peek() != ',') Fail(pos_, "expected ',' or ']' between numbers");
+        ++pos_;
+        SkipSpace();
+      }
+      const size_t start = pos_;
+      while (pos_ < text_.size() &&
+             (std::isalnum(static_cast<unsigned char>(text_[pos_])) || text_[pos_] == '.' ||
+              text_[pos_] == '-' || text_[pos_] == '+')) {
+        ++pos_;
+      }
+      const std::string token(text_.substr(start, pos_ - start));
+      if (token.empty()) Fail(start, "expected a number");
+      char* end = nullptr;
+      errno = 0;
+      const double value = std::strtod(token.c_str(), &end);
+      if (end != token.c_str() + token.size()) Fail(start, "'" + token + "' is not a number");
+      if (!std::isfinite(value)) Fail(start, "'" + token + "' is not a finite number");
+      numbers.push_back(value);
+    }
+  }
+
+  std::string_view text_;
+  const std::filesystem::path& file_;
+  size_t pos_ = 0;
+};
+
+}  // namespace
+
+Rigid3d ParseRobTarget(std::string_view text, const std::filesystem::path& file,
+                       const RobTargetOptions& options) {
+  Parser parser(text, file);
+  const std::vector<std::vector<double>> groups = parser.Groups(2);
+  const std::vector<double>& position_mm = groups[0];
+  const std::vector<double>& q = groups[1];
+  if (position_mm.size() != 3) {
+    parser.Fail(0, "position must have 3 numbers [x,y,z] (mm), found " +
+                       std::to_string(position_mm.size()));
+  }
+  if (q.size() != 4) {
+    parser.Fail(0, "orientation must have 4 numbers [q1,q2,q3,q4] (w,x,y,z), found " +
+                       std::to_string(q.size()));
+  }
+  const double norm = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+  if (std::abs(norm - 1.0) > options.max_quaternion_norm_error) {
+    char reason[160];
+    std::snprintf(reason, sizeof(reason),
+                  "quaternion [%g,%g,%g,%g] has norm %.6f, not 1 (ABB order is w,x,y,z)", q[0],
+                  q[1], q[2], q[3], norm);
+    parser.Fail(0, reason);
+  }
+  return Rigid3d::FromQuaternionWxyz(
+      q[0], q[1], q[2], q[3],
+      Eigen::Vector3d(position_mm[0], position_mm[1], position_mm[2]) * 1e-3);
+}
+
+Rigid3d ReadRobTargetFile(const std::filesystem::path& file, const RobTargetOptions& options) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw InputError(file, "cannot open robot pose file");
+  std::stringstream text;
+  text << in.rdbuf();
+  return ParseRobTarget(text.str(), file, options);
+}
+
+std::string FormatRobTarget(const Rigid3d& base_from_tcp) {
+  Eigen::Quaterniond q = base_from_tcp.rotation.normalized();
+  if (q.w() < 0) q.coeffs() *= -1;
+  const Eigen::Vector3d t_mm = base_from_tcp.translation * 1e3;
+  char text[256];
+  std::snprintf(text, sizeof(text),
+                "[[%.4f,%.4f,%.4f],[%.9f,%.9f,%.9f,%.9f],[0,0,0,0],[9E+09,9E+09,9E+09,9E+09,9E+09,"
+                "9E+09]]\n",
+                t_mm.x(), t_mm.y(), t_mm.z(), q.w(), q.x(), q.y(), q.z());
+  return text;
+}
+
+}  // namespace rgbdcal

@@ -1,0 +1,81 @@
+#include "rgbdcal/io/robtarget.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "rgbdcal/geometry/rigid3_matchers.h"
+#include "rgbdcal/util/error.h"
+
+namespace rgbdcal {
+namespace {
+using ::testing::HasSubstr;
+
+TEST(RobTarget, ParsesMillimetresAndWxyzQuaternions) {
+  // 90 deg about z: (w, x, y, z) = (s, 0, 0, s).
+  const Rigid3d pose = ParseRobTarget(
+      "[[1200.5,-300,850.25],[0.707106781,0,0,0.707106781],[0,-1,0,1],[9E+09,9E+09,9E+09,9E+09,"
+      "9E+09,9E+09]]",
+      "cam_0_1.txt");
+  EXPECT_TRUE(pose.translation.isApprox(Eigen::Vector3d(1.2005, -0.3, 0.85025), 1e-12));
+  EXPECT_TRUE((pose.rotation * Eigen::Vector3d::UnitX()).isApprox(Eigen::Vector3d::UnitY(), 1e-9));
+}
+
+TEST(RobTarget, AcceptsRapidDeclarationsWhitespaceAndExtraGroups) {
+  const Rigid3d pose = ParseRobTarget(
+      "! taught 2021-05-03\nCONST robtarget p10 := [ [ 1, 2, 3 ] ,\n [1, 0, 0, 0], [0,0,0,0],"
+      "[9E9,9E9,9E9,9E9,9E9,9E9] ];\n",
+      "p10.txt");
+  EXPECT_TRUE(pose.translation.isApprox(Eigen::Vector3d(0.001, 0.002, 0.003), 1e-15));
+  EXPECT_NEAR(pose.RotationAngleRad(), 0, 1e-15);
+  // Only the first two groups are required.
+  EXPECT_NO_THROW(ParseRobTarget("[[1,2,3],[1,0,0,0]]", "short.txt"));
+}
+
+TEST(RobTarget, FormatThenParseRoundTripsToPrintedPrecision) {
+  std::mt19937 rng(4600);
+  std::normal_distribution<double> normal;
+  for (int i = 0; i < 200; ++i) {
+    const Rigid3d pose(
+        Eigen::Quaterniond(normal(rng), normal(rng), normal(rng), normal(rng)).normalized(),
+        Eigen::Vector3d(normal(rng), normal(rng), normal(rng)));
+    const Rigid3d parsed = ParseRobTarget(FormatRobTarget(pose), "x.txt");
+    // 4 decimals of mm = 0.1 um; 9 decimals of the quaternion ~ 2e-9 rad.
+    EXPECT_THAT(parsed, Rigid3dNear(pose, 1e-8, 1e-7));
+  }
+}
+
+TEST(RobTarget, BadInputNamesFileLineAndProblem) {
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"", "no robtarget"},
+      {"hello", "no robtarget"},
+      {"[[1,2],[1,0,0,0]]", "position must have 3 numbers"},
+      {"[[1,2,3],[1,0,0]]", "orientation must have 4 numbers"},
+      {"[[1,2,3],[1,0,0,0,5]]", "orientation must have 4 numbers"},
+      {"[[1,nan,3],[1,0,0,0]]", "not a finite number"},
+      {"[[1,2,inf],[1,0,0,0]]", "not a finite number"},
+      {"[[1,2,3],[0.5,0,0,0]]", "norm 0.500000, not 1"},
+      {"[[1,2,3],[0,0,0,0]]", "norm 0.000000"},
+      {"[[1,2,3],[1,0,0,0],[0,0", "cut off"},
+      {"[[1,2,3]\n\n[1,0,0,0]]", "line 3: expected ','"},
+      {"[[1,2,x3],[1,0,0,0]]", "'x3' is not a number"},
+      {"[[1;2;3],[1,0,0,0]]", "expected ',' or ']'"},
+  };
+  for (const auto& [text, reason] : cases) {
+    try {
+      ParseRobTarget(text, "cam_3_7.txt");
+      ADD_FAILURE() << "accepted: " << text;
+    } catch (const InputError& e) {
+      EXPECT_EQ(e.file(), "cam_3_7.txt");
+      EXPECT_THAT(e.what(), HasSubstr(reason)) << text;
+      EXPECT_THAT(e.what(), HasSubstr("line ")) << text;
+    }
+  }
+  // Slightly unnormalised quaternions, as RAPID prints them, are accepted and normalised.
+  EXPECT_NO_THROW(ParseRobTarget("[[1,2,3],[0.7071,0,0,0.7071]]", "ok.txt"));
+  EXPECT_THROW(ReadRobTargetFile("/nonexistent/cam.txt"), InputError);
+}
+
+}  // namespace
+}  // namespace rgbdcal
