@@ -3,4 +3,5 @@
 add_subdirectory(util)
 add_subdirectory(geometry)
 add_subdirectory(sensor)
+add_subdirectory(depth)
 add_subdirectory(io)

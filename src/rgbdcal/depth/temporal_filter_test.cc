@@ -1,0 +1,272 @@
+#include "rgbdcal/depth/temporal_filter.h"
+
+#include <gtest/gtest.h>
+
+#include <bitset>
+#include <cmath>
+#include <vector>
+
+namespace rgbdcal {
+namespace {
+
+TemporalFilterOptions Options(float alpha, int delta, int persistence) {
+  TemporalFilterOptions options;
+  options.alpha = alpha;
+  options.delta = delta;
+  options.persistence = persistence;
+  return options;
+}
+
+// The persistence table of realsense.md D, written out from the mode labels: `previous` holds the
+// validity of the frames before the current one, bit k = frame t-1-k (older frames than 8 are
+// gone).
+bool RuleFromTable(int mode, unsigned previous) {
+  const std::bitset<8> last8(previous & 0xFF);
+  auto valid_in_last = [&](int n) { return std::bitset<8>(previous & ((1u << n) - 1)).count(); };
+  switch (mode) {
+    case 0:  // Disabled
+      return false;
+    case 1:  // Valid in 8/8
+      return last8.count() == 8;
+    case 2:  // Valid in 2/last 3
+      return valid_in_last(3) >= 2;
+    case 3:  // Valid in 2/last 4
+      return valid_in_last(4) >= 2;
+    case 4:  // Valid in 2/8
+      return last8.count() >= 2;
+    case 5:  // Valid in 1/last 2
+      return valid_in_last(2) >= 1;
+    case 6:  // Valid in 1/last 5
+      return valid_in_last(5) >= 1;
+    case 7:  // Valid in 1/8
+      return last8.count() >= 1;
+    case 8:  // Always
+      return true;
+  }
+  return false;
+}
+
+// Every validity history of 11 frames (2048 pixels, one history each, constant value when valid
+// so nothing jumps), checked at every frame: a valid frame passes through; a hole is filled with
+// the last value iff a value exists and the mode's rule holds over the previous 8 frames.
+// Frames 8..10 see full 8-frame windows with older frames already dropped.
+TEST(TemporalFilter, EachPersistenceModeFollowsItsRuleOverExhaustiveHistories) {
+  constexpr int kFrames = 11;
+  constexpr int kPixels = 1 << kFrames;
+  constexpr float kValue = 1000.0f;
+  for (int mode = 0; mode <= 8; ++mode) {
+    TemporalFilter filter(Options(0.4f, 20, mode));
+    for (int t = 0; t < kFrames; ++t) {
+      DisparityImage frame;
+      frame.depth_to_disparity = 1;
+      frame.data.create(1, kPixels, CV_32FC1);
+      for (int i = 0; i < kPixels; ++i) {
+        frame.data.at<float>(0, i) = (i >> t) & 1 ? kValue : 0.0f;
+      }
+      filter.Apply(&frame);
+      for (int i = 0; i < kPixels; ++i) {
+        const bool valid_now = (i >> t) & 1;
+        // Bit k of `previous` = validity at frame t-1-k.
+        unsigned previous = 0;
+        for (int k = 0; k < t; ++k) previous |= ((i >> (t - 1 - k)) & 1u) << k;
+        const bool ever_valid = (i & ((1 << t) - 1)) != 0;
+        const float expected =
+            valid_now ? kValue : (ever_valid && RuleFromTable(mode, previous) ? kValue : 0.0f);
+        ASSERT_EQ(frame.at(i, 0), expected)
+            << "mode " << mode << " ("
+            << TemporalPersistenceName(static_cast<TemporalPersistence>(mode)) << ") frame " << t
+            << " history " << std::bitset<kFrames>(i);
+      }
+    }
+  }
+}
+
+TEST(TemporalFilter, AJumpClearsTheOlderHistory) {
+  // Valid 4 times at 1000, then a jump to 2000 (>= delta): the history restarts with one frame, so
+  // "2 of 8" no longer holds at the following hole; without the jump it does.
+  for (const bool jump : {true, false}) {
+    TemporalFilter filter(Options(0.4f, 20, 4));
+    DepthImage frame(1, 1, 0.001);
+    for (int t = 0; t < 5; ++t) {
+      frame.data.at<uint16_t>(0, 0) = (jump && t == 4) ? 2000 : 1000;
+      filter.Apply(&frame);
+    }
+    frame.data.at<uint16_t>(0, 0) = 0;
+    filter.Apply(&frame);
+    EXPECT_EQ(frame.at(0, 0), jump ? 0 : 1000) << "jump " << jump;
+  }
+}
+
+TEST(TemporalFilter, HoleFillingKeepsTheLastValueUnchanged) {
+  // Persist indefinitely: the filled value is the stored last value and does not decay.
+  TemporalFilter filter(Options(0.5f, 20, 8));
+  DisparityImage frame;
+  frame.depth_to_disparity = 1;
+  frame.data.create(1, 1, CV_32FC1);
+  frame.data.at<float>(0, 0) = 100;
+  filter.Apply(&frame);
+  frame.data.at<float>(0, 0) = 110;
+  filter.Apply(&frame);  // 0.5 * 110 + 0.5 * 100 = 105
+  EXPECT_EQ(frame.at(0, 0), 105.0f);
+  for (int t = 0; t < 20; ++t) {
+    frame.data.at<float>(0, 0) = 0;
+    filter.Apply(&frame);
+    EXPECT_EQ(frame.at(0, 0), 105.0f);
+  }
+  frame.data.at<float>(0, 0) = 107;  // back: blends with the kept 105
+  filter.Apply(&frame);
+  EXPECT_EQ(frame.at(0, 0), 106.0f);
+}
+
+TEST(TemporalFilter, ConstantPixelsStayConstant) {
+  TemporalFilter filter(Options(0.1f, 20, 3));
+  DisparityImage frame;
+  frame.depth_to_disparity = 1;
+  for (int t = 0; t < 30; ++t) {
+    frame.data.create(1, 1, CV_32FC1);
+    frame.data.at<float>(0, 0) = 1659.33f;
+    filter.Apply(&frame);
+    EXPECT_NEAR(frame.at(0, 0), 1659.33f, 1e-3);
+  }
+}
+
+// A drift slower than delta is tracked as the exponential moving average
+// y_t = a c_t + (1 - a) y_{t-1}, y_0 = c_0, and settles at a lag of r (1 - a) / a behind a ramp of
+// r per frame.
+TEST(TemporalFilter, DriftingPixelsFollowTheMovingAverageWithTheExpectedLag) {
+  for (const float alpha : {0.1f, 0.4f, 0.8f}) {
+    const double rate = 0.5;  // per frame; |c_t - y_{t-1}| = rate / alpha <= 5 < delta 20
+    TemporalFilter filter(Options(alpha, 20, 3));
+    DisparityImage frame;
+    frame.depth_to_disparity = 1;
+    double ema = 0;
+    for (int t = 0; t < 300; ++t) {
+      const double c = 1000 + rate * t;
+      frame.data.create(1, 1, CV_32FC1);
+      frame.data.at<float>(0, 0) = static_cast<float>(c);
+      filter.Apply(&frame);
+      ema = t == 0 ? c : alpha * c + (1 - alpha) * ema;
+      ASSERT_NEAR(frame.at(0, 0), ema, 1e-3 * (1 + t * 0.01)) << "alpha " << alpha << " t " << t;
+      if (t == 299) {
+        EXPECT_NEAR(c - frame.at(0, 0), rate * (1 - alpha) / alpha, 1e-2);
+      }
+    }
+  }
+}
+
+TEST(TemporalFilter, JumpsOfDeltaOrMoreRestartAndSmallerOnesBlend) {
+  struct Case {
+    float jump;
+    bool restart;
+  };
+  for (const Case& c : {Case{19.0f, false}, Case{19.9f, false}, Case{20.0f, true},
+                        Case{25.0f, true}, Case{-20.0f, true}, Case{-19.0f, false}}) {
+    TemporalFilter filter(Options(0.4f, 20, 3));
+    DisparityImage frame;
+    frame.depth_to_disparity = 1;
+    frame.data.create(1, 1, CV_32FC1);
+    frame.data.at<float>(0, 0) = 500;
+    filter.Apply(&frame);
+    frame.data.at<float>(0, 0) = 500 + c.jump;
+    filter.Apply(&frame);
+    const float expected = c.restart ? 500 + c.jump : 0.4f * (500 + c.jump) + 0.6f * 500;
+    EXPECT_FLOAT_EQ(frame.at(0, 0), expected) << "jump " << c.jump;
+  }
+}
+
+TEST(TemporalFilter, Z16TruncatesTheBlend) {
+  TemporalFilter filter(Options(0.5f, 20, 3));
+  DepthImage frame(1, 1, 0.001);
+  frame.data.at<uint16_t>(0, 0) = 1000;
+  filter.Apply(&frame);
+  frame.data.at<uint16_t>(0, 0) = 1001;
+  filter.Apply(&frame);
+  EXPECT_EQ(frame.at(0, 0), 1000);       // 1000.5 truncated
+  frame.data.at<uint16_t>(0, 0) = 1019;  // |1019 - 1000| = 19 < 20: 1009.5 -> 1009
+  filter.Apply(&frame);
+  EXPECT_EQ(frame.at(0, 0), 1009);
+  frame.data.at<uint16_t>(0, 0) = 1029;  // exactly 20 from 1009: restart
+  filter.Apply(&frame);
+  EXPECT_EQ(frame.at(0, 0), 1029);
+}
+
+TEST(TemporalFilter, StateResetsOnSizeFormatAndOptionChanges) {
+  auto hole_after_valid_frames = [](TemporalFilter& filter, auto change) {
+    DepthImage frame(4, 4, 0.001);
+    for (int t = 0; t < 4; ++t) {
+      frame.data.setTo(1000);
+      filter.Apply(&frame);
+    }
+    return change(filter);
+  };
+  TemporalFilter filter(Options(0.4f, 20, 8));
+  // Same size and format: persisted.
+  EXPECT_EQ(hole_after_valid_frames(filter,
+                                    [](TemporalFilter& f) {
+                                      DepthImage hole(4, 4, 0.001);
+                                      f.Apply(&hole);
+                                      return hole.at(2, 2);
+                                    }),
+            1000);
+  // Another size.
+  EXPECT_EQ(hole_after_valid_frames(filter,
+                                    [](TemporalFilter& f) {
+                                      DepthImage hole(5, 4, 0.001);
+                                      f.Apply(&hole);
+                                      EXPECT_EQ(f.frames_since_reset(), 1);
+                                      return hole.at(2, 2);
+                                    }),
+            0);
+  // Another format (disparity after Z16).
+  EXPECT_EQ(hole_after_valid_frames(filter,
+                                    [](TemporalFilter& f) {
+                                      DisparityImage hole;
+                                      hole.depth_to_disparity = 1;
+                                      hole.data = cv::Mat(4, 4, CV_32FC1, cv::Scalar(0));
+                                      f.Apply(&hole);
+                                      return static_cast<uint16_t>(hole.at(2, 2));
+                                    }),
+            0);
+  // Options set (even to the same values).
+  EXPECT_EQ(hole_after_valid_frames(filter,
+                                    [](TemporalFilter& f) {
+                                      f.SetOptions(f.options());
+                                      DepthImage hole(4, 4, 0.001);
+                                      f.Apply(&hole);
+                                      return hole.at(2, 2);
+                                    }),
+            0);
+  EXPECT_EQ(hole_after_valid_frames(filter,
+                                    [](TemporalFilter& f) {
+                                      f.Reset();
+                                      DepthImage hole(4, 4, 0.001);
+                                      f.Apply(&hole);
+                                      return hole.at(2, 2);
+                                    }),
+            0);
+}
+
+TEST(TemporalFilterOptions, RangesAndDefaultsAreTheSdks) {
+  const TemporalFilterOptions defaults;
+  EXPECT_EQ(defaults.alpha, 0.4f);
+  EXPECT_EQ(defaults.delta, 20);
+  EXPECT_EQ(defaults.persistence, 3);
+  EXPECT_EQ(TemporalPersistenceName(defaults.persistence_mode()), "Valid in 2/last 4");
+  EXPECT_TRUE(defaults.Check());
+  EXPECT_TRUE(Options(0.0f, 1, 0).Check());
+  EXPECT_TRUE(Options(1.0f, 100, 8).Check());
+  std::string why;
+  EXPECT_FALSE(Options(-0.01f, 20, 3).Check(&why));
+  EXPECT_NE(why.find("alpha"), std::string::npos);
+  EXPECT_FALSE(Options(1.01f, 20, 3).Check());
+  EXPECT_FALSE(Options(0.4f, 0, 3).Check());
+  EXPECT_FALSE(Options(0.4f, 101, 3).Check());
+  EXPECT_FALSE(Options(0.4f, 20, -1).Check());
+  EXPECT_FALSE(Options(0.4f, 20, 9).Check());
+  EXPECT_THROW(TemporalFilter(Options(0.4f, 20, 9)), std::logic_error);
+  TemporalFilter filter;
+  EXPECT_THROW(filter.SetOptions(Options(2.0f, 20, 3)), std::logic_error);
+}
+
+}  // namespace
+}  // namespace rgbdcal
