@@ -1,5 +1,14 @@
-rgbdcal_add_library(sim SOURCES camera_model.cc renderer.cc scene.cc DEPS
-                        rgbdcal::sensor rgbdcal::geometry rgbdcal::util rgbdcal_opencv_core)
+rgbdcal_add_library(sim
+  SOURCES
+    camera_model.cc
+    renderer.cc
+    scene.cc
+  DEPS
+    rgbdcal::sensor
+    rgbdcal::geometry
+    rgbdcal::util
+    rgbdcal_opencv_core
+)
 
-    rgbdcal_add_test(sim renderer_test SOURCES renderer_test.cc DEPS rgbdcal::sim)
-        rgbdcal_add_test(sim camera_model_test SOURCES camera_model_test.cc DEPS rgbdcal::sim)
+rgbdcal_add_test(sim renderer_test SOURCES renderer_test.cc DEPS rgbdcal::sim)
+rgbdcal_add_test(sim camera_model_test SOURCES camera_model_test.cc DEPS rgbdcal::sim)
