@@ -2,6 +2,7 @@ rgbdcal_add_library(sim
   SOURCES
     camera_model.cc
     renderer.cc
+    robot.cc
     scene.cc
   DEPS
     rgbdcal::sensor
@@ -11,4 +12,5 @@ rgbdcal_add_library(sim
 )
 
 rgbdcal_add_test(sim renderer_test SOURCES renderer_test.cc DEPS rgbdcal::sim)
+rgbdcal_add_test(sim robot_test SOURCES robot_test.cc DEPS rgbdcal::sim)
 rgbdcal_add_test(sim camera_model_test SOURCES camera_model_test.cc DEPS rgbdcal::sim)
