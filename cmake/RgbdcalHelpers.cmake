@@ -9,6 +9,11 @@ if(RGBDCAL_SANITIZE)
   target_compile_options(rgbdcal_build_flags INTERFACE -fsanitize=${RGBDCAL_SANITIZE}
                          -fno-omit-frame-pointer -fno-sanitize-recover=all)
   target_link_options(rgbdcal_build_flags INTERFACE -fsanitize=${RGBDCAL_SANITIZE})
+  # GCC 12's -Wmaybe-uninitialized fires falsely inside libstdc++ (std::regex, std::function) once
+  # sanitizer instrumentation changes inlining; real uninitialised reads are what the sanitizers catch.
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    target_compile_options(rgbdcal_build_flags INTERFACE -Wno-maybe-uninitialized)
+  endif()
 endif()
 
 # rgbdcal_add_library(<module> SOURCES ... [DEPS ...]) -> target rgbdcal_<module>, alias rgbdcal::<module>.
