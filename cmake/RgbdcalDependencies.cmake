@@ -19,3 +19,22 @@ endif()
 add_library(rgbdcal_opencv_core INTERFACE)
 target_include_directories(rgbdcal_opencv_core SYSTEM INTERFACE ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(rgbdcal_opencv_core INTERFACE opencv_core opencv_imgproc opencv_imgcodecs)
+
+# Peers of the depth/ benchmarks (bench/depth_bench.cc only): OpenCV contrib's rgbd (registerDepth)
+# and ximgproc (dtFilter) modules (libopencv-contrib-dev), and Open3D 0.16 (libopen3d-dev), whose
+# exported flags lack Eigen's include directory, so Eigen3::Eigen rides along. OpenMP is linked to
+# pin Open3D's parallel loops to one thread. Each is one interface target.
+if(RGBDCAL_BUILD_BENCHMARKS)
+  find_package(OpenCV 4.6 REQUIRED COMPONENTS rgbd ximgproc)
+  add_library(rgbdcal_opencv_contrib_bench INTERFACE)
+  target_include_directories(rgbdcal_opencv_contrib_bench SYSTEM INTERFACE ${OpenCV_INCLUDE_DIRS})
+  target_link_libraries(rgbdcal_opencv_contrib_bench INTERFACE opencv_rgbd opencv_ximgproc
+                        opencv_imgproc opencv_core)
+  if(NOT TARGET Open3D::Open3D)
+    find_package(Open3D REQUIRED)  # its version file accepts only exact versions (0.16.1)
+  endif()
+  find_package(OpenMP REQUIRED)
+  add_library(rgbdcal_open3d_bench INTERFACE)
+  target_link_libraries(rgbdcal_open3d_bench INTERFACE Open3D::Open3D Eigen3::Eigen
+                        OpenMP::OpenMP_CXX)
+endif()

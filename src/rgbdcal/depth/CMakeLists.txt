@@ -15,9 +15,10 @@ rgbdcal_add_library(depth
     rgbdcal::util
     Eigen3::Eigen
 )
-# The kernels never rely on floating-point exceptions; without this GCC will not turn their
-# per-pixel float selects into vector blends (a comparison "may trap").
-target_compile_options(rgbdcal_depth PRIVATE -fno-trapping-math)
+# The kernels never rely on floating-point exceptions; without -fno-trapping-math GCC will not turn
+# their per-pixel float selects into vector blends (a comparison "may trap"). No FP contraction:
+# the ISA-specific kernels (some with FMA available) must round exactly as the portable ones.
+target_compile_options(rgbdcal_depth PRIVATE -fno-trapping-math -ffp-contract=off)
 
 rgbdcal_add_test(depth align_test SOURCES align_test.cc DEPS rgbdcal::depth)
 rgbdcal_add_test(depth decimation_filter_test SOURCES decimation_filter_test.cc DEPS rgbdcal::depth)

@@ -95,4 +95,18 @@ class TemporalFilter {
   int64_t frames_ = 0;
 };
 
+namespace internal {
+
+// The implementations behind TemporalFilter::Apply; they give bit-identical results. Apply picks
+// the best one the CPU supports (kAvx512 exists for disparity only; Z16 then runs kAvx2) unless
+// one is forced. For tests and benchmarks; process-wide.
+enum class TemporalKernel { kBest, kPortable, kAvx2, kAvx512 };
+bool TemporalKernelSupported(TemporalKernel kernel);
+// Throws std::logic_error if the CPU does not support `kernel`.
+void ForceTemporalKernel(TemporalKernel kernel);
+// The kernel Apply uses now (never kBest).
+TemporalKernel ActiveTemporalKernel();
+
+}  // namespace internal
+
 }  // namespace rgbdcal

@@ -4,6 +4,8 @@
 
 #include <bitset>
 #include <cmath>
+#include <cstring>
+#include <random>
 #include <vector>
 
 namespace rgbdcal {
@@ -46,11 +48,50 @@ bool RuleFromTable(int mode, unsigned previous) {
   return false;
 }
 
+using internal::TemporalKernel;
+
+// Each test below runs on every kernel the CPU supports (they must agree with the rules, not just
+// with each other). Images are 35 pixels wide so that vector kernels run both their 16-pixel body
+// and their scalar tail.
+class TemporalFilterKernels : public ::testing::TestWithParam<TemporalKernel> {
+ protected:
+  void SetUp() override {
+    if (!internal::TemporalKernelSupported(GetParam())) GTEST_SKIP() << "not on this CPU";
+    internal::ForceTemporalKernel(GetParam());
+  }
+  void TearDown() override { internal::ForceTemporalKernel(TemporalKernel::kBest); }
+};
+
+constexpr int kWidth = 35;
+
+DisparityImage Disparity(float value) {
+  DisparityImage image;
+  image.depth_to_disparity = 1;
+  image.data = cv::Mat(1, kWidth, CV_32FC1, cv::Scalar(value));
+  return image;
+}
+
+DepthImage Depth(uint16_t value) {
+  DepthImage image(kWidth, 1, 0.001);
+  image.data.setTo(value);
+  return image;
+}
+
+// The single value every pixel of a uniform frame must have; fails if the pixels differ.
+float Uniform(const DisparityImage& image) {
+  for (int u = 1; u < image.width(); ++u) EXPECT_EQ(image.at(u, 0), image.at(0, 0)) << u;
+  return image.at(0, 0);
+}
+int Uniform(const DepthImage& image) {
+  for (int u = 1; u < image.width(); ++u) EXPECT_EQ(image.at(u, 0), image.at(0, 0)) << u;
+  return image.at(0, 0);
+}
+
 // Every validity history of 11 frames (2048 pixels, one history each, constant value when valid
 // so nothing jumps), checked at every frame: a valid frame passes through; a hole is filled with
 // the last value iff a value exists and the mode's rule holds over the previous 8 frames.
 // Frames 8..10 see full 8-frame windows with older frames already dropped.
-TEST(TemporalFilter, EachPersistenceModeFollowsItsRuleOverExhaustiveHistories) {
+TEST_P(TemporalFilterKernels, EachPersistenceModeFollowsItsRuleOverExhaustiveHistories) {
   constexpr int kFrames = 11;
   constexpr int kPixels = 1 << kFrames;
   constexpr float kValue = 1000.0f;
@@ -81,72 +122,71 @@ TEST(TemporalFilter, EachPersistenceModeFollowsItsRuleOverExhaustiveHistories) {
   }
 }
 
-TEST(TemporalFilter, AJumpClearsTheOlderHistory) {
+TEST_P(TemporalFilterKernels, AJumpClearsTheOlderHistory) {
   // Valid 4 times at 1000, then a jump to 2000 (>= delta): the history restarts with one frame, so
   // "2 of 8" no longer holds at the following hole; without the jump it does.
   for (const bool jump : {true, false}) {
     TemporalFilter filter(Options(0.4f, 20, 4));
-    DepthImage frame(1, 1, 0.001);
     for (int t = 0; t < 5; ++t) {
-      frame.data.at<uint16_t>(0, 0) = (jump && t == 4) ? 2000 : 1000;
+      DisparityImage frame = Disparity((jump && t == 4) ? 2000 : 1000);
       filter.Apply(&frame);
     }
-    frame.data.at<uint16_t>(0, 0) = 0;
-    filter.Apply(&frame);
-    EXPECT_EQ(frame.at(0, 0), jump ? 0 : 1000) << "jump " << jump;
+    DisparityImage hole = Disparity(0);
+    filter.Apply(&hole);
+    EXPECT_EQ(Uniform(hole), jump ? 0 : 1000) << "jump " << jump;
+    // The same on Z16.
+    TemporalFilter z16(Options(0.4f, 20, 4));
+    for (int t = 0; t < 5; ++t) {
+      DepthImage frame = Depth((jump && t == 4) ? 2000 : 1000);
+      z16.Apply(&frame);
+    }
+    DepthImage z16_hole = Depth(0);
+    z16.Apply(&z16_hole);
+    EXPECT_EQ(Uniform(z16_hole), jump ? 0 : 1000) << "jump " << jump;
   }
 }
 
-TEST(TemporalFilter, HoleFillingKeepsTheLastValueUnchanged) {
+TEST_P(TemporalFilterKernels, HoleFillingKeepsTheLastValueUnchanged) {
   // Persist indefinitely: the filled value is the stored last value and does not decay.
   TemporalFilter filter(Options(0.5f, 20, 8));
-  DisparityImage frame;
-  frame.depth_to_disparity = 1;
-  frame.data.create(1, 1, CV_32FC1);
-  frame.data.at<float>(0, 0) = 100;
+  DisparityImage frame = Disparity(100);
   filter.Apply(&frame);
-  frame.data.at<float>(0, 0) = 110;
+  frame = Disparity(110);
   filter.Apply(&frame);  // 0.5 * 110 + 0.5 * 100 = 105
-  EXPECT_EQ(frame.at(0, 0), 105.0f);
+  EXPECT_EQ(Uniform(frame), 105.0f);
   for (int t = 0; t < 20; ++t) {
-    frame.data.at<float>(0, 0) = 0;
+    frame = Disparity(0);
     filter.Apply(&frame);
-    EXPECT_EQ(frame.at(0, 0), 105.0f);
+    EXPECT_EQ(Uniform(frame), 105.0f);
   }
-  frame.data.at<float>(0, 0) = 107;  // back: blends with the kept 105
+  frame = Disparity(107);  // back: blends with the kept 105
   filter.Apply(&frame);
-  EXPECT_EQ(frame.at(0, 0), 106.0f);
+  EXPECT_EQ(Uniform(frame), 106.0f);
 }
 
-TEST(TemporalFilter, ConstantPixelsStayConstant) {
+TEST_P(TemporalFilterKernels, ConstantPixelsStayConstant) {
   TemporalFilter filter(Options(0.1f, 20, 3));
-  DisparityImage frame;
-  frame.depth_to_disparity = 1;
   for (int t = 0; t < 30; ++t) {
-    frame.data.create(1, 1, CV_32FC1);
-    frame.data.at<float>(0, 0) = 1659.33f;
+    DisparityImage frame = Disparity(1659.33f);
     filter.Apply(&frame);
-    EXPECT_NEAR(frame.at(0, 0), 1659.33f, 1e-3);
+    EXPECT_NEAR(Uniform(frame), 1659.33f, 1e-3);
   }
 }
 
 // A drift slower than delta is tracked as the exponential moving average
 // y_t = a c_t + (1 - a) y_{t-1}, y_0 = c_0, and settles at a lag of r (1 - a) / a behind a ramp of
 // r per frame.
-TEST(TemporalFilter, DriftingPixelsFollowTheMovingAverageWithTheExpectedLag) {
+TEST_P(TemporalFilterKernels, DriftingPixelsFollowTheMovingAverageWithTheExpectedLag) {
   for (const float alpha : {0.1f, 0.4f, 0.8f}) {
     const double rate = 0.5;  // per frame; |c_t - y_{t-1}| = rate / alpha <= 5 < delta 20
     TemporalFilter filter(Options(alpha, 20, 3));
-    DisparityImage frame;
-    frame.depth_to_disparity = 1;
     double ema = 0;
     for (int t = 0; t < 300; ++t) {
       const double c = 1000 + rate * t;
-      frame.data.create(1, 1, CV_32FC1);
-      frame.data.at<float>(0, 0) = static_cast<float>(c);
+      DisparityImage frame = Disparity(static_cast<float>(c));
       filter.Apply(&frame);
       ema = t == 0 ? c : alpha * c + (1 - alpha) * ema;
-      ASSERT_NEAR(frame.at(0, 0), ema, 1e-3 * (1 + t * 0.01)) << "alpha " << alpha << " t " << t;
+      ASSERT_NEAR(Uniform(frame), ema, 1e-3 * (1 + t * 0.01)) << "alpha " << alpha << " t " << t;
       if (t == 299) {
         EXPECT_NEAR(c - frame.at(0, 0), rate * (1 - alpha) / alpha, 1e-2);
       }
@@ -154,7 +194,7 @@ TEST(TemporalFilter, DriftingPixelsFollowTheMovingAverageWithTheExpectedLag) {
   }
 }
 
-TEST(TemporalFilter, JumpsOfDeltaOrMoreRestartAndSmallerOnesBlend) {
+TEST_P(TemporalFilterKernels, JumpsOfDeltaOrMoreRestartAndSmallerOnesBlend) {
   struct Case {
     float jump;
     bool restart;
@@ -162,33 +202,84 @@ TEST(TemporalFilter, JumpsOfDeltaOrMoreRestartAndSmallerOnesBlend) {
   for (const Case& c : {Case{19.0f, false}, Case{19.9f, false}, Case{20.0f, true},
                         Case{25.0f, true}, Case{-20.0f, true}, Case{-19.0f, false}}) {
     TemporalFilter filter(Options(0.4f, 20, 3));
-    DisparityImage frame;
-    frame.depth_to_disparity = 1;
-    frame.data.create(1, 1, CV_32FC1);
-    frame.data.at<float>(0, 0) = 500;
+    DisparityImage frame = Disparity(500);
     filter.Apply(&frame);
-    frame.data.at<float>(0, 0) = 500 + c.jump;
+    frame = Disparity(500 + c.jump);
     filter.Apply(&frame);
     const float expected = c.restart ? 500 + c.jump : 0.4f * (500 + c.jump) + 0.6f * 500;
-    EXPECT_FLOAT_EQ(frame.at(0, 0), expected) << "jump " << c.jump;
+    EXPECT_FLOAT_EQ(Uniform(frame), expected) << "jump " << c.jump;
   }
 }
 
-TEST(TemporalFilter, Z16TruncatesTheBlend) {
+TEST_P(TemporalFilterKernels, Z16TruncatesTheBlend) {
   TemporalFilter filter(Options(0.5f, 20, 3));
-  DepthImage frame(1, 1, 0.001);
-  frame.data.at<uint16_t>(0, 0) = 1000;
+  DepthImage frame = Depth(1000);
   filter.Apply(&frame);
-  frame.data.at<uint16_t>(0, 0) = 1001;
+  frame = Depth(1001);
   filter.Apply(&frame);
-  EXPECT_EQ(frame.at(0, 0), 1000);       // 1000.5 truncated
-  frame.data.at<uint16_t>(0, 0) = 1019;  // |1019 - 1000| = 19 < 20: 1009.5 -> 1009
+  EXPECT_EQ(Uniform(frame), 1000);  // 1000.5 truncated
+  frame = Depth(1019);              // |1019 - 1000| = 19 < 20: 1009.5 -> 1009
   filter.Apply(&frame);
-  EXPECT_EQ(frame.at(0, 0), 1009);
-  frame.data.at<uint16_t>(0, 0) = 1029;  // exactly 20 from 1009: restart
+  EXPECT_EQ(Uniform(frame), 1009);
+  frame = Depth(1029);  // exactly 20 from 1009: restart
   filter.Apply(&frame);
-  EXPECT_EQ(frame.at(0, 0), 1029);
+  EXPECT_EQ(Uniform(frame), 1029);
 }
+
+// All kernels give bit-identical results on random sequences with holes, drifts and jumps, in
+// every mode, on an image whose width is not a multiple of any vector width.
+TEST_P(TemporalFilterKernels, MatchesThePortableKernelBitForBit) {
+  const int width = 1283, height = 5;
+  for (int mode = 0; mode <= 8; ++mode) {
+    std::mt19937 rng(100 + mode);
+    std::uniform_real_distribution<float> level(500, 3000);
+    std::uniform_real_distribution<float> step(-30, 30);
+    std::bernoulli_distribution hole(0.3);
+    std::vector<DisparityImage> frames(12);
+    std::vector<float> state(width * height);
+    for (float& v : state) v = level(rng);
+    for (DisparityImage& frame : frames) {
+      frame.depth_to_disparity = 1;
+      frame.data.create(height, width, CV_32FC1);
+      for (int i = 0; i < width * height; ++i) {
+        state[i] += step(rng);
+        frame.data.at<float>(i / width, i % width) = hole(rng) ? 0.0f : state[i];
+      }
+    }
+    internal::ForceTemporalKernel(TemporalKernel::kPortable);
+    TemporalFilter reference(Options(0.3f, 20, mode));
+    std::vector<DisparityImage> expected;
+    for (const DisparityImage& frame : frames) {
+      expected.push_back(frame.Clone());
+      reference.Apply(&expected.back());
+    }
+    internal::ForceTemporalKernel(GetParam());
+    TemporalFilter filter(Options(0.3f, 20, mode));
+    for (size_t t = 0; t < frames.size(); ++t) {
+      DisparityImage out = frames[t].Clone();
+      filter.Apply(&out);
+      ASSERT_EQ(std::memcmp(out.data.data, expected[t].data.data, sizeof(float) * width * height),
+                0)
+          << "mode " << mode << " frame " << t;
+    }
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(AllKernels, TemporalFilterKernels,
+                         ::testing::Values(TemporalKernel::kPortable, TemporalKernel::kAvx2,
+                                           TemporalKernel::kAvx512),
+                         [](const auto& info) {
+                           switch (info.param) {
+                             case TemporalKernel::kPortable:
+                               return std::string("portable");
+                             case TemporalKernel::kAvx2:
+                               return std::string("avx2");
+                             case TemporalKernel::kAvx512:
+                               return std::string("avx512");
+                             default:
+                               return std::string("best");
+                           }
+                         });
 
 TEST(TemporalFilter, StateResetsOnSizeFormatAndOptionChanges) {
   auto hole_after_valid_frames = [](TemporalFilter& filter, auto change) {
