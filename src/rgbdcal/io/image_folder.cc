@@ -309,6 +309,13 @@ size_t ImageFolderWriter::Finish() {
     fs::rename(staging_ / name, dir_ / name, ec);
     if (ec) Fail(dir_ / name, "cannot write: " + ec.message());
   }
+  // Frames of an earlier, longer export into the same folder would otherwise be read as ours.
+  for (size_t k = count_;; ++k) {
+    std::error_code ec;
+    const bool depth = fs::remove(dir_ / FrameFileName("depth", k), ec);
+    const bool color = fs::remove(dir_ / FrameFileName("color", k), ec);
+    if (!depth && !color) break;
+  }
   finished_ = true;
   return count_;
 }

@@ -56,6 +56,16 @@ TEST(ImageFolder, WriteThenReadIsExact) {
   EXPECT_EQ(std::distance(fs::directory_iterator(dir / "view"), {}), 7);
 }
 
+TEST(ImageFolder, RewritingAFolderLeavesNoStaleFrames) {
+  TempDir dir("folder_rewrite");
+  const ImageFolderMetadata metadata = Metadata();
+  WriteImageFolder(dir / "view", metadata, testing::RandomRgbdFrames(metadata.geometry, 4, 1));
+  WriteImageFolder(dir / "view", metadata, testing::RandomRgbdFrames(metadata.geometry, 2, 2));
+  EXPECT_EQ(ImageFolderSource(dir / "view").NumFrames(), 2u);
+  EXPECT_FALSE(fs::exists(dir / "view" / "depth_0002.png"));
+  EXPECT_FALSE(fs::exists(dir / "view" / "color_0003.png"));
+}
+
 TEST(ImageFolder, IntrinsicsJsonHasTheDocumentedKeys) {
   const nlohmann::json json = nlohmann::json::parse(IntrinsicsJsonText(Metadata()));
   for (const char* key :
