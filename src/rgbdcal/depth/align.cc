@@ -161,7 +161,7 @@ void ProjectFootprints(const uint16_t* __restrict depth_row, int width, float un
     b1[x] = v1 * fy + cy;
     // For an undistorted source the centre ray is the mean of the corner rays, and the target Z
     // is linear in the ray, so this is the centre's target Z exactly.
-    zc[x] = (pz0 > 0) & (pz1 > 0) ? 0.5f * (pz0 + pz1) : -1.0f;
+    zc[x] = ((pz0 > 0) & (pz1 > 0)) ? 0.5f * (pz0 + pz1) : -1.0f;
   }
 }
 
