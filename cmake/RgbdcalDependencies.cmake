@@ -38,3 +38,14 @@ if(RGBDCAL_BUILD_BENCHMARKS)
   target_link_libraries(rgbdcal_open3d_bench INTERFACE Open3D::Open3D Eigen3::Eigen
                         OpenMP::OpenMP_CXX)
 endif()
+
+# target/ (ChArUco boards and rigs): OpenCV contrib's aruco module with calib3d (solvePnP), and
+# yaml-cpp for rig files. aruco is linked by target/ only (its adapter); see DESIGN.md.
+find_package(OpenCV 4.6 REQUIRED COMPONENTS aruco calib3d)
+find_package(yaml-cpp REQUIRED)
+add_library(rgbdcal_opencv_aruco INTERFACE)
+target_include_directories(rgbdcal_opencv_aruco SYSTEM INTERFACE ${OpenCV_INCLUDE_DIRS})
+target_link_libraries(rgbdcal_opencv_aruco INTERFACE opencv_aruco opencv_calib3d opencv_imgproc
+                      opencv_core)
+add_library(rgbdcal_yaml INTERFACE)
+target_link_libraries(rgbdcal_yaml INTERFACE yaml-cpp)

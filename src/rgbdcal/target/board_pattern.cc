@@ -1,0 +1,84 @@
+#include "rgbdcal/target/board_pattern.h"
+
+#include <cmath>
+#include <stdexcept>
+
+#include "rgbdcal/target/aruco_adapter.h"
+#include "rgbdcal/util/error.h"
+
+namespace rgbdcal {
+
+Eigen::Vector2d BoardTexture::PixelFromBoard(const Eigen::Vector2d& xy_in_board) const {
+  return (xy_in_board.array() + margin) * pixels_per_metre - 0.5;
+}
+
+Eigen::Vector2d BoardTexture::BoardFromPixel(const Eigen::Vector2d& pixel) const {
+  return (pixel.array() + 0.5) / pixels_per_metre - margin;
+}
+
+BoardPattern::BoardPattern(const BoardSpec& spec) : spec_(spec) {
+  spec_.Check();
+  const DictionaryInfo* info = FindDictionary(spec_.dictionary);
+  cells_ = info->marker_bits + 2;
+  marker_cells_.reserve(spec_.NumMarkers());
+  for (int id = spec_.first_marker_id; id < spec_.EndMarkerId(); ++id) {
+    marker_cells_.push_back(aruco_adapter::MarkerCells(info->opencv_id, id));
+  }
+}
+
+double BoardPattern::ReflectanceAt(const Eigen::Vector2d& xy_in_board) const {
+  const double x = xy_in_board.x();
+  const double y = xy_in_board.y();
+  const double s = spec_.square_length;
+  if (!(x >= -spec_.margin && y >= -spec_.margin && x < spec_.width() + spec_.margin &&
+        y < spec_.height() + spec_.margin)) {
+    return -1;
+  }
+  if (x < 0 || y < 0 || x >= spec_.width() || y >= spec_.height()) return 1;  // margin
+  const int ix = std::min(static_cast<int>(x / s), spec_.squares_x - 1);
+  const int iy = std::min(static_cast<int>(y / s), spec_.squares_y - 1);
+  if ((ix + iy) % 2 == 0) return 0;  // black square
+  const double inset = (s - spec_.marker_length) / 2;
+  const double mx = (x - ix * s - inset) / spec_.marker_length;
+  const double my = (y - iy * s - inset) / spec_.marker_length;
+  if (mx < 0 || my < 0 || mx >= 1 || my >= 1) return 1;  // white around the marker
+  const int index = (iy * spec_.squares_x + ix) / 2;
+  const int cx = std::min(static_cast<int>(mx * cells_), cells_ - 1);
+  const int cy = std::min(static_cast<int>(my * cells_), cells_ - 1);
+  return marker_cells_[index].at<uint8_t>(cy, cx) > 127 ? 1.0 : 0.0;
+}
+
+BoardTexture BoardPattern::RenderTexture(double pixels_per_metre, int supersampling) const {
+  THROW_CHECK(pixels_per_metre > 0 && std::isfinite(pixels_per_metre)) << pixels_per_metre;
+  THROW_CHECK(supersampling >= 1) << supersampling;
+  BoardTexture texture;
+  texture.pixels_per_metre = pixels_per_metre;
+  texture.margin = spec_.margin;
+  const double cols = std::round((spec_.width() + 2 * spec_.margin) * pixels_per_metre);
+  const double rows = std::round((spec_.height() + 2 * spec_.margin) * pixels_per_metre);
+  if (cols < 1 || rows < 1 || cols * rows > double(1 << 28)) {
+    throw std::invalid_argument("RenderTexture: texture of " + std::to_string(cols) + " x " +
+                                std::to_string(rows) + " pixels");
+  }
+  texture.image.create(static_cast<int>(rows), static_cast<int>(cols), CV_8UC1);
+  const int n = supersampling;
+  const double samples = double(n) * n;
+  for (int r = 0; r < texture.image.rows; ++r) {
+    uint8_t* row = texture.image.ptr<uint8_t>(r);
+    for (int c = 0; c < texture.image.cols; ++c) {
+      double sum = 0;
+      for (int a = 0; a < n; ++a) {
+        for (int b = 0; b < n; ++b) {
+          const Eigen::Vector2d sample(c - 0.5 + (b + 0.5) / n, r - 0.5 + (a + 0.5) / n);
+          // Samples just beyond the plate (a texture rounded up) count as white.
+          const double value = ReflectanceAt(texture.BoardFromPixel(sample));
+          sum += value < 0 ? 1.0 : value;
+        }
+      }
+      row[c] = static_cast<uint8_t>(std::lround(255.0 * sum / samples));
+    }
+  }
+  return texture;
+}
+
+}  // namespace rgbdcal

@@ -1,0 +1,340 @@
+#include "rgbdcal/target/corner_refine.h"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <opencv2/imgproc.hpp>
+
+namespace rgbdcal {
+namespace {
+
+// Bilinear intensity at a pixel-centre-convention position; NaN off the image.
+double Bilinear(const cv::Mat& gray, const Eigen::Vector2d& p) {
+  const double x = p.x(), y = p.y();
+  const int x0 = static_cast<int>(std::floor(x));
+  const int y0 = static_cast<int>(std::floor(y));
+  if (x0 < 0 || y0 < 0 || x0 + 1 >= gray.cols || y0 + 1 >= gray.rows) return NAN;
+  const double ax = x - x0, ay = y - y0;
+  const uint8_t* r0 = gray.ptr<uint8_t>(y0);
+  const uint8_t* r1 = gray.ptr<uint8_t>(y0 + 1);
+  return (1 - ay) * ((1 - ax) * r0[x0] + ax * r0[x0 + 1]) +
+         ay * ((1 - ax) * r1[x0] + ax * r1[x0 + 1]);
+}
+
+// A line n . x = c with |n| = 1.
+struct Line {
+  Eigen::Vector2d normal;
+  double offset = 0;
+};
+
+std::optional<Line> FitLine(const std::vector<Eigen::Vector2d>& points) {
+  if (points.size() < 3) return std::nullopt;
+  Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+  for (const Eigen::Vector2d& p : points) mean += p;
+  mean /= static_cast<double>(points.size());
+  Eigen::Matrix2d scatter = Eigen::Matrix2d::Zero();
+  for (const Eigen::Vector2d& p : points) scatter += (p - mean) * (p - mean).transpose();
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> solver(scatter);
+  Line line;
+  line.normal = solver.eigenvectors().col(0);  // smallest eigenvalue: across the line
+  line.offset = line.normal.dot(mean);
+  return line;
+}
+
+std::optional<Eigen::Vector2d> Intersect(const Line& a, const Line& b) {
+  Eigen::Matrix2d m;
+  m << a.normal.transpose(), b.normal.transpose();
+  const double det = m.determinant();
+  if (std::abs(det) < 1e-6) return std::nullopt;
+  return m.inverse() * Eigen::Vector2d(a.offset, b.offset);
+}
+
+// Locates the dark-to-bright step along `normal` (pointing out of the marker) near `centre`,
+// searching [-inward, outward] px; nullopt if there is no clear step.
+std::optional<double> StepOffset(const cv::Mat& gray, const Eigen::Vector2d& centre,
+                                 const Eigen::Vector2d& normal, double inward, double outward) {
+  constexpr double kStep = 0.25;  // px between derivative samples
+  constexpr int kMaxSamples = 64;
+  const int first = -static_cast<int>(std::ceil(inward / kStep));
+  const int last = static_cast<int>(std::ceil(outward / kStep));
+  if (last < first || last - first + 1 > kMaxSamples) return std::nullopt;
+  double derivative[kMaxSamples] = {};
+  int count = 0;
+  for (int k = first; k <= last; ++k, ++count) {
+    const double s = k * kStep;
+    const double ahead = Bilinear(gray, centre + (s + 0.5) * normal);
+    const double behind = Bilinear(gray, centre + (s - 0.5) * normal);
+    if (std::isnan(ahead) || std::isnan(behind)) return std::nullopt;
+    derivative[count] = ahead - behind;  // intensity per pixel along the normal
+  }
+  const int peak = static_cast<int>(std::max_element(derivative, derivative + count) - derivative);
+  // Weak steps are noise, not the marker's border (8-bit images; the border step is ~100+).
+  if (derivative[peak] < 8) return std::nullopt;
+  // Centroid of the positive lobe around the peak: exact for any symmetric blur of a step.
+  double weight = 0, moment = 0;
+  for (int k = peak; k >= 0 && derivative[k] > 0; --k) {
+    weight += derivative[k];
+    moment += derivative[k] * (first + k) * kStep;
+  }
+  for (int k = peak + 1; k < count && derivative[k] > 0; ++k) {
+    weight += derivative[k];
+    moment += derivative[k] * (first + k) * kStep;
+  }
+  return moment / weight;
+}
+
+bool EdgePass(const cv::Mat& gray, double inward_fraction, double outward_fraction,
+              MarkerQuad* corners) {
+  const MarkerQuad& q = *corners;
+  Eigen::Vector2d centroid = Eigen::Vector2d::Zero();
+  for (const Eigen::Vector2d& p : q) centroid += p / 4;
+  std::array<Line, 4> lines;
+  for (int k = 0; k < 4; ++k) {
+    const Eigen::Vector2d a = q[k];
+    const Eigen::Vector2d b = q[(k + 1) % 4];
+    const double length = (b - a).norm();
+    if (length < 4) return false;
+    const Eigen::Vector2d along = (b - a) / length;
+    Eigen::Vector2d normal(along.y(), -along.x());
+    if (normal.dot((a + b) / 2 - centroid) < 0) normal = -normal;
+    const double inward = std::max(0.75, inward_fraction * length);
+    const double outward = std::max(0.75, outward_fraction * length);
+    // Profiles over the middle 70 % of the side, about one per 1.4 px: near the corners the
+    // adjacent side's step and the chessboard corner interfere.
+    const int profiles = std::max(4, static_cast<int>(std::lround(length * 0.7)));
+    std::vector<Eigen::Vector2d> steps;
+    steps.reserve(profiles);
+    for (int i = 0; i < profiles; ++i) {
+      const double t = 0.15 + 0.7 * (i + 0.5) / profiles;
+      const Eigen::Vector2d centre = a + t * length * along;
+      const std::optional<double> offset = StepOffset(gray, centre, normal, inward, outward);
+      if (offset) steps.push_back(centre + *offset * normal);
+    }
+    if (static_cast<int>(steps.size()) < std::max(3, profiles / 2)) return false;
+    const std::optional<Line> line = FitLine(steps);
+    if (!line) return false;
+    lines[k] = *line;
+  }
+  MarkerQuad refined;
+  for (int k = 0; k < 4; ++k) {
+    // Corner k joins side k-1 (from corner k-1 to k) and side k (from k to k+1).
+    const std::optional<Eigen::Vector2d> corner = Intersect(lines[(k + 3) % 4], lines[k]);
+    if (!corner) return false;
+    refined[k] = *corner;
+  }
+  *corners = refined;
+  return true;
+}
+
+}  // namespace
+
+bool RefineMarkerByEdges(const cv::Mat& gray, const BoardSpec& board, MarkerQuad* corners,
+                         double max_shift_px) {
+  const DictionaryInfo* info = FindDictionary(board.dictionary);
+  if (info == nullptr || gray.type() != CV_8UC1) return false;
+  // Search ranges as fractions of the marker side: inwards less than one bit cell (the first
+  // inner edge), outwards less than the white margin (the chessboard square beyond it).
+  const double cell = 1.0 / (info->marker_bits + 2);
+  const double margin = (board.square_length - board.marker_length) / 2 / board.marker_length;
+  MarkerQuad quad = *corners;
+  // First pass from the detector's quad (up to ~1.5 px off), second pass around the fitted lines.
+  if (!EdgePass(gray, 0.7 * cell, 0.7 * margin, &quad)) return false;
+  if (!EdgePass(gray, 0.45 * cell, 0.45 * margin, &quad)) return false;
+  for (int k = 0; k < 4; ++k) {
+    if (!quad[k].allFinite() || (quad[k] - (*corners)[k]).norm() > max_shift_px) return false;
+  }
+  *corners = quad;
+  return true;
+}
+
+std::optional<Eigen::Vector2d> SymmetryCentre(const cv::Mat& gray, const Eigen::Vector2d& start,
+                                              double radius_px, double max_shift_px) {
+  if (gray.type() != CV_8UC1 || !start.allFinite() || radius_px < 1) return std::nullopt;
+  // A smoothed float patch around the start, big enough for every sample of every iteration.
+  const int half = static_cast<int>(std::ceil(radius_px + max_shift_px)) + 3;
+  const int x0 = static_cast<int>(std::lround(start.x())) - half;
+  const int y0 = static_cast<int>(std::lround(start.y())) - half;
+  if (x0 < 0 || y0 < 0 || x0 + 2 * half + 1 > gray.cols || y0 + 2 * half + 1 > gray.rows) {
+    return std::nullopt;
+  }
+  constexpr double kSmoothing = 0.7;  // px; 0.5-1.0 do about equally well on synthetic views
+  cv::Mat patch;
+  gray(cv::Rect(x0, y0, 2 * half + 1, 2 * half + 1)).convertTo(patch, CV_32F);
+  // A little symmetric smoothing makes bilinear interpolation of sharp renders or prints smooth
+  // enough for Gauss-Newton; it keeps the point symmetry.
+  cv::GaussianBlur(patch, patch, cv::Size(0, 0), kSmoothing);
+  auto sample = [&](const Eigen::Vector2d& p, double* value, Eigen::Vector2d* gradient) {
+    const double x = p.x() - x0, y = p.y() - y0;
+    const int ix = static_cast<int>(std::floor(x)), iy = static_cast<int>(std::floor(y));
+    if (ix < 0 || iy < 0 || ix + 1 >= patch.cols || iy + 1 >= patch.rows) return false;
+    const double ax = x - ix, ay = y - iy;
+    const float* r0 = patch.ptr<float>(iy);
+    const float* r1 = patch.ptr<float>(iy + 1);
+    const double v00 = r0[ix], v01 = r0[ix + 1], v10 = r1[ix], v11 = r1[ix + 1];
+    *value = (1 - ay) * ((1 - ax) * v00 + ax * v01) + ay * ((1 - ax) * v10 + ax * v11);
+    *gradient = Eigen::Vector2d((1 - ay) * (v01 - v00) + ay * (v11 - v10),
+                                (1 - ax) * (v10 - v00) + ax * (v11 - v01));
+    return true;
+  };
+  // Offsets on a 0.5 px grid in a half disc (d and -d give the same term).
+  std::vector<Eigen::Vector2d> offsets;
+  const int steps = static_cast<int>(radius_px / 0.5);
+  for (int j = 0; j <= steps; ++j) {
+    for (int i = -steps; i <= steps; ++i) {
+      if (j == 0 && i <= 0) continue;
+      const Eigen::Vector2d d(0.5 * i, 0.5 * j);
+      if (d.norm() <= radius_px) offsets.push_back(d);
+    }
+  }
+  Eigen::Vector2d p = start;
+  for (int iteration = 0; iteration < 20; ++iteration) {
+    Eigen::Matrix2d normal = Eigen::Matrix2d::Zero();
+    Eigen::Vector2d rhs = Eigen::Vector2d::Zero();
+    for (const Eigen::Vector2d& d : offsets) {
+      double a, b;
+      Eigen::Vector2d ga, gb;
+      if (!sample(p + d, &a, &ga) || !sample(p - d, &b, &gb)) return std::nullopt;
+      const Eigen::Vector2d jacobian = ga - gb;  // of r = I(p + d) - I(p - d) w.r.t. p
+      normal += jacobian * jacobian.transpose();
+      rhs -= jacobian * (a - b);
+    }
+    if (normal.determinant() < 1e-9 * (normal.trace() * normal.trace() + 1e-30))
+      return std::nullopt;
+    Eigen::Vector2d step = normal.ldlt().solve(rhs);
+    if (step.norm() > 1.0) step *= 1.0 / step.norm();  // stay in the basin
+    p += step;
+    if ((p - start).norm() > max_shift_px || !p.allFinite()) return std::nullopt;
+    if (step.norm() < 1e-4) break;
+  }
+  return p;
+}
+
+int RefineCharucoCorners(const cv::Mat& gray, const BoardSpec& board,
+                         const std::vector<MarkerQuad>& marker_corners,
+                         std::vector<Eigen::Vector2d>* charuco_pixels, double max_shift_px) {
+  const DictionaryInfo* info = FindDictionary(board.dictionary);
+  if (info == nullptr || gray.type() != CV_8UC1) return 0;
+  const double inset = (board.square_length - board.marker_length) / 2;
+  const double cell = board.marker_length / (info->marker_bits + 2);
+  // Symmetric radius relative to the X-corner-to-marker-corner distance (inset * sqrt(2)).
+  const double radius_ratio = 0.9 * (inset + cell) / inset;
+  int moved = 0;
+  for (Eigen::Vector2d& pixel : *charuco_pixels) {
+    if (!pixel.allFinite()) continue;
+    double nearest = 1e9;
+    for (const MarkerQuad& quad : marker_corners) {
+      for (const Eigen::Vector2d& corner : quad)
+        nearest = std::min(nearest, (corner - pixel).norm());
+    }
+    const double radius = std::clamp(radius_ratio * nearest, 1.5, 8.0);
+    const std::optional<Eigen::Vector2d> refined =
+        SymmetryCentre(gray, pixel, radius, max_shift_px);
+    if (refined) {
+      pixel = *refined;
+      ++moved;
+    } else {
+      pixel = Eigen::Vector2d::Constant(std::numeric_limits<double>::quiet_NaN());
+    }
+  }
+  return moved;
+}
+
+std::optional<Eigen::Matrix3d> FitHomography(const std::vector<Eigen::Vector2d>& src,
+                                             const std::vector<Eigen::Vector2d>& dst) {
+  const size_t n = src.size();
+  if (n < 4 || dst.size() != n) return std::nullopt;
+  // Hartley normalisation: centroid at the origin, mean distance sqrt(2).
+  auto normaliser = [](const std::vector<Eigen::Vector2d>& points) {
+    Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+    for (const Eigen::Vector2d& p : points) mean += p;
+    mean /= static_cast<double>(points.size());
+    double distance = 0;
+    for (const Eigen::Vector2d& p : points) distance += (p - mean).norm();
+    distance /= static_cast<double>(points.size());
+    const double scale = distance > 0 ? std::sqrt(2.0) / distance : 1.0;
+    Eigen::Matrix3d t;
+    t << scale, 0, -scale * mean.x(), 0, scale, -scale * mean.y(), 0, 0, 1;
+    return t;
+  };
+  const Eigen::Matrix3d ts = normaliser(src);
+  const Eigen::Matrix3d td = normaliser(dst);
+  Eigen::MatrixXd a(2 * n, 9);
+  for (size_t i = 0; i < n; ++i) {
+    const Eigen::Vector3d s = ts * src[i].homogeneous();
+    const Eigen::Vector3d d = td * dst[i].homogeneous();
+    a.row(2 * i) << 0, 0, 0, -s.x(), -s.y(), -1, d.y() * s.x(), d.y() * s.y(), d.y();
+    a.row(2 * i + 1) << s.x(), s.y(), 1, 0, 0, 0, -d.x() * s.x(), -d.x() * s.y(), -d.x();
+  }
+  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(a, Eigen::ComputeFullV);
+  const Eigen::VectorXd& sv = svd.singularValues();
+  // A unique solution needs rank 8: the second-smallest singular value must be clearly non-zero.
+  if (sv(7) < 1e-9 * sv(0)) return std::nullopt;
+  const Eigen::VectorXd h = svd.matrixV().col(8);
+  Eigen::Matrix3d hn;
+  hn << h(0), h(1), h(2), h(3), h(4), h(5), h(6), h(7), h(8);
+  Eigen::Matrix3d homography = td.inverse() * hn * ts;
+  if (std::abs(homography(2, 2)) < 1e-15 || !homography.allFinite()) return std::nullopt;
+  homography /= homography(2, 2);
+  return homography;
+}
+
+bool RefineMarkerFromCharuco(const BoardSpec& board, int marker_id,
+                             const std::vector<Eigen::Vector2d>& charuco_pixels,
+                             MarkerQuad* corners, int min_corners, double max_fit_rms_px,
+                             double max_shift_px) {
+  if (!board.HasMarker(marker_id) ||
+      static_cast<int>(charuco_pixels.size()) != board.NumCharucoCorners()) {
+    return false;
+  }
+  const Eigen::Vector2i square = MarkerSquare(board, marker_id);
+  std::vector<Eigen::Vector2d> in_board, in_image;
+  // Grid points of the marker's square and the ring one square further out; two rings for squares
+  // at the board's corners, which have fewer inner corners around them.
+  for (int ring = 1; ring <= 2 && static_cast<int>(in_board.size()) < min_corners; ++ring) {
+    in_board.clear();
+    in_image.clear();
+    for (int gy = square.y() - ring; gy <= square.y() + 1 + ring; ++gy) {
+      for (int gx = square.x() - ring; gx <= square.x() + 1 + ring; ++gx) {
+        const std::optional<int> id = CharucoCornerAtGrid(board, gx, gy);
+        if (!id || !charuco_pixels[*id].allFinite()) continue;
+        in_board.push_back(CharucoCornerInBoard(board, *id).head<2>());
+        in_image.push_back(charuco_pixels[*id]);
+      }
+    }
+  }
+  // Robust to a few bad ChArUco corners: drop the worst-fitting one until the fit is good.
+  std::optional<Eigen::Matrix3d> homography;
+  while (static_cast<int>(in_board.size()) >= std::max(5, min_corners)) {
+    homography = FitHomography(in_board, in_image);
+    if (!homography) return false;
+    double squared = 0, worst = -1;
+    size_t worst_index = 0;
+    for (size_t i = 0; i < in_board.size(); ++i) {
+      const double e =
+          ((*homography * in_board[i].homogeneous()).hnormalized() - in_image[i]).squaredNorm();
+      squared += e;
+      if (e > worst) {
+        worst = e;
+        worst_index = i;
+      }
+    }
+    if (std::sqrt(squared / in_board.size()) <= max_fit_rms_px) break;
+    homography.reset();
+    in_board.erase(in_board.begin() + worst_index);
+    in_image.erase(in_image.begin() + worst_index);
+  }
+  if (!homography) return false;
+  MarkerQuad predicted;
+  for (int j = 0; j < 4; ++j) {
+    const Eigen::Vector2d xy = MarkerCornerInBoard(board, MakeLabel(marker_id, j)).head<2>();
+    predicted[j] = (*homography * xy.homogeneous()).hnormalized();
+    if (!predicted[j].allFinite() || (predicted[j] - (*corners)[j]).norm() > max_shift_px) {
+      return false;
+    }
+  }
+  *corners = predicted;
+  return true;
+}
+
+}  // namespace rgbdcal

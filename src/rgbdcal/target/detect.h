@@ -1,0 +1,148 @@
+// Finding a rig's ChArUco boards in a colour image (paper §2.4-2.5, the authors' program's steps,
+// plus sub-pixel refinement).
+//
+// Steps, per image:
+//  1. Grey conversion; optional sharpening with the paper's 3x3 kernel [-1 -1 -1; -1 9 -1;
+//     -1 -1 -1] (on grey; the kernel is linear, so this equals sharpening each colour channel and
+//     then converting, up to clipping).
+//  2. Marker detection (OpenCV's detectMarkers), once per dictionary the considered boards use.
+//  3. Assignment of markers to boards: a board is *considered* for a view when the rig's `views`
+//     assigns that view to it, or, without an assignment, always. A marker goes to the considered
+//     board whose id range holds it; when several do (boards sharing ids, as the cuboid's), it goes
+//     to the first and the boards are flagged ambiguous.
+//  4. Refinement against each board (refineDetectedMarkers): markers the detector rejected but the
+//     board's layout predicts are recovered.
+//  5. Sub-pixel refinement of marker corners (corner_refine.h).
+//  6. ChArUco corner interpolation (interpolateCornersCharuco, local homographies), then our
+//     re-refinement of those corners (corner_refine.h).
+//  7. With CornerRefinement::kBoard, marker corners from local homographies of the ChArUco corners.
+// Pixels are in the pixel-centre convention of sensor/intrinsics.h; colour images are RGB.
+#pragma once
+
+#include <Eigen/Core>
+#include <array>
+#include <memory>
+#include <opencv2/core/mat.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "rgbdcal/sensor/image.h"
+#include "rgbdcal/target/rig.h"
+
+namespace rgbdcal {
+
+enum class CornerRefinement {
+  kNone,           // corners of the detector's polygon (integer contour pixels)
+  kOpenCvSubpix,   // OpenCV's cornerSubPix (biased on ChArUco marker corners)
+  kOpenCvContour,  // OpenCV's contour line fit
+  kEdges,          // our edge-line fit (corner_refine.h, method 1)
+  kBoard,          // kEdges, then from the ChArUco corners around each marker (method 2)
+};
+// "none", "opencv_subpix", "opencv_contour", "edges", "board".
+const char* CornerRefinementName(CornerRefinement refinement);
+std::optional<CornerRefinement> ParseCornerRefinement(const std::string& name);
+
+struct DetectionOptions {
+  // Paper §2.4: sharpen before detection (helps at ~1 m).
+  bool sharpen = true;
+  // refineDetectedMarkers against each considered board.
+  bool refine_against_board = true;
+  CornerRefinement corner_refinement = CornerRefinement::kBoard;
+  // Re-run cornerSubPix on the interpolated ChArUco corners to convergence (corner_refine.h).
+  bool refine_charuco_corners = true;
+  // A ChArUco corner is interpolated when at least this many of its adjacent markers are found
+  // (OpenCV's minMarkers, 1 or 2).
+  int min_adjacent_markers = 2;
+  // OpenCV's adaptive threshold windows (px), as OpenCV's defaults.
+  int adaptive_threshold_window_min = 3;
+  int adaptive_threshold_window_max = 23;
+  int adaptive_threshold_window_step = 10;
+  // Smallest marker perimeter as a fraction of the larger image side. OpenCV's default, 0.03, is
+  // ~10 px sides at 1280 px: the paper's 15.56 mm markers at 1.3 m and 25 deg tilt fall below it
+  // (46 of 63 markers found on a synthetic view; 59 with 0.02; detect_test.cc).
+  double min_marker_perimeter_rate = 0.02;
+
+  bool Check() const;
+};
+
+struct MarkerDetection {
+  int id = 0;      // dictionary id
+  int board = -1;  // index into RigSpec::boards; -1: no considered board has this id
+  std::array<Eigen::Vector2d, 4> corners;  // px, j = 0..3 in OpenCV's order (board.h)
+  bool recovered = false;  // found by refinement against the board, not by the detector
+};
+
+struct CharucoCornerDetection {
+  int id = 0;  // ChArUco corner id on its board (board.h)
+  int board = 0;
+  Eigen::Vector2d pixel;
+};
+
+// Per board of the rig.
+struct BoardDetectionStats {
+  std::string name;
+  bool considered = true;     // assigned to this view (or no assignment)
+  int markers_found = 0;      // including recovered ones
+  int markers_recovered = 0;  // by refinement against the board
+  int markers_expected = 0;   // markers on the board
+  int markers_refined = 0;    // whose corners the chosen refinement improved
+  int charuco_corners = 0;    // interpolated and kept
+  int charuco_rejected = 0;   // interpolated but dropped by the re-refinement (not symmetric)
+  int charuco_expected = 0;   // inner corners of the board
+  bool ambiguous = false;     // shares ids with another considered board
+  std::string note;           // why not considered / what the ambiguity is
+};
+
+struct DetectionSummary {
+  bool success = false;  // at least one marker of a considered board
+  std::string message;
+  int markers_total = 0;        // decoded markers of every dictionary used
+  int markers_unassigned = 0;   // ids no considered board holds
+  int rejected_candidates = 0;  // quads that did not decode (after recovery)
+  double time_ms = 0;
+  std::vector<BoardDetectionStats> boards;  // one per rig board, same order
+};
+
+struct Detection {
+  std::vector<MarkerDetection> markers;  // assigned ones first by board, then unassigned
+  std::vector<CharucoCornerDetection> charuco_corners;
+  DetectionSummary summary;
+
+  // The markers / ChArUco corners of one board.
+  std::vector<const MarkerDetection*> MarkersOf(int board) const;
+  std::vector<const CharucoCornerDetection*> CharucoCornersOf(int board) const;
+};
+
+// Detects a rig's boards. Construct once per rig and options (it builds OpenCV's boards); Detect()
+// is const and may run concurrently on several images.
+class BoardDetector {
+ public:
+  // Throws InputError if the rig fails RigSpec::Check, std::invalid_argument for bad options.
+  BoardDetector(RigSpec rig, DetectionOptions options = {});
+  ~BoardDetector();
+  BoardDetector(BoardDetector&&) noexcept;
+  BoardDetector& operator=(BoardDetector&&) noexcept;
+
+  const RigSpec& rig() const { return rig_; }
+  const DetectionOptions& options() const { return options_; }
+
+  // `image` is CV_8UC1 grey or CV_8UC3 RGB (as ColorImage). `view` is the camera position, used
+  // with the rig's `views`; nullopt considers every board.
+  Detection Detect(const cv::Mat& image, std::optional<int> view = std::nullopt) const;
+  Detection Detect(const ColorImage& image, std::optional<int> view = std::nullopt) const {
+    return Detect(image.data, view);
+  }
+
+ private:
+  struct Boards;
+  RigSpec rig_;
+  DetectionOptions options_;
+  std::unique_ptr<Boards> boards_;
+};
+
+// The paper's sharpening (§2.4): filter2D with [-1 -1 -1; -1 9 -1; -1 -1 -1], same depth,
+// saturated. (A local copy of the one-line filter so target/ does not depend on depth/.)
+cv::Mat SharpenPaperKernel(const cv::Mat& image);
+
+}  // namespace rgbdcal
