@@ -33,3 +33,8 @@ rgbdcal_add_test(target board_test SOURCES board_test.cc DEPS rgbdcal::target rg
 rgbdcal_add_test(target board_pattern_test SOURCES board_pattern_test.cc DEPS rgbdcal::target)
 rgbdcal_add_test(target rig_test SOURCES rig_test.cc DEPS rgbdcal::target)
 rgbdcal_add_test(target rig_io_test SOURCES rig_io_test.cc DEPS rgbdcal::target)
+rgbdcal_add_test(target labelled_corners_test SOURCES labelled_corners_test.cc
+                 DEPS rgbdcal_target_test_util)
+rgbdcal_add_test(target board_pose_test SOURCES board_pose_test.cc DEPS rgbdcal_target_test_util)
+rgbdcal_add_test(target view_test SOURCES view_test.cc DEPS rgbdcal_target_test_util)
+rgbdcal_add_test(target real_photo_test SOURCES real_photo_test.cc DEPS rgbdcal::target)
