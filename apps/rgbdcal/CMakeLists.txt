@@ -3,7 +3,11 @@
 add_executable(rgbdcal
   main.cc
   commands.cc
+  detect.cc
   export.cc
   inspect.cc
+  simulate.cc
 )
-target_link_libraries(rgbdcal PRIVATE rgbdcal::io rgbdcal::util CLI11::CLI11 rgbdcal_build_flags)
+target_link_libraries(rgbdcal PRIVATE rgbdcal::sim rgbdcal::io rgbdcal::util CLI11::CLI11 rgbdcal_build_flags)
+# detect.cc
+target_link_libraries(rgbdcal PRIVATE rgbdcal::target)

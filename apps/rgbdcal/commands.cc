@@ -9,6 +9,10 @@ const std::vector<Command>& Commands() {
        &SetupInspect},
       {"export", "Write a recording as colour PNGs, 16-bit depth PNGs and intrinsics.json",
        &SetupExport},
+      {"detect", "Find a rig's ChArUco boards in one view: corners, poses, and why not",
+       &SetupDetect},
+      {"simulate", "Simulate the paper's robot cell as RealSense recordings with exact truth",
+       &SetupSimulate},
   };
   return commands;
 }

@@ -31,5 +31,7 @@ const std::vector<Command>& Commands();
 // One per subcommand file.
 CommandAction SetupInspect(CLI::App& app, const GlobalOptions& globals);
 CommandAction SetupExport(CLI::App& app, const GlobalOptions& globals);
+CommandAction SetupDetect(CLI::App& app, const GlobalOptions& globals);
+CommandAction SetupSimulate(CLI::App& app, const GlobalOptions& globals);
 
 }  // namespace rgbdcal::cli

@@ -107,6 +107,34 @@ std::string OptionNameWithSpaces(std::string name) {
 
 double ToSeconds(const ros::Time& time) { return time.sec + time.nsec * 1e-9; }
 
+// rosbag::Bag creates and destroys its encryptor through pluginlib's class loader on open and
+// close, and that registry is not thread-safe: concurrent opens fail with "no factory exists for
+// rosbag::NoEncryptor". Every open and close in the process goes through this lock.
+std::mutex& BagLibraryMutex() {
+  static std::mutex mutex;
+  return mutex;
+}
+
+// A rosbag::Bag created and destroyed under BagLibraryMutex() (its constructor loads the
+// encryptor plugin; its destructor closes the file and unloads it).
+class LockedBag {
+ public:
+  LockedBag() {
+    std::lock_guard<std::mutex> lock(BagLibraryMutex());
+    bag_ = std::make_unique<rosbag::Bag>();
+  }
+  ~LockedBag() {
+    std::lock_guard<std::mutex> lock(BagLibraryMutex());
+    bag_.reset();
+  }
+  LockedBag(const LockedBag&) = delete;
+  LockedBag& operator=(const LockedBag&) = delete;
+  rosbag::Bag& get() const { return *bag_; }
+
+ private:
+  std::unique_ptr<rosbag::Bag> bag_;
+};
+
 }  // namespace
 
 struct RealSenseBagReader::Impl {
@@ -114,7 +142,8 @@ struct RealSenseBagReader::Impl {
   BagReaderOptions options;
   BagInfo info;
   mutable std::mutex mutex;  // rosbag::Bag shares one file handle and chunk cache
-  mutable rosbag::Bag bag;
+  LockedBag locked_bag;
+  rosbag::Bag& bag = locked_bag.get();
   // Per stream (same order as info.streams): the frame messages in record-time order.
   std::vector<std::vector<rosbag::MessageInstance>> frames;
   // Depth Units option over time (record time, value), for frames without a trailer.
@@ -179,6 +208,7 @@ void RealSenseBagReader::Impl::Open() {
   if (info.compression.empty()) info.compression = "none";
 
   try {
+    std::lock_guard<std::mutex> lock(BagLibraryMutex());
     bag.open(path.string(), rosbag::bagmode::Read);
   } catch (const rosbag::BagException& e) {
     Fail("", std::string("cannot open as a ROS bag: ") + e.what());
@@ -610,7 +640,8 @@ struct WriterStream {
 struct RealSenseBagWriter::Impl {
   BagWriterOptions options;
   AtomicOutputPath output;
-  rosbag::Bag bag;
+  LockedBag locked_bag;
+  rosbag::Bag& bag = locked_bag.get();
   std::vector<WriterStream> streams;
   bool static_written = false;
   bool closed = false;
@@ -711,6 +742,7 @@ RealSenseBagWriter::RealSenseBagWriter(const fs::path& path, BagWriterOptions op
     : impl_(std::make_unique<Impl>(path, std::move(options))) {
   THROW_CHECK(impl_->options.depth_units_m > 0) << impl_->options.depth_units_m;
   try {
+    std::lock_guard<std::mutex> lock(BagLibraryMutex());
     impl_->bag.open(impl_->output.temp_path().string(), rosbag::bagmode::Write);
   } catch (const rosbag::BagException& e) {
     throw InputError(path, std::string("cannot write: ") + e.what());
@@ -722,6 +754,7 @@ RealSenseBagWriter::RealSenseBagWriter(const fs::path& path, BagWriterOptions op
 RealSenseBagWriter::~RealSenseBagWriter() {
   if (impl_ && !impl_->closed) {
     try {
+      std::lock_guard<std::mutex> lock(BagLibraryMutex());
       impl_->bag.close();
     } catch (...) {
       // The temporary file is removed by AtomicOutputPath either way.
@@ -798,6 +831,7 @@ void RealSenseBagWriter::Close() {
   THROW_CHECK(!impl_->closed) << "writer is closed";
   if (!impl_->static_written) impl_->WriteStatic();
   try {
+    std::lock_guard<std::mutex> lock(BagLibraryMutex());
     impl_->bag.close();
   } catch (const rosbag::BagException& e) {
     throw InputError(impl_->output.path(), std::string("cannot write: ") + e.what());

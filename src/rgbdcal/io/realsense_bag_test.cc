@@ -14,6 +14,9 @@
 #include "rgbdcal/geometry/rigid3_matchers.h"
 #include "rgbdcal/io/bag_test_util.h"
 #include "rgbdcal/util/error.h"
+#include "rgbdcal/util/parallel.h"
+
+#include <atomic>
 
 namespace rgbdcal {
 namespace {
@@ -262,6 +265,26 @@ TEST(BagWriter, TopicsTypesAndMd5sumsMatchTheSpecification) {
     EXPECT_EQ(image->encoding, "mono16");
     EXPECT_EQ(m.size(), ros::serialization::serializationLength(*image) + 4);
   }
+}
+
+// The ROS bag library's plugin registry is not thread-safe; readers and writers on several threads
+// at once (the pipeline's parallel views) must still work.
+TEST(BagWriter, ConcurrentWritersAndReadersWork) {
+  TempDir dir("bag_threads");
+  const RgbdGeometry geometry = testing::D415Geometry(16, 12);
+  const std::vector<RgbdFrame> frames = testing::RandomRgbdFrames(geometry, 2, 6);
+  ParallelFor(
+      16,
+      [&](size_t i) { WriteRgbdBag(dir / ("v" + std::to_string(i) + ".bag"), geometry, frames); },
+      {4});
+  std::atomic<int> read{0};
+  ParallelFor(64,
+              [&](size_t i) {
+                const RealSenseBagReader reader(dir / ("v" + std::to_string(i % 16) + ".bag"));
+                read += static_cast<int>(reader.ReadFrameSet(1).frame.depth.width() == 16);
+              },
+              {4});
+  EXPECT_EQ(read.load(), 64);
 }
 
 TEST(BagWriter, AbandonedWriterLeavesNoFile) {

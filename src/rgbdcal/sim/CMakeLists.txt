@@ -1,10 +1,14 @@
 rgbdcal_add_library(sim
   SOURCES
     camera_model.cc
+    dataset_writer.cc
     renderer.cc
     robot.cc
+    scenario.cc
     scene.cc
   DEPS
+    rgbdcal::io
+    rgbdcal::target
     rgbdcal::sensor
     rgbdcal::geometry
     rgbdcal::util
@@ -14,3 +18,5 @@ rgbdcal_add_library(sim
 rgbdcal_add_test(sim renderer_test SOURCES renderer_test.cc DEPS rgbdcal::sim)
 rgbdcal_add_test(sim robot_test SOURCES robot_test.cc DEPS rgbdcal::sim)
 rgbdcal_add_test(sim camera_model_test SOURCES camera_model_test.cc DEPS rgbdcal::sim)
+rgbdcal_add_test(sim scenario_test SOURCES scenario_test.cc DEPS rgbdcal::sim)
+rgbdcal_add_test(sim dataset_writer_test SOURCES dataset_writer_test.cc DEPS rgbdcal::sim)

@@ -97,7 +97,8 @@ TEST(RenderRadiance, SupersamplingAveragesAnEdgeByCoverage) {
   board.kind = SurfaceKind::kBoard;
   auto texture = std::make_shared<Texture>();
   texture->image = cv::Mat(10, 10, CV_8UC3, cv::Scalar(0, 0, 0));
-  texture->metres_per_texel = 0.1;
+  texture->texel_from_st << 10, 0, 0, 0, 10, 0;  // 0.1 m per texel
+  texture->black_reflectance = 0;
   board.texture = texture;
   scene.rectangles.push_back(board);
   Intrinsics intrinsics = Camera(64, 48);

@@ -130,12 +130,19 @@ Eigen::Vector3f Shade(const Scene& scene, int surface, const Eigen::Vector2d& st
   Eigen::Vector3f albedo;
   if (rectangle.texture) {
     const Texture& texture = *rectangle.texture;
-    const double u = (st.x() - texture.origin_m.x()) / texture.metres_per_texel;
-    const double v = (st.y() - texture.origin_m.y()) / texture.metres_per_texel;
-    if (u >= 0 && v >= 0 && u < texture.image.cols && v < texture.image.rows) {
-      const cv::Vec3b& texel =
-          texture.image.at<cv::Vec3b>(static_cast<int>(v), static_cast<int>(u));
-      albedo = Eigen::Vector3f(texel[0], texel[1], texel[2]) / 255.0f;
+    const Eigen::Vector2d texel = texture.texel_from_st * Eigen::Vector3d(st.x(), st.y(), 1.0);
+    if (texel.x() >= 0 && texel.y() >= 0 && texel.x() < texture.image.cols &&
+        texel.y() < texture.image.rows) {
+      const int c = static_cast<int>(texel.x()), r = static_cast<int>(texel.y());
+      const float range = texture.white_reflectance - texture.black_reflectance;
+      if (texture.image.type() == CV_8UC1) {
+        albedo.setConstant(texture.black_reflectance +
+                           range * texture.image.at<uint8_t>(r, c) / 255.0f);
+      } else {
+        const cv::Vec3b& rgb = texture.image.at<cv::Vec3b>(r, c);
+        albedo = Eigen::Vector3f::Constant(texture.black_reflectance) +
+                 range * Eigen::Vector3f(rgb[0], rgb[1], rgb[2]) / 255.0f;
+      }
     } else {
       albedo = texture.border_rgb;
     }

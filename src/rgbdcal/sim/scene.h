@@ -2,9 +2,8 @@
 //
 // Every surface is a rectangle. Its frame `base_from_surface` puts the rectangle at
 // { (s, t, 0) : 0 <= s <= width_m, 0 <= t <= height_m }, with the visible side facing +z. Boxes are
-// six outward-facing rectangles. Colour comes from a texture (a board print, sampled at texel (s /
-// metres_per_texel, t / metres_per_texel), row = t) or from a procedural pattern, times a
-// Lambertian light.
+// six outward-facing rectangles. Colour comes from a texture (a board print, through an affine map
+// from (s, t) to texels) or from a procedural pattern, times a Lambertian light.
 #pragma once
 
 #include <Eigen/Core>
@@ -17,13 +16,17 @@
 
 namespace rgbdcal::sim {
 
+// An image mapped onto a rectangle: texel (column, row) = texel_from_st * (s, t, 1), with texel
+// (c, r) covering [c, c + 1) x [r, r + 1) (nearest-texel lookup; the renderer's supersampling does
+// the filtering).
 struct Texture {
-  cv::Mat image;  // CV_8UC3, RGB
-  double metres_per_texel = 0.0001;
-  // Where texel (0, 0)'s corner lies in surface coordinates (s, t), metres.
-  Eigen::Vector2d origin_m = Eigen::Vector2d::Zero();
-  // Colour outside the image (a plate's white border).
-  Eigen::Vector3f border_rgb = Eigen::Vector3f(0.92f, 0.92f, 0.92f);
+  cv::Mat image;  // CV_8UC3 (RGB) or CV_8UC1 (grey: a board print)
+  Eigen::Matrix<double, 2, 3> texel_from_st = Eigen::Matrix<double, 2, 3>::Identity();
+  // Reflectance of texel values 0 and 255: a print is neither perfectly black nor white.
+  float black_reflectance = 0.04f;
+  float white_reflectance = 0.88f;
+  // Colour outside the image.
+  Eigen::Vector3f border_rgb = Eigen::Vector3f(0.88f, 0.88f, 0.88f);
 };
 
 enum class SurfaceKind { kBackground, kBoard, kRigBody };

@@ -1,11 +1,13 @@
 #include "rgbdcal/util/parallel.h"
 
 #include <tbb/blocked_range.h>
+#include <tbb/global_control.h>
 #include <tbb/info.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
 #include <exception>
+#include <memory>
 #include <vector>
 
 #include "rgbdcal/util/error.h"
@@ -34,6 +36,13 @@ void ParallelFor(size_t count, const std::function<void(size_t i)>& fn,
   if (num_threads == 1 || count <= 1) {
     for (size_t i = 0; i < count; ++i) run_one(i);
   } else {
+    // TBB caps its workers at the core count (and warns) unless told otherwise; --threads N above
+    // the core count is the user's call.
+    std::unique_ptr<tbb::global_control> allow;
+    if (num_threads > tbb::info::default_concurrency()) {
+      allow = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
+                                                    static_cast<size_t>(num_threads));
+    }
     tbb::task_arena arena(num_threads);
     arena.execute([&] {
       // Grain size 1: items are coarse (a whole view), so balance beats amortised scheduling.

@@ -1,0 +1,204 @@
+#include "rgbdcal/sim/dataset_writer.h"
+
+#include <chrono>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "rgbdcal/io/image_folder.h"
+#include "rgbdcal/io/realsense_bag.h"
+#include "rgbdcal/io/robtarget.h"
+#include "rgbdcal/target/rig_io.h"
+#include "rgbdcal/util/atomic_file.h"
+#include "rgbdcal/util/error.h"
+#include "rgbdcal/util/parallel.h"
+
+namespace rgbdcal::sim {
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+uint64_t ViewSeed(uint64_t seed, const ScenarioView& view) {
+  uint64_t h = seed * 0x9E3779B97F4A7C15ull;
+  h ^= static_cast<uint64_t>(view.camera + 1) * 0xBF58476D1CE4E5B9ull;
+  h ^= static_cast<uint64_t>(view.take + 1) * 0x94D049BB133111EBull;
+  return h ^ (h >> 31);
+}
+
+std::string YamlTransform(const Rigid3d& transform) {
+  std::ostringstream text;
+  text.precision(17);
+  const Eigen::Quaterniond& q = transform.rotation;
+  text << "{translation: [" << transform.translation.x() << ", " << transform.translation.y()
+       << ", " << transform.translation.z() << "], rotation_xyzw: [" << q.x() << ", " << q.y()
+       << ", " << q.z() << ", " << q.w() << "]}";
+  return text.str();
+}
+
+std::string Indent(const std::string& text, const std::string& prefix) {
+  std::istringstream in(text);
+  std::string line, out;
+  while (std::getline(in, line)) out += (line.empty() ? "" : prefix) + line + "\n";
+  return out;
+}
+
+// Renders one view's recording and writes it.
+void WriteView(const Scenario& scenario, const ScenarioView& view, const SimulateOptions& options,
+               const fs::path& out_dir) {
+  const SimCamera& camera = scenario.camera;
+  const Rigid3d base_from_depth = view.base_from_cam_true * camera.color_from_depth;
+  const Rigid3d base_from_right =
+      base_from_depth *
+      Rigid3d(Eigen::Quaterniond::Identity(), Eigen::Vector3d(camera.baseline_m, 0, 0));
+  const GeometryBuffer depth_truth =
+      RenderGeometry(scenario.scene, camera.depth_intrinsics, base_from_depth);
+  const GeometryBuffer right =
+      RenderGeometry(scenario.scene, camera.depth_intrinsics, base_from_right);
+  const cv::Mat1b right_sees =
+      RightImagerSees(depth_truth, right, camera.depth_intrinsics, camera.baseline_m);
+  cv::Mat1b board_mask(depth_truth.surface.size(), uint8_t{0});
+  for (int v = 0; v < board_mask.rows; ++v) {
+    for (int u = 0; u < board_mask.cols; ++u) {
+      const int surface = depth_truth.surface(v, u);
+      board_mask(v, u) =
+          surface >= 0 &&
+          scenario.scene.rectangles[static_cast<size_t>(surface)].kind == SurfaceKind::kBoard;
+    }
+  }
+  const GeometryBuffer color_geometry =
+      RenderGeometry(scenario.scene, camera.color_intrinsics, view.base_from_cam_true);
+  const cv::Mat3f blurred =
+      BlurRadiance(RenderRadiance(scenario.scene, camera.color_intrinsics, view.base_from_cam_true,
+                                  color_geometry, options.radiance),
+                   options.color);
+
+  D415DepthOptions depth_options = options.depth;
+  depth_options.enabled = options.noise;
+  depth_options.baseline_m = camera.baseline_m;
+  depth_options.depth_scale_bias = options.noise ? camera.depth_scale_bias : 0.0;
+  if (!options.noise) depth_options.depth_units_m = 0.0001;
+
+  BagWriterOptions bag_options;
+  bag_options.device_name = "Intel RealSense D415 (rgbdcal simulator)";
+  bag_options.serial_number = "SIM" + std::to_string(options.scenario.seed);
+  bag_options.stereo_baseline_mm = camera.baseline_m * 1e3;
+  bag_options.depth_units_m = depth_options.depth_units_m;
+  const std::string stem = ViewStem(scenario, view);
+  RealSenseBagWriter writer(out_dir / (stem + ".bag"), bag_options);
+  const int depth_stream = writer.AddStream(StreamType::kDepth, 0, PixelFormat::kZ16,
+                                            camera.depth_intrinsics, Rigid3d::Identity());
+  const int color_stream = writer.AddStream(StreamType::kColor, 0, PixelFormat::kRgb8,
+                                            camera.color_intrinsics, camera.color_from_depth);
+  std::mt19937_64 rng(ViewSeed(options.scenario.seed, view));
+  constexpr uint64_t kFramePeriodNs = 33333333;  // 30 fps
+  for (int k = 0; k < options.frames; ++k) {
+    const DepthImage depth = SimulateDepth(depth_truth, right_sees, board_mask,
+                                           camera.depth_intrinsics, depth_options, rng);
+    const cv::Mat color = ExposeColor(blurred, options.color, rng);
+    const uint64_t t = 1000 + static_cast<uint64_t>(k) * kFramePeriodNs;
+    const double timestamp_ms = 1.0e6 + static_cast<double>(t) * 1e-6;
+    writer.WriteFrame(depth_stream, depth.data, {static_cast<uint64_t>(k + 1), timestamp_ms}, t);
+    writer.WriteFrame(color_stream, color, {static_cast<uint64_t>(k + 1), timestamp_ms + 0.5},
+                      t + 500000);
+  }
+  writer.Close();
+  WriteFileAtomically(out_dir / (stem + ".txt"), FormatRobTarget(view.base_from_tcp_reported));
+}
+
+std::string ConfigYaml(const Scenario& scenario, const SimulateOptions& options) {
+  std::ostringstream yaml;
+  yaml << "# rgbdcal dataset configuration (simulated: scenario " << scenario.name << ", seed "
+       << options.scenario.seed << ")\n"
+       << "# Frames: transforms are target_from_source (x_in_target = R x_in_source + t), metres;\n"
+       << "# cam = the colour camera's optical frame; robtargets are mm with quaternions w,x,y,z.\n"
+       << "prefix: " << scenario.prefix << "\n"
+       << "rig:\n"
+       << Indent(RigToYaml(scenario.rig_nominal), "  ")
+       << "# The hand-eye estimate (not the truth: see truth.json).\n"
+       << "tcp_from_cam: " << YamlTransform(scenario.tcp_from_cam_estimate) << "\n";
+  return yaml.str();
+}
+
+std::string TruthJson(const Scenario& scenario, const SimulateOptions& options) {
+  json views = json::array();
+  for (const ScenarioView& view : scenario.views) {
+    views.push_back({{"file", ViewStem(scenario, view)},
+                     {"camera", view.camera},
+                     {"take", view.take},
+                     {"board", scenario.rig_true.boards[static_cast<size_t>(view.board)].name},
+                     {"base_from_tcp", RigidToJson(view.base_from_tcp_true)},
+                     {"base_from_tcp_reported", RigidToJson(view.base_from_tcp_reported)},
+                     {"base_from_cam", RigidToJson(view.base_from_cam_true)}});
+  }
+  json boards = json::object();
+  for (size_t b = 0; b < scenario.rig_true.boards.size(); ++b) {
+    const BoardSpec& board = scenario.rig_true.boards[b];
+    json corners = json::object();
+    for (int label = board.first_marker_id * 4; label < board.EndMarkerId() * 4; ++label) {
+      const Eigen::Vector3d x_in_base =
+          scenario.base_from_rig * scenario.rig_true.MarkerCornerInRig(static_cast<int>(b), label);
+      corners[std::to_string(label)] = {x_in_base.x(), x_in_base.y(), x_in_base.z()};
+    }
+    boards[board.name] = {
+        {"rig_from_board", RigidToJson(board.rig_from_board)},
+        {"rig_from_board_nominal", RigidToJson(scenario.rig_nominal.boards[b].rig_from_board)},
+        {"corners_in_base", corners}};
+  }
+  const json truth = {{"scenario", scenario.name},
+                      {"seed", options.scenario.seed},
+                      {"noise", options.noise ? "d415" : "none"},
+                      {"frames", options.frames},
+                      {"tcp_from_cam", RigidToJson(scenario.tcp_from_cam_true)},
+                      {"tcp_from_cam_estimate", RigidToJson(scenario.tcp_from_cam_estimate)},
+                      {"base_from_rig", RigidToJson(scenario.base_from_rig)},
+                      {"color_from_depth", RigidToJson(scenario.camera.color_from_depth)},
+                      {"depth_scale_bias", options.noise ? scenario.camera.depth_scale_bias : 0.0},
+                      {"boards", boards},
+                      {"views", views}};
+  return truth.dump(1) + "\n";
+}
+
+}  // namespace
+
+void SimulateOptions::Check() const {
+  scenario.Check();
+  if (frames < 1 || frames > 300) throw InputError("--frames must be between 1 and 300");
+  if (threads < 0) throw InputError("--threads must be >= 0");
+}
+
+std::string ViewStem(const Scenario& scenario, const ScenarioView& view) {
+  return scenario.prefix + "_" + std::to_string(view.camera) + "_" + std::to_string(view.take);
+}
+
+SimulateSummary SimulateDataset(const SimulateOptions& options, const fs::path& out_dir) {
+  options.Check();
+  const auto start = std::chrono::steady_clock::now();
+  EnsureWritableDirectory(out_dir);
+  const Scenario scenario = BuildScenario(options.scenario);
+  Progress progress("simulate " + scenario.name, scenario.views.size(), options.progress);
+  ParallelOptions parallel;
+  parallel.num_threads = options.threads;
+  ParallelFor(
+      scenario.views.size(),
+      [&](size_t i) {
+        WriteView(scenario, scenario.views[i], options, out_dir);
+        progress.Advance();
+      },
+      parallel);
+  progress.Finish();
+  WriteFileAtomically(out_dir / "truth.json", TruthJson(scenario, options));
+  // Last: a folder with rgbdcal.yaml is a complete dataset.
+  WriteFileAtomically(out_dir / "rgbdcal.yaml", ConfigYaml(scenario, options));
+
+  SimulateSummary summary;
+  summary.views = scenario.views.size();
+  for (const fs::directory_entry& entry : fs::directory_iterator(out_dir)) {
+    if (!entry.is_regular_file()) continue;
+    ++summary.files;
+    summary.bytes += entry.file_size();
+  }
+  summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return summary;
+}
+
+}  // namespace rgbdcal::sim

@@ -1,0 +1,52 @@
+// Writes a simulated scenario as a dataset folder (DESIGN.md "Dataset folder"):
+//
+//   OUT/rgbdcal.yaml               prefix, the rig as the rig file states it (nominal geometry),
+//                                  tcp_from_cam (the hand-eye estimate: truth + calibration error)
+//   OUT/<prefix>_<cam>_<take>.bag  RealSense recording (depth raw, not aligned, as the SDK records)
+//   OUT/<prefix>_<cam>_<take>.txt  ABB robtarget the controller reports for the view
+//   OUT/truth.json                 the exact truth: true base_from_tcp, base_from_cam per view,
+//                                  tcp_from_cam, base_from_rig, rig_from_board of every face as
+//                                  built, and every labelled marker corner in the base frame
+//
+// Views render in parallel; every view's randomness is seeded from (seed, camera, take), so the
+// files are byte-identical for the same options whatever the thread count.
+#pragma once
+
+#include <filesystem>
+#include <string>
+
+#include "rgbdcal/sim/camera_model.h"
+#include "rgbdcal/sim/renderer.h"
+#include "rgbdcal/sim/scenario.h"
+#include "rgbdcal/util/progress.h"
+
+namespace rgbdcal::sim {
+
+struct SimulateOptions {
+  ScenarioOptions scenario;
+  int frames = 5;          // frames per recording (the paper's program used the 5th)
+  bool noise = true;       // false: exact depth (--noise none), 0.1 mm depth units
+  D415DepthOptions depth;  // baseline, bias and units are set from the scenario's camera
+  ColorCameraOptions color;
+  RadianceOptions radiance;
+  int threads = 0;  // 0 = all cores
+  ProgressOptions progress;
+
+  void Check() const;  // throws InputError
+};
+
+struct SimulateSummary {
+  size_t views = 0;
+  size_t files = 0;
+  uint64_t bytes = 0;
+  double seconds = 0;
+};
+
+// Throws InputError if `out_dir` cannot be written.
+SimulateSummary SimulateDataset(const SimulateOptions& options,
+                                const std::filesystem::path& out_dir);
+
+// "<prefix>_<cam>_<take>"
+std::string ViewStem(const Scenario& scenario, const ScenarioView& view);
+
+}  // namespace rgbdcal::sim

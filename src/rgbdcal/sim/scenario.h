@@ -1,0 +1,99 @@
+// The paper's robot cell (paper §2; spec/paper.md), built as a simulated scene with exact truth.
+//
+// Frames: base = the robot base (z up, floor at z = 0); rig = the rig file's frame (the front
+// board's); cam = the colour camera's optical frame (x right, y down, z forward), the frame in
+// which aligned depth is deprojected and which tcp_from_cam refers to; depth = the depth (left IR)
+// camera.
+//
+// Scenarios:
+//  - paper-cuboid: the three-board cuboid (data/rigs/paper-cuboid.yaml) at a CHU-like pose; its
+//    front face looks to the robot's left (-y), the back face to the right (+y), the top face up.
+//    Six TCP poses, named and ordered as the paper's cameras: 0 Left/Front, 1 Left/Back, 2 Up/Back,
+//    3 Up/Front, 4 Right/Front, 5 Right/Back ("Front" = +x); two per face, ~1 m from it, 15-35 deg
+//    off its normal.
+//  - paper-double-sided: the double-sided board tilted 35 deg up towards the left, so cameras 0-3
+//    (left and up) see its front side and cameras 4-5 (right) its back side (the paper's Fig. 11).
+//  - handeye: one board on a stand and N poses (default 30) looking at it from 0.55-0.9 m, up to 40
+//    deg off its normal, with rolls of up to +-70 deg, at least 20 deg apart pairwise: well-spread
+//    rotation axes for AX = XB.
+// Every set re-visits the same taught poses (robot.h's error model); the rig stays where it is.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "rgbdcal/geometry/rigid3.h"
+#include "rgbdcal/sensor/intrinsics.h"
+#include "rgbdcal/sim/camera_model.h"
+#include "rgbdcal/sim/robot.h"
+#include "rgbdcal/sim/scene.h"
+#include "rgbdcal/target/rig.h"
+
+namespace rgbdcal::sim {
+
+struct ScenarioOptions {
+  std::string scenario = "paper-cuboid";  // paper-cuboid | paper-double-sided | handeye
+  int sets = 20;                          // takes per camera position
+  int handeye_poses = 30;                 // poses of the handeye scenario
+  uint64_t seed = 1;
+  int width = 1280;  // both streams
+  int height = 720;
+  // A careful hand assembly puts each face within about 1 mm and 0.2 deg of its CAD pose: per-axis
+  // sigmas of the true faces around the nominal geometry the rig file states (the front face
+  // defines the rig frame and is exact).
+  double rig_build_sigma_m = 0.0006;
+  double rig_build_sigma_deg = 0.12;
+  // The hand-eye estimate written to rgbdcal.yaml: the truth perturbed by a realistic calibration
+  // error (per-axis sigmas).
+  double handeye_error_sigma_m = 0.0004;
+  double handeye_error_sigma_deg = 0.03;
+  // Per-camera depth-scale bias: drawn once per scenario, N(0, sigma).
+  double depth_scale_bias_sigma = 0.002;
+  RobotErrorOptions robot;
+
+  // Throws InputError for an unknown scenario or out-of-range values.
+  void Check() const;
+};
+
+// The simulated D415 unit (one camera on the flange, as in the paper).
+struct SimCamera {
+  Intrinsics depth_intrinsics;  // left IR imager, Brown-Conrady with zero coefficients
+  Intrinsics color_intrinsics;  // Inverse Brown-Conrady with zero coefficients
+  Rigid3d color_from_depth;
+  double baseline_m = 0.055;
+  double depth_scale_bias = 0;
+  Rigid3d cam_from_depth() const { return color_from_depth; }
+};
+
+struct ScenarioView {
+  int camera = 0;  // position index (the <cam> of the file name)
+  int take = 1;    // set number, from 1 (the <take>)
+  int board = 0;   // index into the rig's boards of the face this position sees by design
+  Rigid3d base_from_tcp_true;
+  Rigid3d base_from_tcp_reported;  // what the robtarget file says
+  Rigid3d base_from_cam_true;      // colour camera
+};
+
+struct Scenario {
+  std::string name;
+  std::string prefix;   // file name prefix: <prefix>_<cam>_<take>
+  RigSpec rig_nominal;  // what the rig file (and so every method) uses
+  RigSpec rig_true;     // as built
+  Rigid3d base_from_rig;
+  Rigid3d tcp_from_cam_true;      // the paper's hand-eye result
+  Rigid3d tcp_from_cam_estimate;  // the truth with a calibration error, for rgbdcal.yaml
+  SimCamera camera;
+  Scene scene;
+  std::vector<ScenarioView> views;  // camera-major within each take: take 1 cams 0..5, take 2, ...
+};
+
+// Builds the cell, the poses and the truth. Deterministic in options.seed.
+Scenario BuildScenario(const ScenarioOptions& options);
+
+// The paper's tcp_from_cam (§2.7): Translation(-0.050, -0.04418, 0.078) * RotX(90.918 deg) *
+// RotY(1.1774 deg) * RotZ(0.4859 deg).
+Rigid3d PaperTcpFromCam();
+
+}  // namespace rgbdcal::sim

@@ -1,0 +1,186 @@
+#include "rgbdcal/sim/scenario.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "rgbdcal/geometry/rigid3_matchers.h"
+#include "rgbdcal/sim/renderer.h"
+#include "rgbdcal/util/error.h"
+
+#include <Eigen/Eigenvalues>
+
+namespace rgbdcal::sim {
+namespace {
+
+ScenarioOptions Options(const std::string& name) {
+  ScenarioOptions options;
+  options.scenario = name;
+  options.sets = 3;
+  return options;
+}
+
+// Which boards a camera sees, decided by the geometry alone: a board counts as seen when its
+// printed side faces the camera and every marker corner projects inside the colour image,
+// unoccluded (the rendered surface at the corner's pixel is that board's plate and at the corner's
+// depth).
+std::vector<int> BoardsSeen(const Scenario& scenario, const ScenarioView& view) {
+  const Intrinsics& intrinsics = scenario.camera.color_intrinsics;
+  const GeometryBuffer rendered =
+      RenderGeometry(scenario.scene, intrinsics, view.base_from_cam_true);
+  const Rigid3d cam_from_base = view.base_from_cam_true.Inverse();
+  std::vector<int> seen;
+  for (size_t b = 0; b < scenario.rig_true.boards.size(); ++b) {
+    const BoardSpec& board = scenario.rig_true.boards[b];
+    bool all = true;
+    for (int label = board.first_marker_id * 4; label < board.EndMarkerId() * 4 && all; ++label) {
+      const Eigen::Vector3d x_in_cam =
+          cam_from_base * (scenario.base_from_rig *
+                           scenario.rig_true.MarkerCornerInRig(static_cast<int>(b), label));
+      const Eigen::Vector2d pixel = intrinsics.Project(x_in_cam);
+      if (!(x_in_cam.z() > 0) || !intrinsics.Contains(pixel)) {
+        all = false;
+        break;
+      }
+      const int u = static_cast<int>(std::lround(pixel.x())),
+                v = static_cast<int>(std::lround(pixel.y()));
+      const int surface = rendered.surface(v, u);
+      all = surface >= 0 &&
+            scenario.scene.rectangles[static_cast<size_t>(surface)].name == "board:" + board.name &&
+            std::abs(rendered.z_m(v, u) - x_in_cam.z()) < 0.01;
+    }
+    if (all) seen.push_back(static_cast<int>(b));
+  }
+  return seen;
+}
+
+TEST(Scenario, CuboidCamerasSeeThePapersFacesByProjection) {
+  const Scenario scenario = BuildScenario(Options("paper-cuboid"));
+  ASSERT_EQ(scenario.rig_true.boards.size(), 3u);
+  // Paper table: 0, 1 front; 2, 3 top; 4, 5 back.
+  const std::vector<std::string> expected = {"front", "front", "top", "top", "back", "back"};
+  ASSERT_EQ(scenario.views.size(), 18u);
+  for (const ScenarioView& view : scenario.views) {
+    const std::vector<int> seen = BoardsSeen(scenario, view);
+    ASSERT_EQ(seen.size(), 1u) << "camera " << view.camera << " take " << view.take;
+    EXPECT_EQ(scenario.rig_true.boards[static_cast<size_t>(seen[0])].name,
+              expected[static_cast<size_t>(view.camera)])
+        << "camera " << view.camera;
+  }
+}
+
+TEST(Scenario, CuboidPositionsAreWhereThePaperPutsThem) {
+  const Scenario scenario = BuildScenario(Options("paper-cuboid"));
+  const Eigen::Vector3d rig_centre = scenario.base_from_rig * Eigen::Vector3d(0.14, 0.09, 0.1);
+  for (const ScenarioView& view : scenario.views) {
+    const BoardSpec& board = scenario.rig_true.boards[static_cast<size_t>(view.board)];
+    const Rigid3d base_from_board = scenario.base_from_rig * board.rig_from_board;
+    const Eigen::Vector3d centre =
+        base_from_board * Eigen::Vector3d(board.width() / 2, board.height() / 2, 0);
+    const Eigen::Vector3d normal = base_from_board.rotation * -Eigen::Vector3d::UnitZ();
+    const Eigen::Vector3d eye = view.base_from_cam_true.translation;
+    // About 1 m from its face and 15-35 deg off its normal.
+    EXPECT_NEAR((eye - centre).norm(), 1.0, 0.06) << view.camera;
+    const double off_normal = RadToDeg(std::acos(normal.dot((eye - centre).normalized())));
+    EXPECT_GE(off_normal, 15) << view.camera;
+    EXPECT_LE(off_normal, 35) << view.camera;
+    // Left (-y) for 0, 1; up for 2, 3; right (+y) for 4, 5; "Front" cameras at +x of their face.
+    const Eigen::Vector3d offset = eye - rig_centre;
+    if (view.camera <= 1) EXPECT_LT(offset.y(), -0.5);
+    if (view.camera == 2 || view.camera == 3) EXPECT_GT(offset.z(), 0.5);
+    if (view.camera >= 4) EXPECT_GT(offset.y(), 0.5);
+    const bool front = view.camera == 0 || view.camera == 3 || view.camera == 4;
+    EXPECT_EQ((eye - centre).x() > 0, front) << view.camera;
+  }
+}
+
+TEST(Scenario, DoubleSidedCamerasSeeFrontThenBack) {
+  const Scenario scenario = BuildScenario(Options("paper-double-sided"));
+  for (const ScenarioView& view : scenario.views) {
+    const std::vector<int> seen = BoardsSeen(scenario, view);
+    ASSERT_EQ(seen.size(), 1u) << "camera " << view.camera;
+    EXPECT_EQ(scenario.rig_true.boards[static_cast<size_t>(seen[0])].name,
+              view.camera <= 3 ? "front" : "back")
+        << "camera " << view.camera;
+  }
+}
+
+TEST(Scenario, TruthIsConsistentAndRobotErrorsAreSmall) {
+  const Scenario scenario = BuildScenario(Options("paper-cuboid"));
+  EXPECT_THAT(scenario.tcp_from_cam_true, Rigid3dNear(PaperTcpFromCam(), 0, 0));
+  // The hand-eye estimate is close to, but not, the truth.
+  const double handeye_error_m =
+      TranslationDistance(scenario.tcp_from_cam_estimate, scenario.tcp_from_cam_true);
+  EXPECT_GT(handeye_error_m, 1e-6);
+  EXPECT_LT(handeye_error_m, 0.003);
+  for (const ScenarioView& view : scenario.views) {
+    EXPECT_THAT(view.base_from_cam_true,
+                Rigid3dNear(view.base_from_tcp_true * scenario.tcp_from_cam_true, 1e-12, 1e-12));
+    // Reported vs true TCP: a few tenths of a millimetre and hundredths of a degree.
+    EXPECT_LT(TranslationDistance(view.base_from_tcp_reported, view.base_from_tcp_true), 0.0015);
+    EXPECT_LT(RadToDeg(RotationDistanceRad(view.base_from_tcp_reported, view.base_from_tcp_true)),
+              0.1);
+  }
+  // The as-built faces differ from the rig file's by about a millimetre; the front is exact.
+  EXPECT_THAT(scenario.rig_true.boards[0].rig_from_board,
+              Rigid3dNear(scenario.rig_nominal.boards[0].rig_from_board, 0, 0));
+  for (size_t b = 1; b < 3; ++b) {
+    const double error = TranslationDistance(scenario.rig_true.boards[b].rig_from_board,
+                                             scenario.rig_nominal.boards[b].rig_from_board);
+    EXPECT_GT(error, 1e-5);
+    EXPECT_LT(error, 0.004);
+  }
+}
+
+TEST(Scenario, HandEyePosesAreSpreadAndSeeTheBoard) {
+  ScenarioOptions options = Options("handeye");
+  const Scenario scenario = BuildScenario(options);
+  ASSERT_EQ(scenario.views.size(), 30u);
+  std::vector<Eigen::Vector3d> axes;
+  for (size_t i = 0; i < scenario.views.size(); ++i) {
+    EXPECT_EQ(scenario.views[i].camera, 0);
+    EXPECT_EQ(scenario.views[i].take, static_cast<int>(i) + 1);
+    EXPECT_EQ(BoardsSeen(scenario, scenario.views[i]).size(), 1u) << i;
+    for (size_t j = 0; j < i; ++j) {
+      EXPECT_GE(RadToDeg(RotationDistanceRad(scenario.views[i].base_from_cam_true,
+                                             scenario.views[j].base_from_cam_true)),
+                19.5);
+    }
+    if (i > 0) {
+      const Eigen::AngleAxisd relative((scenario.views[i - 1].base_from_tcp_true.Inverse() *
+                                        scenario.views[i].base_from_tcp_true)
+                                           .rotation);
+      axes.push_back(relative.axis());
+    }
+  }
+  // Relative rotation axes are well spread: their scatter matrix has no small eigenvalue.
+  Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
+  for (const Eigen::Vector3d& axis : axes) scatter += axis * axis.transpose();
+  const Eigen::Vector3d eigenvalues =
+      Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(scatter).eigenvalues();
+  EXPECT_GT(eigenvalues.minCoeff() / eigenvalues.maxCoeff(), 0.1);
+}
+
+TEST(Scenario, SameSeedSameScenarioOtherSeedOther) {
+  const Scenario a = BuildScenario(Options("paper-cuboid"));
+  const Scenario b = BuildScenario(Options("paper-cuboid"));
+  ScenarioOptions other = Options("paper-cuboid");
+  other.seed = 2;
+  const Scenario c = BuildScenario(other);
+  EXPECT_THAT(a.views[7].base_from_tcp_true, Rigid3dNear(b.views[7].base_from_tcp_true, 0, 0));
+  EXPECT_GT(TranslationDistance(a.views[7].base_from_tcp_true, c.views[7].base_from_tcp_true), 0);
+}
+
+TEST(Scenario, BadOptionsAreInputErrors) {
+  ScenarioOptions options;
+  options.scenario = "paper-pyramid";
+  EXPECT_THROW(BuildScenario(options), InputError);
+  options = ScenarioOptions();
+  options.sets = 0;
+  EXPECT_THROW(BuildScenario(options), InputError);
+  options = ScenarioOptions();
+  options.width = 10;
+  EXPECT_THROW(BuildScenario(options), InputError);
+}
+
+}  // namespace
+}  // namespace rgbdcal::sim
