@@ -2,6 +2,7 @@ rgbdcal_add_library(sim
   SOURCES
     camera_model.cc
     dataset_writer.cc
+    fast_random.cc
     renderer.cc
     robot.cc
     scenario.cc
@@ -20,3 +21,4 @@ rgbdcal_add_test(sim robot_test SOURCES robot_test.cc DEPS rgbdcal::sim)
 rgbdcal_add_test(sim camera_model_test SOURCES camera_model_test.cc DEPS rgbdcal::sim)
 rgbdcal_add_test(sim scenario_test SOURCES scenario_test.cc DEPS rgbdcal::sim)
 rgbdcal_add_test(sim dataset_writer_test SOURCES dataset_writer_test.cc DEPS rgbdcal::sim)
+rgbdcal_add_test(sim fast_random_test SOURCES fast_random_test.cc DEPS rgbdcal::sim)

@@ -1,28 +1,41 @@
 #include "rgbdcal/sim/camera_model.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 
 namespace rgbdcal::sim {
 namespace {
 
-// Fills `field` with N(0, 1) samples. std::normal_distribution's output is fixed for a given
-// standard library, which is what "same seed -> same file" needs here.
-void FillNormal(cv::Mat1f& field, std::mt19937_64& rng) {
-  std::normal_distribution<float> normal(0.0f, 1.0f);
+void FillNormal(cv::Mat1f& field, FastRandom& random) {
   for (int v = 0; v < field.rows; ++v) {
     float* row = field[v];
-    for (int u = 0; u < field.cols; ++u) row[u] = normal(rng);
+    for (int u = 0; u < field.cols; ++u) row[u] = random.Normal();
   }
 }
 
-uint8_t EncodeSrgb(double linear) {
-  linear = std::clamp(linear, 0.0, 1.0);
-  const double encoded =
-      linear <= 0.0031308 ? 12.92 * linear : 1.055 * std::pow(linear, 1 / 2.4) - 0.055;
-  return static_cast<uint8_t>(std::lround(encoded * 255));
-}
+// sRGB encoding of a linear signal in digital numbers (0..255), tabulated at 1/16 DN: finer than
+// the noise by two orders of magnitude, and it replaces a pow() per channel and pixel.
+class SrgbTable {
+ public:
+  static constexpr int kStepsPerDn = 16;
+  SrgbTable() {
+    for (int i = 0; i < static_cast<int>(table_.size()); ++i) {
+      const double linear = std::min(1.0, i / (255.0 * kStepsPerDn));
+      const double encoded =
+          linear <= 0.0031308 ? 12.92 * linear : 1.055 * std::pow(linear, 1 / 2.4) - 0.055;
+      table_[static_cast<size_t>(i)] = static_cast<uint8_t>(std::lround(encoded * 255));
+    }
+  }
+  uint8_t Encode(double signal_dn) const {
+    const double index = std::clamp(signal_dn * kStepsPerDn + 0.5, 0.0, table_.size() - 1.0);
+    return table_[static_cast<size_t>(index)];
+  }
+
+ private:
+  std::array<uint8_t, 255 * kStepsPerDn + 1> table_{};
+};
 
 }  // namespace
 
@@ -38,9 +51,9 @@ cv::Mat3f BlurRadiance(const cv::Mat3f& radiance, const ColorCameraOptions& opti
 }
 
 cv::Mat ExposeColor(const cv::Mat3f& blurred, const ColorCameraOptions& options,
-                    std::mt19937_64& rng) {
+                    FastRandom& random) {
   cv::Mat image(blurred.rows, blurred.cols, CV_8UC3);
-  std::normal_distribution<double> normal(0.0, 1.0);
+  static const SrgbTable srgb;
   // sRGB encoding is applied to the noisy linear signal, as a camera's ISP does after the sensor.
   for (int v = 0; v < blurred.rows; ++v) {
     const cv::Vec3f* in = blurred[v];
@@ -50,7 +63,7 @@ cv::Mat ExposeColor(const cv::Mat3f& blurred, const ColorCameraOptions& options,
         const double signal_dn = 255.0 * options.exposure_gain * in[u][c];
         const double sigma = std::sqrt(options.shot_noise_dn * std::max(0.0, signal_dn) +
                                        options.read_noise_dn * options.read_noise_dn);
-        out[u][c] = EncodeSrgb((signal_dn + sigma * normal(rng)) / 255.0);
+        out[u][c] = srgb.Encode(signal_dn + sigma * random.Normal());
       }
     }
   }
@@ -88,7 +101,7 @@ cv::Mat1b RightImagerSees(const GeometryBuffer& left, const GeometryBuffer& righ
 
 DepthImage SimulateDepth(const GeometryBuffer& truth, const cv::Mat1b& right_sees,
                          const cv::Mat1b& board_mask, const Intrinsics& intrinsics,
-                         const D415DepthOptions& options, std::mt19937_64& rng) {
+                         const D415DepthOptions& options, FastRandom& random) {
   const int width = truth.z_m.cols, height = truth.z_m.rows;
   DepthImage depth(width, height, options.depth_units_m);
   const double max_units = 65535.0;
@@ -107,7 +120,7 @@ DepthImage SimulateDepth(const GeometryBuffer& truth, const cv::Mat1b& right_see
 
   // Correlated unit-variance noise: blur white noise, rescale by the kernel's energy.
   cv::Mat1f noise(height, width);
-  FillNormal(noise, rng);
+  FillNormal(noise, random);
   if (options.correlation_sigma_px > 0) {
     cv::Mat1f blurred;
     cv::GaussianBlur(noise, blurred, cv::Size(0, 0), options.correlation_sigma_px);
@@ -122,20 +135,18 @@ DepthImage SimulateDepth(const GeometryBuffer& truth, const cv::Mat1b& right_see
   // Matching-error blobs on the boards: centres drawn per frame.
   cv::Mat1f blob_error(height, width, 0.0f);  // disparity error in px; NaN = hole
   {
-    std::uniform_real_distribution<double> uniform(0, 1);
     const double r = options.board_blob_radius_px;
     for (int v = 0; v < height; ++v) {
       for (int u = 0; u < width; ++u) {
-        if (!board_mask(v, u) || uniform(rng) >= options.board_blob_density) continue;
-        const bool hole = uniform(rng) < options.board_blob_hole_fraction;
-        const float error = hole ? NAN : (uniform(rng) < 0.5 ? -1.0f : 1.0f);
+        if (!board_mask(v, u) || random.Uniform() >= options.board_blob_density) continue;
+        const bool hole = random.Uniform() < options.board_blob_hole_fraction;
+        const float error = hole ? NAN : (random.Uniform() < 0.5 ? -1.0f : 1.0f);
         cv::circle(blob_error, cv::Point(u, v), static_cast<int>(std::round(r)), cv::Scalar(error),
                    cv::FILLED);
       }
     }
   }
 
-  std::uniform_real_distribution<double> uniform(0, 1);
   const double cos_start = std::cos(options.grazing_start_deg * kPi / 180);
   const double cos_end = std::cos(options.grazing_end_deg * kPi / 180);
   for (int v = 0; v < height; ++v) {
@@ -145,8 +156,8 @@ DepthImage SimulateDepth(const GeometryBuffer& truth, const cv::Mat1b& right_see
       const double z = z_true * (1 + options.depth_scale_bias);
       if (z < min_z || z > options.max_range_m) continue;
       const double c = truth.cos_incidence(v, u);
-      if (c < cos_start && uniform(rng) < (cos_start - c) / (cos_start - cos_end)) continue;
-      if (uniform(rng) < options.dropout_probability) continue;
+      if (c < cos_start && random.Uniform() < (cos_start - c) / (cos_start - cos_end)) continue;
+      if (random.Uniform() < options.dropout_probability) continue;
       double disparity = fb / z + options.subpixel_rms_px * noise(v, u);
       const float blob = blob_error(v, u);
       if (std::isnan(blob)) continue;
@@ -170,8 +181,8 @@ DepthImage SimulateDepth(const GeometryBuffer& truth, const cv::Mat1b& right_see
       for (const auto& [du, dv] : {std::pair{1, 0}, {-1, 0}, {0, 1}, {0, -1}}) {
         const uint16_t there = measured(v + dv, u + du);
         if (there == 0 || here - static_cast<double>(there) < step_units) continue;
-        if (uniform(rng) < options.flying_pixel_probability) {
-          const double mix = uniform(rng);
+        if (random.Uniform() < options.flying_pixel_probability) {
+          const double mix = random.Uniform();
           data(v, u) = static_cast<uint16_t>(std::lround(there + mix * (here - there)));
         }
         break;

@@ -26,10 +26,10 @@
 #pragma once
 
 #include <opencv2/core/mat.hpp>
-#include <random>
 
 #include "rgbdcal/sensor/image.h"
 #include "rgbdcal/sensor/intrinsics.h"
+#include "rgbdcal/sim/fast_random.h"
 #include "rgbdcal/sim/renderer.h"
 
 namespace rgbdcal::sim {
@@ -45,7 +45,7 @@ struct ColorCameraOptions {
 cv::Mat3f BlurRadiance(const cv::Mat3f& radiance, const ColorCameraOptions& options);
 // One exposure of `blurred` radiance with fresh noise: 8-bit sRGB, RGB order.
 cv::Mat ExposeColor(const cv::Mat3f& blurred, const ColorCameraOptions& options,
-                    std::mt19937_64& rng);
+                    FastRandom& random);
 
 struct D415DepthOptions {
   bool enabled = true;  // false: exact depth (quantised to depth units only)
@@ -75,7 +75,7 @@ cv::Mat1b RightImagerSees(const GeometryBuffer& left, const GeometryBuffer& righ
 // `board_mask` marks pixels on a board; `right_sees` comes from RightImagerSees.
 DepthImage SimulateDepth(const GeometryBuffer& truth, const cv::Mat1b& right_sees,
                          const cv::Mat1b& board_mask, const Intrinsics& depth_intrinsics,
-                         const D415DepthOptions& options, std::mt19937_64& rng);
+                         const D415DepthOptions& options, FastRandom& random);
 
 // The model's Z noise RMS at depth z_m: z^2 * subpixel / (fx * B).
 double D415DepthRms(double z_m, double fx_px, const D415DepthOptions& options);

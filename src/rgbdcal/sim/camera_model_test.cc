@@ -59,7 +59,7 @@ TEST(D415Depth, NoiseRmsMatchesTheModelAt06_10_15Metres) {
   options.dropout_probability = 0;
   for (double distance : {0.6, 1.0, 1.5}) {
     const Wall wall = MakeWall(distance, intrinsics, options.baseline_m);
-    std::mt19937_64 rng(static_cast<uint64_t>(distance * 1000));
+    FastRandom rng(static_cast<uint64_t>(distance * 1000));
     const cv::Rect roi(140, 80, 80, 80);  // right of the invalid band at every distance
     cv::Mat1d sum(roi.size(), 0.0), sum_sq(roi.size(), 0.0);
     const int frames = 30;
@@ -95,7 +95,7 @@ TEST(D415Depth, InvalidBandAtTheLeftEdgeIsAboutTheDisparityWide) {
   D415DepthOptions options;
   for (double distance : {0.6, 1.0, 2.0}) {
     const Wall wall = MakeWall(distance, intrinsics, options.baseline_m);
-    std::mt19937_64 rng(3);
+    FastRandom rng(3);
     const DepthImage depth =
         SimulateDepth(wall.left, wall.right_sees, wall.board, intrinsics, options, rng);
     // The first valid column of the centre row, against fx * B / Z.
@@ -116,7 +116,7 @@ TEST(D415Depth, FillRateOnABoardAndMinZ) {
   const Intrinsics intrinsics = D415Depth();
   D415DepthOptions options;
   const Wall wall = MakeWall(1.0, intrinsics, options.baseline_m);
-  std::mt19937_64 rng(4);
+  FastRandom rng(4);
   const DepthImage depth =
       SimulateDepth(wall.left, wall.right_sees, wall.board, intrinsics, options, rng);
   const cv::Rect roi(200, 100, 800, 500);
@@ -139,7 +139,7 @@ TEST(D415Depth, DisabledNoiseIsExactToDepthUnits) {
   options.enabled = false;
   options.depth_units_m = 0.0001;
   const Wall wall = MakeWall(1.23456, intrinsics, options.baseline_m);
-  std::mt19937_64 rng(5);
+  FastRandom rng(5);
   const DepthImage depth =
       SimulateDepth(wall.left, wall.right_sees, wall.board, intrinsics, options, rng);
   EXPECT_EQ(cv::countNonZero(depth.data), intrinsics.width * intrinsics.height);
@@ -154,7 +154,7 @@ TEST(D415Depth, DepthScaleBiasScalesDepth) {
   options.board_blob_density = 0;
   options.depth_scale_bias = 0.004;
   const Wall wall = MakeWall(1.0, intrinsics, options.baseline_m);
-  std::mt19937_64 rng(6);
+  FastRandom rng(6);
   const DepthImage depth =
       SimulateDepth(wall.left, wall.right_sees, wall.board, intrinsics, options, rng);
   // 1.004 m up to the 1/32 px disparity step (~0.6 mm at 1 m) and 1 mm units.
@@ -164,7 +164,7 @@ TEST(D415Depth, DepthScaleBiasScalesDepth) {
 TEST(ColorCamera, ExposureIsUnbiasedAndNoisy) {
   const cv::Mat3f flat(100, 100, cv::Vec3f(0.2f, 0.2f, 0.2f));
   ColorCameraOptions options;
-  std::mt19937_64 rng(7);
+  FastRandom rng(7);
   const cv::Mat image = ExposeColor(BlurRadiance(flat, options), options, rng);
   const cv::Scalar mean = cv::mean(image);
   // sRGB of 0.2 * 0.95 = 0.19 linear is 0.474 -> 121 of 255.

@@ -89,7 +89,7 @@ void WriteView(const Scenario& scenario, const ScenarioView& view, const Simulat
                                             camera.depth_intrinsics, Rigid3d::Identity());
   const int color_stream = writer.AddStream(StreamType::kColor, 0, PixelFormat::kRgb8,
                                             camera.color_intrinsics, camera.color_from_depth);
-  std::mt19937_64 rng(ViewSeed(options.scenario.seed, view));
+  FastRandom rng(ViewSeed(options.scenario.seed, view));
   constexpr uint64_t kFramePeriodNs = 33333333;  // 30 fps
   for (int k = 0; k < options.frames; ++k) {
     const DepthImage depth = SimulateDepth(depth_truth, right_sees, board_mask,
