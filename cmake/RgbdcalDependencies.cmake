@@ -49,3 +49,12 @@ target_link_libraries(rgbdcal_opencv_aruco INTERFACE opencv_aruco opencv_calib3d
                       opencv_core)
 add_library(rgbdcal_yaml INTERFACE)
 target_link_libraries(rgbdcal_yaml INTERFACE yaml-cpp)
+
+# calib/ (hand-eye calibration): OpenCV calib3d (calibrateHandEye, for comparison with our own
+# closed form) and Ceres 2.1 (libceres-dev) for the refinements; each is one interface target.
+find_package(Ceres REQUIRED)
+add_library(rgbdcal_opencv_calib3d INTERFACE)
+target_include_directories(rgbdcal_opencv_calib3d SYSTEM INTERFACE ${OpenCV_INCLUDE_DIRS})
+target_link_libraries(rgbdcal_opencv_calib3d INTERFACE opencv_calib3d opencv_core)
+add_library(rgbdcal_ceres INTERFACE)
+target_link_libraries(rgbdcal_ceres INTERFACE Ceres::ceres)

@@ -1,0 +1,15 @@
+rgbdcal_add_library(calib
+  SOURCES
+    hand_eye.cc
+    pose_methods.cc
+  DEPS
+    rgbdcal::target
+    rgbdcal::geometry
+    rgbdcal::util
+    Eigen3::Eigen
+  PRIVATE_DEPS
+    rgbdcal_opencv_calib3d
+)
+
+rgbdcal_add_test(calib hand_eye_test SOURCES hand_eye_test.cc DEPS rgbdcal::calib
+                 rgbdcal_opencv_calib3d)
