@@ -1,0 +1,220 @@
+#include "rgbdcal/calib/hand_eye_refine.h"
+
+#include <ceres/ceres.h>
+#include <ceres/rotation.h>
+
+#include <chrono>
+#include <cmath>
+#include <memory>
+#include <stdexcept>
+
+namespace rgbdcal {
+namespace {
+
+// A parameter block pair for one rigid transform: quaternion (Eigen's x, y, z, w) and translation.
+struct RigidBlock {
+  explicit RigidBlock(const Rigid3d& t) {
+    Eigen::Map<Eigen::Vector4d>{q} = t.rotation.coeffs();
+    Eigen::Map<Eigen::Vector3d>{p} = t.translation;
+  }
+  Rigid3d Get() const {
+    return Rigid3d(Eigen::Quaterniond(q[3], q[0], q[1], q[2]), Eigen::Vector3d(p[0], p[1], p[2]));
+  }
+  double q[4];
+  double p[3];
+};
+
+// cam_from_target = X^-1 * a_inverse * Y applied to a target point.
+template <typename T>
+Eigen::Matrix<T, 3, 1> PointInCam(const T* qx, const T* tx, const T* qy, const T* ty,
+                                  const Rigid3d& a_inverse, const Eigen::Vector3d& point) {
+  const Eigen::Map<const Eigen::Quaternion<T>> rx(qx), ry(qy);
+  const Eigen::Map<const Eigen::Matrix<T, 3, 1>> px(tx), py(ty);
+  const Eigen::Matrix<T, 3, 1> in_fixed = ry * point.cast<T>() + py;
+  const Eigen::Matrix<T, 3, 1> in_a =
+      a_inverse.rotation.cast<T>() * in_fixed + a_inverse.translation.cast<T>();
+  return rx.conjugate() * (in_a - px);
+}
+
+struct ReprojectionCost {
+  template <typename T>
+  bool operator()(const T* qx, const T* tx, const T* qy, const T* ty, T* residual) const {
+    const Eigen::Matrix<T, 3, 1> p = PointInCam(qx, tx, qy, ty, a_inverse, point);
+    if (p.z() <= T(1e-6)) return false;
+    residual[0] = T(fx) * (p.x() / p.z() - T(normalized.x()));
+    residual[1] = T(fy) * (p.y() / p.z() - T(normalized.y()));
+    return true;
+  }
+  Rigid3d a_inverse;
+  Eigen::Vector3d point;
+  Eigen::Vector2d normalized;  // undistorted x/z, y/z of the observed pixel
+  double fx, fy;
+};
+
+struct PoseCost {
+  template <typename T>
+  bool operator()(const T* qx, const T* tx, const T* qy, const T* ty, T* residual) const {
+    const Eigen::Map<const Eigen::Quaternion<T>> rx(qx), ry(qy);
+    const Eigen::Map<const Eigen::Matrix<T, 3, 1>> px(tx), py(ty);
+    // Model cam_from_target = X^-1 A^-1 Y; error = measured^-1 * model (in the target frame).
+    const Eigen::Quaternion<T> r_model = rx.conjugate() * a_inverse.rotation.cast<T>() * ry;
+    const Eigen::Matrix<T, 3, 1> t_model =
+        rx.conjugate() * (a_inverse.rotation.cast<T>() * py + a_inverse.translation.cast<T>() - px);
+    const Eigen::Quaternion<T> measured_inv = measured.rotation.conjugate().cast<T>();
+    const Eigen::Quaternion<T> r_error = measured_inv * r_model;
+    const Eigen::Matrix<T, 3, 1> t_error =
+        measured_inv * (t_model - measured.translation.cast<T>());
+    const T wxyz[4] = {r_error.w(), r_error.x(), r_error.y(), r_error.z()};
+    T rvec[3];
+    ceres::QuaternionToAngleAxis(wxyz, rvec);
+    for (int k = 0; k < 3; ++k) {
+      residual[k] = rvec[k] / T(rotation_sigma);
+      residual[3 + k] = t_error[k] / T(translation_sigma);
+    }
+    return true;
+  }
+  Rigid3d a_inverse;
+  Rigid3d measured;
+  double rotation_sigma, translation_sigma;
+};
+
+ceres::LossFunction* MakeLoss(const HandEyeRefineOptions& options) {
+  switch (options.loss) {
+    case RobustLoss::kHuber:
+      return new ceres::HuberLoss(options.loss_scale_px);
+    case RobustLoss::kCauchy:
+      return new ceres::CauchyLoss(options.loss_scale_px);
+    case RobustLoss::kNone:
+      break;
+  }
+  return nullptr;
+}
+
+// Solves the problem built by the callers, then fills the result.
+HandEyeRefineResult Solve(ceres::Problem& problem, RigidBlock& x, RigidBlock& y,
+                          const std::vector<HandEyePose>& poses,
+                          const HandEyeRefineOptions& options,
+                          std::chrono::steady_clock::time_point start) {
+  HandEyeRefineResult result;
+  for (RigidBlock* block : {&x, &y}) {
+    problem.SetManifold(block->q, new ceres::EigenQuaternionManifold);
+  }
+  ceres::Solver::Options solver_options;
+  solver_options.linear_solver_type = ceres::DENSE_QR;
+  solver_options.max_num_iterations = options.max_iterations;
+  solver_options.num_threads = 1;
+  solver_options.logging_type = ceres::SILENT;
+  ceres::Solver::Summary summary;
+  ceres::Solve(solver_options, &problem, &summary);
+
+  HandEyeRefineSummary& out = result.summary;
+  out.poses = static_cast<int>(poses.size());
+  out.residuals = problem.NumResiduals();
+  out.iterations = static_cast<int>(summary.iterations.size());
+  out.initial_cost = summary.initial_cost;
+  out.final_cost = summary.final_cost;
+  out.initial_rms = std::sqrt(2 * summary.initial_cost / std::max(1, out.residuals));
+  out.final_rms = std::sqrt(2 * summary.final_cost / std::max(1, out.residuals));
+  if (!summary.IsSolutionUsable()) {
+    out.message = "Ceres: " + summary.message;
+    return result;
+  }
+  result.x = x.Get();
+  result.fixed_from_target = y.Get();
+  result.residuals = ComputeHandEyeResiduals(poses, result.x, options.configuration);
+  out.success = true;
+  out.message = summary.BriefReport();
+
+  const int dof = out.residuals - 12;
+  if (options.compute_covariance && dof > 0) {
+    ceres::Covariance::Options covariance_options;
+    covariance_options.algorithm_type = ceres::DENSE_SVD;
+    covariance_options.null_space_rank = -1;
+    ceres::Covariance covariance(covariance_options);
+    const std::vector<std::pair<const double*, const double*>> blocks = {{x.q, x.q}, {x.p, x.p}};
+    if (covariance.Compute(blocks, &problem)) {
+      const double variance = 2 * summary.final_cost / dof;
+      Eigen::Matrix3d rotation, translation;
+      covariance.GetCovarianceBlockInTangentSpace(x.q, x.q, rotation.data());
+      covariance.GetCovarianceBlockInTangentSpace(x.p, x.p, translation.data());
+      // EigenQuaternionManifold's Plus(q, d) = [cos|d|, sin|d| d/|d|] * q rotates by 2|d| about
+      // d (left-multiplied, so about the axes of X's target frame): the angle's std is 2 std(d).
+      result.rotation_std_deg =
+          2 * (rotation.diagonal() * variance).cwiseMax(0).cwiseSqrt() * (180.0 / kPi);
+      result.translation_std_mm = (translation.diagonal() * variance).cwiseMax(0).cwiseSqrt() * 1e3;
+      out.covariance_ok = true;
+    }
+  }
+  out.time_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  return result;
+}
+
+}  // namespace
+
+bool HandEyeRefineOptions::Check() const {
+  return loss_scale_px > 0 && rotation_sigma_rad > 0 && translation_sigma_m > 0 &&
+         max_iterations > 0;
+}
+
+HandEyeRefineResult RefineHandEyeReprojection(const std::vector<HandEyePose>& poses,
+                                              const std::vector<HandEyeCorners>& corners,
+                                              const HandEyeResult& initial,
+                                              const HandEyeRefineOptions& options) {
+  if (!options.Check()) throw std::invalid_argument("HandEyeRefineOptions: invalid values");
+  if (corners.size() != poses.size()) {
+    throw std::invalid_argument("RefineHandEyeReprojection: one corner set per pose");
+  }
+  const auto start = std::chrono::steady_clock::now();
+  RigidBlock x(initial.x), y(initial.fixed_from_target);
+  ceres::Problem problem;
+  int poses_used = 0;
+  for (size_t i = 0; i < poses.size(); ++i) {
+    const HandEyeCorners& c = corners[i];
+    if (c.pixels.size() != c.points_in_target.size()) {
+      throw std::invalid_argument("RefineHandEyeReprojection: pixels and points differ in number");
+    }
+    if (c.pixels.size() < 4) continue;
+    ++poses_used;
+    const Rigid3d a_inverse = HandEyeA(poses[i], options.configuration).Inverse();
+    for (size_t k = 0; k < c.pixels.size(); ++k) {
+      const Eigen::Vector3d ray = c.intrinsics.Deproject(c.pixels[k], 1.0);
+      auto* cost =
+          new ceres::AutoDiffCostFunction<ReprojectionCost, 2, 4, 3, 4, 3>(new ReprojectionCost{
+              a_inverse, c.points_in_target[k], ray.head<2>(), c.intrinsics.fx, c.intrinsics.fy});
+      problem.AddResidualBlock(cost, MakeLoss(options), x.q, x.p, y.q, y.p);
+    }
+  }
+  if (poses_used < 3) {
+    HandEyeRefineResult result;
+    result.summary.message =
+        "need at least 3 poses with corners, got " + std::to_string(poses_used);
+    return result;
+  }
+  HandEyeRefineResult result = Solve(problem, x, y, poses, options, start);
+  result.summary.poses = poses_used;
+  return result;
+}
+
+HandEyeRefineResult RefineHandEyePoses(const std::vector<HandEyePose>& poses,
+                                       const HandEyeResult& initial,
+                                       const HandEyeRefineOptions& options) {
+  if (!options.Check()) throw std::invalid_argument("HandEyeRefineOptions: invalid values");
+  const auto start = std::chrono::steady_clock::now();
+  if (poses.size() < 3) {
+    HandEyeRefineResult result;
+    result.summary.message = "need at least 3 poses, got " + std::to_string(poses.size());
+    return result;
+  }
+  RigidBlock x(initial.x), y(initial.fixed_from_target);
+  ceres::Problem problem;
+  for (const HandEyePose& pose : poses) {
+    auto* cost = new ceres::AutoDiffCostFunction<PoseCost, 6, 4, 3, 4, 3>(
+        new PoseCost{HandEyeA(pose, options.configuration).Inverse(), pose.cam_from_target,
+                     options.rotation_sigma_rad, options.translation_sigma_m});
+    problem.AddResidualBlock(cost, nullptr, x.q, x.p, y.q, y.p);
+  }
+  return Solve(problem, x, y, poses, options, start);
+}
+
+}  // namespace rgbdcal

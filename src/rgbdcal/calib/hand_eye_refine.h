@@ -1,0 +1,87 @@
+// Nonlinear refinement of a hand-eye solution (hand_eye.h), with Ceres.
+//
+// Unknowns: X (tcp_from_cam eye-in-hand, base_from_cam eye-to-hand) and Y, the constant pose of
+// the target (base_from_target eye-in-hand, tcp_from_target eye-to-hand), so that for every pose
+//   cam_from_target_i = X^-1 * A_i^-1 * Y,   A_i = base_from_tcp_i (or its inverse eye-to-hand).
+// Two objectives:
+//  - RefineHandEyeReprojection: the reprojection error of every observed target corner in every
+//    pose (pixels; a robust loss damps bad corners). The robot poses A_i are taken as exact. The
+//    pixels are undistorted once with each pose's intrinsics and compared in normalised image
+//    coordinates scaled by (fx, fy), so any lens model of sensor/intrinsics.h works.
+//  - RefineHandEyePoses: for pose pairs without images, the discrepancy of cam_from_target_i from
+//    the model, as a rotation vector (rad) and a translation (m) in the target frame, each divided
+//    by its standard deviation.
+// Both start from a closed form (normally the one with the smallest AX = XB residuals). The
+// covariance of X (ceres::Covariance, in the tangent space: a rotation vector left-multiplied,
+// and the translation) is scaled by the a-posteriori residual variance, cost / (residuals -
+// parameters), and reported as standard deviations.
+#pragma once
+
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "rgbdcal/calib/hand_eye.h"
+#include "rgbdcal/sensor/intrinsics.h"
+
+namespace rgbdcal {
+
+// The target corners one pose sees.
+struct HandEyeCorners {
+  std::vector<Eigen::Vector2d> pixels;            // observed, pixel-centre convention
+  std::vector<Eigen::Vector3d> points_in_target;  // the corners' positions on the target, m
+  Intrinsics intrinsics;                          // of the camera that took the image
+};
+
+enum class RobustLoss { kNone, kHuber, kCauchy };
+
+struct HandEyeRefineOptions {
+  HandEyeConfiguration configuration = HandEyeConfiguration::kEyeInHand;
+  RobustLoss loss = RobustLoss::kHuber;
+  double loss_scale_px = 1.0;  // reprojection: where the robust loss starts to bend
+  // Pose objective: standard deviations of a measured cam_from_target.
+  double rotation_sigma_rad = 0.002;
+  double translation_sigma_m = 0.005;
+  int max_iterations = 100;
+  bool compute_covariance = true;
+  bool Check() const;
+};
+
+struct HandEyeRefineSummary {
+  bool success = false;
+  std::string message;
+  int poses = 0;
+  int residuals = 0;  // scalar residuals
+  int iterations = 0;
+  double initial_cost = 0;
+  double final_cost = 0;
+  double initial_rms = 0;  // px (reprojection) or sigma units (poses), before
+  double final_rms = 0;    // ... and after
+  bool covariance_ok = false;
+  double time_ms = 0;
+};
+
+struct HandEyeRefineResult {
+  Rigid3d x;
+  Rigid3d fixed_from_target;
+  // Standard deviations of X: rotation about the axes of X's target frame (base or tcp), deg;
+  // translation, mm. Zero when the covariance was not computed.
+  Eigen::Vector3d rotation_std_deg = Eigen::Vector3d::Zero();
+  Eigen::Vector3d translation_std_mm = Eigen::Vector3d::Zero();
+  HandEyeResiduals residuals;  // AX = XB residuals of the refined X on the poses
+  HandEyeRefineSummary summary;
+};
+
+// `corners[i]` belongs to `poses[i]` (poses without corners are skipped; at least 3 poses must
+// have >= 4 corners). `initial` is a closed-form solution (X and Y). Throws std::invalid_argument
+// for bad options or mismatched sizes.
+HandEyeRefineResult RefineHandEyeReprojection(const std::vector<HandEyePose>& poses,
+                                              const std::vector<HandEyeCorners>& corners,
+                                              const HandEyeResult& initial,
+                                              const HandEyeRefineOptions& options = {});
+
+HandEyeRefineResult RefineHandEyePoses(const std::vector<HandEyePose>& poses,
+                                       const HandEyeResult& initial,
+                                       const HandEyeRefineOptions& options = {});
+
+}  // namespace rgbdcal

@@ -1,0 +1,140 @@
+#include "rgbdcal/calib/hand_eye_refine.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <random>
+
+#include "rgbdcal/calib/hand_eye_test_util.h"
+#include "rgbdcal/geometry/rigid3_matchers.h"
+
+namespace rgbdcal {
+namespace {
+
+using testing::HandEyeProblem;
+using testing::MakeHandEyeProblem;
+
+// OpenCV's acceptance protocol (see hand_eye_test.cc) for the pose refinement started from our
+// Horaud: noise-free exact to 1e-8, noisy within 0.02 rad and 0.05 m in every trial.
+TEST(HandEyeRefineTest, PoseRefinementPassesOpenCvProtocol) {
+  for (HandEyeConfiguration configuration :
+       {HandEyeConfiguration::kEyeInHand, HandEyeConfiguration::kEyeToHand}) {
+    std::mt19937_64 rng(configuration == HandEyeConfiguration::kEyeInHand ? 11 : 12);
+    HandEyeOptions options;
+    options.configuration = configuration;
+    HandEyeRefineOptions refine;
+    refine.configuration = configuration;
+    refine.compute_covariance = false;
+    double worst_rad = 0, worst_m = 0, closed_rad = 0, closed_m = 0;
+    for (int trial = 0; trial < 100; ++trial) {
+      const HandEyeProblem clean = MakeHandEyeProblem(rng, configuration, 10, false);
+      const HandEyeProblem noisy = MakeHandEyeProblem(rng, configuration, 10, true);
+      const HandEyeRefineResult a = RefineHandEyePoses(
+          clean.poses, SolveHandEye(clean.poses, HandEyeMethod::kHoraud, options), refine);
+      const HandEyeResult noisy_initial =
+          SolveHandEye(noisy.poses, HandEyeMethod::kHoraud, options);
+      const HandEyeRefineResult b = RefineHandEyePoses(noisy.poses, noisy_initial, refine);
+      ASSERT_TRUE(a.summary.success) << a.summary.message;
+      ASSERT_TRUE(b.summary.success) << b.summary.message;
+      EXPECT_THAT(a.x, Rigid3dNear(clean.x, 1e-8, 1e-8)) << "trial " << trial;
+      EXPECT_THAT(b.x, Rigid3dNear(noisy.x, 0.02, 0.05)) << "trial " << trial;
+      worst_rad = std::max(worst_rad, RotationDistanceRad(b.x, noisy.x));
+      worst_m = std::max(worst_m, TranslationDistance(b.x, noisy.x));
+      closed_rad = std::max(closed_rad, RotationDistanceRad(noisy_initial.x, noisy.x));
+      closed_m = std::max(closed_m, TranslationDistance(noisy_initial.x, noisy.x));
+    }
+    std::printf("%s noisy, worst of 100: refined %.2e rad %.2e m, horaud %.2e rad %.2e m\n",
+                HandEyeConfigurationName(configuration), worst_rad, worst_m, closed_rad, closed_m);
+  }
+}
+
+// Synthetic corners: a 13 x 8 grid of 20 mm seen by a pinhole camera in 20 poses, with 0.2 px
+// Gaussian pixel noise; the start is Horaud on PnP-free (exact) target poses perturbed by 2 mrad /
+// 5 mm; the cameras roll by up to 80 deg. The refinement must land within 0.3 mm and 0.03 deg of
+// the truth and report standard deviations that cover the error.
+TEST(HandEyeRefineTest, ReprojectionRefinementRecoversTruth) {
+  std::mt19937_64 rng(42);
+  Intrinsics intrinsics;
+  intrinsics.width = 1280;
+  intrinsics.height = 720;
+  intrinsics.fx = intrinsics.fy = 900;
+  intrinsics.cx = 640;
+  intrinsics.cy = 360;
+  const Rigid3d tcp_from_cam =
+      Rigid3d::FromTranslationEulerXyzDeg({-0.05, -0.044, 0.078}, 90.9, 1.2, 0.5);
+  const Rigid3d base_from_target(
+      Eigen::Quaterniond(Eigen::AngleAxisd(kPi, Eigen::Vector3d::UnitX())),
+      Eigen::Vector3d(1.2, 0.1, 0.0));
+  std::vector<Eigen::Vector3d> grid;
+  for (int y = 0; y < 8; ++y)
+    for (int x = 0; x < 13; ++x) grid.emplace_back(0.02 * (x + 1), 0.02 * (y + 1), 0);
+  const Eigen::Vector3d centre(0.14, 0.09, 0);
+  std::vector<HandEyePose> poses;
+  std::vector<HandEyeCorners> corners;
+  std::normal_distribution<double> pixel_noise(0, 0.2);
+  std::uniform_real_distribution<double> unit(-1, 1);
+  for (int i = 0; i < 20; ++i) {
+    // A camera 0.6..0.9 m from the board centre looking at it, tilted up to ~40 deg.
+    const Eigen::Vector3d centre_in_base = base_from_target * centre;
+    const Eigen::Vector3d offset(0.5 * unit(rng), 0.5 * unit(rng), 0.6 + 0.15 * (unit(rng) + 1));
+    const Eigen::Vector3d eye =
+        centre_in_base + Eigen::Vector3d(offset.x(), offset.y(), offset.z());
+    const Eigen::Vector3d forward = (centre_in_base - eye).normalized();
+    // Roll about the viewing direction by up to +-80 deg, so the rotation axes differ.
+    const Eigen::Vector3d level = forward.cross(Eigen::Vector3d::UnitY()).normalized();
+    const Eigen::Vector3d right = Eigen::AngleAxisd(DegToRad(80) * unit(rng), forward) * level;
+    const Eigen::Vector3d down = forward.cross(right);
+    Eigen::Matrix3d base_r_cam;
+    base_r_cam << right, down, forward;
+    const Rigid3d base_from_cam(base_r_cam, eye);
+    HandEyePose pose;
+    pose.base_from_tcp = base_from_cam * tcp_from_cam.Inverse();
+    const Rigid3d cam_from_target = base_from_cam.Inverse() * base_from_target;
+    pose.cam_from_target = testing::Perturb(rng, cam_from_target, 0.002, 0.005);
+    HandEyeCorners c;
+    c.intrinsics = intrinsics;
+    for (const Eigen::Vector3d& p : grid) {
+      const Eigen::Vector2d pixel = intrinsics.Project(cam_from_target * p);
+      c.pixels.push_back(pixel + Eigen::Vector2d(pixel_noise(rng), pixel_noise(rng)));
+      c.points_in_target.push_back(p);
+    }
+    poses.push_back(pose);
+    corners.push_back(c);
+  }
+  const HandEyeResult initial = SolveHandEye(poses, HandEyeMethod::kHoraud);
+  ASSERT_TRUE(initial.summary.success);
+  const HandEyeRefineResult refined = RefineHandEyeReprojection(poses, corners, initial);
+  ASSERT_TRUE(refined.summary.success) << refined.summary.message;
+  EXPECT_THAT(refined.x, Rigid3dNear(tcp_from_cam, DegToRad(0.03), 0.0003));
+  EXPECT_THAT(refined.fixed_from_target, Rigid3dNear(base_from_target, DegToRad(0.03), 0.0005));
+  EXPECT_NEAR(refined.summary.final_rms, 0.2, 0.03);  // the pixel noise
+  EXPECT_TRUE(refined.summary.covariance_ok);
+  const double error_mm = TranslationDistance(refined.x, tcp_from_cam) * 1e3;
+  EXPECT_LT(error_mm, 5 * refined.translation_std_mm.norm());
+  EXPECT_GT(refined.translation_std_mm.minCoeff(), 0);
+  std::printf(
+      "horaud %.3f mm %.4f deg -> refined %.4f mm %.5f deg; std [%.4f %.4f %.4f] mm "
+      "[%.5f %.5f %.5f] deg, %.3f px\n",
+      TranslationDistance(initial.x, tcp_from_cam) * 1e3,
+      RadToDeg(RotationDistanceRad(initial.x, tcp_from_cam)), error_mm,
+      RadToDeg(RotationDistanceRad(refined.x, tcp_from_cam)), refined.translation_std_mm.x(),
+      refined.translation_std_mm.y(), refined.translation_std_mm.z(), refined.rotation_std_deg.x(),
+      refined.rotation_std_deg.y(), refined.rotation_std_deg.z(), refined.summary.final_rms);
+}
+
+TEST(HandEyeRefineTest, FailsWithTooFewPosesAndRejectsBadSizes) {
+  std::mt19937_64 rng(2);
+  const HandEyeProblem problem =
+      MakeHandEyeProblem(rng, HandEyeConfiguration::kEyeInHand, 5, false);
+  const HandEyeResult initial = SolveHandEye(problem.poses, HandEyeMethod::kHoraud);
+  std::vector<HandEyeCorners> corners(problem.poses.size());  // no corners at all
+  EXPECT_FALSE(RefineHandEyeReprojection(problem.poses, corners, initial).summary.success);
+  corners.pop_back();
+  EXPECT_THROW(RefineHandEyeReprojection(problem.poses, corners, initial), std::invalid_argument);
+  const std::vector<HandEyePose> two(problem.poses.begin(), problem.poses.begin() + 2);
+  EXPECT_FALSE(RefineHandEyePoses(two, initial).summary.success);
+}
+
+}  // namespace
+}  // namespace rgbdcal
