@@ -3,11 +3,13 @@
 add_executable(rgbdcal
   main.cc
   commands.cc
+  demo.cc
   detect.cc
+  evaluate.cc
   export.cc
   inspect.cc
   simulate.cc
 )
-target_link_libraries(rgbdcal PRIVATE rgbdcal::sim rgbdcal::io rgbdcal::util CLI11::CLI11 rgbdcal_build_flags)
+target_link_libraries(rgbdcal PRIVATE rgbdcal::pipeline rgbdcal::sim rgbdcal::depth rgbdcal::io rgbdcal::util CLI11::CLI11 rgbdcal_build_flags)
 # detect.cc
 target_link_libraries(rgbdcal PRIVATE rgbdcal::target)

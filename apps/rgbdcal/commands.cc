@@ -5,6 +5,8 @@ namespace rgbdcal::cli {
 // Each subcommand lives in its own file (inspect.cc, export.cc, ...) and adds one line here.
 const std::vector<Command>& Commands() {
   static const std::vector<Command> commands = {
+      {"demo", "Simulate the paper's cell, evaluate every method, compare with the paper",
+       &SetupDemo},
       {"inspect", "Show what a RealSense recording holds: device, streams, intrinsics, extrinsics",
        &SetupInspect},
       {"export", "Write a recording as colour PNGs, 16-bit depth PNGs and intrinsics.json",
@@ -13,6 +15,8 @@ const std::vector<Command>& Commands() {
        &SetupDetect},
       {"simulate", "Simulate the paper's robot cell as RealSense recordings with exact truth",
        &SetupSimulate},
+      {"evaluate", "Place every view by each method and measure the fused points in mm",
+       &SetupEvaluate},
   };
   return commands;
 }

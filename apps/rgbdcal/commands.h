@@ -33,5 +33,7 @@ CommandAction SetupInspect(CLI::App& app, const GlobalOptions& globals);
 CommandAction SetupExport(CLI::App& app, const GlobalOptions& globals);
 CommandAction SetupDetect(CLI::App& app, const GlobalOptions& globals);
 CommandAction SetupSimulate(CLI::App& app, const GlobalOptions& globals);
+CommandAction SetupEvaluate(CLI::App& app, const GlobalOptions& globals);
+CommandAction SetupDemo(CLI::App& app, const GlobalOptions& globals);
 
 }  // namespace rgbdcal::cli

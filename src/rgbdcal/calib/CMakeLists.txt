@@ -2,7 +2,9 @@ rgbdcal_add_library(calib
   SOURCES
     hand_eye.cc
     hand_eye_refine.cc
+    pose_methods.cc
   DEPS
+    rgbdcal::target
     rgbdcal::sensor
     rgbdcal::geometry
     rgbdcal::util
@@ -15,3 +17,4 @@ rgbdcal_add_library(calib
 rgbdcal_add_test(calib hand_eye_test SOURCES hand_eye_test.cc DEPS rgbdcal::calib
                  rgbdcal_opencv_calib3d)
 rgbdcal_add_test(calib hand_eye_refine_test SOURCES hand_eye_refine_test.cc DEPS rgbdcal::calib)
+rgbdcal_add_test(calib pose_methods_test SOURCES pose_methods_test.cc DEPS rgbdcal::calib)

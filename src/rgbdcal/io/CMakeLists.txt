@@ -1,17 +1,20 @@
 rgbdcal_add_library(io
   SOURCES
     bag_container.cc
+    dataset.cc
     image_folder.cc
     realsense_bag.cc
     rgbd_source.cc
     robtarget.cc
   DEPS
     nlohmann_json::nlohmann_json
+    rgbdcal::target
     rgbdcal::sensor
     rgbdcal::geometry
     rgbdcal::util
   PRIVATE_DEPS
     RosbagStorage::RosbagStorage
+    rgbdcal_yaml
     rgbdcal_opencv_core
 )
 

@@ -135,8 +135,13 @@ ImageFolderMetadata ReadIntrinsicsJson(const fs::path& file) {
     Fail(file, std::string("not valid JSON: ") + e.what());
   }
   if (!root.is_object()) Fail(file, "must hold a JSON object");
-  static const std::set<std::string> kKeys = {
-      "depth", "color", "depth_units", "color_from_depth", "aligned_to_color", "filters"};
+  static const std::set<std::string> kKeys = {"depth",
+                                              "color",
+                                              "depth_units",
+                                              "color_from_depth",
+                                              "aligned_to_color",
+                                              "filters",
+                                              "stereo_baseline_m"};
   for (const auto& [name, unused] : root.items()) {
     if (!kKeys.count(name)) Fail(file, "unknown key '" + name + "'");
   }
@@ -153,6 +158,10 @@ ImageFolderMetadata ReadIntrinsicsJson(const fs::path& file) {
     if (!root["aligned_to_color"].is_boolean())
       Fail(file, "'aligned_to_color' must be true or false");
     metadata.geometry.depth_aligned_to_color = root["aligned_to_color"].get<bool>();
+  }
+  if (root.contains("stereo_baseline_m")) {
+    metadata.geometry.stereo_baseline_m = RequireNumber(root, "stereo_baseline_m", file, "");
+    if (metadata.geometry.stereo_baseline_m < 0) Fail(file, "'stereo_baseline_m' must be >= 0");
   }
   if (root.contains("filters")) {
     const json& filters = root["filters"];
@@ -175,7 +184,8 @@ std::string IntrinsicsJsonText(const ImageFolderMetadata& metadata) {
                      {"depth_units", metadata.depth_units_m},
                      {"color_from_depth", RigidToJson(metadata.geometry.color_from_depth)},
                      {"aligned_to_color", metadata.geometry.depth_aligned_to_color},
-                     {"filters", metadata.filters}};
+                     {"filters", metadata.filters},
+                     {"stereo_baseline_m", metadata.geometry.stereo_baseline_m}};
   return root.dump(2) + "\n";
 }
 

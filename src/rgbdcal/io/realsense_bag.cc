@@ -613,6 +613,14 @@ RgbdGeometry RealSenseBagReader::Geometry() const {
   geometry.color_intrinsics = color->intrinsics;
   // A.9: T(a -> b) = T(ref -> b) * T(ref -> a)^-1.
   geometry.color_from_depth = color->stream_from_reference * depth->stream_from_reference.Inverse();
+  const auto sensor = impl_->info.options.find(depth->sensor_index);
+  if (sensor != impl_->info.options.end()) {
+    const auto baseline = sensor->second.find("Stereo Baseline");
+    if (baseline != sensor->second.end() && baseline->second != 0) {
+      // The option is in millimetres; D400 tables store it negative, files positive.
+      geometry.stereo_baseline_m = std::abs(baseline->second) * 1e-3;
+    }
+  }
   return geometry;
 }
 

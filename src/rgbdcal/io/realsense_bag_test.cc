@@ -130,6 +130,7 @@ TEST_P(BagRoundTrip, ReaderReturnsWhatTheWriterWrote) {
   EXPECT_EQ(read_geometry.depth_intrinsics, geometry.depth_intrinsics);
   EXPECT_EQ(read_geometry.color_intrinsics, geometry.color_intrinsics);
   EXPECT_THAT(read_geometry.color_from_depth, Rigid3dNear(geometry.color_from_depth, 1e-15, 0));
+  EXPECT_NEAR(read_geometry.stereo_baseline_m, 0.055, 1e-7);
 }
 
 std::vector<RoundTripCase> AllRoundTripCases() {
@@ -344,6 +345,8 @@ TEST(RealSenseSample, ReadsTheSdkRecording) {
   EXPECT_NEAR(color_from_depth.translation.z(), 0.00061, 5e-6);
   const Rigid3d expected_rotation = Rigid3d::FromQuaternionXyzw(-5.3e-5, 0.00646, 0.00515, 0.99997);
   EXPECT_LT(RotationDistanceRad(color_from_depth, expected_rotation), 2e-5);
+  // The sample D435's baseline option: 50.17 mm (realsense.md A.7).
+  EXPECT_NEAR(reader.Geometry().stereo_baseline_m, 0.05017, 1e-5);
 
   // Record times (A.2): first depth frame at 1.5 us, colour at 54.4 ms, second depth at 167.9 ms.
   EXPECT_NEAR(depth->first_record_time_s, 1.5e-6, 1e-6);

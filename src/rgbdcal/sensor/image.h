@@ -68,6 +68,9 @@ struct RgbdGeometry {
   // True once depth has been re-projected into the colour camera: depth then has the colour
   // intrinsics and color_from_depth is the identity.
   bool depth_aligned_to_color = false;
+  // Distance between the stereo imagers (RealSense Stereo_Baseline / 1000); 0 when unknown (then
+  // disparity-domain filtering is impossible).
+  double stereo_baseline_m = 0;
 };
 
 }  // namespace rgbdcal

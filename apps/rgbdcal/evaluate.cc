@@ -1,0 +1,79 @@
+// rgbdcal evaluate DIR --out OUT: every method against every reference, filtered and unfiltered.
+#include <cstdio>
+#include <iostream>
+#include <sstream>
+
+#include "commands.h"
+#include "rgbdcal/pipeline/evaluate.h"
+#include "rgbdcal/util/atomic_file.h"
+#include "rgbdcal/util/error.h"
+
+namespace rgbdcal::cli {
+namespace {
+
+std::vector<std::string> SplitList(const std::string& text) {
+  std::vector<std::string> items;
+  std::stringstream stream(text);
+  std::string item;
+  while (std::getline(stream, item, ',')) {
+    if (!item.empty()) items.push_back(item);
+  }
+  return items;
+}
+
+}  // namespace
+
+EvaluateOptions ParseEvaluateFlags(const std::string& methods, const std::string& references,
+                                   const std::string& labels, const GlobalOptions& globals) {
+  EvaluateOptions options;
+  options.methods = SplitList(methods);
+  options.references = SplitList(references);
+  const std::optional<CornerDepthMode> mode = ParseCornerDepthMode(labels);
+  if (!mode) throw InputError("--labels must be paper or robust, not '" + labels + "'");
+  options.labels = *mode;
+  options.threads = globals.threads;
+  options.progress.enabled = !globals.quiet;
+  return options;
+}
+
+void WriteResults(const std::vector<EvaluationResult>& results, const std::string& out) {
+  EnsureWritableDirectory(out);
+  WriteFileAtomically(std::filesystem::path(out) / "results.json",
+                      ResultsJson(results).dump(1) + "\n");
+}
+
+CommandAction SetupEvaluate(CLI::App& app, const GlobalOptions& globals) {
+  struct State {
+    std::string dataset, out, methods, references, labels = "paper";
+    std::string filters = "both";
+    int frame = -1;
+  };
+  auto state = std::make_shared<State>();
+  app.add_option("DIR", state->dataset, "Dataset folder (rgbdcal.yaml + recordings)")->required();
+  app.add_option("-o,--out", state->out, "Output folder for results.json")->required();
+  app.add_option("--methods", state->methods,
+                 "Comma-separated: tcp, cuboid | double-sided, truth (default: all that apply)");
+  app.add_option("--reference", state->references,
+                 "Comma-separated: paper, model, truth (default: all that apply)");
+  app.add_option("--filters", state->filters, "on | off | both (default both)");
+  app.add_option("--labels", state->labels,
+                 "3-D corners: paper (depth pixel at the rounded corner) or robust (local plane)");
+  app.add_option("--frame", state->frame, "Frame of each recording to use (default: the last)");
+  return [state, &globals] {
+    EvaluateOptions options =
+        ParseEvaluateFlags(state->methods, state->references, state->labels, globals);
+    options.filters = state->filters;
+    options.frame = state->frame;
+    options.Check();
+    EnsureWritableDirectory(state->out);  // fail before the long work, not after
+    const EvaluationResult result = EvaluateDataset(state->dataset, options);
+    WriteResults({result}, state->out);
+    std::cout << FormatTables({result});
+    for (const auto& [input, reason] : result.skipped) {
+      std::fprintf(stderr, "skipped %s: %s\n", input.c_str(), reason.c_str());
+    }
+    return 0;
+  };
+}
+
+}  // namespace rgbdcal::cli

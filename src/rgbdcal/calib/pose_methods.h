@@ -1,0 +1,44 @@
+// The paper's pose methods (Esper et al. 2022): where each camera of a set is in the robot base
+// frame, from the robot and hand-eye (§2.7) or through a rig's known geometry (§2.5, §2.6).
+//
+// Frames: base (robot base), tcp (tool flange), cam (colour camera), board (ChArUco board frame of
+// target/board.h), rig (the rig file's frame).
+#pragma once
+
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "rgbdcal/geometry/rigid3.h"
+#include "rgbdcal/target/rig.h"
+
+namespace rgbdcal {
+
+// What one view of a set contributes.
+struct PoseObservation {
+  int camera = 0;                         // camera position
+  int board = -1;                         // the rig board it sees (index), -1: none found
+  std::optional<Rigid3d> base_from_tcp;   // the robtarget (robot's reported pose)
+  std::optional<Rigid3d> cam_from_board;  // the board's pose in the camera (PnP)
+};
+
+struct PoseMethodResult {
+  std::map<int, Rigid3d> base_from_cam;  // camera -> pose
+  std::map<int, std::string> failures;   // camera -> why it has no pose
+};
+
+// Method 3, robot TCP + hand-eye: base_from_cam_i = base_from_tcp_i * tcp_from_cam.
+PoseMethodResult EstimateTcpPoses(const std::vector<PoseObservation>& views,
+                                  const Rigid3d& tcp_from_cam);
+
+// Methods 1 and 2, the rig chain, anchored at camera `anchor` by the robot:
+//   base_from_cam_i = base_from_cam_anchor * anchor_from_board_a * board_a_from_board_i
+//                     * (cam_i_from_board_i)^-1
+// with base_from_cam_anchor from the TCP method, board_a_from_board_i from the rig geometry.
+// The anchor itself gets its TCP pose.
+PoseMethodResult EstimateRigChainPoses(const std::vector<PoseObservation>& views,
+                                       const RigSpec& rig, const Rigid3d& tcp_from_cam,
+                                       int anchor = 0);
+
+}  // namespace rgbdcal

@@ -1,0 +1,69 @@
+// Dataset folders (DESIGN.md "Dataset folder"; the layout `rgbdcal simulate` writes and the paper's
+// program reads):
+//
+//   DATASET/rgbdcal.yaml               prefix, rig (the rig file's keys under `rig:`), tcp_from_cam
+//   DATASET/<prefix>_<cam>_<take>.bag  recording of camera position <cam> in take (set) <take>
+//   DATASET/<prefix>_<cam>_<take>.txt  ABB robtarget of the TCP for it
+//   DATASET/truth.json                 simulator only: the exact truth
+//
+// rgbdcal.yaml:
+//   prefix: cuboid                     # optional; default: the prefix the .bag files share
+//   rig: {boards: [...], views: {...}} # as a rig file (target/rig_io.h); or `rig: FILE.yaml`
+//   tcp_from_cam: {translation: [x, y, z], rotation_xyzw: [x, y, z, w]}   # metres; cam = colour
+// Unknown keys are an error.
+#pragma once
+
+#include <filesystem>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "rgbdcal/geometry/rigid3.h"
+#include "rgbdcal/target/rig.h"
+
+namespace rgbdcal {
+
+struct DatasetConfig {
+  std::string prefix;
+  RigSpec rig;
+  std::optional<Rigid3d> tcp_from_cam;
+};
+
+// Throws InputError naming the file and key for a missing or malformed rgbdcal.yaml.
+DatasetConfig ReadDatasetConfig(const std::filesystem::path& dataset_dir);
+
+struct DatasetView {
+  int camera = 0;
+  int take = 0;
+  std::filesystem::path recording;   // the .bag
+  std::filesystem::path robot_pose;  // the .txt; empty if missing
+};
+
+struct DatasetSet {
+  int take = 0;
+  std::map<int, DatasetView> views;  // camera -> view
+};
+
+struct DatasetIndex {
+  DatasetConfig config;
+  std::vector<DatasetSet> sets;      // by take
+  std::vector<std::string> ignored;  // files that look like views but do not fit the layout
+};
+
+// Lists the views of `dataset_dir` (files <prefix>_<cam>_<take>.bag, sorted by take and camera).
+// Throws InputError if the folder or rgbdcal.yaml is missing or no view is found.
+DatasetIndex IndexDataset(const std::filesystem::path& dataset_dir);
+
+// truth.json of a simulated dataset, or nullopt if there is none.
+struct DatasetTruth {
+  Rigid3d tcp_from_cam;
+  Rigid3d base_from_rig;
+  // Per (take, camera): the true base_from_cam.
+  std::map<std::pair<int, int>, Rigid3d> base_from_cam;
+  // Per board name: label -> corner in the base frame.
+  std::map<std::string, std::map<int, Eigen::Vector3d>> corners_in_base;
+};
+std::optional<DatasetTruth> ReadDatasetTruth(const std::filesystem::path& dataset_dir);
+
+}  // namespace rgbdcal

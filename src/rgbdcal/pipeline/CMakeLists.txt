@@ -1,0 +1,12 @@
+rgbdcal_add_library(pipeline
+  SOURCES
+    evaluate.cc
+  DEPS
+    rgbdcal::io
+    rgbdcal::eval
+    rgbdcal::calib
+    rgbdcal::target
+    rgbdcal::depth
+    rgbdcal::util
+    nlohmann_json::nlohmann_json
+)

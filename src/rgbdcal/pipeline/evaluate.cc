@@ -1,0 +1,585 @@
+#include "rgbdcal/pipeline/evaluate.h"
+
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <mutex>
+#include <optional>
+#include <set>
+#include <sstream>
+
+#include "rgbdcal/calib/pose_methods.h"
+#include "rgbdcal/depth/align.h"
+#include "rgbdcal/eval/references.h"
+#include "rgbdcal/io/dataset.h"
+#include "rgbdcal/io/image_folder.h"
+#include "rgbdcal/io/rgbd_source.h"
+#include "rgbdcal/io/robtarget.h"
+#include "rgbdcal/target/board_pose.h"
+#include "rgbdcal/target/detect.h"
+#include "rgbdcal/util/error.h"
+#include "rgbdcal/util/parallel.h"
+#include "rgbdcal/util/version.h"
+
+namespace rgbdcal {
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double MsSince(Clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+}
+
+// FNV-1a over the whole file: identifies the exact input in results.json.
+std::string HashFile(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  uint64_t hash = 0xcbf29ce484222325ull;
+  std::vector<char> buffer(1 << 20);
+  while (in) {
+    in.read(buffer.data(), static_cast<std::streamsize>(buffer.size()));
+    const std::streamsize n = in.gcount();
+    for (std::streamsize i = 0; i < n; ++i) {
+      hash ^= static_cast<uint8_t>(buffer[static_cast<size_t>(i)]);
+      hash *= 0x100000001b3ull;
+    }
+  }
+  char text[32];
+  std::snprintf(text, sizeof(text), "fnv1a64:%016llx", static_cast<unsigned long long>(hash));
+  return text;
+}
+
+// Labelled points of one view for one depth variant: label -> point in the colour camera.
+struct LiftedPoints {
+  std::map<int, Eigen::Vector3d> points;
+  int no_depth = 0;
+};
+
+struct ViewData {
+  int take = 0, camera = 0;
+  fs::path file;
+  bool ok = false;
+  std::string error;
+  std::optional<Rigid3d> base_from_tcp;
+  int board = -1;
+  std::optional<Rigid3d> cam_from_board;
+  double pnp_rms_px = 0;
+  int markers_found = 0;
+  std::map<std::string, LiftedPoints> variants;  // "off" / "on"
+  std::map<std::string, double> timings_ms;
+  std::string hash;
+  uint64_t bytes = 0;
+};
+
+ViewData ProcessView(const DatasetView& view, const DatasetConfig& config,
+                     const BoardDetector& detector, const EvaluateOptions& options,
+                     const std::vector<std::string>& variants) {
+  ViewData data;
+  data.take = view.take;
+  data.camera = view.camera;
+  data.file = view.recording;
+  try {
+    auto start = Clock::now();
+    const std::unique_ptr<RgbdSource> source = OpenRgbdSource(view.recording);
+    const RgbdGeometry& geometry = source->geometry();
+    const size_t count = source->NumFrames();
+    if (count == 0) throw InputError(view.recording, "recording has no frames");
+    const size_t chosen = options.frame < 0 ? count - 1 : static_cast<size_t>(options.frame);
+    if (chosen >= count) {
+      throw InputError(view.recording, "has " + std::to_string(count) + " frames; --frame " +
+                                           std::to_string(options.frame) + " does not exist");
+    }
+    // Raw frames up to the chosen one: the temporal filter runs over all of them.
+    std::map<std::string, DepthImage> depth;
+    ColorImage color;
+    DepthFilterChain chain(options.filter_chain);
+    const bool filtered = std::count(variants.begin(), variants.end(), "on") > 0;
+    double read_ms = 0, filter_ms = 0;
+    for (size_t k = 0; k <= chosen; ++k) {
+      auto read_start = Clock::now();
+      RgbdFrame frame = source->ReadFrame(k);
+      read_ms += MsSince(read_start);
+      if (filtered) {
+        if (!(geometry.stereo_baseline_m > 0)) {
+          throw InputError(view.recording, "no stereo baseline: the filters need it");
+        }
+        auto filter_start = Clock::now();
+        DepthImage out;
+        chain.Process(frame.depth, geometry.depth_intrinsics, geometry.stereo_baseline_m, &out);
+        filter_ms += MsSince(filter_start);
+        if (k == chosen) depth["on"] = out;
+      }
+      if (k == chosen) {
+        depth["off"] = frame.depth;
+        color = frame.color;
+      }
+    }
+    data.timings_ms["read"] = read_ms;
+    data.timings_ms["filter"] = filter_ms;
+
+    start = Clock::now();
+    std::map<std::string, DepthImage> aligned;
+    // The colour camera's Z: exact to deproject with the colour intrinsics (the SDK writes the
+    // depth camera's Z, up to a millimetre off at the D415's inter-camera rotation).
+    AlignOptions align_options;
+    align_options.value = AlignedDepthValue::kTargetZ;
+    DepthAligner aligner(align_options);
+    for (const std::string& variant : variants) {
+      if (geometry.depth_aligned_to_color) {
+        aligned[variant] = depth[variant];
+      } else {
+        aligner.AlignDepthToColor(depth[variant], geometry, &aligned[variant]);
+      }
+    }
+    data.timings_ms["align"] = MsSince(start);
+
+    start = Clock::now();
+    const Detection detection = detector.Detect(color, view.camera);
+    std::optional<int> board = config.rig.BoardForView(view.camera);
+    if (!board) {
+      int best = -1, most = 0;
+      for (size_t b = 0; b < detection.summary.boards.size(); ++b) {
+        if (detection.summary.boards[b].markers_found > most) {
+          most = detection.summary.boards[b].markers_found;
+          best = static_cast<int>(b);
+        }
+      }
+      if (best >= 0) board = best;
+    }
+    data.timings_ms["detect"] = MsSince(start);
+    start = Clock::now();
+    if (board) {
+      data.board = *board;
+      data.markers_found = detection.summary.boards[static_cast<size_t>(*board)].markers_found;
+      const BoardPose pose =
+          EstimateBoardPosePnp(detection, *board, config.rig.boards[static_cast<size_t>(*board)],
+                               geometry.color_intrinsics);
+      if (pose.summary.success) {
+        data.cam_from_board = pose.cam_from_board;
+        data.pnp_rms_px = pose.summary.reprojection_rms_px;
+      }
+      std::vector<LabelledCorner> corners;
+      for (const LabelledCorner& corner : LabelCorners(detection)) {
+        if (corner.board == *board) corners.push_back(corner);
+      }
+      CornerDepthOptions depth_options;
+      depth_options.mode = options.labels;
+      depth_options.min_depth_m = options.min_z_m;
+      depth_options.max_depth_m = options.max_z_m;
+      for (const std::string& variant : variants) {
+        const CornerPoints lifted =
+            LiftCorners(corners, aligned[variant], geometry.color_intrinsics, depth_options);
+        LiftedPoints& points = data.variants[variant];
+        for (const LabelledCorner& corner : lifted.corners) {
+          if (corner.has_point) points.points[corner.label] = corner.point_in_cam;
+        }
+        points.no_depth = lifted.summary.num_no_depth;
+      }
+    }
+    if (!view.robot_pose.empty()) data.base_from_tcp = ReadRobTargetFile(view.robot_pose);
+    data.timings_ms["estimate"] = MsSince(start);
+    std::error_code ec;
+    data.bytes = fs::file_size(view.recording, ec);
+    data.hash = HashFile(view.recording);
+    data.ok = true;
+  } catch (const InputError& e) {
+    data.error = e.what();
+  }
+  return data;
+}
+
+double Distance(const Eigen::Vector3d& a, const Eigen::Vector3d& b) { return (a - b).norm(); }
+
+}  // namespace
+
+void EvaluateOptions::Check() const {
+  for (const std::string& method : methods) {
+    if (method != "tcp" && method != "cuboid" && method != "double-sided" && method != "truth") {
+      throw InputError("unknown method '" + method + "' (tcp, cuboid, double-sided, truth)");
+    }
+  }
+  for (const std::string& reference : references) {
+    if (reference != "paper" && reference != "model" && reference != "truth") {
+      throw InputError("unknown reference '" + reference + "' (paper, model, truth)");
+    }
+  }
+  if (filters != "on" && filters != "off" && filters != "both") {
+    throw InputError("--filters must be on, off or both, not '" + filters + "'");
+  }
+  std::string why;
+  if (!filter_chain.Check(&why)) throw InputError("filter settings: " + why);
+  if (!(min_z_m >= 0 && max_z_m > min_z_m)) throw InputError("z range must satisfy 0 <= min < max");
+  if (threads < 0) throw InputError("--threads must be >= 0");
+}
+
+EvaluationResult EvaluateDataset(const fs::path& dir, const EvaluateOptions& options) {
+  options.Check();
+  const auto wall_start = Clock::now();
+  const DatasetIndex index = IndexDataset(dir);
+  const DatasetConfig& config = index.config;
+  const std::optional<DatasetTruth> truth = ReadDatasetTruth(dir);
+  EvaluationResult result;
+  result.dataset =
+      dir.filename().empty() ? dir.parent_path().filename().string() : dir.filename().string();
+  result.rig_method = config.rig.boards.size() >= 3 ? "cuboid" : "double-sided";
+  for (const std::string& ignored : index.ignored) result.skipped.push_back({ignored, "ignored"});
+
+  std::vector<std::string> methods = options.methods;
+  if (methods.empty()) {
+    methods = {"tcp", result.rig_method};
+    if (truth) methods.push_back("truth");
+  }
+  std::vector<std::string> references = options.references;
+  if (references.empty()) {
+    references = {"paper", "model"};
+    if (truth) references.push_back("truth");
+  }
+  for (const std::string& method : methods) {
+    if (method == "truth" && !truth) throw InputError(dir, "method 'truth' needs truth.json");
+    if ((method == "cuboid" || method == "double-sided") && method != result.rig_method) {
+      throw InputError(dir, "method '" + method + "' does not fit this dataset's rig (" +
+                                std::to_string(config.rig.boards.size()) +
+                                " boards: " + result.rig_method + ")");
+    }
+    if (method != "truth" && !config.tcp_from_cam) {
+      throw InputError(dir / "rgbdcal.yaml", "no tcp_from_cam: the tcp and rig methods need it");
+    }
+  }
+  for (const std::string& reference : references) {
+    if (reference == "truth" && !truth) throw InputError(dir, "reference 'truth' needs truth.json");
+  }
+  std::vector<std::string> variants;
+  if (options.filters != "on") variants.push_back("off");
+  if (options.filters != "off") variants.push_back("on");
+
+  // Views in parallel.
+  std::vector<const DatasetView*> views;
+  for (const DatasetSet& set : index.sets) {
+    for (const auto& [camera, view] : set.views) views.push_back(&view);
+  }
+  const BoardDetector detector(config.rig);
+  std::vector<ViewData> data(views.size());
+  {
+    Progress progress("evaluate " + result.dataset, views.size(), options.progress);
+    ParallelOptions parallel;
+    parallel.num_threads = options.threads;
+    ParallelFor(
+        views.size(),
+        [&](size_t i) {
+          data[i] = ProcessView(*views[i], config, detector, options, variants);
+          progress.Advance();
+        },
+        parallel);
+  }
+
+  const auto evaluate_start = Clock::now();
+  std::map<int, std::map<int, const ViewData*>> by_set;
+  for (const ViewData& view : data) {
+    for (const auto& [stage, ms] : view.timings_ms) result.timings_ms[stage] += ms;
+    result.inputs.push_back(
+        {{"file", view.file.filename().string()}, {"bytes", view.bytes}, {"hash", view.hash}});
+    if (!view.ok) {
+      result.skipped.push_back({view.file.filename().string(), view.error});
+      continue;
+    }
+    by_set[view.take][view.camera] = &view;
+    json entry = {
+        {"take", view.take},
+        {"camera", view.camera},
+        {"file", view.file.filename().string()},
+        {"board", view.board >= 0 ? config.rig.boards[static_cast<size_t>(view.board)].name : ""},
+        {"markers_found", view.markers_found},
+        {"pnp_found", view.cam_from_board.has_value()},
+        {"pnp_rms_px", view.pnp_rms_px}};
+    for (const auto& [variant, points] : view.variants) {
+      entry["corners_with_depth_filters_" + variant] = points.points.size();
+      entry["corners_without_depth_filters_" + variant] = points.no_depth;
+    }
+    result.views.push_back(entry);
+  }
+  // The camera positions every complete set must have: those that appear in any set.
+  std::set<int> cameras;
+  for (const DatasetSet& set : index.sets) {
+    for (const auto& [camera, view] : set.views) cameras.insert(camera);
+  }
+
+  std::map<std::tuple<std::string, std::string, std::string>, MethodReferenceStats> stats;
+  std::map<std::tuple<std::string, std::string, std::string>, std::vector<double>> pooled_errors;
+  std::map<std::tuple<std::string, std::string, std::string, int>, std::vector<double>>
+      camera_errors;
+  for (const DatasetSet& set : index.sets) {
+    const auto found = by_set.find(set.take);
+    std::string incomplete;
+    if (found == by_set.end()) {
+      incomplete = "no readable view";
+    } else {
+      for (int camera : cameras) {
+        if (!found->second.count(camera))
+          incomplete += " camera " + std::to_string(camera) + " missing";
+      }
+    }
+    if (!incomplete.empty()) {
+      result.skipped.push_back({"set " + std::to_string(set.take), "incomplete:" + incomplete});
+      continue;
+    }
+    const std::map<int, const ViewData*>& set_views = found->second;
+    result.takes.push_back(set.take);
+    std::vector<PoseObservation> observations;
+    for (const auto& [camera, view] : set_views) {
+      observations.push_back({camera, view->board, view->base_from_tcp, view->cam_from_board});
+    }
+    const int anchor = *cameras.begin();  // camera 0 in the paper's layout
+    std::map<std::string, PoseMethodResult> poses;
+    for (const std::string& method : methods) {
+      if (method == "tcp") {
+        poses[method] = EstimateTcpPoses(observations, *config.tcp_from_cam);
+      } else if (method == "truth") {
+        PoseMethodResult exact;
+        for (const auto& [camera, view] : set_views) {
+          const auto pose = truth->base_from_cam.find({set.take, camera});
+          if (pose != truth->base_from_cam.end()) exact.base_from_cam[camera] = pose->second;
+        }
+        poses[method] = exact;
+      } else {
+        poses[method] =
+            EstimateRigChainPoses(observations, config.rig, *config.tcp_from_cam, anchor);
+      }
+      if (truth) {
+        for (const auto& [camera, pose] : poses[method].base_from_cam) {
+          const Rigid3d& exact = truth->base_from_cam.at({set.take, camera});
+          for (const std::string& variant : variants) {
+            result.pose_errors.push_back({set.take, camera, method, variant,
+                                          RadToDeg(RotationDistanceRad(pose, exact)),
+                                          1e3 * TranslationDistance(pose, exact)});
+          }
+        }
+      }
+    }
+    const ViewData& anchor_view = *set_views.at(anchor);
+    for (const std::string& variant : variants) {
+      std::map<std::string, ReferencePoints> reference_points;
+      const std::optional<Rigid3d> base_from_anchor =
+          anchor_view.base_from_tcp && config.tcp_from_cam
+              ? std::optional<Rigid3d>(*anchor_view.base_from_tcp * *config.tcp_from_cam)
+              : std::nullopt;
+      for (const std::string& reference : references) {
+        if (reference == "truth") {
+          ReferencePoints points;
+          for (int b = 0; b < static_cast<int>(config.rig.boards.size()); ++b) {
+            const auto board =
+                truth->corners_in_base.find(config.rig.boards[static_cast<size_t>(b)].name);
+            if (board == truth->corners_in_base.end()) continue;
+            for (const auto& [label, point] : board->second) points[{b, label}] = point;
+          }
+          reference_points[reference] = points;
+        } else if (base_from_anchor && anchor_view.cam_from_board && anchor_view.board >= 0) {
+          if (reference == "paper") {
+            reference_points[reference] = PaperReference(
+                config.rig, anchor_view.board, anchor_view.variants.at(variant).points,
+                *base_from_anchor, *anchor_view.cam_from_board);
+          } else {
+            const Rigid3d base_from_rig =
+                *base_from_anchor * *anchor_view.cam_from_board *
+                config.rig.boards[static_cast<size_t>(anchor_view.board)].rig_from_board.Inverse();
+            reference_points[reference] = ModelReference(config.rig, base_from_rig);
+          }
+        }
+      }
+      for (const std::string& method : methods) {
+        for (const std::string& reference : references) {
+          const auto key = std::make_tuple(method, reference, variant);
+          std::vector<double> set_errors;
+          const auto ref = reference_points.find(reference);
+          if (ref != reference_points.end()) {
+            for (const auto& [camera, pose] : poses[method].base_from_cam) {
+              const ViewData& view = *set_views.at(camera);
+              if (view.board < 0) continue;
+              for (const auto& [label, point_in_cam] : view.variants.at(variant).points) {
+                const auto target = ref->second.find({view.board, label});
+                if (target == ref->second.end()) continue;
+                const double e = Distance(pose * point_in_cam, target->second);
+                if (e == 0) continue;  // the anchor against its own reference (paper's program)
+                set_errors.push_back(e);
+                camera_errors[{method, reference, variant, camera}].push_back(e);
+              }
+            }
+          }
+          MethodReferenceStats& entry = stats[key];
+          entry.method = method;
+          entry.reference = reference;
+          entry.filters = variant;
+          entry.per_set.push_back(ComputeErrorStats(set_errors));
+          auto& pooled = pooled_errors[key];
+          pooled.insert(pooled.end(), set_errors.begin(), set_errors.end());
+        }
+      }
+    }
+  }
+  for (auto& [key, entry] : stats) {
+    entry.pooled = ComputeErrorStats(pooled_errors[key]);
+    entry.mean_of_sets = MeanOfSets(entry.per_set);
+    for (const auto& [camera_key, errors] : camera_errors) {
+      if (std::get<0>(camera_key) == entry.method && std::get<1>(camera_key) == entry.reference &&
+          std::get<2>(camera_key) == entry.filters) {
+        entry.per_camera[std::get<3>(camera_key)] = ComputeErrorStats(errors);
+      }
+    }
+    result.stats.push_back(entry);
+  }
+  result.timings_ms["evaluate"] = MsSince(evaluate_start);
+  result.timings_ms["wall"] = MsSince(wall_start);
+  result.config = {{"methods", methods},
+                   {"references", references},
+                   {"filters", options.filters},
+                   {"filter_chain", options.filter_chain.ToString()},
+                   {"labels", CornerDepthModeName(options.labels)},
+                   {"frame", options.frame},
+                   {"z_range_m", {options.min_z_m, options.max_z_m}},
+                   {"threads", EffectiveNumThreads({options.threads})}};
+  return result;
+}
+
+namespace {
+
+json StatsJson(const ErrorStats& stats) {
+  return {{"mae_mm", stats.mae_mm},       {"mse_mm2", stats.mse_mm2}, {"rmse_mm", stats.rmse_mm},
+          {"median_mm", stats.median_mm}, {"p95_mm", stats.p95_mm},   {"max_mm", stats.max_mm},
+          {"pairs", stats.pairs}};
+}
+
+}  // namespace
+
+json ResultsJson(const std::vector<EvaluationResult>& results) {
+  json summary = json::array(), pose_errors = json::array(), datasets = json::array(),
+       skipped = json::array();
+  for (const EvaluationResult& result : results) {
+    json per_set = json::array();
+    for (const MethodReferenceStats& entry : result.stats) {
+      for (const auto& [aggregation, stats] :
+           {std::pair<std::string, ErrorStats>{"pooled", entry.pooled},
+            {"mean_of_sets", entry.mean_of_sets}}) {
+        json row = {{"dataset", result.dataset},
+                    {"method", entry.method},
+                    {"reference", entry.reference},
+                    {"filters", entry.filters},
+                    {"aggregation", aggregation}};
+        row.update(StatsJson(stats));
+        summary.push_back(row);
+      }
+      for (size_t s = 0; s < entry.per_set.size(); ++s) {
+        json row = {{"set", result.takes[s]},
+                    {"method", entry.method},
+                    {"reference", entry.reference},
+                    {"filters", entry.filters}};
+        row.update(StatsJson(entry.per_set[s]));
+        per_set.push_back(row);
+      }
+      for (const auto& [camera, stats] : entry.per_camera) {
+        json row = {{"camera", camera},
+                    {"method", entry.method},
+                    {"reference", entry.reference},
+                    {"filters", entry.filters},
+                    {"aggregation", "pooled"}};
+        row.update(StatsJson(stats));
+        per_set.push_back(row);
+      }
+    }
+    for (const PoseError& error : result.pose_errors) {
+      pose_errors.push_back({{"dataset", result.dataset},
+                             {"set", error.take},
+                             {"camera", error.camera},
+                             {"method", error.method},
+                             {"filters", error.filters},
+                             {"rotation_deg", error.rotation_deg},
+                             {"translation_mm", error.translation_mm}});
+    }
+    for (const auto& [what, reason] : result.skipped) {
+      skipped.push_back({{"dataset", result.dataset}, {"input", what}, {"reason", reason}});
+    }
+    datasets.push_back({{"dataset", result.dataset},
+                        {"rig_method", result.rig_method},
+                        {"sets", result.takes},
+                        {"config", result.config},
+                        {"timings_ms", result.timings_ms},
+                        {"inputs", result.inputs},
+                        {"views", result.views},
+                        {"statistics", per_set}});
+  }
+  return {{"tool", {{"name", "rgbdcal"}, {"version", kVersion}}},
+          {"summary", summary},
+          {"pose_errors", pose_errors},
+          {"skipped", skipped},
+          {"datasets", datasets}};
+}
+
+std::string FormatTables(const std::vector<EvaluationResult>& results) {
+  // The paper's published values (mm; its MSE column matches neither mm^2 nor m^2 of its RMSE
+  // column: printed as published).
+  struct Published {
+    const char* table;
+    const char* method;
+    const char* filters;
+    double mae, mse, rmse;
+    int points;
+  };
+  static const Published kPaper[] = {
+      {"Table 2 (20 sets, unfiltered)", "cuboid", "off", 1.10809, 8.6994e-3, 2.6417, 23117},
+      {"Table 2 (20 sets, unfiltered)", "tcp", "off", 0.8734, 4.8808e-3, 1.9651, 23117},
+      {"Table 3 (20 sets, filtered)", "cuboid", "on", 1.2708, 1.0987e-2, 2.9837, 23603},
+      {"Table 3 (20 sets, filtered)", "tcp", "on", 0.6983, 3.1597e-3, 1.7432, 23603},
+      {"Table 1 (one set)", "double-sided", "off", 10.12, 0.1156, 10.75, 1188},
+  };
+  std::ostringstream out;
+  char line[256];
+  for (const EvaluationResult& result : results) {
+    out << "\n" << result.dataset << ": " << result.takes.size() << " sets\n";
+    for (const std::string& filters : {"off", "on"}) {
+      bool header = false;
+      for (const MethodReferenceStats& entry : result.stats) {
+        if (entry.filters != filters) continue;
+        if (!header) {
+          out << "  filters " << (filters == "on" ? "on (paper preset)" : "off") << "\n";
+          std::snprintf(line, sizeof(line), "    %-13s %-6s %-13s %9s %9s %9s %9s %8s\n", "method",
+                        "ref", "aggregation", "MAE mm", "MSE mm2", "RMSE mm", "P95 mm", "points");
+          out << line;
+          header = true;
+        }
+        for (const auto& [aggregation, stats] :
+             {std::pair<const char*, ErrorStats>{"pooled", entry.pooled},
+              {"mean-of-sets", entry.mean_of_sets}}) {
+          std::snprintf(line, sizeof(line), "    %-13s %-6s %-13s %9.3f %9.3f %9.3f %9.3f %8zu\n",
+                        entry.method.c_str(), entry.reference.c_str(), aggregation, stats.mae_mm,
+                        stats.mse_mm2, stats.rmse_mm, stats.p95_mm, stats.pairs);
+          out << line;
+        }
+      }
+    }
+    // Pose error vs truth, mean over views per method.
+    std::map<std::string, std::pair<double, double>> pose_sum;
+    std::map<std::string, int> pose_count;
+    for (const PoseError& error : result.pose_errors) {
+      if (error.filters != result.pose_errors.front().filters) continue;
+      pose_sum[error.method].first += error.rotation_deg;
+      pose_sum[error.method].second += error.translation_mm;
+      ++pose_count[error.method];
+    }
+    for (const auto& [method, sums] : pose_sum) {
+      std::snprintf(line, sizeof(line), "  pose error vs truth, %-13s mean %.4f deg, %.3f mm\n",
+                    method.c_str(), sums.first / pose_count[method],
+                    sums.second / pose_count[method]);
+      out << line;
+    }
+  }
+  out << "\nPublished (Esper et al. 2022, paper reference, mean of sets; its MSE column as "
+         "printed):\n";
+  for (const Published& row : kPaper) {
+    std::snprintf(line, sizeof(line),
+                  "    %-30s %-13s MAE %8.4f MSE %10.4g RMSE %8.4f points %6d\n", row.table,
+                  row.method, row.mae, row.mse, row.rmse, row.points);
+    out << line;
+  }
+  return out.str();
+}
+
+}  // namespace rgbdcal

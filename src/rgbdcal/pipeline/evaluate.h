@@ -1,0 +1,85 @@
+// EvaluateDataset: the paper's evaluation (Esper et al. 2022, §2.4-2.7) of a dataset folder.
+//
+// For every view (in parallel): read the recording; run the depth filter chain over its frames (the
+// temporal filter needs them) and keep the chosen frame raw and filtered; align depth to colour;
+// detect the rig's boards on the (sharpened) colour image; label the marker corners and lift them
+// to 3-D from the aligned depth; estimate the board's pose by PnP; read the robot pose. Then per
+// set: place every view in the base frame by each method (tcp, the rig chain: cuboid or
+// double-sided, and truth on simulated data), build each reference (paper, model, truth) and
+// measure every view's labelled points against the reference of the face it sees, pairing by (face,
+// label). A view that cannot be read marks its set incomplete; the rest is still evaluated and the
+// reason is listed.
+#pragma once
+
+#include <filesystem>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "rgbdcal/depth/filter_chain.h"
+#include "rgbdcal/eval/error_stats.h"
+#include "rgbdcal/target/labelled_corners.h"
+#include "rgbdcal/util/progress.h"
+
+namespace rgbdcal {
+
+struct EvaluateOptions {
+  // Methods: tcp, cuboid | double-sided (the rig chain; the name follows the rig), truth. Empty:
+  // every method that applies to the dataset.
+  std::vector<std::string> methods;
+  // References: paper, model, truth. Empty: every one that applies.
+  std::vector<std::string> references;
+  std::string filters = "both";  // on | off | both
+  DepthFilterChainOptions filter_chain = DepthFilterChainOptions::Paper();
+  CornerDepthMode labels = CornerDepthMode::kPaper;  // how corners get their 3-D point
+  int frame = -1;                                    // frame used; -1 = the last
+  double min_z_m = 0.4;  // the paper's pass-through on z (0.4 < z < 1.5 m)
+  double max_z_m = 1.5;
+  int threads = 0;
+  ProgressOptions progress;
+
+  void Check() const;  // throws InputError
+};
+
+struct MethodReferenceStats {
+  std::string method, reference, filters;  // filters: "on" / "off"
+  std::vector<ErrorStats> per_set;         // same order as EvaluationResult::takes
+  std::map<int, ErrorStats> per_camera;    // pooled over sets
+  ErrorStats pooled;
+  ErrorStats mean_of_sets;
+};
+
+struct PoseError {
+  int take = 0;
+  int camera = 0;
+  std::string method;
+  std::string filters;
+  double rotation_deg = 0;
+  double translation_mm = 0;
+};
+
+struct EvaluationResult {
+  std::string dataset;     // the folder's name
+  std::string rig_method;  // "cuboid" or "double-sided"
+  std::vector<int> takes;  // evaluated sets
+  std::vector<MethodReferenceStats> stats;
+  std::vector<PoseError> pose_errors;
+  std::vector<std::pair<std::string, std::string>> skipped;  // (file or set, reason)
+  std::map<std::string, double> timings_ms;  // per stage, summed over views; and "wall"
+  nlohmann::json views;                      // per-view diagnostics
+  nlohmann::json inputs;                     // files with sizes and hashes
+  nlohmann::json config;                     // the effective options
+};
+
+// Throws InputError for a missing or malformed dataset (no rgbdcal.yaml, no recordings).
+EvaluationResult EvaluateDataset(const std::filesystem::path& dataset_dir,
+                                 const EvaluateOptions& options);
+
+// results.json content for one or several datasets (schema in the README).
+nlohmann::json ResultsJson(const std::vector<EvaluationResult>& results);
+
+// The comparison with the paper's Tables 1-3 as text.
+std::string FormatTables(const std::vector<EvaluationResult>& results);
+
+}  // namespace rgbdcal
