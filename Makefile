@@ -9,7 +9,7 @@ BENCH_ARGS     ?=
 CTEST_ARGS     ?=
 CXX_SOURCES     = $(shell git ls-files --cached --others --exclude-standard '*.h' '*.cc')
 
-.PHONY: all deps configure build test bench fuzz format format-check sanitize clean
+.PHONY: all deps configure build demo test bench fuzz format format-check sanitize clean
 
 all: build
 
@@ -21,6 +21,11 @@ configure: deps
 
 build: configure
 	cmake --build $(BUILD_DIR) -j $(JOBS)
+
+# The README's first command: simulate the paper's cell, evaluate every method, compare with the paper.
+DEMO_ARGS      ?=
+demo: build
+	$(BUILD_DIR)/bin/rgbdcal demo --out demo $(DEMO_ARGS)
 
 test: build
 	cd $(BUILD_DIR) && ctest --output-on-failure --timeout 900 -j $(JOBS) $(CTEST_ARGS)
