@@ -3,6 +3,7 @@
 #include <ceres/ceres.h>
 #include <ceres/rotation.h>
 
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <memory>
@@ -39,16 +40,52 @@ Eigen::Matrix<T, 3, 1> PointInCam(const T* qx, const T* tx, const T* qy, const T
 struct ReprojectionCost {
   template <typename T>
   bool operator()(const T* qx, const T* tx, const T* qy, const T* ty, T* residual) const {
-    const Eigen::Matrix<T, 3, 1> p = PointInCam(qx, tx, qy, ty, a_inverse, point);
+    return Residual(PointInCam(qx, tx, qy, ty, a_inverse, point), residual);
+  }
+  template <typename T>
+  bool Residual(const Eigen::Matrix<T, 3, 1>& p, T* residual) const {
     if (p.z() <= T(1e-6)) return false;
-    residual[0] = T(fx) * (p.x() / p.z() - T(normalized.x()));
-    residual[1] = T(fy) * (p.y() / p.z() - T(normalized.y()));
+    residual[0] = T(fx / sigma_px) * (p.x() / p.z() - T(normalized.x()));
+    residual[1] = T(fy / sigma_px) * (p.y() / p.z() - T(normalized.y()));
     return true;
   }
   Rigid3d a_inverse;
   Eigen::Vector3d point;
   Eigen::Vector2d normalized;  // undistorted x/z, y/z of the observed pixel
   double fx, fy;
+  double sigma_px;
+};
+
+// The same with a correction D of the robot pose: A_i^-1 becomes D * A_i^-1, D = (rotation
+// vector r, translation d).
+struct ReprojectionWithRobotCost {
+  template <typename T>
+  bool operator()(const T* qx, const T* tx, const T* qy, const T* ty, const T* correction,
+                  T* residual) const {
+    const Eigen::Map<const Eigen::Quaternion<T>> rx(qx), ry(qy);
+    const Eigen::Map<const Eigen::Matrix<T, 3, 1>> px(tx), py(ty);
+    const Eigen::Matrix<T, 3, 1> in_fixed = ry * base.point.cast<T>() + py;
+    const Eigen::Matrix<T, 3, 1> in_a =
+        base.a_inverse.rotation.cast<T>() * in_fixed + base.a_inverse.translation.cast<T>();
+    Eigen::Matrix<T, 3, 1> corrected;
+    ceres::AngleAxisRotatePoint(correction, in_a.data(), corrected.data());
+    corrected += Eigen::Matrix<T, 3, 1>(correction[3], correction[4], correction[5]);
+    return base.Residual(Eigen::Matrix<T, 3, 1>(rx.conjugate() * (corrected - px)), residual);
+  }
+  ReprojectionCost base;
+};
+
+// Prior of a robot pose correction: N(0, sigma) per axis.
+struct RobotPriorCost {
+  template <typename T>
+  bool operator()(const T* correction, T* residual) const {
+    for (int k = 0; k < 3; ++k) {
+      residual[k] = correction[k] / T(rotation_sigma_rad);
+      residual[3 + k] = correction[3 + k] / T(translation_sigma_m);
+    }
+    return true;
+  }
+  double rotation_sigma_rad, translation_sigma_m;
 };
 
 struct PoseCost {
@@ -81,9 +118,9 @@ struct PoseCost {
 ceres::LossFunction* MakeLoss(const HandEyeRefineOptions& options) {
   switch (options.loss) {
     case RobustLoss::kHuber:
-      return new ceres::HuberLoss(options.loss_scale_px);
+      return new ceres::HuberLoss(options.loss_scale_px / options.pixel_sigma_px);
     case RobustLoss::kCauchy:
-      return new ceres::CauchyLoss(options.loss_scale_px);
+      return new ceres::CauchyLoss(options.loss_scale_px / options.pixel_sigma_px);
     case RobustLoss::kNone:
       break;
   }
@@ -125,7 +162,7 @@ HandEyeRefineResult Solve(ceres::Problem& problem, RigidBlock& x, RigidBlock& y,
   out.success = true;
   out.message = summary.BriefReport();
 
-  const int dof = out.residuals - 12;
+  const int dof = out.residuals - (problem.NumParameters() - 2);  // tangent dimensions
   if (options.compute_covariance && dof > 0) {
     ceres::Covariance::Options covariance_options;
     covariance_options.algorithm_type = ceres::DENSE_SVD;
@@ -153,7 +190,8 @@ HandEyeRefineResult Solve(ceres::Problem& problem, RigidBlock& x, RigidBlock& y,
 }  // namespace
 
 bool HandEyeRefineOptions::Check() const {
-  return loss_scale_px > 0 && rotation_sigma_rad > 0 && translation_sigma_m > 0 &&
+  return loss_scale_px > 0 && pixel_sigma_px > 0 && rotation_sigma_rad > 0 &&
+         translation_sigma_m > 0 && robot_rotation_sigma_deg > 0 && robot_translation_sigma_m > 0 &&
          max_iterations > 0;
 }
 
@@ -169,6 +207,7 @@ HandEyeRefineResult RefineHandEyeReprojection(const std::vector<HandEyePose>& po
   RigidBlock x(initial.x), y(initial.fixed_from_target);
   ceres::Problem problem;
   int poses_used = 0;
+  std::vector<std::array<double, 6>> corrections(poses.size(), std::array<double, 6>{});
   for (size_t i = 0; i < poses.size(); ++i) {
     const HandEyeCorners& c = corners[i];
     if (c.pixels.size() != c.points_in_target.size()) {
@@ -177,12 +216,27 @@ HandEyeRefineResult RefineHandEyeReprojection(const std::vector<HandEyePose>& po
     if (c.pixels.size() < 4) continue;
     ++poses_used;
     const Rigid3d a_inverse = HandEyeA(poses[i], options.configuration).Inverse();
+    double* correction = corrections[i].data();
     for (size_t k = 0; k < c.pixels.size(); ++k) {
       const Eigen::Vector3d ray = c.intrinsics.Deproject(c.pixels[k], 1.0);
-      auto* cost =
-          new ceres::AutoDiffCostFunction<ReprojectionCost, 2, 4, 3, 4, 3>(new ReprojectionCost{
-              a_inverse, c.points_in_target[k], ray.head<2>(), c.intrinsics.fx, c.intrinsics.fy});
-      problem.AddResidualBlock(cost, MakeLoss(options), x.q, x.p, y.q, y.p);
+      const ReprojectionCost base{a_inverse,       c.points_in_target[k], ray.head<2>(),
+                                  c.intrinsics.fx, c.intrinsics.fy,       options.pixel_sigma_px};
+      if (options.estimate_robot_errors) {
+        problem.AddResidualBlock(
+            new ceres::AutoDiffCostFunction<ReprojectionWithRobotCost, 2, 4, 3, 4, 3, 6>(
+                new ReprojectionWithRobotCost{base}),
+            MakeLoss(options), x.q, x.p, y.q, y.p, correction);
+      } else {
+        problem.AddResidualBlock(new ceres::AutoDiffCostFunction<ReprojectionCost, 2, 4, 3, 4, 3>(
+                                     new ReprojectionCost(base)),
+                                 MakeLoss(options), x.q, x.p, y.q, y.p);
+      }
+    }
+    if (options.estimate_robot_errors) {
+      problem.AddResidualBlock(
+          new ceres::AutoDiffCostFunction<RobotPriorCost, 6, 6>(new RobotPriorCost{
+              DegToRad(options.robot_rotation_sigma_deg), options.robot_translation_sigma_m}),
+          nullptr, correction);
     }
   }
   if (poses_used < 3) {
@@ -193,6 +247,31 @@ HandEyeRefineResult RefineHandEyeReprojection(const std::vector<HandEyePose>& po
   }
   HandEyeRefineResult result = Solve(problem, x, y, poses, options, start);
   result.summary.poses = poses_used;
+  // Pixel RMS of the refined model (with the robot corrections when estimated).
+  double sum = 0;
+  int n = 0;
+  for (size_t i = 0; i < poses.size() && result.summary.success; ++i) {
+    const HandEyeCorners& c = corners[i];
+    if (c.pixels.size() < 4) continue;
+    Rigid3d correction;
+    if (options.estimate_robot_errors) {
+      const Eigen::Vector3d r(corrections[i][0], corrections[i][1], corrections[i][2]);
+      correction.rotation = r.norm() > 0
+                                ? Eigen::Quaterniond(Eigen::AngleAxisd(r.norm(), r.normalized()))
+                                : Eigen::Quaterniond::Identity();
+      correction.translation =
+          Eigen::Vector3d(corrections[i][3], corrections[i][4], corrections[i][5]);
+    }
+    const Rigid3d cam_from_target = result.x.Inverse() * correction *
+                                    HandEyeA(poses[i], options.configuration).Inverse() *
+                                    result.fixed_from_target;
+    for (size_t k = 0; k < c.pixels.size(); ++k) {
+      sum += (c.intrinsics.Project(cam_from_target * c.points_in_target[k]) - c.pixels[k])
+                 .squaredNorm();
+      ++n;
+    }
+  }
+  result.summary.reprojection_rms_px = n > 0 ? std::sqrt(sum / n) : 0;
   return result;
 }
 

@@ -38,7 +38,14 @@ enum class RobustLoss { kNone, kHuber, kCauchy };
 struct HandEyeRefineOptions {
   HandEyeConfiguration configuration = HandEyeConfiguration::kEyeInHand;
   RobustLoss loss = RobustLoss::kHuber;
-  double loss_scale_px = 1.0;  // reprojection: where the robust loss starts to bend
+  double loss_scale_px = 1.0;   // reprojection: where the robust loss starts to bend
+  double pixel_sigma_px = 0.1;  // reprojection: corner noise (weighs pixels against robot priors)
+  // Reprojection: estimate a correction of every robot pose (rotation vector and translation
+  // applied to A_i^-1) with a zero-mean Gaussian prior of these per-axis sigmas (an ABB-class
+  // arm's pose accuracy). Without it the robot poses are exact, and their errors bias X.
+  bool estimate_robot_errors = true;
+  double robot_rotation_sigma_deg = 0.015;
+  double robot_translation_sigma_m = 0.00015;
   // Pose objective: standard deviations of a measured cam_from_target.
   double rotation_sigma_rad = 0.002;
   double translation_sigma_m = 0.005;
@@ -55,8 +62,11 @@ struct HandEyeRefineSummary {
   int iterations = 0;
   double initial_cost = 0;
   double final_cost = 0;
-  double initial_rms = 0;  // px (reprojection) or sigma units (poses), before
-  double final_rms = 0;    // ... and after
+  // RMS of all residuals in sigma units (reprojection: pixels / pixel_sigma_px, and the priors;
+  // poses: the pose discrepancies), before and after.
+  double initial_rms = 0;
+  double final_rms = 0;
+  double reprojection_rms_px = 0;  // reprojection only: per-corner 2-D RMS of the refined model, px
   bool covariance_ok = false;
   double time_ms = 0;
 };

@@ -104,11 +104,15 @@ TEST(HandEyeRefineTest, ReprojectionRefinementRecoversTruth) {
   }
   const HandEyeResult initial = SolveHandEye(poses, HandEyeMethod::kHoraud);
   ASSERT_TRUE(initial.summary.success);
-  const HandEyeRefineResult refined = RefineHandEyeReprojection(poses, corners, initial);
+  HandEyeRefineOptions options;
+  options.estimate_robot_errors = false;  // the robot poses are exact here
+  options.pixel_sigma_px = 0.2;
+  const HandEyeRefineResult refined = RefineHandEyeReprojection(poses, corners, initial, options);
   ASSERT_TRUE(refined.summary.success) << refined.summary.message;
   EXPECT_THAT(refined.x, Rigid3dNear(tcp_from_cam, DegToRad(0.03), 0.0003));
   EXPECT_THAT(refined.fixed_from_target, Rigid3dNear(base_from_target, DegToRad(0.03), 0.0005));
-  EXPECT_NEAR(refined.summary.final_rms, 0.2, 0.03);  // the pixel noise
+  // Per-corner 2-D RMS: sqrt(2) times the per-axis pixel noise.
+  EXPECT_NEAR(refined.summary.reprojection_rms_px, 0.2 * std::sqrt(2.0), 0.03);
   EXPECT_TRUE(refined.summary.covariance_ok);
   const double error_mm = TranslationDistance(refined.x, tcp_from_cam) * 1e3;
   EXPECT_LT(error_mm, 5 * refined.translation_std_mm.norm());
@@ -120,7 +124,8 @@ TEST(HandEyeRefineTest, ReprojectionRefinementRecoversTruth) {
       RadToDeg(RotationDistanceRad(initial.x, tcp_from_cam)), error_mm,
       RadToDeg(RotationDistanceRad(refined.x, tcp_from_cam)), refined.translation_std_mm.x(),
       refined.translation_std_mm.y(), refined.translation_std_mm.z(), refined.rotation_std_deg.x(),
-      refined.rotation_std_deg.y(), refined.rotation_std_deg.z(), refined.summary.final_rms);
+      refined.rotation_std_deg.y(), refined.rotation_std_deg.z(),
+      refined.summary.reprojection_rms_px);
 }
 
 TEST(HandEyeRefineTest, FailsWithTooFewPosesAndRejectsBadSizes) {

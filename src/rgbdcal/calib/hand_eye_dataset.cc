@@ -1,0 +1,451 @@
+#include "rgbdcal/calib/hand_eye_dataset.h"
+
+#include <yaml-cpp/yaml.h>
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include "rgbdcal/io/rgbd_source.h"
+#include "rgbdcal/io/robtarget.h"
+#include "rgbdcal/target/board.h"
+#include "rgbdcal/target/rig_io.h"
+#include "rgbdcal/util/error.h"
+
+namespace rgbdcal {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+std::string ReadText(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw InputError(file, "cannot open");
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+Rigid3d MatrixFromJson(const json& value, const fs::path& file, const std::string& key) {
+  if (!value.is_array() || value.size() != 4) {
+    throw InputError(file, key + ": expected a 4x4 matrix (a list of 4 rows of 4 numbers)");
+  }
+  Eigen::Matrix4d m;
+  for (int r = 0; r < 4; ++r) {
+    const json& row = value[static_cast<size_t>(r)];
+    if (!row.is_array() || row.size() != 4) {
+      throw InputError(file, key + ": row " + std::to_string(r) + " is not 4 numbers");
+    }
+    for (int c = 0; c < 4; ++c) {
+      const json& v = row[static_cast<size_t>(c)];
+      if (!v.is_number()) {
+        throw InputError(file, key + ": element (" + std::to_string(r) + "," + std::to_string(c) +
+                                   ") is not a number (NaN and Inf are "
+                                   "not allowed)");
+      }
+      m(r, c) = v.get<double>();
+      if (!std::isfinite(m(r, c))) {
+        throw InputError(file, key + ": element (" + std::to_string(r) + "," + std::to_string(c) +
+                                   ") is not finite");
+      }
+    }
+  }
+  try {
+    return Rigid3d::FromMatrix(m, 1e-4);
+  } catch (const std::invalid_argument&) {
+    throw InputError(file, key +
+                               ": not a rigid transform (the rotation must be orthonormal with "
+                               "determinant +1 within 1e-4, the last row 0 0 0 1; metres)");
+  }
+}
+
+json Matrix4Json(const Rigid3d& t) {
+  const Eigen::Matrix4d m = t.ToMatrix();
+  json rows = json::array();
+  for (int r = 0; r < 4; ++r) rows.push_back({m(r, 0), m(r, 1), m(r, 2), m(r, 3)});
+  return rows;
+}
+
+json ResidualsJson(const HandEyeResiduals& r) {
+  return {{"pairs", r.pairs},
+          {"rotation_rms_deg", r.rotation_rms_deg},
+          {"rotation_max_deg", r.rotation_max_deg},
+          {"translation_rms_mm", r.translation_rms_mm},
+          {"translation_max_mm", r.translation_max_mm}};
+}
+
+double Score(const HandEyeResiduals& r) { return r.translation_rms_mm + 10 * r.rotation_rms_deg; }
+
+// Mean reprojection RMS (px) of X over the views with corners: the target pose per view is
+// X^-1 A_i^-1 Y.
+double ReprojectionRms(const HandEyeData& data, const Rigid3d& x, const Rigid3d& y) {
+  double sum = 0;
+  int n = 0;
+  for (const HandEyeView& view : data.views) {
+    if (!view.used) continue;
+    const Rigid3d cam_from_target =
+        x.Inverse() * HandEyeA(view.pose, data.configuration).Inverse() * y;
+    for (size_t k = 0; k < view.corners.pixels.size(); ++k) {
+      const Eigen::Vector2d p =
+          view.corners.intrinsics.Project(cam_from_target * view.corners.points_in_target[k]);
+      sum += (p - view.corners.pixels[k]).squaredNorm();
+      ++n;
+    }
+  }
+  return n > 0 ? std::sqrt(sum / n) : 0;
+}
+
+}  // namespace
+
+const char* HandEyeMethodKey(HandEyeMethod method) {
+  switch (method) {
+    case HandEyeMethod::kHoraud:
+      return "horaud";
+    case HandEyeMethod::kOpenCvTsai:
+      return "tsai";
+    case HandEyeMethod::kOpenCvPark:
+      return "park";
+    case HandEyeMethod::kOpenCvHoraud:
+      return "opencv_horaud";
+    case HandEyeMethod::kOpenCvAndreff:
+      return "andreff";
+    case HandEyeMethod::kOpenCvDaniilidis:
+      return "daniilidis";
+  }
+  return "?";
+}
+
+std::optional<HandEyeMethod> ParseHandEyeMethodKey(const std::string& key) {
+  for (HandEyeMethod method : AllHandEyeMethods()) {
+    if (key == HandEyeMethodKey(method)) return method;
+  }
+  return std::nullopt;
+}
+
+std::vector<HandEyePose> HandEyeData::Poses() const {
+  std::vector<HandEyePose> poses;
+  for (const HandEyeView& view : views) {
+    if (view.used) poses.push_back(view.pose);
+  }
+  return poses;
+}
+
+std::vector<HandEyeCorners> HandEyeData::Corners() const {
+  std::vector<HandEyeCorners> corners;
+  for (const HandEyeView& view : views) {
+    if (view.used) corners.push_back(view.corners);
+  }
+  return corners;
+}
+
+HandEyeData ParseHandEyePairsJson(std::string_view text, const fs::path& file) {
+  json root;
+  try {
+    root = json::parse(text);
+  } catch (const json::exception& e) {
+    throw InputError(file, std::string("invalid JSON: ") + e.what());
+  }
+  if (!root.is_object()) throw InputError(file, "expected a JSON object");
+  HandEyeData data;
+  data.source = file;
+  if (!root.contains("configuration") || !root["configuration"].is_string()) {
+    throw InputError(file, "missing \"configuration\" (\"eye_in_hand\" or \"eye_to_hand\")");
+  }
+  const auto configuration = ParseHandEyeConfiguration(root["configuration"].get<std::string>());
+  if (!configuration) {
+    throw InputError(file, "configuration must be \"eye_in_hand\" or \"eye_to_hand\", not \"" +
+                               root["configuration"].get<std::string>() + "\"");
+  }
+  data.configuration = *configuration;
+  for (const auto& [key, value] : root.items()) {
+    if (key != "configuration" && key != "pairs" && key != "base_from_tcp" &&
+        key != "cam_from_target") {
+      throw InputError(file, "unknown key \"" + key + "\"");
+    }
+  }
+  std::vector<std::pair<json, json>> pairs;
+  if (root.contains("pairs")) {
+    if (!root["pairs"].is_array()) throw InputError(file, "\"pairs\" must be a list");
+    for (size_t i = 0; i < root["pairs"].size(); ++i) {
+      const json& pair = root["pairs"][i];
+      const std::string where = "pairs[" + std::to_string(i) + "]";
+      if (!pair.is_object() || !pair.contains("base_from_tcp") ||
+          !pair.contains("cam_from_target")) {
+        throw InputError(file, where + ": needs \"base_from_tcp\" and \"cam_from_target\"");
+      }
+      pairs.emplace_back(pair["base_from_tcp"], pair["cam_from_target"]);
+    }
+  } else if (root.contains("base_from_tcp") && root.contains("cam_from_target")) {
+    const json& a = root["base_from_tcp"];
+    const json& b = root["cam_from_target"];
+    if (!a.is_array() || !b.is_array()) {
+      throw InputError(file, "\"base_from_tcp\" and \"cam_from_target\" must be lists of 4x4");
+    }
+    if (a.size() != b.size()) {
+      throw InputError(file, "mismatched counts: " + std::to_string(a.size()) +
+                                 " base_from_tcp but " + std::to_string(b.size()) +
+                                 " cam_from_target");
+    }
+    for (size_t i = 0; i < a.size(); ++i) pairs.emplace_back(a[i], b[i]);
+  } else {
+    throw InputError(file, "missing \"pairs\" (or both \"base_from_tcp\" and \"cam_from_target\")");
+  }
+  if (pairs.size() < 3) {
+    throw InputError(
+        file, "hand-eye calibration needs at least 3 poses, got " + std::to_string(pairs.size()));
+  }
+  for (size_t i = 0; i < pairs.size(); ++i) {
+    HandEyeView view;
+    view.name = "pairs[" + std::to_string(i) + "]";
+    view.pose.base_from_tcp = MatrixFromJson(pairs[i].first, file, view.name + ".base_from_tcp");
+    view.pose.cam_from_target =
+        MatrixFromJson(pairs[i].second, file, view.name + ".cam_from_target");
+    view.pose.name = view.name;
+    view.used = true;
+    data.views.push_back(view);
+  }
+  return data;
+}
+
+HandEyeData ReadHandEyePairsFile(const fs::path& file) {
+  return ParseHandEyePairsJson(ReadText(file), file);
+}
+
+HandEyeData ReadHandEyeDataset(const fs::path& dir, const HandEyeDatasetOptions& options) {
+  if (!options.Check()) throw std::invalid_argument("HandEyeDatasetOptions: invalid values");
+  if (!fs::is_directory(dir)) throw InputError(dir, "not a folder");
+  const fs::path config = dir / "rgbdcal.yaml";
+  if (!fs::exists(config)) throw InputError(config, "missing (the dataset's configuration)");
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(config.string());
+  } catch (const YAML::Exception& e) {
+    throw InputError(config, std::string("invalid YAML: ") + e.what());
+  }
+  if (!root["prefix"] || !root["prefix"].IsScalar()) throw InputError(config, "missing prefix");
+  if (!root["rig"] || !root["rig"].IsMap()) throw InputError(config, "missing rig");
+  const std::string prefix = root["prefix"].as<std::string>();
+  YAML::Emitter rig_text;
+  rig_text << root["rig"];
+  RigSpec rig;
+  try {
+    rig = ParseRigYaml(rig_text.c_str(), config);
+  } catch (const InputError& e) {
+    throw InputError(config, "rig: " + e.reason());
+  }
+  if (rig.boards.size() != 1) {
+    throw InputError(config, "rig: a hand-eye dataset has one board, this rig has " +
+                                 std::to_string(rig.boards.size()));
+  }
+
+  HandEyeData data;
+  data.source = dir;
+  data.has_corners = true;
+  const BoardDetector detector(rig, options.detection);
+  const BoardSpec& board = rig.boards[0];
+  for (int k = 1;; ++k) {
+    const std::string stem = prefix + "_0_" + std::to_string(k);
+    const fs::path bag = dir / (stem + ".bag");
+    const fs::path txt = dir / (stem + ".txt");
+    if (!fs::exists(bag)) {
+      if (fs::exists(txt))
+        throw InputError(txt, "robtarget without its recording " + stem + ".bag");
+      if (k == 1) throw InputError(dir, "no " + stem + ".bag (recordings <prefix>_0_<k>.bag)");
+      break;
+    }
+    if (!fs::exists(txt)) throw InputError(bag, "recording without its robtarget " + stem + ".txt");
+    HandEyeView view;
+    view.name = stem;
+    view.pose.name = stem;
+    view.pose.base_from_tcp = ReadRobTargetFile(txt);
+    const std::unique_ptr<RgbdSource> source = OpenRgbdSource(bag);
+    if (source->NumFrames() == 0) {
+      view.reason = "no frames";
+      data.views.push_back(view);
+      continue;
+    }
+    const RgbdFrame frame = source->ReadFrame(source->NumFrames() - 1);
+    const Intrinsics& intrinsics = source->geometry().color_intrinsics;
+    const Detection detection = detector.Detect(frame.color, std::nullopt);
+    const BoardPose pose = EstimateBoardPosePnp(detection, 0, board, intrinsics, options.pnp);
+    if (!pose.summary.success) {
+      view.reason = "board not found or no pose: " + pose.summary.reason;
+      data.views.push_back(view);
+      continue;
+    }
+    view.pose.cam_from_target = pose.cam_from_board;
+    view.reprojection_rms_px = pose.summary.reprojection_rms_px;
+    view.corners.intrinsics = intrinsics;
+    for (const CharucoCornerDetection* corner : detection.CharucoCornersOf(0)) {
+      view.corners.pixels.push_back(corner->pixel);
+      view.corners.points_in_target.push_back(CharucoCornerInBoard(board, corner->id));
+    }
+    view.used = true;
+    data.views.push_back(view);
+  }
+  return data;
+}
+
+HandEyeCalibration CalibrateHandEye(const HandEyeData& data,
+                                    const HandEyeCalibrationOptions& options) {
+  HandEyeCalibration out;
+  out.configuration = data.configuration;
+  const std::vector<HandEyePose> poses = data.Poses();
+  out.poses = static_cast<int>(poses.size());
+  for (const HandEyeView& view : data.views) {
+    if (!view.used) out.warnings.push_back("skipped " + view.name + ": " + view.reason);
+  }
+  HandEyeOptions hand_eye = options.hand_eye;
+  hand_eye.configuration = data.configuration;
+  for (HandEyeMethod method : options.methods) {
+    out.methods.push_back(SolveHandEye(poses, method, hand_eye));
+    const HandEyeResult& r = out.methods.back();
+    if (!r.summary.success) {
+      out.warnings.push_back(std::string(HandEyeMethodKey(method)) +
+                             " failed: " + r.summary.message);
+    } else if (out.best < 0 ||
+               Score(r.residuals) < Score(out.methods[static_cast<size_t>(out.best)].residuals)) {
+      out.best = static_cast<int>(out.methods.size() - 1);
+    }
+  }
+  if (out.best < 0) {
+    if (poses.size() < 3) {
+      out.warnings.push_back("only " + std::to_string(poses.size()) +
+                             " usable poses; hand-eye calibration needs at least 3");
+    }
+    return out;
+  }
+  const HandEyeResult& best = out.methods[static_cast<size_t>(out.best)];
+  for (const HandEyeResult& r : out.methods) {
+    if (!r.summary.success) continue;
+    out.spread_rotation_deg =
+        std::max(out.spread_rotation_deg, RadToDeg(RotationDistanceRad(r.x, best.x)));
+    out.spread_translation_mm =
+        std::max(out.spread_translation_mm, TranslationDistance(r.x, best.x) * 1e3);
+  }
+  for (const std::string& w : HandEyeMotionWarnings(poses, hand_eye, &best.residuals)) {
+    out.warnings.push_back(w);
+  }
+  if (options.refine) {
+    HandEyeRefineOptions refine = options.refine_options;
+    refine.configuration = data.configuration;
+    if (data.has_corners) {
+      out.refined = RefineHandEyeReprojection(poses, data.Corners(), best, refine);
+      out.refined_objective = "reprojection";
+    } else {
+      out.refined = RefineHandEyePoses(poses, best, refine);
+      out.refined_objective = "poses";
+    }
+    if (!out.refined->summary.success) {
+      out.warnings.push_back("refinement failed: " + out.refined->summary.message);
+    }
+  }
+  return out;
+}
+
+nlohmann::json HandEyeCalibrationToJson(const HandEyeCalibration& calibration,
+                                        const HandEyeData& data) {
+  const char* result_key = HandEyeResultName(calibration.configuration);
+  const char* fixed_key = calibration.configuration == HandEyeConfiguration::kEyeInHand
+                              ? "base_from_target"
+                              : "tcp_from_target";
+  json methods = json::object();
+  for (const HandEyeResult& r : calibration.methods) {
+    json m = {{"success", r.summary.success}, {"time_ms", r.summary.time_ms}};
+    if (r.summary.success) {
+      m[result_key] = Matrix4Json(r.x);
+      m[fixed_key] = Matrix4Json(r.fixed_from_target);
+      m["residuals"] = ResidualsJson(r.residuals);
+      if (data.has_corners)
+        m["reprojection_rms_px"] = ReprojectionRms(data, r.x, r.fixed_from_target);
+    } else {
+      m["message"] = r.summary.message;
+    }
+    methods[HandEyeMethodKey(r.summary.method)] = m;
+  }
+  if (calibration.refined) {
+    const HandEyeRefineResult& r = *calibration.refined;
+    json m = {{"success", r.summary.success},
+              {"objective", calibration.refined_objective},
+              {"message", r.summary.message},
+              {"time_ms", r.summary.time_ms}};
+    if (r.summary.success) {
+      m[result_key] = Matrix4Json(r.x);
+      m[fixed_key] = Matrix4Json(r.fixed_from_target);
+      m["residuals"] = ResidualsJson(r.residuals);
+      m["rotation_std_deg"] = {r.rotation_std_deg.x(), r.rotation_std_deg.y(),
+                               r.rotation_std_deg.z()};
+      m["translation_std_mm"] = {r.translation_std_mm.x(), r.translation_std_mm.y(),
+                                 r.translation_std_mm.z()};
+      m["covariance"] = r.summary.covariance_ok;
+      m["iterations"] = r.summary.iterations;
+      if (calibration.refined_objective == "reprojection") {
+        m["reprojection_rms_px"] = r.summary.reprojection_rms_px;
+      }
+      m["rms_sigma"] = r.summary.final_rms;
+      m["initial_rms_sigma"] = r.summary.initial_rms;
+    }
+    methods["refined"] = m;
+  }
+  json views = json::array();
+  for (const HandEyeView& v : data.views) {
+    json view = {{"name", v.name}, {"used", v.used}};
+    if (!v.used) view["reason"] = v.reason;
+    if (v.used && data.has_corners) {
+      view["corners"] = v.corners.pixels.size();
+      view["pnp_rms_px"] = v.reprojection_rms_px;
+    }
+    views.push_back(view);
+  }
+  json out = {{"configuration", HandEyeConfigurationName(calibration.configuration)},
+              {"source", data.source.string()},
+              {"poses", calibration.poses},
+              {"methods", methods},
+              {"spread",
+               {{"rotation_deg", calibration.spread_rotation_deg},
+                {"translation_mm", calibration.spread_translation_mm}}},
+              {"views", views},
+              {"warnings", calibration.warnings}};
+  if (calibration.best >= 0) {
+    out["best_closed_form"] =
+        HandEyeMethodKey(calibration.methods[static_cast<size_t>(calibration.best)].summary.method);
+  }
+  return out;
+}
+
+std::string HandEyeCalibrationToYaml(const HandEyeCalibration& calibration,
+                                     const HandEyeData& data) {
+  const json j = HandEyeCalibrationToJson(calibration, data);
+  const char* result_key = HandEyeResultName(calibration.configuration);
+  std::optional<Rigid3d> chosen;
+  std::string chosen_from;
+  if (calibration.refined && calibration.refined->summary.success) {
+    chosen = calibration.refined->x;
+    chosen_from = "refined";
+  } else if (calibration.best >= 0) {
+    chosen = calibration.methods[static_cast<size_t>(calibration.best)].x;
+    chosen_from =
+        HandEyeMethodKey(calibration.methods[static_cast<size_t>(calibration.best)].summary.method);
+  }
+  // JSON is a subset of YAML's flow style; emit block YAML for readability via yaml-cpp.
+  YAML::Emitter out;
+  out.SetDoublePrecision(17);
+  out << YAML::BeginMap;
+  out << YAML::Key << "configuration" << YAML::Value << j["configuration"].get<std::string>();
+  if (chosen) {
+    out << YAML::Comment("metres; quaternion x, y, z, w; from " + chosen_from);
+    out << YAML::Key << result_key << YAML::Value << YAML::Flow << YAML::BeginMap;
+    out << YAML::Key << "translation" << YAML::Value << YAML::Flow << YAML::BeginSeq
+        << chosen->translation.x() << chosen->translation.y() << chosen->translation.z()
+        << YAML::EndSeq;
+    const Eigen::Quaterniond& q = chosen->rotation;
+    out << YAML::Key << "rotation_xyzw" << YAML::Value << YAML::Flow << YAML::BeginSeq << q.x()
+        << q.y() << q.z() << q.w() << YAML::EndSeq;
+    out << YAML::EndMap;
+  }
+  out << YAML::Key << "result" << YAML::Value << YAML::Load(j.dump());
+  out << YAML::EndMap;
+  return std::string(out.c_str()) + "\n";
+}
+
+}  // namespace rgbdcal

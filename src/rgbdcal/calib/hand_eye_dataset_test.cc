@@ -1,0 +1,217 @@
+#include "rgbdcal/calib/hand_eye_dataset.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <random>
+#include <sstream>
+
+#include "rgbdcal/calib/hand_eye_test_util.h"
+#include "rgbdcal/geometry/rigid3_matchers.h"
+#include "rgbdcal/io/image_folder.h"
+#include "rgbdcal/sim/dataset_writer.h"
+#include "rgbdcal/util/error.h"
+
+namespace rgbdcal {
+namespace {
+
+namespace fs = std::filesystem;
+using ::testing::HasSubstr;
+
+std::string MatrixText(const Rigid3d& t) {
+  const Eigen::Matrix4d m = t.ToMatrix();
+  std::ostringstream out;
+  out.precision(17);
+  out << "[";
+  for (int r = 0; r < 4; ++r) {
+    out << (r ? "," : "") << "[";
+    for (int c = 0; c < 4; ++c) out << (c ? "," : "") << m(r, c);
+    out << "]";
+  }
+  return out.str() + "]";
+}
+
+std::string PairsText(const std::vector<HandEyePose>& poses, const std::string& configuration) {
+  std::string text = "{\"configuration\": \"" + configuration + "\", \"pairs\": [";
+  for (size_t i = 0; i < poses.size(); ++i) {
+    text += std::string(i ? "," : "") +
+            "{\"base_from_tcp\": " + MatrixText(poses[i].base_from_tcp) +
+            ", \"cam_from_target\": " + MatrixText(poses[i].cam_from_target) + "}";
+  }
+  return text + "]}";
+}
+
+std::string ErrorOf(const std::string& text) {
+  try {
+    ParseHandEyePairsJson(text, "pairs.json");
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
+TEST(HandEyePairsTest, ReadsPairsAndCalibrates) {
+  std::mt19937_64 rng(9);
+  const testing::HandEyeProblem problem =
+      testing::MakeHandEyeProblem(rng, HandEyeConfiguration::kEyeToHand, 8, false);
+  const HandEyeData data =
+      ParseHandEyePairsJson(PairsText(problem.poses, "eye_to_hand"), "pairs.json");
+  EXPECT_EQ(data.configuration, HandEyeConfiguration::kEyeToHand);
+  ASSERT_EQ(data.Poses().size(), 8u);
+  HandEyeCalibrationOptions options;
+  options.refine = true;
+  const HandEyeCalibration calibration = CalibrateHandEye(data, options);
+  ASSERT_GE(calibration.best, 0);
+  EXPECT_THAT(calibration.methods[0].x, Rigid3dNear(problem.x, 1e-9, 1e-9));
+  ASSERT_TRUE(calibration.refined && calibration.refined->summary.success);
+  EXPECT_THAT(calibration.refined->x, Rigid3dNear(problem.x, 1e-8, 1e-8));
+  const nlohmann::json json = HandEyeCalibrationToJson(calibration, data);
+  EXPECT_EQ(json["configuration"], "eye_to_hand");
+  EXPECT_EQ(json["poses"], 8);
+  EXPECT_TRUE(json["methods"]["horaud"].contains("base_from_cam"));
+  EXPECT_TRUE(json["methods"]["refined"].contains("translation_std_mm"));
+  EXPECT_TRUE(json["methods"].contains("tsai"));
+  const std::string yaml = HandEyeCalibrationToYaml(calibration, data);
+  EXPECT_THAT(yaml, HasSubstr("base_from_cam: {translation: ["));
+}
+
+TEST(HandEyePairsTest, BadInputNamesTheProblem) {
+  std::mt19937_64 rng(10);
+  const testing::HandEyeProblem problem =
+      testing::MakeHandEyeProblem(rng, HandEyeConfiguration::kEyeInHand, 4, false);
+  const std::string good = PairsText(problem.poses, "eye_in_hand");
+  EXPECT_EQ(ErrorOf(good), "no error");
+  const std::vector<HandEyePose> two(problem.poses.begin(), problem.poses.begin() + 2);
+  EXPECT_THAT(ErrorOf(PairsText(two, "eye_in_hand")), HasSubstr("at least 3 poses, got 2"));
+  EXPECT_THAT(ErrorOf(PairsText(problem.poses, "hand_in_eye")), HasSubstr("configuration"));
+  EXPECT_THAT(ErrorOf("{not json"), HasSubstr("invalid JSON"));
+  // NaN is not JSON; Infinity neither; a huge number overflows to Inf.
+  std::string nan = good;
+  nan.replace(nan.find("[[") + 2, 1, "NaN,");
+  EXPECT_THAT(ErrorOf(nan), HasSubstr("pairs.json"));
+  std::string inf = good;
+  inf.replace(inf.find("[[") + 2, 0, "1e999,");
+  EXPECT_THAT(ErrorOf(inf), ::testing::AnyOf(HasSubstr("not finite"), HasSubstr("4 numbers"),
+                                             HasSubstr("invalid JSON")));
+  HandEyePose scaled = problem.poses[1];
+  std::vector<HandEyePose> bad = problem.poses;
+  std::string text = PairsText(bad, "eye_in_hand");
+  // Scale pair 1's cam_from_target rotation: not rigid.
+  Eigen::Matrix4d m = scaled.cam_from_target.ToMatrix();
+  m.topLeftCorner<3, 3>() *= 1.01;
+  std::ostringstream scaled_text;
+  scaled_text.precision(17);
+  scaled_text << "[";
+  for (int r = 0; r < 4; ++r) {
+    scaled_text << (r ? "," : "") << "[" << m(r, 0) << "," << m(r, 1) << "," << m(r, 2) << ","
+                << m(r, 3) << "]";
+  }
+  scaled_text << "]";
+  const std::string original = MatrixText(problem.poses[1].cam_from_target);
+  text.replace(text.find(original), original.size(), scaled_text.str());
+  EXPECT_THAT(ErrorOf(text), HasSubstr("pairs[1].cam_from_target: not a rigid transform"));
+  // Parallel lists of different lengths.
+  const std::string a = MatrixText(problem.poses[0].base_from_tcp);
+  const std::string b = MatrixText(problem.poses[0].cam_from_target);
+  EXPECT_THAT(ErrorOf("{\"configuration\": \"eye_in_hand\", \"base_from_tcp\": [" + a + "," + a +
+                      "," + a + "], \"cam_from_target\": [" + b + "," + b + "]}"),
+              HasSubstr("mismatched counts: 3 base_from_tcp but 2 cam_from_target"));
+  EXPECT_THAT(
+      ErrorOf("{\"configuration\": \"eye_in_hand\", \"pairs\": [{\"base_from_tcp\": " + a + "}]}"),
+      HasSubstr("pairs[0]: needs"));
+  EXPECT_THAT(ErrorOf("{\"configuration\": \"eye_in_hand\", \"pairs\": [{\"base_from_tcp\": [[1]], "
+                      "\"cam_from_target\": " +
+                      b + "}, 1, 2]}"),
+              HasSubstr("pairs[1]: needs"));
+}
+
+// The simulated hand-eye scenario at default noise, 30 poses, 1280x720, one frame per recording
+// (the last frame is used; one keeps the simulation short). The refined tcp_from_cam must be
+// within 0.3 mm and 0.03 deg of the truth and no worse than the best closed form, the one the
+// pipeline picks by AX = XB residuals (and starts the refinement from); every method's error is
+// printed (a closed form can be luckier than the refinement in one coordinate).
+TEST(HandEyeDatasetTest, SimulatedScenario) {
+  const fs::path dir = fs::path(::testing::TempDir()) / "rgbdcal_handeye_dataset_test";
+  fs::remove_all(dir);
+  sim::SimulateOptions simulate;
+  simulate.scenario.scenario = "handeye";
+  simulate.scenario.handeye_poses = 30;
+  simulate.scenario.width = 1280;
+  simulate.scenario.height = 720;
+  simulate.frames = 1;
+  simulate.progress.enabled = false;
+  sim::SimulateDataset(simulate, dir);
+
+  std::ifstream truth_file(dir / "truth.json");
+  const nlohmann::json truth = nlohmann::json::parse(truth_file);
+  const Rigid3d tcp_from_cam =
+      RigidFromJson(truth["tcp_from_cam"], dir / "truth.json", "tcp_from_cam");
+
+  const HandEyeData data = ReadHandEyeDataset(dir);
+  ASSERT_GE(data.Poses().size(), 25u);
+  HandEyeCalibrationOptions options;
+  options.refine = true;
+  const HandEyeCalibration calibration = CalibrateHandEye(data, options);
+  ASSERT_GE(calibration.best, 0);
+  ASSERT_TRUE(calibration.refined && calibration.refined->summary.success)
+      << calibration.refined->summary.message;
+  double best_mm = 1e9, best_deg = 1e9;
+  for (const HandEyeResult& r : calibration.methods) {
+    const double mm = TranslationDistance(r.x, tcp_from_cam) * 1e3;
+    const double deg = RadToDeg(RotationDistanceRad(r.x, tcp_from_cam));
+    std::printf("  %-14s %8.3f mm %8.4f deg  (AX=XB rms %.3f mm %.4f deg)\n",
+                HandEyeMethodKey(r.summary.method), mm, deg, r.residuals.translation_rms_mm,
+                r.residuals.rotation_rms_deg);
+    if (r.summary.success) {
+      best_mm = std::min(best_mm, mm);
+      best_deg = std::min(best_deg, deg);
+    }
+  }
+  const HandEyeRefineResult& refined = *calibration.refined;
+  const double mm = TranslationDistance(refined.x, tcp_from_cam) * 1e3;
+  const double deg = RadToDeg(RotationDistanceRad(refined.x, tcp_from_cam));
+  std::printf("  %-14s %8.3f mm %8.4f deg  (%.3f px; std %.3f %.3f %.3f mm, %.4f %.4f %.4f deg)\n",
+              "refined", mm, deg, refined.summary.reprojection_rms_px,
+              refined.translation_std_mm.x(), refined.translation_std_mm.y(),
+              refined.translation_std_mm.z(), refined.rotation_std_deg.x(),
+              refined.rotation_std_deg.y(), refined.rotation_std_deg.z());
+  for (const std::string& w : calibration.warnings) std::printf("  warning: %s\n", w.c_str());
+  if (std::getenv("RGBDCAL_HANDEYE_DEBUG")) {
+    HandEyeData exact = data;
+    for (HandEyeView& v : exact.views) {
+      for (const auto& tv : truth["views"]) {
+        if (tv["file"] == v.name)
+          v.pose.base_from_tcp = RigidFromJson(tv["base_from_tcp"], "t", "b");
+      }
+    }
+    const HandEyeCalibration c2 = CalibrateHandEye(exact, options);
+    std::printf("  exact robot: horaud %.3f mm, refined %.3f mm %.4f deg %.3f px\n",
+                TranslationDistance(c2.methods[0].x, tcp_from_cam) * 1e3,
+                TranslationDistance(c2.refined->x, tcp_from_cam) * 1e3,
+                RadToDeg(RotationDistanceRad(c2.refined->x, tcp_from_cam)),
+                c2.refined->summary.final_rms);
+  }
+  EXPECT_LT(mm, 0.3);
+  EXPECT_LT(deg, 0.03);
+  const HandEyeResult& best = calibration.methods[static_cast<size_t>(calibration.best)];
+  EXPECT_LE(mm, TranslationDistance(best.x, tcp_from_cam) * 1e3);
+  EXPECT_LE(deg, RadToDeg(RotationDistanceRad(best.x, tcp_from_cam)));
+  std::printf("  best closed form by residuals: %s; best by truth %.3f mm, %.4f deg\n",
+              HandEyeMethodKey(best.summary.method), best_mm, best_deg);
+  fs::remove_all(dir);
+}
+
+TEST(HandEyeDatasetTest, MissingFilesAreInputErrors) {
+  const fs::path dir = fs::path(::testing::TempDir()) / "rgbdcal_handeye_missing";
+  fs::remove_all(dir);
+  EXPECT_THROW(ReadHandEyeDataset(dir), InputError);
+  fs::create_directories(dir);
+  EXPECT_THROW(ReadHandEyeDataset(dir), InputError);  // no rgbdcal.yaml
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace rgbdcal
