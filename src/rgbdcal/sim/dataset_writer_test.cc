@@ -2,12 +2,12 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <fstream>
 #include <nlohmann/json.hpp>
 
 #include "rgbdcal/geometry/rigid3_matchers.h"
+#include "rgbdcal/io/bag_test_util.h"
 #include "rgbdcal/io/image_folder.h"
 #include "rgbdcal/io/realsense_bag.h"
 #include "rgbdcal/io/robtarget.h"
@@ -18,18 +18,7 @@ namespace rgbdcal::sim {
 namespace {
 namespace fs = std::filesystem;
 
-class TempDir {
- public:
-  explicit TempDir(const std::string& name)
-      : path_(fs::temp_directory_path() / ("rgbdcal_" + name + "_" + std::to_string(::getpid()))) {
-    fs::remove_all(path_);
-  }
-  ~TempDir() { fs::remove_all(path_); }
-  const fs::path& path() const { return path_; }
-
- private:
-  fs::path path_;
-};
+using rgbdcal::testing::TempDir;
 
 std::string ReadAll(const fs::path& path) {
   std::ifstream in(path, std::ios::binary);
