@@ -7,9 +7,12 @@ add_executable(rgbdcal
   detect.cc
   evaluate.cc
   export.cc
+  handeye.cc
   inspect.cc
   simulate.cc
 )
 target_link_libraries(rgbdcal PRIVATE rgbdcal::pipeline rgbdcal::sim rgbdcal::depth rgbdcal::io rgbdcal::util CLI11::CLI11 rgbdcal_build_flags)
 # detect.cc
 target_link_libraries(rgbdcal PRIVATE rgbdcal::target)
+# handeye.cc
+target_link_libraries(rgbdcal PRIVATE rgbdcal::calib_dataset)

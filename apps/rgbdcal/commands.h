@@ -35,5 +35,6 @@ CommandAction SetupDetect(CLI::App& app, const GlobalOptions& globals);
 CommandAction SetupSimulate(CLI::App& app, const GlobalOptions& globals);
 CommandAction SetupEvaluate(CLI::App& app, const GlobalOptions& globals);
 CommandAction SetupDemo(CLI::App& app, const GlobalOptions& globals);
+CommandAction SetupHandEye(CLI::App& app, const GlobalOptions& globals);
 
 }  // namespace rgbdcal::cli

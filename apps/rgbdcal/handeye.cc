@@ -1,0 +1,107 @@
+// rgbdcal handeye DIR | --pairs FILE: hand-eye calibration (AX = XB) by every method, optionally
+// refined, with residuals, spread and warnings (calib/hand_eye_dataset.h).
+#include <cstdio>
+#include <iostream>
+#include <nlohmann/json.hpp>
+
+#include "commands.h"
+#include "rgbdcal/calib/hand_eye_dataset.h"
+#include "rgbdcal/util/atomic_file.h"
+#include "rgbdcal/util/error.h"
+
+namespace rgbdcal::cli {
+namespace {
+
+void PrintText(const HandEyeCalibration& calibration, const HandEyeData& data) {
+  const char* result_key = HandEyeResultName(calibration.configuration);
+  std::printf("%s, %d poses used of %zu (%s)\n",
+              HandEyeConfigurationName(calibration.configuration), calibration.poses,
+              data.views.size(), data.source.string().c_str());
+  std::printf("%-14s %-44s %-10s %s\n", "method", (std::string(result_key) + " t [mm]").c_str(),
+              "angle", "AX=XB rms mm / deg");
+  const auto row = [&](const char* name, const Rigid3d& x, const HandEyeResiduals& r) {
+    const Eigen::Vector3d t = x.translation * 1e3;
+    std::printf("%-14s [%10.3f %10.3f %10.3f]        %8.4f   %.3f / %.4f\n", name, t.x(), t.y(),
+                t.z(), RadToDeg(x.RotationAngleRad()), r.translation_rms_mm, r.rotation_rms_deg);
+  };
+  for (const HandEyeResult& r : calibration.methods) {
+    if (r.summary.success) {
+      row(HandEyeMethodKey(r.summary.method), r.x, r.residuals);
+    } else {
+      std::printf("%-14s failed: %s\n", HandEyeMethodKey(r.summary.method),
+                  r.summary.message.c_str());
+    }
+  }
+  if (calibration.refined && calibration.refined->summary.success) {
+    const HandEyeRefineResult& r = *calibration.refined;
+    row("refined", r.x, r.residuals);
+    std::printf("  std: t [%.3f %.3f %.3f] mm, rotation [%.4f %.4f %.4f] deg (%s objective)\n",
+                r.translation_std_mm.x(), r.translation_std_mm.y(), r.translation_std_mm.z(),
+                r.rotation_std_deg.x(), r.rotation_std_deg.y(), r.rotation_std_deg.z(),
+                calibration.refined_objective.c_str());
+  }
+  std::printf("spread of the closed forms around the best: %.3f mm, %.4f deg\n",
+              calibration.spread_translation_mm, calibration.spread_rotation_deg);
+  for (const std::string& w : calibration.warnings) std::printf("warning: %s\n", w.c_str());
+}
+
+}  // namespace
+
+CommandAction SetupHandEye(CLI::App& app, const GlobalOptions& globals) {
+  struct State {
+    std::string dir;
+    std::string pairs;
+    std::string method = "all";
+    bool refine = false;
+    std::string out;
+    bool json = false;
+  };
+  auto state = std::make_shared<State>();
+  app.add_option("DIR", state->dir,
+                 "Hand-eye dataset folder (rgbdcal.yaml, <prefix>_0_<k>.bag/.txt)");
+  app.add_option("--pairs", state->pairs,
+                 "JSON file of pose pairs: {configuration, pairs: [{base_from_tcp, "
+                 "cam_from_target}]}, 4x4 in metres");
+  app.add_option("--method", state->method,
+                 "horaud | tsai | park | andreff | daniilidis | opencv_horaud | all (default)");
+  app.add_flag("--refine", state->refine,
+               "Refine the best closed form (reprojection of every corner; pose pairs: pose "
+               "discrepancies) and report standard deviations");
+  app.add_option("-o,--out", state->out, "Write the result as YAML (atomically)");
+  app.add_flag("--json", state->json, "Print one JSON object on stdout");
+  return [state, &globals] {
+    if (state->dir.empty() == state->pairs.empty()) {
+      throw InputError("give either a dataset folder DIR or --pairs FILE");
+    }
+    HandEyeCalibrationOptions options;
+    options.refine = state->refine;
+    if (state->method != "all") {
+      const auto method = ParseHandEyeMethodKey(state->method);
+      if (!method) {
+        throw InputError(
+            "--method must be horaud, tsai, park, andreff, daniilidis, "
+            "opencv_horaud or all, not '" +
+            state->method + "'");
+      }
+      options.methods = {*method};
+    }
+    const HandEyeData data =
+        state->pairs.empty() ? ReadHandEyeDataset(state->dir) : ReadHandEyePairsFile(state->pairs);
+    const HandEyeCalibration calibration = CalibrateHandEye(data, options);
+    if (!state->out.empty()) {
+      WriteFileAtomically(state->out, HandEyeCalibrationToYaml(calibration, data));
+    }
+    if (state->json) {
+      std::cout << HandEyeCalibrationToJson(calibration, data).dump(2) << "\n";
+    } else if (!globals.quiet) {
+      PrintText(calibration, data);
+    }
+    if (calibration.best < 0) {
+      std::fprintf(stderr, "handeye: no method succeeded (%d usable poses)\n", calibration.poses);
+      return 1;
+    }
+    return 0;
+  };
+}
+
+}  // namespace rgbdcal::cli
