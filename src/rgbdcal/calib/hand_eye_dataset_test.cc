@@ -204,6 +204,45 @@ TEST(HandEyeDatasetTest, SimulatedScenario) {
   fs::remove_all(dir);
 }
 
+// Real data: MoveIt Calibration's 50 eye-to-hand samples (tests/data/moveit/README.md). Its test
+// expects base_from_cam at t = (0.659, -0.249, 0.830) m and Euler XYZ (0.230, -2.540, 1.950) rad,
+// each within a relative 0.01 (Eigen isApprox): ~11.6 mm and, for the rotation, ~0.032 rad.
+TEST(HandEyeDatasetTest, MoveItSamplesAgreeWithTheirAnswer) {
+  const char* source = std::getenv("RGBDCAL_SOURCE_DIR");
+  ASSERT_NE(source, nullptr);
+  const fs::path file = fs::path(source) / "tests/data/moveit/pose_samples.json";
+  std::ifstream in(file);
+  const nlohmann::json samples = nlohmann::json::parse(in);
+  ASSERT_EQ(samples.size(), 50u);
+  nlohmann::json pairs = {{"configuration", "eye_to_hand"}, {"pairs", nlohmann::json::array()}};
+  for (const auto& sample : samples) {
+    pairs["pairs"].push_back({{"base_from_tcp", sample[0]}, {"cam_from_target", sample[1]}});
+  }
+  const HandEyeData data = ParseHandEyePairsJson(pairs.dump(), file);
+  HandEyeCalibrationOptions options;
+  options.refine = true;
+  const HandEyeCalibration calibration = CalibrateHandEye(data, options);
+  const Eigen::Vector3d t(0.659, -0.249, 0.830);
+  const Eigen::Vector3d euler(0.230, -2.540, 1.950);
+  const Rigid3d expected(Eigen::Quaterniond(Eigen::AngleAxisd(euler.x(), Eigen::Vector3d::UnitX()) *
+                                            Eigen::AngleAxisd(euler.y(), Eigen::Vector3d::UnitY()) *
+                                            Eigen::AngleAxisd(euler.z(), Eigen::Vector3d::UnitZ())),
+                         t);
+  const double max_translation_m = 0.01 * t.norm();
+  const double max_rotation_rad = 0.01 * euler.norm();
+  for (const HandEyeResult& r : calibration.methods) {
+    std::printf("  %-14s %8.2f mm %7.3f deg from MoveIt's answer\n",
+                HandEyeMethodKey(r.summary.method), TranslationDistance(r.x, expected) * 1e3,
+                RadToDeg(RotationDistanceRad(r.x, expected)));
+  }
+  EXPECT_THAT(calibration.methods[0].x, Rigid3dNear(expected, max_rotation_rad, max_translation_m));
+  ASSERT_TRUE(calibration.refined && calibration.refined->summary.success);
+  EXPECT_THAT(calibration.refined->x, Rigid3dNear(expected, max_rotation_rad, max_translation_m));
+  std::printf("  refined        %8.2f mm %7.3f deg\n",
+              TranslationDistance(calibration.refined->x, expected) * 1e3,
+              RadToDeg(RotationDistanceRad(calibration.refined->x, expected)));
+}
+
 TEST(HandEyeDatasetTest, MissingFilesAreInputErrors) {
   const fs::path dir = fs::path(::testing::TempDir()) / "rgbdcal_handeye_missing";
   fs::remove_all(dir);
