@@ -322,6 +322,16 @@ HandEyeCalibration CalibrateHandEye(const HandEyeData& data,
         std::max(out.spread_rotation_deg, RadToDeg(RotationDistanceRad(r.x, best.x)));
     out.spread_translation_mm =
         std::max(out.spread_translation_mm, TranslationDistance(r.x, best.x) * 1e3);
+    const double deg = RadToDeg(RotationDistanceRad(r.x, best.x));
+    const double mm = TranslationDistance(r.x, best.x) * 1e3;
+    if (deg > 1.0 || mm > 10.0) {
+      std::ostringstream w;
+      w << HandEyeMethodKey(r.summary.method) << " disagrees with "
+        << HandEyeMethodKey(best.summary.method) << " by " << mm << " mm, " << deg
+        << " deg (AX=XB rms " << r.residuals.translation_rms_mm << " mm vs "
+        << best.residuals.translation_rms_mm << " mm): ignore it";
+      out.warnings.push_back(w.str());
+    }
   }
   for (const std::string& w : HandEyeMotionWarnings(poses, hand_eye, &best.residuals)) {
     out.warnings.push_back(w);

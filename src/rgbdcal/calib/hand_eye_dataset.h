@@ -91,7 +91,8 @@ struct HandEyeCalibration {
   int best = -1;
   std::optional<HandEyeRefineResult> refined;
   std::string refined_objective;  // "reprojection" or "poses"
-  // Largest distance of any successful closed form from the best one.
+  // Largest distance of any successful closed form from the best one (methods more than 10 mm
+  // or 1 deg away are also named in the warnings).
   double spread_rotation_deg = 0;
   double spread_translation_mm = 0;
   std::vector<std::string> warnings;  // skipped views, degenerate motion, disagreeing poses, ...
