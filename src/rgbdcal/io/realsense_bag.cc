@@ -570,12 +570,28 @@ RealSenseBagReader::FrameSet RealSenseBagReader::ReadFrameSet(size_t k) const {
   }
   FrameSet set;
   set.depth_index = k;
-  set.color_index = color_index;
   const VideoFrame depth = impl_->Decode(impl_->depth_stream, k);
-  const VideoFrame color = impl_->Decode(impl_->color_stream, color_index);
-  set.gap_ms = std::abs(static_cast<double>(color.record_time_ns) -
-                        static_cast<double>(depth.record_time_ns)) *
-               1e-6;
+  VideoFrame color = impl_->Decode(impl_->color_stream, color_index);
+  auto stamp_gap_ms = [&](const VideoFrame& frame) {
+    return std::abs(frame.stamp.timestamp_ms - depth.stamp.timestamp_ms);
+  };
+  // The SDK's syncer pairs frames by their timestamps; capture order only gives the first guess.
+  // When that guess is more than half a colour frame period away in timestamp, the neighbours are
+  // tried too (they cost a decode only then).
+  const BagStreamInfo& color_stream = impl_->info.streams[impl_->color_stream];
+  const double half_period_ms = color_stream.fps > 0 ? 500.0 / color_stream.fps : 0;
+  if (stamp_gap_ms(color) > half_period_ms) {
+    for (const size_t candidate : {color_index - 1, color_index + 1}) {
+      if (candidate >= color_frames.size()) continue;  // also catches 0 - 1
+      VideoFrame other = impl_->Decode(impl_->color_stream, candidate);
+      if (stamp_gap_ms(other) < stamp_gap_ms(color)) {
+        color = std::move(other);
+        color_index = candidate;
+      }
+    }
+  }
+  set.color_index = color_index;
+  set.gap_ms = stamp_gap_ms(color);
   set.frame.depth.data = depth.data;
   set.frame.depth.depth_units_m = depth.depth_units_m;
   set.frame.depth.stamp = depth.stamp;

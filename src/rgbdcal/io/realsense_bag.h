@@ -124,14 +124,15 @@ class RealSenseBagReader {
   // large.
   VideoFrame ReadFrame(const BagStreamInfo& stream, size_t k) const;
 
-  // Framesets: depth frame k paired with the colour frame nearest to it in capture time (record
-  // time), as the SDK's playback delivers them; colour formats are converted to RGB. The pairing is
+  // Framesets: depth frame k paired with the colour frame whose frame timestamp is nearest to its
+  // own, as the SDK's syncer pairs them (the search starts at the nearest capture time, so it costs
+  // one colour decode unless the two disagree); colour formats are converted to RGB. The pairing is
   // reported in `color_index` and `gap_ms`.
   struct FrameSet {
     RgbdFrame frame;
     size_t depth_index = 0;
     size_t color_index = 0;
-    double gap_ms = 0;  // |record time of colour - record time of depth|
+    double gap_ms = 0;  // |frame timestamp of colour - frame timestamp of depth|
   };
   size_t FrameSetCount() const;  // = depth frame count
   FrameSet ReadFrameSet(size_t k) const;

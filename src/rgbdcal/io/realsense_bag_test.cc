@@ -172,6 +172,36 @@ TEST(BagWriter, RgbdFramesRoundTripThroughFramesets) {
   }
 }
 
+// Colour frames that arrive late (capture time 20 ms after their exposure) still pair with the
+// depth frame of the same timestamp, as the SDK's syncer pairs them, not with the nearest arrival.
+TEST(BagWriter, FramesetsPairByFrameTimestamp) {
+  TempDir dir("bag_sync");
+  const RgbdGeometry geometry = testing::D415Geometry(16, 12);
+  {
+    RealSenseBagWriter writer(dir / "late.bag");
+    const int depth = writer.AddStream(StreamType::kDepth, 0, PixelFormat::kZ16,
+                                       geometry.depth_intrinsics, Rigid3d::Identity());
+    const int color = writer.AddStream(StreamType::kColor, 0, PixelFormat::kRgb8,
+                                       geometry.color_intrinsics, geometry.color_from_depth);
+    for (int k = 0; k < 4; ++k) {
+      const double stamp_ms = 1000 + 33.3 * k;
+      const uint64_t t = 1000 + static_cast<uint64_t>(k) * 33300000;
+      writer.WriteFrame(depth, cv::Mat(12, 16, CV_16UC1, cv::Scalar(500 + k)),
+                        {static_cast<uint64_t>(k), stamp_ms}, t);
+      writer.WriteFrame(color, cv::Mat(12, 16, CV_8UC3, cv::Scalar(k, k, k)),
+                        {static_cast<uint64_t>(k), stamp_ms}, t + 20000000);
+    }
+    writer.Close();
+  }
+  const RealSenseBagReader reader(dir / "late.bag");
+  for (size_t k = 0; k < 4; ++k) {
+    const RealSenseBagReader::FrameSet set = reader.ReadFrameSet(k);
+    EXPECT_EQ(set.color_index, k);
+    EXPECT_NEAR(set.gap_ms, 0, 1e-6);
+    EXPECT_EQ(set.frame.color.data.at<cv::Vec3b>(0, 0)[0], k);
+  }
+}
+
 TEST(BagWriter, ColourFormatsAreConvertedToRgbInFramesets) {
   TempDir dir("bag_bgr");
   const RgbdGeometry geometry = testing::D415Geometry(16, 12);
