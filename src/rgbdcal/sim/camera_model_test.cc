@@ -86,8 +86,8 @@ TEST(D415Depth, NoiseRmsMatchesTheModelAt06_10_15Metres) {
     const double measured = std::sqrt(variance / roi.area());
     const double model =
         std::hypot(D415DepthRms(distance, intrinsics.fx, options), 0.001 / std::sqrt(12.0));
-    std::printf("D415 depth RMS at %.1f m: measured %.3f mm, model %.3f mm (ratio %.3f)\n", distance,
-                measured * 1e3, model * 1e3, measured / model);
+    std::printf("D415 depth RMS at %.1f m: measured %.3f mm, model %.3f mm (ratio %.3f)\n",
+                distance, measured * 1e3, model * 1e3, measured / model);
     EXPECT_NEAR(measured / model, 1.0, 0.2)
         << distance << " m: measured " << measured * 1e3 << " mm, model " << model * 1e3 << " mm";
   }
