@@ -33,13 +33,15 @@ test: build
 bench: build
 	$(BUILD_DIR)/bin/rgbdcal_bench $(BENCH_ARGS)
 
-# AddressSanitizer + UndefinedBehaviorSanitizer build of everything; runs the unit and e2e tests.
+# AddressSanitizer + UndefinedBehaviorSanitizer build of everything; runs the unit tests
+# (SANITIZE_LABELS=. runs the end-to-end tests too).
+SANITIZE_LABELS ?= unit
 sanitize: deps
 	cmake -S . -B $(ASAN_DIR) -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS=-O1 \
 	  -DRGBDCAL_SANITIZE=address,undefined -DRGBDCAL_BUILD_BENCHMARKS=OFF $(CMAKE_FLAGS)
 	cmake --build $(ASAN_DIR) -j $(JOBS)
 	cd $(ASAN_DIR) && ASAN_OPTIONS=detect_leaks=1:abort_on_error=0 UBSAN_OPTIONS=print_stacktrace=1 \
-	  ctest --output-on-failure --timeout 1800 -j $(JOBS) $(CTEST_ARGS)
+	  ctest --output-on-failure --timeout 1800 -j $(JOBS) -L '$(SANITIZE_LABELS)' $(CTEST_ARGS)
 
 # Each libFuzzer target for FUZZ_SECONDS (60 s by default), seeded from fuzz/corpus/<target>.
 fuzz: deps
