@@ -253,8 +253,12 @@ Scenario BuildScenario(const ScenarioOptions& options) {
                 Eigen::Vector3d(1.30, -0.14, 1.05));
     // Paper's camera order: 0 Left/Front, 1 Left/Back, 2 Up/Back, 3 Up/Front, 4 Right/Front,
     // 5 Right/Back; boards 0 front, 1 top, 2 back.
-    shots = {{0, 22, 12, 1.00}, {0, -20, 8, 0.97}, {1, -18, 10, 1.02},
-             {1, 24, -8, 0.98}, {2, 21, 14, 1.03}, {2, -23, 6, 0.99}};
+    // (Element-wise: GCC 12 warns falsely, -Wnonnull, on assigning an initializer list here.)
+    for (const FaceShot& shot :
+         {FaceShot{0, 22, 12, 1.00}, FaceShot{0, -20, 8, 0.97}, FaceShot{1, -18, 10, 1.02},
+          FaceShot{1, 24, -8, 0.98}, FaceShot{2, 21, 14, 1.03}, FaceShot{2, -23, 6, 0.99}}) {
+      shots.push_back(shot);
+    }
   } else if (options.scenario == "paper-double-sided") {
     scenario.prefix = "double";
     scenario.rig_nominal = PaperDoubleSidedRig();
@@ -268,8 +272,11 @@ Scenario BuildScenario(const ScenarioOptions& options) {
     // 0, 1 from the left; 2, 3 from above; 4, 5 from the right, onto the back side.
     // The back side faces down to the right, so its cameras look up at it from nearly the board's
     // height (up to 35 deg off its normal, as in the paper's Fig. 11).
-    shots = {{0, 22, -14, 1.00}, {0, -20, -10, 0.97}, {0, -16, 24, 1.02},
-             {0, 18, 27, 0.98},  {1, 14, 30, 1.03},   {1, -15, 28, 0.99}};
+    for (const FaceShot& shot :
+         {FaceShot{0, 22, -14, 1.00}, FaceShot{0, -20, -10, 0.97}, FaceShot{0, -16, 24, 1.02},
+          FaceShot{0, 18, 27, 0.98}, FaceShot{1, 14, 30, 1.03}, FaceShot{1, -15, 28, 0.99}}) {
+      shots.push_back(shot);
+    }
   } else {
     scenario.prefix = "handeye";
     scenario.rig_nominal = HandEyeBoardRig();
