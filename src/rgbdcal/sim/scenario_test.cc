@@ -85,9 +85,15 @@ TEST(Scenario, CuboidPositionsAreWhereThePaperPutsThem) {
     EXPECT_LE(off_normal, 35) << view.camera;
     // Left (-y) for 0, 1; up for 2, 3; right (+y) for 4, 5; "Front" cameras at +x of their face.
     const Eigen::Vector3d offset = eye - rig_centre;
-    if (view.camera <= 1) EXPECT_LT(offset.y(), -0.5);
-    if (view.camera == 2 || view.camera == 3) EXPECT_GT(offset.z(), 0.5);
-    if (view.camera >= 4) EXPECT_GT(offset.y(), 0.5);
+    if (view.camera <= 1) {
+      EXPECT_LT(offset.y(), -0.5) << view.camera;
+    }
+    if (view.camera == 2 || view.camera == 3) {
+      EXPECT_GT(offset.z(), 0.5) << view.camera;
+    }
+    if (view.camera >= 4) {
+      EXPECT_GT(offset.y(), 0.5) << view.camera;
+    }
     const bool front = view.camera == 0 || view.camera == 3 || view.camera == 4;
     EXPECT_EQ((eye - centre).x() > 0, front) << view.camera;
   }
