@@ -534,12 +534,13 @@ std::string FormatTables(const std::vector<EvaluationResult>& results) {
   char line[256];
   for (const EvaluationResult& result : results) {
     out << "\n" << result.dataset << ": " << result.takes.size() << " sets\n";
-    for (const std::string& filters : {"off", "on"}) {
+    for (const char* filters : {"off", "on"}) {
       bool header = false;
       for (const MethodReferenceStats& entry : result.stats) {
         if (entry.filters != filters) continue;
         if (!header) {
-          out << "  filters " << (filters == "on" ? "on (paper preset)" : "off") << "\n";
+          out << "  filters " << (std::string(filters) == "on" ? "on (paper preset)" : "off")
+              << "\n";
           std::snprintf(line, sizeof(line), "    %-13s %-6s %-13s %9s %9s %9s %9s %8s\n", "method",
                         "ref", "aggregation", "MAE mm", "MSE mm2", "RMSE mm", "P95 mm", "points");
           out << line;
