@@ -6,8 +6,6 @@
 #include <limits>
 #include <opencv2/imgproc.hpp>
 
-#include "rgbdcal/util/parallel.h"
-
 namespace rgbdcal {
 namespace {
 
@@ -153,29 +151,19 @@ bool RefineMarkerByEdges(const cv::Mat& gray, const BoardSpec& board, MarkerQuad
 std::optional<Eigen::Vector2d> SymmetryCentre(const cv::Mat& gray, const Eigen::Vector2d& start,
                                               double radius_px, double max_shift_px) {
   if (gray.type() != CV_8UC1 || !start.allFinite() || radius_px < 1) return std::nullopt;
-  // A smoothed float patch around the start, big enough for every sample of every iteration
-  // (samples reach radius + shift from the start, plus one pixel for bilinear interpolation).
-  const int half = static_cast<int>(std::ceil(radius_px + max_shift_px)) + 2;
+  // A smoothed float patch around the start, big enough for every sample of every iteration.
+  const int half = static_cast<int>(std::ceil(radius_px + max_shift_px)) + 3;
   const int x0 = static_cast<int>(std::lround(start.x())) - half;
   const int y0 = static_cast<int>(std::lround(start.y())) - half;
-  const int size = 2 * half + 1;
-  if (x0 < 1 || y0 < 1 || x0 + size + 1 > gray.cols || y0 + size + 1 > gray.rows) {
+  if (x0 < 0 || y0 < 0 || x0 + 2 * half + 1 > gray.cols || y0 + 2 * half + 1 > gray.rows) {
     return std::nullopt;
   }
+  constexpr double kSmoothing = 0.7;  // px; 0.5-1.0 do about equally well on synthetic views
+  cv::Mat patch;
+  gray(cv::Rect(x0, y0, 2 * half + 1, 2 * half + 1)).convertTo(patch, CV_32F);
   // A little symmetric smoothing makes bilinear interpolation of sharp renders or prints smooth
-  // enough for Gauss-Newton, and keeps the point symmetry: the binomial [1 2 1] / 4 in x and y
-  // (sigma 0.71 px; 0.5-1.0 px do about equally well on synthetic views).
-  cv::Mat patch(size, size, CV_32F);
-  for (int r = 0; r < size; ++r) {
-    const uint8_t* above = gray.ptr<uint8_t>(y0 + r - 1) + x0;
-    const uint8_t* row = gray.ptr<uint8_t>(y0 + r) + x0;
-    const uint8_t* below = gray.ptr<uint8_t>(y0 + r + 1) + x0;
-    float* out = patch.ptr<float>(r);
-    for (int c = 0; c < size; ++c) {
-      auto column = [&](int k) { return above[k] + 2.0f * row[k] + below[k]; };
-      out[c] = (column(c - 1) + 2.0f * column(c) + column(c + 1)) * (1.0f / 16);
-    }
-  }
+  // enough for Gauss-Newton; it keeps the point symmetry.
+  cv::GaussianBlur(patch, patch, cv::Size(0, 0), kSmoothing);
   auto sample = [&](const Eigen::Vector2d& p, double* value, Eigen::Vector2d* gradient) {
     const double x = p.x() - x0, y = p.y() - y0;
     const int ix = static_cast<int>(std::floor(x)), iy = static_cast<int>(std::floor(y));
@@ -189,15 +177,13 @@ std::optional<Eigen::Vector2d> SymmetryCentre(const cv::Mat& gray, const Eigen::
                                 (1 - ax) * (v10 - v00) + ax * (v11 - v01));
     return true;
   };
-  // Offsets on a 0.75 px grid in a half disc (d and -d give the same term); 0.5 px is no more
-  // accurate on synthetic views, 1 px is ~30 % worse.
-  constexpr double spacing = 0.75;
+  // Offsets on a 0.5 px grid in a half disc (d and -d give the same term).
   std::vector<Eigen::Vector2d> offsets;
-  const int steps = static_cast<int>(radius_px / spacing);
+  const int steps = static_cast<int>(radius_px / 0.5);
   for (int j = 0; j <= steps; ++j) {
     for (int i = -steps; i <= steps; ++i) {
       if (j == 0 && i <= 0) continue;
-      const Eigen::Vector2d d(spacing * i, spacing * j);
+      const Eigen::Vector2d d(0.5 * i, 0.5 * j);
       if (d.norm() <= radius_px) offsets.push_back(d);
     }
   }
@@ -219,45 +205,39 @@ std::optional<Eigen::Vector2d> SymmetryCentre(const cv::Mat& gray, const Eigen::
     if (step.norm() > 1.0) step *= 1.0 / step.norm();  // stay in the basin
     p += step;
     if ((p - start).norm() > max_shift_px || !p.allFinite()) return std::nullopt;
-    if (step.norm() < 1e-3) break;
+    if (step.norm() < 1e-4) break;
   }
   return p;
 }
 
 int RefineCharucoCorners(const cv::Mat& gray, const BoardSpec& board,
                          const std::vector<MarkerQuad>& marker_corners,
-                         std::vector<Eigen::Vector2d>* charuco_pixels, double max_shift_px,
-                         const ParallelOptions& parallel) {
+                         std::vector<Eigen::Vector2d>* charuco_pixels, double max_shift_px) {
   const DictionaryInfo* info = FindDictionary(board.dictionary);
   if (info == nullptr || gray.type() != CV_8UC1) return 0;
   const double inset = (board.square_length - board.marker_length) / 2;
   const double cell = board.marker_length / (info->marker_bits + 2);
   // Symmetric radius relative to the X-corner-to-marker-corner distance (inset * sqrt(2)).
   const double radius_ratio = 0.9 * (inset + cell) / inset;
-  std::vector<char> refined(charuco_pixels->size(), 0);
-  ParallelFor(
-      charuco_pixels->size(),
-      [&](size_t i) {
-        Eigen::Vector2d& pixel = (*charuco_pixels)[i];
-        if (!pixel.allFinite()) return;
-        double nearest = 1e9;
-        for (const MarkerQuad& quad : marker_corners) {
-          for (const Eigen::Vector2d& corner : quad) {
-            nearest = std::min(nearest, (corner - pixel).squaredNorm());
-          }
-        }
-        const double radius = std::clamp(radius_ratio * std::sqrt(nearest), 1.5, 8.0);
-        const std::optional<Eigen::Vector2d> centre =
-            SymmetryCentre(gray, pixel, radius, max_shift_px);
-        if (centre) {
-          pixel = *centre;
-          refined[i] = 1;
-        } else {
-          pixel = Eigen::Vector2d::Constant(std::numeric_limits<double>::quiet_NaN());
-        }
-      },
-      parallel);
-  return static_cast<int>(std::count(refined.begin(), refined.end(), 1));
+  int moved = 0;
+  for (Eigen::Vector2d& pixel : *charuco_pixels) {
+    if (!pixel.allFinite()) continue;
+    double nearest = 1e9;
+    for (const MarkerQuad& quad : marker_corners) {
+      for (const Eigen::Vector2d& corner : quad)
+        nearest = std::min(nearest, (corner - pixel).norm());
+    }
+    const double radius = std::clamp(radius_ratio * nearest, 1.5, 8.0);
+    const std::optional<Eigen::Vector2d> refined =
+        SymmetryCentre(gray, pixel, radius, max_shift_px);
+    if (refined) {
+      pixel = *refined;
+      ++moved;
+    } else {
+      pixel = Eigen::Vector2d::Constant(std::numeric_limits<double>::quiet_NaN());
+    }
+  }
+  return moved;
 }
 
 std::optional<Eigen::Matrix3d> FitHomography(const std::vector<Eigen::Vector2d>& src,
@@ -279,24 +259,18 @@ std::optional<Eigen::Matrix3d> FitHomography(const std::vector<Eigen::Vector2d>&
   };
   const Eigen::Matrix3d ts = normaliser(src);
   const Eigen::Matrix3d td = normaliser(dst);
-  // The normal matrix of the DLT system A h = 0; its eigenvector of the smallest eigenvalue is h
-  // (well conditioned after the normalisation, and much cheaper than an SVD of A).
-  Eigen::Matrix<double, 9, 9> normal = Eigen::Matrix<double, 9, 9>::Zero();
+  Eigen::MatrixXd a(2 * n, 9);
   for (size_t i = 0; i < n; ++i) {
     const Eigen::Vector3d s = ts * src[i].homogeneous();
     const Eigen::Vector3d d = td * dst[i].homogeneous();
-    Eigen::Matrix<double, 9, 1> r1, r2;
-    r1 << 0, 0, 0, -s.x(), -s.y(), -1, d.y() * s.x(), d.y() * s.y(), d.y();
-    r2 << s.x(), s.y(), 1, 0, 0, 0, -d.x() * s.x(), -d.x() * s.y(), -d.x();
-    normal.selfadjointView<Eigen::Lower>().rankUpdate(r1);
-    normal.selfadjointView<Eigen::Lower>().rankUpdate(r2);
+    a.row(2 * i) << 0, 0, 0, -s.x(), -s.y(), -1, d.y() * s.x(), d.y() * s.y(), d.y();
+    a.row(2 * i + 1) << s.x(), s.y(), 1, 0, 0, 0, -d.x() * s.x(), -d.x() * s.y(), -d.x();
   }
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 9, 9>> solver(
-      normal.selfadjointView<Eigen::Lower>());
-  const Eigen::Matrix<double, 9, 1>& eigenvalues = solver.eigenvalues();
-  // A unique solution needs rank 8: the second-smallest eigenvalue must be clearly non-zero.
-  if (!(eigenvalues(1) > 1e-18 * eigenvalues(8))) return std::nullopt;
-  const Eigen::Matrix<double, 9, 1> h = solver.eigenvectors().col(0);
+  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(a, Eigen::ComputeFullV);
+  const Eigen::VectorXd& sv = svd.singularValues();
+  // A unique solution needs rank 8: the second-smallest singular value must be clearly non-zero.
+  if (sv(7) < 1e-9 * sv(0)) return std::nullopt;
+  const Eigen::VectorXd h = svd.matrixV().col(8);
   Eigen::Matrix3d hn;
   hn << h(0), h(1), h(2), h(3), h(4), h(5), h(6), h(7), h(8);
   Eigen::Matrix3d homography = td.inverse() * hn * ts;
@@ -315,9 +289,9 @@ bool RefineMarkerFromCharuco(const BoardSpec& board, int marker_id,
   }
   const Eigen::Vector2i square = MarkerSquare(board, marker_id);
   std::vector<Eigen::Vector2d> in_board, in_image;
-  // Grid points of the marker's square and the ring one square further out; up to three rings
-  // for squares at the board's corners or next to missing markers, with fewer inner corners.
-  for (int ring = 1; ring <= 3 && static_cast<int>(in_board.size()) < min_corners; ++ring) {
+  // Grid points of the marker's square and the ring one square further out; two rings for squares
+  // at the board's corners, which have fewer inner corners around them.
+  for (int ring = 1; ring <= 2 && static_cast<int>(in_board.size()) < min_corners; ++ring) {
     in_board.clear();
     in_image.clear();
     for (int gy = square.y() - ring; gy <= square.y() + 1 + ring; ++gy) {

@@ -2,9 +2,9 @@
 // plus sub-pixel refinement).
 //
 // Steps, per image:
-//  1. Grey conversion; sharpening with the paper's 3x3 kernel [-1 -1 -1; -1 9 -1; -1 -1 -1]
-//     (on grey; the kernel is linear, so this equals sharpening each colour channel and then
-//     converting, up to clipping) always, never, or where markers are missing (SharpenMode).
+//  1. Grey conversion; optional sharpening with the paper's 3x3 kernel [-1 -1 -1; -1 9 -1;
+//     -1 -1 -1] (on grey; the kernel is linear, so this equals sharpening each colour channel and
+//     then converting, up to clipping).
 //  2. Marker detection (OpenCV's detectMarkers), once per dictionary the considered boards use.
 //  3. Assignment of markers to boards: a board is *considered* for a view when the rig's `views`
 //     assigns that view to it, or, without an assignment, always. A marker goes to the considered
@@ -12,11 +12,10 @@
 //     to the first and the boards are flagged ambiguous.
 //  4. Refinement against each board (refineDetectedMarkers): markers the detector rejected but the
 //     board's layout predicts are recovered.
-//  5. Sub-pixel refinement of marker corners (corner_refine.h): kEdges before interpolation.
+//  5. Sub-pixel refinement of marker corners (corner_refine.h).
 //  6. ChArUco corner interpolation (interpolateCornersCharuco, local homographies), then our
-//     re-refinement of those corners by point symmetry (corner_refine.h).
-//  7. With CornerRefinement::kBoard, marker corners from local homographies of the ChArUco
-//     corners; markers without enough ChArUco corners around them fall back to kEdges.
+//     re-refinement of those corners (corner_refine.h).
+//  7. With CornerRefinement::kBoard, marker corners from local homographies of the ChArUco corners.
 // Pixels are in the pixel-centre convention of sensor/intrinsics.h; colour images are RGB.
 #pragma once
 
@@ -44,24 +43,9 @@ enum class CornerRefinement {
 const char* CornerRefinementName(CornerRefinement refinement);
 std::optional<CornerRefinement> ParseCornerRefinement(const std::string& name);
 
-// When to detect markers on the sharpened image (paper §2.4).
-enum class SharpenMode {
-  kNever,
-  kAlways,  // the paper's program: every image, before detection
-  // Detect on the plain image first; where a considered board then lacks markers (fewer than
-  // DetectionOptions::sharpen_below of them), detect again on the sharpened image, within the
-  // board's outline as the markers found predict it (the whole image if none were found). The
-  // paper's kernel amplifies pixel noise ~9x, which makes OpenCV's contour search 8-15x slower on
-  // noisy 1280x720 images; this keeps its benefit (markers at 45 deg and 1.3 m) where it is needed.
-  kWhenMarkersMissing,
-};
-// "never", "always", "when_missing".
-const char* SharpenModeName(SharpenMode mode);
-std::optional<SharpenMode> ParseSharpenMode(const std::string& name);
-
 struct DetectionOptions {
-  SharpenMode sharpen = SharpenMode::kWhenMarkersMissing;
-  double sharpen_below = 0.9;  // fraction of a board's markers, for kWhenMarkersMissing
+  // Paper §2.4: sharpen before detection (helps at ~1 m).
+  bool sharpen = true;
   // refineDetectedMarkers against each considered board.
   bool refine_against_board = true;
   CornerRefinement corner_refinement = CornerRefinement::kBoard;
@@ -78,9 +62,6 @@ struct DetectionOptions {
   // ~10 px sides at 1280 px: the paper's 15.56 mm markers at 1.3 m and 25 deg tilt fall below it
   // (46 of 63 markers found on a synthetic view; 59 with 0.02; detect_test.cc).
   double min_marker_perimeter_rate = 0.02;
-  // Threads for the per-corner refinements (util/parallel.h: 0 all, 1 inline). Results do not
-  // depend on it.
-  int num_threads = 0;
 
   bool Check() const;
 };
@@ -104,7 +85,6 @@ struct BoardDetectionStats {
   bool considered = true;     // assigned to this view (or no assignment)
   int markers_found = 0;      // including recovered ones
   int markers_recovered = 0;  // by refinement against the board
-  int markers_sharpened = 0;  // found only on the sharpened image (kWhenMarkersMissing)
   int markers_expected = 0;   // markers on the board
   int markers_refined = 0;    // whose corners the chosen refinement improved
   int charuco_corners = 0;    // interpolated and kept
@@ -120,7 +100,6 @@ struct DetectionSummary {
   int markers_total = 0;        // decoded markers of every dictionary used
   int markers_unassigned = 0;   // ids no considered board holds
   int rejected_candidates = 0;  // quads that did not decode (after recovery)
-  bool sharpened = false;       // the sharpened image was searched
   double time_ms = 0;
   std::vector<BoardDetectionStats> boards;  // one per rig board, same order
 };

@@ -102,9 +102,9 @@ TEST(Detect, SyntheticViewsAtOneMetre) {
         "%.3f px, ChArUco %d/104 rms %.3f max %.3f px, PnP %.3f mm %.4f deg (rms %.3f px)\n",
         c.yaw, c.pitch, c.roll, c.blur, c.noise, e.markers, e.marker_rms, e.marker_max, e.charuco,
         e.charuco_rms, e.charuco_max, t_mm, r_deg, pose.summary.reprojection_rms_px);
-    // All markers, but at 40-45 deg a few of the most foreshortened may be missed.
-    EXPECT_GE(e.markers, std::abs(c.yaw) < 40 ? 63 : 60) << "yaw " << c.yaw;
-    EXPECT_GE(e.charuco, std::abs(c.yaw) < 40 ? 100 : 95) << "yaw " << c.yaw;
+    // All markers, but at 45 deg a few of the most foreshortened may be missed.
+    EXPECT_GE(e.markers, std::abs(c.yaw) < 45 ? 63 : 60) << "yaw " << c.yaw;
+    EXPECT_GE(e.charuco, std::abs(c.yaw) < 45 ? 100 : 95) << "yaw " << c.yaw;
     EXPECT_LE(e.marker_max, 0.3) << "yaw " << c.yaw;
     EXPECT_LE(e.charuco_max, 0.3) << "yaw " << c.yaw;
     EXPECT_LE(t_mm, 1.0) << "yaw " << c.yaw;
@@ -311,7 +311,7 @@ TEST(Detect, RgbImagesAndOptions) {
   const Rigid3d cam_from_board = testing::LookAtBoard(rig.boards[0], 0.7, 0, 20, 0);
   const ColorImage color = testing::RenderColor({{&pattern, cam_from_board}}, k);
   DetectionOptions options;
-  options.sharpen = SharpenMode::kNever;
+  options.sharpen = false;
   options.refine_against_board = false;
   const Detection detection = BoardDetector(rig, options).Detect(color);
   EXPECT_GE(detection.MarkersOf(0).size(), 60u);
