@@ -9,6 +9,10 @@ if(RGBDCAL_SANITIZE)
   target_compile_options(rgbdcal_build_flags INTERFACE -fsanitize=${RGBDCAL_SANITIZE}
                          -fno-omit-frame-pointer -fno-sanitize-recover=all)
   target_link_options(rgbdcal_build_flags INTERFACE -fsanitize=${RGBDCAL_SANITIZE})
+  # Eigen switches to its own aligned allocator under AddressSanitizer, but the Ceres we link was built
+  # without it: inline Eigen code from both sides then frees what the other allocated. glibc's (and the
+  # sanitizer's) malloc is 16-byte aligned on LP64, so keep one allocator everywhere.
+  target_compile_definitions(rgbdcal_build_flags INTERFACE EIGEN_MALLOC_ALREADY_ALIGNED=1)
   # GCC 12's -Wmaybe-uninitialized fires falsely inside libstdc++ (std::regex, std::function) once
   # sanitizer instrumentation changes inlining; real uninitialised reads are what the sanitizers catch.
   if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
