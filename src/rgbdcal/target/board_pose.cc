@@ -231,7 +231,9 @@ BoardPose EstimateBoardPoseRgbd(const std::vector<LabelledCorner>& corners, int 
         ReprojectionRms(pose.cam_from_board, used_pixels, used_model, *intrinsics);
   }
   summary.success = true;
-  summary.reason = depth_note.empty() ? "" : depth_note.substr(1);
+  if (without_depth > 0) {
+    summary.reason = std::to_string(without_depth) + " corners had no valid depth";
+  }
   return pose;
 }
 

@@ -6,6 +6,8 @@
 #include <limits>
 #include <opencv2/imgproc.hpp>
 
+#include "rgbdcal/util/parallel.h"
+
 namespace rgbdcal {
 namespace {
 
@@ -151,19 +153,29 @@ bool RefineMarkerByEdges(const cv::Mat& gray, const BoardSpec& board, MarkerQuad
 std::optional<Eigen::Vector2d> SymmetryCentre(const cv::Mat& gray, const Eigen::Vector2d& start,
                                               double radius_px, double max_shift_px) {
   if (gray.type() != CV_8UC1 || !start.allFinite() || radius_px < 1) return std::nullopt;
-  // A smoothed float patch around the start, big enough for every sample of every iteration.
-  const int half = static_cast<int>(std::ceil(radius_px + max_shift_px)) + 3;
+  // A smoothed float patch around the start, big enough for every sample of every iteration
+  // (samples reach radius + shift from the start, plus one pixel for bilinear interpolation).
+  const int half = static_cast<int>(std::ceil(radius_px + max_shift_px)) + 2;
   const int x0 = static_cast<int>(std::lround(start.x())) - half;
   const int y0 = static_cast<int>(std::lround(start.y())) - half;
-  if (x0 < 0 || y0 < 0 || x0 + 2 * half + 1 > gray.cols || y0 + 2 * half + 1 > gray.rows) {
+  const int size = 2 * half + 1;
+  if (x0 < 1 || y0 < 1 || x0 + size + 1 > gray.cols || y0 + size + 1 > gray.rows) {
     return std::nullopt;
   }
-  constexpr double kSmoothing = 0.7;  // px; 0.5-1.0 do about equally well on synthetic views
-  cv::Mat patch;
-  gray(cv::Rect(x0, y0, 2 * half + 1, 2 * half + 1)).convertTo(patch, CV_32F);
   // A little symmetric smoothing makes bilinear interpolation of sharp renders or prints smooth
-  // enough for Gauss-Newton; it keeps the point symmetry.
-  cv::GaussianBlur(patch, patch, cv::Size(0, 0), kSmoothing);
+  // enough for Gauss-Newton, and keeps the point symmetry: the binomial [1 2 1] / 4 in x and y
+  // (sigma 0.71 px; 0.5-1.0 px do about equally well on synthetic views).
+  cv::Mat patch(size, size, CV_32F);
+  for (int r = 0; r < size; ++r) {
+    const uint8_t* above = gray.ptr<uint8_t>(y0 + r - 1) + x0;
+    const uint8_t* row = gray.ptr<uint8_t>(y0 + r) + x0;
+    const uint8_t* below = gray.ptr<uint8_t>(y0 + r + 1) + x0;
+    float* out = patch.ptr<float>(r);
+    for (int c = 0; c < size; ++c) {
+      auto column = [&](int k) { return above[k] + 2.0f * row[k] + below[k]; };
+      out[c] = (column(c - 1) + 2.0f * column(c) + column(c + 1)) * (1.0f / 16);
+    }
+  }
   auto sample = [&](const Eigen::Vector2d& p, double* value, Eigen::Vector2d* gradient) {
     const double x = p.x() - x0, y = p.y() - y0;
     const int ix = static_cast<int>(std::floor(x)), iy = static_cast<int>(std::floor(y));
@@ -177,13 +189,15 @@ std::optional<Eigen::Vector2d> SymmetryCentre(const cv::Mat& gray, const Eigen::
                                 (1 - ax) * (v10 - v00) + ax * (v11 - v01));
     return true;
   };
-  // Offsets on a 0.5 px grid in a half disc (d and -d give the same term).
+  // Offsets on a 0.75 px grid in a half disc (d and -d give the same term); 0.5 px is no more
+  // accurate on synthetic views, 1 px is ~30 % worse.
+  constexpr double spacing = 0.75;
   std::vector<Eigen::Vector2d> offsets;
-  const int steps = static_cast<int>(radius_px / 0.5);
+  const int steps = static_cast<int>(radius_px / spacing);
   for (int j = 0; j <= steps; ++j) {
     for (int i = -steps; i <= steps; ++i) {
       if (j == 0 && i <= 0) continue;
-      const Eigen::Vector2d d(0.5 * i, 0.5 * j);
+      const Eigen::Vector2d d(spacing * i, spacing * j);
       if (d.norm() <= radius_px) offsets.push_back(d);
     }
   }
@@ -205,39 +219,94 @@ std::optional<Eigen::Vector2d> SymmetryCentre(const cv::Mat& gray, const Eigen::
     if (step.norm() > 1.0) step *= 1.0 / step.norm();  // stay in the basin
     p += step;
     if ((p - start).norm() > max_shift_px || !p.allFinite()) return std::nullopt;
-    if (step.norm() < 1e-4) break;
+    if (step.norm() < 1e-3) break;
   }
   return p;
 }
 
 int RefineCharucoCorners(const cv::Mat& gray, const BoardSpec& board,
                          const std::vector<MarkerQuad>& marker_corners,
-                         std::vector<Eigen::Vector2d>* charuco_pixels, double max_shift_px) {
+                         std::vector<Eigen::Vector2d>* charuco_pixels, double max_shift_px,
+                         const ParallelOptions& parallel) {
   const DictionaryInfo* info = FindDictionary(board.dictionary);
   if (info == nullptr || gray.type() != CV_8UC1) return 0;
   const double inset = (board.square_length - board.marker_length) / 2;
   const double cell = board.marker_length / (info->marker_bits + 2);
   // Symmetric radius relative to the X-corner-to-marker-corner distance (inset * sqrt(2)).
   const double radius_ratio = 0.9 * (inset + cell) / inset;
-  int moved = 0;
-  for (Eigen::Vector2d& pixel : *charuco_pixels) {
-    if (!pixel.allFinite()) continue;
-    double nearest = 1e9;
-    for (const MarkerQuad& quad : marker_corners) {
-      for (const Eigen::Vector2d& corner : quad)
-        nearest = std::min(nearest, (corner - pixel).norm());
-    }
-    const double radius = std::clamp(radius_ratio * nearest, 1.5, 8.0);
-    const std::optional<Eigen::Vector2d> refined =
-        SymmetryCentre(gray, pixel, radius, max_shift_px);
-    if (refined) {
-      pixel = *refined;
-      ++moved;
-    } else {
-      pixel = Eigen::Vector2d::Constant(std::numeric_limits<double>::quiet_NaN());
+  std::vector<char> refined(charuco_pixels->size(), 0);
+  ParallelFor(
+      charuco_pixels->size(),
+      [&](size_t i) {
+        Eigen::Vector2d& pixel = (*charuco_pixels)[i];
+        if (!pixel.allFinite()) return;
+        double nearest = 1e9;
+        for (const MarkerQuad& quad : marker_corners) {
+          for (const Eigen::Vector2d& corner : quad) {
+            nearest = std::min(nearest, (corner - pixel).squaredNorm());
+          }
+        }
+        const double radius = std::clamp(radius_ratio * std::sqrt(nearest), 1.5, 8.0);
+        const std::optional<Eigen::Vector2d> centre =
+            SymmetryCentre(gray, pixel, radius, max_shift_px);
+        if (centre) {
+          pixel = *centre;
+          refined[i] = 1;
+        } else {
+          pixel = Eigen::Vector2d::Constant(std::numeric_limits<double>::quiet_NaN());
+        }
+      },
+      parallel);
+  return static_cast<int>(std::count(refined.begin(), refined.end(), 1));
+}
+
+std::vector<std::pair<int, Eigen::Vector2d>> PredictCharucoCorners(
+    const BoardSpec& board, const std::vector<int>& marker_ids,
+    const std::vector<MarkerQuad>& marker_corners, int min_adjacent_markers,
+    const cv::Size& image_size) {
+  std::vector<int> index_of(board.NumMarkers(), -1);
+  for (size_t i = 0; i < marker_ids.size(); ++i) {
+    if (board.HasMarker(marker_ids[i])) {
+      index_of[marker_ids[i] - board.first_marker_id] = static_cast<int>(i);
     }
   }
-  return moved;
+  std::vector<std::pair<int, Eigen::Vector2d>> predicted;
+  std::vector<Eigen::Vector2d> in_board, in_image;
+  for (int gy = 1; gy < board.squares_y; ++gy) {
+    for (int gx = 1; gx < board.squares_x; ++gx) {
+      in_board.clear();
+      in_image.clear();
+      int adjacent = 0;
+      for (const auto& [ix, iy] : {std::pair{gx - 1, gy - 1}, std::pair{gx, gy - 1},
+                                   std::pair{gx - 1, gy}, std::pair{gx, gy}}) {
+        const std::optional<int> id = MarkerInSquare(board, ix, iy);
+        if (!id || index_of[*id - board.first_marker_id] < 0) continue;
+        ++adjacent;
+        const MarkerQuad& quad = marker_corners[index_of[*id - board.first_marker_id]];
+        for (int j = 0; j < 4; ++j) {
+          in_board.push_back(MarkerCornerInBoard(board, MakeLabel(*id, j)).head<2>());
+          in_image.push_back(quad[j]);
+        }
+      }
+      if (adjacent < std::max(1, min_adjacent_markers)) continue;
+      const std::optional<Eigen::Matrix3d> homography = FitHomography(in_board, in_image);
+      if (!homography) continue;
+      const int id = *CharucoCornerAtGrid(board, gx, gy);
+      // FitHomography scales H(2, 2) to 1, so points near the markers have h.z() > 0.
+      const Eigen::Vector3d h =
+          *homography * CharucoCornerInBoard(board, id).head<2>().homogeneous();
+      if (!(h.z() > 0)) continue;
+      const Eigen::Vector2d pixel = h.hnormalized();
+      if (!pixel.allFinite()) continue;
+      if (image_size.width > 0 &&
+          (pixel.x() < 2 || pixel.y() < 2 || pixel.x() > image_size.width - 3 ||
+           pixel.y() > image_size.height - 3)) {
+        continue;
+      }
+      predicted.emplace_back(id, pixel);
+    }
+  }
+  return predicted;
 }
 
 std::optional<Eigen::Matrix3d> FitHomography(const std::vector<Eigen::Vector2d>& src,
@@ -259,18 +328,24 @@ std::optional<Eigen::Matrix3d> FitHomography(const std::vector<Eigen::Vector2d>&
   };
   const Eigen::Matrix3d ts = normaliser(src);
   const Eigen::Matrix3d td = normaliser(dst);
-  Eigen::MatrixXd a(2 * n, 9);
+  // The normal matrix of the DLT system A h = 0; its eigenvector of the smallest eigenvalue is h
+  // (well conditioned after the normalisation, and much cheaper than an SVD of A).
+  Eigen::Matrix<double, 9, 9> normal = Eigen::Matrix<double, 9, 9>::Zero();
   for (size_t i = 0; i < n; ++i) {
     const Eigen::Vector3d s = ts * src[i].homogeneous();
     const Eigen::Vector3d d = td * dst[i].homogeneous();
-    a.row(2 * i) << 0, 0, 0, -s.x(), -s.y(), -1, d.y() * s.x(), d.y() * s.y(), d.y();
-    a.row(2 * i + 1) << s.x(), s.y(), 1, 0, 0, 0, -d.x() * s.x(), -d.x() * s.y(), -d.x();
+    Eigen::Matrix<double, 9, 1> r1, r2;
+    r1 << 0, 0, 0, -s.x(), -s.y(), -1, d.y() * s.x(), d.y() * s.y(), d.y();
+    r2 << s.x(), s.y(), 1, 0, 0, 0, -d.x() * s.x(), -d.x() * s.y(), -d.x();
+    normal.selfadjointView<Eigen::Lower>().rankUpdate(r1);
+    normal.selfadjointView<Eigen::Lower>().rankUpdate(r2);
   }
-  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(a, Eigen::ComputeFullV);
-  const Eigen::VectorXd& sv = svd.singularValues();
-  // A unique solution needs rank 8: the second-smallest singular value must be clearly non-zero.
-  if (sv(7) < 1e-9 * sv(0)) return std::nullopt;
-  const Eigen::VectorXd h = svd.matrixV().col(8);
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 9, 9>> solver(
+      normal.selfadjointView<Eigen::Lower>());
+  const Eigen::Matrix<double, 9, 1>& eigenvalues = solver.eigenvalues();
+  // A unique solution needs rank 8: the second-smallest eigenvalue must be clearly non-zero.
+  if (!(eigenvalues(1) > 1e-18 * eigenvalues(8))) return std::nullopt;
+  const Eigen::Matrix<double, 9, 1> h = solver.eigenvectors().col(0);
   Eigen::Matrix3d hn;
   hn << h(0), h(1), h(2), h(3), h(4), h(5), h(6), h(7), h(8);
   Eigen::Matrix3d homography = td.inverse() * hn * ts;
@@ -289,9 +364,9 @@ bool RefineMarkerFromCharuco(const BoardSpec& board, int marker_id,
   }
   const Eigen::Vector2i square = MarkerSquare(board, marker_id);
   std::vector<Eigen::Vector2d> in_board, in_image;
-  // Grid points of the marker's square and the ring one square further out; two rings for squares
-  // at the board's corners, which have fewer inner corners around them.
-  for (int ring = 1; ring <= 2 && static_cast<int>(in_board.size()) < min_corners; ++ring) {
+  // Grid points of the marker's square and the ring one square further out; up to three rings
+  // for squares at the board's corners or next to missing markers, with fewer inner corners.
+  for (int ring = 1; ring <= 3 && static_cast<int>(in_board.size()) < min_corners; ++ring) {
     in_board.clear();
     in_image.clear();
     for (int gy = square.y() - ring; gy <= square.y() + 1 + ring; ++gy) {

@@ -6,7 +6,7 @@
 // bounded by the thresholded contour (~0.7 px RMS). Measured on synthetic views at 1 m, see
 // detect_test.cc.
 //
-// Two methods, used in this order by detection (detect.h, CornerRefinement::kBoard):
+// Two methods for marker corners (detect.h: kEdges uses 1; kBoard uses 2, and 1 where 2 cannot):
 //  1. Edges: each side of the marker is the step from its black border to the white margin.
 //     Along ~L/1.4 profiles across each side (L the side in pixels, away from the corners), the
 //     step is located at the centroid of the positive intensity derivative, a line is fitted to
@@ -14,11 +14,10 @@
 //     the chessboard; ~0.15 px RMS at 1 m, biased inwards by up to ~0.3 px when the margin is
 //     narrower than 2 px (the next edge's blur overlaps).
 //  2. Board: the marker's white square is surrounded by up to 16 ChArUco corners (X-corners,
-//     located to ~0.03 px by RefineCharucoCorners); a homography fitted to those within one square
-//     of the marker's square (two at the board's corners) maps the marker's exact board-frame
-//     corners into the image. A planar,
-//     locally undistorted board is assumed (a lens distorts a 60 mm patch at 1 m by far less than
-//     0.1 px for D415-class optics).
+//     located to ~0.03 px by RefineCharucoCorners); a homography fitted to those within one
+//     square of the marker's square (up to three where corners are missing) maps the marker's
+//     exact board-frame corners into the image. A planar, locally undistorted board is assumed (a
+//     lens distorts a 60 mm patch at 1 m by far less than 0.1 px for D415-class optics).
 // Pixels use the pixel-centre convention of sensor/intrinsics.h.
 #pragma once
 
@@ -29,6 +28,7 @@
 #include <vector>
 
 #include "rgbdcal/target/board.h"
+#include "rgbdcal/util/parallel.h"
 
 namespace rgbdcal {
 
@@ -63,12 +63,25 @@ bool RefineMarkerFromCharuco(const BoardSpec& board, int marker_id,
 // symmetric (occluded, glare): it becomes NaN. Returns how many were refined.
 int RefineCharucoCorners(const cv::Mat& gray, const BoardSpec& board,
                          const std::vector<MarkerQuad>& marker_corners,
-                         std::vector<Eigen::Vector2d>* charuco_pixels, double max_shift_px = 1.5);
+                         std::vector<Eigen::Vector2d>* charuco_pixels, double max_shift_px = 1.5,
+                         const ParallelOptions& parallel = {});
 
 // Point-symmetry centre (as above) of the pattern around `start` within `radius_px`, or nullopt
 // if Gauss-Newton does not converge within `max_shift_px` of `start`.
 std::optional<Eigen::Vector2d> SymmetryCentre(const cv::Mat& gray, const Eigen::Vector2d& start,
                                               double radius_px, double max_shift_px);
+
+// ChArUco corners predicted from the detected markers, as OpenCV's interpolateCornersCharuco does
+// without a camera model (a local homography per corner) but without its final cornerSubPix:
+// each inner corner is mapped by the homography of the markers in the two white squares touching
+// it (both needed when `min_adjacent_markers` is 2, either when 1). Their diagonal placement
+// about the corner cancels a common inward or outward bias of the marker corners to first order.
+// Returns (id, pixel) pairs in id order; corners predicted within 2 px of the image border (for an
+// `image_size` with positive width) are left out.
+std::vector<std::pair<int, Eigen::Vector2d>> PredictCharucoCorners(
+    const BoardSpec& board, const std::vector<int>& marker_ids,
+    const std::vector<MarkerQuad>& marker_corners, int min_adjacent_markers,
+    const cv::Size& image_size = cv::Size());
 
 // Least-squares homography (normalised DLT) with dst ~ H * src; nullopt for fewer than 4 points or
 // a degenerate configuration.

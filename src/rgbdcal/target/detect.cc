@@ -11,6 +11,7 @@
 #include "rgbdcal/target/aruco_adapter.h"
 #include "rgbdcal/target/corner_refine.h"
 #include "rgbdcal/util/error.h"
+#include "rgbdcal/util/parallel.h"
 
 namespace rgbdcal {
 namespace {
@@ -61,6 +62,25 @@ std::string JoinNames(const RigSpec& rig, const std::vector<int>& boards) {
 
 }  // namespace
 
+const char* SharpenModeName(SharpenMode mode) {
+  switch (mode) {
+    case SharpenMode::kNever:
+      return "never";
+    case SharpenMode::kAlways:
+      return "always";
+    default:
+      return "when_missing";
+  }
+}
+
+std::optional<SharpenMode> ParseSharpenMode(const std::string& name) {
+  for (const SharpenMode mode :
+       {SharpenMode::kNever, SharpenMode::kAlways, SharpenMode::kWhenMarkersMissing}) {
+    if (name == SharpenModeName(mode)) return mode;
+  }
+  return std::nullopt;
+}
+
 const char* CornerRefinementName(CornerRefinement refinement) {
   for (const auto& [value, name] : kRefinementNames) {
     if (value == refinement) return name;
@@ -76,10 +96,10 @@ std::optional<CornerRefinement> ParseCornerRefinement(const std::string& name) {
 }
 
 bool DetectionOptions::Check() const {
-  return (min_adjacent_markers == 1 || min_adjacent_markers == 2) &&
-         adaptive_threshold_window_min >= 3 &&
+  return (min_adjacent_markers == 1 || min_adjacent_markers == 2) && sharpen_below >= 0 &&
+         sharpen_below <= 1 && adaptive_threshold_window_min >= 3 &&
          adaptive_threshold_window_max >= adaptive_threshold_window_min &&
-         adaptive_threshold_window_step >= 1 && min_marker_perimeter_rate > 0 &&
+         adaptive_threshold_window_step >= 1 && min_marker_perimeter_rate > 0 && num_threads >= 0 &&
          min_marker_perimeter_rate < 4;
 }
 
@@ -121,6 +141,53 @@ BoardDetector::~BoardDetector() = default;
 BoardDetector::BoardDetector(BoardDetector&&) noexcept = default;
 BoardDetector& BoardDetector::operator=(BoardDetector&&) noexcept = default;
 
+namespace {
+
+// Markers of the considered boards of one dictionary, as they accumulate over the passes.
+struct BoardMarkers {
+  std::vector<std::vector<cv::Point2f>> corners;
+  std::vector<int> ids;
+  std::vector<bool> recovered;
+};
+
+// The image region where board `spec`'s plate is, predicted from its found markers by a
+// homography; nullopt if it cannot be predicted.
+std::optional<cv::Rect> BoardRegion(const BoardSpec& spec, const BoardMarkers& markers,
+                                    const cv::Size& image_size) {
+  std::vector<Eigen::Vector2d> in_board, in_image;
+  for (size_t i = 0; i < markers.ids.size(); ++i) {
+    for (int j = 0; j < 4; ++j) {
+      in_board.push_back(MarkerCornerInBoard(spec, MakeLabel(markers.ids[i], j)).head<2>());
+      in_image.emplace_back(markers.corners[i][j].x, markers.corners[i][j].y);
+    }
+  }
+  const std::optional<Eigen::Matrix3d> homography = FitHomography(in_board, in_image);
+  if (!homography) return std::nullopt;
+  const double m = spec.margin + spec.square_length;
+  double x0 = 1e18, y0 = 1e18, x1 = -1e18, y1 = -1e18;
+  for (const Eigen::Vector2d& corner :
+       {Eigen::Vector2d(-m, -m), Eigen::Vector2d(spec.width() + m, -m),
+        Eigen::Vector2d(spec.width() + m, spec.height() + m),
+        Eigen::Vector2d(-m, spec.height() + m)}) {
+    const Eigen::Vector3d p = *homography * corner.homogeneous();
+    if (!(p.z() > 0) || !p.allFinite()) return std::nullopt;  // the outline crosses the horizon
+    x0 = std::min(x0, p.x() / p.z());
+    y0 = std::min(y0, p.y() / p.z());
+    x1 = std::max(x1, p.x() / p.z());
+    y1 = std::max(y1, p.y() / p.z());
+  }
+  const cv::Rect image(0, 0, image_size.width, image_size.height);
+  const cv::Rect region = cv::Rect(cv::Point(static_cast<int>(std::max(-1.0, std::floor(x0))),
+                                             static_cast<int>(std::max(-1.0, std::floor(y0)))),
+                                   cv::Point(static_cast<int>(std::min(1e6, std::ceil(x1))) + 1,
+                                             static_cast<int>(std::min(1e6, std::ceil(y1))) + 1)) &
+                          image;
+  if (region.area() == 0) return std::nullopt;
+  return region;
+}
+
+}  // namespace
+
 Detection BoardDetector::Detect(const cv::Mat& image, std::optional<int> view) const {
   const auto start = std::chrono::steady_clock::now();
   cv::Mat gray;
@@ -131,7 +198,11 @@ Detection BoardDetector::Detect(const cv::Mat& image, std::optional<int> view) c
   } else {
     throw std::invalid_argument("BoardDetector::Detect: expected an 8-bit grey or RGB image");
   }
-  const cv::Mat detect_input = options_.sharpen ? SharpenPaperKernel(gray) : gray;
+  cv::Mat sharpened;  // made when first needed
+  auto sharp = [&]() -> const cv::Mat& {
+    if (sharpened.empty()) sharpened = SharpenPaperKernel(gray);
+    return sharpened;
+  };
   const int num_boards = static_cast<int>(rig_.boards.size());
 
   Detection detection;
@@ -165,54 +236,118 @@ Detection BoardDetector::Detect(const cv::Mat& image, std::optional<int> view) c
   }
 
   const aruco_adapter::MarkerDetectorParameters parameters = DetectorParameters(options_);
-  std::vector<std::vector<std::vector<cv::Point2f>>> board_corners(num_boards);
-  std::vector<std::vector<int>> board_ids(num_boards);
-  std::vector<std::vector<bool>> board_recovered(num_boards);
+  std::vector<BoardMarkers> found(num_boards);
   std::set<int> dictionaries;
   for (int b = 0; b < num_boards; ++b) {
     if (considered[b]) dictionaries.insert(boards_->aruco[b].dictionary_opencv_id());
   }
   for (const int dictionary : dictionaries) {
+    std::vector<int> boards_of_dictionary;
+    for (int b = 0; b < num_boards; ++b) {
+      if (considered[b] && boards_->aruco[b].dictionary_opencv_id() == dictionary) {
+        boards_of_dictionary.push_back(b);
+      }
+    }
+    // Assigns new markers (ids not yet found) to their boards; returns how many per board.
+    auto assign = [&](const aruco_adapter::RawMarkers& raw, bool strays) {
+      std::vector<int> added(num_boards, 0);
+      for (size_t i = 0; i < raw.ids.size(); ++i) {
+        int owner = -1;
+        for (const int b : boards_of_dictionary) {
+          if (rig_.boards[b].HasMarker(raw.ids[i])) {
+            owner = b;
+            break;
+          }
+        }
+        if (owner < 0) {
+          if (strays) {
+            MarkerDetection stray;
+            stray.id = raw.ids[i];
+            stray.corners = ToQuad(raw.corners[i]);
+            detection.markers.push_back(stray);
+            ++summary.markers_unassigned;
+            ++summary.markers_total;
+          }
+          continue;
+        }
+        BoardMarkers& markers = found[owner];
+        if (std::find(markers.ids.begin(), markers.ids.end(), raw.ids[i]) != markers.ids.end()) {
+          continue;  // already found (a second pass, or the same id twice)
+        }
+        markers.corners.push_back(raw.corners[i]);
+        markers.ids.push_back(raw.ids[i]);
+        markers.recovered.push_back(false);
+        ++added[owner];
+        ++summary.markers_total;
+      }
+      return added;
+    };
+    auto refine = [&](const cv::Mat& input, std::vector<std::vector<cv::Point2f>>* rejected) {
+      if (!options_.refine_against_board) return;
+      for (const int b : boards_of_dictionary) {
+        if (found[b].ids.empty()) continue;
+        const int recovered = aruco_adapter::RefineAgainstBoard(
+            input, boards_->aruco[b], &found[b].corners, &found[b].ids, rejected, parameters);
+        found[b].recovered.resize(found[b].ids.size(), true);
+        summary.boards[b].markers_recovered += recovered;
+        summary.markers_total += recovered;
+      }
+    };
+
+    const bool sharpen_first = options_.sharpen == SharpenMode::kAlways;
+    if (sharpen_first) summary.sharpened = true;
+    const cv::Mat& first_input = sharpen_first ? sharp() : gray;
     aruco_adapter::RawMarkers raw =
-        aruco_adapter::DetectMarkers(detect_input, dictionary, parameters);
-    summary.markers_total += static_cast<int>(raw.ids.size());
-    for (size_t i = 0; i < raw.ids.size(); ++i) {
-      int owner = -1;
-      for (int b = 0; b < num_boards && owner < 0; ++b) {
-        if (considered[b] && boards_->aruco[b].dictionary_opencv_id() == dictionary &&
-            rig_.boards[b].HasMarker(raw.ids[i])) {
-          owner = b;
+        aruco_adapter::DetectMarkers(first_input, dictionary, parameters);
+    assign(raw, /*strays=*/true);
+    refine(first_input, &raw.rejected);
+
+    if (options_.sharpen == SharpenMode::kWhenMarkersMissing) {
+      // Where do boards lack markers? Search the sharpened image there.
+      std::optional<cv::Rect> region;
+      bool whole_image = false;
+      for (const int b : boards_of_dictionary) {
+        const int expected = rig_.boards[b].NumMarkers();
+        if (found[b].ids.size() >= options_.sharpen_below * expected) continue;
+        const std::optional<cv::Rect> board_region =
+            found[b].ids.empty() ? std::nullopt
+                                 : BoardRegion(rig_.boards[b], found[b], gray.size());
+        if (!board_region) {
+          whole_image = true;
+        } else {
+          region = region ? (*region | *board_region) : *board_region;
         }
       }
-      if (owner < 0) {
-        MarkerDetection stray;
-        stray.id = raw.ids[i];
-        stray.corners = ToQuad(raw.corners[i]);
-        detection.markers.push_back(stray);
-        ++summary.markers_unassigned;
-        continue;
-      }
-      board_corners[owner].push_back(raw.corners[i]);
-      board_ids[owner].push_back(raw.ids[i]);
-      board_recovered[owner].push_back(false);
-    }
-    if (options_.refine_against_board) {
-      for (int b = 0; b < num_boards; ++b) {
-        if (!considered[b] || boards_->aruco[b].dictionary_opencv_id() != dictionary) continue;
-        if (board_ids[b].empty()) continue;
-        const int recovered =
-            aruco_adapter::RefineAgainstBoard(detect_input, boards_->aruco[b], &board_corners[b],
-                                              &board_ids[b], &raw.rejected, parameters);
-        board_recovered[b].resize(board_ids[b].size(), true);
-        summary.boards[b].markers_recovered = recovered;
-        summary.markers_total += recovered;
+      if (whole_image) region = cv::Rect(0, 0, gray.cols, gray.rows);
+      if (region) {
+        summary.sharpened = true;
+        aruco_adapter::MarkerDetectorParameters roi_parameters = parameters;
+        // The same smallest marker in pixels: the rate is relative to the searched image.
+        roi_parameters.min_marker_perimeter_rate *=
+            static_cast<double>(std::max(gray.cols, gray.rows)) /
+            std::max(region->width, region->height);
+        aruco_adapter::RawMarkers more =
+            aruco_adapter::DetectMarkers(sharp()(*region), dictionary, roi_parameters);
+        const cv::Point2f offset(static_cast<float>(region->x), static_cast<float>(region->y));
+        for (auto& quad : more.corners) {
+          for (cv::Point2f& p : quad) p += offset;
+        }
+        for (auto& quad : more.rejected) {
+          for (cv::Point2f& p : quad) p += offset;
+        }
+        const std::vector<int> added = assign(more, /*strays=*/false);
+        for (const int b : boards_of_dictionary) summary.boards[b].markers_sharpened += added[b];
+        refine(sharp(), &more.rejected);
+        raw.rejected = std::move(more.rejected);
       }
     }
     summary.rejected_candidates += static_cast<int>(raw.rejected.size());
   }
 
-  const bool edges = options_.corner_refinement == CornerRefinement::kEdges ||
-                     options_.corner_refinement == CornerRefinement::kBoard;
+  ParallelOptions parallel;
+  parallel.num_threads = options_.num_threads;
+  const bool edges_first = options_.corner_refinement == CornerRefinement::kEdges;
+  const bool from_board = options_.corner_refinement == CornerRefinement::kBoard;
   std::vector<MarkerDetection> assigned_markers;
   for (int b = 0; b < num_boards; ++b) {
     BoardDetectionStats& stats = summary.boards[b];
@@ -227,22 +362,31 @@ Detection BoardDetector::Detect(const cv::Mat& image, std::optional<int> view) c
                    rig_.boards[group.front()].name;
     }
     const BoardSpec& spec = rig_.boards[b];
+    BoardMarkers& markers = found[b];
     std::vector<MarkerQuad> quads;
-    for (size_t i = 0; i < board_ids[b].size(); ++i) {
-      MarkerQuad quad = ToQuad(board_corners[b][i]);
-      if (edges && RefineMarkerByEdges(gray, spec, &quad)) ++stats.markers_refined;
+    for (size_t i = 0; i < markers.ids.size(); ++i) {
+      MarkerQuad quad = ToQuad(markers.corners[i]);
+      if (edges_first && RefineMarkerByEdges(gray, spec, &quad)) ++stats.markers_refined;
       quads.push_back(quad);
-      board_corners[b][i] = ToPoints(quad);
+      markers.corners[i] = ToPoints(quad);
     }
-    std::vector<cv::Point2f> charuco;
     std::vector<int> charuco_ids;
-    aruco_adapter::InterpolateCharucoCorners(gray, boards_->aruco[b], board_corners[b],
-                                             board_ids[b], options_.min_adjacent_markers, &charuco,
-                                             &charuco_ids);
     std::vector<Eigen::Vector2d> charuco_pixels;
-    for (const cv::Point2f& p : charuco) charuco_pixels.emplace_back(p.x, p.y);
+    if (options_.charuco_interpolation == CharucoInterpolation::kOpenCv) {
+      std::vector<cv::Point2f> charuco;
+      aruco_adapter::InterpolateCharucoCorners(gray, boards_->aruco[b], markers.corners,
+                                               markers.ids, options_.min_adjacent_markers, &charuco,
+                                               &charuco_ids);
+      for (const cv::Point2f& p : charuco) charuco_pixels.emplace_back(p.x, p.y);
+    } else {
+      for (const auto& [id, pixel] : PredictCharucoCorners(
+               spec, markers.ids, quads, options_.min_adjacent_markers, gray.size())) {
+        charuco_ids.push_back(id);
+        charuco_pixels.push_back(pixel);
+      }
+    }
     if (options_.refine_charuco_corners) {
-      RefineCharucoCorners(gray, spec, quads, &charuco_pixels);
+      RefineCharucoCorners(gray, spec, quads, &charuco_pixels, 1.5, parallel);
     }
     // By id, NaN where not interpolated, for the marker refinement below.
     std::vector<Eigen::Vector2d> charuco_by_id(
@@ -261,41 +405,46 @@ Detection BoardDetector::Detect(const cv::Mat& image, std::optional<int> view) c
       detection.charuco_corners.push_back(corner);
       ++stats.charuco_corners;
     }
-    if (options_.corner_refinement == CornerRefinement::kBoard) {
-      stats.markers_refined = 0;
-      for (size_t i = 0; i < board_ids[b].size(); ++i) {
-        if (RefineMarkerFromCharuco(spec, board_ids[b][i], charuco_by_id, &quads[i])) {
-          ++stats.markers_refined;
-        }
-      }
+    if (from_board) {
+      std::vector<char> refined(markers.ids.size(), 0);
+      ParallelFor(
+          markers.ids.size(),
+          [&](size_t i) {
+            // From the ChArUco corners where there are enough around; else from the edges.
+            refined[i] = RefineMarkerFromCharuco(spec, markers.ids[i], charuco_by_id, &quads[i]) ||
+                         RefineMarkerByEdges(gray, spec, &quads[i]);
+          },
+          parallel);
+      stats.markers_refined = static_cast<int>(std::count(refined.begin(), refined.end(), 1));
     }
-    for (size_t i = 0; i < board_ids[b].size(); ++i) {
+    for (size_t i = 0; i < markers.ids.size(); ++i) {
       MarkerDetection marker;
-      marker.id = board_ids[b][i];
+      marker.id = markers.ids[i];
       marker.board = b;
       marker.corners = quads[i];
-      marker.recovered = board_recovered[b][i];
+      marker.recovered = markers.recovered[i];
       assigned_markers.push_back(marker);
     }
-    stats.markers_found = static_cast<int>(board_ids[b].size());
+    stats.markers_found = static_cast<int>(markers.ids.size());
   }
   // Assigned markers first (by board, in detection order), then the unassigned ones.
   detection.markers.insert(detection.markers.begin(), assigned_markers.begin(),
                            assigned_markers.end());
 
   int found_boards = 0;
-  std::string found;
+  std::string found_text;
   for (const BoardDetectionStats& stats : summary.boards) {
     if (stats.considered && stats.markers_found > 0) {
       ++found_boards;
-      found += (found.empty() ? "" : "; ") + stats.name + ": " +
-               std::to_string(stats.markers_found) + "/" + std::to_string(stats.markers_expected) +
-               " markers, " + std::to_string(stats.charuco_corners) + " ChArUco corners";
+      found_text += (found_text.empty() ? "" : "; ") + stats.name + ": " +
+                    std::to_string(stats.markers_found) + "/" +
+                    std::to_string(stats.markers_expected) + " markers, " +
+                    std::to_string(stats.charuco_corners) + " ChArUco corners";
     }
   }
   summary.success = found_boards > 0;
   if (summary.success) {
-    summary.message = found;
+    summary.message = found_text;
   } else {
     summary.message = "no marker of a considered board found";
     if (summary.markers_total > 0) {

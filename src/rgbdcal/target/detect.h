@@ -2,9 +2,9 @@
 // plus sub-pixel refinement).
 //
 // Steps, per image:
-//  1. Grey conversion; optional sharpening with the paper's 3x3 kernel [-1 -1 -1; -1 9 -1;
-//     -1 -1 -1] (on grey; the kernel is linear, so this equals sharpening each colour channel and
-//     then converting, up to clipping).
+//  1. Grey conversion; sharpening with the paper's 3x3 kernel [-1 -1 -1; -1 9 -1; -1 -1 -1]
+//     (on grey; the kernel is linear, so this equals sharpening each colour channel and then
+//     converting, up to clipping) always, never, or where markers are missing (SharpenMode).
 //  2. Marker detection (OpenCV's detectMarkers), once per dictionary the considered boards use.
 //  3. Assignment of markers to boards: a board is *considered* for a view when the rig's `views`
 //     assigns that view to it, or, without an assignment, always. A marker goes to the considered
@@ -12,10 +12,12 @@
 //     to the first and the boards are flagged ambiguous.
 //  4. Refinement against each board (refineDetectedMarkers): markers the detector rejected but the
 //     board's layout predicts are recovered.
-//  5. Sub-pixel refinement of marker corners (corner_refine.h).
-//  6. ChArUco corner interpolation (interpolateCornersCharuco, local homographies), then our
-//     re-refinement of those corners (corner_refine.h).
-//  7. With CornerRefinement::kBoard, marker corners from local homographies of the ChArUco corners.
+//  5. Sub-pixel refinement of marker corners (corner_refine.h): kEdges before interpolation.
+//  6. ChArUco corner interpolation by local homographies of the adjacent markers (OpenCV's
+//     interpolateCornersCharuco, or the same without its cornerSubPix), then our refinement of
+//     those corners by point symmetry (corner_refine.h).
+//  7. With CornerRefinement::kBoard, marker corners from local homographies of the ChArUco
+//     corners; markers without enough ChArUco corners around them fall back to kEdges.
 // Pixels are in the pixel-centre convention of sensor/intrinsics.h; colour images are RGB.
 #pragma once
 
@@ -43,13 +45,39 @@ enum class CornerRefinement {
 const char* CornerRefinementName(CornerRefinement refinement);
 std::optional<CornerRefinement> ParseCornerRefinement(const std::string& name);
 
+// When to detect markers on the sharpened image (paper §2.4).
+enum class SharpenMode {
+  kNever,
+  kAlways,  // the paper's program: every image, before detection
+  // Detect on the plain image first; where a considered board then lacks markers (fewer than
+  // DetectionOptions::sharpen_below of them), detect again on the sharpened image, within the
+  // board's outline as the markers found predict it (the whole image if none were found). The
+  // paper's kernel amplifies pixel noise ~9x, which makes OpenCV's contour search 8-15x slower on
+  // noisy 1280x720 images; this keeps its benefit (markers at 45 deg and 1.3 m) where it is needed.
+  kWhenMarkersMissing,
+};
+// "never", "always", "when_missing".
+const char* SharpenModeName(SharpenMode mode);
+std::optional<SharpenMode> ParseSharpenMode(const std::string& name);
+
+// How ChArUco corners are first placed, before the point-symmetry refinement.
+enum class CharucoInterpolation {
+  kOpenCv,  // interpolateCornersCharuco (local homographies, then its own cornerSubPix)
+  // The same local homographies without OpenCV's cornerSubPix (corner_refine.h,
+  // PredictCharucoCorners): the point-symmetry refinement replaces it, at a fraction of the cost.
+  kLocalHomography,
+};
+
 struct DetectionOptions {
-  // Paper §2.4: sharpen before detection (helps at ~1 m).
-  bool sharpen = true;
+  SharpenMode sharpen = SharpenMode::kWhenMarkersMissing;
+  // For kWhenMarkersMissing: a board with fewer than this fraction of its markers found is searched
+  // again on the sharpened image (1: whenever one is missing).
+  double sharpen_below = 1.0;
   // refineDetectedMarkers against each considered board.
   bool refine_against_board = true;
   CornerRefinement corner_refinement = CornerRefinement::kBoard;
-  // Re-run cornerSubPix on the interpolated ChArUco corners to convergence (corner_refine.h).
+  CharucoInterpolation charuco_interpolation = CharucoInterpolation::kLocalHomography;
+  // Refine the interpolated ChArUco corners by point symmetry (corner_refine.h).
   bool refine_charuco_corners = true;
   // A ChArUco corner is interpolated when at least this many of its adjacent markers are found
   // (OpenCV's minMarkers, 1 or 2).
@@ -62,6 +90,9 @@ struct DetectionOptions {
   // ~10 px sides at 1280 px: the paper's 15.56 mm markers at 1.3 m and 25 deg tilt fall below it
   // (46 of 63 markers found on a synthetic view; 59 with 0.02; detect_test.cc).
   double min_marker_perimeter_rate = 0.02;
+  // Threads for the per-corner refinements (util/parallel.h: 0 all, 1 inline). Results do not
+  // depend on it.
+  int num_threads = 0;
 
   bool Check() const;
 };
@@ -85,6 +116,7 @@ struct BoardDetectionStats {
   bool considered = true;     // assigned to this view (or no assignment)
   int markers_found = 0;      // including recovered ones
   int markers_recovered = 0;  // by refinement against the board
+  int markers_sharpened = 0;  // found only on the sharpened image (kWhenMarkersMissing)
   int markers_expected = 0;   // markers on the board
   int markers_refined = 0;    // whose corners the chosen refinement improved
   int charuco_corners = 0;    // interpolated and kept
@@ -100,6 +132,7 @@ struct DetectionSummary {
   int markers_total = 0;        // decoded markers of every dictionary used
   int markers_unassigned = 0;   // ids no considered board holds
   int rejected_candidates = 0;  // quads that did not decode (after recovery)
+  bool sharpened = false;       // the sharpened image was searched
   double time_ms = 0;
   std::vector<BoardDetectionStats> boards;  // one per rig board, same order
 };

@@ -149,12 +149,35 @@ TEST(Detect, OpenCvCharucoHalfPixelShiftIsRemoved) {
   const Rigid3d cam_from_board = testing::LookAtBoard(rig.boards[0], 0.6, 0, 10, 5);
   const cv::Mat gray = testing::RenderGray({{&pattern, cam_from_board}}, k);
   DetectionOptions options;
+  options.charuco_interpolation = CharucoInterpolation::kOpenCv;
   options.refine_charuco_corners = false;
   options.corner_refinement = CornerRefinement::kEdges;
   const Errors e = Measure(BoardDetector(rig, options).Detect(gray), rig, {cam_from_board}, k);
   EXPECT_GE(e.charuco, 100);
   EXPECT_LT(e.charuco_mean.norm(), 0.05) << e.charuco_mean.transpose();
   EXPECT_LT(e.charuco_rms, 0.2);
+}
+
+// Both ways of placing the ChArUco corners before the point-symmetry refinement end up equally
+// accurate: OpenCV's interpolation, and the same homographies without its cornerSubPix.
+TEST(Detect, CharucoInterpolationsAgree) {
+  const RigSpec rig = OneBoard();
+  const BoardPattern pattern(rig.boards[0]);
+  const Intrinsics k = testing::D415ColorIntrinsics();
+  const Rigid3d cam_from_board = testing::LookAtBoard(rig.boards[0], 1.1, -30, 10, 0);
+  testing::RenderOptions render;
+  render.blur_sigma_px = 0.7;
+  render.noise_sigma = 2;
+  const cv::Mat gray = testing::RenderGray({{&pattern, cam_from_board}}, k, render);
+  for (const CharucoInterpolation interpolation :
+       {CharucoInterpolation::kOpenCv, CharucoInterpolation::kLocalHomography}) {
+    DetectionOptions options;
+    options.charuco_interpolation = interpolation;
+    const Errors e = Measure(BoardDetector(rig, options).Detect(gray), rig, {cam_from_board}, k);
+    EXPECT_GE(e.charuco, 100);
+    EXPECT_LE(e.charuco_max, 0.3);
+    EXPECT_LE(e.marker_max, 0.3);
+  }
 }
 
 // The simulator's path: the board texture (board_pattern.h) warped into the image by the
@@ -311,7 +334,7 @@ TEST(Detect, RgbImagesAndOptions) {
   const Rigid3d cam_from_board = testing::LookAtBoard(rig.boards[0], 0.7, 0, 20, 0);
   const ColorImage color = testing::RenderColor({{&pattern, cam_from_board}}, k);
   DetectionOptions options;
-  options.sharpen = false;
+  options.sharpen = SharpenMode::kNever;
   options.refine_against_board = false;
   const Detection detection = BoardDetector(rig, options).Detect(color);
   EXPECT_GE(detection.MarkersOf(0).size(), 60u);

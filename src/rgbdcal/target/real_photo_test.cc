@@ -139,7 +139,7 @@ Comparison Compare(const char* name, const Gold& gold, const DetectionOptions& o
 // sharpening ours are OpenCV's detector's, within the published 1 px.
 TEST(RealPhoto, UnrefinedCornersMatchOpenCvsGold) {
   DetectionOptions raw;
-  raw.sharpen = false;
+  raw.sharpen = SharpenMode::kNever;
   raw.corner_refinement = CornerRefinement::kNone;
   for (const auto& [name, gold] : {std::pair{"choriginal.jpg", &kChoriginal},
                                    std::pair{"chocclusion_original.jpg", &kChocclusion}}) {

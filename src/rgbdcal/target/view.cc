@@ -80,7 +80,7 @@ ViewResult AnalyzeView(const BoardDetector& detector, const cv::Mat& color,
     board.charuco_expected = stats.charuco_expected;
     board.ambiguous_ids = stats.ambiguous;
     for (const LabelledCorner& corner : result.corners) {
-      if (corner.board != b) continue;
+      if (corner.board != b || !result.depth_summary) continue;
       if (corner.has_point) {
         ++board.corners_with_depth;
       } else {
