@@ -16,25 +16,37 @@ namespace {
 
 // The persistence rules in branch-free form on the history widened to int, so the per-pixel loop
 // vectorises (a 256-entry table lookup would not). "At least two bits of x" is x & (x - 1) != 0.
-// Each returns 1 if a hole may be filled, else 0.
+// Each returns 1 if a hole may be filled, else 0. kKind and kMask describe the same rule to the
+// hand-written vector kernel.
+enum class RuleKind { kNever, kAlways, kAllEight, kAtLeastTwo, kAtLeastOne };
 struct RuleNever {
+  static constexpr RuleKind kKind = RuleKind::kNever;
+  static constexpr int kMask = 0;
   int operator()(int) const { return 0; }
 };
 struct RuleAlways {
+  static constexpr RuleKind kKind = RuleKind::kAlways;
+  static constexpr int kMask = 0;
   int operator()(int) const { return 1; }
 };
 struct RuleAllEight {
+  static constexpr RuleKind kKind = RuleKind::kAllEight;
+  static constexpr int kMask = 0xFF;
   int operator()(int h) const { return h == 0xFF; }
 };
-template <int kMask>
+template <int kBits>
 struct RuleAtLeastTwo {
+  static constexpr RuleKind kKind = RuleKind::kAtLeastTwo;
+  static constexpr int kMask = kBits;
   int operator()(int h) const {
     const int x = h & kMask;
     return (x & (x - 1)) != 0;
   }
 };
-template <int kMask>
+template <int kBits>
 struct RuleAtLeastOne {
+  static constexpr RuleKind kKind = RuleKind::kAtLeastOne;
+  static constexpr int kMask = kBits;
   int operator()(int h) const { return (h & kMask) != 0; }
 };
 
@@ -55,13 +67,14 @@ inline uint16_t FromBlend(float value, uint16_t) {
 // the AVX2 entry point really gets AVX2 code.
 #define RGBDCAL_KERNEL inline __attribute__((always_inline))
 
-// One row of the filter. The flags are ints (0/1) and the history update is bit arithmetic rather
-// than nested selects: in that form the compiler vectorises the loop even with plain SSE2.
+// A run of `count` consecutive pixels. The flags are ints (0/1) and the history update is bit
+// arithmetic rather than nested selects: in that form the compiler vectorises the loop even with
+// plain SSE2.
 template <typename T, typename Rule>
-RGBDCAL_KERNEL void FilterRow(T* __restrict frame, T* __restrict last, uint8_t* __restrict history,
-                              int count, float alpha, float one_minus_alpha, float delta,
-                              Rule rule) {
-  for (int i = 0; i < count; ++i) {
+RGBDCAL_KERNEL void FilterSpan(T* __restrict frame, T* __restrict last, uint8_t* __restrict history,
+                               size_t count, float alpha, float one_minus_alpha, float delta,
+                               Rule rule) {
+  for (size_t i = 0; i < count; ++i) {
     const T c = frame[i];
     const T p = last[i];
     const int h = history[i];
@@ -72,7 +85,8 @@ RGBDCAL_KERNEL void FilterRow(T* __restrict frame, T* __restrict last, uint8_t* 
     const T filtered = FromBlend(alpha * c + one_minus_alpha * p, T{});
     const int fill = valid_p & rule(h);
     const T if_valid = consistent ? filtered : c;
-    const T if_hole = fill ? p : T{0};
+    // An unfilled hole keeps its own value (0, or -0.0 in float), as the SDK leaves it.
+    const T if_hole = fill ? p : c;
     const T out = valid_c ? if_valid : if_hole;
     frame[i] = out;
     last[i] = valid_c ? out : p;
@@ -82,7 +96,8 @@ RGBDCAL_KERNEL void FilterRow(T* __restrict frame, T* __restrict last, uint8_t* 
   }
 }
 
-// The state and settings one frame is filtered with.
+// The state and settings one frame is filtered with. The state arrays are contiguous, one entry
+// per pixel in row-major order.
 template <typename T>
 struct Job {
   cv::Mat* frame;
@@ -93,151 +108,156 @@ struct Job {
   TemporalPersistence mode;
 };
 
-template <typename T, typename Rule>
-RGBDCAL_KERNEL void FilterImage(const Job<T>& job, Rule rule) {
-  const int width = job.frame->cols;
-  const float one_minus_alpha = 1.0f - job.alpha;
-  for (int v = 0; v < job.frame->rows; ++v) {
+// Calls span(frame, last, history, count) over the whole image: once when the frame's rows are
+// contiguous (the usual case), else once per row.
+template <typename T, typename Span>
+RGBDCAL_KERNEL void ForEachSpan(const Job<T>& job, const Span& span) {
+  cv::Mat& frame = *job.frame;
+  if (frame.isContinuous()) {
+    span(frame.ptr<T>(), job.last, job.history, frame.total());
+    return;
+  }
+  const size_t width = static_cast<size_t>(frame.cols);
+  for (int v = 0; v < frame.rows; ++v) {
     const size_t offset = static_cast<size_t>(v) * width;
-    FilterRow(job.frame->template ptr<T>(v), job.last + offset, job.history + offset, width,
-              job.alpha, one_minus_alpha, job.delta, rule);
+    span(frame.ptr<T>(v), job.last + offset, job.history + offset, width);
   }
 }
 
-template <typename T>
-RGBDCAL_KERNEL void FilterWithMode(const Job<T>& job) {
+// Runs Kernel<Rule>::Run(job) with the rule of job.mode.
+template <template <typename> class Kernel, typename T>
+RGBDCAL_KERNEL void WithRule(const Job<T>& job) {
   switch (job.mode) {
     case TemporalPersistence::kDisabled:
-      return FilterImage(job, RuleNever{});
+      return Kernel<RuleNever>::Run(job);
     case TemporalPersistence::kValid8Of8:
-      return FilterImage(job, RuleAllEight{});
+      return Kernel<RuleAllEight>::Run(job);
     case TemporalPersistence::kValid2OfLast3:
-      return FilterImage(job, RuleAtLeastTwo<0x07>{});
+      return Kernel<RuleAtLeastTwo<0x07>>::Run(job);
     case TemporalPersistence::kValid2OfLast4:
-      return FilterImage(job, RuleAtLeastTwo<0x0F>{});
+      return Kernel<RuleAtLeastTwo<0x0F>>::Run(job);
     case TemporalPersistence::kValid2Of8:
-      return FilterImage(job, RuleAtLeastTwo<0xFF>{});
+      return Kernel<RuleAtLeastTwo<0xFF>>::Run(job);
     case TemporalPersistence::kValid1OfLast2:
-      return FilterImage(job, RuleAtLeastOne<0x03>{});
+      return Kernel<RuleAtLeastOne<0x03>>::Run(job);
     case TemporalPersistence::kValid1OfLast5:
-      return FilterImage(job, RuleAtLeastOne<0x1F>{});
+      return Kernel<RuleAtLeastOne<0x1F>>::Run(job);
     case TemporalPersistence::kValid1Of8:
-      return FilterImage(job, RuleAtLeastOne<0xFF>{});
+      return Kernel<RuleAtLeastOne<0xFF>>::Run(job);
     case TemporalPersistence::kAlways:
-      return FilterImage(job, RuleAlways{});
+      return Kernel<RuleAlways>::Run(job);
   }
 }
 
-void FilterPortable(const Job<float>& job) { FilterWithMode(job); }
-void FilterPortable(const Job<uint16_t>& job) { FilterWithMode(job); }
+template <typename Rule>
+struct PortableKernel {
+  template <typename T>
+  RGBDCAL_KERNEL static void Run(const Job<T>& job) {
+    const float alpha = job.alpha, one_minus_alpha = 1.0f - job.alpha, delta = job.delta;
+    ForEachSpan(
+        job, [=](T * frame, T * last, uint8_t * history, size_t count)
+                 __attribute__((always_inline)) {
+                   FilterSpan(frame, last, history, count, alpha, one_minus_alpha, delta, Rule{});
+                 });
+  }
+};
+
+void FilterPortable(const Job<float>& job) { WithRule<PortableKernel>(job); }
+void FilterPortable(const Job<uint16_t>& job) { WithRule<PortableKernel>(job); }
 
 #if defined(__x86_64__)
 #define RGBDCAL_HAVE_X86_KERNELS 1
 
-__attribute__((target("avx2"))) void FilterAvx2(const Job<float>& job) { FilterWithMode(job); }
-__attribute__((target("avx2"))) void FilterAvx2(const Job<uint16_t>& job) { FilterWithMode(job); }
+__attribute__((target("avx2"))) void FilterAvx2(const Job<float>& job) {
+  WithRule<PortableKernel>(job);
+}
+__attribute__((target("avx2"))) void FilterAvx2(const Job<uint16_t>& job) {
+  WithRule<PortableKernel>(job);
+}
 
-// Every rule of the table as one branch-free test on the history h, for the vector kernel:
-// y = (h ^ flip) & mask; holds = ((y & (y - sub)) != 0) != negate. sub = 1 asks for two bits of
-// y, sub = 0 for one; "8 of 8" is "no invalid frame among the last 8" (flip, negate).
-struct RuleParams {
-  int32_t flip, mask, sub, negate;
+#define RGBDCAL_AVX512 __attribute__((target("avx512f,avx512bw,avx512vl,avx512dq")))
+
+// Whether the persistence rule lets each of 16 holes be filled, from the 16 histories h (one per
+// 32-bit lane, bits 8 and up clear); only lanes set in `hole` can be set in the result.
+template <typename Rule>
+RGBDCAL_AVX512 inline __mmask16 RuleHolds(__mmask16 hole, __m512i h) {
+  if constexpr (Rule::kKind == RuleKind::kNever) {
+    return 0;
+  } else if constexpr (Rule::kKind == RuleKind::kAlways) {
+    return hole;
+  } else if constexpr (Rule::kKind == RuleKind::kAllEight) {
+    return _mm512_mask_cmpeq_epi32_mask(hole, h, _mm512_set1_epi32(0xFF));
+  } else if constexpr (Rule::kKind == RuleKind::kAtLeastOne) {
+    return _mm512_mask_test_epi32_mask(hole, h, _mm512_set1_epi32(Rule::kMask));
+  } else {
+    const __m512i x = _mm512_and_si512(h, _mm512_set1_epi32(Rule::kMask));
+    return _mm512_mask_test_epi32_mask(hole, x, _mm512_sub_epi32(x, _mm512_set1_epi32(1)));
+  }
+}
+
+// The disparity path with AVX-512, 16 pixels per step. What limits a per-pixel temporal filter
+// is the memory it moves (here 9 bytes per pixel each way: the frame, the last value, the
+// history byte; a running average moves 8 in and 4 out) and, once the data is in cache, the
+// number of instructions per pixel. So: one pass over contiguous spans; the history stays a byte
+// in memory and is widened to the float lanes in registers; the ANDs of the per-pixel conditions
+// are folded into masked compares (no separate mask-register logic); the last value is a masked
+// store. The same operations in the same order as FilterSpan, so the results are bit-identical
+// (the library builds without FP contraction).
+template <typename Rule>
+struct Avx512Kernel {
+  RGBDCAL_AVX512 static void Run(const Job<float>& job) {
+    const float alpha = job.alpha, one_minus_alpha = 1.0f - job.alpha, delta = job.delta;
+    ForEachSpan(job, [=](float* frame, float* last, uint8_t* history, size_t count) {
+      Span(frame, last, history, count, alpha, one_minus_alpha, delta);
+    });
+  }
+
+  RGBDCAL_AVX512 static void Span(float* __restrict frame, float* __restrict last,
+                                  uint8_t* __restrict history, size_t count, float alpha_value,
+                                  float one_minus_alpha_value, float delta_value) {
+    const __m512 alpha = _mm512_set1_ps(alpha_value);
+    const __m512 one_minus_alpha = _mm512_set1_ps(one_minus_alpha_value);
+    const __m512 delta = _mm512_set1_ps(delta_value);
+    const __m512 zero = _mm512_setzero_ps();
+    const __m512 abs_mask = _mm512_castsi512_ps(_mm512_set1_epi32(0x7FFFFFFF));
+    const __m512i one = _mm512_set1_epi32(1);
+    // The widening and narrowing moves in their zero-masked form with every lane kept: the plain
+    // intrinsics trip GCC 12's -Wmaybe-uninitialized on their undefined pass-through operand.
+    constexpr __mmask16 kAll = 0xFFFF;
+    size_t i = 0;
+    for (; i + 16 <= count; i += 16) {
+      const __m512 c = _mm512_loadu_ps(frame + i);
+      const __m512 p = _mm512_loadu_ps(last + i);
+      const __m512i h = _mm512_maskz_cvtepu8_epi32(
+          kAll, _mm_loadu_si128(reinterpret_cast<const __m128i*>(history + i)));
+      // "!= 0" is true for NaN, as C's truthiness in FilterSpan; "== 0" is its exact complement.
+      const __mmask16 valid_c = _mm512_cmp_ps_mask(c, zero, _CMP_NEQ_UQ);
+      const __mmask16 hole = _mm512_cmp_ps_mask(c, zero, _CMP_EQ_OQ);
+      const __mmask16 both_valid = _mm512_mask_cmp_ps_mask(valid_c, p, zero, _CMP_NEQ_UQ);
+      const __m512 diff = _mm512_and_ps(_mm512_sub_ps(c, p), abs_mask);
+      const __mmask16 consistent = _mm512_mask_cmp_ps_mask(both_valid, diff, delta, _CMP_LT_OQ);
+      const __mmask16 fill =
+          _mm512_mask_cmp_ps_mask(RuleHolds<Rule>(hole, h), p, zero, _CMP_NEQ_UQ);
+      // c where valid (a jump or a new surface) and where an unfilled hole; p where filled; the
+      // blend where consistent.
+      __m512 out = _mm512_mask_mov_ps(c, fill, p);
+      out = _mm512_mask_add_ps(out, consistent, _mm512_mul_ps(alpha, c),
+                               _mm512_mul_ps(one_minus_alpha, p));
+      _mm512_storeu_ps(frame + i, out);
+      _mm512_mask_storeu_ps(last + i, valid_c, out);
+      // Hole: h << 1; valid: 1, or (h << 1) | 1 if consistent. Narrowed by truncation.
+      const __m512i doubled = _mm512_add_epi32(h, h);
+      __m512i next = _mm512_mask_mov_epi32(doubled, valid_c, one);
+      next = _mm512_mask_or_epi32(next, consistent, doubled, one);
+      _mm_storeu_si128(reinterpret_cast<__m128i*>(history + i),
+                       _mm512_maskz_cvtepi32_epi8(kAll, next));
+    }
+    FilterSpan(frame + i, last + i, history + i, count - i, alpha_value, one_minus_alpha_value,
+               delta_value, Rule{});
+  }
 };
-RuleParams ParamsOf(TemporalPersistence mode) {
-  switch (mode) {
-    case TemporalPersistence::kDisabled:
-      return {0, 0, 0, 0};
-    case TemporalPersistence::kValid8Of8:
-      return {0xFF, 0xFF, 0, 1};
-    case TemporalPersistence::kValid2OfLast3:
-      return {0, 0x07, 1, 0};
-    case TemporalPersistence::kValid2OfLast4:
-      return {0, 0x0F, 1, 0};
-    case TemporalPersistence::kValid2Of8:
-      return {0, 0xFF, 1, 0};
-    case TemporalPersistence::kValid1OfLast2:
-      return {0, 0x03, 0, 0};
-    case TemporalPersistence::kValid1OfLast5:
-      return {0, 0x1F, 0, 0};
-    case TemporalPersistence::kValid1Of8:
-      return {0, 0xFF, 0, 0};
-    case TemporalPersistence::kAlways:
-      return {0, 0, 0, 1};
-  }
-  return {0, 0, 0, 0};
-}
 
-// The disparity path with AVX-512 mask registers, 64 pixels per step: the floats 16 at a time,
-// the 8-bit histories all 64 at once in byte lanes (no widening). The filter moves 9 bytes per
-// pixel each way against a plain running average's 8 in and 4 out; with these kernels it is
-// bound by memory like that average, not by arithmetic as the portable kernel is. The same
-// operations in the same order as FilterRow, so the results are bit-identical (the library
-// builds without FP contraction).
-__attribute__((target("avx512f,avx512bw,avx512vl,avx512dq"))) void FilterAvx512(
-    const Job<float>& job) {
-  const RuleParams rule = ParamsOf(job.mode);
-  const __m512 alpha = _mm512_set1_ps(job.alpha);
-  const __m512 one_minus_alpha = _mm512_set1_ps(1.0f - job.alpha);
-  const __m512 delta = _mm512_set1_ps(job.delta);
-  const __m512 zero = _mm512_setzero_ps();
-  const __m512 abs_mask = _mm512_castsi512_ps(_mm512_set1_epi32(0x7FFFFFFF));
-  const __m512i flip = _mm512_set1_epi8(static_cast<char>(rule.flip));
-  const __m512i mask = _mm512_set1_epi8(static_cast<char>(rule.mask));
-  const __m512i sub = _mm512_set1_epi8(static_cast<char>(rule.sub));
-  const __m512i one = _mm512_set1_epi8(1);
-  const int width = job.frame->cols;
-  for (int v = 0; v < job.frame->rows; ++v) {
-    float* frame = job.frame->ptr<float>(v);
-    float* last = job.last + static_cast<size_t>(v) * width;
-    uint8_t* history = job.history + static_cast<size_t>(v) * width;
-    int i = 0;
-    for (; i + 64 <= width; i += 64) {
-      const __m512i h = _mm512_loadu_si512(history + i);
-      // The persistence rule for all 64 pixels, on their byte histories.
-      const __m512i y = _mm512_and_si512(_mm512_xor_si512(h, flip), mask);
-      __mmask64 holds = _mm512_test_epi8_mask(y, _mm512_sub_epi8(y, sub));
-      if (rule.negate) holds = ~holds;
-      __mmask64 valid_c64 = 0, consistent64 = 0;
-      for (int q = 0; q < 4; ++q) {
-        float* f = frame + i + 16 * q;
-        float* l = last + i + 16 * q;
-        const __m512 c = _mm512_loadu_ps(f);
-        const __m512 p = _mm512_loadu_ps(l);
-        // "!= 0" is true for NaN, as C's truthiness in FilterRow.
-        const __mmask16 valid_c = _mm512_cmp_ps_mask(c, zero, _CMP_NEQ_UQ);
-        const __mmask16 valid_p = _mm512_cmp_ps_mask(p, zero, _CMP_NEQ_UQ);
-        const __m512 diff = _mm512_and_ps(_mm512_sub_ps(c, p), abs_mask);
-        const __mmask16 consistent =
-            _mm512_mask_cmp_ps_mask(valid_c & valid_p, diff, delta, _CMP_LT_OQ);
-        const __m512 filtered =
-            _mm512_add_ps(_mm512_mul_ps(alpha, c), _mm512_mul_ps(one_minus_alpha, p));
-        const __mmask16 fill =
-            static_cast<__mmask16>(holds >> (16 * q)) & valid_p & static_cast<__mmask16>(~valid_c);
-        // Holes are 0, so "c, or p where filled" is the hole branch and, where valid, the jump
-        // one; the blend replaces it where consistent.
-        __m512 out = _mm512_mask_mov_ps(c, fill, p);
-        out = _mm512_mask_mov_ps(out, consistent, filtered);
-        _mm512_storeu_ps(f, out);
-        _mm512_storeu_ps(l, _mm512_mask_mov_ps(p, valid_c, out));
-        valid_c64 |= static_cast<__mmask64>(valid_c) << (16 * q);
-        consistent64 |= static_cast<__mmask64>(consistent) << (16 * q);
-      }
-      // Shifted history (h + h), cleared on a jump or new surface, plus the current frame's bit.
-      __m512i next = _mm512_maskz_add_epi8(~(valid_c64 & ~consistent64), h, h);
-      next = _mm512_mask_add_epi8(next, valid_c64, next, one);
-      _mm512_storeu_si512(history + i, next);
-    }
-    // The row's tail through the scalar kernel.
-    if (i < width) {
-      cv::Mat tail = job.frame->row(v).colRange(i, width);
-      Job<float> rest = job;
-      rest.frame = &tail;
-      rest.last = last + i;
-      rest.history = history + i;
-      FilterPortable(rest);
-    }
-  }
-}
+void FilterAvx512(const Job<float>& job) { WithRule<Avx512Kernel>(job); }
 #endif
 
 internal::TemporalKernel BestKernel() {

@@ -16,7 +16,9 @@
 // objects. Not thread-safe: one filter per stream.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
+#include <new>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -61,6 +63,33 @@ struct TemporalFilterOptions {
   std::string ToString() const;
 };
 
+namespace internal {
+
+// A std::allocator on 64-byte (cache-line) boundaries: the filter's state arrays then line up with
+// OpenCV's image buffers, and whole-vector loads and stores never straddle two lines.
+template <typename T>
+struct CacheLineAllocator {
+  using value_type = T;
+  static constexpr std::align_val_t kAlignment{64};
+  CacheLineAllocator() = default;
+  template <typename U>
+  CacheLineAllocator(const CacheLineAllocator<U>&) {}
+  T* allocate(size_t n) { return static_cast<T*>(::operator new(n * sizeof(T), kAlignment)); }
+  void deallocate(T* p, size_t) { ::operator delete(p, kAlignment); }
+  template <typename U>
+  bool operator==(const CacheLineAllocator<U>&) const {
+    return true;
+  }
+  template <typename U>
+  bool operator!=(const CacheLineAllocator<U>&) const {
+    return false;
+  }
+};
+template <typename T>
+using CacheLineVector = std::vector<T, CacheLineAllocator<T>>;
+
+}  // namespace internal
+
 class TemporalFilter {
  public:
   // Throws std::logic_error if the options fail Check().
@@ -88,10 +117,10 @@ class TemporalFilter {
   Format format_ = Format::kNone;
   int width_ = 0;
   int height_ = 0;
-  std::vector<uint16_t> last_z16_;
-  std::vector<float> last_disparity_;
+  internal::CacheLineVector<uint16_t> last_z16_;
+  internal::CacheLineVector<float> last_disparity_;
   // Bit k set = the pixel was valid in frame t-1-k.
-  std::vector<uint8_t> history_;
+  internal::CacheLineVector<uint8_t> history_;
   int64_t frames_ = 0;
 };
 
