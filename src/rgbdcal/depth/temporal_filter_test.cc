@@ -2,9 +2,12 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <bitset>
 #include <cmath>
 #include <cstring>
+#include <functional>
+#include <limits>
 #include <random>
 #include <vector>
 
@@ -91,19 +94,39 @@ int Uniform(const DepthImage& image) {
 // so nothing jumps), checked at every frame: a valid frame passes through; a hole is filled with
 // the last value iff a value exists and the mode's rule holds over the previous 8 frames.
 // Frames 8..10 see full 8-frame windows with older frames already dropped.
-TEST_P(TemporalFilterKernels, EachPersistenceModeFollowsItsRuleOverExhaustiveHistories) {
+// A one-row frame of `pixels` values: `value` where `valid(i)`, else 0.
+template <typename Image>
+Image HistoryFrame(int pixels, float value, const std::function<bool(int)>& valid);
+template <>
+DisparityImage HistoryFrame(int pixels, float value, const std::function<bool(int)>& valid) {
+  DisparityImage frame;
+  frame.depth_to_disparity = 1;
+  frame.data.create(1, pixels, CV_32FC1);
+  for (int i = 0; i < pixels; ++i) frame.data.at<float>(0, i) = valid(i) ? value : 0.0f;
+  return frame;
+}
+template <>
+DepthImage HistoryFrame(int pixels, float value, const std::function<bool(int)>& valid) {
+  DepthImage frame(pixels, 1, 0.001);
+  for (int i = 0; i < pixels; ++i) {
+    frame.data.at<uint16_t>(0, i) = valid(i) ? static_cast<uint16_t>(value) : 0;
+  }
+  return frame;
+}
+
+// Every validity history of 11 frames (2048 pixels, one history each, constant value when valid
+// so nothing jumps), checked at every frame: a valid frame passes through; a hole is filled with
+// the last value iff a value exists and the mode's rule holds over the previous 8 frames.
+// Frames 8..10 see full 8-frame windows with older frames already dropped.
+template <typename Image>
+void CheckEveryModeOverExhaustiveHistories() {
   constexpr int kFrames = 11;
   constexpr int kPixels = 1 << kFrames;
   constexpr float kValue = 1000.0f;
   for (int mode = 0; mode <= 8; ++mode) {
     TemporalFilter filter(Options(0.4f, 20, mode));
     for (int t = 0; t < kFrames; ++t) {
-      DisparityImage frame;
-      frame.depth_to_disparity = 1;
-      frame.data.create(1, kPixels, CV_32FC1);
-      for (int i = 0; i < kPixels; ++i) {
-        frame.data.at<float>(0, i) = (i >> t) & 1 ? kValue : 0.0f;
-      }
+      Image frame = HistoryFrame<Image>(kPixels, kValue, [t](int i) { return (i >> t) & 1; });
       filter.Apply(&frame);
       for (int i = 0; i < kPixels; ++i) {
         const bool valid_now = (i >> t) & 1;
@@ -120,6 +143,14 @@ TEST_P(TemporalFilterKernels, EachPersistenceModeFollowsItsRuleOverExhaustiveHis
       }
     }
   }
+}
+
+TEST_P(TemporalFilterKernels, EachPersistenceModeFollowsItsRuleOverExhaustiveHistories) {
+  CheckEveryModeOverExhaustiveHistories<DisparityImage>();
+}
+
+TEST_P(TemporalFilterKernels, EachPersistenceModeFollowsItsRuleOverExhaustiveHistoriesOnZ16) {
+  CheckEveryModeOverExhaustiveHistories<DepthImage>();
 }
 
 TEST_P(TemporalFilterKernels, AJumpClearsTheOlderHistory) {
@@ -226,41 +257,105 @@ TEST_P(TemporalFilterKernels, Z16TruncatesTheBlend) {
   EXPECT_EQ(Uniform(frame), 1029);
 }
 
-// All kernels give bit-identical results on random sequences with holes, drifts and jumps, in
-// every mode, on an image whose width is not a multiple of any vector width.
-TEST_P(TemporalFilterKernels, MatchesThePortableKernelBitForBit) {
-  const int width = 1283, height = 5;
-  for (int mode = 0; mode <= 8; ++mode) {
-    std::mt19937 rng(100 + mode);
-    std::uniform_real_distribution<float> level(500, 3000);
-    std::uniform_real_distribution<float> step(-30, 30);
-    std::bernoulli_distribution hole(0.3);
-    std::vector<DisparityImage> frames(12);
-    std::vector<float> state(width * height);
-    for (float& v : state) v = level(rng);
-    for (DisparityImage& frame : frames) {
-      frame.depth_to_disparity = 1;
-      frame.data.create(height, width, CV_32FC1);
-      for (int i = 0; i < width * height; ++i) {
-        state[i] += step(rng);
-        frame.data.at<float>(i / width, i % width) = hole(rng) ? 0.0f : state[i];
-      }
+// Random sequences with holes, drifts and jumps, as `frames` frames of width x height; with
+// `special`, some pixels also take the values a float image may hold besides plain disparities
+// (-0.0, NaN, infinities, negative and subnormal numbers, which the kernels must treat exactly as
+// C's `!= 0`, `fabs` and `<` do).
+std::vector<DisparityImage> RandomDisparitySequence(int width, int height, int frames,
+                                                    uint32_t seed, bool special) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> level(500, 3000);
+  std::uniform_real_distribution<float> step(-30, 30);
+  std::bernoulli_distribution hole(0.3);
+  std::bernoulli_distribution odd(special ? 0.1 : 0.0);
+  const float kSpecial[] = {-0.0f,
+                            std::numeric_limits<float>::quiet_NaN(),
+                            std::numeric_limits<float>::infinity(),
+                            -std::numeric_limits<float>::infinity(),
+                            -750.0f,
+                            std::numeric_limits<float>::denorm_min(),
+                            5.0f};
+  std::uniform_int_distribution<int> which(0, 6);
+  std::vector<DisparityImage> sequence(frames);
+  std::vector<float> state(static_cast<size_t>(width) * height);
+  for (float& v : state) v = level(rng);
+  for (DisparityImage& frame : sequence) {
+    frame.depth_to_disparity = 1;
+    frame.data.create(height, width, CV_32FC1);
+    for (int i = 0; i < width * height; ++i) {
+      state[i] += step(rng);
+      float value = hole(rng) ? 0.0f : state[i];
+      if (odd(rng)) value = kSpecial[which(rng)];
+      frame.data.at<float>(i / width, i % width) = value;
     }
-    internal::ForceTemporalKernel(TemporalKernel::kPortable);
-    TemporalFilter reference(Options(0.3f, 20, mode));
-    std::vector<DisparityImage> expected;
-    for (const DisparityImage& frame : frames) {
-      expected.push_back(frame.Clone());
-      reference.Apply(&expected.back());
+  }
+  return sequence;
+}
+
+std::vector<DepthImage> RandomDepthSequence(int width, int height, int frames, uint32_t seed) {
+  std::mt19937 rng(seed);
+  std::uniform_int_distribution<int> level(300, 60000);
+  std::uniform_int_distribution<int> step(-30, 30);
+  std::bernoulli_distribution hole(0.3);
+  std::vector<DepthImage> sequence;
+  std::vector<int> state(static_cast<size_t>(width) * height);
+  for (int& v : state) v = level(rng);
+  for (int t = 0; t < frames; ++t) {
+    DepthImage frame(width, height, 0.001);
+    for (int i = 0; i < width * height; ++i) {
+      state[i] = std::clamp(state[i] + step(rng), 1, 65535);
+      frame.data.at<uint16_t>(i / width, i % width) =
+          hole(rng) ? 0 : static_cast<uint16_t>(state[i]);
     }
-    internal::ForceTemporalKernel(GetParam());
+    sequence.push_back(frame);
+  }
+  return sequence;
+}
+
+// Filters `sequence` (copies of it) with the portable kernel and with the kernel under test,
+// each frame as a `width`-column window of a wider image when `strided` (rows then do not follow
+// each other in memory), and asserts bit-identical outputs.
+template <typename Image>
+void ExpectBitIdenticalToPortable(const std::vector<Image>& sequence, int mode, bool strided,
+                                  TemporalKernel kernel) {
+  auto filter_all = [&](TemporalKernel k) {
+    internal::ForceTemporalKernel(k);
     TemporalFilter filter(Options(0.3f, 20, mode));
-    for (size_t t = 0; t < frames.size(); ++t) {
-      DisparityImage out = frames[t].Clone();
-      filter.Apply(&out);
-      ASSERT_EQ(std::memcmp(out.data.data, expected[t].data.data, sizeof(float) * width * height),
-                0)
-          << "mode " << mode << " frame " << t;
+    std::vector<cv::Mat> outputs;
+    for (const Image& frame : sequence) {
+      Image work = frame.Clone();
+      if (strided) {
+        cv::Mat wide(frame.data.rows, frame.data.cols + 7, frame.data.type(), cv::Scalar(12345));
+        work.data = wide.colRange(3, 3 + frame.data.cols);
+        frame.data.copyTo(work.data);
+        EXPECT_FALSE(work.data.isContinuous());
+      }
+      filter.Apply(&work);
+      outputs.push_back(work.data.clone());
+    }
+    return outputs;
+  };
+  const std::vector<cv::Mat> expected = filter_all(TemporalKernel::kPortable);
+  const std::vector<cv::Mat> actual = filter_all(kernel);
+  for (size_t t = 0; t < sequence.size(); ++t) {
+    const size_t bytes = expected[t].total() * expected[t].elemSize();
+    ASSERT_EQ(std::memcmp(actual[t].data, expected[t].data, bytes), 0)
+        << "mode " << mode << " frame " << t << (strided ? " (strided)" : "");
+  }
+}
+
+// All kernels give bit-identical results on random sequences with holes, drifts and jumps, in
+// every mode, on images whose width is not a multiple of any vector width, stored contiguously or
+// not, in disparity (with and without special float values) and in Z16.
+TEST_P(TemporalFilterKernels, MatchesThePortableKernelBitForBit) {
+  for (int mode = 0; mode <= 8; ++mode) {
+    for (const bool strided : {false, true}) {
+      ExpectBitIdenticalToPortable(RandomDisparitySequence(1283, 5, 12, 100 + mode, false), mode,
+                                   strided, GetParam());
+      ExpectBitIdenticalToPortable(RandomDisparitySequence(131, 7, 12, 200 + mode, true), mode,
+                                   strided, GetParam());
+      ExpectBitIdenticalToPortable(RandomDepthSequence(1283, 5, 12, 300 + mode), mode, strided,
+                                   GetParam());
     }
   }
 }
