@@ -177,32 +177,33 @@ __attribute__((target("avx2"))) void FilterAvx2(const Job<uint16_t>& job) {
 
 #define RGBDCAL_AVX512 __attribute__((target("avx512f,avx512bw,avx512vl,avx512dq")))
 
-// Whether the persistence rule lets each of 16 holes be filled, from the 16 histories h (one per
-// 32-bit lane, bits 8 and up clear); only lanes set in `hole` can be set in the result.
+// Whether the persistence rule holds for each of 16 histories h (one per 32-bit lane, bits 8 and
+// up clear), in the lanes set in `within` (the others are clear in the result).
 template <typename Rule>
-RGBDCAL_AVX512 inline __mmask16 RuleHolds(__mmask16 hole, __m512i h) {
+RGBDCAL_AVX512 inline __mmask16 RuleHolds(__mmask16 within, __m512i h) {
   if constexpr (Rule::kKind == RuleKind::kNever) {
     return 0;
   } else if constexpr (Rule::kKind == RuleKind::kAlways) {
-    return hole;
+    return within;
   } else if constexpr (Rule::kKind == RuleKind::kAllEight) {
-    return _mm512_mask_cmpeq_epi32_mask(hole, h, _mm512_set1_epi32(0xFF));
+    return _mm512_mask_cmpeq_epi32_mask(within, h, _mm512_set1_epi32(0xFF));
   } else if constexpr (Rule::kKind == RuleKind::kAtLeastOne) {
-    return _mm512_mask_test_epi32_mask(hole, h, _mm512_set1_epi32(Rule::kMask));
+    return _mm512_mask_test_epi32_mask(within, h, _mm512_set1_epi32(Rule::kMask));
   } else {
     const __m512i x = _mm512_and_si512(h, _mm512_set1_epi32(Rule::kMask));
-    return _mm512_mask_test_epi32_mask(hole, x, _mm512_sub_epi32(x, _mm512_set1_epi32(1)));
+    return _mm512_mask_test_epi32_mask(within, x, _mm512_sub_epi32(x, _mm512_set1_epi32(1)));
   }
 }
 
 // The disparity path with AVX-512, 16 pixels per step. What limits a per-pixel temporal filter
 // is the memory it moves (here 9 bytes per pixel each way: the frame, the last value, the
 // history byte; a running average moves 8 in and 4 out) and, once the data is in cache, the
-// number of instructions per pixel. So: one pass over contiguous spans; the history stays a byte
-// in memory and is widened to the float lanes in registers; the ANDs of the per-pixel conditions
-// are folded into masked compares (no separate mask-register logic); the last value is a masked
-// store. The same operations in the same order as FilterSpan, so the results are bit-identical
-// (the library builds without FP contraction).
+// number of instructions per pixel, of which mask-register operations are the dearest. So: one
+// pass over contiguous spans; the history stays a byte in memory and is widened to the float
+// lanes in registers; four compares per 16 pixels, ANDs folded into masked compares where
+// possible, selects as blends; the last value is a masked store. The same operations in the same
+// order as FilterSpan, so the results are bit-identical (the library builds without FP
+// contraction).
 template <typename Rule>
 struct Avx512Kernel {
   RGBDCAL_AVX512 static void Run(const Job<float>& job) {
@@ -230,17 +231,20 @@ struct Avx512Kernel {
       const __m512 p = _mm512_loadu_ps(last + i);
       const __m512i h = _mm512_maskz_cvtepu8_epi32(
           kAll, _mm_loadu_si128(reinterpret_cast<const __m128i*>(history + i)));
-      // "!= 0" is true for NaN, as C's truthiness in FilterSpan; "== 0" is its exact complement.
+      // "!= 0" is true for NaN, as C's truthiness in FilterSpan.
       const __mmask16 valid_c = _mm512_cmp_ps_mask(c, zero, _CMP_NEQ_UQ);
-      const __mmask16 hole = _mm512_cmp_ps_mask(c, zero, _CMP_EQ_OQ);
-      const __mmask16 both_valid = _mm512_mask_cmp_ps_mask(valid_c, p, zero, _CMP_NEQ_UQ);
+      const __mmask16 valid_p = _mm512_cmp_ps_mask(p, zero, _CMP_NEQ_UQ);
       const __m512 diff = _mm512_and_ps(_mm512_sub_ps(c, p), abs_mask);
-      const __mmask16 consistent = _mm512_mask_cmp_ps_mask(both_valid, diff, delta, _CMP_LT_OQ);
-      const __mmask16 fill =
-          _mm512_mask_cmp_ps_mask(RuleHolds<Rule>(hole, h), p, zero, _CMP_NEQ_UQ);
-      // c where valid (a jump or a new surface) and where an unfilled hole; p where filled; the
-      // blend where consistent.
-      __m512 out = _mm512_mask_mov_ps(c, fill, p);
+      const __mmask16 consistent =
+          _mm512_mask_cmp_ps_mask(_kand_mask16(valid_c, valid_p), diff, delta, _CMP_LT_OQ);
+      // p where it exists and the rule holds, then c again where valid (a jump or a new surface;
+      // cheaper as a blend than as one more mask operation), then the blend where consistent.
+      // Unfilled holes keep c.
+      __m512 out = c;
+      if constexpr (Rule::kKind != RuleKind::kNever) {
+        out = _mm512_mask_mov_ps(out, RuleHolds<Rule>(valid_p, h), p);
+        out = _mm512_mask_mov_ps(out, valid_c, c);
+      }
       out = _mm512_mask_add_ps(out, consistent, _mm512_mul_ps(alpha, c),
                                _mm512_mul_ps(one_minus_alpha, p));
       _mm512_storeu_ps(frame + i, out);
