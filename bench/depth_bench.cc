@@ -154,10 +154,14 @@ BENCHMARK(BM_OpenCV_DtFilter)->Unit(benchmark::kMillisecond);
 // --- Temporal filter
 // -------------------------------------------------------------------------------
 
-// The default settings on disparity, applied frame after frame to the same buffer; the kernel is
-// branch-free, so its cost does not depend on the values (steady state or not).
-// Arg: the kernel (0 = the best this CPU supports, 1 portable, 2 AVX2, 3 AVX-512); the label
-// names the one that ran.
+// Both temporal benchmarks measure the steady state of a static scene, the filter's use case: the
+// same 1280x720 float disparity frame comes in again and again, and the state (ours: last values
+// and histories; the peer's: its accumulator) exists and is warm before the timing starts. The
+// kernels are branch-free, so their cost does not depend on the values. Ours filters the frame in
+// place (its API), reading and writing it; the peer reads it and updates its accumulator.
+//
+// The default settings (0.4, 20, persistence 3) on disparity. Arg: the kernel (0 = the best this
+// CPU supports, 1 portable, 2 AVX2, 3 AVX-512); the label names the one that ran.
 void BM_TemporalFilter(benchmark::State& state) {
   const auto kernel = static_cast<internal::TemporalKernel>(state.range(0));
   if (!internal::TemporalKernelSupported(kernel)) {
@@ -168,6 +172,7 @@ void BM_TemporalFilter(benchmark::State& state) {
   const Frame& frame = D415Frame();
   TemporalFilter filter;
   DisparityImage work = frame.disparity.Clone();
+  filter.Apply(&work);  // allocates the state: not part of a frame's cost
   for (auto _ : state) {
     filter.Apply(&work);
     benchmark::DoNotOptimize(work.data.data);
@@ -179,11 +184,13 @@ void BM_TemporalFilter(benchmark::State& state) {
 }
 BENCHMARK(BM_TemporalFilter)->DenseRange(0, 3)->Unit(benchmark::kMillisecond);
 
-// A plain running average of float frames: the memory-bound floor of a per-pixel temporal filter.
+// A plain running average of float frames, acc = 0.6 acc + 0.4 frame: the least work a per-pixel
+// temporal filter can do, on the same frame.
 void BM_OpenCV_AccumulateWeighted(benchmark::State& state) {
   cv::setNumThreads(1);
   const Frame& frame = D415Frame();
   cv::Mat accumulator = frame.disparity.data.clone();
+  cv::accumulateWeighted(frame.disparity.data, accumulator, 0.4);  // as ours: warm
   for (auto _ : state) {
     cv::accumulateWeighted(frame.disparity.data, accumulator, 0.4);
     benchmark::DoNotOptimize(accumulator.data);
