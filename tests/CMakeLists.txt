@@ -7,6 +7,8 @@ rgbdcal_add_test(e2e cli_test SOURCES e2e/cli_test.cc DEPS rgbdcal_cli_runner rg
                  LABELS e2e)
 rgbdcal_add_test(e2e inspect_export_test SOURCES e2e/inspect_export_test.cc
                  DEPS rgbdcal_cli_runner rgbdcal_io_test_util LABELS e2e)
+rgbdcal_add_test(e2e detect_test SOURCES e2e/detect_test.cc
+                 DEPS rgbdcal_cli_runner rgbdcal_io_test_util rgbdcal_target_test_util LABELS e2e)
 rgbdcal_add_test(e2e export_align_test SOURCES e2e/export_align_test.cc
                  DEPS rgbdcal_cli_runner rgbdcal::sim LABELS e2e)
 rgbdcal_add_test(e2e handeye_test SOURCES e2e/handeye_test.cc

@@ -10,6 +10,7 @@
 #include <regex>
 
 #include "commands.h"
+#include "rgbdcal/io/dataset.h"
 #include "rgbdcal/io/image_folder.h"
 #include "rgbdcal/io/rgbd_source.h"
 #include "rgbdcal/target/annotate.h"
@@ -88,6 +89,16 @@ Intrinsics ReadIntrinsics(const fs::path& file) {
   return IntrinsicsFromJson(root, file, "intrinsics");
 }
 
+// A rig file, or a dataset's rgbdcal.yaml (or its folder), whose `rig:` is one.
+RigSpec ReadRig(const fs::path& path) {
+  std::error_code ec;
+  if (fs::is_directory(path, ec)) return ReadDatasetConfig(path).rig;
+  if (path.filename() == "rgbdcal.yaml") {
+    return ReadDatasetConfig(path.has_parent_path() ? path.parent_path() : fs::path(".")).rig;
+  }
+  return ReadRigFile(path);
+}
+
 // The <cam> of a dataset's <prefix>_<cam>_<take>.bag.
 std::optional<int> ViewFromFileName(const fs::path& path) {
   static const std::regex pattern(R"(^.+_(\d{1,3})_\d+\.bag$)");
@@ -128,6 +139,7 @@ json ViewJson(const ViewResult& view, const RigSpec& rig, const ViewInput& input
                         {"markers_found", b.markers_found},
                         {"markers_expected", b.markers_expected},
                         {"markers_recovered", stats.markers_recovered},
+                        {"markers_sharpened", stats.markers_sharpened},
                         {"charuco_corners", b.charuco_corners},
                         {"charuco_expected", b.charuco_expected},
                         {"charuco_rejected", stats.charuco_rejected},
@@ -166,6 +178,7 @@ json ViewJson(const ViewResult& view, const RigSpec& rig, const ViewInput& input
       {"summary",
        {{"found", view.summary.success},
         {"message", view.summary.message},
+        {"sharpened", view.detection.summary.sharpened},
         {"time_ms", view.summary.time_ms}}}};
   if (view.depth_summary) {
     json corners = json::array();
@@ -232,7 +245,9 @@ CommandAction SetupDetect(CLI::App& app, const GlobalOptions&) {
                  "A colour image (PNG, JPEG, ...), a RealSense recording (.bag) or an image folder "
                  "(intrinsics.json + color_NNNN.png + depth_NNNN.png)")
       ->required();
-  app.add_option("--rig", state->rig, "Rig file (YAML; data/rigs/ has the paper's rigs)")
+  app.add_option("--rig", state->rig,
+                 "Rig file (YAML; data/rigs/ has the paper's rigs), or a dataset's rgbdcal.yaml "
+                 "or folder")
       ->required();
   app.add_option(
       "--intrinsics", state->intrinsics,
@@ -251,7 +266,7 @@ CommandAction SetupDetect(CLI::App& app, const GlobalOptions&) {
   app.add_option("--annotate", state->annotate,
                  "Write the image with markers, ids, ChArUco corners and board axes (PNG)");
   return [state] {
-    const RigSpec rig = ReadRigFile(state->rig);
+    const RigSpec rig = ReadRig(state->rig);
     const fs::path input_path(state->input);
     ViewInput input = ReadInput(input_path, state->frame);
     if (!state->intrinsics.empty()) input.intrinsics = ReadIntrinsics(state->intrinsics);
