@@ -119,6 +119,26 @@ TEST(SpatialFilterFloat, TwoByTwoHorizontalThenVertical) {
   EXPECT_EQ(Values(image), (std::vector<float>{103, 104, 105, 106}));
 }
 
+TEST(SpatialFilterFloat, TwoByTwoWithAlphaAQuarter) {
+  // Rows: {100, 104}: L->R 104 -> 26 + 75 = 101; R->L 100 -> 25 + 75.75 = 100.75.
+  //       {108, 112}: L->R 112 -> 28 + 81 = 109; R->L 108 -> 27 + 81.75 = 108.75.
+  // Columns: {100.75, 108.75}: T->B 108.75 -> 27.1875 + 75.5625 = 102.75;
+  //          B->T 100.75 -> 25.1875 + 77.0625 = 102.25.
+  //          {101, 109}: T->B 109 -> 27.25 + 75.75 = 103; B->T 101 -> 25.25 + 77.25 = 102.5.
+  DisparityImage image = FloatImage(2, 2, {100, 104, 108, 112});
+  SpatialFilter(Options(0.25f, 20, 1), &image);
+  EXPECT_EQ(Values(image), (std::vector<float>{102.25f, 102.5f, 102.75f, 103}));
+}
+
+TEST(SpatialFilterFloat, TwoByTwoSecondIterationStartsFromTheFirstsOutput) {
+  // Iteration 1 gives {103, 104, 105, 106} (TwoByTwoHorizontalThenVertical). Iteration 2:
+  // rows {103, 104} -> L->R 103.5 -> R->L 103.25; {105, 106} -> 105.5 -> 105.25;
+  // columns {103.25, 105.25} -> T->B 104.25 -> B->T 103.75; {103.5, 105.5} -> 104.5 -> 104.
+  DisparityImage image = FloatImage(2, 2, {100, 104, 108, 112});
+  SpatialFilter(Options(0.5f, 20, 2), &image);
+  EXPECT_EQ(Values(image), (std::vector<float>{103.75f, 104, 104.25f, 104.5f}));
+}
+
 TEST(SpatialFilterFloat, TwoByTwoVerticalEdgeIsKept) {
   // Rows become {101, 102} and {151, 152}; columns differ by 50 >= 20: no vertical blend.
   DisparityImage image = FloatImage(2, 2, {100, 104, 150, 154});
