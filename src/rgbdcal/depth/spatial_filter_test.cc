@@ -277,6 +277,38 @@ TEST(SpatialFilterZ16, OneRowWithHoleFillingInsideTheScans) {
   EXPECT_EQ(Values(image), (std::vector<uint16_t>{101, 102, 102, 0, 110, 110}));
 }
 
+// The Z16 path fills inside its horizontal scans (realsense.md C, integer path): left->right over
+// x = 1..W-2 a zero copies its (already filled) left neighbour, at most R-1 times in a row, and
+// the count restarts at a pair of valid neighbours; then right->left over x = W-2..0 the same from
+// the right. With alpha 1 and values 1000 apart (delta 1) nothing blends, so on
+//   [lead zeros (g)] A A [gap (g)] B B [tail zeros (g)]
+// the lead gets min(g, R-1) copies of A from the right (pixel 0 included), the gap min(g, R-1)
+// copies of A and then up to R-1 of B, the tail min(g-1, R-1) copies of B from the left (the last
+// pixel is never visited), and nothing else changes.
+TEST(SpatialFilterZ16, HoleFillRadiiFillExactlyWhatTheSpecSays) {
+  const int radii[6] = {0, 2, 4, 8, 16, 255};
+  constexpr uint16_t kA = 1000, kB = 2000;
+  for (int mode = 1; mode <= 5; ++mode) {
+    const int r = radii[mode];
+    for (int gap = 1; gap <= 40; ++gap) {
+      const int width = 3 * gap + 4;
+      std::vector<uint16_t> row(width, 0);
+      row[gap] = row[gap + 1] = kA;
+      row[2 * gap + 2] = row[2 * gap + 3] = kB;
+      DepthImage image = Z16Image(width, 1, row);
+      SpatialFilter(Options(1.0f, 1, 1, mode), &image);
+      std::vector<uint16_t> expected = row;
+      for (int k = 1; k <= std::min(gap, r - 1); ++k) expected[gap - k] = kA;
+      const int from_left = std::min(gap, r - 1);
+      const int from_right = std::min(gap - from_left, r - 1);
+      for (int k = 0; k < from_left; ++k) expected[gap + 2 + k] = kA;
+      for (int k = 0; k < from_right; ++k) expected[2 * gap + 1 - k] = kB;
+      for (int k = 0; k < std::min(gap - 1, r - 1); ++k) expected[2 * gap + 4 + k] = kB;
+      ASSERT_EQ(Values(image), expected) << "holes_fill " << mode << " gap " << gap;
+    }
+  }
+}
+
 TEST(SpatialFilterZ16, LeftToRightBlendsUpToDeltaInclusiveAndSkipsTheLastPixel) {
   // 100 -> 120 differ by exactly delta 20: blended on Z16 (<=): 110; 140 is the last pixel:
   // untouched by L->R. R->L: x1 110 vs 140: 30 > 20: kept; x0 100 vs 110 -> 105.
