@@ -13,3 +13,5 @@ rgbdcal_add_test(e2e export_align_test SOURCES e2e/export_align_test.cc
                  DEPS rgbdcal_cli_runner rgbdcal::sim LABELS e2e)
 rgbdcal_add_test(e2e handeye_test SOURCES e2e/handeye_test.cc
                  DEPS rgbdcal_cli_runner rgbdcal::io LABELS e2e)
+rgbdcal_add_test(e2e demo_test SOURCES e2e/demo_test.cc
+                 DEPS rgbdcal_cli_runner rgbdcal::io LABELS e2e)

@@ -7,6 +7,7 @@ add_executable(rgbdcal
   detect.cc
   evaluate.cc
   export.cc
+  fuse.cc
   handeye.cc
   inspect.cc
   simulate.cc

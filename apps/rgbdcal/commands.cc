@@ -17,6 +17,8 @@ const std::vector<Command>& Commands() {
        &SetupSimulate},
       {"evaluate", "Place every view by each method and measure the fused points in mm",
        &SetupEvaluate},
+      {"fuse", "Merge one set's views, placed by one method, into a coloured PLY cloud",
+       &SetupFuse},
       {"handeye", "Hand-eye calibration (AX = XB) by every method, refined, with residuals",
        &SetupHandEye},
   };

@@ -34,6 +34,7 @@ CommandAction SetupExport(CLI::App& app, const GlobalOptions& globals);
 CommandAction SetupDetect(CLI::App& app, const GlobalOptions& globals);
 CommandAction SetupSimulate(CLI::App& app, const GlobalOptions& globals);
 CommandAction SetupEvaluate(CLI::App& app, const GlobalOptions& globals);
+CommandAction SetupFuse(CLI::App& app, const GlobalOptions& globals);
 CommandAction SetupDemo(CLI::App& app, const GlobalOptions& globals);
 CommandAction SetupHandEye(CLI::App& app, const GlobalOptions& globals);
 

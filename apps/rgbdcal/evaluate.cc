@@ -67,11 +67,16 @@ CommandAction SetupEvaluate(CLI::App& app, const GlobalOptions& globals) {
     options.Check();
     EnsureWritableDirectory(state->out);  // fail before the long work, not after
     const EvaluationResult result = EvaluateDataset(state->dataset, options);
-    WriteResults({result}, state->out);
-    std::cout << FormatTables({result});
     for (const auto& [input, reason] : result.skipped) {
       std::fprintf(stderr, "skipped %s: %s\n", input.c_str(), reason.c_str());
     }
+    if (result.takes.empty()) {
+      throw InputError(state->dataset, "no complete set to evaluate (" +
+                                           std::to_string(result.skipped.size()) +
+                                           " inputs skipped, listed above)");
+    }
+    WriteResults({result}, state->out);
+    std::cout << FormatTables({result});
     return 0;
   };
 }

@@ -3,6 +3,7 @@ rgbdcal_add_library(io
     bag_container.cc
     dataset.cc
     image_folder.cc
+    ply.cc
     realsense_bag.cc
     rgbd_source.cc
     robtarget.cc
@@ -28,3 +29,4 @@ rgbdcal_add_test(io robtarget_test SOURCES robtarget_test.cc DEPS rgbdcal::io)
 rgbdcal_add_test(io image_folder_test SOURCES image_folder_test.cc DEPS rgbdcal_io_test_util)
 rgbdcal_add_test(io realsense_bag_test SOURCES realsense_bag_test.cc
                  DEPS rgbdcal_io_test_util RosbagStorage::RosbagStorage)
+rgbdcal_add_test(io ply_test SOURCES ply_test.cc DEPS rgbdcal::io)

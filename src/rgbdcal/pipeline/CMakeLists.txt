@@ -1,6 +1,8 @@
 rgbdcal_add_library(pipeline
   SOURCES
     evaluate.cc
+    fuse.cc
+    view_processing.cc
   DEPS
     rgbdcal::io
     rgbdcal::eval
@@ -10,3 +12,6 @@ rgbdcal_add_library(pipeline
     rgbdcal::util
     nlohmann_json::nlohmann_json
 )
+
+rgbdcal_add_test(pipeline fuse_test SOURCES fuse_test.cc
+                 DEPS rgbdcal::pipeline rgbdcal::sim rgbdcal_io_test_util)

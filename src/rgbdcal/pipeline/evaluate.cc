@@ -15,6 +15,7 @@
 #include "rgbdcal/io/image_folder.h"
 #include "rgbdcal/io/rgbd_source.h"
 #include "rgbdcal/io/robtarget.h"
+#include "rgbdcal/pipeline/view_processing.h"
 #include "rgbdcal/target/board_pose.h"
 #include "rgbdcal/target/detect.h"
 #include "rgbdcal/util/error.h"
@@ -27,167 +28,9 @@ using nlohmann::json;
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
-double MsSince(Clock::time_point start) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
-}
-
-// FNV-1a over the whole file: identifies the exact input in results.json.
-std::string HashFile(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  uint64_t hash = 0xcbf29ce484222325ull;
-  std::vector<char> buffer(1 << 20);
-  while (in) {
-    in.read(buffer.data(), static_cast<std::streamsize>(buffer.size()));
-    const std::streamsize n = in.gcount();
-    for (std::streamsize i = 0; i < n; ++i) {
-      hash ^= static_cast<uint8_t>(buffer[static_cast<size_t>(i)]);
-      hash *= 0x100000001b3ull;
-    }
-  }
-  char text[32];
-  std::snprintf(text, sizeof(text), "fnv1a64:%016llx", static_cast<unsigned long long>(hash));
-  return text;
-}
-
-// Labelled points of one view for one depth variant: label -> point in the colour camera.
-struct LiftedPoints {
-  std::map<int, Eigen::Vector3d> points;
-  int no_depth = 0;
-};
-
-struct ViewData {
-  int take = 0, camera = 0;
-  fs::path file;
-  bool ok = false;
-  std::string error;
-  std::optional<Rigid3d> base_from_tcp;
-  int board = -1;
-  std::optional<Rigid3d> cam_from_board;
-  double pnp_rms_px = 0;
-  int markers_found = 0;
-  std::map<std::string, LiftedPoints> variants;  // "off" / "on"
-  std::map<std::string, double> timings_ms;
-  std::string hash;
-  uint64_t bytes = 0;
-};
-
-ViewData ProcessView(const DatasetView& view, const DatasetConfig& config,
-                     const BoardDetector& detector, const EvaluateOptions& options,
-                     const std::vector<std::string>& variants) {
-  ViewData data;
-  data.take = view.take;
-  data.camera = view.camera;
-  data.file = view.recording;
-  try {
-    auto start = Clock::now();
-    const std::unique_ptr<RgbdSource> source = OpenRgbdSource(view.recording);
-    const RgbdGeometry& geometry = source->geometry();
-    const size_t count = source->NumFrames();
-    if (count == 0) throw InputError(view.recording, "recording has no frames");
-    const size_t chosen = options.frame < 0 ? count - 1 : static_cast<size_t>(options.frame);
-    if (chosen >= count) {
-      throw InputError(view.recording, "has " + std::to_string(count) + " frames; --frame " +
-                                           std::to_string(options.frame) + " does not exist");
-    }
-    // Raw frames up to the chosen one: the temporal filter runs over all of them.
-    std::map<std::string, DepthImage> depth;
-    ColorImage color;
-    DepthFilterChain chain(options.filter_chain);
-    const bool filtered = std::count(variants.begin(), variants.end(), "on") > 0;
-    double read_ms = 0, filter_ms = 0;
-    for (size_t k = 0; k <= chosen; ++k) {
-      auto read_start = Clock::now();
-      RgbdFrame frame = source->ReadFrame(k);
-      read_ms += MsSince(read_start);
-      if (filtered) {
-        if (!(geometry.stereo_baseline_m > 0)) {
-          throw InputError(view.recording, "no stereo baseline: the filters need it");
-        }
-        auto filter_start = Clock::now();
-        DepthImage out;
-        chain.Process(frame.depth, geometry.depth_intrinsics, geometry.stereo_baseline_m, &out);
-        filter_ms += MsSince(filter_start);
-        if (k == chosen) depth["on"] = out;
-      }
-      if (k == chosen) {
-        depth["off"] = frame.depth;
-        color = frame.color;
-      }
-    }
-    data.timings_ms["read"] = read_ms;
-    data.timings_ms["filter"] = filter_ms;
-
-    start = Clock::now();
-    std::map<std::string, DepthImage> aligned;
-    // The colour camera's Z: exact to deproject with the colour intrinsics (the SDK writes the
-    // depth camera's Z, up to a millimetre off at the D415's inter-camera rotation).
-    AlignOptions align_options;
-    align_options.value = AlignedDepthValue::kTargetZ;
-    DepthAligner aligner(align_options);
-    for (const std::string& variant : variants) {
-      if (geometry.depth_aligned_to_color) {
-        aligned[variant] = depth[variant];
-      } else {
-        aligner.AlignDepthToColor(depth[variant], geometry, &aligned[variant]);
-      }
-    }
-    data.timings_ms["align"] = MsSince(start);
-
-    start = Clock::now();
-    const Detection detection = detector.Detect(color, view.camera);
-    std::optional<int> board = config.rig.BoardForView(view.camera);
-    if (!board) {
-      int best = -1, most = 0;
-      for (size_t b = 0; b < detection.summary.boards.size(); ++b) {
-        if (detection.summary.boards[b].markers_found > most) {
-          most = detection.summary.boards[b].markers_found;
-          best = static_cast<int>(b);
-        }
-      }
-      if (best >= 0) board = best;
-    }
-    data.timings_ms["detect"] = MsSince(start);
-    start = Clock::now();
-    if (board) {
-      data.board = *board;
-      data.markers_found = detection.summary.boards[static_cast<size_t>(*board)].markers_found;
-      const BoardPose pose =
-          EstimateBoardPosePnp(detection, *board, config.rig.boards[static_cast<size_t>(*board)],
-                               geometry.color_intrinsics);
-      if (pose.summary.success) {
-        data.cam_from_board = pose.cam_from_board;
-        data.pnp_rms_px = pose.summary.reprojection_rms_px;
-      }
-      std::vector<LabelledCorner> corners;
-      for (const LabelledCorner& corner : LabelCorners(detection)) {
-        if (corner.board == *board) corners.push_back(corner);
-      }
-      CornerDepthOptions depth_options;
-      depth_options.mode = options.labels;
-      depth_options.min_depth_m = options.min_z_m;
-      depth_options.max_depth_m = options.max_z_m;
-      for (const std::string& variant : variants) {
-        const CornerPoints lifted =
-            LiftCorners(corners, aligned[variant], geometry.color_intrinsics, depth_options);
-        LiftedPoints& points = data.variants[variant];
-        for (const LabelledCorner& corner : lifted.corners) {
-          if (corner.has_point) points.points[corner.label] = corner.point_in_cam;
-        }
-        points.no_depth = lifted.summary.num_no_depth;
-      }
-    }
-    if (!view.robot_pose.empty()) data.base_from_tcp = ReadRobTargetFile(view.robot_pose);
-    data.timings_ms["estimate"] = MsSince(start);
-    std::error_code ec;
-    data.bytes = fs::file_size(view.recording, ec);
-    data.hash = HashFile(view.recording);
-    data.ok = true;
-  } catch (const InputError& e) {
-    data.error = e.what();
-  }
-  return data;
-}
+using internal::Clock;
+using internal::MsSince;
+using internal::ViewData;
 
 double Distance(const Eigen::Vector3d& a, const Eigen::Vector3d& b) { return (a - b).norm(); }
 
@@ -222,29 +65,15 @@ EvaluationResult EvaluateDataset(const fs::path& dir, const EvaluateOptions& opt
   EvaluationResult result;
   result.dataset =
       dir.filename().empty() ? dir.parent_path().filename().string() : dir.filename().string();
-  result.rig_method = config.rig.boards.size() >= 3 ? "cuboid" : "double-sided";
+  result.rig_method = internal::RigMethodName(config.rig);
   for (const std::string& ignored : index.ignored) result.skipped.push_back({ignored, "ignored"});
 
-  std::vector<std::string> methods = options.methods;
-  if (methods.empty()) {
-    methods = {"tcp", result.rig_method};
-    if (truth) methods.push_back("truth");
-  }
+  const std::vector<std::string> methods =
+      internal::ResolveMethods(dir, options.methods, config, truth.has_value());
   std::vector<std::string> references = options.references;
   if (references.empty()) {
     references = {"paper", "model"};
     if (truth) references.push_back("truth");
-  }
-  for (const std::string& method : methods) {
-    if (method == "truth" && !truth) throw InputError(dir, "method 'truth' needs truth.json");
-    if ((method == "cuboid" || method == "double-sided") && method != result.rig_method) {
-      throw InputError(dir, "method '" + method + "' does not fit this dataset's rig (" +
-                                std::to_string(config.rig.boards.size()) +
-                                " boards: " + result.rig_method + ")");
-    }
-    if (method != "truth" && !config.tcp_from_cam) {
-      throw InputError(dir / "rgbdcal.yaml", "no tcp_from_cam: the tcp and rig methods need it");
-    }
   }
   for (const std::string& reference : references) {
     if (reference == "truth" && !truth) throw InputError(dir, "reference 'truth' needs truth.json");
@@ -259,6 +88,9 @@ EvaluationResult EvaluateDataset(const fs::path& dir, const EvaluateOptions& opt
     for (const auto& [camera, view] : set.views) views.push_back(&view);
   }
   const BoardDetector detector(config.rig);
+  internal::ViewProcessing processing;
+  processing.options = &options;
+  processing.variants = variants;
   std::vector<ViewData> data(views.size());
   {
     Progress progress("evaluate " + result.dataset, views.size(), options.progress);
@@ -267,7 +99,7 @@ EvaluationResult EvaluateDataset(const fs::path& dir, const EvaluateOptions& opt
     ParallelFor(
         views.size(),
         [&](size_t i) {
-          data[i] = ProcessView(*views[i], config, detector, options, variants);
+          data[i] = internal::ProcessView(*views[i], config, detector, processing);
           progress.Advance();
         },
         parallel);
@@ -325,29 +157,15 @@ EvaluationResult EvaluateDataset(const fs::path& dir, const EvaluateOptions& opt
     }
     const std::map<int, const ViewData*>& set_views = found->second;
     result.takes.push_back(set.take);
-    std::vector<PoseObservation> observations;
-    for (const auto& [camera, view] : set_views) {
-      observations.push_back({camera, view->board, view->base_from_tcp, view->cam_from_board});
-    }
     const int anchor = *cameras.begin();  // camera 0 in the paper's layout
-    std::map<std::string, PoseMethodResult> poses;
+    std::map<std::string, PoseMethodResult> poses =
+        internal::EstimateSetPoses(methods, set_views, config, truth, set.take, anchor);
     for (const std::string& method : methods) {
-      if (method == "tcp") {
-        poses[method] = EstimateTcpPoses(observations, *config.tcp_from_cam);
-      } else if (method == "truth") {
-        PoseMethodResult exact;
-        for (const auto& [camera, view] : set_views) {
-          const auto pose = truth->base_from_cam.find({set.take, camera});
-          if (pose != truth->base_from_cam.end()) exact.base_from_cam[camera] = pose->second;
-        }
-        poses[method] = exact;
-      } else {
-        poses[method] =
-            EstimateRigChainPoses(observations, config.rig, *config.tcp_from_cam, anchor);
-      }
       if (truth) {
         for (const auto& [camera, pose] : poses[method].base_from_cam) {
-          const Rigid3d& exact = truth->base_from_cam.at({set.take, camera});
+          const auto exact_pose = truth->base_from_cam.find({set.take, camera});
+          if (exact_pose == truth->base_from_cam.end()) continue;
+          const Rigid3d& exact = exact_pose->second;
           for (const std::string& variant : variants) {
             result.pose_errors.push_back({set.take, camera, method, variant,
                                           RadToDeg(RotationDistanceRad(pose, exact)),

@@ -1,0 +1,50 @@
+// rgbdcal fuse DIR --method M [--set N] --out CLOUD.ply: one set's views in the base frame.
+#include <cstdio>
+
+#include "commands.h"
+#include "rgbdcal/pipeline/fuse.h"
+#include "rgbdcal/util/error.h"
+
+namespace rgbdcal::cli {
+
+CommandAction SetupFuse(CLI::App& app, const GlobalOptions& globals) {
+  struct State {
+    std::string dataset, out;
+    FuseOptions options;
+    double voxel_mm = 0;
+  };
+  auto state = std::make_shared<State>();
+  app.add_option("DIR", state->dataset, "Dataset folder (rgbdcal.yaml + recordings)")->required();
+  app.add_option("--method", state->options.method, "tcp, cuboid | double-sided, truth")
+      ->required();
+  app.add_option("--set", state->options.set, "Take number to fuse (default: the first set)");
+  app.add_option("--filters", state->options.filters,
+                 "on (the paper's filter preset, default) or off");
+  app.add_option("--frame", state->options.frame, "Frame of each recording (default: the last)");
+  app.add_option("--voxel", state->voxel_mm,
+                 "Voxel edge in mm: one point (mean) per voxel; 0 keeps every point (default)");
+  app.add_option("--min-z", state->options.min_z_m, "Nearest depth kept, m (default 0.4)");
+  app.add_option("--max-z", state->options.max_z_m, "Farthest depth kept, m (default 1.5)");
+  app.add_option("-o,--out", state->out, "Binary PLY to write: x y z, red green blue, view")
+      ->required();
+  return [state, &globals] {
+    FuseOptions options = state->options;
+    options.voxel_m = state->voxel_mm * 1e-3;
+    options.threads = globals.threads;
+    options.progress.enabled = !globals.quiet;
+    options.Check();
+    const FuseResult result = FuseDataset(state->dataset, options);
+    WritePly(state->out, result.cloud);
+    for (const auto& [input, reason] : result.skipped) {
+      std::fprintf(stderr, "skipped %s: %s\n", input.c_str(), reason.c_str());
+    }
+    if (!globals.quiet) {
+      std::fprintf(stderr, "fuse: %s set %d by %s: %zu views, %zu points -> %s\n",
+                   result.dataset.c_str(), result.set, result.method.c_str(),
+                   result.cloud.view_names.size(), result.cloud.size(), state->out.c_str());
+    }
+    return 0;
+  };
+}
+
+}  // namespace rgbdcal::cli

@@ -1,0 +1,214 @@
+#include "rgbdcal/pipeline/fuse.h"
+
+#include <algorithm>
+#include <cmath>
+#include <unordered_map>
+
+#include "rgbdcal/depth/point_cloud.h"
+#include "rgbdcal/pipeline/view_processing.h"
+#include "rgbdcal/util/error.h"
+#include "rgbdcal/util/parallel.h"
+
+namespace rgbdcal {
+namespace fs = std::filesystem;
+
+void FuseOptions::Check() const {
+  if (method.empty()) throw InputError("--method is required (tcp, cuboid, double-sided, truth)");
+  if (filters != "on" && filters != "off") {
+    throw InputError("--filters must be on or off, not '" + filters + "'");
+  }
+  std::string why;
+  if (!filter_chain.Check(&why)) throw InputError("filter settings: " + why);
+  if (!(min_z_m >= 0 && max_z_m > min_z_m)) throw InputError("z range must satisfy 0 <= min < max");
+  if (!(voxel_m >= 0) || !std::isfinite(voxel_m)) throw InputError("--voxel must be >= 0");
+  if (threads < 0) throw InputError("--threads must be >= 0");
+}
+
+ViewCloud VoxelDownsample(const ViewCloud& cloud, double voxel_m) {
+  THROW_CHECK(voxel_m > 0);
+  struct Key {
+    int64_t x, y, z;
+    bool operator==(const Key& o) const { return x == o.x && y == o.y && z == o.z; }
+  };
+  struct KeyHash {
+    size_t operator()(const Key& k) const {
+      // Large odd multipliers spread neighbouring voxels over the buckets.
+      return static_cast<size_t>(k.x * 73856093LL ^ k.y * 19349663LL ^ k.z * 83492791LL);
+    }
+  };
+  struct Voxel {
+    Eigen::Vector3d sum_m = Eigen::Vector3d::Zero();
+    Eigen::Vector3d color_sum = Eigen::Vector3d::Zero();
+    size_t count = 0;
+    std::vector<std::pair<int32_t, size_t>> views;  // (view, points): a voxel sees few views
+  };
+  std::unordered_map<Key, size_t, KeyHash> index;
+  std::vector<Voxel> voxels;
+  index.reserve(cloud.size() / 4 + 1);
+  const double inverse = 1.0 / voxel_m;
+  for (size_t i = 0; i < cloud.size(); ++i) {
+    const Eigen::Vector3d p = cloud.points_m[i].cast<double>();
+    const Key key{static_cast<int64_t>(std::floor(p.x() * inverse)),
+                  static_cast<int64_t>(std::floor(p.y() * inverse)),
+                  static_cast<int64_t>(std::floor(p.z() * inverse))};
+    const auto [it, inserted] = index.try_emplace(key, voxels.size());
+    if (inserted) voxels.emplace_back();
+    Voxel& voxel = voxels[it->second];
+    voxel.sum_m += p;
+    voxel.color_sum +=
+        Eigen::Vector3d(cloud.colors_rgb[i][0], cloud.colors_rgb[i][1], cloud.colors_rgb[i][2]);
+    ++voxel.count;
+    auto view = std::find_if(voxel.views.begin(), voxel.views.end(),
+                             [&](const auto& entry) { return entry.first == cloud.view[i]; });
+    if (view == voxel.views.end()) {
+      voxel.views.push_back({cloud.view[i], 1});
+    } else {
+      ++view->second;
+    }
+  }
+  ViewCloud out;
+  out.view_names = cloud.view_names;
+  out.points_m.reserve(voxels.size());
+  out.colors_rgb.reserve(voxels.size());
+  out.view.reserve(voxels.size());
+  for (const Voxel& voxel : voxels) {
+    const double n = static_cast<double>(voxel.count);
+    out.points_m.push_back((voxel.sum_m / n).cast<float>());
+    const Eigen::Vector3d color = voxel.color_sum / n;
+    out.colors_rgb.push_back({static_cast<uint8_t>(std::lround(color.x())),
+                              static_cast<uint8_t>(std::lround(color.y())),
+                              static_cast<uint8_t>(std::lround(color.z()))});
+    std::pair<int32_t, size_t> best = voxel.views.front();
+    for (const auto& entry : voxel.views) {
+      if (entry.second > best.second || (entry.second == best.second && entry.first < best.first)) {
+        best = entry;
+      }
+    }
+    out.view.push_back(best.first);
+  }
+  return out;
+}
+
+FuseResult FuseDataset(const fs::path& dir, const FuseOptions& options) {
+  options.Check();
+  return FuseDataset(dir, options, std::vector<std::string>{options.method}).front();
+}
+
+std::vector<FuseResult> FuseDataset(const fs::path& dir, const FuseOptions& options,
+                                    const std::vector<std::string>& requested) {
+  FuseOptions checked = options;
+  if (checked.method.empty() && !requested.empty()) checked.method = requested.front();
+  checked.Check();
+  if (requested.empty()) throw InputError("no method to fuse by");
+  const DatasetIndex index = IndexDataset(dir);
+  const DatasetConfig& config = index.config;
+  const std::optional<DatasetTruth> truth = ReadDatasetTruth(dir);
+  const std::vector<std::string> methods =
+      internal::ResolveMethods(dir, requested, config, truth.has_value());
+
+  const DatasetSet* set = nullptr;
+  std::string takes;
+  for (const DatasetSet& candidate : index.sets) {
+    if (options.set < 0 || candidate.take == options.set) {
+      set = &candidate;
+      break;
+    }
+    takes += (takes.empty() ? "" : ", ") + std::to_string(candidate.take);
+  }
+  if (!set)
+    throw InputError(dir, "has no set " + std::to_string(options.set) + " (sets: " + takes + ")");
+
+  const std::string dataset_name =
+      dir.filename().empty() ? dir.parent_path().filename().string() : dir.filename().string();
+  std::vector<std::pair<std::string, std::string>> skipped;
+
+  EvaluateOptions evaluate;
+  evaluate.filter_chain = options.filter_chain;
+  evaluate.frame = options.frame;
+  evaluate.min_z_m = options.min_z_m;
+  evaluate.max_z_m = options.max_z_m;
+  internal::ViewProcessing processing;
+  processing.options = &evaluate;
+  processing.variants = {options.filters};
+  processing.keep_images = true;
+  processing.hash_inputs = false;
+
+  std::vector<const DatasetView*> views;
+  for (const auto& [camera, view] : set->views) views.push_back(&view);
+  const BoardDetector detector(config.rig);
+  std::vector<internal::ViewData> data(views.size());
+  {
+    Progress progress("fuse " + dataset_name + " set " + std::to_string(set->take), views.size(),
+                      options.progress);
+    ParallelOptions parallel;
+    parallel.num_threads = options.threads;
+    ParallelFor(
+        views.size(),
+        [&](size_t i) {
+          data[i] = internal::ProcessView(*views[i], config, detector, processing);
+          progress.Advance();
+        },
+        parallel);
+  }
+  std::map<int, const internal::ViewData*> set_views;
+  for (const internal::ViewData& view : data) {
+    if (view.ok) {
+      set_views[view.camera] = &view;
+    } else {
+      skipped.push_back({view.file.filename().string(), view.error});
+    }
+  }
+  if (set_views.empty())
+    throw InputError(dir, "no view of set " + std::to_string(set->take) + " could be read");
+  const int anchor = set->views.begin()->first;
+  const std::map<std::string, PoseMethodResult> all_poses =
+      internal::EstimateSetPoses(methods, set_views, config, truth, set->take, anchor);
+
+  std::vector<FuseResult> results;
+  for (const std::string& method : methods) {
+    const PoseMethodResult& poses = all_poses.at(method);
+    FuseResult& result = results.emplace_back();
+    result.dataset = dataset_name;
+    result.method = method;
+    result.set = set->take;
+    result.skipped = skipped;
+    ViewCloud& cloud = result.cloud;
+    DeprojectOptions deproject;
+    deproject.min_z_m = options.min_z_m;
+    deproject.max_z_m = options.max_z_m;
+    deproject.keep_pixels = true;
+    PointCloud points;
+    for (const auto& [camera, view] : set_views) {
+      const auto pose = poses.base_from_cam.find(camera);
+      if (pose == poses.base_from_cam.end()) {
+        const auto why = poses.failures.find(camera);
+        result.skipped.push_back(
+            {view->file.filename().string(),
+             "no " + method + " pose: " + (why != poses.failures.end() ? why->second : "unknown")});
+        continue;
+      }
+      const auto index_of_view = static_cast<int32_t>(cloud.view_names.size());
+      cloud.view_names.push_back(view->file.stem().string());
+      DeprojectDepth(view->aligned_depth.at(options.filters), view->color_intrinsics, deproject,
+                     &points);
+      const Eigen::Matrix3f rotation = pose->second.rotation.toRotationMatrix().cast<float>();
+      const Eigen::Vector3f translation = pose->second.translation.cast<float>();
+      for (size_t i = 0; i < points.size(); ++i) {
+        cloud.points_m.push_back(rotation * points.points_m[i] + translation);
+        const cv::Vec3b rgb =
+            view->color.data.at<cv::Vec3b>(points.pixels[i].y(), points.pixels[i].x());
+        cloud.colors_rgb.push_back({rgb[0], rgb[1], rgb[2]});
+        cloud.view.push_back(index_of_view);
+      }
+      result.points_per_view.push_back(points.size());
+    }
+    if (cloud.view_names.empty()) {
+      throw InputError(
+          dir, "no view of set " + std::to_string(set->take) + " has a " + method + " pose");
+    }
+    if (options.voxel_m > 0) cloud = VoxelDownsample(cloud, options.voxel_m);
+  }
+  return results;
+}
+
+}  // namespace rgbdcal

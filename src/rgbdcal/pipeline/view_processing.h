@@ -1,0 +1,82 @@
+// The per-view and per-set steps EvaluateDataset and FuseDataset share (internal to pipeline/).
+//
+// ProcessView: read a recording, run the filter chain over its frames up to the chosen one, align
+// depth to colour, detect the rig's boards, estimate the board's pose by PnP, lift the labelled
+// corners to 3-D, read the robot pose. EstimateSetPoses: every method's base_from_cam for the
+// views of one set.
+#pragma once
+
+#include <chrono>
+#include <filesystem>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "rgbdcal/calib/pose_methods.h"
+#include "rgbdcal/io/dataset.h"
+#include "rgbdcal/pipeline/evaluate.h"
+#include "rgbdcal/sensor/image.h"
+#include "rgbdcal/sensor/intrinsics.h"
+#include "rgbdcal/target/detect.h"
+
+namespace rgbdcal::internal {
+
+using Clock = std::chrono::steady_clock;
+double MsSince(Clock::time_point start);
+
+// FNV-1a over the whole file: identifies the exact input in results.json.
+std::string HashFile(const std::filesystem::path& path);
+
+// Labelled points of one view for one depth variant: label -> point in the colour camera.
+struct LiftedPoints {
+  std::map<int, Eigen::Vector3d> points;
+  int no_depth = 0;
+};
+
+struct ViewData {
+  int take = 0, camera = 0;
+  std::filesystem::path file;
+  bool ok = false;
+  std::string error;
+  std::optional<Rigid3d> base_from_tcp;
+  int board = -1;
+  std::optional<Rigid3d> cam_from_board;
+  double pnp_rms_px = 0;
+  int markers_found = 0;
+  std::map<std::string, LiftedPoints> variants;  // "off" / "on"
+  std::map<std::string, double> timings_ms;
+  std::string hash;
+  uint64_t bytes = 0;
+  // Only with ViewProcessing::keep_images: depth aligned to colour per variant, the colour image
+  // and the colour intrinsics (aligned depth deprojects with them).
+  std::map<std::string, DepthImage> aligned_depth;
+  ColorImage color;
+  Intrinsics color_intrinsics;
+};
+
+struct ViewProcessing {
+  const EvaluateOptions* options = nullptr;
+  std::vector<std::string> variants;  // "off" and/or "on"
+  bool keep_images = false;
+  bool hash_inputs = true;
+};
+
+// Never throws InputError: a view that cannot be processed comes back with ok = false and the
+// reason in `error`.
+ViewData ProcessView(const DatasetView& view, const DatasetConfig& config,
+                     const BoardDetector& detector, const ViewProcessing& processing);
+
+// The method names that apply to a dataset ("tcp", the rig chain's name, "truth" if it has one),
+// after checking `requested` against it (throws InputError naming `dataset_dir`).
+std::string RigMethodName(const RigSpec& rig);
+std::vector<std::string> ResolveMethods(const std::filesystem::path& dataset_dir,
+                                        const std::vector<std::string>& requested,
+                                        const DatasetConfig& config, bool has_truth);
+
+// Every method's poses for one complete set; `set_views` maps camera -> processed view.
+std::map<std::string, PoseMethodResult> EstimateSetPoses(
+    const std::vector<std::string>& methods, const std::map<int, const ViewData*>& set_views,
+    const DatasetConfig& config, const std::optional<DatasetTruth>& truth, int take, int anchor);
+
+}  // namespace rgbdcal::internal

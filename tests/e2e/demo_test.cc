@@ -1,0 +1,252 @@
+// `rgbdcal demo --quick` through the real CLI, then `fuse` and `evaluate` on what it simulated,
+// including the bad inputs a user meets: a malformed robtarget, a quaternion far from unit norm,
+// an unknown method, a missing camera.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+
+#include "rgbdcal/io/ply.h"
+#include "tests/e2e/cli_runner.h"
+
+namespace rgbdcal::testing {
+namespace {
+namespace fs = std::filesystem;
+using nlohmann::json;
+using ::testing::HasSubstr;
+
+class DemoQuick : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new fs::path(fs::temp_directory_path() / ("rgbdcal_demo_" + std::to_string(::getpid())));
+    fs::remove_all(*dir_);
+    run_ = new CliResult(RunCli({"--quiet", "demo", "--quick", "--out", dir_->string()}));
+    results_ = new json;
+    std::ifstream in(*dir_ / "results.json");
+    if (in) *results_ = json::parse(in);
+  }
+  static void TearDownTestSuite() {
+    fs::remove_all(*dir_);
+    delete dir_;
+    delete run_;
+    delete results_;
+  }
+  void SetUp() override {
+    ASSERT_EQ(run_->exit_code, 0) << run_->err;
+    ASSERT_TRUE(results_->contains("summary"));
+  }
+  // Pooled RMSE of (dataset, method, reference, filters).
+  static double Rmse(const std::string& dataset, const std::string& method,
+                     const std::string& reference, const std::string& filters) {
+    for (const json& row : (*results_)["summary"]) {
+      if (row["dataset"] == dataset && row["method"] == method && row["reference"] == reference &&
+          row["filters"] == filters && row["aggregation"] == "pooled") {
+        return row["rmse_mm"];
+      }
+    }
+    ADD_FAILURE() << "no row " << dataset << " " << method << " " << reference << " " << filters;
+    return -1;
+  }
+  static fs::path* dir_;
+  static CliResult* run_;
+  static json* results_;
+};
+fs::path* DemoQuick::dir_ = nullptr;
+CliResult* DemoQuick::run_ = nullptr;
+json* DemoQuick::results_ = nullptr;
+
+TEST_F(DemoQuick, PrintsThePaperComparison) {
+  EXPECT_THAT(run_->out, HasSubstr("paper-cuboid: 3 sets"));
+  EXPECT_THAT(run_->out, HasSubstr("paper-double-sided: 3 sets"));
+  EXPECT_THAT(run_->out, HasSubstr("Table 2 (20 sets, unfiltered)"));
+  EXPECT_TRUE(run_->err.empty()) << run_->err;  // --quiet
+}
+
+TEST_F(DemoQuick, StatisticsAreConsistentEverywhere) {
+  const json& summary = (*results_)["summary"];
+  // 2 datasets x 3 methods x 3 references x 2 filter settings x 2 aggregations.
+  EXPECT_EQ(summary.size(), 72u);
+  for (const json& row : summary) {
+    const double mae = row["mae_mm"], rmse = row["rmse_mm"], mse = row["mse_mm2"];
+    EXPECT_GT(row["pairs"].get<int>(), 1000) << row.dump();
+    EXPECT_GE(rmse, mae) << row.dump();
+    EXPECT_LE(row["p95_mm"].get<double>(), row["max_mm"].get<double>()) << row.dump();
+    if (row["aggregation"] == "pooled") {
+      EXPECT_NEAR(mse, rmse * rmse, 1e-9 * mse) << row.dump();
+    }
+  }
+  for (const json& error : (*results_)["pose_errors"]) {
+    if (error["method"] == "truth") {
+      EXPECT_EQ(error["translation_mm"].get<double>(), 0.0);
+      EXPECT_EQ(error["rotation_deg"].get<double>(), 0.0);
+    }
+  }
+  EXPECT_TRUE((*results_)["skipped"].empty()) << (*results_)["skipped"].dump();
+}
+
+// The true poses leave only the depth error: no method can do better against the truth.
+TEST_F(DemoQuick, TruePosesAreTheFloor) {
+  for (const char* filters : {"off", "on"}) {
+    const double cuboid_floor = Rmse("paper-cuboid", "truth", "truth", filters);
+    EXPECT_LE(cuboid_floor, Rmse("paper-cuboid", "tcp", "truth", filters));
+    EXPECT_LE(cuboid_floor, Rmse("paper-cuboid", "cuboid", "truth", filters));
+    const double double_sided_floor = Rmse("paper-double-sided", "truth", "truth", filters);
+    EXPECT_LE(double_sided_floor, Rmse("paper-double-sided", "tcp", "truth", filters));
+    EXPECT_LE(double_sided_floor, Rmse("paper-double-sided", "double-sided", "truth", filters));
+  }
+}
+
+// The paper's reference is camera 0's measured corners replicated through the nominal rig: it
+// differs from the truth by camera 0's depth error (plus the rig's build error and camera 0's robot
+// pose error, about a millimetre). By Minkowski's inequality no method's RMSE can move by more than
+// that between the two references.
+TEST_F(DemoQuick, PaperAndTruthReferencesAgreeWithinCameraZerosError) {
+  for (const json& dataset : (*results_)["datasets"]) {
+    const std::string name = dataset["dataset"];
+    for (const char* filters : {"off", "on"}) {
+      double camera0_rmse = -1;
+      for (const json& row : dataset["statistics"]) {
+        if (row.contains("camera") && row["camera"] == 0 && row["method"] == "truth" &&
+            row["reference"] == "truth" && row["filters"] == filters) {
+          camera0_rmse = row["rmse_mm"];
+        }
+      }
+      ASSERT_GT(camera0_rmse, 0) << name;
+      for (const char* method :
+           {"tcp", "truth", name == "paper-cuboid" ? "cuboid" : "double-sided"}) {
+        const double paper = Rmse(name, method, "paper", filters);
+        const double truth = Rmse(name, method, "truth", filters);
+        EXPECT_LE(std::abs(paper - truth), camera0_rmse + 1.0)
+            << name << " " << method << " filters " << filters;
+      }
+    }
+  }
+}
+
+// The paper's finding, in pose space: the robot and hand-eye place the cameras better than either
+// rig chain (mean translation error over the views, against the simulator's truth).
+TEST_F(DemoQuick, TcpPosesBeatTheRigChains) {
+  std::map<std::pair<std::string, std::string>, std::pair<double, int>> sums;
+  for (const json& error : (*results_)["pose_errors"]) {
+    if (error["filters"] != "off") continue;
+    auto& [sum, count] = sums[{error["dataset"], error["method"]}];
+    sum += error["translation_mm"].get<double>();
+    ++count;
+  }
+  auto mean = [&](const char* dataset, const char* method) {
+    const auto& [sum, count] = sums[{dataset, method}];
+    EXPECT_EQ(count, 18) << dataset << " " << method;
+    return sum / std::max(count, 1);
+  };
+  EXPECT_LT(mean("paper-cuboid", "tcp"), mean("paper-cuboid", "cuboid"));
+  EXPECT_LT(mean("paper-double-sided", "tcp"), mean("paper-double-sided", "double-sided"));
+}
+
+TEST_F(DemoQuick, WritesOneFusedCloudPerMethod) {
+  for (const char* name :
+       {"paper-cuboid_tcp", "paper-cuboid_cuboid", "paper-cuboid_truth", "paper-double-sided_tcp",
+        "paper-double-sided_double-sided", "paper-double-sided_truth"}) {
+    const ViewCloud cloud = ReadPly(*dir_ / "clouds" / (std::string(name) + ".ply"));
+    EXPECT_EQ(cloud.view_names.size(), 6u) << name;
+    EXPECT_GT(cloud.size(), 50000u) << name;
+  }
+}
+
+TEST_F(DemoQuick, FuseWritesTheRequestedSet) {
+  const fs::path out = *dir_ / "fused.ply";
+  const CliResult fuse = RunCli({"--quiet", "fuse", (*dir_ / "paper-cuboid").string(), "--method",
+                                 "cuboid", "--set", "2", "--voxel", "5", "--out", out.string()});
+  ASSERT_EQ(fuse.exit_code, 0) << fuse.err;
+  const ViewCloud cloud = ReadPly(out);
+  ASSERT_EQ(cloud.view_names.size(), 6u);
+  EXPECT_EQ(cloud.view_names[0], "cuboid_0_2");
+  EXPECT_GT(cloud.size(), 5000u);
+
+  for (const std::vector<std::string>& bad : {std::vector<std::string>{"--method", "icp"},
+                                              {"--method", "tcp", "--set", "9"},
+                                              {"--method", "double-sided"},
+                                              {"--method", "tcp", "--voxel", "-1"}}) {
+    std::vector<std::string> args = {"fuse", (*dir_ / "paper-cuboid").string(), "--out",
+                                     (*dir_ / "bad.ply").string()};
+    args.insert(args.end(), bad.begin(), bad.end());
+    const CliResult result = RunCli(args);
+    EXPECT_EQ(result.exit_code, 2) << bad[1] << ": " << result.err;
+    EXPECT_THAT(result.err, HasSubstr("error:")) << result.err;
+    EXPECT_FALSE(fs::exists(*dir_ / "bad.ply"));
+  }
+}
+
+// A copy of the simulated cuboid dataset (recordings hard-linked) that the test may break.
+fs::path CopyDataset(const fs::path& from, const fs::path& to) {
+  fs::remove_all(to);
+  fs::create_directories(to);
+  for (const fs::directory_entry& entry : fs::directory_iterator(from)) {
+    if (entry.path().extension() == ".bag") {
+      fs::create_hard_link(entry.path(), to / entry.path().filename());
+    } else {
+      fs::copy_file(entry.path(), to / entry.path().filename());
+    }
+  }
+  return to;
+}
+
+TEST_F(DemoQuick, EvaluateSkipsAndListsBadViews) {
+  const fs::path data = CopyDataset(*dir_ / "paper-cuboid", *dir_ / "broken");
+  // Set 1: a robtarget whose second bracket group is cut short. Set 3: camera 4 missing.
+  std::ofstream(data / "cuboid_1_1.txt") << "[[400.0,0.0,600.0],[1,0,0\n";
+  fs::remove(data / "cuboid_4_3.bag");
+  fs::remove(data / "cuboid_4_3.txt");
+  const fs::path out = *dir_ / "broken_out";
+  CliResult result = RunCli({"--quiet", "evaluate", data.string(), "--out", out.string()});
+  ASSERT_EQ(result.exit_code, 0) << result.err;
+  EXPECT_THAT(result.err, HasSubstr("cuboid_1_1.txt: line 1:"));
+  EXPECT_THAT(result.err, HasSubstr("set 3: incomplete: camera 4 missing"));
+  std::ifstream in(out / "results.json");
+  const json results = json::parse(in);
+  std::map<std::string, std::string> skipped;
+  for (const json& entry : results["skipped"]) skipped[entry["input"]] = entry["reason"];
+  EXPECT_THAT(skipped["cuboid_1_1.bag"], HasSubstr("cuboid_1_1.txt: line 1:"));
+  EXPECT_THAT(skipped["set 1"], HasSubstr("incomplete: camera 1 missing"));
+  EXPECT_THAT(skipped["set 3"], HasSubstr("incomplete: camera 4 missing"));
+  EXPECT_EQ(results["datasets"][0]["sets"], json::array({2}));
+  EXPECT_GT(results["summary"].size(), 0u);
+
+  // Set 2 too (a quaternion of norm 2): nothing is left to evaluate. One clear error, the
+  // reasons on stderr, and no results.json.
+  std::ofstream(data / "cuboid_2_2.txt") << "[[400.0,0.0,600.0],[2,0,0,0]]\n";
+  const fs::path none = *dir_ / "nothing_out";
+  result = RunCli({"--quiet", "evaluate", data.string(), "--out", none.string()});
+  EXPECT_EQ(result.exit_code, 2) << result.err;
+  EXPECT_THAT(result.err, HasSubstr("cuboid_2_2.txt"));
+  EXPECT_THAT(result.err, HasSubstr("norm 2.0"));
+  EXPECT_THAT(result.err, HasSubstr("no complete set"));
+  EXPECT_FALSE(fs::exists(none / "results.json"));
+}
+
+TEST_F(DemoQuick, EvaluateRejectsBadRequestsBeforeWritingAnything) {
+  const fs::path data = *dir_ / "paper-cuboid";
+  for (const std::vector<std::string>& bad : {std::vector<std::string>{"--methods", "tcp,icp"},
+                                              {"--reference", "cad"},
+                                              {"--filters", "maybe"},
+                                              {"--labels", "nearest"},
+                                              {"--methods", "double-sided"}}) {
+    const fs::path out = *dir_ / "rejected";
+    std::vector<std::string> args = {"evaluate", data.string(), "--out", out.string()};
+    args.insert(args.end(), bad.begin(), bad.end());
+    const CliResult result = RunCli(args);
+    EXPECT_EQ(result.exit_code, 2) << bad[1] << ": " << result.err;
+    EXPECT_THAT(result.err, HasSubstr(bad[1].substr(bad[1].find(',') + 1)));
+    EXPECT_FALSE(fs::exists(out / "results.json")) << bad[1];
+  }
+  const CliResult missing =
+      RunCli({"evaluate", (*dir_ / "nowhere").string(), "--out", (*dir_ / "r").string()});
+  EXPECT_EQ(missing.exit_code, 2);
+  EXPECT_THAT(missing.err, HasSubstr("nowhere"));
+}
+
+}  // namespace
+}  // namespace rgbdcal::testing
