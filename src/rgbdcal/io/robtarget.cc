@@ -18,9 +18,16 @@ class Parser {
   Parser(std::string_view text, const std::filesystem::path& file) : text_(text), file_(file) {}
 
   [[noreturn]] void Fail(size_t at, const std::string& reason) const {
+    // Text that ends too early is reported on its last line with content, not after it.
+    std::string what = reason;
+    if (at >= text_.size()) {
+      at = text_.find_last_not_of(" \t\r\n");
+      at = at == std::string_view::npos ? 0 : at;
+      what = "ends early: " + reason;
+    }
     size_t line = 1;
     for (size_t i = 0; i < at && i < text_.size(); ++i) line += text_[i] == '\n';
-    throw InputError(file_, "line " + std::to_string(line) + ": " + reason);
+    throw InputError(file_, "line " + std::to_string(line) + ": " + what);
   }
 
   // Reads the outer group and returns the numbers of each of its first `groups` inner groups.

@@ -59,6 +59,8 @@ TEST(RobTarget, BadInputNamesFileLineAndProblem) {
       {"[[1,2,3],[0,0,0,0]]", "norm 0.000000"},
       {"[[1,2,3],[1,0,0,0],[0,0", "cut off"},
       {"[[1,2,3]\n\n[1,0,0,0]]", "line 3: expected ','"},
+      // Cut short at the end of line 2: reported there, not on the empty line after it.
+      {"[[1,2,3],\n[1,0,0\n\n", "line 2: ends early"},
       {"[[1,2,x3],[1,0,0,0]]", "'x3' is not a number"},
       {"[[1;2;3],[1,0,0,0]]", "expected ',' or ']'"},
   };
