@@ -3,6 +3,7 @@ add_executable(rgbdcal_bench
   bag_bench.cc
   depth_bench.cc
   geometry_bench.cc
+  target_bench.cc
 )
 target_link_libraries(rgbdcal_bench PRIVATE rgbdcal::geometry rgbdcal::sensor benchmark::benchmark_main
                       rgbdcal_build_flags)
@@ -14,3 +15,5 @@ target_link_libraries(rgbdcal_bench PRIVATE rgbdcal::io ${LZ4_LIBRARY})
 # depth_bench.cc: the depth/ kernels and their OpenCV contrib / Open3D peers.
 target_link_libraries(rgbdcal_bench PRIVATE rgbdcal::depth rgbdcal_opencv_contrib_bench
                       rgbdcal_open3d_bench)
+# target_bench.cc: ChArUco detection and OpenCV's bare detect + interpolate (via target's adapter).
+target_link_libraries(rgbdcal_bench PRIVATE rgbdcal::target rgbdcal_target_test_util)

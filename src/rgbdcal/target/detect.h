@@ -91,8 +91,10 @@ struct DetectionOptions {
   // (46 of 63 markers found on a synthetic view; 59 with 0.02; detect_test.cc).
   double min_marker_perimeter_rate = 0.02;
   // Threads for the per-corner refinements (util/parallel.h: 0 all, 1 inline). Results do not
-  // depend on it.
-  int num_threads = 0;
+  // depend on it. Inline by default: the ~170 refinements of a view take ~1 ms in all, less than
+  // handing them to the thread pool costs (the 1280x720 benchmark, bench/target_bench.cc, is
+  // faster inline in both wall and CPU time), and pipelines run views in parallel already.
+  int num_threads = 1;
 
   bool Check() const;
 };
