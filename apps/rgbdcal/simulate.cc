@@ -15,6 +15,7 @@ CommandAction SetupSimulate(CLI::App& app, const GlobalOptions& globals) {
     std::string out;
     std::string size = "1280x720";
     std::string noise = "d415";
+    double rig_build_mm = 0, handeye_error_mm = 0, robot_accuracy_mm = 0;
   };
   auto state = std::make_shared<State>();
   app.add_option("--scenario", state->options.scenario.scenario,
@@ -28,7 +29,37 @@ CommandAction SetupSimulate(CLI::App& app, const GlobalOptions& globals) {
   app.add_option("--noise", state->noise, "d415 (default) or none (exact depth)");
   app.add_option("--poses", state->options.scenario.handeye_poses,
                  "Robot poses of the handeye scenario (default 30)");
+  // The error budget (per-axis sigmas), for Monte Carlo studies; defaults as documented in
+  // sim/scenario.h and sim/robot.h.
+  sim::ScenarioOptions& scenario = state->options.scenario;
+  state->rig_build_mm = scenario.rig_build_sigma_m * 1e3;
+  state->handeye_error_mm = scenario.handeye_error_sigma_m * 1e3;
+  state->robot_accuracy_mm = scenario.robot.accuracy_sigma_m * 1e3;
+  app.add_option("--rig-build-mm", state->rig_build_mm,
+                 "Rig build error: per-axis sigma of each face's offset from the rig file, mm")
+      ->capture_default_str();
+  app.add_option("--rig-build-deg", scenario.rig_build_sigma_deg,
+                 "Rig build error: per-axis sigma of each face's rotation, degrees")
+      ->capture_default_str();
+  app.add_option("--handeye-error-mm", state->handeye_error_mm,
+                 "Error of the tcp_from_cam written to rgbdcal.yaml: per-axis sigma, mm")
+      ->capture_default_str();
+  app.add_option("--handeye-error-deg", scenario.handeye_error_sigma_deg,
+                 "Error of the tcp_from_cam written to rgbdcal.yaml: per-axis sigma, degrees")
+      ->capture_default_str();
+  app.add_option("--robot-accuracy-mm", state->robot_accuracy_mm,
+                 "Robot absolute accuracy: per-axis sigma of the reported TCP position, mm")
+      ->capture_default_str();
+  app.add_option("--robot-accuracy-deg", scenario.robot.accuracy_sigma_deg,
+                 "Robot absolute accuracy: per-axis sigma of the reported TCP rotation, degrees")
+      ->capture_default_str();
+  app.add_option("--depth-bias", scenario.depth_scale_bias_sigma,
+                 "Sigma of the camera's depth-scale bias (fraction: 0.002 = 0.2 %)")
+      ->capture_default_str();
   return [state, &globals] {
+    state->options.scenario.rig_build_sigma_m = state->rig_build_mm * 1e-3;
+    state->options.scenario.handeye_error_sigma_m = state->handeye_error_mm * 1e-3;
+    state->options.scenario.robot.accuracy_sigma_m = state->robot_accuracy_mm * 1e-3;
     static const std::regex kSize(R"((\d+)x(\d+))");
     std::smatch match;
     if (!std::regex_match(state->size, match, kSize)) {

@@ -221,9 +221,11 @@ void ScenarioOptions::Check() const {
   if (width < 160 || height < 120 || width > 4096 || height > 4096) {
     throw InputError("--size must be between 160x120 and 4096x4096");
   }
-  if (!robot.Check() || rig_build_sigma_m < 0 || rig_build_sigma_deg < 0 ||
-      handeye_error_sigma_m < 0 || handeye_error_sigma_deg < 0 || depth_scale_bias_sigma < 0) {
-    throw InputError("simulation error sigmas must be >= 0");
+  // Written as !(x >= 0) so that NaN is rejected too; 1 (100 %) bounds the depth bias.
+  if (!robot.Check() || !(rig_build_sigma_m >= 0) || !(rig_build_sigma_deg >= 0) ||
+      !(handeye_error_sigma_m >= 0) || !(handeye_error_sigma_deg >= 0) ||
+      !(depth_scale_bias_sigma >= 0 && depth_scale_bias_sigma < 1)) {
+    throw InputError("simulation error sigmas must be >= 0 (and the depth bias below 1)");
   }
 }
 
