@@ -168,9 +168,6 @@ void FilterPortable(const Job<uint16_t>& job) { WithRule<PortableKernel>(job); }
 #if defined(__x86_64__)
 #define RGBDCAL_HAVE_X86_KERNELS 1
 
-__attribute__((target("avx2"))) void FilterAvx2(const Job<float>& job) {
-  WithRule<PortableKernel>(job);
-}
 __attribute__((target("avx2"))) void FilterAvx2(const Job<uint16_t>& job) {
   WithRule<PortableKernel>(job);
 }
@@ -262,6 +259,90 @@ struct Avx512Kernel {
 };
 
 void FilterAvx512(const Job<float>& job) { WithRule<Avx512Kernel>(job); }
+
+#define RGBDCAL_AVX2 __attribute__((target("avx2")))
+
+// The rule of RuleHolds for 8 histories in 32-bit lanes, as all-ones / all-zero lanes.
+template <typename Rule>
+RGBDCAL_AVX2 inline __m256i RuleHolds8(__m256i h) {
+  if constexpr (Rule::kKind == RuleKind::kNever) {
+    return _mm256_setzero_si256();
+  } else if constexpr (Rule::kKind == RuleKind::kAlways) {
+    return _mm256_set1_epi32(-1);
+  } else if constexpr (Rule::kKind == RuleKind::kAllEight) {
+    return _mm256_cmpeq_epi32(h, _mm256_set1_epi32(0xFF));
+  } else {
+    __m256i x = _mm256_and_si256(h, _mm256_set1_epi32(Rule::kMask));
+    if constexpr (Rule::kKind == RuleKind::kAtLeastTwo) {
+      x = _mm256_and_si256(x, _mm256_sub_epi32(x, _mm256_set1_epi32(1)));
+    }
+    // x != 0.
+    return _mm256_xor_si256(_mm256_cmpeq_epi32(x, _mm256_setzero_si256()), _mm256_set1_epi32(-1));
+  }
+}
+
+// The disparity path with AVX2, 8 pixels per step: Avx512Kernel's scheme with vector masks and
+// blends instead of mask registers. Bit-identical to FilterSpan as well.
+template <typename Rule>
+struct Avx2Kernel {
+  RGBDCAL_AVX2 static void Run(const Job<float>& job) {
+    const float alpha = job.alpha, one_minus_alpha = 1.0f - job.alpha, delta = job.delta;
+    ForEachSpan(job, [=](float* frame, float* last, uint8_t* history, size_t count) {
+      Span(frame, last, history, count, alpha, one_minus_alpha, delta);
+    });
+  }
+
+  RGBDCAL_AVX2 static void Span(float* __restrict frame, float* __restrict last,
+                                uint8_t* __restrict history, size_t count, float alpha_value,
+                                float one_minus_alpha_value, float delta_value) {
+    const __m256 alpha = _mm256_set1_ps(alpha_value);
+    const __m256 one_minus_alpha = _mm256_set1_ps(one_minus_alpha_value);
+    const __m256 delta = _mm256_set1_ps(delta_value);
+    const __m256 zero = _mm256_setzero_ps();
+    const __m256 abs_mask = _mm256_castsi256_ps(_mm256_set1_epi32(0x7FFFFFFF));
+    const __m256i one = _mm256_set1_epi32(1);
+    // Byte 0 of each 32-bit lane, within each 128-bit half: the narrowing by truncation.
+    const __m256i low_bytes =
+        _mm256_setr_epi8(0, 4, 8, 12, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, 0, 4, 8, 12,
+                         -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1);
+    size_t i = 0;
+    for (; i + 8 <= count; i += 8) {
+      const __m256 c = _mm256_loadu_ps(frame + i);
+      const __m256 p = _mm256_loadu_ps(last + i);
+      const __m256i h =
+          _mm256_cvtepu8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(history + i)));
+      const __m256 valid_c = _mm256_cmp_ps(c, zero, _CMP_NEQ_UQ);
+      const __m256 valid_p = _mm256_cmp_ps(p, zero, _CMP_NEQ_UQ);
+      const __m256 diff = _mm256_and_ps(_mm256_sub_ps(c, p), abs_mask);
+      const __m256 consistent =
+          _mm256_and_ps(_mm256_and_ps(valid_c, valid_p), _mm256_cmp_ps(diff, delta, _CMP_LT_OQ));
+      const __m256 filtered =
+          _mm256_add_ps(_mm256_mul_ps(alpha, c), _mm256_mul_ps(one_minus_alpha, p));
+      __m256 out = c;
+      if constexpr (Rule::kKind != RuleKind::kNever) {
+        const __m256 fill = _mm256_andnot_ps(
+            valid_c, _mm256_and_ps(valid_p, _mm256_castsi256_ps(RuleHolds8<Rule>(h))));
+        out = _mm256_blendv_ps(out, p, fill);
+      }
+      out = _mm256_blendv_ps(out, filtered, consistent);
+      _mm256_storeu_ps(frame + i, out);
+      _mm256_storeu_ps(last + i, _mm256_blendv_ps(p, out, valid_c));
+      // Hole: h << 1; valid: 1, or (h << 1) | 1 if consistent.
+      const __m256i doubled = _mm256_add_epi32(h, h);
+      __m256i next = _mm256_blendv_epi8(doubled, one, _mm256_castps_si256(valid_c));
+      next =
+          _mm256_blendv_epi8(next, _mm256_or_si256(doubled, one), _mm256_castps_si256(consistent));
+      const __m256i bytes = _mm256_shuffle_epi8(next, low_bytes);
+      const __m128i packed =
+          _mm_unpacklo_epi32(_mm256_castsi256_si128(bytes), _mm256_extracti128_si256(bytes, 1));
+      _mm_storel_epi64(reinterpret_cast<__m128i*>(history + i), packed);
+    }
+    FilterSpan(frame + i, last + i, history + i, count - i, alpha_value, one_minus_alpha_value,
+               delta_value, Rule{});
+  }
+};
+
+void FilterAvx2(const Job<float>& job) { WithRule<Avx2Kernel>(job); }
 #endif
 
 internal::TemporalKernel BestKernel() {
