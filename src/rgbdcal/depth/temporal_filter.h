@@ -127,8 +127,9 @@ class TemporalFilter {
 namespace internal {
 
 // The implementations behind TemporalFilter::Apply; they give bit-identical results. Apply picks
-// the best one the CPU supports (kAvx512 exists for disparity only; Z16 then runs kAvx2) unless
-// one is forced. For tests and benchmarks; process-wide.
+// the best one the CPU supports unless one is forced. On disparity kAvx2 and kAvx512 are
+// hand-written; on Z16 kAvx2 is the portable kernel compiled for AVX2, and kAvx512 runs it too.
+// For tests and benchmarks; process-wide.
 enum class TemporalKernel { kBest, kPortable, kAvx2, kAvx512 };
 bool TemporalKernelSupported(TemporalKernel kernel);
 // Throws std::logic_error if the CPU does not support `kernel`.
