@@ -150,10 +150,10 @@ struct BoardMarkers {
   std::vector<bool> recovered;
 };
 
-// The image region where board `spec`'s plate is, predicted from its found markers by a
-// homography; nullopt if it cannot be predicted.
-std::optional<cv::Rect> BoardRegion(const BoardSpec& spec, const BoardMarkers& markers,
-                                    const cv::Size& image_size) {
+// The board-plane-to-image homography of `markers` (board frame metres -> pixels), nullopt if
+// none can be fitted.
+std::optional<Eigen::Matrix3d> BoardHomography(const BoardSpec& spec, const BoardMarkers& markers) {
+  if (markers.ids.empty()) return std::nullopt;
   std::vector<Eigen::Vector2d> in_board, in_image;
   for (size_t i = 0; i < markers.ids.size(); ++i) {
     for (int j = 0; j < 4; ++j) {
@@ -161,15 +161,40 @@ std::optional<cv::Rect> BoardRegion(const BoardSpec& spec, const BoardMarkers& m
       in_image.emplace_back(markers.corners[i][j].x, markers.corners[i][j].y);
     }
   }
-  const std::optional<Eigen::Matrix3d> homography = FitHomography(in_board, in_image);
-  if (!homography) return std::nullopt;
+  return FitHomography(in_board, in_image);
+}
+
+// How many of the board's markers `homography` places wholly inside the image, at least
+// `border_px` from its edges (OpenCV's detector drops quads closer than 3 px): the ones a second
+// pass could find. Markers cut by the image border are not missing.
+int MarkersPredictedInImage(const BoardSpec& spec, const Eigen::Matrix3d& homography,
+                            const cv::Size& image_size, double border_px = 3) {
+  int inside = 0;
+  for (int id = spec.first_marker_id; id < spec.EndMarkerId(); ++id) {
+    bool in = true;
+    for (int j = 0; j < 4 && in; ++j) {
+      const Eigen::Vector3d p =
+          homography * MarkerCornerInBoard(spec, MakeLabel(id, j)).head<2>().homogeneous();
+      in = p.z() > 0 && p.allFinite() && p.x() / p.z() >= border_px && p.y() / p.z() >= border_px &&
+           p.x() / p.z() <= image_size.width - 1 - border_px &&
+           p.y() / p.z() <= image_size.height - 1 - border_px;
+    }
+    inside += in ? 1 : 0;
+  }
+  return inside;
+}
+
+// The image region where board `spec`'s plate is, predicted by `homography`; nullopt if it
+// cannot be predicted.
+std::optional<cv::Rect> BoardRegion(const BoardSpec& spec, const Eigen::Matrix3d& homography,
+                                    const cv::Size& image_size) {
   const double m = spec.margin + spec.square_length;
   double x0 = 1e18, y0 = 1e18, x1 = -1e18, y1 = -1e18;
   for (const Eigen::Vector2d& corner :
        {Eigen::Vector2d(-m, -m), Eigen::Vector2d(spec.width() + m, -m),
         Eigen::Vector2d(spec.width() + m, spec.height() + m),
         Eigen::Vector2d(-m, spec.height() + m)}) {
-    const Eigen::Vector3d p = *homography * corner.homogeneous();
+    const Eigen::Vector3d p = homography * corner.homogeneous();
     if (!(p.z() > 0) || !p.allFinite()) return std::nullopt;  // the outline crosses the horizon
     x0 = std::min(x0, p.x() / p.z());
     y0 = std::min(y0, p.y() / p.z());
@@ -303,15 +328,17 @@ Detection BoardDetector::Detect(const cv::Mat& image, std::optional<int> view) c
     refine(first_input, &raw.rejected);
 
     if (options_.sharpen == SharpenMode::kWhenMarkersMissing) {
-      // Where do boards lack markers? Search the sharpened image there.
+      // Where do boards lack markers that should be in view? Search the sharpened image there.
       std::optional<cv::Rect> region;
       bool whole_image = false;
       for (const int b : boards_of_dictionary) {
-        const int expected = rig_.boards[b].NumMarkers();
+        const BoardSpec& spec = rig_.boards[b];
+        const std::optional<Eigen::Matrix3d> homography = BoardHomography(spec, found[b]);
+        const int expected = homography ? MarkersPredictedInImage(spec, *homography, gray.size())
+                                        : spec.NumMarkers();
         if (found[b].ids.size() >= options_.sharpen_below * expected) continue;
         const std::optional<cv::Rect> board_region =
-            found[b].ids.empty() ? std::nullopt
-                                 : BoardRegion(rig_.boards[b], found[b], gray.size());
+            homography ? BoardRegion(spec, *homography, gray.size()) : std::nullopt;
         if (!board_region) {
           whole_image = true;
         } else {

@@ -50,8 +50,9 @@ enum class SharpenMode {
   kNever,
   kAlways,  // the paper's program: every image, before detection
   // Detect on the plain image first; where a considered board then lacks markers (fewer than
-  // DetectionOptions::sharpen_below of them), detect again on the sharpened image, within the
-  // board's outline as the markers found predict it (the whole image if none were found). The
+  // DetectionOptions::sharpen_below of those the found ones predict wholly inside the image),
+  // detect again on the sharpened image, within the board's outline as the markers found predict
+  // it (the whole image if none were found). The
   // paper's kernel amplifies pixel noise ~9x, which makes OpenCV's contour search 8-15x slower on
   // noisy 1280x720 images; this keeps its benefit (markers at 45 deg and 1.3 m) where it is needed.
   kWhenMarkersMissing,
@@ -70,8 +71,8 @@ enum class CharucoInterpolation {
 
 struct DetectionOptions {
   SharpenMode sharpen = SharpenMode::kWhenMarkersMissing;
-  // For kWhenMarkersMissing: a board with fewer than this fraction of its markers found is searched
-  // again on the sharpened image (1: whenever one is missing).
+  // For kWhenMarkersMissing: a board with fewer than this fraction of its markers in view found
+  // is searched again on the sharpened image (1: whenever one in view is missing).
   double sharpen_below = 1.0;
   // refineDetectedMarkers against each considered board.
   bool refine_against_board = true;

@@ -303,6 +303,23 @@ TEST(Detect, BoardPartlyOutsideTheImage) {
   const BoardPose pose = EstimateBoardPosePnp(detection, 0, rig.boards[0], k);
   ASSERT_TRUE(pose.summary.success) << pose.summary.reason;
   EXPECT_THAT(pose.cam_from_board, Rigid3dNear(cam_from_board, DegToRad(0.1), 0.001));
+  // Every marker wholly in view is found on the plain image, so the markers the image border cuts
+  // off do not send it to the (slow) sharpened pass; sharpening everything finds no more.
+  int in_view = 0;
+  for (int id = 0; id < rig.boards[0].NumMarkers(); ++id) {
+    bool inside = true;
+    for (int j = 0; j < 4; ++j) {
+      const Eigen::Vector2d p =
+          k.Project(cam_from_board * MarkerCornerInBoard(rig.boards[0], MakeLabel(id, j)));
+      inside = inside && p.x() >= 3 && p.y() >= 3 && p.x() <= k.width - 4 && p.y() <= k.height - 4;
+    }
+    in_view += inside ? 1 : 0;
+  }
+  EXPECT_EQ(e.markers, in_view);
+  EXPECT_FALSE(detection.summary.sharpened);
+  DetectionOptions always;
+  always.sharpen = SharpenMode::kAlways;
+  EXPECT_EQ(BoardDetector(rig, always).Detect(gray).summary.boards[0].markers_found, e.markers);
 }
 
 // A lens with distortion (RealSense colour streams use inverse Brown-Conrady): the renderer and
