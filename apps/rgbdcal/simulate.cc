@@ -56,6 +56,13 @@ CommandAction SetupSimulate(CLI::App& app, const GlobalOptions& globals) {
   app.add_option("--depth-bias", scenario.depth_scale_bias_sigma,
                  "Sigma of the camera's depth-scale bias (fraction: 0.002 = 0.2 %)")
       ->capture_default_str();
+  app.add_option("--calibration-focal", scenario.calibration_focal_sigma,
+                 "Factory calibration error the recordings carry: relative sigma of each focal "
+                 "length (e.g. 0.002 = 0.2 %)")
+      ->capture_default_str();
+  app.add_option("--calibration-center-px", scenario.calibration_center_sigma_px,
+                 "Factory calibration error: sigma of each principal point coordinate, px")
+      ->capture_default_str();
   return [state, &globals] {
     state->options.scenario.rig_build_sigma_m = state->rig_build_mm * 1e-3;
     state->options.scenario.handeye_error_sigma_m = state->handeye_error_mm * 1e-3;

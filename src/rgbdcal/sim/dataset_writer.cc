@@ -18,6 +18,13 @@ using nlohmann::json;
 
 namespace {
 
+// With --noise none the recordings carry the exact geometry.
+SimCalibration RecordedCalibration(const Scenario& scenario, const SimulateOptions& options) {
+  if (options.noise) return scenario.calibration;
+  return {scenario.camera.depth_intrinsics, scenario.camera.color_intrinsics,
+          scenario.camera.color_from_depth};
+}
+
 uint64_t ViewSeed(uint64_t seed, const ScenarioView& view) {
   uint64_t h = seed * 0x9E3779B97F4A7C15ull;
   h ^= static_cast<uint64_t>(view.camera + 1) * 0xBF58476D1CE4E5B9ull;
@@ -85,10 +92,12 @@ void WriteView(const Scenario& scenario, const ScenarioView& view, const Simulat
   bag_options.depth_units_m = depth_options.depth_units_m;
   const std::string stem = ViewStem(scenario, view);
   RealSenseBagWriter writer(out_dir / (stem + ".bag"), bag_options);
+  // The recording carries the unit's factory calibration, not the renderer's exact geometry.
+  const SimCalibration recorded = RecordedCalibration(scenario, options);
   const int depth_stream = writer.AddStream(StreamType::kDepth, 0, PixelFormat::kZ16,
-                                            camera.depth_intrinsics, Rigid3d::Identity());
+                                            recorded.depth_intrinsics, Rigid3d::Identity());
   const int color_stream = writer.AddStream(StreamType::kColor, 0, PixelFormat::kRgb8,
-                                            camera.color_intrinsics, camera.color_from_depth);
+                                            recorded.color_intrinsics, recorded.color_from_depth);
   FastRandom rng(ViewSeed(options.scenario.seed, view));
   constexpr uint64_t kFramePeriodNs = 33333333;  // 30 fps
   for (int k = 0; k < options.frames; ++k) {
@@ -120,6 +129,7 @@ std::string ConfigYaml(const Scenario& scenario, const SimulateOptions& options)
 }
 
 std::string TruthJson(const Scenario& scenario, const SimulateOptions& options) {
+  const SimCalibration recorded = RecordedCalibration(scenario, options);
   json views = json::array();
   for (const ScenarioView& view : scenario.views) {
     views.push_back({{"file", ViewStem(scenario, view)},
@@ -152,6 +162,12 @@ std::string TruthJson(const Scenario& scenario, const SimulateOptions& options) 
                       {"tcp_from_cam_estimate", RigidToJson(scenario.tcp_from_cam_estimate)},
                       {"base_from_rig", RigidToJson(scenario.base_from_rig)},
                       {"color_from_depth", RigidToJson(scenario.camera.color_from_depth)},
+                      {"recorded_color_from_depth", RigidToJson(recorded.color_from_depth)},
+                      {"intrinsics",
+                       {{"color", IntrinsicsToJson(scenario.camera.color_intrinsics)},
+                        {"depth", IntrinsicsToJson(scenario.camera.depth_intrinsics)},
+                        {"recorded_color", IntrinsicsToJson(recorded.color_intrinsics)},
+                        {"recorded_depth", IntrinsicsToJson(recorded.depth_intrinsics)}}},
                       {"depth_scale_bias", options.noise ? scenario.camera.depth_scale_bias : 0.0},
                       {"boards", boards},
                       {"views", views}};

@@ -224,7 +224,10 @@ void ScenarioOptions::Check() const {
   // Written as !(x >= 0) so that NaN is rejected too; 1 (100 %) bounds the depth bias.
   if (!robot.Check() || !(rig_build_sigma_m >= 0) || !(rig_build_sigma_deg >= 0) ||
       !(handeye_error_sigma_m >= 0) || !(handeye_error_sigma_deg >= 0) ||
-      !(depth_scale_bias_sigma >= 0 && depth_scale_bias_sigma < 1)) {
+      !(depth_scale_bias_sigma >= 0 && depth_scale_bias_sigma < 1) ||
+      !(calibration_focal_sigma >= 0 && calibration_focal_sigma < 0.1) ||
+      !(calibration_center_sigma_px >= 0) || !(calibration_extrinsics_sigma_m >= 0) ||
+      !(calibration_extrinsics_sigma_deg >= 0)) {
     throw InputError("simulation error sigmas must be >= 0 (and the depth bias below 1)");
   }
 }
@@ -238,6 +241,26 @@ Scenario BuildScenario(const ScenarioOptions& options) {
   scenario.camera = MakeCamera(options.width, options.height);
   scenario.camera.depth_scale_bias =
       std::normal_distribution<double>(0.0, options.depth_scale_bias_sigma)(rng);
+  {
+    // A stream of its own, so the other draws of a seed stay what they were without it.
+    std::mt19937_64 calibration_rng(options.seed * 0x9E3779B97F4A7C15ull + 29);
+    std::normal_distribution<double> normal(0.0, 1.0);
+    const double scale = options.width / 1280.0;
+    auto perturb = [&](const Intrinsics& exact) {
+      Intrinsics recorded = exact;
+      recorded.fx *= 1 + options.calibration_focal_sigma * normal(calibration_rng);
+      recorded.fy *= 1 + options.calibration_focal_sigma * normal(calibration_rng);
+      recorded.cx += options.calibration_center_sigma_px * scale * normal(calibration_rng);
+      recorded.cy += options.calibration_center_sigma_px * scale * normal(calibration_rng);
+      return recorded;
+    };
+    scenario.calibration.depth_intrinsics = perturb(scenario.camera.depth_intrinsics);
+    scenario.calibration.color_intrinsics = perturb(scenario.camera.color_intrinsics);
+    scenario.calibration.color_from_depth =
+        scenario.camera.color_from_depth *
+        RandomPerturbation(options.calibration_extrinsics_sigma_m,
+                           options.calibration_extrinsics_sigma_deg, calibration_rng);
+  }
   scenario.tcp_from_cam_true = PaperTcpFromCam();
   scenario.tcp_from_cam_estimate =
       scenario.tcp_from_cam_true *

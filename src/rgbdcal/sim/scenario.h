@@ -51,6 +51,18 @@ struct ScenarioOptions {
   double handeye_error_sigma_deg = 0.03;
   // Per-camera depth-scale bias: drawn once per scenario, N(0, sigma).
   double depth_scale_bias_sigma = 0.002;
+  // The factory calibration the recordings carry need not be the camera's exact geometry:
+  // per-stream focal lengths (relative sigma), principal points (px, at 1280 px width) and the
+  // depth-to-colour extrinsics may deviate from the truth the renderer uses, so that pose
+  // estimation from colour (PnP) disagrees with the depth as on a real unit. Drawn once per
+  // scenario from a stream of its own; only with --noise d415. Off by default: a Monte Carlo with
+  // 0.2 %, 1 px, 0.2 mm, 0.03 deg raised the cuboid chain's camera-centre error from 2.7 to 5.2 mm
+  // but left its corner RMSE against the truth level with the TCP method's (see the README's
+  // simulator section).
+  double calibration_focal_sigma = 0;
+  double calibration_center_sigma_px = 0;
+  double calibration_extrinsics_sigma_m = 0;
+  double calibration_extrinsics_sigma_deg = 0;
   RobotErrorOptions robot;
 
   // Throws InputError for an unknown scenario or out-of-range values.
@@ -65,6 +77,14 @@ struct SimCamera {
   double baseline_m = 0.055;
   double depth_scale_bias = 0;
   Rigid3d cam_from_depth() const { return color_from_depth; }
+};
+
+// What the recordings say about the unit (its factory calibration): SimCamera's geometry with the
+// calibration error of ScenarioOptions.
+struct SimCalibration {
+  Intrinsics depth_intrinsics;
+  Intrinsics color_intrinsics;
+  Rigid3d color_from_depth;
 };
 
 struct ScenarioView {
@@ -84,7 +104,8 @@ struct Scenario {
   Rigid3d base_from_rig;
   Rigid3d tcp_from_cam_true;      // the paper's hand-eye result
   Rigid3d tcp_from_cam_estimate;  // the truth with a calibration error, for rgbdcal.yaml
-  SimCamera camera;
+  SimCamera camera;               // the truth: what the renderer uses
+  SimCalibration calibration;     // what the recordings carry (with --noise d415)
   Scene scene;
   std::vector<ScenarioView> views;  // camera-major within each take: take 1 cams 0..5, take 2, ...
 };
