@@ -58,3 +58,10 @@ target_include_directories(rgbdcal_opencv_calib3d SYSTEM INTERFACE ${OpenCV_INCL
 target_link_libraries(rgbdcal_opencv_calib3d INTERFACE opencv_calib3d opencv_core)
 add_library(rgbdcal_ceres INTERFACE)
 target_link_libraries(rgbdcal_ceres INTERFACE Ceres::ceres)
+
+# pipeline/ (input hashes in results.json): xxHash (libxxhash-dev), which ships no CMake config.
+find_path(XXHASH_INCLUDE_DIR xxhash.h REQUIRED)
+find_library(XXHASH_LIBRARY xxhash REQUIRED)
+add_library(rgbdcal_xxhash INTERFACE)
+target_include_directories(rgbdcal_xxhash SYSTEM INTERFACE ${XXHASH_INCLUDE_DIR})
+target_link_libraries(rgbdcal_xxhash INTERFACE ${XXHASH_LIBRARY})

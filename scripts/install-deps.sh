@@ -14,7 +14,7 @@ packages=(
   librosbag-storage-dev libroslz4-dev liblz4-dev libsensor-msgs-dev libgeometry-msgs-dev libstd-msgs-dev
   libdiagnostic-msgs-dev librcpputils-dev librcutils-dev libament-index-cpp-dev
   # configuration, output, CLI, threads
-  libyaml-cpp-dev nlohmann-json3-dev libcli11-dev libfmt-dev libtbb-dev
+  libyaml-cpp-dev nlohmann-json3-dev libcli11-dev libfmt-dev libtbb-dev libxxhash-dev
   # tests and benchmarks
   googletest libgtest-dev libgmock-dev libbenchmark-dev
 )

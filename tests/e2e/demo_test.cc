@@ -86,6 +86,19 @@ TEST_F(DemoQuick, StatisticsAreConsistentEverywhere) {
     }
   }
   EXPECT_TRUE((*results_)["skipped"].empty()) << (*results_)["skipped"].dump();
+  for (const json& dataset : (*results_)["datasets"]) {
+    for (const char* stage :
+         {"read", "filter", "align", "detect", "estimate", "evaluate", "wall"}) {
+      EXPECT_GT(dataset["timings_ms"].value(stage, 0.0), 0.0) << stage;
+    }
+    EXPECT_EQ(dataset["inputs"].size(), 18u);
+    for (const json& input : dataset["inputs"]) {
+      const std::string hash = input["hash"];
+      EXPECT_EQ(hash.size(), 6u + 16u) << hash;
+      EXPECT_EQ(hash.rfind("xxh64:", 0), 0u) << hash;
+    }
+  }
+  EXPECT_TRUE((*results_)["tool"]["libraries"].contains("opencv"));
 }
 
 // The true poses leave only the depth error: no method can do better against the truth.

@@ -11,6 +11,8 @@ rgbdcal_add_library(pipeline
     rgbdcal::depth
     rgbdcal::util
     nlohmann_json::nlohmann_json
+  PRIVATE_DEPS
+    rgbdcal_xxhash
 )
 
 rgbdcal_add_test(pipeline fuse_test SOURCES fuse_test.cc

@@ -1,9 +1,11 @@
 #include "rgbdcal/pipeline/evaluate.h"
 
+#include <Eigen/Core>
 #include <chrono>
 #include <cstdio>
 #include <fstream>
 #include <mutex>
+#include <opencv2/core/version.hpp>
 #include <optional>
 #include <set>
 #include <sstream>
@@ -324,7 +326,13 @@ json ResultsJson(const std::vector<EvaluationResult>& results) {
                         {"views", result.views},
                         {"statistics", per_set}});
   }
-  return {{"tool", {{"name", "rgbdcal"}, {"version", kVersion}}},
+  const std::string eigen = std::to_string(EIGEN_WORLD_VERSION) + "." +
+                            std::to_string(EIGEN_MAJOR_VERSION) + "." +
+                            std::to_string(EIGEN_MINOR_VERSION);
+  return {{"tool",
+           {{"name", "rgbdcal"},
+            {"version", kVersion},
+            {"libraries", {{"opencv", CV_VERSION}, {"eigen", eigen}}}}},
           {"summary", summary},
           {"pose_errors", pose_errors},
           {"skipped", skipped},

@@ -1,5 +1,6 @@
 #include "rgbdcal/pipeline/view_processing.h"
 
+#include <xxhash.h>
 #include <algorithm>
 #include <cstdio>
 #include <fstream>
@@ -22,18 +23,18 @@ double MsSince(Clock::time_point start) {
 // FNV-1a over the whole file: identifies the exact input in results.json.
 std::string HashFile(const fs::path& path) {
   std::ifstream in(path, std::ios::binary);
-  uint64_t hash = 0xcbf29ce484222325ull;
+  XXH64_state_t* state = XXH64_createState();
+  THROW_CHECK(state != nullptr);
+  XXH64_reset(state, 0);
   std::vector<char> buffer(1 << 20);
   while (in) {
     in.read(buffer.data(), static_cast<std::streamsize>(buffer.size()));
-    const std::streamsize n = in.gcount();
-    for (std::streamsize i = 0; i < n; ++i) {
-      hash ^= static_cast<uint8_t>(buffer[static_cast<size_t>(i)]);
-      hash *= 0x100000001b3ull;
-    }
+    XXH64_update(state, buffer.data(), static_cast<size_t>(in.gcount()));
   }
+  const XXH64_hash_t hash = XXH64_digest(state);
+  XXH64_freeState(state);
   char text[32];
-  std::snprintf(text, sizeof(text), "fnv1a64:%016llx", static_cast<unsigned long long>(hash));
+  std::snprintf(text, sizeof(text), "xxh64:%016llx", static_cast<unsigned long long>(hash));
   return text;
 }
 
@@ -152,7 +153,11 @@ ViewData ProcessView(const DatasetView& view, const DatasetConfig& config,
     }
     std::error_code ec;
     data.bytes = fs::file_size(view.recording, ec);
-    if (processing.hash_inputs) data.hash = HashFile(view.recording);
+    if (processing.hash_inputs) {
+      start = Clock::now();
+      data.hash = HashFile(view.recording);
+      data.timings_ms["hash"] = MsSince(start);
+    }
     data.ok = true;
   } catch (const InputError& e) {
     data.error = e.what();

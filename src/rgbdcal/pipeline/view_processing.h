@@ -25,7 +25,8 @@ namespace rgbdcal::internal {
 using Clock = std::chrono::steady_clock;
 double MsSince(Clock::time_point start);
 
-// FNV-1a over the whole file: identifies the exact input in results.json.
+// XXH64 (seed 0) of the whole file, as `xxhsum -H64` prints it: identifies the exact input in
+// results.json.
 std::string HashFile(const std::filesystem::path& path);
 
 // Labelled points of one view for one depth variant: label -> point in the colour camera.
