@@ -328,26 +328,30 @@ std::optional<Eigen::Matrix3d> FitHomography(const std::vector<Eigen::Vector2d>&
   };
   const Eigen::Matrix3d ts = normaliser(src);
   const Eigen::Matrix3d td = normaliser(dst);
-  // The normal matrix of the DLT system A h = 0; its eigenvector of the smallest eigenvalue is h
-  // (well conditioned after the normalisation, and much cheaper than an SVD of A).
-  Eigen::Matrix<double, 9, 9> normal = Eigen::Matrix<double, 9, 9>::Zero();
+  // The DLT in normalised coordinates with h(2, 2) = 1, so 8 unknowns in a linear least-squares
+  // problem whose normal equations LDLT solves (an eigen-decomposition of the 9x9 normal matrix
+  // cost ~4x more). Fixing h(2, 2) is safe: it is the homogeneous scale at src's centroid, a
+  // convex combination of points that map to finite pixels, so it cannot be 0.
+  Eigen::Matrix<double, 8, 8> normal = Eigen::Matrix<double, 8, 8>::Zero();
+  Eigen::Matrix<double, 8, 1> rhs = Eigen::Matrix<double, 8, 1>::Zero();
   for (size_t i = 0; i < n; ++i) {
     const Eigen::Vector3d s = ts * src[i].homogeneous();
     const Eigen::Vector3d d = td * dst[i].homogeneous();
-    Eigen::Matrix<double, 9, 1> r1, r2;
-    r1 << 0, 0, 0, -s.x(), -s.y(), -1, d.y() * s.x(), d.y() * s.y(), d.y();
-    r2 << s.x(), s.y(), 1, 0, 0, 0, -d.x() * s.x(), -d.x() * s.y(), -d.x();
+    Eigen::Matrix<double, 8, 1> r1, r2;
+    r1 << s.x(), s.y(), 1, 0, 0, 0, -d.x() * s.x(), -d.x() * s.y();
+    r2 << 0, 0, 0, s.x(), s.y(), 1, -d.y() * s.x(), -d.y() * s.y();
     normal.selfadjointView<Eigen::Lower>().rankUpdate(r1);
     normal.selfadjointView<Eigen::Lower>().rankUpdate(r2);
+    rhs += d.x() * r1 + d.y() * r2;
   }
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 9, 9>> solver(
-      normal.selfadjointView<Eigen::Lower>());
-  const Eigen::Matrix<double, 9, 1>& eigenvalues = solver.eigenvalues();
-  // A unique solution needs rank 8: the second-smallest eigenvalue must be clearly non-zero.
-  if (!(eigenvalues(1) > 1e-18 * eigenvalues(8))) return std::nullopt;
-  const Eigen::Matrix<double, 9, 1> h = solver.eigenvectors().col(0);
+  const Eigen::Matrix<double, 8, 8> full = normal.selfadjointView<Eigen::Lower>();
+  const Eigen::LDLT<Eigen::Matrix<double, 8, 8>> ldlt(full);
+  // A unique solution needs a well-conditioned system (not all points on one line).
+  if (ldlt.info() != Eigen::Success || !(ldlt.rcond() > 1e-14)) return std::nullopt;
+  const Eigen::Matrix<double, 8, 1> h = ldlt.solve(rhs);
+  if (!h.allFinite()) return std::nullopt;
   Eigen::Matrix3d hn;
-  hn << h(0), h(1), h(2), h(3), h(4), h(5), h(6), h(7), h(8);
+  hn << h(0), h(1), h(2), h(3), h(4), h(5), h(6), h(7), 1;
   Eigen::Matrix3d homography = td.inverse() * hn * ts;
   if (std::abs(homography(2, 2)) < 1e-15 || !homography.allFinite()) return std::nullopt;
   homography /= homography(2, 2);
