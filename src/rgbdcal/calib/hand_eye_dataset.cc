@@ -391,7 +391,9 @@ nlohmann::json HandEyeCalibrationToJson(const HandEyeCalibration& calibration,
       m["iterations"] = r.summary.iterations;
       if (calibration.refined_objective == "reprojection") {
         m["reprojection_rms_px"] = r.summary.reprojection_rms_px;
+        m["pixel_sigma_px"] = r.summary.pixel_sigma_px;  // the corner noise estimated (or given)
       }
+      m["covariance_scale"] = r.summary.variance_factor;
       m["rms_sigma"] = r.summary.final_rms;
       m["initial_rms_sigma"] = r.summary.initial_rms;
     }

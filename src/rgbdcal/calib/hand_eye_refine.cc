@@ -128,14 +128,42 @@ ceres::LossFunction* MakeLoss(const HandEyeRefineOptions& options) {
 }
 
 // Solves the problem built by the callers, then fills the result.
-HandEyeRefineResult Solve(ceres::Problem& problem, RigidBlock& x, RigidBlock& y,
-                          const std::vector<HandEyePose>& poses,
-                          const HandEyeRefineOptions& options,
-                          std::chrono::steady_clock::time_point start) {
-  HandEyeRefineResult result;
+void SetManifolds(ceres::Problem& problem, RigidBlock& x, RigidBlock& y) {
   for (RigidBlock* block : {&x, &y}) {
     problem.SetManifold(block->q, new ceres::EigenQuaternionManifold);
   }
+}
+
+// The standard deviations of X from the covariance of `problem` at its current values, times
+// `variance`.
+void AddCovariance(ceres::Problem& problem, RigidBlock& x, double variance,
+                   HandEyeRefineResult* result) {
+  ceres::Covariance::Options covariance_options;
+  covariance_options.algorithm_type = ceres::DENSE_SVD;
+  covariance_options.null_space_rank = -1;
+  ceres::Covariance covariance(covariance_options);
+  const std::vector<std::pair<const double*, const double*>> blocks = {{x.q, x.q}, {x.p, x.p}};
+  if (!covariance.Compute(blocks, &problem)) return;
+  Eigen::Matrix3d rotation, translation;
+  covariance.GetCovarianceBlockInTangentSpace(x.q, x.q, rotation.data());
+  covariance.GetCovarianceBlockInTangentSpace(x.p, x.p, translation.data());
+  // EigenQuaternionManifold's Plus(q, d) = [cos|d|, sin|d| d/|d|] * q rotates by 2|d| about d
+  // (left-multiplied, so about the axes of X's target frame): the angle's std is 2 std(d).
+  result->rotation_std_deg =
+      2 * (rotation.diagonal() * variance).cwiseMax(0).cwiseSqrt() * (180.0 / kPi);
+  result->translation_std_mm = (translation.diagonal() * variance).cwiseMax(0).cwiseSqrt() * 1e3;
+  result->summary.covariance_ok = true;
+}
+
+// `variance_factor` scales the covariance; <= 0: the a-posteriori one, cost / (residuals -
+// parameters), for problems whose one noise level was only assumed.
+HandEyeRefineResult Solve(ceres::Problem& problem, RigidBlock& x, RigidBlock& y,
+                          const std::vector<HandEyePose>& poses,
+                          const HandEyeRefineOptions& options,
+                          std::chrono::steady_clock::time_point start, bool compute_covariance,
+                          double variance_factor) {
+  HandEyeRefineResult result;
+  SetManifolds(problem, x, y);
   ceres::Solver::Options solver_options;
   solver_options.linear_solver_type = ceres::DENSE_QR;
   solver_options.max_num_iterations = options.max_iterations;
@@ -163,25 +191,8 @@ HandEyeRefineResult Solve(ceres::Problem& problem, RigidBlock& x, RigidBlock& y,
   out.message = summary.BriefReport();
 
   const int dof = out.residuals - (problem.NumParameters() - 2);  // tangent dimensions
-  if (options.compute_covariance && dof > 0) {
-    ceres::Covariance::Options covariance_options;
-    covariance_options.algorithm_type = ceres::DENSE_SVD;
-    covariance_options.null_space_rank = -1;
-    ceres::Covariance covariance(covariance_options);
-    const std::vector<std::pair<const double*, const double*>> blocks = {{x.q, x.q}, {x.p, x.p}};
-    if (covariance.Compute(blocks, &problem)) {
-      const double variance = 2 * summary.final_cost / dof;
-      Eigen::Matrix3d rotation, translation;
-      covariance.GetCovarianceBlockInTangentSpace(x.q, x.q, rotation.data());
-      covariance.GetCovarianceBlockInTangentSpace(x.p, x.p, translation.data());
-      // EigenQuaternionManifold's Plus(q, d) = [cos|d|, sin|d| d/|d|] * q rotates by 2|d| about
-      // d (left-multiplied, so about the axes of X's target frame): the angle's std is 2 std(d).
-      result.rotation_std_deg =
-          2 * (rotation.diagonal() * variance).cwiseMax(0).cwiseSqrt() * (180.0 / kPi);
-      result.translation_std_mm = (translation.diagonal() * variance).cwiseMax(0).cwiseSqrt() * 1e3;
-      out.covariance_ok = true;
-    }
-  }
+  out.variance_factor = variance_factor > 0 ? variance_factor : 2 * summary.final_cost / dof;
+  if (compute_covariance && dof > 0) AddCovariance(problem, x, out.variance_factor, &result);
   out.time_ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   return result;
@@ -204,49 +215,109 @@ HandEyeRefineResult RefineHandEyeReprojection(const std::vector<HandEyePose>& po
     throw std::invalid_argument("RefineHandEyeReprojection: one corner set per pose");
   }
   const auto start = std::chrono::steady_clock::now();
-  RigidBlock x(initial.x), y(initial.fixed_from_target);
-  ceres::Problem problem;
-  int poses_used = 0;
-  std::vector<std::array<double, 6>> corrections(poses.size(), std::array<double, 6>{});
-  for (size_t i = 0; i < poses.size(); ++i) {
-    const HandEyeCorners& c = corners[i];
+  for (const HandEyeCorners& c : corners) {
     if (c.pixels.size() != c.points_in_target.size()) {
       throw std::invalid_argument("RefineHandEyeReprojection: pixels and points differ in number");
     }
-    if (c.pixels.size() < 4) continue;
-    ++poses_used;
-    const Rigid3d a_inverse = HandEyeA(poses[i], options.configuration).Inverse();
-    double* correction = corrections[i].data();
-    for (size_t k = 0; k < c.pixels.size(); ++k) {
-      const Eigen::Vector3d ray = c.intrinsics.Deproject(c.pixels[k], 1.0);
-      const ReprojectionCost base{a_inverse,       c.points_in_target[k], ray.head<2>(),
-                                  c.intrinsics.fx, c.intrinsics.fy,       options.pixel_sigma_px};
+  }
+  RigidBlock x(initial.x), y(initial.fixed_from_target);
+  std::vector<std::array<double, 6>> corrections(poses.size(), std::array<double, 6>{});
+  // One problem per corner noise level (the weights live in the cost functions).
+  const auto build = [&](double sigma_px, ceres::Problem& problem,
+                         std::vector<ceres::ResidualBlockId>* pixel_blocks) {
+    int poses_used = 0;
+    HandEyeRefineOptions weighted = options;
+    weighted.pixel_sigma_px = sigma_px;
+    for (size_t i = 0; i < poses.size(); ++i) {
+      const HandEyeCorners& c = corners[i];
+      if (c.pixels.size() < 4) continue;
+      ++poses_used;
+      const Rigid3d a_inverse = HandEyeA(poses[i], options.configuration).Inverse();
+      double* correction = corrections[i].data();
+      for (size_t k = 0; k < c.pixels.size(); ++k) {
+        const Eigen::Vector3d ray = c.intrinsics.Deproject(c.pixels[k], 1.0);
+        const ReprojectionCost base{a_inverse,       c.points_in_target[k], ray.head<2>(),
+                                    c.intrinsics.fx, c.intrinsics.fy,       sigma_px};
+        if (options.estimate_robot_errors) {
+          pixel_blocks->push_back(problem.AddResidualBlock(
+              new ceres::AutoDiffCostFunction<ReprojectionWithRobotCost, 2, 4, 3, 4, 3, 6>(
+                  new ReprojectionWithRobotCost{base}),
+              MakeLoss(weighted), x.q, x.p, y.q, y.p, correction));
+        } else {
+          pixel_blocks->push_back(problem.AddResidualBlock(
+              new ceres::AutoDiffCostFunction<ReprojectionCost, 2, 4, 3, 4, 3>(
+                  new ReprojectionCost(base)),
+              MakeLoss(weighted), x.q, x.p, y.q, y.p));
+        }
+      }
       if (options.estimate_robot_errors) {
         problem.AddResidualBlock(
-            new ceres::AutoDiffCostFunction<ReprojectionWithRobotCost, 2, 4, 3, 4, 3, 6>(
-                new ReprojectionWithRobotCost{base}),
-            MakeLoss(options), x.q, x.p, y.q, y.p, correction);
-      } else {
-        problem.AddResidualBlock(new ceres::AutoDiffCostFunction<ReprojectionCost, 2, 4, 3, 4, 3>(
-                                     new ReprojectionCost(base)),
-                                 MakeLoss(options), x.q, x.p, y.q, y.p);
+            new ceres::AutoDiffCostFunction<RobotPriorCost, 6, 6>(new RobotPriorCost{
+                DegToRad(options.robot_rotation_sigma_deg), options.robot_translation_sigma_m}),
+            nullptr, correction);
       }
     }
-    if (options.estimate_robot_errors) {
-      problem.AddResidualBlock(
-          new ceres::AutoDiffCostFunction<RobotPriorCost, 6, 6>(new RobotPriorCost{
-              DegToRad(options.robot_rotation_sigma_deg), options.robot_translation_sigma_m}),
-          nullptr, correction);
+    return poses_used;
+  };
+  // With robot priors there are two noise levels, the pixels' and the robot's. The robot's is a
+  // stated accuracy; the pixels' is estimated from their own residuals (variance component
+  // estimation: sigma^2 <- sigma^2 * sum r^2 / redundancy, the redundancy taken as the pixel
+  // residuals less all parameters, slightly conservative), and the covariance is that of the
+  // problem weighted with it (factor 1). Scaling the whole covariance by the overall
+  // a-posteriori factor instead would shrink the robot's share with the pixels' (over-confident
+  // when the corners are better than assumed and the robot dominates). With
+  // `reweight_pixels` the problem is also solved again with the estimate until it settles. Alone,
+  // the pixels take the a-posteriori factor.
+  const bool two_levels = options.estimate_robot_errors && options.estimate_pixel_sigma;
+  double sigma_px = options.pixel_sigma_px;
+  HandEyeRefineResult result;
+  double first_initial_cost = 0, first_initial_rms = 0;
+  for (int pass = 0;; ++pass) {
+    ceres::Problem problem;
+    std::vector<ceres::ResidualBlockId> pixel_blocks;
+    const int poses_used = build(sigma_px, problem, &pixel_blocks);
+    if (poses_used < 3) {
+      result.summary.message =
+          "need at least 3 poses with corners, got " + std::to_string(poses_used);
+      return result;
     }
+    result = Solve(problem, x, y, poses, options, start,
+                   /*compute_covariance=*/options.compute_covariance && !two_levels, 0);
+    result.summary.poses = poses_used;
+    result.summary.pixel_sigma_px = sigma_px;
+    if (!result.summary.success) return result;
+    double estimate = sigma_px;
+    if (two_levels) {
+      ceres::Problem::EvaluateOptions evaluate;
+      evaluate.residual_blocks = pixel_blocks;
+      evaluate.apply_loss_function = false;
+      double cost = 0;
+      problem.Evaluate(evaluate, &cost, nullptr, nullptr, nullptr);
+      const double redundancy =
+          2.0 * static_cast<double>(pixel_blocks.size()) - (problem.NumParameters() - 2);
+      if (redundancy > 0) estimate = std::max(sigma_px * std::sqrt(2 * cost / redundancy), 1e-4);
+      result.summary.pixel_sigma_px = estimate;
+    }
+    const bool settled = !two_levels || !options.reweight_pixels ||
+                         std::abs(estimate / sigma_px - 1) < 0.01 || pass >= 5;
+    if (settled && two_levels && options.compute_covariance) {
+      ceres::Problem weighted;
+      std::vector<ceres::ResidualBlockId> unused;
+      build(estimate, weighted, &unused);
+      SetManifolds(weighted, x, y);
+      result.summary.variance_factor = 1;
+      AddCovariance(weighted, x, 1.0, &result);
+    }
+    if (pass == 0) {
+      first_initial_cost = result.summary.initial_cost;
+      first_initial_rms = result.summary.initial_rms;
+    }
+    if (settled) break;
+    sigma_px = estimate;
   }
-  if (poses_used < 3) {
-    HandEyeRefineResult result;
-    result.summary.message =
-        "need at least 3 poses with corners, got " + std::to_string(poses_used);
-    return result;
-  }
-  HandEyeRefineResult result = Solve(problem, x, y, poses, options, start);
-  result.summary.poses = poses_used;
+  // "Before" is the closed form's start (in the first pass's weights).
+  result.summary.initial_cost = first_initial_cost;
+  result.summary.initial_rms = first_initial_rms;
   // Pixel RMS of the refined model (with the robot corrections when estimated).
   double sum = 0;
   int n = 0;
@@ -272,6 +343,8 @@ HandEyeRefineResult RefineHandEyeReprojection(const std::vector<HandEyePose>& po
     }
   }
   result.summary.reprojection_rms_px = n > 0 ? std::sqrt(sum / n) : 0;
+  result.summary.time_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   return result;
 }
 
@@ -293,7 +366,8 @@ HandEyeRefineResult RefineHandEyePoses(const std::vector<HandEyePose>& poses,
                      options.rotation_sigma_rad, options.translation_sigma_m});
     problem.AddResidualBlock(cost, nullptr, x.q, x.p, y.q, y.p);
   }
-  return Solve(problem, x, y, poses, options, start);
+  return Solve(problem, x, y, poses, options, start, options.compute_covariance,
+               /*variance_factor=*/0);
 }
 
 }  // namespace rgbdcal

@@ -13,8 +13,13 @@
 //    by its standard deviation.
 // Both start from a closed form (normally the one with the smallest AX = XB residuals). The
 // covariance of X (ceres::Covariance, in the tangent space: a rotation vector left-multiplied,
-// and the translation) is scaled by the a-posteriori residual variance, cost / (residuals -
-// parameters), and reported as standard deviations.
+// and the translation) is reported as standard deviations. Its scale: with one noise level (the
+// pose objective, or pixels alone) the a-posteriori residual variance, cost / (residuals -
+// parameters). With pixels and robot priors, two levels: the robot's sigmas are taken as stated,
+// the corner noise is estimated from the pixel residuals (variance component estimation), and the
+// covariance is the one of the problem weighted with that estimate. One overall factor would
+// scale the robot's share with the pixels': on the simulated hand-eye scenario (corners at
+// ~0.03 px against the assumed 0.1 px) that made the sigmas ~2x too small.
 #pragma once
 
 #include <Eigen/Core>
@@ -40,6 +45,13 @@ struct HandEyeRefineOptions {
   RobustLoss loss = RobustLoss::kHuber;
   double loss_scale_px = 1.0;   // reprojection: where the robust loss starts to bend
   double pixel_sigma_px = 0.1;  // reprojection: corner noise (weighs pixels against robot priors)
+  // Reprojection with robot errors: estimate the corner noise from the residuals for the
+  // covariance (see above). Off: one overall a-posteriori factor.
+  bool estimate_pixel_sigma = true;
+  // ... and also solve again with the estimate as the pixels' weight until it settles (the
+  // estimator that fits the noise; on the simulated scenario better on average over seeds, ~0.17
+  // against ~0.20 mm at 12 poses and rotation about halved, but not in every one).
+  bool reweight_pixels = false;
   // Reprojection: estimate a correction of every robot pose (rotation vector and translation
   // applied to A_i^-1) with a zero-mean Gaussian prior of these per-axis sigmas (an ABB-class
   // arm's pose accuracy). Without it the robot poses are exact, and their errors bias X.
@@ -67,6 +79,8 @@ struct HandEyeRefineSummary {
   double initial_rms = 0;
   double final_rms = 0;
   double reprojection_rms_px = 0;  // reprojection only: per-corner 2-D RMS of the refined model, px
+  double pixel_sigma_px = 0;       // reprojection only: the corner noise estimated (else given)
+  double variance_factor = 0;      // the covariance's scale (1: the noise levels are as used)
   bool covariance_ok = false;
   double time_ms = 0;
 };

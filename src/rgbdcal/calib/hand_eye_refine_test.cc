@@ -49,39 +49,44 @@ TEST(HandEyeRefineTest, PoseRefinementPassesOpenCvProtocol) {
   }
 }
 
-// Synthetic corners: a 13 x 8 grid of 20 mm seen by a pinhole camera in 20 poses, with 0.2 px
-// Gaussian pixel noise; the start is Horaud on PnP-free (exact) target poses perturbed by 2 mrad /
-// 5 mm; the cameras roll by up to 80 deg. The refinement must land within 0.3 mm and 0.03 deg of
-// the truth and report standard deviations that cover the error.
-TEST(HandEyeRefineTest, ReprojectionRefinementRecoversTruth) {
-  std::mt19937_64 rng(42);
+// Synthetic corners: a 13 x 8 grid of 20 mm seen by a pinhole camera on the flange in `num_poses`
+// poses 0.6..0.9 m from the board, tilted up to ~40 deg and rolled by up to 80 deg (so the
+// rotation axes differ), with Gaussian pixel noise; the target poses for the closed form are the
+// exact ones perturbed by 2 mrad / 5 mm. With robot errors the reported base_from_tcp is the
+// true one perturbed per axis (what the refinement's robot prior assumes).
+struct CornerScene {
   Intrinsics intrinsics;
+  Rigid3d tcp_from_cam;
+  Rigid3d base_from_target;
+  std::vector<HandEyePose> poses;
+  std::vector<HandEyeCorners> corners;
+};
+
+CornerScene MakeCornerScene(std::mt19937_64& rng, int num_poses, double pixel_sigma_px,
+                            double robot_sigma_m = 0, double robot_sigma_rad = 0) {
+  CornerScene scene;
+  Intrinsics& intrinsics = scene.intrinsics;
   intrinsics.width = 1280;
   intrinsics.height = 720;
   intrinsics.fx = intrinsics.fy = 900;
   intrinsics.cx = 640;
   intrinsics.cy = 360;
-  const Rigid3d tcp_from_cam =
-      Rigid3d::FromTranslationEulerXyzDeg({-0.05, -0.044, 0.078}, 90.9, 1.2, 0.5);
-  const Rigid3d base_from_target(
-      Eigen::Quaterniond(Eigen::AngleAxisd(kPi, Eigen::Vector3d::UnitX())),
-      Eigen::Vector3d(1.2, 0.1, 0.0));
+  scene.tcp_from_cam = Rigid3d::FromTranslationEulerXyzDeg({-0.05, -0.044, 0.078}, 90.9, 1.2, 0.5);
+  scene.base_from_target =
+      Rigid3d(Eigen::Quaterniond(Eigen::AngleAxisd(kPi, Eigen::Vector3d::UnitX())),
+              Eigen::Vector3d(1.2, 0.1, 0.0));
   std::vector<Eigen::Vector3d> grid;
   for (int y = 0; y < 8; ++y)
     for (int x = 0; x < 13; ++x) grid.emplace_back(0.02 * (x + 1), 0.02 * (y + 1), 0);
   const Eigen::Vector3d centre(0.14, 0.09, 0);
-  std::vector<HandEyePose> poses;
-  std::vector<HandEyeCorners> corners;
-  std::normal_distribution<double> pixel_noise(0, 0.2);
+  std::normal_distribution<double> pixel_noise(0, pixel_sigma_px);
   std::uniform_real_distribution<double> unit(-1, 1);
-  for (int i = 0; i < 20; ++i) {
-    // A camera 0.6..0.9 m from the board centre looking at it, tilted up to ~40 deg.
-    const Eigen::Vector3d centre_in_base = base_from_target * centre;
+  for (int i = 0; i < num_poses; ++i) {
+    const Eigen::Vector3d centre_in_base = scene.base_from_target * centre;
     const Eigen::Vector3d offset(0.5 * unit(rng), 0.5 * unit(rng), 0.6 + 0.15 * (unit(rng) + 1));
     const Eigen::Vector3d eye =
         centre_in_base + Eigen::Vector3d(offset.x(), offset.y(), offset.z());
     const Eigen::Vector3d forward = (centre_in_base - eye).normalized();
-    // Roll about the viewing direction by up to +-80 deg, so the rotation axes differ.
     const Eigen::Vector3d level = forward.cross(Eigen::Vector3d::UnitY()).normalized();
     const Eigen::Vector3d right = Eigen::AngleAxisd(DegToRad(80) * unit(rng), forward) * level;
     const Eigen::Vector3d down = forward.cross(right);
@@ -89,8 +94,8 @@ TEST(HandEyeRefineTest, ReprojectionRefinementRecoversTruth) {
     base_r_cam << right, down, forward;
     const Rigid3d base_from_cam(base_r_cam, eye);
     HandEyePose pose;
-    pose.base_from_tcp = base_from_cam * tcp_from_cam.Inverse();
-    const Rigid3d cam_from_target = base_from_cam.Inverse() * base_from_target;
+    pose.base_from_tcp = base_from_cam * scene.tcp_from_cam.Inverse();
+    const Rigid3d cam_from_target = base_from_cam.Inverse() * scene.base_from_target;
     pose.cam_from_target = testing::Perturb(rng, cam_from_target, 0.002, 0.005);
     HandEyeCorners c;
     c.intrinsics = intrinsics;
@@ -99,9 +104,24 @@ TEST(HandEyeRefineTest, ReprojectionRefinementRecoversTruth) {
       c.pixels.push_back(pixel + Eigen::Vector2d(pixel_noise(rng), pixel_noise(rng)));
       c.points_in_target.push_back(p);
     }
-    poses.push_back(pose);
-    corners.push_back(c);
+    if (robot_sigma_m > 0 || robot_sigma_rad > 0) {
+      pose.base_from_tcp =
+          testing::Perturb(rng, pose.base_from_tcp, robot_sigma_rad, robot_sigma_m);
+    }
+    scene.poses.push_back(pose);
+    scene.corners.push_back(c);
   }
+  return scene;
+}
+
+// 20 poses, 0.2 px pixel noise, exact robot poses. The refinement must land within 0.3 mm and
+// 0.03 deg of the truth and report standard deviations that cover the error.
+TEST(HandEyeRefineTest, ReprojectionRefinementRecoversTruth) {
+  std::mt19937_64 rng(42);
+  const CornerScene scene = MakeCornerScene(rng, 20, 0.2);
+  const Rigid3d& tcp_from_cam = scene.tcp_from_cam;
+  const std::vector<HandEyePose>& poses = scene.poses;
+  const std::vector<HandEyeCorners>& corners = scene.corners;
   const HandEyeResult initial = SolveHandEye(poses, HandEyeMethod::kHoraud);
   ASSERT_TRUE(initial.summary.success);
   HandEyeRefineOptions options;
@@ -110,7 +130,8 @@ TEST(HandEyeRefineTest, ReprojectionRefinementRecoversTruth) {
   const HandEyeRefineResult refined = RefineHandEyeReprojection(poses, corners, initial, options);
   ASSERT_TRUE(refined.summary.success) << refined.summary.message;
   EXPECT_THAT(refined.x, Rigid3dNear(tcp_from_cam, DegToRad(0.03), 0.0003));
-  EXPECT_THAT(refined.fixed_from_target, Rigid3dNear(base_from_target, DegToRad(0.03), 0.0005));
+  EXPECT_THAT(refined.fixed_from_target,
+              Rigid3dNear(scene.base_from_target, DegToRad(0.03), 0.0005));
   // Per-corner 2-D RMS: sqrt(2) times the per-axis pixel noise.
   EXPECT_NEAR(refined.summary.reprojection_rms_px, 0.2 * std::sqrt(2.0), 0.03);
   EXPECT_TRUE(refined.summary.covariance_ok);
@@ -126,6 +147,62 @@ TEST(HandEyeRefineTest, ReprojectionRefinementRecoversTruth) {
       refined.translation_std_mm.y(), refined.translation_std_mm.z(), refined.rotation_std_deg.x(),
       refined.rotation_std_deg.y(), refined.rotation_std_deg.z(),
       refined.summary.reprojection_rms_px);
+}
+
+// Pixels and robot priors together (two noise levels): 0.05 px corners, the refinement told
+// 0.2 px, and robot errors of 0.15 mm / 0.015 deg per axis as its prior states. Over 20 scenes,
+// the errors of X divided by the reported sigmas (120 values; honest sigmas give an RMS near 1):
+//  - reweight_pixels: the corner noise estimated from the residuals (within 10%) and the problem
+//    solved with it: RMS 0.75..1.3, none beyond 4;
+//  - the default (solved with the given 0.2 px, covariance with the estimated noise): a
+//    suboptimal estimator with the optimal one's covariance, a little over-confident: RMS < 1.4;
+//  - one overall a-posteriori factor (estimate_pixel_sigma off) shrinks the robot's share with
+//    the pixels' and is over-confident: RMS > 2.
+TEST(HandEyeRefineTest, StandardDeviationsWithRobotPriorsMatchTheErrors) {
+  std::mt19937_64 rng(7);
+  constexpr int kVariants = 3;  // reweighted, default, overall factor
+  double sums[kVariants] = {0, 0, 0}, largest[kVariants] = {0, 0, 0};
+  int n = 0;
+  for (int trial = 0; trial < 20; ++trial) {
+    const CornerScene scene = MakeCornerScene(rng, 15, 0.05, 0.00015, DegToRad(0.015));
+    const HandEyeResult initial = SolveHandEye(scene.poses, HandEyeMethod::kHoraud);
+    ASSERT_TRUE(initial.summary.success);
+    for (int v = 0; v < kVariants; ++v) {
+      HandEyeRefineOptions options;
+      options.pixel_sigma_px = 0.2;
+      options.reweight_pixels = v == 0;
+      options.estimate_pixel_sigma = v != 2;
+      const HandEyeRefineResult r =
+          RefineHandEyeReprojection(scene.poses, scene.corners, initial, options);
+      ASSERT_TRUE(r.summary.success && r.summary.covariance_ok) << "trial " << trial;
+      if (v == 0) {
+        EXPECT_NEAR(r.summary.pixel_sigma_px, 0.05, 0.005) << "trial " << trial;
+      }
+      const Eigen::AngleAxisd rotation_error(r.x.rotation *
+                                             scene.tcp_from_cam.rotation.conjugate());
+      const Eigen::Vector3d rotation_deg =
+          RadToDeg(1.0) * rotation_error.angle() * rotation_error.axis();
+      const Eigen::Vector3d translation_mm =
+          (r.x.translation - scene.tcp_from_cam.translation) * 1e3;
+      const Eigen::Vector3d zr = rotation_deg.cwiseQuotient(r.rotation_std_deg);
+      const Eigen::Vector3d zt = translation_mm.cwiseQuotient(r.translation_std_mm);
+      sums[v] += zr.squaredNorm() + zt.squaredNorm();
+      largest[v] =
+          std::max(largest[v], std::max(zr.cwiseAbs().maxCoeff(), zt.cwiseAbs().maxCoeff()));
+    }
+    n += 6;
+  }
+  double rms[kVariants];
+  for (int v = 0; v < kVariants; ++v) rms[v] = std::sqrt(sums[v] / n);
+  std::printf(
+      "normalised error RMS (largest): reweighted %.2f (%.2f), default %.2f (%.2f), overall "
+      "factor %.2f (%.2f)\n",
+      rms[0], largest[0], rms[1], largest[1], rms[2], largest[2]);
+  EXPECT_GT(rms[0], 0.75);
+  EXPECT_LT(rms[0], 1.3);
+  EXPECT_LT(largest[0], 4.0);
+  EXPECT_LT(rms[1], 1.4);
+  EXPECT_GT(rms[2], 2.0);
 }
 
 TEST(HandEyeRefineTest, FailsWithTooFewPosesAndRejectsBadSizes) {
