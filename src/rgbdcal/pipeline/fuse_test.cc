@@ -92,7 +92,7 @@ TEST_F(FuseSimulated, TruthPosesPutEveryViewOnTheTrueFaces) {
       const Eigen::Vector3d x =
           (scenario.base_from_rig * face.rig_from_board).Inverse() * x_in_base;
       if (x.x() < 0.005 || x.y() < 0.005 || x.x() > face.width() - 0.005 ||
-          x.y() > face.height() - 0.005 || std::abs(x.z()) > 0.02) {
+          x.y() > face.height() - 0.005 || std::abs(x.z()) > 0.003) {
         continue;
       }
       nearest_m = std::min(nearest_m, std::abs(x.z()));
@@ -102,16 +102,16 @@ TEST_F(FuseSimulated, TruthPosesPutEveryViewOnTheTrueFaces) {
     errors_mm.push_back(1e3 * nearest_m);
   }
   for (size_t v = 0; v < 6; ++v) EXPECT_GT(on_face[v], 20000) << result.cloud.view_names[v];
-  // Aligned depth takes the value of the depth pixel whose footprint covers the colour pixel, not
-  // of the colour pixel's own ray: on faces 15-35 deg off the view that is up to ~0.7 mm per pixel
-  // of offset (median here 0.26 mm, P99.9 1.25 mm); a few pixels at the plate borders take the
-  // rig body 3.5 mm behind.
+  // Points within 3 mm of a face's print count as on it (the rig body behind the plates shows
+  // through the gaps between them 4-8 mm below; a misplaced view would leave far fewer points on
+  // the faces). Aligned depth takes the value of the depth pixel whose footprint covers the colour
+  // pixel, not of the colour pixel's own ray: on faces 15-35 deg off the view that is up to ~0.7 mm
+  // per pixel of offset (median here 0.26 mm, P99.9 1.3 mm).
   std::sort(errors_mm.begin(), errors_mm.end());
   const double p999_mm = errors_mm[errors_mm.size() * 999 / 1000];
   const double median_mm = errors_mm[errors_mm.size() / 2];
   EXPECT_LT(median_mm, 0.4);
   EXPECT_LT(p999_mm, 1.5);
-  EXPECT_LT(errors_mm.back(), 4.0);
   std::printf(
       "fused truth cloud: %zu points, %zu on the faces: median %.3f, P99.9 %.3f, worst %.3f mm\n",
       result.cloud.size(), errors_mm.size(), median_mm, p999_mm, errors_mm.back());

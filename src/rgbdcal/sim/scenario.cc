@@ -96,8 +96,11 @@ void AddRigBody(Scene* scene, const RigSpec& rig, const Rigid3d& base_from_rig) 
       }
     }
   }
+  // 8 mm: plates may overhang each other's planes (the paper's front plate rises 3 mm above the top
+  // plate) and the build error moves each face by a millimetre or two; a box only 3 mm in covered
+  // the top plate for some seeds.
   const Eigen::Vector3d extent = high - low;
-  const Eigen::Vector3d inset = (0.3 * extent).cwiseMin(Eigen::Vector3d::Constant(0.003));
+  const Eigen::Vector3d inset = (0.3 * extent).cwiseMin(Eigen::Vector3d::Constant(0.008));
   scene->AddBox("rig-body", base_from_rig * Rigid3d(Eigen::Quaterniond::Identity(), low + inset),
                 extent - 2 * inset, aluminium, SurfaceKind::kRigBody, 101);
 }

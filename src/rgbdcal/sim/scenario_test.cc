@@ -53,18 +53,30 @@ std::vector<int> BoardsSeen(const Scenario& scenario, const ScenarioView& view) 
   return seen;
 }
 
+// Over many seeds: each seed builds the rig with another build error, and none may hide a face
+// (a rig body only 3 mm inside the plates once covered the top plate at seed 5).
 TEST(Scenario, CuboidCamerasSeeThePapersFacesByProjection) {
-  const Scenario scenario = BuildScenario(Options("paper-cuboid"));
-  ASSERT_EQ(scenario.rig_true.boards.size(), 3u);
   // Paper table: 0, 1 front; 2, 3 top; 4, 5 back.
   const std::vector<std::string> expected = {"front", "front", "top", "top", "back", "back"};
-  ASSERT_EQ(scenario.views.size(), 18u);
-  for (const ScenarioView& view : scenario.views) {
-    const std::vector<int> seen = BoardsSeen(scenario, view);
-    ASSERT_EQ(seen.size(), 1u) << "camera " << view.camera << " take " << view.take;
-    EXPECT_EQ(scenario.rig_true.boards[static_cast<size_t>(seen[0])].name,
-              expected[static_cast<size_t>(view.camera)])
-        << "camera " << view.camera;
+  for (uint64_t seed = 1; seed <= 12; ++seed) {
+    ScenarioOptions options = Options("paper-cuboid");
+    options.seed = seed;
+    options.sets = seed == 1 ? 3 : 1;
+    const Scenario scenario = BuildScenario(options);
+    ASSERT_EQ(scenario.rig_true.boards.size(), 3u);
+    ASSERT_EQ(scenario.views.size(), 6u * static_cast<size_t>(options.sets));
+    for (const ScenarioView& view : scenario.views) {
+      const std::vector<int> seen = BoardsSeen(scenario, view);
+      // Seed 1 (the demo's): exactly the paper's face. Other seeds' poses may also show a second
+      // face whole (the rig's camera -> board assignment then says which one is meant).
+      if (seed == 1) {
+        ASSERT_EQ(seen.size(), 1u) << "camera " << view.camera << " take " << view.take;
+      }
+      std::vector<std::string> names;
+      for (int b : seen) names.push_back(scenario.rig_true.boards[static_cast<size_t>(b)].name);
+      EXPECT_THAT(names, ::testing::Contains(expected[static_cast<size_t>(view.camera)]))
+          << "seed " << seed << " camera " << view.camera << " take " << view.take;
+    }
   }
 }
 
