@@ -15,6 +15,8 @@ packages=(
   libdiagnostic-msgs-dev librcpputils-dev librcutils-dev libament-index-cpp-dev
   # configuration, output, CLI, threads
   libyaml-cpp-dev nlohmann-json3-dev libcli11-dev libfmt-dev libtbb-dev libxxhash-dev
+  # compiler cache (build trees with the same flags share objects)
+  ccache
   # tests and benchmarks
   googletest libgtest-dev libgmock-dev libbenchmark-dev
 )
