@@ -1,5 +1,6 @@
 rgbdcal_add_library(calib
   SOURCES
+    bundle.cc
     hand_eye.cc
     hand_eye_refine.cc
     pose_methods.cc
@@ -17,6 +18,7 @@ rgbdcal_add_library(calib
 rgbdcal_add_test(calib hand_eye_test SOURCES hand_eye_test.cc DEPS rgbdcal::calib
                  rgbdcal_opencv_calib3d)
 rgbdcal_add_test(calib hand_eye_refine_test SOURCES hand_eye_refine_test.cc DEPS rgbdcal::calib)
+rgbdcal_add_test(calib bundle_test SOURCES bundle_test.cc DEPS rgbdcal::calib)
 rgbdcal_add_test(calib pose_methods_test SOURCES pose_methods_test.cc DEPS rgbdcal::calib)
 
 # Pipeline-level hand-eye of a dataset or a pairs file (reads through io/, detects through

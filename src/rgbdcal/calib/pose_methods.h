@@ -23,9 +23,34 @@ struct PoseObservation {
   std::optional<Rigid3d> cam_from_board;  // the board's pose in the camera (PnP)
 };
 
+// A correction of measured depth: z_true = scale * z_measured + offset_m, along each pixel's ray
+// (a point p in the camera frame becomes p * (scale + offset_m / p.z)).
+struct DepthCorrection {
+  double scale = 1;
+  double offset_m = 0;
+  double scale_std = 0;  // standard deviations, when estimated
+  double offset_std_m = 0;
+  Eigen::Vector3d Apply(const Eigen::Vector3d& point) const {
+    return point.z() > 0 ? Eigen::Vector3d(point * (scale + offset_m / point.z())) : point;
+  }
+};
+
+// Standard deviations of an estimated pose: rotation about the base axes (deg), camera centre
+// along them (mm).
+struct PoseStd {
+  Eigen::Vector3d rotation_deg = Eigen::Vector3d::Zero();
+  Eigen::Vector3d translation_mm = Eigen::Vector3d::Zero();
+};
+
 struct PoseMethodResult {
   std::map<int, Rigid3d> base_from_cam;  // camera -> pose
   std::map<int, std::string> failures;   // camera -> why it has no pose
+  // Methods that estimate them (bundle): camera -> pose std, camera -> depth correction (applied
+  // to its lifted corners and clouds before they are placed).
+  std::map<int, PoseStd> pose_std;
+  std::map<int, DepthCorrection> depth_correction;
+  double time_ms = 0;   // the method's run time for the set
+  std::string message;  // the method's own summary (e.g. the solver's report), if any
 };
 
 // Method 3, robot TCP + hand-eye: base_from_cam_i = base_from_tcp_i * tcp_from_cam.

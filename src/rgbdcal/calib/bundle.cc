@@ -1,0 +1,460 @@
+#include "rgbdcal/calib/bundle.h"
+
+#include <ceres/ceres.h>
+#include <ceres/rotation.h>
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <memory>
+#include <stdexcept>
+
+namespace rgbdcal {
+namespace {
+
+// One rigid transform as two parameter blocks: quaternion (Eigen's x, y, z, w) and translation.
+struct PoseBlock {
+  PoseBlock() { Set(Rigid3d()); }
+  explicit PoseBlock(const Rigid3d& t) { Set(t); }
+  void Set(const Rigid3d& t) {
+    Eigen::Map<Eigen::Vector4d>{q} = t.rotation.normalized().coeffs();
+    Eigen::Map<Eigen::Vector3d>{p} = t.translation;
+  }
+  Rigid3d Get() const {
+    return Rigid3d(Eigen::Quaterniond(q[3], q[0], q[1], q[2]).normalized(),
+                   Eigen::Vector3d(p[0], p[1], p[2]));
+  }
+  double q[4];
+  double p[3];
+};
+
+template <typename T>
+using Vec3 = Eigen::Matrix<T, 3, 1>;
+
+// x_in_base of a board point: base_from_rig * rig_from_board * x.
+template <typename T>
+Vec3<T> BoardToBase(const T* qr, const T* tr, const T* qb, const T* tb, const Vec3<T>& x) {
+  const Eigen::Map<const Eigen::Quaternion<T>> rig_q(qr), board_q(qb);
+  const Eigen::Map<const Vec3<T>> rig_t(tr), board_t(tb);
+  return rig_q * (board_q * x + board_t) + rig_t;
+}
+
+struct ReprojectionCost {
+  template <typename T>
+  bool operator()(const T* qc, const T* tc, const T* qr, const T* tr, const T* qb, const T* tb,
+                  T* residual) const {
+    const Eigen::Map<const Eigen::Quaternion<T>> cam_q(qc);
+    const Eigen::Map<const Vec3<T>> cam_t(tc);
+    const Vec3<T> in_base = BoardToBase(qr, tr, qb, tb, point.cast<T>().eval());
+    const Vec3<T> p = cam_q.conjugate() * (in_base - cam_t);
+    if (p.z() <= T(1e-6)) return false;
+    const T scale = T(*inverse_sigma);
+    residual[0] = scale * T(fx) * (p.x() / p.z() - T(normalized.x()));
+    residual[1] = scale * T(fy) * (p.y() / p.z() - T(normalized.y()));
+    return true;
+  }
+  Eigen::Vector3d point;       // in the board
+  Eigen::Vector2d normalized;  // undistorted x/z, y/z of the observed pixel
+  double fx, fy;
+  const double* inverse_sigma;  // 1 / pixel sigma, px^-1 (changes between passes)
+};
+
+// A lifted corner against its board's plane z = 0, after the depth correction (scale, offset).
+struct DepthCost {
+  template <typename T>
+  bool operator()(const T* qc, const T* tc, const T* qr, const T* tr, const T* qb, const T* tb,
+                  const T* depth, T* residual) const {
+    const Eigen::Map<const Eigen::Quaternion<T>> cam_q(qc), rig_q(qr), board_q(qb);
+    const Eigen::Map<const Vec3<T>> cam_t(tc), rig_t(tr), board_t(tb);
+    const T factor = depth[0] + depth[1] / T(point.z());
+    const Vec3<T> in_base = cam_q * (point.cast<T>() * factor) + cam_t;
+    const Vec3<T> in_board =
+        board_q.conjugate() * (rig_q.conjugate() * (in_base - rig_t) - board_t);
+    residual[0] = in_board.z() * T(*inverse_sigma_1m / (point.z() * point.z()));
+    return true;
+  }
+  Eigen::Vector3d point;  // colour camera frame, as measured
+  const double* inverse_sigma_1m;
+};
+
+template <typename T>
+void RotationResidual(const Eigen::Quaternion<T>& rotation, double inverse_sigma, T* residual) {
+  const T wxyz[4] = {rotation.w(), rotation.x(), rotation.y(), rotation.z()};
+  ceres::QuaternionToAngleAxis(wxyz, residual);
+  for (int k = 0; k < 3; ++k) residual[k] *= T(inverse_sigma);
+}
+
+// E = base_from_tcp^-1 * base_from_cam * tcp_from_cam^-1: the robot's pose error, N(0, sigma).
+struct TcpPriorCost {
+  template <typename T>
+  bool operator()(const T* qc, const T* tc, const T* qx, const T* tx, T* residual) const {
+    const Eigen::Map<const Eigen::Quaternion<T>> cam_q(qc), x_q(qx);
+    const Eigen::Map<const Vec3<T>> cam_t(tc), x_t(tx);
+    const Eigen::Quaternion<T> tcp_inv = base_from_tcp.rotation.conjugate().cast<T>();
+    const Eigen::Quaternion<T> cam_x_inv = cam_q * x_q.conjugate();
+    RotationResidual<T>(tcp_inv * cam_x_inv, inverse_rotation_sigma, residual);
+    const Vec3<T> t = tcp_inv * (cam_t - cam_x_inv * x_t - base_from_tcp.translation.cast<T>());
+    for (int k = 0; k < 3; ++k) residual[3 + k] = t[k] * T(inverse_translation_sigma);
+    return true;
+  }
+  Rigid3d base_from_tcp;
+  double inverse_rotation_sigma, inverse_translation_sigma;
+};
+
+// G = nominal^-1 * pose, N(0, sigma).
+struct PosePriorCost {
+  template <typename T>
+  bool operator()(const T* q, const T* t, T* residual) const {
+    const Eigen::Map<const Eigen::Quaternion<T>> pose_q(q);
+    const Eigen::Map<const Vec3<T>> pose_t(t);
+    const Eigen::Quaternion<T> nominal_inv = nominal.rotation.conjugate().cast<T>();
+    RotationResidual<T>(nominal_inv * pose_q, inverse_rotation_sigma, residual);
+    const Vec3<T> d = nominal_inv * (pose_t - nominal.translation.cast<T>());
+    for (int k = 0; k < 3; ++k) residual[3 + k] = d[k] * T(inverse_translation_sigma);
+    return true;
+  }
+  Rigid3d nominal;
+  double inverse_rotation_sigma, inverse_translation_sigma;
+};
+
+ceres::LossFunction* MakeLoss(RobustLoss loss, double scale) {
+  switch (loss) {
+    case RobustLoss::kHuber:
+      return new ceres::HuberLoss(scale);
+    case RobustLoss::kCauchy:
+      return new ceres::CauchyLoss(scale);
+    case RobustLoss::kNone:
+      break;
+  }
+  return nullptr;
+}
+
+// 1.4826 x the median absolute value: the sigma of the inliers of normal residuals.
+double RobustSigma(std::vector<double> values) {
+  if (values.empty()) return 0;
+  for (double& v : values) v = std::abs(v);
+  const auto middle = values.begin() + static_cast<std::ptrdiff_t>(values.size() / 2);
+  std::nth_element(values.begin(), middle, values.end());
+  return 1.4826 * *middle;
+}
+
+double Rms(const std::vector<double>& values, size_t group) {
+  if (values.empty()) return 0;
+  double sum = 0;
+  for (double v : values) sum += v * v;
+  return std::sqrt(sum / static_cast<double>(values.size() / group));
+}
+
+std::vector<double> Residuals(ceres::Problem& problem,
+                              const std::vector<ceres::ResidualBlockId>& blocks) {
+  std::vector<double> residuals;
+  if (blocks.empty()) return residuals;
+  ceres::Problem::EvaluateOptions evaluate;
+  evaluate.residual_blocks = blocks;
+  evaluate.apply_loss_function = false;
+  problem.Evaluate(evaluate, nullptr, &residuals, nullptr, nullptr);
+  return residuals;
+}
+
+}  // namespace
+
+void BundleOptions::Check() const {
+  auto require = [](bool ok, const char* what) {
+    if (!ok) throw std::invalid_argument(std::string("BundleOptions: ") + what);
+  };
+  require(loss_scale > 0, "loss_scale must be > 0");
+  require(pixel_sigma_px > 0, "pixel_sigma_px must be > 0");
+  require(min_corners >= 4, "min_corners must be >= 4");
+  require(depth_sigma_1m_m > 0, "depth_sigma_1m_m must be > 0");
+  require(use_depth || (!estimate_depth_scale && !estimate_depth_offset),
+          "a depth correction needs use_depth");
+  require(robot_translation_sigma_m > 0 && robot_rotation_sigma_deg > 0,
+          "robot sigmas must be > 0");
+  require(handeye_translation_sigma_m > 0 && handeye_rotation_sigma_deg > 0,
+          "hand-eye sigmas must be > 0");
+  require(rig_translation_sigma_m > 0 && rig_rotation_sigma_deg > 0, "rig sigmas must be > 0");
+  require(max_iterations > 0, "max_iterations must be > 0");
+}
+
+BundleResult BundleAdjustSet(const std::vector<BundleView>& views, const RigSpec& rig,
+                             const std::optional<Rigid3d>& tcp_from_cam,
+                             const std::optional<Rigid3d>& initial_base_from_rig,
+                             const BundleOptions& options) {
+  options.Check();
+  const auto start = std::chrono::steady_clock::now();
+  BundleResult result;
+  BundleSummary& summary = result.summary;
+  for (const BoardSpec& board : rig.boards) result.rig_from_board.push_back(board.rig_from_board);
+  if (tcp_from_cam) result.tcp_from_cam = *tcp_from_cam;
+  auto fail = [&](const std::string& why) {
+    summary.message = why;
+    for (const BundleView& view : views) result.failures[view.camera] = why;
+    return result;
+  };
+  for (const BundleView& view : views) {
+    if (view.pixels.size() != view.points_in_board.size()) {
+      throw std::invalid_argument("BundleAdjustSet: pixels and points differ in number");
+    }
+    if (view.board >= static_cast<int>(rig.boards.size())) {
+      throw std::invalid_argument("BundleAdjustSet: board index out of range");
+    }
+  }
+  if (options.use_tcp_priors && !tcp_from_cam) return fail("TCP priors need tcp_from_cam");
+
+  // The start: base_from_rig from the caller or the first view with a robot and a board pose.
+  std::optional<Rigid3d> base_from_rig = initial_base_from_rig;
+  for (const BundleView& view : views) {
+    if (base_from_rig) break;
+    if (view.base_from_tcp && view.cam_from_board && view.board >= 0 && tcp_from_cam) {
+      base_from_rig = *view.base_from_tcp * *tcp_from_cam * *view.cam_from_board *
+                      rig.boards[static_cast<size_t>(view.board)].rig_from_board.Inverse();
+    }
+  }
+  if (!base_from_rig) return fail("no view has both a robot pose and a board pose");
+
+  PoseBlock rig_block(*base_from_rig);
+  PoseBlock x_block(tcp_from_cam.value_or(Rigid3d()));
+  std::vector<PoseBlock> board_blocks;
+  for (const BoardSpec& board : rig.boards) board_blocks.emplace_back(board.rig_from_board);
+  std::map<int, std::array<double, 2>> depth_blocks;
+  std::vector<PoseBlock> cam_blocks(views.size());
+  std::vector<bool> placed(views.size(), false);
+  std::vector<int> corners_used(views.size(), 0), depth_used(views.size(), 0);
+
+  double inverse_pixel_sigma = 1 / options.pixel_sigma_px;
+  double inverse_depth_sigma = 1 / options.depth_sigma_1m_m;
+  ceres::Problem problem;
+  ceres::LossFunction* loss = MakeLoss(options.loss, options.loss_scale);
+  ceres::LossFunction* depth_loss = MakeLoss(options.loss, options.loss_scale);
+  std::vector<ceres::ResidualBlockId> pixel_ids, depth_ids;
+  std::vector<int> depth_units;  // per depth residual, the unit (for the counts)
+  const bool with_tcp = options.use_tcp_priors;
+  for (size_t i = 0; i < views.size(); ++i) {
+    const BundleView& view = views[i];
+    const bool has_corners =
+        view.board >= 0 && static_cast<int>(view.pixels.size()) >= options.min_corners;
+    const bool has_tcp = with_tcp && view.base_from_tcp.has_value();
+    if (!has_corners && !has_tcp) {
+      result.failures[view.camera] = view.board < 0 || view.pixels.empty()
+                                         ? "no corners and no robot prior"
+                                         : "too few corners and no robot prior";
+      continue;
+    }
+    PoseBlock& cam = cam_blocks[i];
+    if (has_corners && view.cam_from_board) {
+      cam.Set(*base_from_rig * rig.boards[static_cast<size_t>(view.board)].rig_from_board *
+              view.cam_from_board->Inverse());
+    } else if (view.base_from_tcp && tcp_from_cam) {
+      cam.Set(*view.base_from_tcp * *tcp_from_cam);
+    } else {
+      result.failures[view.camera] = "no board pose and no robot pose to start from";
+      continue;
+    }
+    placed[i] = true;
+    if (has_corners) {
+      PoseBlock& board = board_blocks[static_cast<size_t>(view.board)];
+      for (size_t k = 0; k < view.pixels.size(); ++k) {
+        const Eigen::Vector3d ray = view.intrinsics.Deproject(view.pixels[k], 1.0);
+        pixel_ids.push_back(problem.AddResidualBlock(
+            new ceres::AutoDiffCostFunction<ReprojectionCost, 2, 4, 3, 4, 3, 4, 3>(
+                new ReprojectionCost{view.points_in_board[k], ray.head<2>(), view.intrinsics.fx,
+                                     view.intrinsics.fy, &inverse_pixel_sigma}),
+            loss, cam.q, cam.p, rig_block.q, rig_block.p, board.q, board.p));
+      }
+      corners_used[i] = static_cast<int>(view.pixels.size());
+      if (options.use_depth) {
+        double* depth = depth_blocks.try_emplace(view.unit, std::array<double, 2>{1.0, 0.0})
+                            .first->second.data();
+        for (const Eigen::Vector3d& point : view.depth_points) {
+          if (!(point.z() > 0)) continue;
+          depth_ids.push_back(problem.AddResidualBlock(
+              new ceres::AutoDiffCostFunction<DepthCost, 1, 4, 3, 4, 3, 4, 3, 2>(
+                  new DepthCost{point, &inverse_depth_sigma}),
+              depth_loss, cam.q, cam.p, rig_block.q, rig_block.p, board.q, board.p, depth));
+          depth_units.push_back(view.unit);
+          ++depth_used[i];
+        }
+      }
+    }
+    if (has_tcp) {
+      problem.AddResidualBlock(
+          new ceres::AutoDiffCostFunction<TcpPriorCost, 6, 4, 3, 4, 3>(
+              new TcpPriorCost{*view.base_from_tcp, 1 / DegToRad(options.robot_rotation_sigma_deg),
+                               1 / options.robot_translation_sigma_m}),
+          nullptr, cam.q, cam.p, x_block.q, x_block.p);
+    }
+    problem.SetManifold(cam.q, new ceres::EigenQuaternionManifold);
+  }
+  summary.views = static_cast<int>(std::count(placed.begin(), placed.end(), true));
+  if (summary.views == 0) return fail("no view has corners or a robot prior");
+  if (pixel_ids.empty() && !with_tcp) return fail("no view has enough corners");
+
+  // Fixed and free blocks.
+  if (problem.HasParameterBlock(rig_block.q)) {
+    problem.SetManifold(rig_block.q, new ceres::EigenQuaternionManifold);
+    if (!with_tcp) {
+      problem.SetParameterBlockConstant(rig_block.q);
+      problem.SetParameterBlockConstant(rig_block.p);
+    }
+  }
+  if (problem.HasParameterBlock(x_block.q)) {
+    problem.SetManifold(x_block.q, new ceres::EigenQuaternionManifold);
+    if (options.estimate_tcp_from_cam) {
+      problem.AddResidualBlock(
+          new ceres::AutoDiffCostFunction<PosePriorCost, 6, 4, 3>(
+              new PosePriorCost{*tcp_from_cam, 1 / DegToRad(options.handeye_rotation_sigma_deg),
+                                1 / options.handeye_translation_sigma_m}),
+          nullptr, x_block.q, x_block.p);
+    } else {
+      problem.SetParameterBlockConstant(x_block.q);
+      problem.SetParameterBlockConstant(x_block.p);
+    }
+  }
+  for (size_t b = 0; b < board_blocks.size(); ++b) {
+    PoseBlock& board = board_blocks[b];
+    if (!problem.HasParameterBlock(board.q)) continue;
+    problem.SetManifold(board.q, new ceres::EigenQuaternionManifold);
+    if (options.refine_rig && b > 0) {
+      problem.AddResidualBlock(
+          new ceres::AutoDiffCostFunction<PosePriorCost, 6, 4, 3>(new PosePriorCost{
+              rig.boards[b].rig_from_board, 1 / DegToRad(options.rig_rotation_sigma_deg),
+              1 / options.rig_translation_sigma_m}),
+          nullptr, board.q, board.p);
+    } else {
+      problem.SetParameterBlockConstant(board.q);
+      problem.SetParameterBlockConstant(board.p);
+    }
+  }
+  for (auto& [unit, depth] : depth_blocks) {
+    if (options.estimate_depth_scale && options.estimate_depth_offset) continue;
+    if (options.estimate_depth_scale) {
+      problem.SetManifold(depth.data(), new ceres::SubsetManifold(2, {1}));
+    } else if (options.estimate_depth_offset) {
+      problem.SetManifold(depth.data(), new ceres::SubsetManifold(2, {0}));
+    } else {
+      problem.SetParameterBlockConstant(depth.data());
+    }
+  }
+
+  // Solve; re-solve with the noise levels the residuals show until they settle.
+  ceres::Solver::Options solver_options;
+  solver_options.linear_solver_type = ceres::DENSE_SCHUR;
+  solver_options.max_num_iterations = options.max_iterations;
+  solver_options.num_threads = 1;
+  solver_options.logging_type = ceres::SILENT;
+  ceres::Solver::Summary solver_summary;
+  for (int pass = 0; pass < 5; ++pass) {
+    ceres::Solve(solver_options, &problem, &solver_summary);
+    ++summary.passes;
+    summary.iterations += static_cast<int>(solver_summary.iterations.size());
+    if (pass == 0) summary.initial_cost = solver_summary.initial_cost;
+    if (!solver_summary.IsSolutionUsable()) return fail("Ceres: " + solver_summary.message);
+    if (!options.estimate_noise) break;
+    bool settled = true;
+    const double pixel_factor = RobustSigma(Residuals(problem, pixel_ids));
+    if (pixel_factor > 0) {
+      const double sigma = std::max(1e-4, pixel_factor / inverse_pixel_sigma);
+      settled = settled && std::abs(sigma * inverse_pixel_sigma - 1) < 0.05;
+      inverse_pixel_sigma = 1 / sigma;
+    }
+    const double depth_factor = RobustSigma(Residuals(problem, depth_ids));
+    if (depth_factor > 0) {
+      const double sigma = std::max(1e-6, depth_factor / inverse_depth_sigma);
+      settled = settled && std::abs(sigma * inverse_depth_sigma - 1) < 0.05;
+      inverse_depth_sigma = 1 / sigma;
+    }
+    if (settled) break;
+  }
+  summary.final_cost = solver_summary.final_cost;
+  summary.residuals = problem.NumResiduals();
+  summary.pixel_sigma_px = 1 / inverse_pixel_sigma;
+  summary.depth_sigma_1m_m = options.use_depth ? 1 / inverse_depth_sigma : 0;
+  summary.reprojection_rms_px = Rms(Residuals(problem, pixel_ids), 2) / inverse_pixel_sigma;
+  {
+    // Plane distances in metres (the residuals are in sigma(z) units).
+    std::vector<double> distances = Residuals(problem, depth_ids);
+    size_t k = 0;
+    for (size_t i = 0; i < views.size(); ++i) {
+      if (!placed[i] || corners_used[i] == 0 || !options.use_depth) continue;
+      for (const Eigen::Vector3d& point : views[i].depth_points) {
+        if (!(point.z() > 0)) continue;
+        distances[k++] *= point.z() * point.z() / inverse_depth_sigma;
+      }
+    }
+    summary.depth_rms_m = Rms(distances, 1);
+  }
+
+  result.base_from_rig = rig_block.Get();
+  result.tcp_from_cam = x_block.Get();
+  for (size_t b = 0; b < board_blocks.size(); ++b) result.rig_from_board[b] = board_blocks[b].Get();
+  for (size_t i = 0; i < views.size(); ++i) {
+    if (!placed[i]) continue;
+    BundleCameraPose& pose = result.cameras[views[i].camera];
+    pose.base_from_cam = cam_blocks[i].Get();
+    pose.corners = corners_used[i];
+    pose.depth_points = depth_used[i];
+  }
+  for (const auto& [unit, depth] : depth_blocks) {
+    BundleDepthCorrection& correction = result.depth_corrections[unit];
+    correction.scale = depth[0];
+    correction.offset_m = depth[1];
+    correction.points = static_cast<int>(std::count(depth_units.begin(), depth_units.end(), unit));
+  }
+
+  if (options.compute_covariance) {
+    ceres::Covariance::Options covariance_options;
+    covariance_options.algorithm_type = ceres::DENSE_SVD;
+    covariance_options.null_space_rank = -1;
+    covariance_options.num_threads = 1;
+    ceres::Covariance covariance(covariance_options);
+    std::vector<std::pair<const double*, const double*>> blocks;
+    for (size_t i = 0; i < views.size(); ++i) {
+      if (!placed[i]) continue;
+      blocks.push_back({cam_blocks[i].q, cam_blocks[i].q});
+      blocks.push_back({cam_blocks[i].p, cam_blocks[i].p});
+    }
+    const bool depth_free = options.estimate_depth_scale || options.estimate_depth_offset;
+    for (const auto& [unit, depth] : depth_blocks) {
+      if (depth_free) blocks.push_back({depth.data(), depth.data()});
+    }
+    if (covariance.Compute(blocks, &problem)) {
+      summary.covariance_ok = true;
+      for (size_t i = 0; i < views.size(); ++i) {
+        if (!placed[i]) continue;
+        Eigen::Matrix3d rotation, translation;
+        covariance.GetCovarianceBlockInTangentSpace(cam_blocks[i].q, cam_blocks[i].q,
+                                                    rotation.data());
+        covariance.GetCovarianceBlockInTangentSpace(cam_blocks[i].p, cam_blocks[i].p,
+                                                    translation.data());
+        BundleCameraPose& pose = result.cameras[views[i].camera];
+        // EigenQuaternionManifold's Plus(q, d) = [cos|d|, sin|d| d/|d|] * q turns by 2|d| about
+        // d, in the base frame: the angle's std is 2 std(d).
+        pose.rotation_std_deg = 2 * rotation.diagonal().cwiseMax(0).cwiseSqrt() * (180.0 / kPi);
+        pose.translation_std_mm = translation.diagonal().cwiseMax(0).cwiseSqrt() * 1e3;
+      }
+      for (auto& [unit, depth] : depth_blocks) {
+        if (!depth_free) continue;
+        BundleDepthCorrection& correction = result.depth_corrections[unit];
+        if (options.estimate_depth_scale && options.estimate_depth_offset) {
+          Eigen::Matrix2d c;
+          covariance.GetCovarianceBlock(depth.data(), depth.data(), c.data());
+          correction.scale_std = std::sqrt(std::max(0.0, c(0, 0)));
+          correction.offset_std_m = std::sqrt(std::max(0.0, c(1, 1)));
+        } else {
+          double c = 0;
+          covariance.GetCovarianceBlockInTangentSpace(depth.data(), depth.data(), &c);
+          (options.estimate_depth_scale ? correction.scale_std : correction.offset_std_m) =
+              std::sqrt(std::max(0.0, c));
+        }
+      }
+    }
+  }
+  summary.success = true;
+  summary.message = solver_summary.BriefReport();
+  summary.time_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  return result;
+}
+
+}  // namespace rgbdcal

@@ -1,0 +1,276 @@
+#include "rgbdcal/calib/bundle.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "rgbdcal/geometry/rigid3_matchers.h"
+#include "rgbdcal/target/board.h"
+
+namespace rgbdcal {
+namespace {
+
+Rigid3d Perturbation(double sigma_m, double sigma_deg, std::mt19937_64& rng) {
+  std::normal_distribution<double> normal(0, 1);
+  const Eigen::Vector3d r(normal(rng), normal(rng), normal(rng));
+  const Eigen::Vector3d t(normal(rng), normal(rng), normal(rng));
+  const Eigen::Vector3d rv = r * DegToRad(sigma_deg);
+  const Eigen::Quaterniond q =
+      rv.norm() > 0 ? Eigen::Quaterniond(Eigen::AngleAxisd(rv.norm(), rv.normalized()))
+                    : Eigen::Quaterniond::Identity();
+  return Rigid3d(q, t * sigma_m);
+}
+
+// The paper's cuboid cell with exact observations: six views, two per face, ~1 m away.
+struct Cell {
+  RigSpec rig_true = PaperCuboidRig();
+  RigSpec rig_nominal = PaperCuboidRig();
+  Rigid3d tcp_from_cam =
+      Rigid3d::FromTranslationEulerXyzDeg({-0.05, -0.044, 0.078}, 90.9, 1.2, 0.5);
+  Rigid3d base_from_rig = Rigid3d::FromTranslationEulerXyzDeg({1.3, -0.1, 1.0}, -90, 0, 3);
+  Intrinsics intrinsics;
+  std::vector<Rigid3d> board_from_cam;
+  std::vector<Rigid3d> base_from_cam;
+  std::vector<Rigid3d> base_from_tcp_true;
+  double depth_scale_true = 1;  // z_true = scale * z_measured + offset
+  double depth_offset_true = 0;
+
+  Cell() {
+    intrinsics.width = 1280;
+    intrinsics.height = 720;
+    intrinsics.fx = 920;
+    intrinsics.fy = 918;
+    intrinsics.cx = 641.5;
+    intrinsics.cy = 362.25;
+    intrinsics.model = DistortionModel::kInverseBrownConrady;
+    for (int camera = 0; camera < 6; ++camera) {
+      // Looking at the board's centre from ~1 m, 15-35 deg off its normal.
+      const double sign = camera % 2 == 0 ? 1 : -1;
+      board_from_cam.push_back(
+          Rigid3d(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0.14, 0.09, 0)) *
+          Rigid3d::FromTranslationEulerXyzDeg({0, 0, 0}, 8 * sign, 25 * sign, 3 * camera) *
+          Rigid3d(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0, 0, -1.0)));
+    }
+    Place();
+  }
+
+  // The true camera and TCP poses from the faces as built (rig_true).
+  void Place() {
+    base_from_cam.clear();
+    base_from_tcp_true.clear();
+    for (int camera = 0; camera < 6; ++camera) {
+      const BoardSpec& board = rig_true.boards[static_cast<size_t>(camera / 2)];
+      const Rigid3d cam =
+          base_from_rig * board.rig_from_board * board_from_cam[static_cast<size_t>(camera)];
+      base_from_cam.push_back(cam);
+      base_from_tcp_true.push_back(cam * tcp_from_cam.Inverse());
+    }
+  }
+
+  // Exact observations of the true cell (robot poses `reported`, exact if empty).
+  std::vector<BundleView> Views(const std::vector<Rigid3d>& reported = {}) const {
+    std::vector<BundleView> views;
+    for (int camera = 0; camera < 6; ++camera) {
+      BundleView view;
+      view.camera = camera;
+      view.board = camera / 2;
+      view.intrinsics = intrinsics;
+      const BoardSpec& board = rig_true.boards[static_cast<size_t>(view.board)];
+      const Rigid3d cam_from_board = base_from_cam[static_cast<size_t>(camera)].Inverse() *
+                                     base_from_rig * board.rig_from_board;
+      for (int id = 0; id < board.NumCharucoCorners(); ++id) {
+        const Eigen::Vector3d in_board = CharucoCornerInBoard(board, id);
+        view.pixels.push_back(intrinsics.Project(cam_from_board * in_board));
+        view.points_in_board.push_back(in_board);
+      }
+      for (int label = board.first_marker_id * 4; label < board.EndMarkerId() * 4; ++label) {
+        const Eigen::Vector3d point = cam_from_board * MarkerCornerInBoard(board, label);
+        const double z_measured = (point.z() - depth_offset_true) / depth_scale_true;
+        view.depth_points.push_back(point * (z_measured / point.z()));
+      }
+      view.base_from_tcp = reported.empty() ? base_from_tcp_true[static_cast<size_t>(camera)]
+                                            : reported[static_cast<size_t>(camera)];
+      // A start off by a few millimetres (as PnP on noisy corners).
+      std::mt19937_64 rng(static_cast<uint64_t>(camera) + 7);
+      view.cam_from_board = cam_from_board * Perturbation(0.003, 0.3, rng);
+      views.push_back(view);
+    }
+    return views;
+  }
+};
+
+void ExpectPosesNear(const BundleResult& result, const Cell& cell, double tolerance_m) {
+  ASSERT_TRUE(result.summary.success) << result.summary.message;
+  ASSERT_EQ(result.cameras.size(), 6u);
+  for (int camera = 0; camera < 6; ++camera) {
+    EXPECT_THAT(
+        result.cameras.at(camera).base_from_cam,
+        Rigid3dNear(cell.base_from_cam[static_cast<size_t>(camera)], tolerance_m, tolerance_m))
+        << "camera " << camera;
+  }
+}
+
+TEST(Bundle, ExactObservationsRecoverTheTruth) {
+  const Cell cell;
+  const std::vector<BundleView> views = cell.Views();
+  std::mt19937_64 rng(3);
+  const Rigid3d start = cell.base_from_rig * Perturbation(0.005, 0.5, rng);
+  const BundleResult result =
+      BundleAdjustSet(views, cell.rig_nominal, cell.tcp_from_cam, start, BundleOptions());
+  ExpectPosesNear(result, cell, 1e-6);
+  EXPECT_THAT(result.base_from_rig, Rigid3dNear(cell.base_from_rig, 1e-6, 1e-6));
+  EXPECT_THAT(result.tcp_from_cam, Rigid3dNear(cell.tcp_from_cam, 1e-6, 1e-6));
+  EXPECT_LT(result.summary.reprojection_rms_px, 1e-4);
+  for (const auto& [camera, pose] : result.cameras) {
+    EXPECT_EQ(pose.corners, 104);
+    EXPECT_TRUE(result.summary.covariance_ok);
+  }
+}
+
+TEST(Bundle, WithoutRobotPriorsTheRigStaysWhereItStarts) {
+  const Cell cell;
+  BundleOptions options;
+  options.use_tcp_priors = false;
+  std::vector<BundleView> views = cell.Views();
+  for (BundleView& view : views) view.base_from_tcp.reset();
+  const BundleResult result =
+      BundleAdjustSet(views, cell.rig_nominal, std::nullopt, cell.base_from_rig, options);
+  ExpectPosesNear(result, cell, 1e-6);
+  // Nothing anchors a set without robot poses and without a start.
+  const BundleResult none =
+      BundleAdjustSet(views, cell.rig_nominal, std::nullopt, std::nullopt, options);
+  EXPECT_FALSE(none.summary.success);
+  EXPECT_EQ(none.failures.size(), 6u);
+}
+
+TEST(Bundle, DepthScaleAndOffsetRecovered) {
+  Cell cell;
+  cell.depth_scale_true = 1 / 1.004;  // the camera reads 0.4 % long
+  for (const bool with_offset : {false, true}) {
+    cell.depth_offset_true = with_offset ? 0.0021 : 0.0;
+    BundleOptions options;
+    options.use_depth = true;
+    options.estimate_depth_scale = true;
+    options.estimate_depth_offset = with_offset;
+    const BundleResult result =
+        BundleAdjustSet(cell.Views(), cell.rig_nominal, cell.tcp_from_cam, std::nullopt, options);
+    ExpectPosesNear(result, cell, 1e-6);
+    ASSERT_EQ(result.depth_corrections.size(), 1u);
+    const BundleDepthCorrection& depth = result.depth_corrections.at(0);
+    EXPECT_NEAR(depth.scale, cell.depth_scale_true, 1e-6);
+    EXPECT_NEAR(depth.offset_m, cell.depth_offset_true, 1e-6);
+    EXPECT_EQ(depth.points, 6 * 252);
+    EXPECT_LT(result.summary.depth_rms_m, 1e-6);
+  }
+}
+
+TEST(Bundle, BiasedDepthWithoutItsCorrectionPullsThePoses) {
+  // Depth residuals on a 0.4 % long depth without the scale among the unknowns: the planes pull
+  // the cameras off the (exact) corners' poses. Depth is only safe to use with its correction.
+  Cell cell;
+  cell.depth_scale_true = 1 / 1.004;
+  BundleOptions options;
+  options.use_depth = true;
+  const BundleResult result =
+      BundleAdjustSet(cell.Views(), cell.rig_nominal, cell.tcp_from_cam, std::nullopt, options);
+  ASSERT_TRUE(result.summary.success);
+  double worst = 0;
+  for (int camera = 0; camera < 6; ++camera) {
+    worst = std::max(worst, TranslationDistance(result.cameras.at(camera).base_from_cam,
+                                                cell.base_from_cam[static_cast<size_t>(camera)]));
+  }
+  EXPECT_GT(worst, 1e-4);
+}
+
+TEST(Bundle, RefinedRigRecoversBuildErrors) {
+  Cell cell;
+  std::mt19937_64 rng(11);
+  for (size_t b = 1; b < cell.rig_true.boards.size(); ++b) {
+    cell.rig_true.boards[b].rig_from_board =
+        cell.rig_true.boards[b].rig_from_board * Perturbation(0.0006, 0.12, rng);
+  }
+  cell.Place();
+  BundleOptions options;
+  // The nominal rig says nothing here: the exact robot and hand-eye place every face.
+  options.estimate_tcp_from_cam = false;
+  options.refine_rig = true;
+  options.rig_translation_sigma_m = 1;
+  options.rig_rotation_sigma_deg = 90;
+  const BundleResult refined =
+      BundleAdjustSet(cell.Views(), cell.rig_nominal, cell.tcp_from_cam, std::nullopt, options);
+  ExpectPosesNear(refined, cell, 1e-6);
+  for (size_t b = 0; b < cell.rig_true.boards.size(); ++b) {
+    EXPECT_THAT(refined.rig_from_board[b],
+                Rigid3dNear(cell.rig_true.boards[b].rig_from_board, 1e-6, 1e-6));
+  }
+  // Held at the nominal geometry, the faces' build errors move the cameras.
+  options.refine_rig = false;
+  const BundleResult nominal =
+      BundleAdjustSet(cell.Views(), cell.rig_nominal, cell.tcp_from_cam, std::nullopt, options);
+  ASSERT_TRUE(nominal.summary.success);
+  double worst = 0;
+  for (int camera = 2; camera < 6; ++camera) {
+    worst = std::max(worst, TranslationDistance(nominal.cameras.at(camera).base_from_cam,
+                                                cell.base_from_cam[static_cast<size_t>(camera)]));
+  }
+  EXPECT_GT(worst, 1e-4);
+}
+
+TEST(Bundle, RobotAndHandEyeErrorsAveragedBelowTheTcpChain) {
+  // Exact corners and rig, robot poses and hand-eye with errors of the stated sigmas: the
+  // views' relative poses are exact, so the bundle places them better than each one's TCP pose.
+  const Cell cell;
+  double bundle_sum = 0, tcp_sum = 0;
+  for (uint64_t seed = 1; seed <= 5; ++seed) {
+    std::mt19937_64 rng(seed);
+    std::vector<Rigid3d> reported;
+    for (const Rigid3d& pose : cell.base_from_tcp_true) {
+      reported.push_back(pose * Perturbation(0.00015, 0.015, rng).Inverse());
+    }
+    const Rigid3d handeye = cell.tcp_from_cam * Perturbation(0.0004, 0.03, rng);
+    const BundleResult result =
+        BundleAdjustSet(cell.Views(reported), cell.rig_nominal, handeye, std::nullopt);
+    ASSERT_TRUE(result.summary.success);
+    for (int camera = 0; camera < 6; ++camera) {
+      const Rigid3d& truth = cell.base_from_cam[static_cast<size_t>(camera)];
+      bundle_sum += TranslationDistance(result.cameras.at(camera).base_from_cam, truth);
+      tcp_sum += TranslationDistance(reported[static_cast<size_t>(camera)] * handeye, truth);
+      const BundleCameraPose& pose = result.cameras.at(camera);
+      EXPECT_GT(pose.translation_std_mm.minCoeff(), 0);
+      EXPECT_LT(pose.translation_std_mm.maxCoeff(), 1.0);
+    }
+  }
+  EXPECT_LT(bundle_sum, tcp_sum);
+}
+
+TEST(Bundle, ViewWithoutCornersKeepsItsTcpPose) {
+  const Cell cell;
+  std::vector<BundleView> views = cell.Views();
+  views[3].pixels.resize(2);
+  views[3].points_in_board.resize(2);
+  views[4].pixels.clear();
+  views[4].points_in_board.clear();
+  views[4].base_from_tcp.reset();
+  const BundleResult result =
+      BundleAdjustSet(views, cell.rig_nominal, cell.tcp_from_cam, std::nullopt, BundleOptions());
+  ASSERT_TRUE(result.summary.success);
+  EXPECT_EQ(result.cameras.size(), 5u);
+  EXPECT_EQ(result.failures.count(4), 1u);
+  EXPECT_EQ(result.cameras.at(3).corners, 0);
+  EXPECT_THAT(result.cameras.at(3).base_from_cam, Rigid3dNear(cell.base_from_cam[3], 1e-6, 1e-6));
+}
+
+TEST(Bundle, BadOptionsAndInputsThrow) {
+  const Cell cell;
+  BundleOptions options;
+  options.estimate_depth_scale = true;  // without use_depth
+  EXPECT_THROW(options.Check(), std::invalid_argument);
+  std::vector<BundleView> views = cell.Views();
+  views[0].points_in_board.pop_back();
+  EXPECT_THROW(BundleAdjustSet(views, cell.rig_nominal, cell.tcp_from_cam, std::nullopt),
+               std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace rgbdcal
