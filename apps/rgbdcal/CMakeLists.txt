@@ -10,10 +10,11 @@ add_executable(rgbdcal
   fuse.cc
   handeye.cc
   inspect.cc
+  report.cc
   simulate.cc
 )
 target_link_libraries(rgbdcal PRIVATE rgbdcal::pipeline rgbdcal::sim rgbdcal::depth rgbdcal::io rgbdcal::util CLI11::CLI11 rgbdcal_build_flags)
 # detect.cc
 target_link_libraries(rgbdcal PRIVATE rgbdcal::target)
-# handeye.cc
-target_link_libraries(rgbdcal PRIVATE rgbdcal::calib_dataset)
+# report.cc (and evaluate.cc, demo.cc)
+target_link_libraries(rgbdcal PRIVATE rgbdcal::report)

@@ -1,11 +1,11 @@
 // rgbdcal handeye DIR | --pairs FILE: hand-eye calibration (AX = XB) by every method, optionally
-// refined, with residuals, spread and warnings (calib/hand_eye_dataset.h).
+// refined, with residuals, spread and warnings (pipeline/hand_eye_dataset.h).
 #include <cstdio>
 #include <iostream>
 #include <nlohmann/json.hpp>
 
 #include "commands.h"
-#include "rgbdcal/calib/hand_eye_dataset.h"
+#include "rgbdcal/pipeline/hand_eye_dataset.h"
 #include "rgbdcal/util/atomic_file.h"
 #include "rgbdcal/util/error.h"
 
@@ -85,8 +85,11 @@ CommandAction SetupHandEye(CLI::App& app, const GlobalOptions& globals) {
       }
       options.methods = {*method};
     }
-    const HandEyeData data =
-        state->pairs.empty() ? ReadHandEyeDataset(state->dir) : ReadHandEyePairsFile(state->pairs);
+    HandEyeDatasetOptions read;
+    read.parallel.num_threads = globals.threads;
+    read.progress.enabled = !globals.quiet;
+    const HandEyeData data = state->pairs.empty() ? ReadHandEyeDataset(state->dir, read)
+                                                  : ReadHandEyePairsFile(state->pairs);
     const HandEyeCalibration calibration = CalibrateHandEye(data, options);
     if (!state->out.empty()) {
       WriteFileAtomically(state->out, HandEyeCalibrationToYaml(calibration, data));

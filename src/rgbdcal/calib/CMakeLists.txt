@@ -19,20 +19,17 @@ rgbdcal_add_test(calib hand_eye_test SOURCES hand_eye_test.cc DEPS rgbdcal::cali
                  rgbdcal_opencv_calib3d)
 rgbdcal_add_test(calib hand_eye_refine_test SOURCES hand_eye_refine_test.cc DEPS rgbdcal::calib)
 rgbdcal_add_test(calib bundle_test SOURCES bundle_test.cc DEPS rgbdcal::calib)
-rgbdcal_add_test(calib pose_methods_test SOURCES pose_methods_test.cc DEPS rgbdcal::calib)
 
-# Pipeline-level hand-eye of a dataset or a pairs file (reads through io/, detects through
-# target/); to move to pipeline/.
-rgbdcal_add_library(calib_dataset
+# The ICP baselines: the one translation unit that includes Open3D (slow to compile), in a target
+# of its own so the rest of calib/ does not see Open3D's flags.
+rgbdcal_add_library(calib_icp
   SOURCES
-    hand_eye_dataset.cc
+    icp.cc
   DEPS
-    rgbdcal::calib
-    rgbdcal::target
-    rgbdcal::io
-    nlohmann_json::nlohmann_json
+    rgbdcal::geometry
+    Eigen3::Eigen
   PRIVATE_DEPS
-    rgbdcal_yaml
+    rgbdcal_open3d
 )
-rgbdcal_add_test(calib hand_eye_dataset_test SOURCES hand_eye_dataset_test.cc
-                 DEPS rgbdcal::calib_dataset rgbdcal::sim)
+rgbdcal_add_test(calib icp_test SOURCES icp_test.cc DEPS rgbdcal::calib_icp)
+rgbdcal_add_test(calib pose_methods_test SOURCES pose_methods_test.cc DEPS rgbdcal::calib)

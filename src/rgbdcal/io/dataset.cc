@@ -2,7 +2,10 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
+#include <charconv>
 #include <fstream>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <regex>
 #include <set>
@@ -34,51 +37,119 @@ std::vector<double> Numbers(const YAML::Node& node, size_t count, const fs::path
   return values;
 }
 
+// {translation: [x, y, z], rotation_xyzw: [x, y, z, w]} in metres.
+Rigid3d ReadTransform(const YAML::Node& node, const fs::path& file, const std::string& key) {
+  if (!node.IsMap() || !node["translation"] || !node["rotation_xyzw"]) {
+    throw InputError(file, "'" + key + "' needs translation and rotation_xyzw");
+  }
+  const std::vector<double> t = Numbers(node["translation"], 3, file, key + ".translation");
+  const std::vector<double> q = Numbers(node["rotation_xyzw"], 4, file, key + ".rotation_xyzw");
+  const double norm = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+  if (std::abs(norm - 1) > 1e-3) {
+    throw InputError(file, "'" + key + ".rotation_xyzw' is not a unit quaternion");
+  }
+  return Rigid3d::FromQuaternionXyzw(q[0], q[1], q[2], q[3], Eigen::Vector3d(t[0], t[1], t[2]));
+}
+
+// A file name's camera or take number; false if it does not fit an int.
+bool ParseIndex(const std::string& digits, int* value) {
+  const char* end = digits.data() + digits.size();
+  const auto parsed = std::from_chars(digits.data(), end, *value);
+  return parsed.ec == std::errc() && parsed.ptr == end;
+}
+
+// A non-negative integer that fits an int (a JSON double would not convert safely).
+int JsonIndex(const nlohmann::json& value, const fs::path& file, const std::string& key) {
+  if (!value.is_number_integer() || value.get<int64_t>() < 0 ||
+      value.get<int64_t>() > std::numeric_limits<int>::max()) {
+    throw InputError(file, "'" + key + "' must be a non-negative integer");
+  }
+  return static_cast<int>(value.get<int64_t>());
+}
+
+DatasetConfig ParseConfigRoot(const YAML::Node& root, const fs::path& file) {
+  if (!root.IsMap()) throw InputError(file, "must hold a YAML mapping");
+  static const std::set<std::string> kKeys = {"prefix", "rig", "tcp_from_cam", "configuration"};
+  for (const auto& entry : root) {
+    if (!entry.first.IsScalar()) throw InputError(file, "keys must be plain names");
+    const std::string& key = entry.first.Scalar();
+    if (!kKeys.count(key)) throw InputError(file, "unknown key '" + key + "'");
+  }
+  DatasetConfig config;
+  if (const YAML::Node prefix = root["prefix"]) {
+    if (!prefix.IsScalar() || prefix.Scalar().empty()) {
+      throw InputError(file, "'prefix' must be a name (the <prefix> of <prefix>_<cam>_<take>.bag)");
+    }
+    config.prefix = prefix.Scalar();
+  }
+  const YAML::Node rig = root["rig"];
+  if (!rig) throw InputError(file, "missing key 'rig'");
+  if (rig.IsScalar()) {
+    // A rig file beside rgbdcal.yaml (or an absolute path).
+    config.rig = ReadRigFile(file.parent_path() / rig.Scalar());
+  } else if (rig.IsMap()) {
+    YAML::Emitter emitter;
+    emitter << rig;
+    config.rig = ParseRigYaml(emitter.c_str(), file);
+  } else {
+    throw InputError(file, "'rig' must be a rig (boards, views) or the name of a rig file");
+  }
+  if (const YAML::Node configuration = root["configuration"]) {
+    config.configuration = configuration.IsScalar() ? configuration.Scalar() : "";
+    if (config.configuration != "eye_in_hand" && config.configuration != "eye_to_hand") {
+      throw InputError(file, "'configuration' must be eye_in_hand or eye_to_hand");
+    }
+  }
+  if (const YAML::Node tcp = root["tcp_from_cam"]) {
+    if (tcp.IsScalar()) {
+      // The output of `rgbdcal handeye --out FILE` (its top-level tcp_from_cam), beside
+      // rgbdcal.yaml (or an absolute path).
+      const fs::path result = file.parent_path() / tcp.Scalar();
+      std::error_code ec;
+      if (!fs::is_regular_file(result, ec)) {
+        throw InputError(file, "'tcp_from_cam' names " + result.string() + ", which is not a file");
+      }
+      YAML::Node hand_eye;
+      try {
+        hand_eye = YAML::LoadFile(result.string());
+      } catch (const YAML::Exception& e) {
+        throw InputError(result, std::string("invalid YAML: ") + e.what());
+      }
+      if (!hand_eye.IsMap() || !hand_eye["tcp_from_cam"]) {
+        throw InputError(result,
+                         "has no top-level tcp_from_cam (an eye-in-hand result of "
+                         "`rgbdcal handeye --out`)");
+      }
+      config.tcp_from_cam = ReadTransform(hand_eye["tcp_from_cam"], result, "tcp_from_cam");
+      config.tcp_from_cam_file = result;
+    } else {
+      config.tcp_from_cam = ReadTransform(tcp, file, "tcp_from_cam");
+    }
+  }
+  return config;
+}
+
 }  // namespace
+
+DatasetConfig ParseDatasetConfig(std::string_view text, const fs::path& file) {
+  try {
+    return ParseConfigRoot(YAML::Load(std::string(text)), file);
+  } catch (const YAML::Exception& e) {
+    throw InputError(file, std::string("invalid YAML: ") + e.what());
+  }
+}
 
 DatasetConfig ReadDatasetConfig(const fs::path& dir) {
   const fs::path file = dir / "rgbdcal.yaml";
   std::error_code ec;
   if (!fs::is_directory(dir, ec)) throw InputError(dir, "dataset folder does not exist");
   if (!fs::exists(file, ec)) throw InputError(dir, "dataset folder has no rgbdcal.yaml");
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(file.string());
-  } catch (const YAML::Exception& e) {
-    throw InputError(file, std::string("invalid YAML: ") + e.what());
-  }
-  if (!root.IsMap()) throw InputError(file, "must hold a YAML mapping");
-  static const std::set<std::string> kKeys = {"prefix", "rig", "tcp_from_cam"};
-  for (const auto& entry : root) {
-    const std::string key = entry.first.as<std::string>();
-    if (!kKeys.count(key)) throw InputError(file, "unknown key '" + key + "'");
-  }
-  DatasetConfig config;
-  if (root["prefix"]) config.prefix = root["prefix"].as<std::string>();
-  const YAML::Node rig = root["rig"];
-  if (!rig) throw InputError(file, "missing key 'rig'");
-  if (rig.IsScalar()) {
-    config.rig = ReadRigFile(dir / rig.as<std::string>());
-  } else {
-    YAML::Emitter emitter;
-    emitter << rig;
-    config.rig = ParseRigYaml(emitter.c_str(), file);
-  }
-  if (const YAML::Node tcp = root["tcp_from_cam"]) {
-    if (!tcp.IsMap() || !tcp["translation"] || !tcp["rotation_xyzw"]) {
-      throw InputError(file, "'tcp_from_cam' needs translation and rotation_xyzw");
-    }
-    const std::vector<double> t = Numbers(tcp["translation"], 3, file, "tcp_from_cam.translation");
-    const std::vector<double> q =
-        Numbers(tcp["rotation_xyzw"], 4, file, "tcp_from_cam.rotation_xyzw");
-    const double norm = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
-    if (std::abs(norm - 1) > 1e-3) {
-      throw InputError(file, "'tcp_from_cam.rotation_xyzw' is not a unit quaternion");
-    }
-    config.tcp_from_cam =
-        Rigid3d::FromQuaternionXyzw(q[0], q[1], q[2], q[3], Eigen::Vector3d(t[0], t[1], t[2]));
-  }
-  return config;
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw InputError(file, "cannot be opened");
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (in.bad()) throw InputError(file, "cannot be read");
+  return ParseDatasetConfig(text.str(), file);
 }
 
 DatasetIndex IndexDataset(const fs::path& dir) {
@@ -87,8 +158,13 @@ DatasetIndex IndexDataset(const fs::path& dir) {
   static const std::regex kView(R"((.+)_(\d+)_(\d+)\.bag)");
   std::map<int, DatasetSet> sets;
   std::set<std::string> prefixes;
-  for (const fs::directory_entry& entry : fs::directory_iterator(dir)) {
-    const std::string name = entry.path().filename().string();
+  // By name, so that what is listed or reported does not depend on the folder's order.
+  std::vector<fs::path> files;
+  for (const fs::directory_entry& entry : fs::directory_iterator(dir))
+    files.push_back(entry.path());
+  std::sort(files.begin(), files.end());
+  for (const fs::path& path : files) {
+    const std::string name = path.filename().string();
     std::smatch match;
     if (!std::regex_match(name, match, kView)) continue;
     if (!index.config.prefix.empty() && match[1] != index.config.prefix) {
@@ -97,15 +173,23 @@ DatasetIndex IndexDataset(const fs::path& dir) {
     }
     prefixes.insert(match[1]);
     DatasetView view;
-    view.camera = std::stoi(match[2]);
-    view.take = std::stoi(match[3]);
-    view.recording = entry.path();
-    fs::path pose = entry.path();
+    if (!ParseIndex(match[2].str(), &view.camera) || !ParseIndex(match[3].str(), &view.take)) {
+      index.ignored.push_back(name + ": camera or take number out of range");
+      continue;
+    }
+    view.recording = path;
+    fs::path pose = path;
     pose.replace_extension(".txt");
     if (fs::exists(pose)) view.robot_pose = pose;
     DatasetSet& set = sets[view.take];
     set.take = view.take;
-    set.views[view.camera] = view;
+    const auto [existing, added] = set.views.emplace(view.camera, view);
+    if (!added) {
+      // Leading zeros: cuboid_00_1.bag and cuboid_0_1.bag. Which one is meant is the user's call.
+      throw InputError(dir, existing->second.recording.filename().string() + " and " + name +
+                                " are both camera " + std::to_string(view.camera) + " of take " +
+                                std::to_string(view.take) + "; remove one");
+    }
   }
   if (prefixes.size() > 1) {
     throw InputError(dir,
@@ -117,30 +201,51 @@ DatasetIndex IndexDataset(const fs::path& dir) {
   return index;
 }
 
-std::optional<DatasetTruth> ReadDatasetTruth(const fs::path& dir) {
-  const fs::path file = dir / "truth.json";
-  if (!fs::exists(file)) return std::nullopt;
-  std::ifstream in(file);
-  nlohmann::json root;
+DatasetTruth ParseDatasetTruth(std::string_view text, const fs::path& file) {
   try {
-    root = nlohmann::json::parse(in);
+    const nlohmann::json root = nlohmann::json::parse(text);
     DatasetTruth truth;
     truth.tcp_from_cam = RigidFromJson(root.at("tcp_from_cam"), file, "tcp_from_cam");
     truth.base_from_rig = RigidFromJson(root.at("base_from_rig"), file, "base_from_rig");
     for (const nlohmann::json& view : root.at("views")) {
-      truth.base_from_cam[{view.at("take").get<int>(), view.at("camera").get<int>()}] =
+      truth.base_from_cam[{JsonIndex(view.at("take"), file, "views[].take"),
+                           JsonIndex(view.at("camera"), file, "views[].camera")}] =
           RigidFromJson(view.at("base_from_cam"), file, "views[].base_from_cam");
     }
     for (const auto& [name, board] : root.at("boards").items()) {
       for (const auto& [label, p] : board.at("corners_in_base").items()) {
-        truth.corners_in_base[name][std::stoi(label)] =
-            Eigen::Vector3d(p.at(0).get<double>(), p.at(1).get<double>(), p.at(2).get<double>());
+        // Labels are the object's keys: decimal integers.
+        int number = 0;
+        const char* end = label.data() + label.size();
+        const auto parsed = std::from_chars(label.data(), end, number);
+        if (label.empty() || parsed.ec != std::errc() || parsed.ptr != end || number < 0) {
+          throw InputError(file, "boards." + name + ".corners_in_base: label '" + label +
+                                     "' is not a non-negative integer");
+        }
+        const Eigen::Vector3d point(p.at(0).get<double>(), p.at(1).get<double>(),
+                                    p.at(2).get<double>());
+        if (!point.allFinite()) {
+          throw InputError(file, "boards." + name + ".corners_in_base." + label + ": not finite");
+        }
+        truth.corners_in_base[name][number] = point;
       }
     }
     return truth;
   } catch (const nlohmann::json::exception& e) {
     throw InputError(file, std::string("malformed truth: ") + e.what());
   }
+}
+
+std::optional<DatasetTruth> ReadDatasetTruth(const fs::path& dir) {
+  const fs::path file = dir / "truth.json";
+  std::error_code ec;
+  if (!fs::exists(file, ec)) return std::nullopt;
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw InputError(file, "cannot be opened");
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (in.bad()) throw InputError(file, "cannot be read");
+  return ParseDatasetTruth(text.str(), file);
 }
 
 }  // namespace rgbdcal

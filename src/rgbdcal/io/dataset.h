@@ -10,6 +10,8 @@
 //   prefix: cuboid                     # optional; default: the prefix the .bag files share
 //   rig: {boards: [...], views: {...}} # as a rig file (target/rig_io.h); or `rig: FILE.yaml`
 //   tcp_from_cam: {translation: [x, y, z], rotation_xyzw: [x, y, z, w]}   # metres; cam = colour
+//   tcp_from_cam: handeye.yaml         # or: the output of `rgbdcal handeye --out`, relative path
+//   configuration: eye_in_hand         # hand-eye datasets: eye_in_hand (default) or eye_to_hand
 // Unknown keys are an error.
 #pragma once
 
@@ -17,6 +19,7 @@
 #include <map>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "rgbdcal/geometry/rigid3.h"
@@ -28,10 +31,15 @@ struct DatasetConfig {
   std::string prefix;
   RigSpec rig;
   std::optional<Rigid3d> tcp_from_cam;
+  std::filesystem::path tcp_from_cam_file;    // the hand-eye result it came from, if one
+  std::string configuration = "eye_in_hand";  // of a hand-eye dataset
 };
 
 // Throws InputError naming the file and key for a missing or malformed rgbdcal.yaml.
 DatasetConfig ReadDatasetConfig(const std::filesystem::path& dataset_dir);
+// The same from the text of `file` (which names the source in errors; `rig: FILE.yaml` is read
+// relative to its folder).
+DatasetConfig ParseDatasetConfig(std::string_view text, const std::filesystem::path& file);
 
 struct DatasetView {
   int camera = 0;
@@ -64,6 +72,8 @@ struct DatasetTruth {
   // Per board name: label -> corner in the base frame.
   std::map<std::string, std::map<int, Eigen::Vector3d>> corners_in_base;
 };
+// Throws InputError naming truth.json if it is malformed.
 std::optional<DatasetTruth> ReadDatasetTruth(const std::filesystem::path& dataset_dir);
+DatasetTruth ParseDatasetTruth(std::string_view text, const std::filesystem::path& file);
 
 }  // namespace rgbdcal

@@ -1,14 +1,13 @@
-// Hand-eye calibration of a dataset: reading the pose pairs and running every method (DESIGN.md:
-// this is pipeline-level code, kept in calib/ as its own target, rgbdcal::calib_dataset, until it
-// moves to pipeline/; it reads files through io/ and detects through target/).
+// Hand-eye calibration of a dataset: reading the pose pairs and running every method.
 //
 // Inputs:
-//  - A hand-eye dataset folder (DESIGN.md layout): rgbdcal.yaml with `prefix` and a `rig` block
-//    (one board; other keys are ignored here), and per pose k = 1.. the recording
-//    <prefix>_0_<k>.bag and the robtarget <prefix>_0_<k>.txt (base_from_tcp). The last frame of
-//    each recording is detected (BoardDetector) and PnP gives cam_from_target (= cam_from_board,
-//    the board frame of target/board.h). Views where the board is not found are skipped with the
-//    reason. The configuration is eye-in-hand (the camera on the flange).
+//  - A hand-eye dataset folder (DESIGN.md layout, io/dataset.h): rgbdcal.yaml with a rig of one
+//    board and optionally `configuration: eye_to_hand` (default eye_in_hand: the camera on the
+//    flange; eye_to_hand: the camera fixed, the board on the flange), and per pose k = 1.. the
+//    recording <prefix>_0_<k>.bag and the robtarget <prefix>_0_<k>.txt (base_from_tcp). The last
+//    frame of each recording is detected (BoardDetector) and PnP gives cam_from_target
+//    (= cam_from_board, the board frame of target/board.h). Views where the board is not found are
+//    skipped with the reason.
 //  - A pairs file (JSON, metres):
 //      {"configuration": "eye_in_hand" | "eye_to_hand",
 //       "pairs": [{"base_from_tcp": 4x4, "cam_from_target": 4x4}, ...]}
@@ -30,6 +29,8 @@
 #include "rgbdcal/calib/hand_eye_refine.h"
 #include "rgbdcal/target/board_pose.h"
 #include "rgbdcal/target/detect.h"
+#include "rgbdcal/util/parallel.h"
+#include "rgbdcal/util/progress.h"
 
 namespace rgbdcal {
 
@@ -60,11 +61,14 @@ struct HandEyeData {
 struct HandEyeDatasetOptions {
   DetectionOptions detection;
   PnpPoseOptions pnp;
-  bool Check() const { return detection.Check() && pnp.Check(); }
+  ParallelOptions parallel;  // over views
+  ProgressOptions progress;
+  bool Check() const { return detection.Check() && pnp.Check() && parallel.Check(); }
 };
 
-// Throws InputError naming the file for: a missing folder, rgbdcal.yaml, prefix or rig, a bad
-// rig, no <prefix>_0_<k>.bag, a recording without its .txt (or the reverse), unreadable files.
+// Throws InputError naming the file for: a missing folder or rgbdcal.yaml, a bad configuration or
+// rig, a rig of more than one board, no recordings, a recording without its .txt, unreadable
+// files.
 HandEyeData ReadHandEyeDataset(const std::filesystem::path& dir,
                                const HandEyeDatasetOptions& options = {});
 

@@ -1,4 +1,4 @@
-#include "rgbdcal/calib/hand_eye_dataset.h"
+#include "rgbdcal/pipeline/hand_eye_dataset.h"
 
 #include <yaml-cpp/yaml.h>
 
@@ -6,11 +6,13 @@
 #include <fstream>
 #include <sstream>
 
+#include "rgbdcal/io/dataset.h"
 #include "rgbdcal/io/rgbd_source.h"
 #include "rgbdcal/io/robtarget.h"
 #include "rgbdcal/target/board.h"
-#include "rgbdcal/target/rig_io.h"
 #include "rgbdcal/util/error.h"
+#include "rgbdcal/util/parallel.h"
+#include "rgbdcal/util/progress.h"
 
 namespace rgbdcal {
 namespace {
@@ -213,76 +215,66 @@ HandEyeData ReadHandEyePairsFile(const fs::path& file) {
 
 HandEyeData ReadHandEyeDataset(const fs::path& dir, const HandEyeDatasetOptions& options) {
   if (!options.Check()) throw std::invalid_argument("HandEyeDatasetOptions: invalid values");
-  if (!fs::is_directory(dir)) throw InputError(dir, "not a folder");
-  const fs::path config = dir / "rgbdcal.yaml";
-  if (!fs::exists(config)) throw InputError(config, "missing (the dataset's configuration)");
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(config.string());
-  } catch (const YAML::Exception& e) {
-    throw InputError(config, std::string("invalid YAML: ") + e.what());
-  }
-  if (!root["prefix"] || !root["prefix"].IsScalar()) throw InputError(config, "missing prefix");
-  if (!root["rig"] || !root["rig"].IsMap()) throw InputError(config, "missing rig");
-  const std::string prefix = root["prefix"].as<std::string>();
-  YAML::Emitter rig_text;
-  rig_text << root["rig"];
-  RigSpec rig;
-  try {
-    rig = ParseRigYaml(rig_text.c_str(), config);
-  } catch (const InputError& e) {
-    throw InputError(config, "rig: " + e.reason());
-  }
+  const DatasetIndex index = IndexDataset(dir);
+  const fs::path config_file = dir / "rgbdcal.yaml";
+  const RigSpec& rig = index.config.rig;
   if (rig.boards.size() != 1) {
-    throw InputError(config, "rig: a hand-eye dataset has one board, this rig has " +
-                                 std::to_string(rig.boards.size()));
+    throw InputError(config_file, "rig: a hand-eye dataset has one board, this rig has " +
+                                      std::to_string(rig.boards.size()));
   }
-
   HandEyeData data;
   data.source = dir;
   data.has_corners = true;
+  data.configuration = *ParseHandEyeConfiguration(index.config.configuration);
+  std::vector<const DatasetView*> views;
+  for (const DatasetSet& set : index.sets) {
+    for (const auto& [camera, view] : set.views) {
+      if (view.robot_pose.empty()) {
+        throw InputError(view.recording, "recording without its robtarget " +
+                                             view.recording.stem().string() + ".txt");
+      }
+      views.push_back(&view);
+    }
+  }
   const BoardDetector detector(rig, options.detection);
   const BoardSpec& board = rig.boards[0];
-  for (int k = 1;; ++k) {
-    const std::string stem = prefix + "_0_" + std::to_string(k);
-    const fs::path bag = dir / (stem + ".bag");
-    const fs::path txt = dir / (stem + ".txt");
-    if (!fs::exists(bag)) {
-      if (fs::exists(txt))
-        throw InputError(txt, "robtarget without its recording " + stem + ".bag");
-      if (k == 1) throw InputError(dir, "no " + stem + ".bag (recordings <prefix>_0_<k>.bag)");
-      break;
-    }
-    if (!fs::exists(txt)) throw InputError(bag, "recording without its robtarget " + stem + ".txt");
-    HandEyeView view;
-    view.name = stem;
-    view.pose.name = stem;
-    view.pose.base_from_tcp = ReadRobTargetFile(txt);
-    const std::unique_ptr<RgbdSource> source = OpenRgbdSource(bag);
-    if (source->NumFrames() == 0) {
-      view.reason = "no frames";
-      data.views.push_back(view);
-      continue;
-    }
-    const RgbdFrame frame = source->ReadFrame(source->NumFrames() - 1);
-    const Intrinsics& intrinsics = source->geometry().color_intrinsics;
-    const Detection detection = detector.Detect(frame.color, std::nullopt);
-    const BoardPose pose = EstimateBoardPosePnp(detection, 0, board, intrinsics, options.pnp);
-    if (!pose.summary.success) {
-      view.reason = "board not found or no pose: " + pose.summary.reason;
-      data.views.push_back(view);
-      continue;
-    }
-    view.pose.cam_from_target = pose.cam_from_board;
-    view.reprojection_rms_px = pose.summary.reprojection_rms_px;
-    view.corners.intrinsics = intrinsics;
-    for (const CharucoCornerDetection* corner : detection.CharucoCornersOf(0)) {
-      view.corners.pixels.push_back(corner->pixel);
-      view.corners.points_in_target.push_back(CharucoCornerInBoard(board, corner->id));
-    }
-    view.used = true;
-    data.views.push_back(view);
-  }
+  data.views.resize(views.size());
+  Progress progress("hand-eye views", views.size(), options.progress);
+  // Per view: the last frame detected, PnP for cam_from_target. Unreadable files are input
+  // errors (ParallelFor rethrows the first); a board not found skips the view with the reason.
+  ParallelFor(
+      views.size(),
+      [&](size_t i) {
+        HandEyeView& view = data.views[i];
+        view.name = views[i]->recording.stem().string();
+        view.pose.name = view.name;
+        view.pose.base_from_tcp = ReadRobTargetFile(views[i]->robot_pose);
+        const std::unique_ptr<RgbdSource> source = OpenRgbdSource(views[i]->recording);
+        if (source->NumFrames() == 0) {
+          view.reason = "no frames";
+          progress.Advance();
+          return;
+        }
+        const RgbdFrame frame = source->ReadFrame(source->NumFrames() - 1);
+        const Intrinsics& intrinsics = source->geometry().color_intrinsics;
+        const Detection detection = detector.Detect(frame.color, std::nullopt);
+        const BoardPose pose = EstimateBoardPosePnp(detection, 0, board, intrinsics, options.pnp);
+        if (!pose.summary.success) {
+          view.reason = "board not found or no pose: " + pose.summary.reason;
+          progress.Advance();
+          return;
+        }
+        view.pose.cam_from_target = pose.cam_from_board;
+        view.reprojection_rms_px = pose.summary.reprojection_rms_px;
+        view.corners.intrinsics = intrinsics;
+        for (const CharucoCornerDetection* corner : detection.CharucoCornersOf(0)) {
+          view.corners.pixels.push_back(corner->pixel);
+          view.corners.points_in_target.push_back(CharucoCornerInBoard(board, corner->id));
+        }
+        view.used = true;
+        progress.Advance();
+      },
+      options.parallel);
   return data;
 }
 
