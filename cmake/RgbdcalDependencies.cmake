@@ -20,6 +20,16 @@ add_library(rgbdcal_opencv_core INTERFACE)
 target_include_directories(rgbdcal_opencv_core SYSTEM INTERFACE ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(rgbdcal_opencv_core INTERFACE opencv_core opencv_imgproc opencv_imgcodecs)
 
+# calib/icp.cc, the ICP baselines' adapter (its only library user): Open3D 0.16 (libopen3d-dev),
+# whose exported flags lack Eigen's include directory, so Eigen3::Eigen rides along; OpenMP sets
+# the number of its threads.
+if(NOT TARGET Open3D::Open3D)
+  find_package(Open3D REQUIRED)  # its version file accepts only exact versions (0.16.1)
+endif()
+find_package(OpenMP REQUIRED)
+add_library(rgbdcal_open3d INTERFACE)
+target_link_libraries(rgbdcal_open3d INTERFACE Open3D::Open3D Eigen3::Eigen OpenMP::OpenMP_CXX)
+
 # Peers of the depth/ benchmarks (bench/depth_bench.cc only): OpenCV contrib's rgbd (registerDepth)
 # and ximgproc (dtFilter) modules (libopencv-contrib-dev), and Open3D 0.16 (libopen3d-dev), whose
 # exported flags lack Eigen's include directory, so Eigen3::Eigen rides along. OpenMP is linked to
