@@ -52,7 +52,9 @@ CommandAction SetupEvaluate(CLI::App& app, const GlobalOptions& globals) {
   app.add_option("DIR", state->dataset, "Dataset folder (rgbdcal.yaml + recordings)")->required();
   app.add_option("-o,--out", state->out, "Output folder for results.json")->required();
   app.add_option("--methods", state->methods,
-                 "Comma-separated: tcp, cuboid | double-sided, truth (default: all that apply)");
+                 "Comma-separated: tcp, cuboid | double-sided, bundle, bundle-depth, truth "
+                 "(default: all that apply); the ICP baselines on request: icp-p2plane, "
+                 "icp-colored, icp-p2plane-rough, icp-colored-rough, icp-multiway");
   app.add_option("--reference", state->references,
                  "Comma-separated: paper, model, truth (default: all that apply)");
   app.add_option("--filters", state->filters, "on | off | both (default both)");

@@ -40,8 +40,8 @@ double Distance(const Eigen::Vector3d& a, const Eigen::Vector3d& b) { return (a 
 
 void EvaluateOptions::Check() const {
   for (const std::string& method : methods) {
-    if (method != "tcp" && method != "cuboid" && method != "double-sided" && method != "truth") {
-      throw InputError("unknown method '" + method + "' (tcp, cuboid, double-sided, truth)");
+    if (!internal::IsKnownMethod(method)) {
+      throw InputError("unknown method '" + method + "' (" + internal::KnownMethodList() + ")");
     }
   }
   for (const std::string& reference : references) {
@@ -93,6 +93,9 @@ EvaluationResult EvaluateDataset(const fs::path& dir, const EvaluateOptions& opt
   internal::ViewProcessing processing;
   processing.options = &options;
   processing.variants = variants;
+  for (const std::string& method : methods) {
+    if (internal::IsIcpMethod(method)) processing.icp_voxel_m = internal::kIcpVoxelM;
+  }
   std::vector<ViewData> data(views.size());
   {
     Progress progress("evaluate " + result.dataset, views.size(), options.progress);
@@ -163,6 +166,21 @@ EvaluationResult EvaluateDataset(const fs::path& dir, const EvaluateOptions& opt
     std::map<std::string, PoseMethodResult> poses =
         internal::EstimateSetPoses(methods, set_views, config, truth, set.take, anchor);
     for (const std::string& method : methods) {
+      result.timings_ms["method_" + method] += poses[method].time_ms;
+      for (const auto& [camera, pose_std] : poses[method].pose_std) {
+        json estimate = {{"set", set.take},
+                         {"camera", camera},
+                         {"method", method},
+                         {"rotation_std_deg", pose_std.rotation_deg},
+                         {"translation_std_mm", pose_std.translation_mm}};
+        const auto depth = poses[method].depth_correction.find(camera);
+        if (depth != poses[method].depth_correction.end()) {
+          estimate["depth_scale"] = depth->second.scale;
+          estimate["depth_scale_std"] = depth->second.scale_std;
+          estimate["depth_offset_mm"] = 1e3 * depth->second.offset_m;
+        }
+        result.estimates.push_back(estimate);
+      }
       if (truth) {
         for (const auto& [camera, pose] : poses[method].base_from_cam) {
           const auto exact_pose = truth->base_from_cam.find({set.take, camera});
@@ -215,10 +233,14 @@ EvaluationResult EvaluateDataset(const fs::path& dir, const EvaluateOptions& opt
             for (const auto& [camera, pose] : poses[method].base_from_cam) {
               const ViewData& view = *set_views.at(camera);
               if (view.board < 0) continue;
+              const auto correction = poses[method].depth_correction.find(camera);
+              const DepthCorrection depth = correction != poses[method].depth_correction.end()
+                                                ? correction->second
+                                                : DepthCorrection();
               for (const auto& [label, point_in_cam] : view.variants.at(variant).points) {
                 const auto target = ref->second.find({view.board, label});
                 if (target == ref->second.end()) continue;
-                const double e = Distance(pose * point_in_cam, target->second);
+                const double e = Distance(pose * depth.Apply(point_in_cam), target->second);
                 if (e == 0) continue;  // the anchor against its own reference (paper's program)
                 set_errors.push_back(e);
                 camera_errors[{method, reference, variant, camera}].push_back(e);
@@ -322,6 +344,7 @@ json ResultsJson(const std::vector<EvaluationResult>& results) {
                         {"sets", result.takes},
                         {"config", result.config},
                         {"timings_ms", result.timings_ms},
+                        {"estimates", result.estimates},
                         {"inputs", result.inputs},
                         {"views", result.views},
                         {"statistics", per_set}});
@@ -392,9 +415,28 @@ std::string FormatTables(const std::vector<EvaluationResult>& results) {
       ++pose_count[error.method];
     }
     for (const auto& [method, sums] : pose_sum) {
-      std::snprintf(line, sizeof(line), "  pose error vs truth, %-13s mean %.4f deg, %.3f mm\n",
+      const auto time = result.timings_ms.find("method_" + method);
+      const double ms_per_set = time != result.timings_ms.end() && !result.takes.empty()
+                                    ? time->second / static_cast<double>(result.takes.size())
+                                    : 0;
+      std::snprintf(line, sizeof(line),
+                    "  pose error vs truth, %-13s mean %.4f deg, %.3f mm; %8.1f ms per set\n",
                     method.c_str(), sums.first / pose_count[method],
-                    sums.second / pose_count[method]);
+                    sums.second / pose_count[method], ms_per_set);
+      out << line;
+    }
+    // Estimated depth corrections (bundle-depth), mean over sets.
+    std::map<std::string, std::pair<double, int>> scales;
+    for (const json& estimate : result.estimates) {
+      if (!estimate.contains("depth_scale") || estimate["camera"] != result.estimates[0]["camera"])
+        continue;
+      auto& entry = scales[estimate["method"].get<std::string>()];
+      entry.first += estimate["depth_scale"].get<double>();
+      ++entry.second;
+    }
+    for (const auto& [method, entry] : scales) {
+      std::snprintf(line, sizeof(line), "  depth scale estimated by %-13s mean %.6f over %d sets\n",
+                    method.c_str(), entry.first / entry.second, entry.second);
       out << line;
     }
   }

@@ -25,8 +25,8 @@
 namespace rgbdcal {
 
 struct EvaluateOptions {
-  // Methods: tcp, cuboid | double-sided (the rig chain; the name follows the rig), truth. Empty:
-  // every method that applies to the dataset.
+  // Methods: tcp, cuboid | double-sided (the rig chain; the name follows the rig), bundle,
+  // bundle-depth, truth. Empty: every method that applies to the dataset.
   std::vector<std::string> methods;
   // References: paper, model, truth. Empty: every one that applies.
   std::vector<std::string> references;
@@ -70,6 +70,9 @@ struct EvaluationResult {
   nlohmann::json views;                      // per-view diagnostics
   nlohmann::json inputs;                     // files with sizes and hashes
   nlohmann::json config;                     // the effective options
+  // Per set and camera, what the methods that estimate more than a pose report (bundle): pose
+  // standard deviations and depth corrections.
+  nlohmann::json estimates = nlohmann::json::array();
 };
 
 // Throws InputError for a missing or malformed dataset (no rgbdcal.yaml, no recordings).

@@ -13,7 +13,8 @@ namespace rgbdcal {
 namespace fs = std::filesystem;
 
 void FuseOptions::Check() const {
-  if (method.empty()) throw InputError("--method is required (tcp, cuboid, double-sided, truth)");
+  if (method.empty())
+    throw InputError("--method is required (" + internal::KnownMethodList() + ")");
   if (filters != "on" && filters != "off") {
     throw InputError("--filters must be on or off, not '" + filters + "'");
   }
@@ -132,6 +133,9 @@ std::vector<FuseResult> FuseDataset(const fs::path& dir, const FuseOptions& opti
   processing.variants = {options.filters};
   processing.keep_images = true;
   processing.hash_inputs = false;
+  for (const std::string& method : methods) {
+    if (internal::IsIcpMethod(method)) processing.icp_voxel_m = internal::kIcpVoxelM;
+  }
 
   std::vector<const DatasetView*> views;
   for (const auto& [camera, view] : set->views) views.push_back(&view);
@@ -193,8 +197,12 @@ std::vector<FuseResult> FuseDataset(const fs::path& dir, const FuseOptions& opti
                      &points);
       const Eigen::Matrix3f rotation = pose->second.rotation.toRotationMatrix().cast<float>();
       const Eigen::Vector3f translation = pose->second.translation.cast<float>();
+      const auto correction = poses.depth_correction.find(camera);
+      const DepthCorrection depth =
+          correction != poses.depth_correction.end() ? correction->second : DepthCorrection();
       for (size_t i = 0; i < points.size(); ++i) {
-        cloud.points_m.push_back(rotation * points.points_m[i] + translation);
+        const Eigen::Vector3f point = depth.Apply(points.points_m[i].cast<double>()).cast<float>();
+        cloud.points_m.push_back(rotation * point + translation);
         const cv::Vec3b rgb =
             view->color.data.at<cv::Vec3b>(points.pixels[i].y(), points.pixels[i].x());
         cloud.colors_rgb.push_back({rgb[0], rgb[1], rgb[2]});

@@ -4,11 +4,15 @@
 #include <algorithm>
 #include <cstdio>
 #include <fstream>
+#include <random>
 
+#include "rgbdcal/calib/bundle.h"
+#include "rgbdcal/calib/icp.h"
 #include "rgbdcal/depth/align.h"
 #include "rgbdcal/depth/filter_chain.h"
 #include "rgbdcal/io/rgbd_source.h"
 #include "rgbdcal/io/robtarget.h"
+#include "rgbdcal/pipeline/fuse.h"
 #include "rgbdcal/target/board_pose.h"
 #include "rgbdcal/target/labelled_corners.h"
 #include "rgbdcal/util/error.h"
@@ -126,6 +130,11 @@ ViewData ProcessView(const DatasetView& view, const DatasetConfig& config,
         data.cam_from_board = pose.cam_from_board;
         data.pnp_rms_px = pose.summary.reprojection_rms_px;
       }
+      const BoardSpec& spec = config.rig.boards[static_cast<size_t>(*board)];
+      for (const CharucoCornerDetection* corner : detection.CharucoCornersOf(*board)) {
+        data.charuco_pixels.push_back(corner->pixel);
+        data.charuco_points_in_board.push_back(CharucoCornerInBoard(spec, corner->id));
+      }
       std::vector<LabelledCorner> corners;
       for (const LabelledCorner& corner : LabelCorners(detection)) {
         if (corner.board == *board) corners.push_back(corner);
@@ -146,10 +155,31 @@ ViewData ProcessView(const DatasetView& view, const DatasetConfig& config,
     }
     if (!view.robot_pose.empty()) data.base_from_tcp = ReadRobTargetFile(view.robot_pose);
     data.timings_ms["estimate"] = MsSince(start);
+    data.color_intrinsics = geometry.color_intrinsics;
+    if (processing.icp_voxel_m > 0) {
+      start = Clock::now();
+      const std::string variant = aligned.count("on") ? "on" : variants.front();
+      DeprojectOptions deproject;
+      deproject.min_z_m = options.min_z_m;
+      deproject.max_z_m = options.max_z_m;
+      deproject.keep_pixels = true;
+      PointCloud points;
+      DeprojectDepth(aligned[variant], geometry.color_intrinsics, deproject, &points);
+      ViewCloud cloud;
+      cloud.points_m = std::move(points.points_m);
+      for (const Eigen::Vector2i& pixel : points.pixels) {
+        const cv::Vec3b rgb = color.data.at<cv::Vec3b>(pixel.y(), pixel.x());
+        cloud.colors_rgb.push_back({rgb[0], rgb[1], rgb[2]});
+      }
+      cloud.view.assign(cloud.points_m.size(), 0);
+      cloud = VoxelDownsample(cloud, processing.icp_voxel_m);
+      data.icp_cloud.points_m = std::move(cloud.points_m);
+      data.icp_cloud.colors_rgb = std::move(cloud.colors_rgb);
+      data.timings_ms["icp_cloud"] = MsSince(start);
+    }
     if (processing.keep_images) {
       data.aligned_depth = std::move(aligned);
       data.color = color;
-      data.color_intrinsics = geometry.color_intrinsics;
     }
     std::error_code ec;
     data.bytes = fs::file_size(view.recording, ec);
@@ -170,6 +200,34 @@ ViewData ProcessView(const DatasetView& view, const DatasetConfig& config,
   return data;
 }
 
+const std::vector<std::string>& KnownMethods() {
+  static const std::vector<std::string> kMethods = {"tcp",
+                                                    "cuboid",
+                                                    "double-sided",
+                                                    "truth",
+                                                    "bundle",
+                                                    "bundle-depth",
+                                                    "icp-p2plane",
+                                                    "icp-colored",
+                                                    "icp-p2plane-rough",
+                                                    "icp-colored-rough",
+                                                    "icp-multiway"};
+  return kMethods;
+}
+
+bool IsKnownMethod(const std::string& name) {
+  const std::vector<std::string>& known = KnownMethods();
+  return std::find(known.begin(), known.end(), name) != known.end();
+}
+
+bool IsIcpMethod(const std::string& name) { return name.rfind("icp-", 0) == 0; }
+
+std::string KnownMethodList() {
+  std::string list;
+  for (const std::string& name : KnownMethods()) list += (list.empty() ? "" : ", ") + name;
+  return list;
+}
+
 std::string RigMethodName(const RigSpec& rig) {
   return rig.boards.size() >= 3 ? "cuboid" : "double-sided";
 }
@@ -180,12 +238,12 @@ std::vector<std::string> ResolveMethods(const fs::path& dir,
   const std::string rig_method = RigMethodName(config.rig);
   std::vector<std::string> methods = requested;
   if (methods.empty()) {
-    methods = {"tcp", rig_method};
+    methods = {"tcp", rig_method, "bundle", "bundle-depth"};
     if (has_truth) methods.push_back("truth");
   }
   for (const std::string& method : methods) {
-    if (method != "tcp" && method != "cuboid" && method != "double-sided" && method != "truth") {
-      throw InputError("unknown method '" + method + "' (tcp, cuboid, double-sided, truth)");
+    if (!IsKnownMethod(method)) {
+      throw InputError("unknown method '" + method + "' (" + KnownMethodList() + ")");
     }
     if (method == "truth" && !has_truth) throw InputError(dir, "method 'truth' needs truth.json");
     if ((method == "cuboid" || method == "double-sided") && method != rig_method) {
@@ -200,6 +258,111 @@ std::vector<std::string> ResolveMethods(const fs::path& dir,
   return methods;
 }
 
+namespace {
+
+PoseMethodResult EstimateBundlePoses(bool with_depth,
+                                     const std::map<int, const ViewData*>& set_views,
+                                     const DatasetConfig& config, int anchor) {
+  std::vector<BundleView> views;
+  for (const auto& [camera, view] : set_views) {
+    BundleView& entry = views.emplace_back();
+    entry.camera = camera;
+    entry.board = view->board;
+    entry.unit = 0;  // one camera carried to every position
+    entry.intrinsics = view->color_intrinsics;
+    entry.pixels = view->charuco_pixels;
+    entry.points_in_board = view->charuco_points_in_board;
+    entry.base_from_tcp = view->base_from_tcp;
+    entry.cam_from_board = view->cam_from_board;
+    if (with_depth && !view->variants.empty()) {
+      const auto raw = view->variants.find("off");
+      const LiftedPoints& points =
+          raw != view->variants.end() ? raw->second : view->variants.begin()->second;
+      for (const auto& [label, point] : points.points) entry.depth_points.push_back(point);
+    }
+  }
+  // The start: the rig chain's placement by the anchor (the cuboid method's).
+  std::optional<Rigid3d> start;
+  const auto anchor_view = set_views.find(anchor);
+  if (anchor_view != set_views.end() && anchor_view->second->base_from_tcp &&
+      anchor_view->second->cam_from_board && anchor_view->second->board >= 0) {
+    const ViewData& view = *anchor_view->second;
+    start = *view.base_from_tcp * *config.tcp_from_cam * *view.cam_from_board *
+            config.rig.boards[static_cast<size_t>(view.board)].rig_from_board.Inverse();
+  }
+  BundleOptions options;
+  options.refine_rig = true;
+  options.use_depth = with_depth;
+  options.estimate_depth_scale = with_depth;
+  const BundleResult bundle =
+      BundleAdjustSet(views, config.rig, config.tcp_from_cam, start, options);
+  PoseMethodResult result;
+  result.failures = bundle.failures;
+  result.message = bundle.summary.message;
+  for (const auto& [camera, pose] : bundle.cameras) {
+    result.base_from_cam[camera] = pose.base_from_cam;
+    result.pose_std[camera] = {pose.rotation_std_deg, pose.translation_std_mm};
+    if (with_depth) {
+      const auto depth = bundle.depth_corrections.find(0);
+      if (depth != bundle.depth_corrections.end()) {
+        result.depth_correction[camera] = {depth->second.scale, depth->second.offset_m,
+                                           depth->second.scale_std, depth->second.offset_std_m};
+      }
+    }
+  }
+  return result;
+}
+
+// The ICP baselines from the TCP poses (rough: off by a fixed pseudo-random error per view, ~1 cm
+// and ~1 deg per axis, the same on every run).
+PoseMethodResult EstimateIcpPoses(const std::string& method,
+                                  const std::map<int, const ViewData*>& set_views,
+                                  const DatasetConfig& config, int take, int anchor) {
+  PoseMethodResult result;
+  std::vector<IcpView> views;
+  const bool rough = method.size() > 6 && method.compare(method.size() - 6, 6, "-rough") == 0;
+  for (const auto& [camera, view] : set_views) {
+    if (!view->base_from_tcp) {
+      result.failures[camera] = "no robot pose to start from";
+      continue;
+    }
+    IcpView& entry = views.emplace_back();
+    entry.camera = camera;
+    entry.points_in_cam = view->icp_cloud.points_m;
+    entry.colors_rgb = view->icp_cloud.colors_rgb;
+    entry.initial_base_from_cam = *view->base_from_tcp * *config.tcp_from_cam;
+    if (rough) {
+      std::mt19937_64 rng(static_cast<uint64_t>(take) * 1000 + static_cast<uint64_t>(camera));
+      std::normal_distribution<double> normal(0, 1);
+      const Eigen::Vector3d t(normal(rng), normal(rng), normal(rng));
+      const Eigen::Vector3d r(normal(rng), normal(rng), normal(rng));
+      const Eigen::Vector3d rv = DegToRad(1.0) * r;
+      const Rigid3d error(Eigen::Quaterniond(Eigen::AngleAxisd(rv.norm(), rv.normalized())),
+                          0.01 * t);
+      entry.initial_base_from_cam = entry.initial_base_from_cam * error;
+    }
+  }
+  IcpOptions options;
+  options.voxel_m = 0;  // the clouds are voxelised already (kIcpVoxelM)
+  options.method = method == "icp-multiway"              ? IcpMethod::kMultiway
+                   : method.rfind("icp-colored", 0) == 0 ? IcpMethod::kColored
+                                                         : IcpMethod::kPointToPlane;
+  options.reference_camera = anchor;
+  const IcpResult icp = RegisterViewsIcp(views, options);
+  for (const auto& [camera, why] : icp.failures) result.failures[camera] = why;
+  for (const auto& [camera, pose] : icp.cameras) {
+    if (!pose.registered) {
+      result.failures[camera] = "too little overlap (fitness " + std::to_string(pose.fitness) + ")";
+      continue;
+    }
+    result.base_from_cam[camera] = pose.base_from_cam;
+  }
+  result.message = icp.summary.message;
+  return result;
+}
+
+}  // namespace
+
 std::map<std::string, PoseMethodResult> EstimateSetPoses(
     const std::vector<std::string>& methods, const std::map<int, const ViewData*>& set_views,
     const DatasetConfig& config, const std::optional<DatasetTruth>& truth, int take, int anchor) {
@@ -209,7 +372,12 @@ std::map<std::string, PoseMethodResult> EstimateSetPoses(
   }
   std::map<std::string, PoseMethodResult> poses;
   for (const std::string& method : methods) {
-    if (method == "tcp") {
+    const auto start = Clock::now();
+    if (method == "bundle" || method == "bundle-depth") {
+      poses[method] = EstimateBundlePoses(method == "bundle-depth", set_views, config, anchor);
+    } else if (IsIcpMethod(method)) {
+      poses[method] = EstimateIcpPoses(method, set_views, config, take, anchor);
+    } else if (method == "tcp") {
       poses[method] = EstimateTcpPoses(observations, *config.tcp_from_cam);
     } else if (method == "truth") {
       PoseMethodResult exact;
@@ -225,6 +393,7 @@ std::map<std::string, PoseMethodResult> EstimateSetPoses(
     } else {
       poses[method] = EstimateRigChainPoses(observations, config.rig, *config.tcp_from_cam, anchor);
     }
+    poses[method].time_ms = MsSince(start);
   }
   return poses;
 }

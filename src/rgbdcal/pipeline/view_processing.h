@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "rgbdcal/calib/pose_methods.h"
+#include "rgbdcal/depth/point_cloud.h"
 #include "rgbdcal/io/dataset.h"
 #include "rgbdcal/pipeline/evaluate.h"
 #include "rgbdcal/sensor/image.h"
@@ -46,14 +47,21 @@ struct ViewData {
   double pnp_rms_px = 0;
   int markers_found = 0;
   std::map<std::string, LiftedPoints> variants;  // "off" / "on"
+  // The ChArUco corners found on the view's board: pixels and their positions on the board (the
+  // bundle method's observations), and the colour intrinsics they were seen with.
+  std::vector<Eigen::Vector2d> charuco_pixels;
+  std::vector<Eigen::Vector3d> charuco_points_in_board;
   std::map<std::string, double> timings_ms;
   std::string hash;
   uint64_t bytes = 0;
-  // Only with ViewProcessing::keep_images: depth aligned to colour per variant, the colour image
-  // and the colour intrinsics (aligned depth deprojects with them).
+  Intrinsics color_intrinsics;  // aligned depth deprojects with them
+  // Only with ViewProcessing::icp_voxel_m > 0: the view's cloud for the ICP methods (colour camera
+  // frame, the filtered depth when processed, else the raw; voxel-downsampled, coloured).
+  PointCloud icp_cloud;
+  // Only with ViewProcessing::keep_images: depth aligned to colour per variant and the colour
+  // image.
   std::map<std::string, DepthImage> aligned_depth;
   ColorImage color;
-  Intrinsics color_intrinsics;
 };
 
 struct ViewProcessing {
@@ -61,6 +69,7 @@ struct ViewProcessing {
   std::vector<std::string> variants;  // "off" and/or "on"
   bool keep_images = false;
   bool hash_inputs = true;
+  double icp_voxel_m = 0;  // > 0: build ViewData::icp_cloud with this voxel edge
 };
 
 // Never throws InputError: a view that cannot be processed comes back with ok = false and the
@@ -68,14 +77,31 @@ struct ViewProcessing {
 ViewData ProcessView(const DatasetView& view, const DatasetConfig& config,
                      const BoardDetector& detector, const ViewProcessing& processing);
 
-// The method names that apply to a dataset ("tcp", the rig chain's name, "truth" if it has one),
-// after checking `requested` against it (throws InputError naming `dataset_dir`).
+// Every pose method's name: tcp, cuboid, double-sided, truth, bundle, bundle-depth, and the ICP
+// baselines icp-p2plane, icp-colored (each view onto the rest, from the TCP poses),
+// icp-p2plane-rough, icp-colored-rough (from the TCP poses off by ~1 cm and ~1 deg per axis, a
+// rough guess), icp-multiway (Open3D's pose graph, from the TCP poses, the anchor held).
+const std::vector<std::string>& KnownMethods();
+bool IsKnownMethod(const std::string& name);
+bool IsIcpMethod(const std::string& name);
+// The voxel edge of the ICP methods' clouds.
+constexpr double kIcpVoxelM = 0.008;
+// "tcp, cuboid, ..." for messages.
+std::string KnownMethodList();
+
+// The method names that apply to a dataset (tcp, the rig chain's name, bundle, bundle-depth, and
+// truth if it has one; the slow ICP baselines only on request), after checking `requested`
+// against it (throws InputError naming `dataset_dir`).
 std::string RigMethodName(const RigSpec& rig);
 std::vector<std::string> ResolveMethods(const std::filesystem::path& dataset_dir,
                                         const std::vector<std::string>& requested,
                                         const DatasetConfig& config, bool has_truth);
 
-// Every method's poses for one complete set; `set_views` maps camera -> processed view.
+// Every method's poses for one complete set; `set_views` maps camera -> processed view. bundle:
+// every view's ChArUco corners, the robot poses with the arm's and the hand-eye's stated accuracy,
+// the rig refined within its build tolerance; bundle-depth: the same with the lifted corners
+// against their board planes and one depth scale for the set's camera (the paper's cell carries
+// one camera), from the raw depth ("off") when it was processed, else the filtered.
 std::map<std::string, PoseMethodResult> EstimateSetPoses(
     const std::vector<std::string>& methods, const std::map<int, const ViewData*>& set_views,
     const DatasetConfig& config, const std::optional<DatasetTruth>& truth, int take, int anchor);
