@@ -1,6 +1,7 @@
 rgbdcal_add_library(eval
   SOURCES
     error_stats.cc
+    published.cc
     references.cc
   DEPS
     rgbdcal::target

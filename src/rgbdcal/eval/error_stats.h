@@ -27,4 +27,19 @@ ErrorStats ComputeErrorStats(std::vector<double> errors_m);
 // The paper's mean of per-set statistics (sets with no pairs are skipped); pairs is the total.
 ErrorStats MeanOfSets(const std::vector<ErrorStats>& per_set);
 
+// The shape of a set of errors for plots (reports): quantiles_mm[k] is the k/steps quantile (R-7,
+// as ComputeErrorStats), so quantiles_mm.front() is the minimum and .back() the maximum; histogram
+// counts errors in bins of bin_mm from 0 (bin k: [k, k+1) * bin_mm), errors at or beyond
+// bins * bin_mm in `overflow`. Empty input: no quantiles, all counts 0.
+struct ErrorDistribution {
+  std::vector<double> quantiles_mm;
+  double bin_mm = 0;
+  std::vector<size_t> counts;
+  size_t overflow = 0;
+};
+
+// From distances in metres. Preconditions (std::logic_error): steps >= 1, bin_mm > 0, bins >= 1.
+ErrorDistribution ComputeErrorDistribution(std::vector<double> errors_m, int steps = 100,
+                                           double bin_mm = 0.25, int bins = 60);
+
 }  // namespace rgbdcal

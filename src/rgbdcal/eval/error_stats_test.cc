@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <random>
+#include <stdexcept>
 
 namespace rgbdcal {
 namespace {
@@ -43,6 +44,43 @@ TEST(ErrorStats, RmseIsNeverBelowMaeAndMeanOfSetsAveragesPerSetValues) {
   EXPECT_NEAR(mean.mae_mm, mae, 1e-12);
   EXPECT_EQ(mean.pairs, pairs);
   EXPECT_GE(mean.rmse_mm, mean.mae_mm);
+}
+
+TEST(ErrorDistribution, QuantilesAndHistogramByHand) {
+  // 1, 2, 3, 4 mm and 20 mm with 1 mm bins, 10 of them: quartiles at 1, 2, 3, 4, 20 mm; the
+  // 20 mm error overflows.
+  const ErrorDistribution d = ComputeErrorDistribution({0.004, 0.001, 0.020, 0.003, 0.002}, 4,
+                                                       /*bin_mm=*/1.0, /*bins=*/10);
+  ASSERT_EQ(d.quantiles_mm.size(), 5u);
+  EXPECT_NEAR(d.quantiles_mm[0], 1, 1e-12);
+  EXPECT_NEAR(d.quantiles_mm[1], 2, 1e-12);
+  EXPECT_NEAR(d.quantiles_mm[2], 3, 1e-12);
+  EXPECT_NEAR(d.quantiles_mm[4], 20, 1e-12);
+  EXPECT_EQ(d.bin_mm, 1.0);
+  ASSERT_EQ(d.counts.size(), 10u);
+  EXPECT_EQ(d.counts[0], 0u);
+  EXPECT_EQ(d.counts[1], 1u);  // [1, 2) mm
+  EXPECT_EQ(d.counts[4], 1u);
+  EXPECT_EQ(d.overflow, 1u);
+  const ErrorDistribution empty = ComputeErrorDistribution({});
+  EXPECT_TRUE(empty.quantiles_mm.empty());
+  EXPECT_EQ(empty.counts.size(), 60u);
+  EXPECT_THROW(ComputeErrorDistribution({0.001}, 0), std::logic_error);
+}
+
+TEST(ErrorDistribution, MedianQuantileMatchesTheStatistics) {
+  std::mt19937 rng(3);
+  std::exponential_distribution<double> error(500.0);
+  std::vector<double> errors(333);
+  for (double& e : errors) e = error(rng);
+  const ErrorStats stats = ComputeErrorStats(errors);
+  const ErrorDistribution d = ComputeErrorDistribution(errors, 100);
+  EXPECT_NEAR(d.quantiles_mm[50], stats.median_mm, 1e-12);
+  EXPECT_NEAR(d.quantiles_mm[95], stats.p95_mm, 1e-12);
+  EXPECT_NEAR(d.quantiles_mm[100], stats.max_mm, 1e-12);
+  size_t total = d.overflow;
+  for (size_t c : d.counts) total += c;
+  EXPECT_EQ(total, errors.size());
 }
 
 }  // namespace

@@ -2,6 +2,7 @@
 
 #include <Eigen/Core>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <mutex>
@@ -12,6 +13,7 @@
 
 #include "rgbdcal/calib/pose_methods.h"
 #include "rgbdcal/depth/align.h"
+#include "rgbdcal/eval/published.h"
 #include "rgbdcal/eval/references.h"
 #include "rgbdcal/io/dataset.h"
 #include "rgbdcal/io/image_folder.h"
@@ -35,6 +37,29 @@ using internal::MsSince;
 using internal::ViewData;
 
 double Distance(const Eigen::Vector3d& a, const Eigen::Vector3d& b) { return (a - b).norm(); }
+
+// The rig's boards for per-corner plots: extent and every marker corner in the board frame (mm).
+json BoardsJson(const RigSpec& rig) {
+  json boards = json::array();
+  for (const BoardSpec& board : rig.boards) {
+    json labels = json::array(), x_mm = json::array(), y_mm = json::array();
+    for (int label = board.first_marker_id * 4; label < board.EndMarkerId() * 4; ++label) {
+      const Eigen::Vector3d corner = MarkerCornerInBoard(board, label);
+      labels.push_back(label);
+      x_mm.push_back(1e3 * corner.x());
+      y_mm.push_back(1e3 * corner.y());
+    }
+    boards.push_back({{"name", board.name},
+                      {"width_mm", 1e3 * board.width()},
+                      {"height_mm", 1e3 * board.height()},
+                      {"squares", {board.squares_x, board.squares_y}},
+                      {"square_mm", 1e3 * board.square_length},
+                      {"labels", labels},
+                      {"x_mm", x_mm},
+                      {"y_mm", y_mm}});
+  }
+  return boards;
+}
 
 }  // namespace
 
@@ -145,6 +170,9 @@ EvaluationResult EvaluateDataset(const fs::path& dir, const EvaluateOptions& opt
   std::map<std::tuple<std::string, std::string, std::string>, std::vector<double>> pooled_errors;
   std::map<std::tuple<std::string, std::string, std::string, int>, std::vector<double>>
       camera_errors;
+  std::map<std::tuple<std::string, std::string, std::string>,
+           std::map<std::pair<int, int>, CornerErrorSums>>
+      corner_errors;
   for (const DatasetSet& set : index.sets) {
     const auto found = by_set.find(set.take);
     std::string incomplete;
@@ -180,6 +208,9 @@ EvaluationResult EvaluateDataset(const fs::path& dir, const EvaluateOptions& opt
           estimate["depth_offset_mm"] = 1e3 * depth->second.offset_m;
         }
         result.estimates.push_back(estimate);
+      }
+      for (const auto& [camera, pose] : poses[method].base_from_cam) {
+        result.poses.push_back({set.take, camera, method, pose});
       }
       if (truth) {
         for (const auto& [camera, pose] : poses[method].base_from_cam) {
@@ -244,6 +275,10 @@ EvaluationResult EvaluateDataset(const fs::path& dir, const EvaluateOptions& opt
                 if (e == 0) continue;  // the anchor against its own reference (paper's program)
                 set_errors.push_back(e);
                 camera_errors[{method, reference, variant, camera}].push_back(e);
+                CornerErrorSums& corner = corner_errors[key][{view.board, label}];
+                ++corner.pairs;
+                corner.sum_mm += 1e3 * e;
+                corner.sum_sq_mm2 += 1e6 * e * e;
               }
             }
           }
@@ -261,6 +296,8 @@ EvaluationResult EvaluateDataset(const fs::path& dir, const EvaluateOptions& opt
   for (auto& [key, entry] : stats) {
     entry.pooled = ComputeErrorStats(pooled_errors[key]);
     entry.mean_of_sets = MeanOfSets(entry.per_set);
+    entry.distribution = ComputeErrorDistribution(pooled_errors[key]);
+    entry.per_corner = corner_errors[key];
     for (const auto& [camera_key, errors] : camera_errors) {
       if (std::get<0>(camera_key) == entry.method && std::get<1>(camera_key) == entry.reference &&
           std::get<2>(camera_key) == entry.filters) {
@@ -279,6 +316,7 @@ EvaluationResult EvaluateDataset(const fs::path& dir, const EvaluateOptions& opt
                    {"frame", options.frame},
                    {"z_range_m", {options.min_z_m, options.max_z_m}},
                    {"threads", EffectiveNumThreads({options.threads})}};
+  result.boards = BoardsJson(config.rig);
   return result;
 }
 
@@ -294,10 +332,33 @@ json StatsJson(const ErrorStats& stats) {
 
 json ResultsJson(const std::vector<EvaluationResult>& results) {
   json summary = json::array(), pose_errors = json::array(), datasets = json::array(),
-       skipped = json::array();
+       skipped = json::array(), poses = json::array();
   for (const EvaluationResult& result : results) {
-    json per_set = json::array();
+    json per_set = json::array(), corner_errors = json::array(), distributions = json::array();
     for (const MethodReferenceStats& entry : result.stats) {
+      const json key = {
+          {"method", entry.method}, {"reference", entry.reference}, {"filters", entry.filters}};
+      json distribution = key;
+      distribution["quantiles_mm"] = entry.distribution.quantiles_mm;
+      distribution["histogram"] = {{"bin_mm", entry.distribution.bin_mm},
+                                   {"counts", entry.distribution.counts},
+                                   {"overflow", entry.distribution.overflow}};
+      distributions.push_back(distribution);
+      std::map<int, json> per_board;  // board index -> {labels, pairs, mean_mm, rmse_mm}
+      for (const auto& [corner, sums] : entry.per_corner) {
+        json& board = per_board[corner.first];
+        board["labels"].push_back(corner.second);
+        board["pairs"].push_back(sums.pairs);
+        const double n = static_cast<double>(sums.pairs);
+        board["mean_mm"].push_back(sums.sum_mm / n);
+        board["rmse_mm"].push_back(std::sqrt(sums.sum_sq_mm2 / n));
+      }
+      for (auto& [board, values] : per_board) {
+        json row = key;
+        row["board"] = result.boards.at(static_cast<size_t>(board)).at("name");
+        row.update(values);
+        corner_errors.push_back(row);
+      }
       for (const auto& [aggregation, stats] :
            {std::pair<std::string, ErrorStats>{"pooled", entry.pooled},
             {"mean_of_sets", entry.mean_of_sets}}) {
@@ -336,6 +397,16 @@ json ResultsJson(const std::vector<EvaluationResult>& results) {
                              {"rotation_deg", error.rotation_deg},
                              {"translation_mm", error.translation_mm}});
     }
+    for (const SetPose& pose : result.poses) {
+      const Eigen::Quaterniond& q = pose.base_from_cam.rotation;
+      const Eigen::Vector3d& t = pose.base_from_cam.translation;
+      poses.push_back({{"dataset", result.dataset},
+                       {"set", pose.take},
+                       {"camera", pose.camera},
+                       {"method", pose.method},
+                       {"translation_m", {t.x(), t.y(), t.z()}},
+                       {"rotation_xyzw", {q.x(), q.y(), q.z(), q.w()}}});
+    }
     for (const auto& [what, reason] : result.skipped) {
       skipped.push_back({{"dataset", result.dataset}, {"input", what}, {"reason", reason}});
     }
@@ -347,7 +418,10 @@ json ResultsJson(const std::vector<EvaluationResult>& results) {
                         {"estimates", result.estimates},
                         {"inputs", result.inputs},
                         {"views", result.views},
-                        {"statistics", per_set}});
+                        {"statistics", per_set},
+                        {"boards", result.boards},
+                        {"corner_errors", corner_errors},
+                        {"distributions", distributions}});
   }
   const std::string eigen = std::to_string(EIGEN_WORLD_VERSION) + "." +
                             std::to_string(EIGEN_MAJOR_VERSION) + "." +
@@ -358,27 +432,12 @@ json ResultsJson(const std::vector<EvaluationResult>& results) {
             {"libraries", {{"opencv", CV_VERSION}, {"eigen", eigen}}}}},
           {"summary", summary},
           {"pose_errors", pose_errors},
+          {"poses", poses},
           {"skipped", skipped},
           {"datasets", datasets}};
 }
 
 std::string FormatTables(const std::vector<EvaluationResult>& results) {
-  // The paper's published values (mm; its MSE column matches neither mm^2 nor m^2 of its RMSE
-  // column: printed as published).
-  struct Published {
-    const char* table;
-    const char* method;
-    const char* filters;
-    double mae, mse, rmse;
-    int points;
-  };
-  static const Published kPaper[] = {
-      {"Table 2 (20 sets, unfiltered)", "cuboid", "off", 1.10809, 8.6994e-3, 2.6417, 23117},
-      {"Table 2 (20 sets, unfiltered)", "tcp", "off", 0.8734, 4.8808e-3, 1.9651, 23117},
-      {"Table 3 (20 sets, filtered)", "cuboid", "on", 1.2708, 1.0987e-2, 2.9837, 23603},
-      {"Table 3 (20 sets, filtered)", "tcp", "on", 0.6983, 3.1597e-3, 1.7432, 23603},
-      {"Table 1 (one set)", "double-sided", "off", 10.12, 0.1156, 10.75, 1188},
-  };
   std::ostringstream out;
   char line[256];
   for (const EvaluationResult& result : results) {
@@ -442,10 +501,10 @@ std::string FormatTables(const std::vector<EvaluationResult>& results) {
   }
   out << "\nPublished (Esper et al. 2022, paper reference, mean of sets; its MSE column as "
          "printed):\n";
-  for (const Published& row : kPaper) {
+  for (const PublishedResult& row : PaperPublishedResults()) {
     std::snprintf(line, sizeof(line),
-                  "    %-30s %-13s MAE %8.4f MSE %10.4g RMSE %8.4f points %6d\n", row.table,
-                  row.method, row.mae, row.mse, row.rmse, row.points);
+                  "    %-30s %-13s MAE %8.4f MSE %10.4g RMSE %8.4f points %6d\n", row.caption,
+                  row.method, row.mae_mm, row.mse_as_printed, row.rmse_mm, row.points);
     out << line;
   }
   return out.str();

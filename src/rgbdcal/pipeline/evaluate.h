@@ -19,6 +19,7 @@
 
 #include "rgbdcal/depth/filter_chain.h"
 #include "rgbdcal/eval/error_stats.h"
+#include "rgbdcal/geometry/rigid3.h"
 #include "rgbdcal/target/labelled_corners.h"
 #include "rgbdcal/util/progress.h"
 
@@ -42,12 +43,29 @@ struct EvaluateOptions {
   void Check() const;  // throws InputError
 };
 
+// Errors of one labelled corner of one board, pooled over sets and cameras (mm).
+struct CornerErrorSums {
+  size_t pairs = 0;
+  double sum_mm = 0;
+  double sum_sq_mm2 = 0;
+};
+
 struct MethodReferenceStats {
   std::string method, reference, filters;  // filters: "on" / "off"
   std::vector<ErrorStats> per_set;         // same order as EvaluationResult::takes
   std::map<int, ErrorStats> per_camera;    // pooled over sets
   ErrorStats pooled;
   ErrorStats mean_of_sets;
+  ErrorDistribution distribution;                             // pooled, for plots
+  std::map<std::pair<int, int>, CornerErrorSums> per_corner;  // (board index, label) -> sums
+};
+
+// A method's pose of one view.
+struct SetPose {
+  int take = 0;
+  int camera = 0;
+  std::string method;
+  Rigid3d base_from_cam;
 };
 
 struct PoseError {
@@ -65,6 +83,7 @@ struct EvaluationResult {
   std::vector<int> takes;  // evaluated sets
   std::vector<MethodReferenceStats> stats;
   std::vector<PoseError> pose_errors;
+  std::vector<SetPose> poses;  // every method's base_from_cam of every view of every evaluated set
   std::vector<std::pair<std::string, std::string>> skipped;  // (file or set, reason)
   std::map<std::string, double> timings_ms;  // per stage, summed over views; and "wall"
   nlohmann::json views;                      // per-view diagnostics
@@ -73,6 +92,7 @@ struct EvaluationResult {
   // Per set and camera, what the methods that estimate more than a pose report (bundle): pose
   // standard deviations and depth corrections.
   nlohmann::json estimates = nlohmann::json::array();
+  nlohmann::json boards;  // the rig's boards: size and every marker corner in the board frame
 };
 
 // Throws InputError for a missing or malformed dataset (no rgbdcal.yaml, no recordings).
