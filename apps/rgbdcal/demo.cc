@@ -6,6 +6,7 @@
 #include "commands.h"
 #include "rgbdcal/pipeline/evaluate.h"
 #include "rgbdcal/pipeline/fuse.h"
+#include "rgbdcal/pipeline/hand_eye_dataset.h"
 #include "rgbdcal/sim/dataset_writer.h"
 #include "rgbdcal/util/atomic_file.h"
 #include "rgbdcal/util/error.h"
@@ -13,6 +14,57 @@
 namespace rgbdcal::cli {
 
 void WriteResults(const std::vector<EvaluationResult>& results, const std::string& out);
+
+namespace {
+
+// The paper's hand-eye step: simulate the `handeye` sequence (the same camera on the same flange),
+// calibrate it by every method and refine; the refined tcp_from_cam, written to
+// OUT/handeye/handeye.yaml (and .json), is what the TCP method of the paper datasets then uses.
+std::filesystem::path CalibrateDemoHandEye(const std::filesystem::path& out, uint64_t seed,
+                                           bool quick, const GlobalOptions& globals) {
+  namespace fs = std::filesystem;
+  sim::SimulateOptions simulate;
+  simulate.scenario.scenario = "handeye";
+  simulate.scenario.seed = seed;
+  simulate.scenario.handeye_poses = quick ? 15 : 30;
+  simulate.frames = 1;  // the last frame is the one detected
+  simulate.threads = globals.threads;
+  simulate.progress.enabled = !globals.quiet;
+  const fs::path dataset = out / "handeye";
+  const sim::SimulateSummary summary = sim::SimulateDataset(simulate, dataset);
+  if (!globals.quiet) {
+    std::fprintf(stderr, "demo: handeye: %zu views, %.0f MB, %.1f s\n", summary.views,
+                 summary.bytes / 1e6, summary.seconds);
+  }
+  HandEyeDatasetOptions read;
+  read.parallel.num_threads = globals.threads;
+  read.progress.enabled = !globals.quiet;
+  const HandEyeData data = ReadHandEyeDataset(dataset, read);
+  HandEyeCalibrationOptions options;
+  options.refine = true;
+  const HandEyeCalibration calibration = CalibrateHandEye(data, options);
+  if (!calibration.refined || !calibration.refined->summary.success) {
+    throw std::runtime_error("demo: the simulated hand-eye calibration failed: " +
+                             (calibration.refined ? calibration.refined->summary.message
+                                                  : std::string("no closed form succeeded")));
+  }
+  const fs::path result = dataset / "handeye.yaml";
+  WriteFileAtomically(result, HandEyeCalibrationToYaml(calibration, data));
+  WriteFileAtomically(dataset / "handeye.json",
+                      HandEyeCalibrationToJson(calibration, data).dump(2) + "\n");
+  if (!globals.quiet) {
+    const HandEyeRefineResult& r = *calibration.refined;
+    std::fprintf(stderr,
+                 "demo: hand-eye of %d poses: refined tcp_from_cam, std [%.3f %.3f %.3f] mm, "
+                 "[%.4f %.4f %.4f] deg -> %s\n",
+                 calibration.poses, r.translation_std_mm.x(), r.translation_std_mm.y(),
+                 r.translation_std_mm.z(), r.rotation_std_deg.x(), r.rotation_std_deg.y(),
+                 r.rotation_std_deg.z(), result.string().c_str());
+  }
+  return result;
+}
+
+}  // namespace
 
 CommandAction SetupDemo(CLI::App& app, const GlobalOptions& globals) {
   struct State {
@@ -39,6 +91,7 @@ CommandAction SetupDemo(CLI::App& app, const GlobalOptions& globals) {
     EnsureWritableDirectory(state->out);
     const fs::path clouds = fs::path(state->out) / "clouds";
     EnsureWritableDirectory(clouds);
+    const fs::path hand_eye = CalibrateDemoHandEye(state->out, state->seed, state->quick, globals);
     std::vector<EvaluationResult> results;
     std::vector<std::string> cloud_files;
     for (const char* scenario : {"paper-cuboid", "paper-double-sided"}) {
@@ -49,6 +102,8 @@ CommandAction SetupDemo(CLI::App& app, const GlobalOptions& globals) {
       if (state->quick) simulate.frames = 2;
       simulate.threads = globals.threads;
       simulate.progress.enabled = !globals.quiet;
+      // The TCP method uses the hand-eye result calibrated above.
+      simulate.tcp_from_cam_file = (fs::path("..") / "handeye" / hand_eye.filename()).string();
       const fs::path dataset = fs::path(state->out) / scenario;
       const sim::SimulateSummary summary = sim::SimulateDataset(simulate, dataset);
       if (!globals.quiet) {

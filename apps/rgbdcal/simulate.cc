@@ -47,6 +47,9 @@ CommandAction SetupSimulate(CLI::App& app, const GlobalOptions& globals) {
   app.add_option("--handeye-error-deg", scenario.handeye_error_sigma_deg,
                  "Error of the tcp_from_cam written to rgbdcal.yaml: per-axis sigma, degrees")
       ->capture_default_str();
+  app.add_option("--tcp-from-cam", state->options.tcp_from_cam_file,
+                 "Name this hand-eye result (rgbdcal handeye --out; relative to the dataset "
+                 "folder) as rgbdcal.yaml's tcp_from_cam instead of the perturbed truth");
   app.add_option("--robot-accuracy-mm", state->robot_accuracy_mm,
                  "Robot absolute accuracy: per-axis sigma of the reported TCP position, mm")
       ->capture_default_str();

@@ -6,10 +6,14 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <cstdio>
 #include <fstream>
+#include <iterator>
 #include <map>
 #include <nlohmann/json.hpp>
 
+#include "rgbdcal/geometry/rigid3.h"
+#include "rgbdcal/io/image_folder.h"
 #include "rgbdcal/io/ply.h"
 #include "tests/e2e/cli_runner.h"
 
@@ -101,15 +105,33 @@ TEST_F(DemoQuick, StatisticsAreConsistentEverywhere) {
   EXPECT_TRUE((*results_)["tool"]["libraries"].contains("opencv"));
 }
 
-// The true poses leave only the depth error: no method can do better against the truth.
+// The true poses leave only the depth error. With a systematic depth error (the simulated unit has
+// a depth-scale bias, as a real D415) a slightly wrong pose can shift a view's points towards the
+// truth by chance, so the truth poses are a floor only up to how far a method's pose error moves
+// a point: per point |e_method| >= |e_truth| - |displacement|, so pooled RMSE_method >=
+// RMSE_truth - max displacement (Minkowski), with displacement <= |dt| + |x_cam| * angle and every
+// corner within 1.5 m of its camera. Methods that correct the depth (bundle-depth) are exempt.
 TEST_F(DemoQuick, TruePosesAreTheFloor) {
+  std::map<std::pair<std::string, std::string>, double> displacement_mm;
+  for (const json& error : (*results_)["pose_errors"]) {
+    double& d = displacement_mm[{error["dataset"], error["method"]}];
+    d = std::max(d, error["translation_mm"].get<double>() +
+                        1500.0 * error["rotation_deg"].get<double>() * M_PI / 180.0);
+  }
+  const std::pair<const char*, const char*> kMethods[] = {{"paper-cuboid", "tcp"},
+                                                          {"paper-cuboid", "cuboid"},
+                                                          {"paper-double-sided", "tcp"},
+                                                          {"paper-double-sided", "double-sided"}};
   for (const char* filters : {"off", "on"}) {
-    const double cuboid_floor = Rmse("paper-cuboid", "truth", "truth", filters);
-    EXPECT_LE(cuboid_floor, Rmse("paper-cuboid", "tcp", "truth", filters));
-    EXPECT_LE(cuboid_floor, Rmse("paper-cuboid", "cuboid", "truth", filters));
-    const double double_sided_floor = Rmse("paper-double-sided", "truth", "truth", filters);
-    EXPECT_LE(double_sided_floor, Rmse("paper-double-sided", "tcp", "truth", filters));
-    EXPECT_LE(double_sided_floor, Rmse("paper-double-sided", "double-sided", "truth", filters));
+    for (const auto& [dataset, method] : kMethods) {
+      const double floor = Rmse(dataset, "truth", "truth", filters);
+      const double bound = displacement_mm[{dataset, method}];
+      ASSERT_GT(bound, 0) << dataset << " " << method;
+      EXPECT_GE(Rmse(dataset, method, "truth", filters), floor - bound)
+          << dataset << " " << method << " " << filters;
+      std::printf("  %s %-12s filters %-3s: RMSE %.3f mm, truth poses %.3f mm, bound %.2f mm\n",
+                  dataset, method, filters, Rmse(dataset, method, "truth", filters), floor, bound);
+    }
   }
 }
 
@@ -138,6 +160,32 @@ TEST_F(DemoQuick, PaperAndTruthReferencesAgreeWithinCameraZerosError) {
       }
     }
   }
+}
+
+// The demo calibrates the hand-eye sequence first (15 poses in --quick) and the paper datasets'
+// TCP method uses that result: the refined tcp_from_cam within 0.5 mm and 0.05 deg of the truth
+// (the library's test asks 0.3 mm / 0.03 deg of 30 poses).
+TEST_F(DemoQuick, TcpUsesTheCalibratedHandEye) {
+  std::ifstream config(*dir_ / "paper-cuboid" / "rgbdcal.yaml");
+  const std::string text((std::istreambuf_iterator<char>(config)),
+                         std::istreambuf_iterator<char>());
+  EXPECT_THAT(text, HasSubstr("tcp_from_cam: ../handeye/handeye.yaml"));
+  std::ifstream hand_eye_in(*dir_ / "handeye" / "handeye.json");
+  ASSERT_TRUE(hand_eye_in);
+  const json hand_eye = json::parse(hand_eye_in);
+  EXPECT_EQ(hand_eye["poses"].get<int>(), 15);
+  const json& refined = hand_eye["methods"]["refined"];
+  ASSERT_TRUE(refined["success"].get<bool>()) << refined.dump();
+  Eigen::Matrix4d m;
+  for (int r = 0; r < 4; ++r) {
+    for (int c = 0; c < 4; ++c) m(r, c) = refined["tcp_from_cam"][r][c].get<double>();
+  }
+  std::ifstream truth_in(*dir_ / "handeye" / "truth.json");
+  const json truth = json::parse(truth_in);
+  const Rigid3d tcp_from_cam = RigidFromJson(truth["tcp_from_cam"], "truth.json", "tcp_from_cam");
+  const Rigid3d estimate = Rigid3d::FromMatrix(m, 1e-6);
+  EXPECT_LT(TranslationDistance(estimate, tcp_from_cam) * 1e3, 0.5);
+  EXPECT_LT(RadToDeg(RotationDistanceRad(estimate, tcp_from_cam)), 0.05);
 }
 
 // The paper's finding, in pose space: the robot and hand-eye place the cameras better than either

@@ -123,8 +123,12 @@ std::string ConfigYaml(const Scenario& scenario, const SimulateOptions& options)
        << "prefix: " << scenario.prefix << "\n"
        << "rig:\n"
        << Indent(RigToYaml(scenario.rig_nominal), "  ")
-       << "# The hand-eye estimate (not the truth: see truth.json).\n"
-       << "tcp_from_cam: " << YamlTransform(scenario.tcp_from_cam_estimate) << "\n";
+       << "# The hand-eye estimate (not the truth: see truth.json).\n";
+  if (options.tcp_from_cam_file.empty()) {
+    yaml << "tcp_from_cam: " << YamlTransform(scenario.tcp_from_cam_estimate) << "\n";
+  } else {
+    yaml << "tcp_from_cam: " << options.tcp_from_cam_file << "  # a hand-eye result\n";
+  }
   return yaml.str();
 }
 

@@ -31,6 +31,9 @@ struct SimulateOptions {
   RadianceOptions radiance;
   int threads = 0;  // 0 = all cores
   ProgressOptions progress;
+  // Non-empty: rgbdcal.yaml names this hand-eye result (`rgbdcal handeye --out`, a path relative
+  // to the dataset folder) as its tcp_from_cam instead of the scenario's perturbed truth.
+  std::string tcp_from_cam_file;
 
   void Check() const;  // throws InputError
 };
