@@ -1,6 +1,7 @@
 # All benchmarks in one Google Benchmark binary: build/bin/rgbdcal_bench (--benchmark_filter selects).
 add_executable(rgbdcal_bench
   bag_bench.cc
+  calib_bench.cc
   depth_bench.cc
   geometry_bench.cc
   target_bench.cc
@@ -17,3 +18,5 @@ target_link_libraries(rgbdcal_bench PRIVATE rgbdcal::depth rgbdcal_opencv_contri
                       rgbdcal_open3d_bench)
 # target_bench.cc: ChArUco detection and OpenCV's bare detect + interpolate (via target's adapter).
 target_link_libraries(rgbdcal_bench PRIVATE rgbdcal::target rgbdcal_target_test_util)
+# calib_bench.cc: the bundle method on one simulated set.
+target_link_libraries(rgbdcal_bench PRIVATE rgbdcal::calib)

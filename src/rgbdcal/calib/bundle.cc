@@ -404,8 +404,9 @@ BundleResult BundleAdjustSet(const std::vector<BundleView>& views, const RigSpec
 
   if (options.compute_covariance) {
     ceres::Covariance::Options covariance_options;
-    covariance_options.algorithm_type = ceres::DENSE_SVD;
-    covariance_options.null_space_rank = -1;
+    // Sparse QR (SuiteSparse): the problem is of full rank with the priors, and it is ~3x faster
+    // than the dense SVD here.
+    covariance_options.algorithm_type = ceres::SPARSE_QR;
     covariance_options.num_threads = 1;
     ceres::Covariance covariance(covariance_options);
     std::vector<std::pair<const double*, const double*>> blocks;
