@@ -32,17 +32,4 @@ rgbdcal_add_library(calib_icp
     rgbdcal_open3d
 )
 rgbdcal_add_test(calib icp_test SOURCES icp_test.cc DEPS rgbdcal::calib_icp)
-
-# The ICP baselines: the one translation unit that includes Open3D (slow to compile), in a target
-# of its own so the rest of calib/ does not see Open3D's flags.
-rgbdcal_add_library(calib_icp
-  SOURCES
-    icp.cc
-  DEPS
-    rgbdcal::geometry
-    Eigen3::Eigen
-  PRIVATE_DEPS
-    rgbdcal_open3d
-)
-rgbdcal_add_test(calib icp_test SOURCES icp_test.cc DEPS rgbdcal::calib_icp)
 rgbdcal_add_test(calib pose_methods_test SOURCES pose_methods_test.cc DEPS rgbdcal::calib)
