@@ -19,6 +19,8 @@ packages=(
   ccache
   # tests and benchmarks
   googletest libgtest-dev libgmock-dev libbenchmark-dev
+  # the HTML report's 3-D viewer (three.js, embedded into report.html) and its headless browser test
+  libjs-three chromium
 )
 
 missing=()

@@ -21,6 +21,8 @@ const std::vector<Command>& Commands() {
        &SetupFuse},
       {"handeye", "Hand-eye calibration (AX = XB) by every method, refined, with residuals",
        &SetupHandEye},
+      {"report", "Write the HTML report (tables, charts, 3-D viewer) and the extrinsics exports",
+       &SetupReport},
   };
   return commands;
 }

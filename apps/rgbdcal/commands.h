@@ -3,7 +3,10 @@
 
 #include <CLI/CLI.hpp>
 #include <functional>
+#include <string>
 #include <vector>
+
+#include "rgbdcal/report/report.h"
 
 namespace rgbdcal::cli {
 
@@ -37,5 +40,11 @@ CommandAction SetupEvaluate(CLI::App& app, const GlobalOptions& globals);
 CommandAction SetupFuse(CLI::App& app, const GlobalOptions& globals);
 CommandAction SetupDemo(CLI::App& app, const GlobalOptions& globals);
 CommandAction SetupHandEye(CLI::App& app, const GlobalOptions& globals);
+CommandAction SetupReport(CLI::App& app, const GlobalOptions& globals);
+
+// report.cc: writes dir/report.html and dir/extrinsics/ from dir/results.json and warns on stderr
+// about what it left out (evaluate and demo call it after results.json).
+ReportSummary WriteReportFor(const std::string& dir, const GlobalOptions& globals,
+                             const ReportOptions& options = {});
 
 }  // namespace rgbdcal::cli

@@ -128,8 +128,10 @@ CommandAction SetupDemo(CLI::App& app, const GlobalOptions& globals) {
     }
     WriteResults(results, state->out);
     std::cout << FormatTables(results);
+    const ReportSummary report = WriteReportFor(state->out, globals);
     std::cout << "\nresults: " << (fs::path(state->out) / "results.json").string() << "\n";
     for (const std::string& file : cloud_files) std::cout << "cloud: " << file << "\n";
+    std::cout << FormatRunSummary(ResultsJson(results), report);
     return 0;
   };
 }

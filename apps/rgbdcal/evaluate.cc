@@ -79,6 +79,8 @@ CommandAction SetupEvaluate(CLI::App& app, const GlobalOptions& globals) {
     }
     WriteResults({result}, state->out);
     std::cout << FormatTables({result});
+    const ReportSummary report = WriteReportFor(state->out, globals);
+    std::cout << FormatRunSummary(ResultsJson({result}), report);
     return 0;
   };
 }

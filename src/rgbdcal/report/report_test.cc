@@ -1,0 +1,305 @@
+#include "rgbdcal/report/report.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <regex>
+
+#include "rgbdcal/io/ply.h"
+#include "rgbdcal/report/assets.h"
+#include "rgbdcal/util/error.h"
+
+namespace rgbdcal {
+namespace {
+namespace fs = std::filesystem;
+using nlohmann::json;
+using ::testing::HasSubstr;
+using ::testing::Not;
+
+json Row(const std::string& dataset, const std::string& method, const std::string& reference,
+         const std::string& filters, const std::string& aggregation, double rmse) {
+  return {{"dataset", dataset},         {"method", method},
+          {"reference", reference},     {"filters", filters},
+          {"aggregation", aggregation}, {"mae_mm", rmse * 0.8},
+          {"mse_mm2", rmse * rmse},     {"rmse_mm", rmse},
+          {"median_mm", rmse * 0.7},    {"p95_mm", rmse * 1.9},
+          {"max_mm", rmse * 4},         {"pairs", 1234}};
+}
+
+// A results.json as evaluate writes it, for two sets of the cuboid, with a method the paper does
+// not have ("icp-point-to-plane"): the report must not need to know method names.
+json SmallResults() {
+  json summary = json::array(), statistics = json::array(), poses = json::array();
+  const std::vector<std::string> methods = {"tcp", "cuboid", "icp-point-to-plane", "truth"};
+  for (size_t m = 0; m < methods.size(); ++m) {
+    for (const char* reference : {"paper", "truth"}) {
+      for (const char* filters : {"off", "on"}) {
+        const double base = 1.0 + 0.25 * static_cast<double>(m);
+        summary.push_back(Row("paper-cuboid", methods[m], reference, filters, "pooled", base));
+        summary.push_back(
+            Row("paper-cuboid", methods[m], reference, filters, "mean_of_sets", base + 0.01));
+        for (int set : {1, 2}) {
+          json row = Row("", methods[m], reference, filters, "", base + 0.1 * set);
+          row.erase("dataset");
+          row.erase("aggregation");
+          row["set"] = set;
+          statistics.push_back(row);
+        }
+        for (int camera : {0, 1}) {
+          json row = Row("", methods[m], reference, filters, "pooled", base + 0.2 * camera);
+          row.erase("dataset");
+          row["camera"] = camera;
+          statistics.push_back(row);
+        }
+      }
+    }
+    for (int set : {1, 2}) {
+      for (int camera : {0, 1}) {
+        poses.push_back({{"dataset", "paper-cuboid"},
+                         {"set", set},
+                         {"camera", camera},
+                         {"method", methods[m]},
+                         {"translation_m", {0.1 * camera, 0.5, 1.0 + 0.001 * m}},
+                         {"rotation_xyzw", {0, 0, 0, 1}}});
+      }
+    }
+  }
+  json views = json::array();
+  for (int set : {1, 2}) {
+    for (int camera : {0, 1}) {
+      views.push_back({{"take", set},
+                       {"camera", camera},
+                       {"file", "cuboid_" + std::to_string(camera) + "_" + std::to_string(set)},
+                       {"board", "front"},
+                       {"markers_found", 60},
+                       {"pnp_found", true},
+                       {"corners_with_depth_filters_off", 230},
+                       {"corners_without_depth_filters_off", 17 + camera},
+                       {"corners_with_depth_filters_on", 240},
+                       {"corners_without_depth_filters_on", 7 + camera}});
+    }
+  }
+  json dataset = {{"dataset", "paper-cuboid"},
+                  {"rig_method", "cuboid"},
+                  {"sets", {1, 2}},
+                  {"timings_ms", {{"read", 1500.0}, {"detect", 800.0}, {"wall", 1900.0}}},
+                  {"views", views},
+                  {"statistics", statistics},
+                  {"boards",
+                   {{{"name", "front"},
+                     {"width_mm", 280.0},
+                     {"height_mm", 180.0},
+                     {"squares", {14, 9}},
+                     {"square_mm", 20.0},
+                     {"labels", {0, 1, 2, 3}},
+                     {"x_mm", {22, 38, 38, 22}},
+                     {"y_mm", {2, 2, 18, 18}}}}},
+                  {"corner_errors",
+                   {{{"method", "tcp"},
+                     {"reference", "truth"},
+                     {"filters", "on"},
+                     {"board", "front"},
+                     {"labels", {0, 1, 3}},
+                     {"pairs", {4, 4, 2}},
+                     {"mean_mm", {1.0, 2.0, 3.0}},
+                     {"rmse_mm", {1.1, 2.1, 3.1}}}}},
+                  {"distributions",
+                   {{{"method", "tcp"},
+                     {"reference", "truth"},
+                     {"filters", "on"},
+                     {"quantiles_mm", {0.1, 0.5, 2.0}},
+                     {"histogram", {{"bin_mm", 0.25}, {"counts", {1, 5, 2}}, {"overflow", 0}}}}}},
+                  {"inputs", {{{"file", "x.bag"}, {"bytes", 10}, {"hash", "xxh64:0"}}}}};
+  return {
+      {"tool", {{"name", "rgbdcal"}, {"version", "0.1.0"}}},
+      {"summary", summary},
+      {"pose_errors",
+       {{{"dataset", "paper-cuboid"},
+         {"set", 1},
+         {"camera", 1},
+         {"method", "tcp"},
+         {"filters", "off"},
+         {"rotation_deg", 0.0123},
+         {"translation_mm", 0.456}}}},
+      {"poses", poses},
+      {"skipped", {{{"dataset", "paper-cuboid"}, {"input", "set 3"}, {"reason", "incomplete"}}}},
+      {"datasets", {dataset}}};
+}
+
+fs::path TempDir(const std::string& name) {
+  const fs::path dir =
+      fs::temp_directory_path() / ("rgbdcal_report_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+TEST(Report, TablesHoldEveryMethodAndThePapersValues) {
+  const std::string html = RenderReportHtml(SmallResults());
+  for (const char* method : {"tcp", "cuboid", "icp-point-to-plane", "truth"}) {
+    EXPECT_THAT(html, HasSubstr("<td class=m>" + std::string(method) + "</td>")) << method;
+  }
+  // The paper's Tables 1-3 for the cuboid rig, as published (mm).
+  for (const char* value : {"7.5812", "6.8093", "3.7121", "1.1081", "2.6417", "1.9651", "2.9837",
+                            "1.7432", "0.0086994", "0.0031597"}) {
+    EXPECT_THAT(html, HasSubstr(value)) << value;
+  }
+  EXPECT_THAT(html, HasSubstr("ours, mean of 2 sets"));
+  EXPECT_THAT(html, HasSubstr("ours, pooled over 2 sets"));
+  EXPECT_THAT(html, HasSubstr("not published"));  // icp, truth
+  // The double-sided row of Table 1 belongs to the double-sided rig, not this dataset.
+  EXPECT_THAT(html, Not(HasSubstr("10.7500")));
+  // Per-view corners without depth, totals per camera: cam 0 17+17 / 7+7, cam 1 18+18 / 8+8.
+  EXPECT_THAT(html, HasSubstr("<td>34 / 14</td><td>36 / 16</td>"));
+  EXPECT_THAT(html, HasSubstr("<td>0.456</td>"));  // pose error table, mm
+  EXPECT_THAT(html, HasSubstr("incomplete"));
+}
+
+TEST(Report, PageIsOneDocumentWithTheDataEmbeddedAndNoNetwork) {
+  const std::string html = RenderReportHtml(SmallResults());
+  EXPECT_EQ(html.rfind("<!DOCTYPE html>", 0), 0u);
+  EXPECT_THAT(html, HasSubstr("id=rgbdcal-data>"));
+  EXPECT_THAT(html, HasSubstr(std::string(ReportAsset("charts.js")).substr(0, 200)));
+  EXPECT_EQ(html.find("xxh64:0"), std::string::npos);  // the input hashes are not on the page
+  // Nothing to fetch: no URL but the SVG namespace (a name, never loaded).
+  const std::string without_namespace =
+      std::regex_replace(html, std::regex("http://www\\.w3\\.org/2000/svg"), "");
+  EXPECT_EQ(without_namespace.find("http://"), std::string::npos);
+  EXPECT_EQ(without_namespace.find("https://"), std::string::npos);
+  EXPECT_EQ(without_namespace.find("src="), std::string::npos);
+  EXPECT_NE(html.find("3-D viewer unavailable"), std::string::npos);
+}
+
+TEST(Report, DataCannotCloseItsScriptElement) {
+  json results = SmallResults();
+  results["skipped"][0]["reason"] = "</script><script>alert(1)</script>";
+  const std::string html = RenderReportHtml(results);
+  EXPECT_THAT(html, Not(HasSubstr("</script><script>alert")));
+  EXPECT_THAT(html, HasSubstr("&lt;/script&gt;"));  // the table cell
+  EXPECT_THAT(html, HasSubstr("<\\/script>"));      // the JSON
+}
+
+TEST(Report, Base64MatchesRfc4648Vectors) {
+  const auto encode = [](const std::string& text) {
+    return Base64Encode(std::vector<uint8_t>(text.begin(), text.end()));
+  };
+  EXPECT_EQ(encode(""), "");
+  EXPECT_EQ(encode("f"), "Zg==");
+  EXPECT_EQ(encode("fo"), "Zm8=");
+  EXPECT_EQ(encode("foo"), "Zm9v");
+  EXPECT_EQ(encode("foob"), "Zm9vYg==");
+  EXPECT_EQ(encode("fooba"), "Zm9vYmE=");
+  EXPECT_EQ(encode("foobar"), "Zm9vYmFy");
+  EXPECT_EQ(Base64Encode({0xff, 0xfe, 0x00}), "//4A");
+}
+
+TEST(Report, WritesThePageWithDecimatedCloudsExportsAndHandEye) {
+  const fs::path dir = TempDir("write");
+  json results = SmallResults();
+  { std::ofstream(dir / "results.json") << results.dump(); }
+  // A 5000-point cloud of set 1 placed by tcp; the truth's poses differ by 1 mm in z.
+  ViewCloud cloud;
+  cloud.view_names = {"cuboid_0_1", "cuboid_1_1"};
+  for (int i = 0; i < 5000; ++i) {
+    cloud.points_m.push_back(Eigen::Vector3f(0.001f * (i % 100), 0.001f * (i / 100), 1.0f));
+    cloud.colors_rgb.push_back({10, 20, 30});
+    cloud.view.push_back(i % 2);
+  }
+  fs::create_directories(dir / "clouds");
+  WritePly(dir / "clouds" / "paper-cuboid_tcp.ply", cloud);
+  WritePly(dir / "clouds" / "other-dataset_tcp.ply", cloud);  // not in the results: ignored
+  std::ofstream(dir / "handeye.json") << json{
+      {"configuration", "eye-in-hand"},
+      {"poses", 30},
+      {"methods",
+       {{"horaud",
+         {{"success", true},
+          {"time_ms", 0.5},
+          {"tcp_from_cam", {{1, 0, 0, 0.01}, {0, 1, 0, 0.02}, {0, 0, 1, 0.03}, {0, 0, 0, 1}}},
+          {"residuals", {{"translation_rms_mm", 0.25}, {"rotation_rms_deg", 0.01}}}}},
+        {"tsai", {{"success", false}, {"message", "degenerate"}, {"time_ms", 0.1}}}}},
+      {"spread", {{"rotation_deg", 0.002}, {"translation_mm", 0.3}}},
+      {"warnings", {"few poses"}}}.dump();
+
+  // A stand-in for Debian's three.js so the viewer is embedded (the page is not run here).
+  const fs::path js = dir / "js";
+  fs::create_directories(js / "three" / "examples" / "js" / "controls");
+  std::ofstream(js / "three" / "three.min.js") << "var THREE = {}; // a </script> in a comment";
+  std::ofstream(js / "three" / "examples" / "js" / "controls" / "OrbitControls.js") << "// orbit";
+
+  ReportOptions options;
+  options.javascript_dir = js;
+  options.max_points_per_cloud = 1000;
+  options.progress.enabled = false;
+  const ReportSummary summary = WriteReport(dir, options);
+  EXPECT_TRUE(summary.viewer);
+  EXPECT_TRUE(summary.handeye);
+  ASSERT_EQ(summary.clouds.size(), 1u);
+  EXPECT_EQ(summary.clouds[0].points_in_file, 5000u);
+  EXPECT_EQ(summary.clouds[0].points_embedded, 1000u);
+  EXPECT_TRUE(summary.clouds[0].has_error);
+  EXPECT_EQ(summary.html, dir / "report.html");
+
+  std::ifstream in(dir / "report.html");
+  const std::string html((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_EQ(summary.bytes, html.size());
+  EXPECT_THAT(html, HasSubstr("a <\\/script> in a comment"));
+  EXPECT_THAT(html, Not(HasSubstr("3-D viewer unavailable")));
+  // 1000 points * 12 bytes = 12000 bytes = 16000 base64 characters.
+  const std::regex blob("id=cloud-0>([A-Za-z0-9+/=]*)</script>");
+  std::smatch match;
+  ASSERT_TRUE(std::regex_search(html, match, blob));
+  EXPECT_EQ(match[1].length(), 16000);
+  EXPECT_THAT(html, HasSubstr("\"has_error\":true"));
+  // The truth's placement is 0.003 mm higher in z for the tcp poses of SmallResults (1 mm * m).
+  EXPECT_THAT(html, HasSubstr("horaud"));
+  EXPECT_THAT(html, HasSubstr("failed: degenerate"));
+  EXPECT_THAT(html, HasSubstr("warning: few poses"));
+  EXPECT_THAT(html, HasSubstr("extrinsics/paper-cuboid_tcp.yaml"));
+  EXPECT_TRUE(fs::exists(dir / "extrinsics" / "paper-cuboid_truth.urdf"));
+  EXPECT_EQ(summary.exports.size(), 16u);  // 4 methods x 4 files
+
+  const std::string text = FormatRunSummary(results, summary);
+  EXPECT_THAT(text, HasSubstr("paper-cuboid: 2 sets, 1 inputs skipped, depth filtered"));
+  EXPECT_THAT(text, HasSubstr("vs truth  tcp 1.00 | cuboid 1.25 | icp-point-to-plane 1.50 | "
+                              "truth 1.75"));
+  EXPECT_THAT(text, HasSubstr("pose    tcp 0.46 mm 0.012 deg"));
+  fs::remove_all(dir);
+}
+
+TEST(Report, WithoutThreeJsThePageSaysWhatIsMissing) {
+  const fs::path dir = TempDir("nothree");
+  std::ofstream(dir / "results.json") << SmallResults().dump();
+  ReportOptions options;
+  options.javascript_dir = dir / "nowhere";
+  options.progress.enabled = false;
+  const ReportSummary summary = WriteReport(dir, options);
+  EXPECT_FALSE(summary.viewer);
+  ASSERT_FALSE(summary.warnings.empty());
+  EXPECT_THAT(summary.warnings[0], HasSubstr("libjs-three"));
+  fs::remove_all(dir);
+}
+
+TEST(Report, BadResultsAreInputErrorsNamingTheFile) {
+  const fs::path dir = TempDir("bad");
+  ReportOptions options;
+  options.progress.enabled = false;
+  EXPECT_THROW(WriteReport(dir, options), InputError);  // no results.json
+  std::ofstream(dir / "results.json") << "{\"summary\": [";
+  try {
+    WriteReport(dir, options);
+    ADD_FAILURE() << "no exception";
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("results.json"));
+  }
+  std::ofstream(dir / "results.json") << "{\"other\": 1}";
+  EXPECT_THROW(WriteReport(dir, options), InputError);
+  EXPECT_FALSE(fs::exists(dir / "report.html"));
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace rgbdcal
