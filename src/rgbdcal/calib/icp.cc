@@ -98,6 +98,7 @@ void IcpOptions::Check() const {
   require(colored_lambda_geometric >= 0 && colored_lambda_geometric <= 1,
           "colored_lambda_geometric must be in [0, 1]");
   require(min_fitness >= 0 && min_fitness <= 1, "min_fitness must be in [0, 1]");
+  require(min_edge_fitness >= 0 && min_edge_fitness <= 1, "min_edge_fitness must be in [0, 1]");
   require(threads >= 1, "threads must be >= 1");
 }
 
@@ -175,15 +176,13 @@ IcpResult RegisterViewsIcp(const std::vector<IcpView>& views, const IcpOptions& 
             (views[j].initial_base_from_cam.Inverse() * views[i].initial_base_from_cam).ToMatrix();
         const reg::RegistrationResult registration =
             Register(*clouds[i], *clouds[j], init, false, options);
-        if (registration.fitness_ < options.min_fitness) continue;
+        if (registration.fitness_ < options.min_edge_fitness) continue;
         best_fitness[i] = std::max(best_fitness[i], registration.fitness_);
         best_fitness[j] = std::max(best_fitness[j], registration.fitness_);
         const Eigen::Matrix6d information = reg::GetInformationMatrixFromPointClouds(
             *clouds[i], *clouds[j], final_distance, registration.transformation_);
-        // As Open3D's multiway example: neighbours in view order are odometry edges, the rest
-        // loop closures the line process may prune.
         graph.edges_.emplace_back(node_of[i], node_of[j], registration.transformation_, information,
-                                  /*uncertain=*/b != a + 1);
+                                  /*uncertain=*/true);
       }
     }
     result.summary.edges = static_cast<int>(graph.edges_.size());

@@ -8,7 +8,8 @@
 //    distances of IcpOptions. Every view against the initial rest (not the refined one): the
 //    result does not depend on the order of the views.
 //  - kMultiway: Open3D's multiway registration: a pose graph over the views (one node per view,
-//    an edge per pair whose point-to-plane ICP overlaps enough, with its information matrix),
+//    an edge per pair whose point-to-plane ICP overlaps enough, with its information matrix, each
+//    a loop closure the line process may prune),
 //    optimised by Open3D's GlobalOptimization (Choi et al. 2015's line process prunes bad edges),
 //    the reference view held at its initial pose.
 //
@@ -49,6 +50,10 @@ struct IcpOptions {
   // A registration whose fitness (share of source points with a correspondence within the final
   // distance) is below this keeps its initial pose (onto-rest) or adds no edge (multiway).
   double min_fitness = 0.05;
+  // Multiway: a pair's registration becomes an edge only with at least this fitness. Every edge is
+  // a loop closure (Open3D's uncertain edge): the views are not a sequence, and the line process
+  // may then prune the edges that disagree with the rest.
+  double min_edge_fitness = 0.3;
   int reference_camera = -1;  // multiway: the view held fixed (-1: the first)
   // Open3D's OpenMP threads (set for the calling thread's parallel regions). 1 by default: the
   // pipelines run their own work in parallel, and OpenMP's spinning threads slow down badly on
