@@ -73,6 +73,7 @@ CommandAction SetupDemo(CLI::App& app, const GlobalOptions& globals) {
     bool quick = false;
     uint64_t seed = 1;
     double voxel_mm = 2;
+    bool no_icp = false;
   };
   auto state = std::make_shared<State>();
   app.add_option("-o,--out", state->out, "Output folder (default ./demo)");
@@ -81,6 +82,8 @@ CommandAction SetupDemo(CLI::App& app, const GlobalOptions& globals) {
                "3 sets of 2-frame recordings (the end-to-end test's size); full resolution, "
                "since the paper's 15.56 mm markers need it at 1 m");
   app.add_option("--seed", state->seed, "Simulation seed");
+  app.add_flag("--no-icp", state->no_icp,
+               "Leave out the ICP baselines (icp-*: seconds per set; never in --quick)");
   app.add_option("--voxel", state->voxel_mm,
                  "Voxel edge (mm) of the fused clouds written to OUT/clouds (default 2; 0: all "
                  "points)");
@@ -111,6 +114,20 @@ CommandAction SetupDemo(CLI::App& app, const GlobalOptions& globals) {
                      summary.bytes / 1e6, summary.seconds);
       }
       EvaluateOptions evaluate;
+      if (!state->quick && !state->no_icp) {
+        // Every method, with the ICP baselines (seconds per set: ~15 min more for both datasets
+        // on 2 cores; not in the quick run).
+        evaluate.methods = {"tcp",
+                            std::string(scenario) == "paper-cuboid" ? "cuboid" : "double-sided",
+                            "bundle",
+                            "bundle-depth",
+                            "icp-p2plane",
+                            "icp-colored",
+                            "icp-p2plane-rough",
+                            "icp-colored-rough",
+                            "icp-multiway",
+                            "truth"};
+      }
       evaluate.threads = globals.threads;
       evaluate.progress.enabled = !globals.quiet;
       results.push_back(EvaluateDataset(dataset, evaluate));
