@@ -70,25 +70,6 @@ ViewInput ReadInput(const fs::path& path, size_t frame) {
   return input;
 }
 
-// intrinsics.json of the export layout (its "color" entry), or one camera's
-// {width, height, fx, fy, cx, cy, model, coeffs}.
-Intrinsics ReadIntrinsics(const fs::path& file) {
-  std::ifstream in(file);
-  std::error_code ec;
-  if (!fs::exists(file, ec)) throw InputError(file, "does not exist");
-  if (!in) throw InputError(file, "cannot be opened");
-  json root;
-  try {
-    root = json::parse(in);
-  } catch (const json::exception& e) {
-    throw InputError(file, std::string("not valid JSON: ") + e.what());
-  }
-  if (root.is_object() && root.contains("color")) {
-    return ReadIntrinsicsJson(file).geometry.color_intrinsics;
-  }
-  return IntrinsicsFromJson(root, file, "intrinsics");
-}
-
 // A rig file, or a dataset's rgbdcal.yaml (or its folder), whose `rig:` is one.
 RigSpec ReadRig(const fs::path& path) {
   std::error_code ec;
@@ -269,7 +250,7 @@ CommandAction SetupDetect(CLI::App& app, const GlobalOptions&) {
     const RigSpec rig = ReadRig(state->rig);
     const fs::path input_path(state->input);
     ViewInput input = ReadInput(input_path, state->frame);
-    if (!state->intrinsics.empty()) input.intrinsics = ReadIntrinsics(state->intrinsics);
+    if (!state->intrinsics.empty()) input.intrinsics = ReadColorIntrinsicsJson(state->intrinsics);
     std::optional<int> camera;
     std::string view_source = "none";
     if (state->view >= 0) {

@@ -30,3 +30,4 @@ rgbdcal_add_test(io image_folder_test SOURCES image_folder_test.cc DEPS rgbdcal_
 rgbdcal_add_test(io realsense_bag_test SOURCES realsense_bag_test.cc
                  DEPS rgbdcal_io_test_util RosbagStorage::RosbagStorage)
 rgbdcal_add_test(io ply_test SOURCES ply_test.cc DEPS rgbdcal::io)
+rgbdcal_add_test(io dataset_test SOURCES dataset_test.cc DEPS rgbdcal_io_test_util)

@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <charconv>
 #include <cmath>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
@@ -125,15 +126,29 @@ Rigid3d RigidFromJson(const json& object, const fs::path& file, const std::strin
   return Rigid3d::FromQuaternionXyzw(q[0], q[1], q[2], q[3], Eigen::Vector3d(t[0], t[1], t[2]));
 }
 
-ImageFolderMetadata ReadIntrinsicsJson(const fs::path& file) {
-  std::ifstream in(file);
+namespace {
+
+std::string ReadJsonText(const fs::path& file) {
+  std::error_code ec;
+  if (!fs::exists(file, ec)) Fail(file, "does not exist");
+  if (fs::is_directory(file, ec)) Fail(file, "is a folder, expected a JSON file");
+  std::ifstream in(file, std::ios::binary);
   if (!in) Fail(file, "cannot open for reading");
-  json root;
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (in.bad()) Fail(file, "cannot be read");
+  return text.str();
+}
+
+json ParseJson(std::string_view text, const fs::path& file) {
   try {
-    root = json::parse(in);
-  } catch (const json::parse_error& e) {
+    return json::parse(text);
+  } catch (const json::exception& e) {
     Fail(file, std::string("not valid JSON: ") + e.what());
   }
+}
+
+ImageFolderMetadata MetadataFromJson(const json& root, const fs::path& file) {
   if (!root.is_object()) Fail(file, "must hold a JSON object");
   static const std::set<std::string> kKeys = {"depth",
                                               "color",
@@ -178,6 +193,28 @@ ImageFolderMetadata ReadIntrinsicsJson(const fs::path& file) {
   return metadata;
 }
 
+}  // namespace
+
+ImageFolderMetadata ParseIntrinsicsJson(std::string_view text, const fs::path& file) {
+  return MetadataFromJson(ParseJson(text, file), file);
+}
+
+ImageFolderMetadata ReadIntrinsicsJson(const fs::path& file) {
+  return ParseIntrinsicsJson(ReadJsonText(file), file);
+}
+
+Intrinsics ParseColorIntrinsicsJson(std::string_view text, const fs::path& file) {
+  const json root = ParseJson(text, file);
+  if (root.is_object() && root.contains("color")) {
+    return MetadataFromJson(root, file).geometry.color_intrinsics;
+  }
+  return IntrinsicsFromJson(root, file, "intrinsics");
+}
+
+Intrinsics ReadColorIntrinsicsJson(const fs::path& file) {
+  return ParseColorIntrinsicsJson(ReadJsonText(file), file);
+}
+
 std::string IntrinsicsJsonText(const ImageFolderMetadata& metadata) {
   const json root = {{"depth", IntrinsicsToJson(metadata.geometry.depth_intrinsics)},
                      {"color", IntrinsicsToJson(metadata.geometry.color_intrinsics)},
@@ -208,8 +245,12 @@ ImageFolderSource::ImageFolderSource(const fs::path& dir) : dir_(dir) {
     std::smatch match;
     const std::string name = entry.path().filename().string();
     if (!std::regex_match(name, match, kFrame)) continue;
-    const size_t k = std::stoul(match[2]);
-    if (FrameFileName(match[1].str().c_str(), k) != name) continue;  // e.g. leading zeros beyond 4
+    // Numbers too large for size_t are not frames of ours, as are extra leading zeros.
+    size_t k = 0;
+    const std::string digits = match[2].str();
+    const auto parsed = std::from_chars(digits.data(), digits.data() + digits.size(), k);
+    if (parsed.ec != std::errc() || parsed.ptr != digits.data() + digits.size()) continue;
+    if (FrameFileName(match[1].str().c_str(), k) != name) continue;
     (match[1] == "color" ? colors : depths).insert(k);
   }
   if (ec) Fail(dir, "cannot list folder: " + ec.message());

@@ -17,6 +17,7 @@
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "rgbdcal/io/rgbd_source.h"
@@ -45,6 +46,14 @@ struct ImageFolderMetadata {
 // Reads and validates DIR/intrinsics.json. Unknown top-level keys are an error (they are usually
 // typos), as are missing ones.
 ImageFolderMetadata ReadIntrinsicsJson(const std::filesystem::path& file);
+// The same from text; `file` names the source in errors.
+ImageFolderMetadata ParseIntrinsicsJson(std::string_view text, const std::filesystem::path& file);
+
+// Colour intrinsics as `detect --intrinsics` takes them: an intrinsics.json of the layout above
+// (its "color" entry) or one camera's {width, height, fx, fy, cx, cy, model, coeffs}. Throws
+// InputError naming `file` as IntrinsicsFromJson and ReadIntrinsicsJson do.
+Intrinsics ReadColorIntrinsicsJson(const std::filesystem::path& file);
+Intrinsics ParseColorIntrinsicsJson(std::string_view text, const std::filesystem::path& file);
 std::string IntrinsicsJsonText(const ImageFolderMetadata& metadata);
 
 class ImageFolderSource : public RgbdSource {

@@ -138,5 +138,40 @@ TEST_F(ImageFolderBadInput, UnpairedGappedAndBadImages) {
   ExpectError("cannot read as an image", true);
 }
 
+// Review regression: a frame number beyond size_t (std::stoul threw std::out_of_range, an
+// internal error in the CLI) is not a frame of ours.
+TEST_F(ImageFolderBadInput, HugeFrameNumbersAreNotFrames) {
+  std::ofstream(dir_ / "depth_99999999999999999999999.png") << "x";
+  std::ofstream(dir_ / "color_99999999999999999999999.png") << "x";
+  EXPECT_EQ(ImageFolderSource(dir_.path()).NumFrames(), 2u);
+}
+
+// Review regression: a number JSON cannot hold as a double (1e400) made nlohmann throw
+// out_of_range, which only parse_error was caught for: an internal error instead of exit 2.
+TEST_F(ImageFolderBadInput, NumbersOutOfRangeAreInputErrors) {
+  WriteJson(JsonWith("\"depth_units\": 0.00025", "\"depth_units\": 1e400"));
+  ExpectError("not valid JSON");
+  EXPECT_THROW(ParseIntrinsicsJson("{\"depth\": 1e400}", "x.json"), InputError);
+  EXPECT_THROW(ParseColorIntrinsicsJson("{\"fx\": -1e999}", "x.json"), InputError);
+}
+
+TEST(ColorIntrinsicsJson, ReadsAnIntrinsicsJsonOrOneCamera) {
+  ImageFolderMetadata metadata;
+  metadata.geometry = testing::D415Geometry(40, 30);
+  const Intrinsics& color = metadata.geometry.color_intrinsics;
+  EXPECT_EQ(ParseColorIntrinsicsJson(IntrinsicsJsonText(metadata), "intrinsics.json"), color);
+  EXPECT_EQ(ParseColorIntrinsicsJson(IntrinsicsToJson(color).dump(), "color.json"), color);
+  try {
+    ParseColorIntrinsicsJson(R"({"width": 40})", "color.json");
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.file(), "color.json");
+    EXPECT_THAT(e.reason(), HasSubstr("missing key 'intrinsics.height'"));
+  }
+  TempDir dir("color_intrinsics");
+  EXPECT_THROW(ReadColorIntrinsicsJson(dir / "missing.json"), InputError);
+  EXPECT_THROW(ReadColorIntrinsicsJson(dir.path()), InputError);  // a folder
+}
+
 }  // namespace
 }  // namespace rgbdcal

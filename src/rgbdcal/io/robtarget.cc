@@ -132,10 +132,15 @@ Rigid3d ParseRobTarget(std::string_view text, const std::filesystem::path& file,
 }
 
 Rigid3d ReadRobTargetFile(const std::filesystem::path& file, const RobTargetOptions& options) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(file, ec)) {
+    throw InputError(file, "is a folder, expected a robot pose file");
+  }
   std::ifstream in(file, std::ios::binary);
   if (!in) throw InputError(file, "cannot open robot pose file");
   std::stringstream text;
   text << in.rdbuf();
+  if (in.bad()) throw InputError(file, "cannot read robot pose file");
   return ParseRobTarget(text.str(), file, options);
 }
 

@@ -3,6 +3,9 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
+#include <filesystem>
 #include <random>
 
 #include "rgbdcal/geometry/rigid3_matchers.h"
@@ -77,6 +80,22 @@ TEST(RobTarget, BadInputNamesFileLineAndProblem) {
   // Slightly unnormalised quaternions, as RAPID prints them, are accepted and normalised.
   EXPECT_NO_THROW(ParseRobTarget("[[1,2,3],[0.7071,0,0,0.7071]]", "ok.txt"));
   EXPECT_THROW(ReadRobTargetFile("/nonexistent/cam.txt"), InputError);
+}
+
+// Bad-input catalogue regression: a folder where the pose file should be opened and read as empty
+// text ("ends early: no robtarget"); it is named as a folder.
+TEST(RobTarget, AFolderIsNotAPoseFile) {
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() /
+                                    ("rgbdcal_robtarget_dir_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  try {
+    ReadRobTargetFile(dir);
+    ADD_FAILURE() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.file(), dir);
+    EXPECT_THAT(e.reason(), HasSubstr("is a folder"));
+  }
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace

@@ -1,0 +1,147 @@
+#include "rgbdcal/io/dataset.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include "rgbdcal/io/bag_test_util.h"
+#include "rgbdcal/target/rig_io.h"
+#include "rgbdcal/util/error.h"
+
+namespace rgbdcal {
+namespace {
+namespace fs = std::filesystem;
+using ::testing::HasSubstr;
+using testing::TempDir;
+
+std::string RigBlock() {
+  std::string rig = RigToYaml(HandEyeBoardRig()), indented;
+  for (size_t start = 0; start < rig.size();) {
+    const size_t end = rig.find('\n', start);
+    indented += "  " + rig.substr(start, end - start + 1);
+    start = end == std::string::npos ? rig.size() : end + 1;
+  }
+  return "rig:\n" + indented;
+}
+
+// The message of the InputError that parsing `yaml` throws ("" if it does not throw).
+std::string ConfigError(const std::string& yaml) {
+  try {
+    ParseDatasetConfig(yaml, "data/rgbdcal.yaml");
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(DatasetConfig, ParsesPrefixRigAndTcpFromCam) {
+  const DatasetConfig config = ParseDatasetConfig(
+      "prefix: cuboid\n" + RigBlock() +
+          "tcp_from_cam: {translation: [0.01, 0.02, 0.1], rotation_xyzw: [0, 0, 0, 1]}\n",
+      "data/rgbdcal.yaml");
+  EXPECT_EQ(config.prefix, "cuboid");
+  ASSERT_EQ(config.rig.boards.size(), 1u);
+  ASSERT_TRUE(config.tcp_from_cam.has_value());
+  EXPECT_TRUE(config.tcp_from_cam->translation.isApprox(Eigen::Vector3d(0.01, 0.02, 0.1)));
+}
+
+// Fuzzing regressions: yaml-cpp's own exceptions (a key or a prefix that is not a plain scalar)
+// escaped as internal errors; now every one is an InputError naming the file.
+TEST(DatasetConfig, NonScalarKeysAndValuesAreInputErrors) {
+  EXPECT_THAT(ConfigError("? [a, b]\n: 1\n" + RigBlock()),
+              HasSubstr("data/rgbdcal.yaml: keys must be plain names"));
+  EXPECT_THAT(ConfigError("prefix: [a, b]\n" + RigBlock()), HasSubstr("'prefix' must be a name"));
+  EXPECT_THAT(ConfigError("prefix: {a: b}\n" + RigBlock()), HasSubstr("'prefix' must be a name"));
+  EXPECT_THAT(ConfigError("rig: [1, 2]\n"), HasSubstr("'rig' must be a rig"));
+  EXPECT_THAT(ConfigError("rig: no_such_rig.yaml\n"),
+              HasSubstr("data/no_such_rig.yaml: does not exist"));
+  EXPECT_THAT(ConfigError(RigBlock() + "tcp_from_cam: {translation: [0, 0, [1]], "
+                                       "rotation_xyzw: [0, 0, 0, 1]}\n"),
+              HasSubstr("'tcp_from_cam.translation' must hold numbers"));
+  EXPECT_THAT(ConfigError("{"), HasSubstr("data/rgbdcal.yaml: invalid YAML"));
+}
+
+// The message of the InputError that parsing `json` as truth.json throws ("" if none).
+std::string TruthError(const std::string& json) {
+  try {
+    ParseDatasetTruth(json, "data/truth.json");
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+std::string Truth(const std::string& take, const std::string& label) {
+  const std::string rigid = R"({"translation_m": [0, 0, 0], "rotation_xyzw": [0, 0, 0, 1]})";
+  return R"({"tcp_from_cam": )" + rigid + R"(, "base_from_rig": )" + rigid +
+         R"(, "views": [{"take": )" + take + R"(, "camera": 0, "base_from_cam": )" + rigid +
+         R"(}], "boards": {"front": {"corners_in_base": {")" + label + R"(": [1, 2, 3]}}}})";
+}
+
+TEST(DatasetTruth, ParsesViewsAndCorners) {
+  const DatasetTruth truth = ParseDatasetTruth(Truth("2", "17"), "truth.json");
+  EXPECT_EQ(truth.base_from_cam.count({2, 0}), 1u);
+  EXPECT_TRUE(truth.corners_in_base.at("front").at(17).isApprox(Eigen::Vector3d(1, 2, 3)));
+}
+
+// Fuzzing regressions: a label that is not a number (std::stoi threw std::invalid_argument, a
+// logic_error, so the CLI reported an internal error) and a take that does not fit an int (a
+// double converted to int: undefined behaviour).
+TEST(DatasetTruth, BadLabelsAndIndicesAreInputErrors) {
+  EXPECT_THAT(TruthError(Truth("1", "x")), HasSubstr("label 'x' is not a non-negative integer"));
+  EXPECT_THAT(TruthError(Truth("1", "99999999999")), HasSubstr("label '99999999999'"));
+  EXPECT_THAT(TruthError(Truth("1", "")), HasSubstr("label ''"));
+  EXPECT_THAT(TruthError(Truth("1e300", "1")), HasSubstr("'views[].take' must be a non-negative"));
+  EXPECT_THAT(TruthError(Truth("1.5", "1")), HasSubstr("'views[].take'"));
+  EXPECT_THAT(TruthError(Truth("-1", "1")), HasSubstr("'views[].take'"));
+  EXPECT_THAT(TruthError(Truth("\"one\"", "1")), HasSubstr("'views[].take'"));
+  EXPECT_THAT(TruthError("[1, 2"), HasSubstr("data/truth.json: malformed truth"));
+}
+
+class DatasetIndexTest : public ::testing::Test {
+ protected:
+  void SetUp() override { std::ofstream(dir_ / "rgbdcal.yaml") << "prefix: cam\n" << RigBlock(); }
+  void Touch(const std::string& name) { std::ofstream(dir_ / name) << "x"; }
+  TempDir dir_{"dataset_index"};
+};
+
+TEST_F(DatasetIndexTest, ListsViewsBySetAndCamera) {
+  Touch("cam_0_1.bag");
+  Touch("cam_0_1.txt");
+  Touch("cam_1_1.bag");
+  Touch("cam_0_2.bag");
+  const DatasetIndex index = IndexDataset(dir_.path());
+  ASSERT_EQ(index.sets.size(), 2u);
+  EXPECT_EQ(index.sets[0].views.size(), 2u);
+  EXPECT_EQ(index.sets[0].views.at(0).robot_pose, dir_ / "cam_0_1.txt");
+  EXPECT_TRUE(index.sets[1].views.at(0).robot_pose.empty());
+}
+
+// Review regression: a camera or take number beyond int threw std::out_of_range (a logic_error:
+// an internal error in the CLI); it is listed as ignored.
+TEST_F(DatasetIndexTest, NumbersBeyondIntAreIgnoredAndListed) {
+  Touch("cam_0_1.bag");
+  Touch("cam_99999999999_1.bag");
+  const DatasetIndex index = IndexDataset(dir_.path());
+  ASSERT_EQ(index.sets.size(), 1u);
+  ASSERT_EQ(index.ignored.size(), 1u);
+  EXPECT_THAT(index.ignored[0], HasSubstr("cam_99999999999_1.bag: camera or take number"));
+}
+
+// Review regression: cam_00_1.bag silently replaced cam_0_1.bag (or the reverse, by the folder's
+// order); two recordings of one view are an error naming both.
+TEST_F(DatasetIndexTest, TwoRecordingsOfOneViewAreAnError) {
+  Touch("cam_0_1.bag");
+  Touch("cam_00_1.bag");
+  try {
+    IndexDataset(dir_.path());
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.file(), dir_.path());
+    EXPECT_THAT(e.reason(), HasSubstr("cam_00_1.bag and cam_0_1.bag are both camera 0 of take 1"));
+  }
+}
+
+}  // namespace
+}  // namespace rgbdcal
