@@ -15,3 +15,5 @@ rgbdcal_add_test(e2e handeye_test SOURCES e2e/handeye_test.cc
                  DEPS rgbdcal_cli_runner rgbdcal::io LABELS e2e)
 rgbdcal_add_test(e2e demo_test SOURCES e2e/demo_test.cc
                  DEPS rgbdcal_cli_runner rgbdcal::io LABELS e2e)
+rgbdcal_add_test(e2e bad_input_test SOURCES e2e/bad_input_test.cc
+                 DEPS rgbdcal_cli_runner rgbdcal_io_test_util LABELS e2e)

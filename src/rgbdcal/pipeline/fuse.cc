@@ -162,8 +162,15 @@ std::vector<FuseResult> FuseDataset(const fs::path& dir, const FuseOptions& opti
       skipped.push_back({view.file.filename().string(), view.error});
     }
   }
-  if (set_views.empty())
-    throw InputError(dir, "no view of set " + std::to_string(set->take) + " could be read");
+  if (set_views.empty()) {
+    // The one line the CLI prints: say why, not only that.
+    std::string why = "no view of set " + std::to_string(set->take) + " could be read";
+    if (!skipped.empty()) {
+      why += "; " + skipped.front().second;
+      if (skipped.size() > 1) why += " (and " + std::to_string(skipped.size() - 1) + " more)";
+    }
+    throw InputError(dir, why);
+  }
   const int anchor = set->views.begin()->first;
   const std::map<std::string, PoseMethodResult> all_poses =
       internal::EstimateSetPoses(methods, set_views, config, truth, set->take, anchor);
