@@ -27,6 +27,9 @@ CommandAction SetupSimulate(CLI::App& app, const GlobalOptions& globals) {
   app.add_option("--seed", state->options.scenario.seed, "Random seed; same seed, same files");
   app.add_option("--size", state->size, "Colour and depth resolution WxH (default 1280x720)");
   app.add_option("--noise", state->noise, "d415 (default) or none (exact depth)");
+  app.add_option("--configuration", state->options.scenario.configuration,
+                 "handeye scenario: eye_in_hand (default; the camera on the flange) or "
+                 "eye_to_hand (the camera fixed, the board on the flange)");
   app.add_option("--poses", state->options.scenario.handeye_poses,
                  "Robot poses of the handeye scenario (default 30)");
   // The error budget (per-axis sigmas), for Monte Carlo studies; defaults as documented in

@@ -228,6 +228,52 @@ TEST(HandEyeDatasetTest, SimulatedScenario) {
   fs::remove_all(dir);
 }
 
+// Eye-to-hand from a folder: the simulated camera stands still and the flange carries the board
+// (rgbdcal.yaml says configuration: eye_to_hand); 20 poses at 848x480. The refined base_from_cam
+// must be within 0.5 mm and 0.05 deg of the truth, and no worse than the best closed form.
+TEST(HandEyeDatasetTest, EyeToHandFolder) {
+  const fs::path dir = fs::path(::testing::TempDir()) / "rgbdcal_handeye_eye_to_hand_test";
+  fs::remove_all(dir);
+  sim::SimulateOptions simulate;
+  simulate.scenario.scenario = "handeye";
+  simulate.scenario.configuration = "eye_to_hand";
+  simulate.scenario.handeye_poses = 20;
+  simulate.scenario.width = 848;
+  simulate.scenario.height = 480;
+  simulate.frames = 1;
+  simulate.progress.enabled = false;
+  sim::SimulateDataset(simulate, dir);
+  std::ifstream truth_file(dir / "truth.json");
+  const nlohmann::json truth = nlohmann::json::parse(truth_file);
+  ASSERT_EQ(truth["configuration"], "eye_to_hand");
+  const Rigid3d base_from_cam =
+      RigidFromJson(truth["base_from_cam"], dir / "truth.json", "base_from_cam");
+
+  const HandEyeData data = ReadHandEyeDataset(dir);
+  EXPECT_EQ(data.configuration, HandEyeConfiguration::kEyeToHand);
+  ASSERT_GE(data.Poses().size(), 18u);
+  HandEyeCalibrationOptions options;
+  options.refine = true;
+  const HandEyeCalibration calibration = CalibrateHandEye(data, options);
+  ASSERT_GE(calibration.best, 0);
+  ASSERT_TRUE(calibration.refined && calibration.refined->summary.success);
+  const HandEyeResult& best = calibration.methods[static_cast<size_t>(calibration.best)];
+  const double mm = TranslationDistance(calibration.refined->x, base_from_cam) * 1e3;
+  const double deg = RadToDeg(RotationDistanceRad(calibration.refined->x, base_from_cam));
+  std::printf("  eye-to-hand: refined %.3f mm %.4f deg; best closed form (%s) %.3f mm %.4f deg\n",
+              mm, deg, HandEyeMethodKey(best.summary.method),
+              TranslationDistance(best.x, base_from_cam) * 1e3,
+              RadToDeg(RotationDistanceRad(best.x, base_from_cam)));
+  EXPECT_LT(mm, 0.5);
+  EXPECT_LT(deg, 0.05);
+  EXPECT_LE(mm, TranslationDistance(best.x, base_from_cam) * 1e3);
+  // The YAML result carries base_from_cam, not tcp_from_cam.
+  const std::string yaml = HandEyeCalibrationToYaml(calibration, data);
+  EXPECT_THAT(yaml, HasSubstr("base_from_cam:"));
+  EXPECT_THAT(yaml, HasSubstr("configuration: eye_to_hand"));
+  fs::remove_all(dir);
+}
+
 // Real data: MoveIt Calibration's 50 eye-to-hand samples (tests/data/moveit/README.md). Its test
 // expects base_from_cam at t = (0.659, -0.249, 0.830) m and Euler XYZ (0.230, -2.540, 1.950) rad,
 // each within a relative 0.01 (Eigen isApprox): ~11.6 mm and, for the rotation, ~0.032 rad.

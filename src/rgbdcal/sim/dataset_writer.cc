@@ -53,7 +53,7 @@ std::string Indent(const std::string& text, const std::string& prefix) {
 void WriteView(const Scenario& scenario, const ScenarioView& view, const SimulateOptions& options,
                const fs::path& out_dir) {
   const SimCamera& camera = scenario.camera;
-  const Rigid3d base_from_depth = view.base_from_cam_true * camera.color_from_depth;
+  const Rigid3d base_from_depth = view.scene_from_cam_true * camera.color_from_depth;
   const Rigid3d base_from_right =
       base_from_depth *
       Rigid3d(Eigen::Quaterniond::Identity(), Eigen::Vector3d(camera.baseline_m, 0, 0));
@@ -73,9 +73,9 @@ void WriteView(const Scenario& scenario, const ScenarioView& view, const Simulat
     }
   }
   const GeometryBuffer color_geometry =
-      RenderGeometry(scenario.scene, camera.color_intrinsics, view.base_from_cam_true);
+      RenderGeometry(scenario.scene, camera.color_intrinsics, view.scene_from_cam_true);
   const cv::Mat3f blurred =
-      BlurRadiance(RenderRadiance(scenario.scene, camera.color_intrinsics, view.base_from_cam_true,
+      BlurRadiance(RenderRadiance(scenario.scene, camera.color_intrinsics, view.scene_from_cam_true,
                                   color_geometry, options.radiance),
                    options.color);
 
@@ -123,8 +123,12 @@ std::string ConfigYaml(const Scenario& scenario, const SimulateOptions& options)
        << "prefix: " << scenario.prefix << "\n"
        << "rig:\n"
        << Indent(RigToYaml(scenario.rig_nominal), "  ")
-       << "# The hand-eye estimate (not the truth: see truth.json).\n";
-  if (options.tcp_from_cam_file.empty()) {
+       << (scenario.eye_to_hand ? "configuration: eye_to_hand  # the camera fixed, the board on "
+                                  "the flange\n"
+                                : "# The hand-eye estimate (not the truth: see truth.json).\n");
+  if (scenario.eye_to_hand) {
+    // No tcp_from_cam: the camera is not on the flange.
+  } else if (options.tcp_from_cam_file.empty()) {
     yaml << "tcp_from_cam: " << YamlTransform(scenario.tcp_from_cam_estimate) << "\n";
   } else {
     yaml << "tcp_from_cam: " << options.tcp_from_cam_file << "  # a hand-eye result\n";
@@ -157,6 +161,17 @@ std::string TruthJson(const Scenario& scenario, const SimulateOptions& options) 
         {"rig_from_board", RigidToJson(board.rig_from_board)},
         {"rig_from_board_nominal", RigidToJson(scenario.rig_nominal.boards[b].rig_from_board)},
         {"corners_in_base", corners}};
+  }
+  if (scenario.eye_to_hand) {
+    // The board moves with the flange: no fixed board corners in the base frame.
+    return json({{"scenario", scenario.name},
+                 {"seed", options.scenario.seed},
+                 {"configuration", "eye_to_hand"},
+                 {"base_from_cam", RigidToJson(scenario.base_from_cam_fixed)},
+                 {"tcp_from_board", RigidToJson(scenario.tcp_from_board_true)},
+                 {"views", views}})
+               .dump(1) +
+           "\n";
   }
   const json truth = {{"scenario", scenario.name},
                       {"seed", options.scenario.seed},

@@ -217,6 +217,12 @@ void ScenarioOptions::Check() const {
     throw InputError("unknown scenario '" + scenario +
                      "' (paper-cuboid, paper-double-sided or handeye)");
   }
+  if (configuration != "eye_in_hand" && configuration != "eye_to_hand") {
+    throw InputError("--configuration must be eye_in_hand or eye_to_hand");
+  }
+  if (configuration == "eye_to_hand" && scenario != "handeye") {
+    throw InputError("--configuration eye_to_hand applies to the handeye scenario only");
+  }
   if (sets < 1 || sets > 1000) throw InputError("--sets must be between 1 and 1000");
   if (handeye_poses < 3 || handeye_poses > 500) {
     throw InputError("hand-eye poses must be between 3 and 500");
@@ -402,8 +408,29 @@ Scenario BuildScenario(const ScenarioOptions& options) {
     }
   }
   std::vector<Rigid3d> base_from_tcp_nominal;
+  // Eye-to-hand: the scene holds the board still and the poses above place the camera relative to
+  // it; physically the camera stands still at base_from_cam_fixed and the flange carries the
+  // board (tcp_from_board), so base_from_tcp = base_from_cam * cam_from_board * board_from_tcp.
+  scenario.eye_to_hand = options.configuration == "eye_to_hand";
+  const Rigid3d scene_from_board =
+      scenario.base_from_rig * scenario.rig_nominal.boards[0].rig_from_board;
+  if (scenario.eye_to_hand) {
+    scenario.base_from_cam_fixed =
+        LookAt(Eigen::Vector3d(0.35, -0.85, 1.45), Eigen::Vector3d(0.95, 0.0, 0.95));
+    // The board 0.12 m in front of the flange, centred, its print facing away from the flange.
+    const BoardSpec& board = scenario.rig_nominal.boards[0];
+    scenario.tcp_from_board_true =
+        Rigid3d(Eigen::Quaterniond(Eigen::AngleAxisd(kPi, X)),
+                Eigen::Vector3d(-board.width() / 2, board.height() / 2, 0.12));
+  }
   for (const Rigid3d& base_from_cam : base_from_cam_nominal) {
-    base_from_tcp_nominal.push_back(base_from_cam * scenario.tcp_from_cam_true.Inverse());
+    if (scenario.eye_to_hand) {
+      const Rigid3d cam_from_board = base_from_cam.Inverse() * scene_from_board;
+      base_from_tcp_nominal.push_back(scenario.base_from_cam_fixed * cam_from_board *
+                                      scenario.tcp_from_board_true.Inverse());
+    } else {
+      base_from_tcp_nominal.push_back(base_from_cam * scenario.tcp_from_cam_true.Inverse());
+    }
   }
 
   // Visits: every set re-visits every taught pose; the hand-eye sequence visits each pose once.
@@ -418,7 +445,15 @@ Scenario BuildScenario(const ScenarioOptions& options) {
       view.board = boards[pose];
       view.base_from_tcp_true = visits[static_cast<size_t>(set)][pose];
       view.base_from_tcp_reported = base_from_tcp_nominal[pose];
-      view.base_from_cam_true = view.base_from_tcp_true * scenario.tcp_from_cam_true;
+      if (scenario.eye_to_hand) {
+        view.base_from_cam_true = scenario.base_from_cam_fixed;
+        const Rigid3d cam_from_board = scenario.base_from_cam_fixed.Inverse() *
+                                       view.base_from_tcp_true * scenario.tcp_from_board_true;
+        view.scene_from_cam_true = scene_from_board * cam_from_board.Inverse();
+      } else {
+        view.base_from_cam_true = view.base_from_tcp_true * scenario.tcp_from_cam_true;
+        view.scene_from_cam_true = view.base_from_cam_true;
+      }
       scenario.views.push_back(view);
     }
   }

@@ -37,6 +37,9 @@ struct ScenarioOptions {
   std::string scenario = "paper-cuboid";  // paper-cuboid | paper-double-sided | handeye
   int sets = 20;                          // takes per camera position
   int handeye_poses = 30;                 // poses of the handeye scenario
+  // Of the handeye scenario: eye_in_hand (the camera on the flange) or eye_to_hand (the camera
+  // fixed, the board on the flange).
+  std::string configuration = "eye_in_hand";
   uint64_t seed = 1;
   int width = 1280;  // both streams
   int height = 720;
@@ -94,6 +97,9 @@ struct ScenarioView {
   Rigid3d base_from_tcp_true;
   Rigid3d base_from_tcp_reported;  // what the robtarget file says
   Rigid3d base_from_cam_true;      // colour camera
+  // Where the renderer puts the camera in the scene: base_from_cam_true, but for eye-to-hand,
+  // where the board moves with the flange and the scene holds it still, its pose relative to it.
+  Rigid3d scene_from_cam_true;
 };
 
 struct Scenario {
@@ -104,8 +110,11 @@ struct Scenario {
   Rigid3d base_from_rig;
   Rigid3d tcp_from_cam_true;      // the paper's hand-eye result
   Rigid3d tcp_from_cam_estimate;  // the truth with a calibration error, for rgbdcal.yaml
-  SimCamera camera;               // the truth: what the renderer uses
-  SimCalibration calibration;     // what the recordings carry (with --noise d415)
+  bool eye_to_hand = false;  // handeye scenario only: then the two below hold, not tcp_from_cam
+  Rigid3d base_from_cam_fixed;
+  Rigid3d tcp_from_board_true;
+  SimCamera camera;            // the truth: what the renderer uses
+  SimCalibration calibration;  // what the recordings carry (with --noise d415)
   Scene scene;
   std::vector<ScenarioView> views;  // camera-major within each take: take 1 cams 0..5, take 2, ...
 };
