@@ -9,7 +9,7 @@ BENCH_ARGS     ?=
 CTEST_ARGS     ?=
 CXX_SOURCES     = $(shell git ls-files --cached --others --exclude-standard '*.h' '*.cc')
 
-.PHONY: all deps configure build demo test bench fuzz format format-check sanitize clean
+.PHONY: all deps configure build demo test browser-test bench fuzz format format-check sanitize clean
 
 all: build
 
@@ -29,6 +29,12 @@ demo: build
 
 test: build
 	cd $(BUILD_DIR) && ctest --output-on-failure --timeout 900 -j $(JOBS) $(CTEST_ARGS)
+
+# The HTML report in headless Chromium (the demo's report.html from disk: no script errors, the
+# tables, a screenshot of the charts and the 3-D canvas) and the exports through Open3D's and
+# OpenCV's readers: the tests labelled "browser" (`make test` runs them too).
+browser-test: build
+	cd $(BUILD_DIR) && ctest --output-on-failure --timeout 900 -L browser $(CTEST_ARGS)
 
 bench: build
 	$(BUILD_DIR)/bin/rgbdcal_bench $(BENCH_ARGS)

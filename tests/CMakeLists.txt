@@ -17,3 +17,12 @@ rgbdcal_add_test(e2e demo_test SOURCES e2e/demo_test.cc
                  DEPS rgbdcal_cli_runner rgbdcal::io LABELS e2e)
 rgbdcal_add_test(e2e bad_input_test SOURCES e2e/bad_input_test.cc
                  DEPS rgbdcal_cli_runner rgbdcal_io_test_util LABELS e2e)
+# The HTML report in headless Chromium (Debian's chromium) and the exports through Open3D's and
+# OpenCV's readers; label "browser" (make browser-test).
+if(NOT TARGET Open3D::Open3D)
+  find_package(Open3D REQUIRED)  # its version file accepts only exact versions (0.16.1)
+endif()
+rgbdcal_add_test(e2e report_test SOURCES e2e/report_test.cc
+                 DEPS rgbdcal_cli_runner rgbdcal::io rgbdcal::geometry rgbdcal_opencv_core
+                      Open3D::Open3D Eigen3::Eigen
+                 LABELS browser)

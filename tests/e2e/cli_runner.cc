@@ -34,6 +34,10 @@ std::string Slurp(const fs::path& path) {
 }  // namespace
 
 CliResult RunCli(const std::vector<std::string>& args) {
+  return RunProgram(CliPath().string(), args);
+}
+
+CliResult RunProgram(const std::string& program, const std::vector<std::string>& args) {
   // Output goes to files rather than pipes, so a chatty child can never block on a full pipe.
   char out_template[] = "/tmp/rgbdcal_cli_out_XXXXXX";
   char err_template[] = "/tmp/rgbdcal_cli_err_XXXXXX";
@@ -41,7 +45,7 @@ CliResult RunCli(const std::vector<std::string>& args) {
   const int err_fd = ::mkstemp(err_template);
   if (out_fd < 0 || err_fd < 0) throw std::runtime_error("mkstemp failed");
 
-  const std::string binary = CliPath().string();
+  const std::string& binary = program;
   std::vector<char*> argv;
   argv.push_back(const_cast<char*>(binary.c_str()));
   for (const std::string& arg : args) argv.push_back(const_cast<char*>(arg.c_str()));
@@ -54,7 +58,7 @@ CliResult RunCli(const std::vector<std::string>& args) {
   posix_spawn_file_actions_adddup2(&actions, err_fd, 2);
   pid_t pid = 0;
   const int spawn_error =
-      posix_spawn(&pid, binary.c_str(), &actions, nullptr, argv.data(), environ);
+      posix_spawnp(&pid, binary.c_str(), &actions, nullptr, argv.data(), environ);
   posix_spawn_file_actions_destroy(&actions);
   ::close(out_fd);
   ::close(err_fd);

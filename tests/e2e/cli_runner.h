@@ -19,4 +19,7 @@ std::filesystem::path CliPath();
 // Runs the CLI with `args` (no shell involved), stdin closed, and waits for it.
 CliResult RunCli(const std::vector<std::string>& args);
 
+// The same for another program, looked up in PATH when `program` has no slash.
+CliResult RunProgram(const std::string& program, const std::vector<std::string>& args);
+
 }  // namespace rgbdcal::testing

@@ -243,7 +243,7 @@ var RgbdcalCharts = (function () {
     }
     text(ramp, pad, y0 + 24, lo.toFixed(2));
     text(ramp, pad + 200, y0 + 24, opts.scaleMax.toFixed(2), {'text-anchor': 'middle'});
-    text(ramp, pad + 240, y0 + 9, 'RMSE (mm); the 5th to 95th percentile of the corners');
+    text(ramp, pad + 240, y0 + 9, 'mm RMSE (5th to 95th pct.)');
     f.div.setAttribute('data-marks', String(marks));
     return f;
   }
