@@ -72,8 +72,9 @@ TEST_F(DemoQuick, PrintsThePaperComparison) {
 
 TEST_F(DemoQuick, StatisticsAreConsistentEverywhere) {
   const json& summary = (*results_)["summary"];
-  // 2 datasets x 3 methods x 3 references x 2 filter settings x 2 aggregations.
-  EXPECT_EQ(summary.size(), 72u);
+  // 2 datasets x 5 methods (tcp, the rig chain, bundle, bundle-depth, truth) x 3 references x 2
+  // filter settings x 2 aggregations.
+  EXPECT_EQ(summary.size(), 120u);
   for (const json& row : summary) {
     const double mae = row["mae_mm"], rmse = row["rmse_mm"], mse = row["mse_mm2"];
     EXPECT_GT(row["pairs"].get<int>(), 1000) << row.dump();

@@ -1,6 +1,7 @@
 #include "rgbdcal/pipeline/view_processing.h"
 
 #include <xxhash.h>
+#include <yaml-cpp/yaml.h>
 #include <algorithm>
 #include <cstdio>
 #include <fstream>
@@ -260,6 +261,31 @@ std::vector<std::string> ResolveMethods(const fs::path& dir,
 
 namespace {
 
+// When rgbdcal.yaml takes tcp_from_cam from a hand-eye result (`rgbdcal handeye --out`), that
+// calibration's own standard deviations (its refined solution's, largest axis) are the bundle's
+// hand-eye prior; otherwise, or if the file has none, the options keep their defaults.
+void HandEyeSigmasFromFile(const fs::path& file, BundleOptions* options) {
+  if (file.empty()) return;
+  try {
+    const YAML::Node root = YAML::LoadFile(file.string());
+    const YAML::Node refined = root["result"]["methods"]["refined"];
+    if (!refined || !refined["translation_std_mm"] || !refined["rotation_std_deg"]) return;
+    double translation_mm = 0, rotation_deg = 0;
+    for (const YAML::Node& v : refined["translation_std_mm"]) {
+      translation_mm = std::max(translation_mm, v.as<double>());
+    }
+    for (const YAML::Node& v : refined["rotation_std_deg"]) {
+      rotation_deg = std::max(rotation_deg, v.as<double>());
+    }
+    if (translation_mm > 0 && rotation_deg > 0) {
+      options->handeye_translation_sigma_m = 1e-3 * translation_mm;
+      options->handeye_rotation_sigma_deg = rotation_deg;
+    }
+  } catch (const YAML::Exception&) {
+    // Read already by the dataset's config; without usable sigmas the defaults stay.
+  }
+}
+
 PoseMethodResult EstimateBundlePoses(bool with_depth,
                                      const std::map<int, const ViewData*>& set_views,
                                      const DatasetConfig& config, int anchor) {
@@ -294,6 +320,7 @@ PoseMethodResult EstimateBundlePoses(bool with_depth,
   options.refine_rig = true;
   options.use_depth = with_depth;
   options.estimate_depth_scale = with_depth;
+  HandEyeSigmasFromFile(config.tcp_from_cam_file, &options);
   const BundleResult bundle =
       BundleAdjustSet(views, config.rig, config.tcp_from_cam, start, options);
   PoseMethodResult result;

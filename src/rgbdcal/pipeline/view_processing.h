@@ -98,7 +98,8 @@ std::vector<std::string> ResolveMethods(const std::filesystem::path& dataset_dir
                                         const DatasetConfig& config, bool has_truth);
 
 // Every method's poses for one complete set; `set_views` maps camera -> processed view. bundle:
-// every view's ChArUco corners, the robot poses with the arm's and the hand-eye's stated accuracy,
+// every view's ChArUco corners, the robot poses with the arm's and the hand-eye's stated accuracy
+// (the hand-eye result's own standard deviations when rgbdcal.yaml takes it from a file),
 // the rig refined within its build tolerance; bundle-depth: the same with the lifted corners
 // against their board planes and one depth scale for the set's camera (the paper's cell carries
 // one camera), from the raw depth ("off") when it was processed, else the filtered.
