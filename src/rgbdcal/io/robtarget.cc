@@ -148,11 +148,17 @@ std::string FormatRobTarget(const Rigid3d& base_from_tcp) {
   Eigen::Quaterniond q = base_from_tcp.rotation.normalized();
   if (q.w() < 0) q.coeffs() *= -1;
   const Eigen::Vector3d t_mm = base_from_tcp.translation * 1e3;
-  char text[256];
-  std::snprintf(text, sizeof(text),
-                "[[%.4f,%.4f,%.4f],[%.9f,%.9f,%.9f,%.9f],[0,0,0,0],[9E+09,9E+09,9E+09,9E+09,9E+09,"
-                "9E+09]]\n",
-                t_mm.x(), t_mm.y(), t_mm.z(), q.w(), q.x(), q.y(), q.z());
+  // %.4f of a large position prints every integer digit (over 300 for 1e300 mm): sized to fit,
+  // not cut off.
+  const char* format =
+      "[[%.4f,%.4f,%.4f],[%.9f,%.9f,%.9f,%.9f],[0,0,0,0],[9E+09,9E+09,9E+09,9E+09,9E+09,9E+09]]\n";
+  const int length =
+      std::snprintf(nullptr, 0, format, t_mm.x(), t_mm.y(), t_mm.z(), q.w(), q.x(), q.y(), q.z());
+  THROW_CHECK(length > 0);
+  std::string text(static_cast<size_t>(length) + 1, '\0');
+  std::snprintf(text.data(), text.size(), format, t_mm.x(), t_mm.y(), t_mm.z(), q.w(), q.x(), q.y(),
+                q.z());
+  text.resize(static_cast<size_t>(length));
   return text;
 }
 

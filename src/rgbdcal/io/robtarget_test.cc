@@ -82,6 +82,17 @@ TEST(RobTarget, BadInputNamesFileLineAndProblem) {
   EXPECT_THROW(ReadRobTargetFile("/nonexistent/cam.txt"), InputError);
 }
 
+// Fuzz finding (robtarget_fuzz's round-trip property, input [[1e300,0,0],[1,0,0,0]]): the parser
+// takes any finite position, but FormatRobTarget printed into 256 bytes, cutting a large one off
+// into text that did not parse.
+TEST(RobTarget, FormatPrintsLargePositionsWhole) {
+  const Rigid3d pose = ParseRobTarget("[[1e300,-2e200,3],[1,0,0,0]]", "big.txt");
+  const std::string text = FormatRobTarget(pose);
+  EXPECT_GT(text.size(), 500u);
+  const Rigid3d again = ParseRobTarget(text, "formatted.txt");
+  EXPECT_TRUE(again.translation.isApprox(pose.translation, 1e-12));
+}
+
 // Bad-input catalogue regression: a folder where the pose file should be opened and read as empty
 // text ("ends early: no robtarget"); it is named as a folder.
 TEST(RobTarget, AFolderIsNotAPoseFile) {

@@ -177,6 +177,10 @@ std::string Exact(double value) {
   return text;
 }
 
+// A board name as a YAML string: quoted, since names such as "null", "Null" or "-" would
+// otherwise read back as something else (RigSpec::Check allows letters, digits, '_', '-', '.').
+std::string Quoted(const std::string& name) { return "\"" + name + "\""; }
+
 }  // namespace
 
 RigSpec ParseRigYaml(std::string_view text, const std::filesystem::path& file) {
@@ -213,7 +217,7 @@ std::string RigToYaml(const RigSpec& rig) {
   for (const BoardSpec& b : rig.boards) {
     const Eigen::Vector3d& t = b.rig_from_board.translation;
     const Eigen::Quaterniond& q = b.rig_from_board.rotation;
-    out << "  - name: " << b.name << "\n"
+    out << "  - name: " << Quoted(b.name) << "\n"
         << "    squares_x: " << b.squares_x << "\n"
         << "    squares_y: " << b.squares_y << "\n"
         << "    square_length: " << Exact(b.square_length) << "\n"
@@ -227,7 +231,7 @@ std::string RigToYaml(const RigSpec& rig) {
   }
   if (!rig.views.empty()) {
     out << "views:\n";
-    for (const auto& [view, name] : rig.views) out << "  " << view << ": " << name << "\n";
+    for (const auto& [view, name] : rig.views) out << "  " << view << ": " << Quoted(name) << "\n";
   }
   return out.str();
 }

@@ -50,6 +50,21 @@ TEST(RigIo, RoundTripsThroughText) {
   ExpectSameRig(ParseRigYaml(RigToYaml(rig)), rig);
 }
 
+// Fuzz-target regression (rig_yaml_fuzz's round-trip property): names that YAML reads as null
+// ("null", "Null", "NULL") or as a list ("-") were written unquoted, so a valid rig written by
+// RigToYaml (as the simulator's rgbdcal.yaml) did not read back.
+TEST(RigIo, NamesThatLookLikeYamlRoundTrip) {
+  RigSpec rig = PaperDoubleSidedRig();
+  rig.boards[0].name = "null";
+  rig.boards[1].name = "-";
+  rig.views = {{0, "null"}, {1, "-"}};
+  ExpectSameRig(ParseRigYaml(RigToYaml(rig)), rig);
+  rig.boards[0].name = "NULL";
+  rig.boards[1].name = "Null";
+  rig.views = {{3, "Null"}};
+  ExpectSameRig(ParseRigYaml(RigToYaml(rig)), rig);
+}
+
 TEST(RigIo, MinimalBoardUsesDefaults) {
   const RigSpec rig = ParseRigYaml(R"(
 boards:
