@@ -2,6 +2,7 @@
 BUILD_DIR      ?= build
 ASAN_DIR       ?= build-asan
 FUZZ_DIR       ?= build-fuzz
+TSAN_DIR       ?= build-tsan
 JOBS           ?= $(shell nproc)
 CMAKE_FLAGS    ?=
 FUZZ_SECONDS   ?= 60
@@ -9,7 +10,7 @@ BENCH_ARGS     ?=
 CTEST_ARGS     ?=
 CXX_SOURCES     = $(shell git ls-files --cached --others --exclude-standard '*.h' '*.cc')
 
-.PHONY: all deps configure build demo test browser-test bench fuzz format format-check sanitize clean
+.PHONY: all deps configure build demo test browser-test bench fuzz tsan format format-check sanitize clean
 
 all: build
 
@@ -49,13 +50,30 @@ sanitize: deps
 	cd $(ASAN_DIR) && ASAN_OPTIONS=detect_leaks=1:abort_on_error=0 UBSAN_OPTIONS=print_stacktrace=1 \
 	  ctest --output-on-failure --timeout 1800 -j $(JOBS) -L '$(SANITIZE_LABELS)' $(CTEST_ARGS)
 
-# Each libFuzzer target for FUZZ_SECONDS (60 s by default), seeded from fuzz/corpus/<target>.
+# Each libFuzzer target (clang, AddressSanitizer + UndefinedBehaviorSanitizer) for FUZZ_SECONDS
+# (60 s by default), seeded by the seed tool (fuzz/make_seeds.cc). Builds only the fuzzers and the
+# seed tool. An existing clang sanitizer tree configured with -DRGBDCAL_FUZZ=ON serves as well:
+# `make fuzz FUZZ_DIR=that-tree` (its tests stay enabled there).
 fuzz: deps
 	cmake -S . -B $(FUZZ_DIR) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++ \
 	  -DRGBDCAL_FUZZ=ON -DRGBDCAL_SANITIZE=address,undefined \
 	  -DRGBDCAL_BUILD_TESTS=OFF -DRGBDCAL_BUILD_BENCHMARKS=OFF $(CMAKE_FLAGS)
 	cmake --build $(FUZZ_DIR) -j $(JOBS) --target rgbdcal_fuzzers
 	@bash scripts/run-fuzzers.sh $(FUZZ_DIR)/bin $(FUZZ_SECONDS)
+
+# ThreadSanitizer build of the parallel code's tests only (the thread pool, progress reporting and
+# the pipeline: evaluate, fuse, hand-eye over views in parallel), then runs them (not the studies).
+TSAN_TESTS     ?= util/parallel_test util/progress_test pipeline/evaluate_test pipeline/fuse_test \
+                  pipeline/hand_eye_dataset_test
+empty          :=
+space          := $(empty) $(empty)
+tsan: deps
+	cmake -S . -B $(TSAN_DIR) -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS=-O1 \
+	  -DRGBDCAL_SANITIZE=thread -DRGBDCAL_BUILD_BENCHMARKS=OFF $(CMAKE_FLAGS)
+	cmake --build $(TSAN_DIR) -j $(JOBS) --target $(subst /,_,$(TSAN_TESTS))
+	cd $(TSAN_DIR) && TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1 suppressions=$(CURDIR)/scripts/tsan.supp" \
+	  ctest --output-on-failure --timeout 1800 -j $(JOBS) -LE study \
+	  -R '^($(subst $(space),|,$(strip $(TSAN_TESTS))))$$' $(CTEST_ARGS)
 
 format:
 	clang-format -i $(CXX_SOURCES)
@@ -64,4 +82,4 @@ format-check:
 	@clang-format --dry-run --Werror $(CXX_SOURCES) && echo "format-check: clean"
 
 clean:
-	rm -rf $(BUILD_DIR) $(ASAN_DIR) $(FUZZ_DIR)
+	rm -rf $(BUILD_DIR) $(ASAN_DIR) $(FUZZ_DIR) $(TSAN_DIR)

@@ -17,6 +17,11 @@ if(RGBDCAL_SANITIZE)
   # sanitizer instrumentation changes inlining; real uninitialised reads are what the sanitizers catch.
   if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
     target_compile_options(rgbdcal_build_flags INTERFACE -Wno-maybe-uninitialized)
+    # GCC warns that ThreadSanitizer does not model std::atomic_thread_fence, which TBB's headers
+    # use; the fences are TBB's, the warning not actionable here.
+    if(RGBDCAL_SANITIZE MATCHES "thread")
+      target_compile_options(rgbdcal_build_flags INTERFACE -Wno-tsan)
+    endif()
   endif()
 endif()
 

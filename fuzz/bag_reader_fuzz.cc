@@ -1,8 +1,6 @@
 // libFuzzer target: the RealSense .bag reader on arbitrary bytes. Every input must either open and
 // decode, or be rejected with InputError; anything else (a crash, a sanitizer report, another
 // exception type, a hang) is a finding.
-#include <unistd.h>
-
 #include <cstdint>
 #include <cstdio>
 #include <filesystem>
@@ -10,6 +8,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "fuzz_util.h"
 #include "rgbdcal/io/realsense_bag.h"
 #include "rgbdcal/util/error.h"
 
@@ -17,23 +16,14 @@ namespace {
 
 // The reader takes a path (the ROS bag library reads files), so each input goes through a file.
 const std::filesystem::path& InputPath() {
-  // In memory-backed /dev/shm where there is one: the file is rewritten for every input.
-  std::error_code ec;
-  const std::filesystem::path dir = std::filesystem::is_directory("/dev/shm", ec)
-                                        ? std::filesystem::path("/dev/shm")
-                                        : std::filesystem::temp_directory_path();
-  static const std::filesystem::path path =
-      dir / ("rgbdcal_bag_fuzz_" + std::to_string(::getpid()) + ".bag");
+  static const std::filesystem::path path = rgbdcal::fuzz::ScratchDir() / "input.bag";
   return path;
 }
 
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
-  {
-    std::ofstream out(InputPath(), std::ios::binary | std::ios::trunc);
-    out.write(reinterpret_cast<const char*>(data), static_cast<std::streamsize>(size));
-  }
+  rgbdcal::fuzz::WriteBytes(InputPath(), rgbdcal::fuzz::AsText(data, size));
   try {
     rgbdcal::BagReaderOptions options;
     options.require_depth_and_color = false;

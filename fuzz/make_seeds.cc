@@ -1,29 +1,167 @@
 // Writes the seed corpora of the fuzz targets (small, valid and nearly valid inputs) into the
-// folder given on the command line: <dir>/bag_reader_fuzz/*.bag.
+// folder given on the command line: <dir>/<target>/<seed>, one folder per *_fuzz target.
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <string>
+#include <vector>
 
 #include "rgbdcal/io/bag_test_util.h"
+#include "rgbdcal/io/image_folder.h"
+#include "rgbdcal/io/robtarget.h"
+#include "rgbdcal/target/rig_io.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+using namespace rgbdcal;
+using nlohmann::json;
+
+void Write(const fs::path& path, const std::string& bytes) {
+  fs::create_directories(path.parent_path());
+  std::ofstream(path, std::ios::binary) << bytes;
+}
+
+std::string Png(const cv::Mat& image) {
+  std::vector<uchar> bytes;
+  cv::imencode(".png", image, bytes);
+  return std::string(bytes.begin(), bytes.end());
+}
+
+// Rigid3d as the pairs file's 4x4 rows.
+json Matrix(const Rigid3d& transform) {
+  const Eigen::Matrix4d m = transform.ToMatrix();
+  json rows = json::array();
+  for (int r = 0; r < 4; ++r) rows.push_back({m(r, 0), m(r, 1), m(r, 2), m(r, 3)});
+  return rows;
+}
+
+Rigid3d Pose(double ax, double ay, double az, double deg, double x, double y, double z) {
+  return Rigid3d(Eigen::Quaterniond(
+                     Eigen::AngleAxisd(deg * M_PI / 180, Eigen::Vector3d(ax, ay, az).normalized())),
+                 Eigen::Vector3d(x, y, z));
+}
+
+void BagSeeds(const fs::path& dir) {
+  const RgbdGeometry geometry = testing::D415Geometry(8, 6);
+  const std::vector<RgbdFrame> frames = testing::RandomRgbdFrames(geometry, 2, 1);
+  fs::create_directories(dir);
+  WriteRgbdBag(dir / "lz4.bag", geometry, frames);
+  BagWriterOptions uncompressed;
+  uncompressed.lz4 = false;
+  WriteRgbdBag(dir / "none.bag", geometry, frames, uncompressed);
+  testing::WriteHandBuiltBag(dir / "hand_built.bag", {});
+  testing::BrokenBagSpec no_version;
+  no_version.file_version = false;
+  testing::WriteHandBuiltBag(dir / "no_version.bag", no_version);
+}
+
+void RobTargetSeeds(const fs::path& dir) {
+  Write(dir / "formatted.txt", FormatRobTarget(Pose(1, 2, 3, 40, 0.8, -0.2, 1.1)));
+  Write(dir / "rapid.txt",
+        "CONST robtarget p10 := [[812.5,-203.1,1102.0],[0.7071068,0,0.7071068,0],[0,0,0,0],"
+        "[9E+09,9E+09,9E+09,9E+09,9E+09,9E+09]];\n");
+  Write(dir / "lines.txt", "[\n  [1, 2, 3],\n  [1, 0, 0, 0]\n]\n");
+  Write(dir / "cut.txt", "[[1,2,3],[1,0,0");
+}
+
+void RigSeeds(const fs::path& dir) {
+  Write(dir / "cuboid.yaml", RigToYaml(PaperCuboidRig()));
+  Write(dir / "double_sided.yaml", RigToYaml(PaperDoubleSidedRig()));
+  Write(dir / "minimal.yaml",
+        "boards:\n  - name: b\n    squares_x: 5\n    squares_y: 4\n    square_length: 0.03\n"
+        "    marker_length: 0.02\n    dictionary: DICT_4X4_50\n");
+}
+
+void DatasetConfigSeeds(const fs::path& dir) {
+  std::string rig = RigToYaml(HandEyeBoardRig());
+  std::string indented;
+  for (size_t start = 0; start < rig.size();) {
+    const size_t end = rig.find('\n', start);
+    indented += "  " + rig.substr(start, end - start + 1);
+    start = end == std::string::npos ? rig.size() : end + 1;
+  }
+  Write(dir / "dataset.yaml",
+        "prefix: cuboid\nrig:\n" + indented +
+            "tcp_from_cam: {translation: [0.01, 0.02, 0.1], rotation_xyzw: [0, 0, 0, 1]}\n");
+  Write(dir / "rig_file.yaml", "prefix: p\nrig: rig.yaml\n");
+}
+
+void DatasetTruthSeeds(const fs::path& dir) {
+  const json rigid = RigidToJson(Pose(0, 0, 1, 30, 0.1, 0.2, 0.3));
+  const json truth = {
+      {"tcp_from_cam", rigid},
+      {"base_from_rig", rigid},
+      {"views", {{{"take", 1}, {"camera", 0}, {"base_from_cam", rigid}}}},
+      {"boards",
+       {{"front", {{"corners_in_base", {{"0", {0.1, 0.2, 0.3}}, {"5", {0.4, 0.5, 0.6}}}}}}}}};
+  Write(dir / "truth.json", truth.dump(1));
+}
+
+void HandEyePairsSeeds(const fs::path& dir) {
+  const Rigid3d tcp_from_cam = Pose(1, 0, 0, 5, 0.05, 0.0, 0.1);
+  const Rigid3d base_from_target = Pose(0, 0, 1, 10, 1.0, 0.2, 0.0);
+  json pairs = json::array(), a = json::array(), b = json::array();
+  const std::vector<Rigid3d> base_from_tcp = {
+      Pose(1, 0, 0, 30, 0.8, 0, 0.5), Pose(0, 1, 0, 40, 0.7, 0.1, 0.6),
+      Pose(0, 0, 1, 50, 0.9, -0.1, 0.5), Pose(1, 1, 0, 35, 0.8, 0.2, 0.4)};
+  for (const Rigid3d& tcp : base_from_tcp) {
+    const Rigid3d cam_from_target = (tcp * tcp_from_cam).Inverse() * base_from_target;
+    pairs.push_back({{"base_from_tcp", Matrix(tcp)}, {"cam_from_target", Matrix(cam_from_target)}});
+    a.push_back(Matrix(tcp));
+    b.push_back(Matrix(cam_from_target));
+  }
+  Write(dir / "pairs.json", json{{"configuration", "eye_in_hand"}, {"pairs", pairs}}.dump());
+  Write(
+      dir / "lists.json",
+      json{{"configuration", "eye_to_hand"}, {"base_from_tcp", a}, {"cam_from_target", b}}.dump());
+}
+
+ImageFolderMetadata SmallMetadata() {
+  ImageFolderMetadata metadata;
+  metadata.geometry = testing::D415Geometry(4, 3);
+  metadata.filters = {"spatial"};
+  return metadata;
+}
+
+void IntrinsicsSeeds(const fs::path& dir) {
+  const ImageFolderMetadata metadata = SmallMetadata();
+  Write(dir / "intrinsics.json", IntrinsicsJsonText(metadata));
+  Write(dir / "color.json", IntrinsicsToJson(metadata.geometry.color_intrinsics).dump());
+}
+
+void ImageFolderSeeds(const fs::path& dir) {
+  const ImageFolderMetadata metadata = SmallMetadata();
+  const std::string separator = "\n--rgbdcal-file--\n";
+  const cv::Mat depth(3, 4, CV_16UC1, cv::Scalar(1000));
+  const cv::Mat color(3, 4, CV_8UC3, cv::Scalar(10, 20, 30));
+  const std::string view = "intrinsics.json\n" + IntrinsicsJsonText(metadata) + separator +
+                           "depth_0000.png\n" + Png(depth) + separator + "color_0000.png\n" +
+                           Png(color);
+  Write(dir / "one_frame", view);
+  Write(dir / "two_frames", view + separator + "depth_0001.png\n" + Png(depth) + separator +
+                                "color_0001.png\n" +
+                                Png(cv::Mat(3, 4, CV_8UC4, cv::Scalar(1, 2, 3, 4))));
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   if (argc != 2) {
     std::fprintf(stderr, "usage: %s CORPUS_DIR\n", argv[0]);
     return 2;
   }
-  namespace fs = std::filesystem;
-  using namespace rgbdcal;
-  const fs::path bags = fs::path(argv[1]) / "bag_reader_fuzz";
-  fs::create_directories(bags);
-  const RgbdGeometry geometry = testing::D415Geometry(8, 6);
-  const std::vector<RgbdFrame> frames = testing::RandomRgbdFrames(geometry, 2, 1);
-  WriteRgbdBag(bags / "lz4.bag", geometry, frames);
-  BagWriterOptions uncompressed;
-  uncompressed.lz4 = false;
-  WriteRgbdBag(bags / "none.bag", geometry, frames, uncompressed);
-  testing::WriteHandBuiltBag(bags / "hand_built.bag", {});
-  testing::BrokenBagSpec no_version;
-  no_version.file_version = false;
-  testing::WriteHandBuiltBag(bags / "no_version.bag", no_version);
-  std::printf("seeds written to %s\n", bags.c_str());
+  const fs::path root = argv[1];
+  BagSeeds(root / "bag_reader_fuzz");
+  RobTargetSeeds(root / "robtarget_fuzz");
+  RigSeeds(root / "rig_yaml_fuzz");
+  DatasetConfigSeeds(root / "dataset_config_fuzz");
+  DatasetTruthSeeds(root / "dataset_truth_fuzz");
+  HandEyePairsSeeds(root / "hand_eye_pairs_fuzz");
+  IntrinsicsSeeds(root / "intrinsics_json_fuzz");
+  ImageFolderSeeds(root / "image_folder_fuzz");
+  std::printf("seeds written to %s\n", root.c_str());
   return 0;
 }

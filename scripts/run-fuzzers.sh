@@ -1,13 +1,21 @@
 #!/usr/bin/env bash
-# Runs every libFuzzer binary in BIN_DIR (named *_fuzz) for SECONDS each, seeded from the corpus that
-# BIN_DIR/rgbdcal_fuzz_seeds writes (small inputs made with the tests' writers); new inputs go to a
-# scratch corpus.
-# Fails if any target finds a crash, leak or hang.
+# Usage: scripts/run-fuzzers.sh BIN_DIR [SECONDS] [TARGET...]
+# Runs every libFuzzer binary in BIN_DIR (named *_fuzz; or only the TARGETs named) for SECONDS each
+# (default 60), seeded from the corpus that BIN_DIR/rgbdcal_fuzz_seeds writes (small inputs made
+# with the library's writers); new inputs go to a scratch corpus. Prints each target's executions.
+# Fails if any target finds a crash, leak, sanitizer report, failed property or hang; the
+# reproducers are copied to ./findings/.
 set -euo pipefail
 bin_dir=$1
 seconds=${2:-60}
+shift $(( $# < 2 ? $# : 2 ))
 shopt -s nullglob
-targets=("$bin_dir"/*_fuzz)
+if [ $# -gt 0 ]; then
+  targets=()
+  for name in "$@"; do targets+=("$bin_dir/$name"); done
+else
+  targets=("$bin_dir"/*_fuzz)
+fi
 if [ ${#targets[@]} -eq 0 ]; then
   echo "run-fuzzers: no fuzz targets in $bin_dir" >&2
   exit 1
@@ -16,21 +24,32 @@ corpus_root=$(mktemp -d)
 trap 'rm -rf "$corpus_root"' EXIT
 "$bin_dir/rgbdcal_fuzz_seeds" "$corpus_root" >/dev/null
 status=0
+summary=()
 for target in "${targets[@]}"; do
   name=$(basename "$target")
   seeds="$corpus_root/$name"
   work=$(mktemp -d)
   mkdir -p "$seeds"
   echo "== $name: ${seconds}s"
-  if ! "$target" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=4096 \
-      -artifact_prefix="$work/" -print_final_stats=1 "$work" "$seeds" 2>"$work/log"; then
+  start=$(date +%s)
+  if ! ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1} "$target" -max_total_time="$seconds" \
+      -timeout=10 -rss_limit_mb=4096 -artifact_prefix="$work/" -print_final_stats=1 \
+      "$work" "$seeds" 2>"$work/log"; then
     status=1
     tail -40 "$work/log"
-    mkdir -p findings && cp "$work"/crash-* "$work"/leak-* "$work"/timeout-* findings/ 2>/dev/null || true
+    mkdir -p findings && cp "$work"/crash-* "$work"/leak-* "$work"/timeout-* "$work"/oom-* \
+      findings/ 2>/dev/null || true
     echo "run-fuzzers: $name FAILED; reproducer(s) copied to findings/" >&2
+    summary+=("$name: FAILED")
     continue
   fi
-  grep -E "stat::number_of_executed_units|stat::peak_rss_mb" "$work/log" || true
+  execs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$work/log")
+  rss=$(sed -n 's/^stat::peak_rss_mb: *//p' "$work/log")
+  corpus=$(ls "$work" | grep -vc '^log$' || true)
+  summary+=("$name: ${execs:-?} executions in $(( $(date +%s) - start )) s, ${corpus} new inputs, peak RSS ${rss:-?} MB")
   rm -rf "$work"
 done
+echo
+echo "run-fuzzers summary:"
+printf '  %s\n' "${summary[@]}"
 exit $status

@@ -22,5 +22,7 @@ rgbdcal_add_test(pipeline hand_eye_dataset_test SOURCES hand_eye_dataset_test.cc
                  DEPS rgbdcal::pipeline rgbdcal::sim)
 rgbdcal_add_test(pipeline hand_eye_study_test SOURCES hand_eye_study_test.cc
                  DEPS rgbdcal::pipeline rgbdcal::sim LABELS study)
+rgbdcal_add_test(pipeline evaluate_test SOURCES evaluate_test.cc
+                 DEPS rgbdcal::pipeline rgbdcal::sim rgbdcal_io_test_util)
 rgbdcal_add_test(pipeline fuse_test SOURCES fuse_test.cc
                  DEPS rgbdcal::pipeline rgbdcal::sim rgbdcal_io_test_util)

@@ -1,0 +1,119 @@
+#include "rgbdcal/pipeline/evaluate.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <map>
+#include <random>
+
+#include "rgbdcal/io/bag_test_util.h"
+#include "rgbdcal/sim/dataset_writer.h"
+#include "rgbdcal/util/error.h"
+
+namespace rgbdcal {
+namespace {
+namespace fs = std::filesystem;
+using rgbdcal::testing::TempDir;
+using ::testing::HasSubstr;
+
+class EvaluateSimulated : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new TempDir("evaluate_sim");
+    sim::SimulateOptions options;
+    options.scenario.sets = 3;
+    options.frames = 1;
+    options.progress.enabled = false;
+    sim::SimulateDataset(options, dir_->path());
+  }
+  static void TearDownTestSuite() { delete dir_; }
+
+  static EvaluateOptions Options(int threads, const std::string& filters) {
+    EvaluateOptions options;
+    options.threads = threads;
+    options.filters = filters;
+    options.progress.enabled = false;
+    return options;
+  }
+  // A copy of the dataset (recordings hard-linked) that a test may break.
+  static fs::path Copy(const std::string& name) {
+    const fs::path to = dir_->path().parent_path() / (dir_->path().filename().string() + name);
+    fs::remove_all(to);
+    fs::create_directories(to);
+    for (const fs::directory_entry& entry : fs::directory_iterator(dir_->path())) {
+      if (entry.path().extension() == ".bag") {
+        fs::create_hard_link(entry.path(), to / entry.path().filename());
+      } else {
+        fs::copy_file(entry.path(), to / entry.path().filename());
+      }
+    }
+    return to;
+  }
+  static TempDir* dir_;
+};
+TempDir* EvaluateSimulated::dir_ = nullptr;
+
+// Views are processed in parallel; each writes only its own slot, so the thread count changes
+// nothing in the result (the ThreadSanitizer build runs this with 1 and 3 threads).
+TEST_F(EvaluateSimulated, ThreadCountDoesNotChangeTheResult) {
+  const EvaluationResult one = EvaluateDataset(dir_->path(), Options(1, "both"));
+  const EvaluationResult three = EvaluateDataset(dir_->path(), Options(3, "both"));
+  EXPECT_EQ(one.takes, (std::vector<int>{1, 2, 3}));
+  EXPECT_EQ(three.takes, one.takes);
+  EXPECT_TRUE(one.skipped.empty());
+  ASSERT_EQ(three.stats.size(), one.stats.size());
+  ASSERT_FALSE(one.stats.empty());
+  for (size_t i = 0; i < one.stats.size(); ++i) {
+    SCOPED_TRACE(one.stats[i].method + " " + one.stats[i].reference + " " + one.stats[i].filters);
+    EXPECT_EQ(three.stats[i].method, one.stats[i].method);
+    EXPECT_GT(one.stats[i].pooled.pairs, 0u);
+    EXPECT_EQ(three.stats[i].pooled.pairs, one.stats[i].pooled.pairs);
+    EXPECT_EQ(three.stats[i].pooled.rmse_mm, one.stats[i].pooled.rmse_mm);
+    EXPECT_EQ(three.stats[i].pooled.max_mm, one.stats[i].pooled.max_mm);
+  }
+  EXPECT_EQ(three.views, one.views);
+  EXPECT_EQ(three.inputs, one.inputs);
+}
+
+// Batch resilience: two sets with corrupt recordings (one cut off, one random bytes) are listed
+// with the reason; the third is evaluated.
+TEST_F(EvaluateSimulated, CorruptSetsAreListedAndTheOthersEvaluated) {
+  const fs::path data = Copy("_corrupt");
+  const fs::path cut = data / "cuboid_3_1.bag";
+  std::string bytes;
+  {
+    std::ifstream in(cut, std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  fs::remove(cut);  // a hard link: replace, do not edit
+  std::ofstream(cut, std::ios::binary) << bytes.substr(0, bytes.size() / 3);
+  const fs::path random = data / "cuboid_0_3.bag";
+  fs::remove(random);
+  {
+    std::mt19937 rng(11);
+    std::ofstream out(random, std::ios::binary);
+    for (int i = 0; i < 40000; ++i) out.put(static_cast<char>(rng() & 0xff));
+  }
+  const EvaluationResult result = EvaluateDataset(data, Options(2, "off"));
+  EXPECT_EQ(result.takes, (std::vector<int>{2}));
+  std::map<std::string, std::string> skipped(result.skipped.begin(), result.skipped.end());
+  EXPECT_EQ(skipped.size(), 4u);
+  EXPECT_THAT(skipped["cuboid_3_1.bag"], HasSubstr(cut.string() + ": "));
+  EXPECT_THAT(skipped["cuboid_3_1.bag"], HasSubstr("truncated"));
+  EXPECT_THAT(skipped["cuboid_0_3.bag"], HasSubstr(random.string() + ": "));
+  EXPECT_THAT(skipped["cuboid_0_3.bag"], HasSubstr("not a ROS bag"));
+  EXPECT_EQ(skipped["set 1"], "incomplete: camera 3 missing");
+  EXPECT_EQ(skipped["set 3"], "incomplete: camera 0 missing");
+  for (const MethodReferenceStats& stats : result.stats) {
+    EXPECT_EQ(stats.per_set.size(), 1u);
+    EXPECT_GT(stats.pooled.pairs, 0u) << stats.method << " " << stats.reference;
+  }
+  // The results file lists them too.
+  const nlohmann::json json = ResultsJson({result});
+  EXPECT_EQ(json["skipped"].size(), 4u);
+  fs::remove_all(data);
+}
+
+}  // namespace
+}  // namespace rgbdcal
