@@ -301,9 +301,13 @@ PoseMethodResult EstimateBundlePoses(bool with_depth,
     entry.base_from_tcp = view->base_from_tcp;
     entry.cam_from_board = view->cam_from_board;
     if (with_depth && !view->variants.empty()) {
-      const auto raw = view->variants.find("off");
+      // The filtered depth when it was processed: its scale is the raw depth's, and with less
+      // noise less of it is read short where alignment keeps the nearest of overlapping depth
+      // pixels (on the simulated cuboid the scale came out 0.089 % high from the raw depth,
+      // 0.032 % from the filtered).
+      const auto filtered = view->variants.find("on");
       const LiftedPoints& points =
-          raw != view->variants.end() ? raw->second : view->variants.begin()->second;
+          filtered != view->variants.end() ? filtered->second : view->variants.begin()->second;
       for (const auto& [label, point] : points.points) entry.depth_points.push_back(point);
     }
   }

@@ -102,7 +102,7 @@ std::vector<std::string> ResolveMethods(const std::filesystem::path& dataset_dir
 // (the hand-eye result's own standard deviations when rgbdcal.yaml takes it from a file),
 // the rig refined within its build tolerance; bundle-depth: the same with the lifted corners
 // against their board planes and one depth scale for the set's camera (the paper's cell carries
-// one camera), from the raw depth ("off") when it was processed, else the filtered.
+// one camera), from the filtered depth ("on") when it was processed, else the raw.
 std::map<std::string, PoseMethodResult> EstimateSetPoses(
     const std::vector<std::string>& methods, const std::map<int, const ViewData*>& set_views,
     const DatasetConfig& config, const std::optional<DatasetTruth>& truth, int take, int anchor);
