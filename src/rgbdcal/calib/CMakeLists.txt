@@ -19,6 +19,8 @@ rgbdcal_add_test(calib hand_eye_test SOURCES hand_eye_test.cc DEPS rgbdcal::cali
                  rgbdcal_opencv_calib3d)
 rgbdcal_add_test(calib hand_eye_refine_test SOURCES hand_eye_refine_test.cc DEPS rgbdcal::calib)
 rgbdcal_add_test(calib bundle_test SOURCES bundle_test.cc DEPS rgbdcal::calib)
+rgbdcal_add_test(calib bundle_study_test SOURCES bundle_study_test.cc DEPS rgbdcal::calib
+                 LABELS study)
 
 # The ICP baselines: the one translation unit that includes Open3D (slow to compile), in a target
 # of its own so the rest of calib/ does not see Open3D's flags.
