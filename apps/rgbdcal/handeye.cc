@@ -39,6 +39,10 @@ void PrintText(const HandEyeCalibration& calibration, const HandEyeData& data) {
                 r.translation_std_mm.x(), r.translation_std_mm.y(), r.translation_std_mm.z(),
                 r.rotation_std_deg.x(), r.rotation_std_deg.y(), r.rotation_std_deg.z(),
                 calibration.refined_objective.c_str());
+    if (r.summary.depth_residuals > 0) {
+      std::printf("  depth: %d corners, scale %.5f, rms %.3f mm\n", r.summary.depth_residuals,
+                  r.summary.depth_scale, r.summary.depth_rms_mm);
+    }
   }
   std::printf("spread of the closed forms around the best: %.3f mm, %.4f deg\n",
               calibration.spread_translation_mm, calibration.spread_rotation_deg);
@@ -53,6 +57,7 @@ CommandAction SetupHandEye(CLI::App& app, const GlobalOptions& globals) {
     std::string pairs;
     std::string method = "all";
     bool refine = false;
+    bool depth = false;
     std::string out;
     bool json = false;
   };
@@ -67,6 +72,9 @@ CommandAction SetupHandEye(CLI::App& app, const GlobalOptions& globals) {
   app.add_flag("--refine", state->refine,
                "Refine the best closed form (reprojection of every corner; pose pairs: pose "
                "discrepancies) and report standard deviations");
+  app.add_flag("--depth", state->depth,
+               "With --refine on a dataset: add each corner's measured depth to the refinement "
+               "(and estimate the depth scale)");
   app.add_option("-o,--out", state->out, "Write the result as YAML (atomically)");
   app.add_flag("--json", state->json, "Print one JSON object on stdout");
   return [state, &globals] {
@@ -85,7 +93,13 @@ CommandAction SetupHandEye(CLI::App& app, const GlobalOptions& globals) {
       }
       options.methods = {*method};
     }
+    if (state->depth && !state->refine) throw InputError("--depth needs --refine");
+    if (state->depth && !state->pairs.empty()) {
+      throw InputError("--depth needs a dataset folder (pose pairs carry no depth)");
+    }
+    options.refine_options.use_depth = state->depth;
     HandEyeDatasetOptions read;
+    read.depth = state->depth;
     read.parallel.num_threads = globals.threads;
     read.progress.enabled = !globals.quiet;
     const HandEyeData data = state->pairs.empty() ? ReadHandEyeDataset(state->dir, read)

@@ -75,6 +75,29 @@ struct ReprojectionWithRobotCost {
   ReprojectionCost base;
 };
 
+// Depth of a corner: (scale * z_model - z_measured) / sigma, z_model from the model with the robot
+// correction D (held at zero when robot errors are not estimated).
+struct DepthCost {
+  template <typename T>
+  bool operator()(const T* qx, const T* tx, const T* qy, const T* ty, const T* correction,
+                  const T* scale, T* residual) const {
+    const Eigen::Map<const Eigen::Quaternion<T>> rx(qx), ry(qy);
+    const Eigen::Map<const Eigen::Matrix<T, 3, 1>> px(tx), py(ty);
+    const Eigen::Matrix<T, 3, 1> in_fixed = ry * point.cast<T>() + py;
+    const Eigen::Matrix<T, 3, 1> in_a =
+        a_inverse.rotation.cast<T>() * in_fixed + a_inverse.translation.cast<T>();
+    Eigen::Matrix<T, 3, 1> corrected;
+    ceres::AngleAxisRotatePoint(correction, in_a.data(), corrected.data());
+    corrected += Eigen::Matrix<T, 3, 1>(correction[3], correction[4], correction[5]);
+    const Eigen::Matrix<T, 3, 1> in_cam = rx.conjugate() * (corrected - px);
+    residual[0] = (scale[0] * in_cam.z() - T(depth_m)) / T(sigma_m);
+    return true;
+  }
+  Rigid3d a_inverse;
+  Eigen::Vector3d point;
+  double depth_m, sigma_m;
+};
+
 // Prior of a robot pose correction: N(0, sigma) per axis.
 struct RobotPriorCost {
   template <typename T>
@@ -202,8 +225,8 @@ HandEyeRefineResult Solve(ceres::Problem& problem, RigidBlock& x, RigidBlock& y,
 
 bool HandEyeRefineOptions::Check() const {
   return loss_scale_px > 0 && pixel_sigma_px > 0 && rotation_sigma_rad > 0 &&
-         translation_sigma_m > 0 && robot_rotation_sigma_deg > 0 && robot_translation_sigma_m > 0 &&
-         max_iterations > 0;
+         depth_sigma_at_1m_m > 0 && translation_sigma_m > 0 && robot_rotation_sigma_deg > 0 &&
+         robot_translation_sigma_m > 0 && max_iterations > 0;
 }
 
 HandEyeRefineResult RefineHandEyeReprojection(const std::vector<HandEyePose>& poses,
@@ -219,9 +242,14 @@ HandEyeRefineResult RefineHandEyeReprojection(const std::vector<HandEyePose>& po
     if (c.pixels.size() != c.points_in_target.size()) {
       throw std::invalid_argument("RefineHandEyeReprojection: pixels and points differ in number");
     }
+    if (options.use_depth && c.depth_m.size() != c.pixels.size()) {
+      throw std::invalid_argument("RefineHandEyeReprojection: use_depth needs a depth per corner");
+    }
   }
   RigidBlock x(initial.x), y(initial.fixed_from_target);
   std::vector<std::array<double, 6>> corrections(poses.size(), std::array<double, 6>{});
+  double depth_scale = 1;
+  int depth_residuals = 0;
   // One problem per corner noise level (the weights live in the cost functions).
   const auto build = [&](double sigma_px, ceres::Problem& problem,
                          std::vector<ceres::ResidualBlockId>* pixel_blocks) {
@@ -250,12 +278,27 @@ HandEyeRefineResult RefineHandEyeReprojection(const std::vector<HandEyePose>& po
               MakeLoss(weighted), x.q, x.p, y.q, y.p));
         }
       }
+      if (options.use_depth) {
+        for (size_t k = 0; k < c.pixels.size(); ++k) {
+          const double z = c.depth_m[k];
+          if (!(z > 0) || !std::isfinite(z)) continue;
+          problem.AddResidualBlock(
+              new ceres::AutoDiffCostFunction<DepthCost, 1, 4, 3, 4, 3, 6, 1>(new DepthCost{
+                  a_inverse, c.points_in_target[k], z, options.depth_sigma_at_1m_m * z * z}),
+              new ceres::HuberLoss(3.0), x.q, x.p, y.q, y.p, correction, &depth_scale);
+          ++depth_residuals;
+        }
+        if (!options.estimate_robot_errors) problem.SetParameterBlockConstant(correction);
+      }
       if (options.estimate_robot_errors) {
         problem.AddResidualBlock(
             new ceres::AutoDiffCostFunction<RobotPriorCost, 6, 6>(new RobotPriorCost{
                 DegToRad(options.robot_rotation_sigma_deg), options.robot_translation_sigma_m}),
             nullptr, correction);
       }
+    }
+    if (depth_residuals > 0 && !options.estimate_depth_scale) {
+      problem.SetParameterBlockConstant(&depth_scale);
     }
     return poses_used;
   };
@@ -275,6 +318,7 @@ HandEyeRefineResult RefineHandEyeReprojection(const std::vector<HandEyePose>& po
   for (int pass = 0;; ++pass) {
     ceres::Problem problem;
     std::vector<ceres::ResidualBlockId> pixel_blocks;
+    depth_residuals = 0;
     const int poses_used = build(sigma_px, problem, &pixel_blocks);
     if (poses_used < 3) {
       result.summary.message =
@@ -303,6 +347,7 @@ HandEyeRefineResult RefineHandEyeReprojection(const std::vector<HandEyePose>& po
     if (settled && two_levels && options.compute_covariance) {
       ceres::Problem weighted;
       std::vector<ceres::ResidualBlockId> unused;
+      depth_residuals = 0;
       build(estimate, weighted, &unused);
       SetManifolds(weighted, x, y);
       result.summary.variance_factor = 1;
@@ -319,8 +364,8 @@ HandEyeRefineResult RefineHandEyeReprojection(const std::vector<HandEyePose>& po
   result.summary.initial_cost = first_initial_cost;
   result.summary.initial_rms = first_initial_rms;
   // Pixel RMS of the refined model (with the robot corrections when estimated).
-  double sum = 0;
-  int n = 0;
+  double sum = 0, depth_sum = 0;
+  int n = 0, depth_n = 0;
   for (size_t i = 0; i < poses.size() && result.summary.success; ++i) {
     const HandEyeCorners& c = corners[i];
     if (c.pixels.size() < 4) continue;
@@ -337,12 +382,19 @@ HandEyeRefineResult RefineHandEyeReprojection(const std::vector<HandEyePose>& po
                                     HandEyeA(poses[i], options.configuration).Inverse() *
                                     result.fixed_from_target;
     for (size_t k = 0; k < c.pixels.size(); ++k) {
-      sum += (c.intrinsics.Project(cam_from_target * c.points_in_target[k]) - c.pixels[k])
-                 .squaredNorm();
+      const Eigen::Vector3d in_cam = cam_from_target * c.points_in_target[k];
+      sum += (c.intrinsics.Project(in_cam) - c.pixels[k]).squaredNorm();
       ++n;
+      if (options.use_depth && c.depth_m[k] > 0 && std::isfinite(c.depth_m[k])) {
+        depth_sum += std::pow(depth_scale * in_cam.z() - c.depth_m[k], 2);
+        ++depth_n;
+      }
     }
   }
   result.summary.reprojection_rms_px = n > 0 ? std::sqrt(sum / n) : 0;
+  result.summary.depth_residuals = depth_residuals;
+  result.summary.depth_scale = depth_scale;
+  result.summary.depth_rms_mm = depth_n > 0 ? std::sqrt(depth_sum / depth_n) * 1e3 : 0;
   result.summary.time_ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   return result;

@@ -36,6 +36,9 @@ struct HandEyeCorners {
   std::vector<Eigen::Vector2d> pixels;            // observed, pixel-centre convention
   std::vector<Eigen::Vector3d> points_in_target;  // the corners' positions on the target, m
   Intrinsics intrinsics;                          // of the camera that took the image
+  // Optional (HandEyeRefineOptions::use_depth): each corner's measured depth, the z of its point
+  // in the colour camera from the depth image aligned to colour, m; NaN where it has none.
+  std::vector<double> depth_m;
 };
 
 enum class RobustLoss { kNone, kHuber, kCauchy };
@@ -61,6 +64,14 @@ struct HandEyeRefineOptions {
   // Pose objective: standard deviations of a measured cam_from_target.
   double rotation_sigma_rad = 0.002;
   double translation_sigma_m = 0.005;
+  // Reprojection: also a depth residual per corner with a measured depth (HandEyeCorners::depth_m):
+  // (scale * z_model - z_measured) / sigma_z, sigma_z = depth_sigma_at_1m_m * z^2 (stereo depth
+  // noise grows with the square of the distance), robust (Huber at 3 sigma). The depth scale is
+  // estimated too unless fixed at 1: a D415's depth can be up to 2 % off, and a biased depth
+  // would otherwise pull X along the viewing direction.
+  bool use_depth = false;
+  double depth_sigma_at_1m_m = 0.002;
+  bool estimate_depth_scale = true;
   int max_iterations = 100;
   bool compute_covariance = true;
   bool Check() const;
@@ -81,6 +92,9 @@ struct HandEyeRefineSummary {
   double reprojection_rms_px = 0;  // reprojection only: per-corner 2-D RMS of the refined model, px
   double pixel_sigma_px = 0;       // reprojection only: the corner noise estimated (else given)
   double variance_factor = 0;      // the covariance's scale (1: the noise levels are as used)
+  int depth_residuals = 0;         // use_depth: corners with a measured depth
+  double depth_scale = 1;          // use_depth: measured depth = scale * true depth (estimated)
+  double depth_rms_mm = 0;         // use_depth: RMS of scale * z_model - z_measured
   bool covariance_ok = false;
   double time_ms = 0;
 };

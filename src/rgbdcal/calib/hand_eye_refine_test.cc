@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <limits>
 #include <random>
 
 #include "rgbdcal/calib/hand_eye_test_util.h"
@@ -147,6 +148,56 @@ TEST(HandEyeRefineTest, ReprojectionRefinementRecoversTruth) {
       refined.translation_std_mm.y(), refined.translation_std_mm.z(), refined.rotation_std_deg.x(),
       refined.rotation_std_deg.y(), refined.rotation_std_deg.z(),
       refined.summary.reprojection_rms_px);
+}
+
+// Depth residuals with exact observations: every corner's measured depth is the true colour-camera
+// z times a depth scale of 1.012 (a D415 1.2 % long), the pixels exact, the robot exact. Started
+// from a closed form on perturbed target poses, the refinement must recover X and the depth scale
+// within 1e-6 (m, rad, relative); with the scale held at 1 the biased depths pull X off the truth.
+TEST(HandEyeRefineTest, DepthResidualsRecoverTheTruthAndTheDepthScale) {
+  std::mt19937_64 rng(7);
+  CornerScene scene = MakeCornerScene(rng, 12, 1e-9);  // (a normal distribution needs sigma > 0)
+  constexpr double kScale = 1.012;
+  for (size_t i = 0; i < scene.poses.size(); ++i) {
+    const Rigid3d cam_from_target =
+        (scene.poses[i].base_from_tcp * scene.tcp_from_cam).Inverse() * scene.base_from_target;
+    HandEyeCorners& c = scene.corners[i];
+    for (const Eigen::Vector3d& p : c.points_in_target) {
+      c.depth_m.push_back(kScale * (cam_from_target * p).z());
+    }
+    c.depth_m[3] = std::numeric_limits<double>::quiet_NaN();  // a corner without depth
+  }
+  const HandEyeResult initial = SolveHandEye(scene.poses, HandEyeMethod::kHoraud);
+  ASSERT_TRUE(initial.summary.success);
+  HandEyeRefineOptions options;
+  options.estimate_robot_errors = false;
+  options.use_depth = true;
+  const HandEyeRefineResult refined =
+      RefineHandEyeReprojection(scene.poses, scene.corners, initial, options);
+  ASSERT_TRUE(refined.summary.success) << refined.summary.message;
+  EXPECT_THAT(refined.x, Rigid3dNear(scene.tcp_from_cam, 1e-6, 1e-6));
+  EXPECT_NEAR(refined.summary.depth_scale, kScale, 1e-6);
+  EXPECT_EQ(refined.summary.depth_residuals, 12 * (13 * 8 - 1));
+  EXPECT_LT(refined.summary.depth_rms_mm, 1e-3);
+  // Robot errors estimated too (their priors at zero): still exact.
+  options.estimate_robot_errors = true;
+  const HandEyeRefineResult with_robot =
+      RefineHandEyeReprojection(scene.poses, scene.corners, initial, options);
+  ASSERT_TRUE(with_robot.summary.success);
+  EXPECT_THAT(with_robot.x, Rigid3dNear(scene.tcp_from_cam, 1e-6, 1e-6));
+  EXPECT_NEAR(with_robot.summary.depth_scale, kScale, 1e-6);
+  // The scale held at 1: the 1.2 % long depths now disagree with the pixels.
+  options.estimate_robot_errors = false;
+  options.estimate_depth_scale = false;
+  const HandEyeRefineResult fixed =
+      RefineHandEyeReprojection(scene.poses, scene.corners, initial, options);
+  ASSERT_TRUE(fixed.summary.success);
+  EXPECT_EQ(fixed.summary.depth_scale, 1.0);
+  EXPECT_GT(fixed.summary.depth_rms_mm, 1.0);
+  // Mismatched depth counts are a programming error.
+  scene.corners[0].depth_m.pop_back();
+  EXPECT_THROW(RefineHandEyeReprojection(scene.poses, scene.corners, initial, options),
+               std::invalid_argument);
 }
 
 // Pixels and robot priors together (two noise levels): 0.05 px corners, the refinement told

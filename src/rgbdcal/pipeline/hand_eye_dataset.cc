@@ -2,10 +2,13 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <sstream>
 
+#include "rgbdcal/depth/align.h"
 #include "rgbdcal/io/dataset.h"
 #include "rgbdcal/io/rgbd_source.h"
 #include "rgbdcal/io/robtarget.h"
@@ -95,6 +98,22 @@ double ReprojectionRms(const HandEyeData& data, const Rigid3d& x, const Rigid3d&
     }
   }
   return n > 0 ? std::sqrt(sum / n) : 0;
+}
+
+// Median of the valid depths (m) within `radius` px of `pixel`; NaN if there are none.
+double MedianDepthNear(const DepthImage& depth, const Eigen::Vector2d& pixel, int radius) {
+  std::vector<double> values;
+  const int u0 = static_cast<int>(std::lround(pixel.x())),
+            v0 = static_cast<int>(std::lround(pixel.y()));
+  for (int v = v0 - radius; v <= v0 + radius; ++v) {
+    for (int u = u0 - radius; u <= u0 + radius; ++u) {
+      if (u < 0 || v < 0 || u >= depth.width() || v >= depth.height()) continue;
+      if (const uint16_t value = depth.at(u, v)) values.push_back(value * depth.depth_units_m);
+    }
+  }
+  if (values.empty()) return std::numeric_limits<double>::quiet_NaN();
+  std::nth_element(values.begin(), values.begin() + values.size() / 2, values.end());
+  return values[values.size() / 2];
 }
 
 }  // namespace
@@ -225,6 +244,7 @@ HandEyeData ReadHandEyeDataset(const fs::path& dir, const HandEyeDatasetOptions&
   HandEyeData data;
   data.source = dir;
   data.has_corners = true;
+  data.has_depth = options.depth;
   data.configuration = *ParseHandEyeConfiguration(index.config.configuration);
   std::vector<const DatasetView*> views;
   for (const DatasetSet& set : index.sets) {
@@ -270,6 +290,18 @@ HandEyeData ReadHandEyeDataset(const fs::path& dir, const HandEyeDatasetOptions&
         for (const CharucoCornerDetection* corner : detection.CharucoCornersOf(0)) {
           view.corners.pixels.push_back(corner->pixel);
           view.corners.points_in_target.push_back(CharucoCornerInBoard(board, corner->id));
+        }
+        if (options.depth) {
+          const RgbdGeometry& geometry = source->geometry();
+          DepthImage aligned = frame.depth;
+          if (!geometry.depth_aligned_to_color) {
+            AlignOptions align;
+            align.value = AlignedDepthValue::kTargetZ;
+            aligned = AlignDepthToColor(frame.depth, geometry, align);
+          }
+          for (const Eigen::Vector2d& pixel : view.corners.pixels) {
+            view.corners.depth_m.push_back(MedianDepthNear(aligned, pixel, 2));
+          }
         }
         view.used = true;
         progress.Advance();
@@ -331,6 +363,10 @@ HandEyeCalibration CalibrateHandEye(const HandEyeData& data,
   if (options.refine) {
     HandEyeRefineOptions refine = options.refine_options;
     refine.configuration = data.configuration;
+    if (refine.use_depth && !data.has_depth) {
+      out.warnings.push_back("depth residuals asked for, but the data has no depth: not used");
+      refine.use_depth = false;
+    }
     if (data.has_corners) {
       out.refined = RefineHandEyeReprojection(poses, data.Corners(), best, refine);
       out.refined_objective = "reprojection";
@@ -384,6 +420,11 @@ nlohmann::json HandEyeCalibrationToJson(const HandEyeCalibration& calibration,
       if (calibration.refined_objective == "reprojection") {
         m["reprojection_rms_px"] = r.summary.reprojection_rms_px;
         m["pixel_sigma_px"] = r.summary.pixel_sigma_px;  // the corner noise estimated (or given)
+      }
+      if (r.summary.depth_residuals > 0) {
+        m["depth_residuals"] = r.summary.depth_residuals;
+        m["depth_scale"] = r.summary.depth_scale;
+        m["depth_rms_mm"] = r.summary.depth_rms_mm;
       }
       m["covariance_scale"] = r.summary.variance_factor;
       m["rms_sigma"] = r.summary.final_rms;

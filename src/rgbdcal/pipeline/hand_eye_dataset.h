@@ -53,6 +53,7 @@ struct HandEyeData {
   std::filesystem::path source;
   std::vector<HandEyeView> views;  // every view found, used or not
   bool has_corners = false;
+  bool has_depth = false;  // the corners carry their depths (HandEyeDatasetOptions::depth)
 
   std::vector<HandEyePose> Poses() const;       // of the used views
   std::vector<HandEyeCorners> Corners() const;  // of the used views
@@ -61,6 +62,10 @@ struct HandEyeData {
 struct HandEyeDatasetOptions {
   DetectionOptions detection;
   PnpPoseOptions pnp;
+  // Also each corner's depth (HandEyeCorners::depth_m, for the refinement's depth residuals): the
+  // last frame's depth aligned to colour (colour-camera z), the median of the valid pixels within
+  // 2 px of the corner.
+  bool depth = false;
   ParallelOptions parallel;  // over views
   ProgressOptions progress;
   bool Check() const { return detection.Check() && pnp.Check() && parallel.Check(); }

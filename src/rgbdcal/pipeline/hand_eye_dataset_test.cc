@@ -249,8 +249,11 @@ TEST(HandEyeDatasetTest, EyeToHandFolder) {
   const Rigid3d base_from_cam =
       RigidFromJson(truth["base_from_cam"], dir / "truth.json", "base_from_cam");
 
-  const HandEyeData data = ReadHandEyeDataset(dir);
+  HandEyeDatasetOptions read;
+  read.depth = true;  // for the depth residuals below
+  const HandEyeData data = ReadHandEyeDataset(dir, read);
   EXPECT_EQ(data.configuration, HandEyeConfiguration::kEyeToHand);
+  EXPECT_TRUE(data.has_depth);
   ASSERT_GE(data.Poses().size(), 18u);
   HandEyeCalibrationOptions options;
   options.refine = true;
@@ -267,6 +270,22 @@ TEST(HandEyeDatasetTest, EyeToHandFolder) {
   EXPECT_LT(mm, 0.5);
   EXPECT_LT(deg, 0.05);
   EXPECT_LE(mm, TranslationDistance(best.x, base_from_cam) * 1e3);
+  // With each corner's depth as well (and the depth scale estimated): as good, and the unit's
+  // simulated depth-scale bias found within 0.2 %.
+  options.refine_options.use_depth = true;
+  const HandEyeCalibration with_depth = CalibrateHandEye(data, options);
+  ASSERT_TRUE(with_depth.refined && with_depth.refined->summary.success);
+  const HandEyeRefineSummary& depth_summary = with_depth.refined->summary;
+  EXPECT_GT(depth_summary.depth_residuals, 500);
+  const double depth_mm = TranslationDistance(with_depth.refined->x, base_from_cam) * 1e3;
+  const double depth_deg = RadToDeg(RotationDistanceRad(with_depth.refined->x, base_from_cam));
+  const double true_scale = 1 + truth["depth_scale_bias"].get<double>();
+  std::printf("  with depth: %.3f mm %.4f deg, depth scale %.5f (truth %.5f), rms %.2f mm\n",
+              depth_mm, depth_deg, depth_summary.depth_scale, true_scale,
+              depth_summary.depth_rms_mm);
+  EXPECT_LT(depth_mm, 0.5);
+  EXPECT_LT(depth_deg, 0.05);
+  EXPECT_NEAR(depth_summary.depth_scale, true_scale, 0.002);
   // The YAML result carries base_from_cam, not tcp_from_cam.
   const std::string yaml = HandEyeCalibrationToYaml(calibration, data);
   EXPECT_THAT(yaml, HasSubstr("base_from_cam:"));

@@ -169,6 +169,7 @@ std::string TruthJson(const Scenario& scenario, const SimulateOptions& options) 
                  {"configuration", "eye_to_hand"},
                  {"base_from_cam", RigidToJson(scenario.base_from_cam_fixed)},
                  {"tcp_from_board", RigidToJson(scenario.tcp_from_board_true)},
+                 {"depth_scale_bias", options.noise ? scenario.camera.depth_scale_bias : 0.0},
                  {"views", views}})
                .dump(1) +
            "\n";
