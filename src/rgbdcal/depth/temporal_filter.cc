@@ -21,17 +21,17 @@ namespace {
 enum class RuleKind { kNever, kAlways, kAllEight, kAtLeastTwo, kAtLeastOne };
 struct RuleNever {
   static constexpr RuleKind kKind = RuleKind::kNever;
-  static constexpr int kMask = 0;
+  [[maybe_unused]] static constexpr int kMask = 0;
   int operator()(int) const { return 0; }
 };
 struct RuleAlways {
   static constexpr RuleKind kKind = RuleKind::kAlways;
-  static constexpr int kMask = 0;
+  [[maybe_unused]] static constexpr int kMask = 0;
   int operator()(int) const { return 1; }
 };
 struct RuleAllEight {
   static constexpr RuleKind kKind = RuleKind::kAllEight;
-  static constexpr int kMask = 0xFF;
+  [[maybe_unused]] static constexpr int kMask = 0xFF;
   int operator()(int h) const { return h == 0xFF; }
 };
 template <int kBits>
