@@ -1113,6 +1113,10 @@ ReportSummary WriteReport(const fs::path& dir, const ReportOptions& options) {
         RenderPage(results, clouds, handeye, three_js, why, exports, cloud_files);
     WriteFileAtomically(summary.html, html);
     summary.bytes = html.size();
+    if (summary.bytes > (50u << 20)) {
+      summary.warnings.push_back("the page is " + std::to_string(summary.bytes >> 20) +
+                                 " MB; lower the points per cloud (--max-points) to lighten it");
+    }
     progress.Advance();
   }
   summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -331,6 +331,17 @@ var RgbdcalViewer = (function () {
       try { f(); } catch (e) { noteError('viewer: ' + e.message); }
     }
 
+    // The page's address may choose the first view: report.html#cloud=2&colour=error.
+    (location.hash || '').replace(/^#/, '').split('&').forEach(function (pair) {
+      var kv = pair.split('=');
+      if (kv[0] === 'cloud' && Number(kv[1]) >= 0 && Number(kv[1]) < D.clouds.length) {
+        state.cloud = Number(kv[1]);
+      }
+      if (kv[0] === 'colour' && ['rgb', 'view', 'error', 'camera'].indexOf(kv[1]) >= 0) {
+        state.mode = kv[1];
+      }
+    });
+    cloudSelect.value = state.cloud;
     refreshOptions();
     resize();
     show(state.cloud);
