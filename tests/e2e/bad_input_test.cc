@@ -284,6 +284,16 @@ TEST_F(BadInputCatalogue, EveryCaseExitsTwoNamesFileAndProblemAndWritesNothing) 
   detect("rig path that is a folder without rgbdcal.yaml", rigs / "folder.yaml",
          rigs / "folder.yaml", "has no rgbdcal.yaml");
   WriteBytes(rigs / "good.yaml", board);
+  if (::geteuid() != 0) {  // root reads files whatever their permissions
+    WriteBytes(rigs / "unreadable.yaml", board);
+    fs::permissions(rigs / "unreadable.yaml", fs::perms::none);
+    detect("rig file without read permission", rigs / "unreadable.yaml", rigs / "unreadable.yaml",
+           "cannot be opened");
+    WriteBytes(rigs / "unreadable.json", "{}");
+    fs::permissions(rigs / "unreadable.json", fs::perms::none);
+    detect("intrinsics file without read permission", rigs / "good.yaml", rigs / "unreadable.json",
+           "cannot open for reading", {"--intrinsics", (rigs / "unreadable.json").string()});
+  }
   WriteBytes(rigs / "fx.json",
              R"({"width": 320, "height": 180, "fx": -230, "fy": 230, "cx": 160, "cy": 90,)"
              R"( "model": "none", "coeffs": [0, 0, 0, 0, 0]})");

@@ -2,11 +2,13 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <optional>
 #include <regex>
 #include <set>
 #include <sstream>
@@ -56,6 +58,35 @@ std::vector<double> RequireNumbers(const json& object, const char* key, size_t c
     numbers.push_back(item.get<double>());
   }
   return numbers;
+}
+
+// Width and height from a PNG's IHDR chunk (the first 24 bytes), or nullopt if the file does not
+// start like a PNG. Lets a frame of the wrong size fail before decoding: a damaged header can
+// declare 30000x30000 pixels, which the decoder would allocate and read for many seconds.
+std::optional<std::pair<int64_t, int64_t>> PngSize(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  unsigned char header[24] = {};
+  if (!in.read(reinterpret_cast<char*>(header), sizeof(header))) return std::nullopt;
+  static const unsigned char kSignature[] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+  if (!std::equal(std::begin(kSignature), std::end(kSignature), header) ||
+      std::string(reinterpret_cast<const char*>(header + 12), 4) != "IHDR") {
+    return std::nullopt;
+  }
+  auto big_endian = [&](int at) {
+    return (int64_t{header[at]} << 24) | (int64_t{header[at + 1]} << 16) |
+           (int64_t{header[at + 2]} << 8) | int64_t{header[at + 3]};
+  };
+  return std::make_pair(big_endian(16), big_endian(20));
+}
+
+// Throws the same error as a decoded image of the wrong size would.
+void CheckPngSize(const fs::path& file, const Intrinsics& intrinsics) {
+  const auto size = PngSize(file);
+  if (size && (size->first != intrinsics.width || size->second != intrinsics.height)) {
+    Fail(file, "is " + std::to_string(size->first) + "x" + std::to_string(size->second) +
+                   " but intrinsics.json says " + std::to_string(intrinsics.width) + "x" +
+                   std::to_string(intrinsics.height));
+  }
 }
 
 }  // namespace
@@ -277,6 +308,7 @@ RgbdFrame ImageFolderSource::ReadFrame(size_t k) const {
   const fs::path depth_file = dir_ / FrameFileName("depth", k);
   const fs::path color_file = dir_ / FrameFileName("color", k);
   RgbdFrame frame;
+  CheckPngSize(depth_file, metadata_.geometry.depth_intrinsics);
   const cv::Mat depth = cv::imread(depth_file.string(), cv::IMREAD_UNCHANGED);
   if (depth.empty()) Fail(depth_file, "cannot read as an image");
   if (depth.type() != CV_16UC1) {
@@ -290,6 +322,7 @@ RgbdFrame ImageFolderSource::ReadFrame(size_t k) const {
                          " but intrinsics.json says " + std::to_string(depth_intrinsics.width) +
                          "x" + std::to_string(depth_intrinsics.height));
   }
+  CheckPngSize(color_file, metadata_.geometry.color_intrinsics);
   const cv::Mat color = cv::imread(color_file.string(), cv::IMREAD_UNCHANGED);
   if (color.empty()) Fail(color_file, "cannot read as an image");
   if (color.depth() != CV_8U || (color.channels() != 3 && color.channels() != 4)) {

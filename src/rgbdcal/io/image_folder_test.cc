@@ -138,6 +138,24 @@ TEST_F(ImageFolderBadInput, UnpairedGappedAndBadImages) {
   ExpectError("cannot read as an image", true);
 }
 
+// Fuzzing regression (image_folder_fuzz, a damaged PNG header): a depth PNG declaring 30000x30000
+// pixels was decoded before its size was compared, allocating and reading for tens of seconds; the
+// size in the header is checked first.
+TEST_F(ImageFolderBadInput, PngHeaderOfTheWrongSizeFailsBeforeDecoding) {
+  std::string png = "\x89PNG\r\n\x1a\n";
+  png += std::string("\0\0\0\x0dIHDR", 8);
+  png += std::string("\0\0\x75\x30\0\0\x75\x30\x10\0\0\0\0", 13);  // 30000 x 30000, 16 bit
+  png += std::string(4, '\0');                                     // CRC (not checked)
+  std::ofstream(dir_ / "depth_0001.png", std::ios::binary) << png;
+  try {
+    ImageFolderSource(dir_.path()).ReadFrame(1);
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.file(), dir_ / "depth_0001.png");
+    EXPECT_THAT(e.reason(), HasSubstr("is 30000x30000 but intrinsics.json says 40x30"));
+  }
+}
+
 // Review regression: a frame number beyond size_t (std::stoul threw std::out_of_range, an
 // internal error in the CLI) is not a frame of ours.
 TEST_F(ImageFolderBadInput, HugeFrameNumbersAreNotFrames) {
