@@ -36,7 +36,7 @@ std::string Chromium() {
 
 // Headless Chromium on a file: URL with a fresh profile; no network of any kind.
 CliResult RunChromium(const fs::path& profile, const std::vector<std::string>& extra,
-                      const fs::path& page) {
+                      const fs::path& page, const std::string& fragment = "") {
   fs::remove_all(profile);
   std::vector<std::string> args = {"120",
                                    Chromium(),
@@ -55,7 +55,7 @@ CliResult RunChromium(const fs::path& profile, const std::vector<std::string>& e
                                    "--enable-logging=stderr",
                                    "--v=0"};
   args.insert(args.end(), extra.begin(), extra.end());
-  args.push_back("file://" + fs::absolute(page).string());
+  args.push_back("file://" + fs::absolute(page).string() + fragment);
   return RunProgram("timeout", args);
 }
 
@@ -113,11 +113,13 @@ class DemoReport : public ::testing::Test {
     if (demo_->exit_code != 0) return;
     const fs::path page = *dir_ / "report.html";
     // Lay the page out in a window taller than the page (once more if it is not), so that the
-    // screenshot holds the whole page at the rectangles the DOM reports.
+    // screenshot holds the whole page at the rectangles the DOM reports. The DOM is taken with
+    // the viewer coloured by error (the per-point path), the screenshot with the image colours.
     height_ = 9000;
     for (int attempt = 0; attempt < 2; ++attempt) {
       *dom_ = RunChromium(*dir_ / "profile",
-                          {"--window-size=1400," + std::to_string(height_), "--dump-dom"}, page);
+                          {"--window-size=1400," + std::to_string(height_), "--dump-dom"}, page,
+                          "#colour=error");
       const int page_height = std::atoi(Attribute(BodyTag(), "data-page-height").c_str());
       if (page_height <= height_) break;
       height_ = page_height;
@@ -183,13 +185,16 @@ TEST_F(DemoReport, PageRunsWithoutScriptOrConsoleErrors) {
   EXPECT_EQ(Attribute(body, "data-status"), "ready") << body;
   EXPECT_EQ(Attribute(body, "data-errors"), "0") << body;
   EXPECT_EQ(Attribute(body, "data-viewer"), "drawn") << body;
-  // Every console message the page logs, except the GPU emulation's notes about itself.
-  std::istringstream log(dom_->err);
-  std::string line;
-  while (std::getline(log, line)) {
-    if (line.find(":CONSOLE") == std::string::npos) continue;
-    if (line.find("GL Driver Message") != std::string::npos) continue;
-    ADD_FAILURE() << line;
+  EXPECT_EQ(Attribute(body, "data-viewer-colour"), "error") << body;  // the demo has the truth
+  // Every console message the page logs in either run, except the GPU emulation's notes.
+  for (const CliResult* run : {dom_, shot_}) {
+    std::istringstream log(run->err);
+    std::string line;
+    while (std::getline(log, line)) {
+      if (line.find(":CONSOLE") == std::string::npos) continue;
+      if (line.find("GL Driver Message") != std::string::npos) continue;
+      ADD_FAILURE() << line;
+    }
   }
 }
 

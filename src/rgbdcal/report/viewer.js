@@ -229,6 +229,7 @@ var RgbdcalViewer = (function () {
                          cloud.points_in_file.toLocaleString('en') + ' points (' + cloud.file +
                          '), ' + cloud.cameras.length + ' cameras';
       document.body.setAttribute('data-viewer-points', String(cloud.points));
+      document.body.setAttribute('data-viewer-colour', state.mode);
     }
 
     // Frames the cloud (its 2nd to 98th percentile box, so stray points do not shrink it), seen
@@ -315,6 +316,7 @@ var RgbdcalViewer = (function () {
         var entry = load(state.cloud);
         points.geometry.setAttribute('color',
                                      new THREE.BufferAttribute(colours(entry, state.mode), 3, true));
+        document.body.setAttribute('data-viewer-colour', state.mode);
         render();
       });
     });
