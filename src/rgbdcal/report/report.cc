@@ -526,15 +526,15 @@ void HandEyeSection(std::ostream& out, const json& handeye) {
         if (m.contains(key)) x = &m.at(key);
       }
       const json residuals = m.value("residuals", json::object());
-      std::string std_t = "&mdash;", std_r = "&mdash;";
-      if (m.contains("translation_std_mm") && m["translation_std_mm"].is_array()) {
-        std_t.clear();
-        for (const json& v : m["translation_std_mm"]) std_t += Num(v.get<double>(), 3) + " ";
-      }
-      if (m.contains("rotation_std_deg") && m["rotation_std_deg"].is_array()) {
-        std_r.clear();
-        for (const json& v : m["rotation_std_deg"]) std_r += Num(v.get<double>(), 4) + " ";
-      }
+      const auto triple = [&](const char* key, int digits) {
+        std::string text;
+        for (const json& v : Arr(m, key)) {
+          text += (text.empty() ? "" : " ") + (v.is_number() ? Num(v.get<double>(), digits) : "?");
+        }
+        return text.empty() ? std::string("&mdash;") : text;
+      };
+      const std::string std_t = triple("translation_std_mm", 3);
+      const std::string std_r = triple("rotation_std_deg", 4);
       out << "<td>" << (x ? MatrixTranslationMm(*x) : "&mdash;") << "</td><td>"
           << (x ? Num(MatrixAngleDeg(*x), 4) : "&mdash;") << "</td><td>"
           << Num(Dbl(residuals, "translation_rms_mm"), 3) << "</td><td>"

@@ -220,7 +220,11 @@ TEST(Report, WritesThePageWithDecimatedCloudsExportsAndHandEye) {
           {"time_ms", 0.5},
           {"tcp_from_cam", {{1, 0, 0, 0.01}, {0, 1, 0, 0.02}, {0, 0, 1, 0.03}, {0, 0, 0, 1}}},
           {"residuals", {{"translation_rms_mm", 0.25}, {"rotation_rms_deg", 0.01}}}}},
-        {"tsai", {{"success", false}, {"message", "degenerate"}, {"time_ms", 0.1}}}}},
+        {"tsai", {{"success", false}, {"message", "degenerate"}, {"time_ms", 0.1}}},
+        {"refined",
+         {{"success", true},
+          {"translation_std_mm", {0.063, 0.091, 0.063}},
+          {"rotation_std_deg", {0.0054, 0.0066, 0.0056}}}}}},
       {"spread", {{"rotation_deg", 0.002}, {"translation_mm", 0.3}}},
       {"warnings", {"few poses"}}}.dump();
 
@@ -257,6 +261,8 @@ TEST(Report, WritesThePageWithDecimatedCloudsExportsAndHandEye) {
   // The truth's placement is 0.003 mm higher in z for the tcp poses of SmallResults (1 mm * m).
   EXPECT_THAT(html, HasSubstr("horaud"));
   EXPECT_THAT(html, HasSubstr("failed: degenerate"));
+  EXPECT_THAT(html, HasSubstr("<td>[10.000 20.000 30.000]</td><td>0.0000</td>"));  // horaud
+  EXPECT_THAT(html, HasSubstr("<td>0.063 0.091 0.063</td><td>0.0054 0.0066 0.0056</td>"));
   EXPECT_THAT(html, HasSubstr("warning: few poses"));
   EXPECT_THAT(html, HasSubstr("extrinsics/paper-cuboid_tcp.yaml"));
   EXPECT_TRUE(fs::exists(dir / "extrinsics" / "paper-cuboid_truth.urdf"));
