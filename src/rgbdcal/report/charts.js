@@ -50,8 +50,23 @@ var RgbdcalCharts = (function () {
     return v.toPrecision(2);
   }
 
-  // A chart card: <div class=chart data-chart=name><h4>title</h4><svg/></div>.
-  function frame(container, name, title, width, height) {
+  // Legend entries laid out in rows between left and right: [[{s, x}]].
+  function legendRows(series, left, right) {
+    var rows = [[]], x = left;
+    series.forEach(function (s) {
+      var w = 22 + 6.5 * s.name.length;
+      if (x + w > right && rows[rows.length - 1].length) { rows.push([]); x = left; }
+      rows[rows.length - 1].push({s: s, x: x});
+      x += w;
+    });
+    return rows;
+  }
+
+  // A chart card: <div class=chart data-chart=name><h4>title</h4><svg/></div>, with room at the
+  // bottom for the x axis and the legend's rows.
+  function frame(container, name, title, width, height, series) {
+    var rows = legendRows(series || [], 52, width - 12);
+    height += 14 * (rows.length - 1);
     var div = document.createElement('div');
     div.className = 'chart';
     div.setAttribute('data-chart', name);
@@ -61,8 +76,8 @@ var RgbdcalCharts = (function () {
     var svg = svgEl('svg', {width: width, height: height, viewBox: '0 0 ' + width + ' ' + height});
     div.appendChild(svg);
     container.appendChild(div);
-    return {div: div, svg: svg, width: width, height: height,
-            left: 52, right: width - 12, top: 10, bottom: height - 58};
+    return {div: div, svg: svg, width: width, height: height, rows: rows,
+            left: 52, right: width - 12, top: 10, bottom: height - 44 - 14 * rows.length};
   }
 
   function yAxis(f, lo, hi, label) {
@@ -81,15 +96,14 @@ var RgbdcalCharts = (function () {
     return scale;
   }
 
-  function legend(f, series) {
+  function legend(f) {
     var g = svgEl('g', {'class': 'legend'}, f.svg);
-    var x = f.left, y = f.height - 10;
-    series.forEach(function (s) {
-      svgEl('rect', {x: x, y: y - 9, width: 10, height: 10, fill: s.color}, g);
-      var t = text(g, x + 14, y, s.name);
-      x += 22 + 7 * s.name.length;
-      if (x > f.right - 60) { x = f.left; y -= 14; }
-      return t;
+    f.rows.forEach(function (row, r) {
+      var y = f.height - 10 - 14 * (f.rows.length - 1 - r);
+      row.forEach(function (e) {
+        svgEl('rect', {x: e.x, y: y - 9, width: 10, height: 10, fill: e.s.color}, g);
+        text(g, e.x + 14, y, e.s.name);
+      });
     });
   }
 
@@ -100,7 +114,8 @@ var RgbdcalCharts = (function () {
 
   // opts: {name, title, categories, series: [{name, color, values}], yLabel, width, height}.
   function bars(container, opts) {
-    var f = frame(container, opts.name, opts.title, opts.width || 520, opts.height || 300);
+    var f = frame(container, opts.name, opts.title, opts.width || 520, opts.height || 300,
+                  opts.series);
     var max = 0;
     opts.series.forEach(function (s) {
       s.values.forEach(function (v) { if (isFinite(v)) max = Math.max(max, v); });
@@ -126,7 +141,7 @@ var RgbdcalCharts = (function () {
         });
       });
     }
-    legend(f, opts.series);
+    legend(f);
     f.div.setAttribute('data-marks', String(marks));
     return f;
   }
@@ -134,7 +149,8 @@ var RgbdcalCharts = (function () {
   // opts: {name, title, series: [{name, color, points: [[x, y]], dash}], xLabel, yLabel,
   //        xMin, xMax, yMin, yMax, xTicks: optional [[x, label]], width, height}.
   function lines(container, opts) {
-    var f = frame(container, opts.name, opts.title, opts.width || 520, opts.height || 300);
+    var f = frame(container, opts.name, opts.title, opts.width || 520, opts.height || 300,
+                  opts.series);
     var xs = [], ys = [];
     opts.series.forEach(function (s) {
       s.points.forEach(function (p) {
@@ -177,7 +193,7 @@ var RgbdcalCharts = (function () {
         marks += 1;
       });
     }
-    legend(f, opts.series);
+    legend(f);
     f.div.setAttribute('data-marks', String(marks));
     return f;
   }
