@@ -513,7 +513,10 @@ void HandEyeSection(std::ostream& out, const json& handeye) {
     out << "<table class=handeye><thead><tr><th>method</th><th>translation mm</th><th>rotation "
            "deg</th><th>AX=XB rms mm</th><th>AX=XB rms deg</th><th>reprojection rms px</th>"
            "<th>std t mm</th><th>std r deg</th><th>time ms</th></tr></thead><tbody>";
-    for (const auto& [name, m] : methods->items()) {
+    for (const auto& item : methods->items()) {
+      // Not a structured binding: lambdas below use `m` (C++17 cannot capture bindings).
+      const std::string name = item.key();
+      const json& m = item.value();
       out << "<tr><td class=m>" << Escape(name) << "</td>";
       const auto success = m.find("success");
       if (success != m.end() && success->is_boolean() && !success->get<bool>()) {
@@ -568,12 +571,13 @@ void TimingTables(std::ostream& out, const json& results) {
       const auto it = timings->find(stage);
       if (it != timings->end() && it->is_number()) stages.push_back({stage, it->get<double>()});
     }
-    for (const auto& [stage, ms] : timings->items()) {
+    for (const auto& item : timings->items()) {
+      const std::string stage = item.key();
       const bool listed = std::find_if(std::begin(kOrder), std::end(kOrder), [&](const char* s) {
                             return stage == s;
                           }) != std::end(kOrder);
-      if (!listed && ms.is_number() && stage != "evaluate" && stage != "wall") {
-        stages.push_back({stage, ms.get<double>()});
+      if (!listed && item.value().is_number() && stage != "evaluate" && stage != "wall") {
+        stages.push_back({stage, item.value().get<double>()});
       }
     }
     for (const char* stage : {"evaluate", "wall"}) {
