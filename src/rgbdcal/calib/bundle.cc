@@ -225,8 +225,11 @@ BundleResult BundleAdjustSet(const std::vector<BundleView>& views, const RigSpec
   double inverse_pixel_sigma = 1 / options.pixel_sigma_px;
   double inverse_depth_sigma = 1 / options.depth_sigma_1m_m;
   ceres::Problem problem;
-  ceres::LossFunction* loss = MakeLoss(options.loss, options.loss_scale);
-  ceres::LossFunction* depth_loss = MakeLoss(options.loss, options.loss_scale);
+  // The problem owns a loss once a residual block uses it; until then (and if none does) these do.
+  std::unique_ptr<ceres::LossFunction> loss_owner(MakeLoss(options.loss, options.loss_scale));
+  std::unique_ptr<ceres::LossFunction> depth_loss_owner(MakeLoss(options.loss, options.loss_scale));
+  ceres::LossFunction* loss = loss_owner.get();
+  ceres::LossFunction* depth_loss = depth_loss_owner.get();
   std::vector<ceres::ResidualBlockId> pixel_ids, depth_ids;
   std::vector<int> depth_units;  // per depth residual, the unit (for the counts)
   const bool with_tcp = options.use_tcp_priors;
@@ -286,6 +289,8 @@ BundleResult BundleAdjustSet(const std::vector<BundleView>& views, const RigSpec
     }
     problem.SetManifold(cam.q, new ceres::EigenQuaternionManifold);
   }
+  if (!pixel_ids.empty()) static_cast<void>(loss_owner.release());
+  if (!depth_ids.empty()) static_cast<void>(depth_loss_owner.release());
   summary.views = static_cast<int>(std::count(placed.begin(), placed.end(), true));
   if (summary.views == 0) return fail("no view has corners or a robot prior");
   if (pixel_ids.empty() && !with_tcp) return fail("no view has enough corners");

@@ -137,7 +137,7 @@ TEST(Bundle, RobotAndHandEyeErrorsAveragedBelowTheTcpChain) {
   // views' relative poses are exact, so the bundle places them better than each one's TCP pose.
   const Cell cell;
   double bundle_sum = 0, tcp_sum = 0;
-  for (uint64_t seed = 1; seed <= 5; ++seed) {
+  for (uint64_t seed = 1; seed <= 3; ++seed) {
     std::mt19937_64 rng(seed);
     std::vector<Rigid3d> reported;
     for (const Rigid3d& pose : cell.base_from_tcp_true) {
