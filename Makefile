@@ -63,8 +63,6 @@ fuzz: deps
 
 # ThreadSanitizer build of the parallel code's tests only (the thread pool, progress reporting and
 # the pipeline: evaluate, fuse, hand-eye over views in parallel), then runs them (not the studies).
-# OpenCV runs its own loops serially there: Debian's OpenCV parallelises through TBB inside the
-# uninstrumented library, so its workers' reads of our images look racy to the sanitizer.
 TSAN_TESTS     ?= util/parallel_test util/progress_test pipeline/evaluate_test pipeline/fuse_test \
                   pipeline/hand_eye_dataset_test
 empty          :=
@@ -73,8 +71,7 @@ tsan: deps
 	cmake -S . -B $(TSAN_DIR) -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS=-O1 \
 	  -DRGBDCAL_SANITIZE=thread -DRGBDCAL_BUILD_BENCHMARKS=OFF $(CMAKE_FLAGS)
 	cmake --build $(TSAN_DIR) -j $(JOBS) --target $(subst /,_,$(TSAN_TESTS))
-	cd $(TSAN_DIR) && OPENCV_FOR_THREADS_NUM=1 \
-	  TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1 suppressions=$(CURDIR)/scripts/tsan.supp" \
+	cd $(TSAN_DIR) && TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1 suppressions=$(CURDIR)/scripts/tsan.supp" \
 	  ctest --output-on-failure --timeout 1800 -j $(JOBS) -LE study \
 	  -R '^($(subst $(space),|,$(strip $(TSAN_TESTS))))$$' $(CTEST_ARGS)
 
