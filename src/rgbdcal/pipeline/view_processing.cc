@@ -365,8 +365,11 @@ PoseMethodResult EstimateIcpPoses(const std::string& method,
     if (rough) {
       std::mt19937_64 rng(static_cast<uint64_t>(take) * 1000 + static_cast<uint64_t>(camera));
       std::normal_distribution<double> normal(0, 1);
-      const Eigen::Vector3d t(normal(rng), normal(rng), normal(rng));
-      const Eigen::Vector3d r(normal(rng), normal(rng), normal(rng));
+      // One draw per statement, z to x (a constructor's arguments are evaluated in an unspecified
+      // order; this is the one GCC used, so the rough starts are the same whatever the compiler).
+      Eigen::Vector3d t, r;
+      for (int k = 2; k >= 0; --k) t(k) = normal(rng);
+      for (int k = 2; k >= 0; --k) r(k) = normal(rng);
       const Eigen::Vector3d rv = DegToRad(1.0) * r;
       const Rigid3d error(Eigen::Quaterniond(Eigen::AngleAxisd(rv.norm(), rv.normalized())),
                           0.01 * t);

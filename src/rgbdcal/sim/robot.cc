@@ -6,10 +6,12 @@ namespace rgbdcal::sim {
 
 Rigid3d RandomPerturbation(double sigma_m, double sigma_deg, std::mt19937_64& rng) {
   std::normal_distribution<double> normal(0.0, 1.0);
-  const Eigen::Vector3d translation(sigma_m * normal(rng), sigma_m * normal(rng),
-                                    sigma_m * normal(rng));
-  const Eigen::Vector3d rotation_vector =
-      DegToRad(sigma_deg) * Eigen::Vector3d(normal(rng), normal(rng), normal(rng));
+  // One draw per statement: the order in which a constructor's arguments are evaluated is
+  // unspecified (GCC goes right to left, clang left to right), and the same seed must give the
+  // same files whatever the compiler. z, y, x: the order the GCC builds always drew them in.
+  Eigen::Vector3d translation, rotation_vector;
+  for (int k = 2; k >= 0; --k) translation(k) = sigma_m * normal(rng);
+  for (int k = 2; k >= 0; --k) rotation_vector(k) = DegToRad(sigma_deg) * normal(rng);
   const double angle = rotation_vector.norm();
   const Eigen::Quaterniond rotation =
       angle > 0 ? Eigen::Quaterniond(Eigen::AngleAxisd(angle, rotation_vector / angle))

@@ -367,8 +367,11 @@ Scenario BuildScenario(const ScenarioOptions& options) {
       const Eigen::Vector3d direction =
           std::cos(off_normal) * normal +
           std::sin(off_normal) * (std::cos(azimuth) * a + std::sin(azimuth) * b);
-      const Eigen::Vector3d aim =
-          centre + 0.03 * (2 * uniform(rng) - 1) * a + 0.03 * (2 * uniform(rng) - 1) * b;
+      // Drawn one per statement (b's first, as GCC evaluated the sum): the order of the operands'
+      // evaluation is unspecified, and the seed must give the same poses whatever the compiler.
+      const double along_b = 0.03 * (2 * uniform(rng) - 1);
+      const double along_a = 0.03 * (2 * uniform(rng) - 1);
+      const Eigen::Vector3d aim = centre + along_a * a + along_b * b;
       const double roll = DegToRad(-70 + 140 * uniform(rng));
       const Rigid3d pose =
           LookAt(centre + distance * direction, aim) *

@@ -26,7 +26,11 @@ Correspondences Project(const BoardSpec& board, const Rigid3d& cam_from_board, c
   for (int id = 0; id < board.NumCharucoCorners(); ++id) {
     const Eigen::Vector3d point = CharucoCornerInBoard(board, id);
     Eigen::Vector2d pixel = k.Project(cam_from_board * point);
-    if (noise_px > 0) pixel += Eigen::Vector2d(noise(rng), noise(rng)) * noise_px;
+    if (noise_px > 0) {
+      // y then x: one draw per statement (argument order is unspecified; GCC's order).
+      const double dy = noise(rng), dx = noise(rng);
+      pixel += Eigen::Vector2d(dx, dy) * noise_px;
+    }
     c.pixels.push_back(pixel);
     c.points.push_back(point);
   }
@@ -118,8 +122,9 @@ std::vector<LabelledCorner> LiftedCorners(const BoardSpec& board, const Rigid3d&
     c.board = 0;
     c.label = label;
     c.has_point = true;
-    c.point_in_cam = cam_from_board * MarkerCornerInBoard(board, label) +
-                     noise_m * Eigen::Vector3d(noise(rng), noise(rng), noise(rng));
+    Eigen::Vector3d error;  // z to x, one draw per statement (GCC's argument order)
+    for (int k = 2; k >= 0; --k) error(k) = noise(rng);
+    c.point_in_cam = cam_from_board * MarkerCornerInBoard(board, label) + noise_m * error;
     if (label % 25 == 3 && outliers-- > 0) c.point_in_cam.z() += 0.05;  // flying pixels
     corners.push_back(c);
   }
