@@ -41,10 +41,17 @@ bench: build
 	$(BUILD_DIR)/bin/rgbdcal_bench $(BENCH_ARGS)
 
 # AddressSanitizer + UndefinedBehaviorSanitizer build of everything; runs the unit tests
-# (SANITIZE_LABELS=. runs the end-to-end tests too).
+# (SANITIZE_LABELS=. runs the end-to-end tests too; the studies are labelled `study`, not `unit`).
+# Line tables only (-g1): the sanitizers' stack traces keep file and line, the build is faster.
+# SANITIZE_CXX=clang++ builds with clang; with SANITIZE_FUZZ=ON the same tree also holds the
+# libFuzzer targets (`scripts/run-fuzzers.sh $(ASAN_DIR)/bin 20`), but their coverage
+# instrumentation then slows the tests' pixel loops several times over.
 SANITIZE_LABELS ?= unit
+SANITIZE_CXX    ?= g++
+SANITIZE_FUZZ   ?= OFF
 sanitize: deps
-	cmake -S . -B $(ASAN_DIR) -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS=-O1 \
+	cmake -S . -B $(ASAN_DIR) -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS=-O1 -DCMAKE_CXX_FLAGS_DEBUG=-g1 \
+	  -DCMAKE_CXX_COMPILER=$(SANITIZE_CXX) -DRGBDCAL_FUZZ=$(SANITIZE_FUZZ) \
 	  -DRGBDCAL_SANITIZE=address,undefined -DRGBDCAL_BUILD_BENCHMARKS=OFF $(CMAKE_FLAGS)
 	cmake --build $(ASAN_DIR) -j $(JOBS)
 	cd $(ASAN_DIR) && ASAN_OPTIONS=detect_leaks=1:abort_on_error=0 UBSAN_OPTIONS=print_stacktrace=1 \
@@ -68,7 +75,7 @@ TSAN_TESTS     ?= util/parallel_test util/progress_test pipeline/evaluate_test p
 empty          :=
 space          := $(empty) $(empty)
 tsan: deps
-	cmake -S . -B $(TSAN_DIR) -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS=-O1 \
+	cmake -S . -B $(TSAN_DIR) -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS=-O1 -DCMAKE_CXX_FLAGS_DEBUG=-g1 \
 	  -DRGBDCAL_SANITIZE=thread -DRGBDCAL_BUILD_BENCHMARKS=OFF $(CMAKE_FLAGS)
 	cmake --build $(TSAN_DIR) -j $(JOBS) --target $(subst /,_,$(TSAN_TESTS))
 	cd $(TSAN_DIR) && TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1 suppressions=$(CURDIR)/scripts/tsan.supp" \
