@@ -253,10 +253,18 @@ TEST(Report, WritesThePageWithDecimatedCloudsExportsAndHandEye) {
   EXPECT_THAT(html, HasSubstr("a <\\/script> in a comment"));
   EXPECT_THAT(html, Not(HasSubstr("3-D viewer unavailable")));
   // 1000 points * 12 bytes = 12000 bytes = 16000 base64 characters.
-  const std::regex blob("id=cloud-0>([A-Za-z0-9+/=]*)</script>");
-  std::smatch match;
-  ASSERT_TRUE(std::regex_search(html, match, blob));
-  EXPECT_EQ(match[1].length(), 16000);
+  // (Found by hand, not by std::regex: libstdc++'s matcher recurses once per character of a
+  // repeated group and overflows the stack on a blob this long under AddressSanitizer.)
+  const std::string open = "id=cloud-0>";
+  const size_t begin = html.find(open);
+  ASSERT_NE(begin, std::string::npos);
+  const size_t end = html.find("</script>", begin);
+  ASSERT_NE(end, std::string::npos);
+  const std::string blob = html.substr(begin + open.size(), end - begin - open.size());
+  EXPECT_EQ(blob.size(), 16000u);
+  EXPECT_EQ(
+      blob.find_first_not_of("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/="),
+      std::string::npos);
   EXPECT_THAT(html, HasSubstr("\"has_error\":true"));
   // The truth's placement is 0.003 mm higher in z for the tcp poses of SmallResults (1 mm * m).
   EXPECT_THAT(html, HasSubstr("horaud"));
