@@ -288,7 +288,10 @@ HandEyeRefineResult RefineHandEyeReprojection(const std::vector<HandEyePose>& po
               new ceres::HuberLoss(3.0), x.q, x.p, y.q, y.p, correction, &depth_scale);
           ++depth_residuals;
         }
-        if (!options.estimate_robot_errors) problem.SetParameterBlockConstant(correction);
+        // (Only if a depth residual uses it: a pose whose corners all lack depth adds none.)
+        if (!options.estimate_robot_errors && problem.HasParameterBlock(correction)) {
+          problem.SetParameterBlockConstant(correction);
+        }
       }
       if (options.estimate_robot_errors) {
         problem.AddResidualBlock(

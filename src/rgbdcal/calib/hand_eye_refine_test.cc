@@ -194,6 +194,13 @@ TEST(HandEyeRefineTest, DepthResidualsRecoverTheTruthAndTheDepthScale) {
   ASSERT_TRUE(fixed.summary.success);
   EXPECT_EQ(fixed.summary.depth_scale, 1.0);
   EXPECT_GT(fixed.summary.depth_rms_mm, 1.0);
+  // A pose none of whose corners has a depth adds no depth residual (its robot correction is then
+  // not in the problem and must not be touched; Ceres aborted on that before).
+  for (double& z : scene.corners[1].depth_m) z = std::numeric_limits<double>::quiet_NaN();
+  const HandEyeRefineResult no_depth_pose =
+      RefineHandEyeReprojection(scene.poses, scene.corners, initial, options);
+  ASSERT_TRUE(no_depth_pose.summary.success);
+  EXPECT_EQ(no_depth_pose.summary.depth_residuals, 11 * (13 * 8 - 1));
   // Mismatched depth counts are a programming error.
   scene.corners[0].depth_m.pop_back();
   EXPECT_THROW(RefineHandEyeReprojection(scene.poses, scene.corners, initial, options),
