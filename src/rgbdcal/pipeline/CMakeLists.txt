@@ -26,3 +26,6 @@ rgbdcal_add_test(pipeline evaluate_test SOURCES evaluate_test.cc
                  DEPS rgbdcal::pipeline rgbdcal::sim rgbdcal_io_test_util)
 rgbdcal_add_test(pipeline fuse_test SOURCES fuse_test.cc
                  DEPS rgbdcal::pipeline rgbdcal::sim rgbdcal_io_test_util)
+# The parallel pipeline on tiny datasets, one thread against two: what `make tsan` runs.
+rgbdcal_add_test(pipeline threads_test SOURCES threads_test.cc
+                 DEPS rgbdcal::pipeline rgbdcal::sim rgbdcal_io_test_util)

@@ -1,0 +1,121 @@
+// The parallel pipeline on tiny simulated datasets, small enough for the ThreadSanitizer build
+// (`make tsan`): the simulator, EvaluateDataset, FuseDataset and ReadHandEyeDataset each run their
+// views on two threads, and the result must equal the one-thread result. evaluate_test, fuse_test
+// and hand_eye_dataset_test check the same code's results on larger data.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <vector>
+
+#include "rgbdcal/io/bag_test_util.h"
+#include "rgbdcal/pipeline/evaluate.h"
+#include "rgbdcal/pipeline/fuse.h"
+#include "rgbdcal/pipeline/hand_eye_dataset.h"
+#include "rgbdcal/sim/dataset_writer.h"
+
+namespace rgbdcal {
+namespace {
+using rgbdcal::testing::TempDir;
+
+// One set of the paper's cuboid (six views) at 424x240, one frame per recording; written by two
+// threads.
+class ThreadsCuboid : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new TempDir("threads_cuboid");
+    sim::SimulateOptions options;
+    options.scenario.sets = 1;
+    options.scenario.width = 424;
+    options.scenario.height = 240;
+    options.frames = 1;
+    options.threads = 2;
+    options.progress.enabled = false;
+    sim::SimulateDataset(options, dir_->path());
+  }
+  static void TearDownTestSuite() { delete dir_; }
+  static TempDir* dir_;
+};
+TempDir* ThreadsCuboid::dir_ = nullptr;
+
+TEST_F(ThreadsCuboid, EvaluateOnTwoThreadsEqualsOne) {
+  EvaluateOptions options;
+  options.methods = {"tcp", "cuboid", "truth"};
+  options.filters = "on";
+  options.progress.enabled = false;
+  options.threads = 1;
+  const EvaluationResult one = EvaluateDataset(dir_->path(), options);
+  options.threads = 2;
+  const EvaluationResult two = EvaluateDataset(dir_->path(), options);
+  EXPECT_EQ(one.takes, std::vector<int>{1});
+  EXPECT_TRUE(one.skipped.empty());
+  ASSERT_FALSE(one.stats.empty());
+  ASSERT_EQ(two.stats.size(), one.stats.size());
+  for (size_t i = 0; i < one.stats.size(); ++i) {
+    SCOPED_TRACE(one.stats[i].method + " " + one.stats[i].reference);
+    EXPECT_GT(one.stats[i].pooled.pairs, 0u);
+    EXPECT_EQ(two.stats[i].pooled.pairs, one.stats[i].pooled.pairs);
+    EXPECT_EQ(two.stats[i].pooled.rmse_mm, one.stats[i].pooled.rmse_mm);
+  }
+  EXPECT_EQ(two.views, one.views);
+}
+
+TEST_F(ThreadsCuboid, FuseOnTwoThreadsEqualsOne) {
+  FuseOptions options;
+  options.method = "tcp";
+  options.filters = "on";
+  options.voxel_m = 0.005;
+  options.progress.enabled = false;
+  options.threads = 1;
+  const FuseResult one = FuseDataset(dir_->path(), options);
+  options.threads = 2;
+  const FuseResult two = FuseDataset(dir_->path(), options);
+  EXPECT_TRUE(one.skipped.empty());
+  EXPECT_EQ(one.points_per_view.size(), 6u);
+  EXPECT_EQ(two.points_per_view, one.points_per_view);
+  ASSERT_GT(one.cloud.size(), 0u);
+  ASSERT_EQ(two.cloud.size(), one.cloud.size());
+  EXPECT_EQ(two.cloud.points_m, one.cloud.points_m);
+  EXPECT_EQ(two.cloud.view, one.cloud.view);
+}
+
+// Six hand-eye poses at 424x240 (simulated on two threads), read on two threads and calibrated.
+TEST(ThreadsHandEye, ReadOnTwoThreadsEqualsOne) {
+  TempDir dir("threads_handeye");
+  sim::SimulateOptions simulate;
+  simulate.scenario.scenario = "handeye";
+  simulate.scenario.handeye_poses = 6;
+  simulate.scenario.width = 424;
+  simulate.scenario.height = 240;
+  simulate.frames = 1;
+  simulate.threads = 2;
+  simulate.progress.enabled = false;
+  sim::SimulateDataset(simulate, dir.path());
+  HandEyeDatasetOptions read;
+  read.depth = true;
+  read.progress.enabled = false;
+  read.parallel.num_threads = 1;
+  const HandEyeData one = ReadHandEyeDataset(dir.path(), read);
+  read.parallel.num_threads = 2;
+  const HandEyeData two = ReadHandEyeDataset(dir.path(), read);
+  ASSERT_EQ(one.views.size(), 6u);
+  ASSERT_EQ(two.views.size(), one.views.size());
+  for (size_t i = 0; i < one.views.size(); ++i) {
+    SCOPED_TRACE(one.views[i].name);
+    EXPECT_EQ(two.views[i].name, one.views[i].name);
+    EXPECT_EQ(two.views[i].used, one.views[i].used);
+    EXPECT_EQ(two.views[i].corners.pixels, one.views[i].corners.pixels);
+    const std::vector<double>& a = one.views[i].corners.depth_m;
+    const std::vector<double>& b = two.views[i].corners.depth_m;
+    ASSERT_EQ(b.size(), a.size());
+    for (size_t k = 0; k < a.size(); ++k) {
+      EXPECT_TRUE(b[k] == a[k] || (std::isnan(a[k]) && std::isnan(b[k]))) << k;
+    }
+  }
+  ASSERT_GE(two.Poses().size(), 4u);
+  const HandEyeCalibration calibration = CalibrateHandEye(two);
+  EXPECT_GE(calibration.best, 0);
+}
+
+}  // namespace
+}  // namespace rgbdcal
