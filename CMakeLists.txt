@@ -43,4 +43,7 @@ if(RGBDCAL_FUZZ)
 endif()
 if(RGBDCAL_BUILD_TESTS)
   add_subdirectory(tests)
+  # The executables of the tests labelled "unit" and nothing else (`make sanitize` runs only those).
+  get_property(rgbdcal_unit_test_targets GLOBAL PROPERTY RGBDCAL_TESTS_LABELLED_unit)
+  add_custom_target(rgbdcal_unit_tests DEPENDS ${rgbdcal_unit_test_targets})
 endif()

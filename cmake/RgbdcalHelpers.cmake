@@ -37,7 +37,7 @@ function(rgbdcal_add_library module)
 endfunction()
 
 # rgbdcal_add_test(<module> <name> SOURCES ... DEPS ... [LABELS ...]) -> CTest test <module>/<name>,
-# labelled "unit" unless LABELS says otherwise.
+# labelled "unit" unless LABELS says otherwise; the target rgbdcal_unit_tests builds the unit tests.
 function(rgbdcal_add_test module name)
   cmake_parse_arguments(ARG "" "" "SOURCES;DEPS;LABELS" ${ARGN})
   if(NOT RGBDCAL_BUILD_TESTS)
@@ -54,6 +54,9 @@ function(rgbdcal_add_test module name)
   endif()
   set_tests_properties(${module}/${name} PROPERTIES LABELS "${labels}"
                        ENVIRONMENT "RGBDCAL_SOURCE_DIR=${PROJECT_SOURCE_DIR};RGBDCAL_BINARY_DIR=${PROJECT_BINARY_DIR}")
+  foreach(label ${labels})
+    set_property(GLOBAL APPEND PROPERTY RGBDCAL_TESTS_LABELLED_${label} ${target})
+  endforeach()
 endfunction()
 
 # rgbdcal_add_fuzzer(<name> SOURCES ... DEPS ...) -> libFuzzer binary build/bin/<name>.
@@ -65,7 +68,8 @@ function(rgbdcal_add_fuzzer name)
   target_link_libraries(${name} PRIVATE ${ARG_DEPS} rgbdcal_build_flags)
 endfunction()
 
-if(RGBDCAL_FUZZ)
+if(RGBDCAL_FUZZ AND NOT RGBDCAL_BUILD_TESTS)
   # Coverage instrumentation for everything the fuzzers link; the fuzzer main comes from -fsanitize=fuzzer.
+  # In a tree with the tests, only the parsers' sources get it (fuzz/CMakeLists.txt).
   target_compile_options(rgbdcal_build_flags INTERFACE -fsanitize=fuzzer-no-link)
 endif()

@@ -1,14 +1,27 @@
 # libFuzzer targets (RGBDCAL_FUZZ=ON, clang). One per parser of user input; `make fuzz` runs each
 # (scripts/run-fuzzers.sh), seeded by rgbdcal_fuzz_seeds. They build beside the tests in the same
-# tree (e.g. a clang AddressSanitizer + UndefinedBehaviorSanitizer build) or on their own.
+# tree (CI's clang AddressSanitizer + UndefinedBehaviorSanitizer build) or on their own.
 if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   message(FATAL_ERROR "RGBDCAL_FUZZ=ON needs clang (configure with -DCMAKE_CXX_COMPILER=clang++)")
 endif()
-# Everything else in the tree (libraries, tests, the seed tool) is compiled with coverage
-# instrumentation (-fsanitize=fuzzer-no-link); a sanitizer runtime supplies its callbacks outside
-# the fuzzers, which link libFuzzer itself.
+# Coverage instrumentation (-fsanitize=fuzzer-no-link) guides the fuzzers; a sanitizer runtime
+# supplies its callbacks outside the fuzzers, which link libFuzzer itself. A fuzz-only tree
+# (RGBDCAL_BUILD_TESTS=OFF, `make fuzz`) instruments everything (cmake/RgbdcalHelpers.cmake). In a
+# tree with the tests (CI's clang sanitizer tree) only the parsers' own sources are instrumented:
+# on everything, the instrumentation slows the tests' pixel loops several times over.
 if(NOT RGBDCAL_SANITIZE)
   message(FATAL_ERROR "RGBDCAL_FUZZ=ON needs a sanitizer, e.g. -DRGBDCAL_SANITIZE=address,undefined")
+endif()
+if(RGBDCAL_BUILD_TESTS)
+  set(parser_sources io/bag_container.cc io/dataset.cc io/image_folder.cc io/realsense_bag.cc
+      io/rgbd_source.cc io/robtarget.cc target/rig.cc target/rig_io.cc sensor/intrinsics.cc
+      calib/hand_eye.cc pipeline/hand_eye_dataset.cc)
+  foreach(source ${parser_sources})
+    set(path ${PROJECT_SOURCE_DIR}/src/rgbdcal/${source})
+    get_filename_component(dir ${path} DIRECTORY)
+    set_source_files_properties(${path} DIRECTORY ${dir} PROPERTIES COMPILE_OPTIONS
+                                -fsanitize=fuzzer-no-link)
+  endforeach()
 endif()
 
 rgbdcal_add_fuzzer(bag_reader_fuzz SOURCES bag_reader_fuzz.cc DEPS rgbdcal::io)
