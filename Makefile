@@ -40,38 +40,48 @@ browser-test: build
 bench: build
 	$(BUILD_DIR)/bin/rgbdcal_bench $(BENCH_ARGS)
 
-# AddressSanitizer + UndefinedBehaviorSanitizer build of everything; runs the unit tests
-# (SANITIZE_LABELS=. runs the end-to-end tests too; the studies are labelled `study`, not `unit`).
+# AddressSanitizer + UndefinedBehaviorSanitizer build; builds and runs the unit tests only
+# (SANITIZE_LABELS=. builds everything and runs the end-to-end tests too; the studies are labelled
+# `study`, not `unit`).
 # Line tables only (-g1): the sanitizers' stack traces keep file and line, the build is faster.
 # SANITIZE_CXX=clang++ builds with clang; with SANITIZE_FUZZ=ON the same tree also holds the
-# libFuzzer targets (`scripts/run-fuzzers.sh $(ASAN_DIR)/bin 20`), but their coverage
-# instrumentation then slows the tests' pixel loops several times over.
+# libFuzzer targets (`scripts/run-fuzzers.sh $(ASAN_DIR)/bin 20`), with the coverage
+# instrumentation on the parsers' sources only, so the tests run at full speed. CI does this.
 SANITIZE_LABELS ?= unit
 SANITIZE_CXX    ?= g++
 SANITIZE_FUZZ   ?= OFF
+# With the default labels only the unit tests' executables (and the fuzzers) are built.
+SANITIZE_TARGETS ?= $(if $(filter unit,$(SANITIZE_LABELS)),rgbdcal_unit_tests \
+                    $(if $(filter ON,$(SANITIZE_FUZZ)),rgbdcal_fuzzers),all)
 sanitize: deps
 	cmake -S . -B $(ASAN_DIR) -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS=-O1 -DCMAKE_CXX_FLAGS_DEBUG=-g1 \
 	  -DCMAKE_CXX_COMPILER=$(SANITIZE_CXX) -DRGBDCAL_FUZZ=$(SANITIZE_FUZZ) \
 	  -DRGBDCAL_SANITIZE=address,undefined -DRGBDCAL_BUILD_BENCHMARKS=OFF $(CMAKE_FLAGS)
-	cmake --build $(ASAN_DIR) -j $(JOBS)
+	cmake --build $(ASAN_DIR) -j $(JOBS) --target $(SANITIZE_TARGETS)
 	cd $(ASAN_DIR) && ASAN_OPTIONS=detect_leaks=1:abort_on_error=0 UBSAN_OPTIONS=print_stacktrace=1 \
 	  ctest --output-on-failure --timeout 1800 -j $(JOBS) -L '$(SANITIZE_LABELS)' $(CTEST_ARGS)
 
 # Each libFuzzer target (clang, AddressSanitizer + UndefinedBehaviorSanitizer) for FUZZ_SECONDS
-# (60 s by default), seeded by the seed tool (fuzz/make_seeds.cc). Builds only the fuzzers and the
-# seed tool. An existing clang sanitizer tree configured with -DRGBDCAL_FUZZ=ON serves as well:
-# `make fuzz FUZZ_DIR=that-tree` (its tests stay enabled there).
+# (60 s by default), FUZZ_JOBS at a time (default 1; each target has a core of its own), seeded by
+# the seed tool (fuzz/make_seeds.cc). Builds only the fuzzers, the seed tool and the libraries they
+# link; line tables only (-g1), as for `make sanitize`. The fuzzers of a clang sanitizer tree with
+# the tests (`make sanitize SANITIZE_CXX=clang++ SANITIZE_FUZZ=ON`) run without this target:
+# `FUZZ_JOBS=2 scripts/run-fuzzers.sh $(ASAN_DIR)/bin 20`.
+FUZZ_JOBS      ?= 1
 fuzz: deps
 	cmake -S . -B $(FUZZ_DIR) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++ \
+	  '-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O2 -g1 -DNDEBUG' \
 	  -DRGBDCAL_FUZZ=ON -DRGBDCAL_SANITIZE=address,undefined \
 	  -DRGBDCAL_BUILD_TESTS=OFF -DRGBDCAL_BUILD_BENCHMARKS=OFF $(CMAKE_FLAGS)
 	cmake --build $(FUZZ_DIR) -j $(JOBS) --target rgbdcal_fuzzers
-	@bash scripts/run-fuzzers.sh $(FUZZ_DIR)/bin $(FUZZ_SECONDS)
+	@FUZZ_JOBS=$(FUZZ_JOBS) bash scripts/run-fuzzers.sh $(FUZZ_DIR)/bin $(FUZZ_SECONDS)
 
-# ThreadSanitizer build of the parallel code's tests only (the thread pool, progress reporting and
-# the pipeline: evaluate, fuse, hand-eye over views in parallel), then runs them (not the studies).
-TSAN_TESTS     ?= util/parallel_test util/progress_test pipeline/evaluate_test pipeline/fuse_test \
-                  pipeline/hand_eye_dataset_test
+# ThreadSanitizer build of the parallel code's tests only, then runs them (not the studies): the
+# thread pool, progress reporting, and the pipeline (simulate, evaluate, fuse, hand-eye over views
+# in parallel, one thread against two) on tiny datasets (pipeline/threads_test). The pipeline's
+# larger tests take over 20 min under ThreadSanitizer; name them to run them too, e.g.
+# `make tsan TSAN_TESTS="pipeline/evaluate_test pipeline/fuse_test pipeline/hand_eye_dataset_test"`.
+TSAN_TESTS     ?= util/parallel_test util/progress_test pipeline/threads_test
 empty          :=
 space          := $(empty) $(empty)
 tsan: deps

@@ -5,7 +5,7 @@ set -euo pipefail
 
 packages=(
   # toolchain
-  build-essential cmake make pkg-config git python3 clang clang-format libclang-rt-14-dev
+  build-essential cmake make ninja-build pkg-config git python3 clang clang-format libclang-rt-14-dev
   # core maths and optimisation
   libeigen3-dev libceres-dev
   # vision
