@@ -3,6 +3,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <random>
 
 #include "rgbdcal/calib/bundle_test_util.h"
@@ -157,6 +158,35 @@ TEST(Bundle, RobotAndHandEyeErrorsAveragedBelowTheTcpChain) {
     }
   }
   EXPECT_LT(bundle_sum, tcp_sum);
+}
+
+TEST(Bundle, HandEyeErrorCorrectedWhenTheRigIsExact) {
+  // Exact corners, robot poses and rig, a hand-eye off by ~0.5 mm: the views' relative poses
+  // through the rig's CAD geometry pin tcp_from_cam down. (Refined within its build tolerance,
+  // the rig absorbs much of such an error instead: 0.6 mm per face is more than the hand-eye's
+  // 0.4 mm, and the two views of each face move alike relative to it, so they resolve only part
+  // of the rest: 0.47 -> 0.27 mm here.)
+  const Cell cell;
+  double given_m = 0, corrected_m = 0, rig_refined_m = 0;
+  for (uint64_t seed = 1; seed <= 3; ++seed) {
+    std::mt19937_64 rng(seed);
+    const Rigid3d handeye = cell.tcp_from_cam * Perturbation(0.0004, 0.03, rng);
+    BundleOptions options;
+    const BundleResult exact_rig =
+        BundleAdjustSet(cell.Views(), cell.rig_nominal, handeye, std::nullopt, options);
+    ASSERT_TRUE(exact_rig.summary.success) << exact_rig.summary.message;
+    options.refine_rig = true;
+    const BundleResult refined_rig =
+        BundleAdjustSet(cell.Views(), cell.rig_nominal, handeye, std::nullopt, options);
+    ASSERT_TRUE(refined_rig.summary.success) << refined_rig.summary.message;
+    given_m += TranslationDistance(handeye, cell.tcp_from_cam);
+    corrected_m += TranslationDistance(exact_rig.tcp_from_cam, cell.tcp_from_cam);
+    rig_refined_m += TranslationDistance(refined_rig.tcp_from_cam, cell.tcp_from_cam);
+    EXPECT_LT(RadToDeg(RotationDistanceRad(exact_rig.tcp_from_cam, cell.tcp_from_cam)), 0.01);
+  }
+  std::printf("hand-eye error: given %.3f mm, rig exact %.3f mm, rig refined %.3f mm\n",
+              1e3 * given_m / 3, 1e3 * corrected_m / 3, 1e3 * rig_refined_m / 3);
+  EXPECT_LT(corrected_m, 0.2 * given_m);
 }
 
 TEST(Bundle, ViewWithoutCornersKeepsItsTcpPose) {
