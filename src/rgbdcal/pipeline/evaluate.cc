@@ -121,19 +121,9 @@ EvaluationResult EvaluateDataset(const fs::path& dir, const EvaluateOptions& opt
   for (const std::string& method : methods) {
     if (internal::IsIcpMethod(method)) processing.icp_voxel_m = internal::kIcpVoxelM;
   }
-  std::vector<ViewData> data(views.size());
-  {
-    Progress progress("evaluate " + result.dataset, views.size(), options.progress);
-    ParallelOptions parallel;
-    parallel.num_threads = options.threads;
-    ParallelFor(
-        views.size(),
-        [&](size_t i) {
-          data[i] = internal::ProcessView(*views[i], config, detector, processing);
-          progress.Advance();
-        },
-        parallel);
-  }
+  const std::vector<ViewData> data =
+      internal::ProcessViews(views, config, detector, processing, "evaluate " + result.dataset,
+                             options.threads, options.progress);
 
   const auto evaluate_start = Clock::now();
   std::map<int, std::map<int, const ViewData*>> by_set;

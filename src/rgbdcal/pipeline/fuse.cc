@@ -7,7 +7,6 @@
 #include "rgbdcal/depth/point_cloud.h"
 #include "rgbdcal/pipeline/view_processing.h"
 #include "rgbdcal/util/error.h"
-#include "rgbdcal/util/parallel.h"
 
 namespace rgbdcal {
 namespace fs = std::filesystem;
@@ -140,20 +139,10 @@ std::vector<FuseResult> FuseDataset(const fs::path& dir, const FuseOptions& opti
   std::vector<const DatasetView*> views;
   for (const auto& [camera, view] : set->views) views.push_back(&view);
   const BoardDetector detector(config.rig);
-  std::vector<internal::ViewData> data(views.size());
-  {
-    Progress progress("fuse " + dataset_name + " set " + std::to_string(set->take), views.size(),
-                      options.progress);
-    ParallelOptions parallel;
-    parallel.num_threads = options.threads;
-    ParallelFor(
-        views.size(),
-        [&](size_t i) {
-          data[i] = internal::ProcessView(*views[i], config, detector, processing);
-          progress.Advance();
-        },
-        parallel);
-  }
+  const std::vector<internal::ViewData> data =
+      internal::ProcessViews(views, config, detector, processing,
+                             "fuse " + dataset_name + " set " + std::to_string(set->take),
+                             options.threads, options.progress);
   std::map<int, const internal::ViewData*> set_views;
   for (const internal::ViewData& view : data) {
     if (view.ok) {

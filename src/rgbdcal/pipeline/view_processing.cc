@@ -17,6 +17,8 @@
 #include "rgbdcal/target/board_pose.h"
 #include "rgbdcal/target/labelled_corners.h"
 #include "rgbdcal/util/error.h"
+#include "rgbdcal/util/parallel.h"
+#include "rgbdcal/util/progress.h"
 
 namespace rgbdcal::internal {
 namespace fs = std::filesystem;
@@ -198,6 +200,24 @@ ViewData ProcessView(const DatasetView& view, const DatasetConfig& config,
     // Decoders (OpenCV, the bag library) report corrupt content with their own exceptions.
     data.error = view.recording.string() + ": " + e.what();
   }
+  return data;
+}
+
+std::vector<ViewData> ProcessViews(const std::vector<const DatasetView*>& views,
+                                   const DatasetConfig& config, const BoardDetector& detector,
+                                   const ViewProcessing& processing, const std::string& what,
+                                   int threads, const ProgressOptions& progress_options) {
+  std::vector<ViewData> data(views.size());
+  Progress progress(what, views.size(), progress_options);
+  ParallelOptions parallel;
+  parallel.num_threads = threads;
+  ParallelFor(
+      views.size(),
+      [&](size_t i) {
+        data[i] = ProcessView(*views[i], config, detector, processing);
+        progress.Advance();
+      },
+      parallel);
   return data;
 }
 

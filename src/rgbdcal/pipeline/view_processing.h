@@ -77,6 +77,12 @@ struct ViewProcessing {
 ViewData ProcessView(const DatasetView& view, const DatasetConfig& config,
                      const BoardDetector& detector, const ViewProcessing& processing);
 
+// ProcessView over `views` on `threads` threads (0: all cores), with a progress bar titled `what`.
+std::vector<ViewData> ProcessViews(const std::vector<const DatasetView*>& views,
+                                   const DatasetConfig& config, const BoardDetector& detector,
+                                   const ViewProcessing& processing, const std::string& what,
+                                   int threads, const ProgressOptions& progress);
+
 // Every pose method's name: tcp, cuboid, double-sided, truth, bundle, bundle-depth, and the ICP
 // baselines icp-p2plane, icp-colored (each view onto the rest, from the TCP poses),
 // icp-p2plane-rough, icp-colored-rough (from the TCP poses off by ~1 cm and ~1 deg per axis, a
