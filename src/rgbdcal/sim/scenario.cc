@@ -190,10 +190,22 @@ struct FaceShot {
 RigSpec PerturbRig(const RigSpec& nominal, const ScenarioOptions& options, std::mt19937_64& rng) {
   RigSpec built = nominal;
   // The first board defines the rig frame; the others are glued on by hand.
+  const Rigid3d& rig_from_first = nominal.boards.front().rig_from_board;
   for (size_t i = 1; i < built.boards.size(); ++i) {
-    built.boards[i].rig_from_board =
-        built.boards[i].rig_from_board *
-        RandomPerturbation(options.rig_build_sigma_m, options.rig_build_sigma_deg, rng);
+    Rigid3d error = RandomPerturbation(options.rig_build_sigma_m, options.rig_build_sigma_deg, rng);
+    // A print glued onto the back of the first (the double-sided board) lies flat on it, the
+    // backing's thickness away: it can be shifted and turned in its plane, not tilted into or
+    // lifted off the other print (a free error let the plates cross and one hide the other).
+    const Rigid3d first_from_board = rig_from_first.Inverse() * nominal.boards[i].rig_from_board;
+    const bool back_to_back = std::abs(first_from_board.translation.z()) < 0.005 &&
+                              (first_from_board.rotation * Eigen::Vector3d::UnitZ()).z() < -0.999;
+    if (back_to_back) {
+      const Eigen::AngleAxisd turn(error.rotation);
+      const double about_normal = (turn.angle() * turn.axis()).z();
+      error = Rigid3d(Eigen::Quaterniond(Eigen::AngleAxisd(about_normal, Eigen::Vector3d::UnitZ())),
+                      Eigen::Vector3d(error.translation.x(), error.translation.y(), 0));
+    }
+    built.boards[i].rig_from_board = built.boards[i].rig_from_board * error;
   }
   return built;
 }

@@ -54,7 +54,8 @@ std::vector<int> BoardsSeen(const Scenario& scenario, const ScenarioView& view) 
 }
 
 // Over many seeds: each seed builds the rig with another build error, and none may hide a face
-// (a rig body only 3 mm inside the plates once covered the top plate at seed 5).
+// (a rig body only 3 mm inside the plates once covered the top plate at seed 5; the double-sided
+// board's back print, tilted freely, crossed the front one at seeds 2, 3 and 6).
 TEST(Scenario, CuboidCamerasSeeThePapersFacesByProjection) {
   // Paper table: 0, 1 front; 2, 3 top; 4, 5 back.
   const std::vector<std::string> expected = {"front", "front", "top", "top", "back", "back"};
@@ -112,13 +113,28 @@ TEST(Scenario, CuboidPositionsAreWhereThePaperPutsThem) {
 }
 
 TEST(Scenario, DoubleSidedCamerasSeeFrontThenBack) {
-  const Scenario scenario = BuildScenario(Options("paper-double-sided"));
-  for (const ScenarioView& view : scenario.views) {
-    const std::vector<int> seen = BoardsSeen(scenario, view);
-    ASSERT_EQ(seen.size(), 1u) << "camera " << view.camera;
-    EXPECT_EQ(scenario.rig_true.boards[static_cast<size_t>(seen[0])].name,
-              view.camera <= 3 ? "front" : "back")
-        << "camera " << view.camera;
+  for (uint64_t seed = 1; seed <= 8; ++seed) {
+    ScenarioOptions options = Options("paper-double-sided");
+    options.seed = seed;
+    options.sets = 1;
+    const Scenario scenario = BuildScenario(options);
+    // The back print lies flat on the front one's back, 1.2 mm away, whatever its build error.
+    const Rigid3d front_from_back = scenario.rig_true.boards[0].rig_from_board.Inverse() *
+                                    scenario.rig_true.boards[1].rig_from_board;
+    const BoardSpec& back = scenario.rig_true.boards[1];
+    for (double x : {0.0, back.width()}) {
+      for (double y : {0.0, back.height()}) {
+        EXPECT_NEAR(std::abs((front_from_back * Eigen::Vector3d(x, y, 0)).z()), 0.0012, 1e-9)
+            << "seed " << seed;
+      }
+    }
+    for (const ScenarioView& view : scenario.views) {
+      const std::vector<int> seen = BoardsSeen(scenario, view);
+      ASSERT_EQ(seen.size(), 1u) << "seed " << seed << " camera " << view.camera;
+      EXPECT_EQ(scenario.rig_true.boards[static_cast<size_t>(seen[0])].name,
+                view.camera <= 3 ? "front" : "back")
+          << "seed " << seed << " camera " << view.camera;
+    }
   }
 }
 
