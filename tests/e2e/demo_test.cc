@@ -208,6 +208,34 @@ TEST_F(DemoQuick, TcpPosesBeatTheRigChains) {
   EXPECT_LT(mean("paper-double-sided", "tcp"), mean("paper-double-sided", "double-sided"));
 }
 
+// The same where the pose error matters, at the corners of the board each view sees (the error a
+// pose alone adds to the view's points). The errors against the truth reference do not order the
+// methods on one simulated unit: its depth-scale bias (-0.35 % at the demo's seed) moves every
+// point ~4 mm along its ray, and a method's error of under a millimetre adds to or takes from that
+// by the sign of their dot product, which is chance. So this is the ordering asserted here.
+TEST_F(DemoQuick, TcpPosesBeatTheRigChainsAtTheCorners) {
+  std::map<std::pair<std::string, std::string>, std::pair<double, int>> sums;
+  for (const json& error : (*results_)["pose_errors"]) {
+    if (error["filters"] != "off") continue;
+    auto& [sum_sq, count] = sums[{error["dataset"], error["method"]}];
+    sum_sq += std::pow(error["board_rms_mm"].get<double>(), 2);
+    ++count;
+  }
+  auto rms = [&](const char* dataset, const char* method) {
+    const auto& [sum_sq, count] = sums[{dataset, method}];
+    EXPECT_EQ(count, 18) << dataset << " " << method;
+    const double value = std::sqrt(sum_sq / std::max(count, 1));
+    std::printf("  %s %-12s pose error at the board's corners: %.3f mm RMS\n", dataset, method,
+                value);
+    return value;
+  };
+  EXPECT_LT(rms("paper-cuboid", "truth"), 1e-6);
+  const double tcp_cuboid = rms("paper-cuboid", "tcp");
+  EXPECT_GT(tcp_cuboid, 0.0);
+  EXPECT_LT(tcp_cuboid, rms("paper-cuboid", "cuboid"));
+  EXPECT_LT(rms("paper-double-sided", "tcp"), rms("paper-double-sided", "double-sided"));
+}
+
 TEST_F(DemoQuick, WritesOneFusedCloudPerMethod) {
   for (const char* name :
        {"paper-cuboid_tcp", "paper-cuboid_cuboid", "paper-cuboid_truth", "paper-double-sided_tcp",

@@ -1,5 +1,7 @@
 #include "rgbdcal/eval/references.h"
 
+#include <cmath>
+
 namespace rgbdcal {
 
 ReferencePoints PaperReference(const RigSpec& rig, int anchor_board,
@@ -29,6 +31,16 @@ ReferencePoints ModelReference(const RigSpec& rig, const Rigid3d& base_from_rig)
     }
   }
   return reference;
+}
+
+double PoseErrorAtPointsMm(const Rigid3d& base_from_cam_estimate,
+                           const Rigid3d& base_from_cam_exact,
+                           const std::map<int, Eigen::Vector3d>& points_in_base) {
+  if (points_in_base.empty()) return 0;
+  const Rigid3d moved = base_from_cam_estimate * base_from_cam_exact.Inverse();
+  double sum_sq = 0;
+  for (const auto& [label, x] : points_in_base) sum_sq += (moved * x - x).squaredNorm();
+  return 1e3 * std::sqrt(sum_sq / static_cast<double>(points_in_base.size()));
 }
 
 }  // namespace rgbdcal

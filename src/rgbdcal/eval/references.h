@@ -31,4 +31,11 @@ ReferencePoints PaperReference(const RigSpec& rig, int anchor_board,
 
 ReferencePoints ModelReference(const RigSpec& rig, const Rigid3d& base_from_rig);
 
+// How far a pose error moves the points a camera measures, RMS in mm: a point x_in_base the camera
+// sees exactly lands at base_from_cam_estimate * base_from_cam_exact^-1 * x_in_base. 0 for no
+// points.
+double PoseErrorAtPointsMm(const Rigid3d& base_from_cam_estimate,
+                           const Rigid3d& base_from_cam_exact,
+                           const std::map<int, Eigen::Vector3d>& points_in_base);
+
 }  // namespace rgbdcal

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 namespace rgbdcal {
 namespace {
 
@@ -32,4 +34,24 @@ TEST(References, PaperAndModelEqualTheTruthOnExactData) {
 }
 
 }  // namespace
+TEST(References, PoseErrorAtPointsIsHowFarThePoseMovesThem) {
+  const Rigid3d exact = Rigid3d::FromTranslationEulerXyzDeg({1.0, -0.2, 0.8}, 10, -80, 35);
+  const std::map<int, Eigen::Vector3d> points = {{0, {1.5, 0.0, 0.8}}, {1, {1.5, 0.1, 0.9}}};
+  EXPECT_NEAR(PoseErrorAtPointsMm(exact, exact, points), 0.0, 1e-9);
+  EXPECT_EQ(PoseErrorAtPointsMm(exact, exact, {}), 0.0);
+  // The camera 2 mm off along base x: every point 2 mm off.
+  const Rigid3d shifted(exact.rotation, exact.translation + Eigen::Vector3d(0.002, 0, 0));
+  EXPECT_NEAR(PoseErrorAtPointsMm(shifted, exact, points), 2.0, 1e-9);
+  // Turned by 0.1 deg about base z through the first point: it stays, the second (0.1 m from the
+  // axis) moves 0.1 m * 0.1 deg; RMS over the two.
+  const Rigid3d turn_about_first =
+      Rigid3d(Eigen::Quaterniond::Identity(), points.at(0)) *
+      Rigid3d(Eigen::Quaterniond(Eigen::AngleAxisd(DegToRad(0.1), Eigen::Vector3d::UnitZ())),
+              Eigen::Vector3d::Zero()) *
+      Rigid3d(Eigen::Quaterniond::Identity(), -points.at(0));
+  const double arc_mm = 2 * 100.0 * std::sin(DegToRad(0.1) / 2);
+  EXPECT_NEAR(PoseErrorAtPointsMm(turn_about_first * exact, exact, points), arc_mm / std::sqrt(2.0),
+              1e-9);
+}
+
 }  // namespace rgbdcal

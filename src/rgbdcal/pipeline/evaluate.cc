@@ -38,6 +38,16 @@ using internal::ViewData;
 
 double Distance(const Eigen::Vector3d& a, const Eigen::Vector3d& b) { return (a - b).norm(); }
 
+// PoseError::board_rms_mm: the pose error at the true corners of the view's board.
+double BoardRmsMm(const Rigid3d& estimate, const Rigid3d& exact, int board, const RigSpec& rig,
+                  const DatasetTruth& truth) {
+  if (board < 0) return 0;
+  const auto corners = truth.corners_in_base.find(rig.boards[static_cast<size_t>(board)].name);
+  return corners == truth.corners_in_base.end()
+             ? 0
+             : PoseErrorAtPointsMm(estimate, exact, corners->second);
+}
+
 // The rig's boards for per-corner plots: extent and every marker corner in the board frame (mm).
 json BoardsJson(const RigSpec& rig) {
   json boards = json::array();
@@ -207,10 +217,12 @@ EvaluationResult EvaluateDataset(const fs::path& dir, const EvaluateOptions& opt
           const auto exact_pose = truth->base_from_cam.find({set.take, camera});
           if (exact_pose == truth->base_from_cam.end()) continue;
           const Rigid3d& exact = exact_pose->second;
+          const double board_rms_mm =
+              BoardRmsMm(pose, exact, set_views.at(camera)->board, config.rig, *truth);
           for (const std::string& variant : variants) {
             result.pose_errors.push_back({set.take, camera, method, variant,
                                           RadToDeg(RotationDistanceRad(pose, exact)),
-                                          1e3 * TranslationDistance(pose, exact)});
+                                          1e3 * TranslationDistance(pose, exact), board_rms_mm});
           }
         }
       }
@@ -385,7 +397,8 @@ json ResultsJson(const std::vector<EvaluationResult>& results) {
                              {"method", error.method},
                              {"filters", error.filters},
                              {"rotation_deg", error.rotation_deg},
-                             {"translation_mm", error.translation_mm}});
+                             {"translation_mm", error.translation_mm},
+                             {"board_rms_mm", error.board_rms_mm}});
     }
     for (const SetPose& pose : result.poses) {
       const Eigen::Quaterniond& q = pose.base_from_cam.rotation;
@@ -456,11 +469,13 @@ std::string FormatTables(const std::vector<EvaluationResult>& results) {
     }
     // Pose error vs truth, mean over views per method.
     std::map<std::string, std::pair<double, double>> pose_sum;
+    std::map<std::string, double> board_sum_sq;
     std::map<std::string, int> pose_count;
     for (const PoseError& error : result.pose_errors) {
       if (error.filters != result.pose_errors.front().filters) continue;
       pose_sum[error.method].first += error.rotation_deg;
       pose_sum[error.method].second += error.translation_mm;
+      board_sum_sq[error.method] += error.board_rms_mm * error.board_rms_mm;
       ++pose_count[error.method];
     }
     for (const auto& [method, sums] : pose_sum) {
@@ -469,9 +484,11 @@ std::string FormatTables(const std::vector<EvaluationResult>& results) {
                                     ? time->second / static_cast<double>(result.takes.size())
                                     : 0;
       std::snprintf(line, sizeof(line),
-                    "  pose error vs truth, %-13s mean %.4f deg, %.3f mm; %8.1f ms per set\n",
+                    "  pose error vs truth, %-13s mean %.4f deg, %.3f mm; at the corners %.3f mm "
+                    "RMS; %8.1f ms per set\n",
                     method.c_str(), sums.first / pose_count[method],
-                    sums.second / pose_count[method], ms_per_set);
+                    sums.second / pose_count[method],
+                    std::sqrt(board_sum_sq[method] / pose_count[method]), ms_per_set);
       out << line;
     }
     // Estimated depth corrections (bundle-depth), mean over sets.

@@ -75,6 +75,11 @@ struct PoseError {
   std::string filters;
   double rotation_deg = 0;
   double translation_mm = 0;
+  // The pose error where it matters: RMS of how far the estimate moves the true corners of the
+  // board this view sees (estimate * truth^-1 applied to them), mm; 0 without them. Unlike the
+  // errors against the truth reference it holds no depth error, so it orders the methods even
+  // when a unit's depth bias dominates those (see the README's evaluation section).
+  double board_rms_mm = 0;
 };
 
 struct EvaluationResult {

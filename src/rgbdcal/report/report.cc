@@ -994,6 +994,7 @@ std::string FormatRunSummary(const json& results, const ReportSummary& report) {
       out << "\n";
     }
     std::map<std::string, std::tuple<double, double, int>> pose;
+    std::map<std::string, double> board_sum_sq;
     std::string pose_filters;
     for (const json& e : Arr(results, "pose_errors")) {
       if (Str(e, "dataset") != name || Str(e, "method") == "truth") continue;
@@ -1002,6 +1003,7 @@ std::string FormatRunSummary(const json& results, const ReportSummary& report) {
       auto& [t, r, n] = pose[Str(e, "method")];
       t += Dbl(e, "translation_mm", 0);
       r += Dbl(e, "rotation_deg", 0);
+      board_sum_sq[Str(e, "method")] += std::pow(Dbl(e, "board_rms_mm", 0), 2);
       ++n;
     }
     if (!pose.empty()) {
@@ -1013,6 +1015,16 @@ std::string FormatRunSummary(const json& results, const ReportSummary& report) {
         const auto& [t, r, n] = found->second;
         std::snprintf(line, sizeof(line), "%s%s %.2f mm %.3f deg", first ? " " : " | ",
                       method.c_str(), t / n, r / n);
+        out << line;
+        first = false;
+      }
+      out << "\n    pose at its board's corners (RMS mm)";
+      first = true;
+      for (const std::string& method : DatasetMethods(results, name)) {
+        const auto found = pose.find(method);
+        if (found == pose.end()) continue;
+        std::snprintf(line, sizeof(line), "%s%s %.2f", first ? " " : " | ", method.c_str(),
+                      std::sqrt(board_sum_sq[method] / std::get<2>(found->second)));
         out << line;
         first = false;
       }
