@@ -212,7 +212,9 @@ TEST_F(DemoQuick, TcpPosesBeatTheRigChains) {
 // pose alone adds to the view's points). The errors against the truth reference do not order the
 // methods on one simulated unit: its depth-scale bias (-0.35 % at the demo's seed) moves every
 // point ~4 mm along its ray, and a method's error of under a millimetre adds to or takes from that
-// by the sign of their dot product, which is chance. So this is the ordering asserted here.
+// by the sign of their dot product, which is chance (README, "Reading the errors against the
+// truth": over 8 seeds TCP is better at the corners in 8 of 8 cuboid and 7 of 8 double-sided
+// datasets, in RMSE against the truth in 7 and 6). So this is the ordering asserted here.
 TEST_F(DemoQuick, TcpPosesBeatTheRigChainsAtTheCorners) {
   std::map<std::pair<std::string, std::string>, std::pair<double, int>> sums;
   for (const json& error : (*results_)["pose_errors"]) {
