@@ -33,7 +33,6 @@ TEST(References, PaperAndModelEqualTheTruthOnExactData) {
   }
 }
 
-}  // namespace
 TEST(References, PoseErrorAtPointsIsHowFarThePoseMovesThem) {
   const Rigid3d exact = Rigid3d::FromTranslationEulerXyzDeg({1.0, -0.2, 0.8}, 10, -80, 35);
   const std::map<int, Eigen::Vector3d> points = {{0, {1.5, 0.0, 0.8}}, {1, {1.5, 0.1, 0.9}}};
@@ -54,4 +53,5 @@ TEST(References, PoseErrorAtPointsIsHowFarThePoseMovesThem) {
               1e-9);
 }
 
+}  // namespace
 }  // namespace rgbdcal
