@@ -1,6 +1,5 @@
 #include "rgbdcal/sensor/intrinsics.h"
 
-#include <Eigen/LU>
 #include <cmath>
 #include <limits>
 
@@ -67,38 +66,69 @@ bool Intrinsics::HasDistortion() const {
   return false;
 }
 
-Eigen::Vector2d Intrinsics::Distort(const Eigen::Vector2d& undistorted) const {
-  if (!HasDistortion()) return undistorted;
+namespace {
+
+// The distortion of `undistorted` and, when `jacobian` is given, its derivative with respect to
+// the undistorted point (analytic, so Newton's method below needs one evaluation per step).
+Eigen::Vector2d DistortWithJacobian(DistortionModel model, const std::array<double, 5>& coeffs,
+                                    const Eigen::Vector2d& undistorted, Eigen::Matrix2d* jacobian) {
   const double k1 = coeffs[0], k2 = coeffs[1], p1 = coeffs[2], p2 = coeffs[3], k3 = coeffs[4];
   const double x = undistorted.x(), y = undistorted.y();
   const double r2 = x * x + y * y;
   const double f = 1 + r2 * (k1 + r2 * (k2 + r2 * k3));
+  // Derivatives of the radial factor f(r2) along x and y (dr2/dx = 2x).
+  const double df_dr2 = k1 + r2 * (2 * k2 + 3 * k3 * r2);
+  const double df_dx = 2 * x * df_dr2, df_dy = 2 * y * df_dr2;
   if (model == DistortionModel::kBrownConrady) {
+    if (jacobian) {
+      *jacobian << f + x * df_dx + 2 * p1 * y + 6 * p2 * x, x * df_dy + 2 * p1 * x + 2 * p2 * y,
+          y * df_dx + 2 * p2 * y + 2 * p1 * x, f + y * df_dy + 2 * p2 * x + 6 * p1 * y;
+    }
     return {x * f + 2 * p1 * x * y + p2 * (r2 + 2 * x * x),
             y * f + 2 * p2 * x * y + p1 * (r2 + 2 * y * y)};
   }
-  // Modified / inverse Brown-Conrady: tangential terms on the radially scaled point.
+  // Modified / inverse Brown-Conrady: tangential terms on the radially scaled point (xs, ys),
+  // with r2 still that of the unscaled point.
   const double xs = x * f, ys = y * f;
+  if (jacobian) {
+    const double dxs_dx = f + x * df_dx, dxs_dy = x * df_dy;
+    const double dys_dx = y * df_dx, dys_dy = f + y * df_dy;
+    const double dxsys_dx = dxs_dx * ys + xs * dys_dx, dxsys_dy = dxs_dy * ys + xs * dys_dy;
+    *jacobian << dxs_dx + 2 * p1 * dxsys_dx + p2 * (2 * x + 4 * xs * dxs_dx),
+        dxs_dy + 2 * p1 * dxsys_dy + p2 * (2 * y + 4 * xs * dxs_dy),
+        dys_dx + 2 * p2 * dxsys_dx + p1 * (2 * x + 4 * ys * dys_dx),
+        dys_dy + 2 * p2 * dxsys_dy + p1 * (2 * y + 4 * ys * dys_dy);
+  }
   return {xs + 2 * p1 * xs * ys + p2 * (r2 + 2 * xs * xs),
           ys + 2 * p2 * xs * ys + p1 * (r2 + 2 * ys * ys)};
 }
 
+}  // namespace
+
+Eigen::Vector2d Intrinsics::Distort(const Eigen::Vector2d& undistorted) const {
+  if (!HasDistortion()) return undistorted;
+  return DistortWithJacobian(model, coeffs, undistorted, nullptr);
+}
+
+Eigen::Matrix2d Intrinsics::DistortJacobian(const Eigen::Vector2d& undistorted) const {
+  Eigen::Matrix2d jacobian = Eigen::Matrix2d::Identity();
+  if (HasDistortion()) DistortWithJacobian(model, coeffs, undistorted, &jacobian);
+  return jacobian;
+}
+
 Eigen::Vector2d Intrinsics::Undistort(const Eigen::Vector2d& distorted) const {
   if (!HasDistortion()) return distorted;
-  // Newton's method on Distort(x) = distorted, with a central-difference Jacobian; starts at the
-  // distorted point, which is the exact answer for zero distortion.
+  // Newton's method on Distort(x) = distorted with the analytic Jacobian (a closed-form 2x2
+  // solve); starts at the distorted point, which is the exact answer for zero distortion.
   Eigen::Vector2d x = distorted;
-  constexpr double kStep = 1e-7;
+  Eigen::Matrix2d jacobian;
   for (int iteration = 0; iteration < 50; ++iteration) {
-    const Eigen::Vector2d residual = Distort(x) - distorted;
+    const Eigen::Vector2d residual = DistortWithJacobian(model, coeffs, x, &jacobian) - distorted;
     if (residual.lpNorm<Eigen::Infinity>() < 1e-15) break;
-    Eigen::Matrix2d jacobian;
-    for (int axis = 0; axis < 2; ++axis) {
-      Eigen::Vector2d step = Eigen::Vector2d::Zero();
-      step(axis) = kStep;
-      jacobian.col(axis) = (Distort(x + step) - Distort(x - step)) / (2 * kStep);
-    }
-    const Eigen::Vector2d update = jacobian.partialPivLu().solve(residual);
+    const double det = jacobian(0, 0) * jacobian(1, 1) - jacobian(0, 1) * jacobian(1, 0);
+    const Eigen::Vector2d update(
+        (jacobian(1, 1) * residual.x() - jacobian(0, 1) * residual.y()) / det,
+        (jacobian(0, 0) * residual.y() - jacobian(1, 0) * residual.x()) / det);
     if (!update.allFinite()) break;
     x -= update;
   }

@@ -68,6 +68,8 @@ struct Intrinsics {
   // The lens model on normalised image coordinates (x = X/Z, y = Y/Z).
   Eigen::Vector2d Distort(const Eigen::Vector2d& undistorted) const;
   Eigen::Vector2d Undistort(const Eigen::Vector2d& distorted) const;
+  // d Distort / d undistorted (analytic; the identity without distortion).
+  Eigen::Matrix2d DistortJacobian(const Eigen::Vector2d& undistorted) const;
 
   // Whether `pixel` lies on the image, i.e. in [-0.5, width-0.5) x [-0.5, height-0.5).
   bool Contains(const Eigen::Vector2d& pixel) const;

@@ -50,6 +50,25 @@ TEST_P(RoundTrip, DeprojectOfProjectIsIdentity) {
   }
 }
 
+TEST_P(RoundTrip, JacobianMatchesCentralDifferences) {
+  const Intrinsics intrinsics = D415Color(GetParam(), kLensCoeffs);
+  constexpr double kStep = 1e-6;
+  for (double x = -0.7; x <= 0.7; x += 0.1) {
+    for (double y = -0.4; y <= 0.4; y += 0.1) {
+      const Eigen::Vector2d point(x, y);
+      Eigen::Matrix2d numeric;
+      for (int axis = 0; axis < 2; ++axis) {
+        const Eigen::Vector2d step = Eigen::Vector2d::Unit(axis) * kStep;
+        numeric.col(axis) =
+            (intrinsics.Distort(point + step) - intrinsics.Distort(point - step)) / (2 * kStep);
+      }
+      // Central differences are accurate to ~kStep^2 times the third derivative (< 1e-9 here).
+      EXPECT_LT((intrinsics.DistortJacobian(point) - numeric).cwiseAbs().maxCoeff(), 1e-8)
+          << x << " " << y;
+    }
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(AllModels, RoundTrip,
                          ::testing::Values(DistortionModel::kNone, DistortionModel::kBrownConrady,
                                            DistortionModel::kModifiedBrownConrady,
