@@ -44,6 +44,8 @@ bench: build
 # (SANITIZE_LABELS=. builds everything and runs the end-to-end tests too; the studies are labelled
 # `study`, not `unit`).
 # Line tables only (-g1): the sanitizers' stack traces keep file and line, the build is faster.
+# -O2, not the -O1 the sanitizers' manuals name as the least: it compiles as fast here and the
+# tests' Eigen-heavy pixel loops run 1.5-3x faster (the reports keep file and line).
 # SANITIZE_CXX=clang++ builds with clang; with SANITIZE_FUZZ=ON the same tree also holds the
 # libFuzzer targets (`scripts/run-fuzzers.sh $(ASAN_DIR)/bin 20`), with the coverage
 # instrumentation on the parsers' sources only, so the tests run at full speed. CI does this.
@@ -54,7 +56,7 @@ SANITIZE_FUZZ   ?= OFF
 SANITIZE_TARGETS ?= $(if $(filter unit,$(SANITIZE_LABELS)),rgbdcal_unit_tests \
                     $(if $(filter ON,$(SANITIZE_FUZZ)),rgbdcal_fuzzers),all)
 sanitize: deps
-	cmake -S . -B $(ASAN_DIR) -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS=-O1 -DCMAKE_CXX_FLAGS_DEBUG=-g1 \
+	cmake -S . -B $(ASAN_DIR) -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS=-O2 -DCMAKE_CXX_FLAGS_DEBUG=-g1 \
 	  -DCMAKE_CXX_COMPILER=$(SANITIZE_CXX) -DRGBDCAL_FUZZ=$(SANITIZE_FUZZ) \
 	  -DRGBDCAL_SANITIZE=address,undefined -DRGBDCAL_BUILD_BENCHMARKS=OFF $(CMAKE_FLAGS)
 	cmake --build $(ASAN_DIR) -j $(JOBS) --target $(SANITIZE_TARGETS)
@@ -78,14 +80,16 @@ fuzz: deps
 
 # ThreadSanitizer build of the parallel code's tests only, then runs them (not the studies): the
 # thread pool, progress reporting, and the pipeline (simulate, evaluate, fuse, hand-eye over views
-# in parallel, one thread against two) on tiny datasets (pipeline/threads_test). The pipeline's
-# larger tests take over 20 min under ThreadSanitizer; name them to run them too, e.g.
+# in parallel, one thread against two) on tiny datasets (pipeline/threads_test, which runs
+# OpenCV's own loops sequentially: ThreadSanitizer cannot see their synchronisation, and checking
+# and suppressing the false races it reports there cost 10x the test). The pipeline's larger
+# tests take over 20 min under ThreadSanitizer; name them to run them too, e.g.
 # `make tsan TSAN_TESTS="pipeline/evaluate_test pipeline/fuse_test pipeline/hand_eye_dataset_test"`.
 TSAN_TESTS     ?= util/parallel_test util/progress_test pipeline/threads_test
 empty          :=
 space          := $(empty) $(empty)
 tsan: deps
-	cmake -S . -B $(TSAN_DIR) -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS=-O1 -DCMAKE_CXX_FLAGS_DEBUG=-g1 \
+	cmake -S . -B $(TSAN_DIR) -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS=-O2 -DCMAKE_CXX_FLAGS_DEBUG=-g1 \
 	  -DRGBDCAL_SANITIZE=thread -DRGBDCAL_BUILD_BENCHMARKS=OFF $(CMAKE_FLAGS)
 	cmake --build $(TSAN_DIR) -j $(JOBS) --target $(subst /,_,$(TSAN_TESTS))
 	cd $(TSAN_DIR) && TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1 suppressions=$(CURDIR)/scripts/tsan.supp" \

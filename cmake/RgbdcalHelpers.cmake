@@ -38,6 +38,16 @@ endfunction()
 
 # rgbdcal_add_test(<module> <name> SOURCES ... DEPS ... [LABELS ...]) -> CTest test <module>/<name>,
 # labelled "unit" unless LABELS says otherwise; the target rgbdcal_unit_tests builds the unit tests.
+# Seconds the longest tests take in the sanitizer tree (the e2e tests: in Release), measured on
+# two cores. CTest starts the costliest first, so that on a fresh build tree (no timing history)
+# a long test does not start last and run alone while the other core idles.
+set(RGBDCAL_TEST_COSTS
+    target/detect_test=145 pipeline/hand_eye_dataset_test=75 depth/align_test=70
+    pipeline/evaluate_test=60 sim/scenario_test=60 e2e/demo_test=37 pipeline/fuse_test=35
+    e2e/detect_test=27 depth/filter_chain_test=30 calib/hand_eye_refine_test=30
+    pipeline/hand_eye_study_test=32 target/view_test=25 e2e/report_test=23 e2e/bad_input_test=22
+    sim/dataset_writer_test=20 target/board_pattern_test=15 pipeline/threads_test=15)
+
 function(rgbdcal_add_test module name)
   cmake_parse_arguments(ARG "" "" "SOURCES;DEPS;LABELS" ${ARGN})
   if(NOT RGBDCAL_BUILD_TESTS)
@@ -52,6 +62,11 @@ function(rgbdcal_add_test module name)
   if(ARG_LABELS)
     set(labels ${ARG_LABELS})
   endif()
+  foreach(entry ${RGBDCAL_TEST_COSTS})
+    if(entry MATCHES "^${module}/${name}=(.*)$")
+      set_tests_properties(${module}/${name} PROPERTIES COST ${CMAKE_MATCH_1})
+    endif()
+  endforeach()
   set_tests_properties(${module}/${name} PROPERTIES LABELS "${labels}"
                        ENVIRONMENT "RGBDCAL_SOURCE_DIR=${PROJECT_SOURCE_DIR};RGBDCAL_BINARY_DIR=${PROJECT_BINARY_DIR}")
   foreach(label ${labels})

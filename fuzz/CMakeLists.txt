@@ -8,14 +8,16 @@ endif()
 # supplies its callbacks outside the fuzzers, which link libFuzzer itself. A fuzz-only tree
 # (RGBDCAL_BUILD_TESTS=OFF, `make fuzz`) instruments everything (cmake/RgbdcalHelpers.cmake). In a
 # tree with the tests (CI's clang sanitizer tree) only the parsers' own sources are instrumented:
-# on everything, the instrumentation slows the tests' pixel loops several times over.
+# on everything, the instrumentation slows the tests' pixel loops several times over. (Not the lens
+# model, sensor/intrinsics.cc, though the intrinsics fuzzer calls it: every rendered or deprojected
+# pixel goes through it.)
 if(NOT RGBDCAL_SANITIZE)
   message(FATAL_ERROR "RGBDCAL_FUZZ=ON needs a sanitizer, e.g. -DRGBDCAL_SANITIZE=address,undefined")
 endif()
 if(RGBDCAL_BUILD_TESTS)
   set(parser_sources io/bag_container.cc io/dataset.cc io/image_folder.cc io/realsense_bag.cc
-      io/rgbd_source.cc io/robtarget.cc target/rig.cc target/rig_io.cc sensor/intrinsics.cc
-      calib/hand_eye.cc pipeline/hand_eye_dataset.cc)
+      io/rgbd_source.cc io/robtarget.cc target/rig.cc target/rig_io.cc calib/hand_eye.cc
+      pipeline/hand_eye_dataset.cc)
   foreach(source ${parser_sources})
     set(path ${PROJECT_SOURCE_DIR}/src/rgbdcal/${source})
     get_filename_component(dir ${path} DIRECTORY)

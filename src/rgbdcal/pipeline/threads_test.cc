@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <opencv2/core/utility.hpp>
 #include <vector>
 
 #include "rgbdcal/io/bag_test_util.h"
@@ -18,11 +19,18 @@ namespace rgbdcal {
 namespace {
 using rgbdcal::testing::TempDir;
 
+// OpenCV's own loops run on threads of the uninstrumented library, where ThreadSanitizer sees
+// only false races (scripts/tsan.supp); checking and suppressing each costs more than the whole
+// test otherwise does (70 of the hand-eye test's 85 s). This test is about our threads, so OpenCV
+// runs sequentially here.
+void RunOpenCvSequentially() { cv::setNumThreads(0); }
+
 // One set of the paper's cuboid (six views) at 848x480, one frame per recording, written by two
 // threads (at 424x240 the markers are too few pixels to be found).
 class ThreadsCuboid : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
+    RunOpenCvSequentially();
     dir_ = new TempDir("threads_cuboid");
     sim::SimulateOptions options;
     options.scenario.sets = 1;
@@ -84,6 +92,7 @@ TEST_F(ThreadsCuboid, FuseOnTwoThreadsEqualsOne) {
 
 // Six hand-eye poses at 848x480 (simulated on two threads), read on two threads and calibrated.
 TEST(ThreadsHandEye, ReadOnTwoThreadsEqualsOne) {
+  RunOpenCvSequentially();
   TempDir dir("threads_handeye");
   sim::SimulateOptions simulate;
   simulate.scenario.scenario = "handeye";
