@@ -44,8 +44,9 @@ bench: build
 # (SANITIZE_LABELS=. builds everything and runs the end-to-end tests too; the studies are labelled
 # `study`, not `unit`).
 # Line tables only (-g1): the sanitizers' stack traces keep file and line, the build is faster.
-# -O2, not the -O1 the sanitizers' manuals name as the least: it compiles as fast here and the
-# tests' Eigen-heavy pixel loops run 1.5-3x faster (the reports keep file and line).
+# -O2, not the -O1 the sanitizers' manuals name as the least: the unit tests' Eigen-heavy pixel
+# loops run 1.5-3x faster (571 -> 401 s for all of them under clang), the tree compiles ~30 %
+# slower (870 -> 1140 CPU-s); a small net gain from a cold tree, a large one from a warm cache.
 # SANITIZE_CXX=clang++ builds with clang; with SANITIZE_FUZZ=ON the same tree also holds the
 # libFuzzer targets (`scripts/run-fuzzers.sh $(ASAN_DIR)/bin 20`), with the coverage
 # instrumentation on the parsers' sources only, so the tests run at full speed. CI does this.
