@@ -45,8 +45,8 @@ bench: build
 # `study`, not `unit`).
 # Line tables only (-g1): the sanitizers' stack traces keep file and line, the build is faster.
 # -O2, not the -O1 the sanitizers' manuals name as the least: the unit tests' Eigen-heavy pixel
-# loops run 1.5-3x faster (571 -> 401 s for all of them under clang), the tree compiles ~30 %
-# slower (870 -> 1140 CPU-s); a small net gain from a cold tree, a large one from a warm cache.
+# loops run 1.5-1.9x faster (571 -> 401 s for all of them under clang), the tree compiles ~30 %
+# slower (870 -> 1140 CPU-s); from a cold tree a small net gain (1006 -> 978 s).
 # SANITIZE_CXX=clang++ builds with clang; with SANITIZE_FUZZ=ON the same tree also holds the
 # libFuzzer targets (`scripts/run-fuzzers.sh $(ASAN_DIR)/bin 20`), with the coverage
 # instrumentation on the parsers' sources only, so the tests run at full speed. CI does this.
@@ -83,8 +83,8 @@ fuzz: deps
 # thread pool, progress reporting, and the pipeline (simulate, evaluate, fuse, hand-eye over views
 # in parallel, one thread against two) on tiny datasets (pipeline/threads_test, which runs
 # OpenCV's own loops sequentially: ThreadSanitizer cannot see their synchronisation, and checking
-# and suppressing the false races it reports there cost 10x the test). The pipeline's larger
-# tests take over 20 min under ThreadSanitizer; name them to run them too, e.g.
+# and suppressing the false races it reports there cost several times the test's own work). The
+# pipeline's larger tests take over 20 min under ThreadSanitizer; name them to run them too, e.g.
 # `make tsan TSAN_TESTS="pipeline/evaluate_test pipeline/fuse_test pipeline/hand_eye_dataset_test"`.
 TSAN_TESTS     ?= util/parallel_test util/progress_test pipeline/threads_test
 empty          :=

@@ -36,18 +36,18 @@ function(rgbdcal_add_library module)
   set_target_properties(${target} PROPERTIES POSITION_INDEPENDENT_CODE ON)
 endfunction()
 
+# Seconds the longest tests took in CI's clang sanitizer tree (the e2e and study tests, which run
+# only in Release: there), two cores, -j2. CTest starts the costliest first, so that on a fresh
+# build tree (no timing history) a long test does not start last and run alone on one core.
+set(RGBDCAL_TEST_COSTS
+    target/detect_test=151 pipeline/hand_eye_dataset_test=116 pipeline/evaluate_test=81
+    sim/scenario_test=78 depth/align_test=58 calib/hand_eye_refine_test=52 pipeline/fuse_test=45
+    depth/filter_chain_test=43 target/view_test=38 e2e/demo_test=37 pipeline/hand_eye_study_test=32
+    target/board_pattern_test=31 sim/dataset_writer_test=28 e2e/detect_test=27
+    pipeline/threads_test=23 e2e/report_test=23 e2e/bad_input_test=22)
+
 # rgbdcal_add_test(<module> <name> SOURCES ... DEPS ... [LABELS ...]) -> CTest test <module>/<name>,
 # labelled "unit" unless LABELS says otherwise; the target rgbdcal_unit_tests builds the unit tests.
-# Seconds the longest tests take in the sanitizer tree (the e2e tests: in Release), measured on
-# two cores. CTest starts the costliest first, so that on a fresh build tree (no timing history)
-# a long test does not start last and run alone while the other core idles.
-set(RGBDCAL_TEST_COSTS
-    target/detect_test=145 pipeline/hand_eye_dataset_test=75 depth/align_test=70
-    pipeline/evaluate_test=60 sim/scenario_test=60 e2e/demo_test=37 pipeline/fuse_test=35
-    e2e/detect_test=27 depth/filter_chain_test=30 calib/hand_eye_refine_test=30
-    pipeline/hand_eye_study_test=32 target/view_test=25 e2e/report_test=23 e2e/bad_input_test=22
-    sim/dataset_writer_test=20 target/board_pattern_test=15 pipeline/threads_test=15)
-
 function(rgbdcal_add_test module name)
   cmake_parse_arguments(ARG "" "" "SOURCES;DEPS;LABELS" ${ARGN})
   if(NOT RGBDCAL_BUILD_TESTS)

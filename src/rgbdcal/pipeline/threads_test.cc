@@ -21,8 +21,8 @@ using rgbdcal::testing::TempDir;
 
 // OpenCV's own loops run on threads of the uninstrumented library, where ThreadSanitizer sees
 // only false races (scripts/tsan.supp); checking and suppressing each costs more than the whole
-// test otherwise does (70 of the hand-eye test's 85 s). This test is about our threads, so OpenCV
-// runs sequentially here.
+// test otherwise does (the hand-eye test: 71 s with OpenCV's threads, 15 s without). This test is
+// about our threads, so OpenCV runs sequentially here.
 void RunOpenCvSequentially() { cv::setNumThreads(0); }
 
 // One set of the paper's cuboid (six views) at 848x480, one frame per recording, written by two

@@ -62,7 +62,8 @@ TEST_P(RoundTrip, JacobianMatchesCentralDifferences) {
         numeric.col(axis) =
             (intrinsics.Distort(point + step) - intrinsics.Distort(point - step)) / (2 * kStep);
       }
-      // Central differences are accurate to ~kStep^2 times the third derivative (< 1e-9 here).
+      // Central differences: truncation ~kStep^2, rounding ~1e-16 / kStep = 1e-10, both well
+      // below the bound; a wrong term in the Jacobian is off by ~1e-3 or more.
       EXPECT_LT((intrinsics.DistortJacobian(point) - numeric).cwiseAbs().maxCoeff(), 1e-8)
           << x << " " << y;
     }
