@@ -1,7 +1,9 @@
 #include "rgbdcal/target/board_pattern.h"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <vector>
 
 #include "rgbdcal/target/aruco_adapter.h"
 #include "rgbdcal/util/error.h"
@@ -48,6 +50,37 @@ double BoardPattern::ReflectanceAt(const Eigen::Vector2d& xy_in_board) const {
   return marker_cells_[index].at<uint8_t>(cy, cx) > 127 ? 1.0 : 0.0;
 }
 
+namespace {
+
+// Where one coordinate of a board point falls, along one axis. ReflectanceAt's tests split by
+// axis, so a texture's samples are classified once per column and once per row, not per sample.
+struct AxisCell {
+  bool beyond = false;  // outside the plate
+  bool margin = false;  // on the plate, outside the squares
+  int square = 0;       // square index along the axis
+  int cell = -1;        // marker cell index along the axis; -1: outside the marker
+};
+
+AxisCell ClassifyAxis(double x, double squares_length, int squares, double square_length,
+                      double marker_length, double margin, int cells) {
+  AxisCell a;
+  if (!(x >= -margin && x < squares_length + margin)) {
+    a.beyond = true;
+    return a;
+  }
+  if (x < 0 || x >= squares_length) {
+    a.margin = true;
+    return a;
+  }
+  a.square = std::min(static_cast<int>(x / square_length), squares - 1);
+  const double inset = (square_length - marker_length) / 2;
+  const double m = (x - a.square * square_length - inset) / marker_length;
+  if (m >= 0 && m < 1) a.cell = std::min(static_cast<int>(m * cells), cells - 1);
+  return a;
+}
+
+}  // namespace
+
 BoardTexture BoardPattern::RenderTexture(double pixels_per_metre, int supersampling) const {
   THROW_CHECK(pixels_per_metre > 0 && std::isfinite(pixels_per_metre)) << pixels_per_metre;
   THROW_CHECK(supersampling >= 1) << supersampling;
@@ -63,17 +96,39 @@ BoardTexture BoardPattern::RenderTexture(double pixels_per_metre, int supersampl
   texture.image.create(static_cast<int>(rows), static_cast<int>(cols), CV_8UC1);
   const int n = supersampling;
   const double samples = double(n) * n;
+  // Sample k of texel i along an axis sits at i - 0.5 + (k + 0.5) / n.
+  auto classify = [&](int texels, bool along_x) {
+    std::vector<AxisCell> cells(static_cast<size_t>(texels) * n);
+    for (int i = 0; i < texels; ++i) {
+      for (int k = 0; k < n; ++k) {
+        const double position = i - 0.5 + (k + 0.5) / n;
+        const Eigen::Vector2d xy = texture.BoardFromPixel(Eigen::Vector2d(position, position));
+        cells[static_cast<size_t>(i) * n + k] =
+            along_x ? ClassifyAxis(xy.x(), spec_.width(), spec_.squares_x, spec_.square_length,
+                                   spec_.marker_length, spec_.margin, cells_)
+                    : ClassifyAxis(xy.y(), spec_.height(), spec_.squares_y, spec_.square_length,
+                                   spec_.marker_length, spec_.margin, cells_);
+      }
+    }
+    return cells;
+  };
+  const std::vector<AxisCell> x_cells = classify(texture.image.cols, true);
+  const std::vector<AxisCell> y_cells = classify(texture.image.rows, false);
+  // ReflectanceAt from the two axes' cells, samples beyond the plate (a texture rounded up) white.
+  auto value = [&](const AxisCell& x, const AxisCell& y) -> double {
+    if (x.beyond || y.beyond || x.margin || y.margin) return 1.0;
+    if ((x.square + y.square) % 2 == 0) return 0.0;  // black square
+    if (x.cell < 0 || y.cell < 0) return 1.0;        // white around the marker
+    const int index = (y.square * spec_.squares_x + x.square) / 2;
+    return marker_cells_[static_cast<size_t>(index)].at<uint8_t>(y.cell, x.cell) > 127 ? 1.0 : 0.0;
+  };
   for (int r = 0; r < texture.image.rows; ++r) {
     uint8_t* row = texture.image.ptr<uint8_t>(r);
     for (int c = 0; c < texture.image.cols; ++c) {
       double sum = 0;
       for (int a = 0; a < n; ++a) {
-        for (int b = 0; b < n; ++b) {
-          const Eigen::Vector2d sample(c - 0.5 + (b + 0.5) / n, r - 0.5 + (a + 0.5) / n);
-          // Samples just beyond the plate (a texture rounded up) count as white.
-          const double value = ReflectanceAt(texture.BoardFromPixel(sample));
-          sum += value < 0 ? 1.0 : value;
-        }
+        const AxisCell& y = y_cells[static_cast<size_t>(r) * n + a];
+        for (int b = 0; b < n; ++b) sum += value(x_cells[static_cast<size_t>(c) * n + b], y);
       }
       row[c] = static_cast<uint8_t>(std::lround(255.0 * sum / samples));
     }

@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <tuple>
+
 #include "rgbdcal/target/aruco_adapter.h"
 
 namespace rgbdcal {
@@ -77,6 +80,45 @@ TEST(BoardPattern, TextureMappingIsExact) {
   ASSERT_EQ(std::lround(px.x()), 333);
   const int value = coarse.image.at<uint8_t>(static_cast<int>(std::lround(px.y())), 333);
   EXPECT_NEAR(value, 255.0 / 3.0, 255.0 / 8 + 1);
+}
+
+// RenderTexture classifies samples per axis; every texel must be what sampling ReflectanceAt at
+// each of its n x n sample positions gives (beyond the plate counted white), exactly.
+TEST(BoardPattern, TextureIsTheAverageOfReflectanceSamples) {
+  BoardSpec odd;  // odd square counts, another dictionary, a texture rounded past the plate
+  odd.squares_x = 7;
+  odd.squares_y = 5;
+  odd.square_length = 0.0333;
+  odd.marker_length = 0.025;
+  odd.dictionary = "DICT_4X4_50";
+  odd.first_marker_id = 3;
+  odd.margin = 0.0071;
+  for (const auto& [board, pixels_per_metre, n] :
+       {std::tuple{BoardSpec(), 1500.0, 2}, std::tuple{odd, 1234.5, 3},
+        std::tuple{odd, 700.0, 1}}) {
+    const BoardPattern pattern(board);
+    const BoardTexture texture = pattern.RenderTexture(pixels_per_metre, n);
+    int mismatches = 0, grey = 0;
+    for (int r = 0; r < texture.image.rows; ++r) {
+      for (int c = 0; c < texture.image.cols; ++c) {
+        double sum = 0;
+        for (int a = 0; a < n; ++a) {
+          for (int b = 0; b < n; ++b) {
+            const double value = pattern.ReflectanceAt(texture.BoardFromPixel(
+                Eigen::Vector2d(c - 0.5 + (b + 0.5) / n, r - 0.5 + (a + 0.5) / n)));
+            sum += value < 0 ? 1.0 : value;
+          }
+        }
+        const int expected = static_cast<int>(std::lround(255.0 * sum / (n * n)));
+        mismatches += texture.image.at<uint8_t>(r, c) != expected;
+        grey += expected != 0 && expected != 255;
+      }
+    }
+    EXPECT_EQ(mismatches, 0) << pixels_per_metre << " px/m, " << n << " x " << n;
+    if (n > 1) {
+      EXPECT_GT(grey, 100);  // the comparison covered edges, not only flat cells
+    }
+  }
 }
 
 }  // namespace
