@@ -4,6 +4,7 @@ add_executable(rgbdcal_bench
   calib_bench.cc
   depth_bench.cc
   geometry_bench.cc
+  sim_bench.cc
   target_bench.cc
 )
 target_link_libraries(rgbdcal_bench PRIVATE rgbdcal::geometry rgbdcal::sensor benchmark::benchmark_main
@@ -20,3 +21,5 @@ target_link_libraries(rgbdcal_bench PRIVATE rgbdcal::depth rgbdcal_opencv_contri
 target_link_libraries(rgbdcal_bench PRIVATE rgbdcal::target rgbdcal_target_test_util)
 # calib_bench.cc: the bundle method on one simulated set.
 target_link_libraries(rgbdcal_bench PRIVATE rgbdcal::calib)
+# sim_bench.cc: the simulator's cell and ray casting.
+target_link_libraries(rgbdcal_bench PRIVATE rgbdcal::sim)

@@ -49,18 +49,21 @@ std::string Indent(const std::string& text, const std::string& prefix) {
   return out;
 }
 
+// The camera's pixel rays, computed once for all views.
+struct CameraRays {
+  PixelRays depth, color;
+};
+
 // Renders one view's recording and writes it.
-void WriteView(const Scenario& scenario, const ScenarioView& view, const SimulateOptions& options,
-               const fs::path& out_dir) {
+void WriteView(const Scenario& scenario, const CameraRays& rays, const ScenarioView& view,
+               const SimulateOptions& options, const fs::path& out_dir) {
   const SimCamera& camera = scenario.camera;
   const Rigid3d base_from_depth = view.scene_from_cam_true * camera.color_from_depth;
   const Rigid3d base_from_right =
       base_from_depth *
       Rigid3d(Eigen::Quaterniond::Identity(), Eigen::Vector3d(camera.baseline_m, 0, 0));
-  const GeometryBuffer depth_truth =
-      RenderGeometry(scenario.scene, camera.depth_intrinsics, base_from_depth);
-  const GeometryBuffer right =
-      RenderGeometry(scenario.scene, camera.depth_intrinsics, base_from_right);
+  const GeometryBuffer depth_truth = RenderGeometry(scenario.scene, rays.depth, base_from_depth);
+  const GeometryBuffer right = RenderGeometry(scenario.scene, rays.depth, base_from_right);
   const cv::Mat1b right_sees =
       RightImagerSees(depth_truth, right, camera.depth_intrinsics, camera.baseline_m);
   cv::Mat1b board_mask(depth_truth.surface.size(), uint8_t{0});
@@ -73,9 +76,9 @@ void WriteView(const Scenario& scenario, const ScenarioView& view, const Simulat
     }
   }
   const GeometryBuffer color_geometry =
-      RenderGeometry(scenario.scene, camera.color_intrinsics, view.scene_from_cam_true);
+      RenderGeometry(scenario.scene, rays.color, view.scene_from_cam_true);
   const cv::Mat3f blurred =
-      BlurRadiance(RenderRadiance(scenario.scene, camera.color_intrinsics, view.scene_from_cam_true,
+      BlurRadiance(RenderRadiance(scenario.scene, rays.color, view.scene_from_cam_true,
                                   color_geometry, options.radiance),
                    options.color);
 
@@ -214,10 +217,12 @@ SimulateSummary SimulateDataset(const SimulateOptions& options, const fs::path& 
   Progress progress("simulate " + scenario.name, scenario.views.size(), options.progress);
   ParallelOptions parallel;
   parallel.num_threads = options.threads;
+  const CameraRays rays{PixelRays(scenario.camera.depth_intrinsics),
+                        PixelRays(scenario.camera.color_intrinsics)};
   ParallelFor(
       scenario.views.size(),
       [&](size_t i) {
-        WriteView(scenario, scenario.views[i], options, out_dir);
+        WriteView(scenario, rays, scenario.views[i], options, out_dir);
         progress.Advance();
       },
       parallel);

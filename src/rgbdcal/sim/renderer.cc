@@ -7,6 +7,9 @@
 namespace rgbdcal::sim {
 namespace {
 
+// The near plane: a renderer needs one to bound what a surface reaching behind the camera covers.
+constexpr double kNearM = 1e-3;
+
 // A rectangle in the camera frame, ready for per-pixel intersection: for a ray (x, y, 1) the
 // surface-frame direction is R * ray, linear in x and y, so each pixel costs a few multiply-adds.
 struct CameraRectangle {
@@ -14,14 +17,14 @@ struct CameraRectangle {
   Eigen::Vector3d o;  // camera centre in the surface frame
   double width = 0, height = 0;
   bool two_sided = false;
-  cv::Rect bounds;  // pixels the rectangle can cover
+  PixelRays::Span pixels;  // pixels whose footprint the rectangle can cover
 
   // Z (== distance along a ray of unit camera z) of the hit of ray (x, y, 1), or -1; sets (s, t).
   double Intersect(double x, double y, Eigen::Vector2d* st) const {
     const double dz = R(2, 0) * x + R(2, 1) * y + R(2, 2);
     if (dz == 0 || (!two_sided && dz >= 0)) return -1;
     const double z = -o.z() / dz;
-    if (z <= 0) return -1;
+    if (z < kNearM) return -1;
     const double s = o.x() + z * (R(0, 0) * x + R(0, 1) * y + R(0, 2));
     const double t = o.y() + z * (R(1, 0) * x + R(1, 1) * y + R(1, 2));
     if (s < 0 || s > width || t < 0 || t > height) return -1;
@@ -30,35 +33,41 @@ struct CameraRectangle {
   }
 };
 
-// The pixel box the rectangle can cover: its projected corners' bounding box when all four lie in
-// front of a distortion-free camera, else the whole image.
-cv::Rect PixelBounds(const Rectangle& rectangle, const Rigid3d& cam_from_base,
-                     const Intrinsics& intrinsics) {
-  const cv::Rect whole(0, 0, intrinsics.width, intrinsics.height);
-  if (intrinsics.HasDistortion()) return whole;
-  double u_min = INFINITY, u_max = -INFINITY, v_min = INFINITY, v_max = -INFINITY;
-  for (double s : {0.0, rectangle.width_m}) {
-    for (double t : {0.0, rectangle.height_m}) {
-      const Eigen::Vector3d corner =
-          cam_from_base * (rectangle.base_from_surface * Eigen::Vector3d(s, t, 0));
-      if (corner.z() < 1e-3) return whole;
-      const Eigen::Vector2d pixel = intrinsics.Project(corner);
-      u_min = std::min(u_min, pixel.x());
-      u_max = std::max(u_max, pixel.x());
-      v_min = std::min(v_min, pixel.y());
-      v_max = std::max(v_max, pixel.y());
-    }
+// The pixels a rectangle can cover: the rays through it are those through the rectangle clipped
+// to Z >= near (a convex polygon, so their (x, y) = (X, Y) / Z lie in its vertices' box).
+PixelRays::Span PixelsOf(const Rectangle& rectangle, const Rigid3d& cam_from_base,
+                         const PixelRays& rays) {
+  std::vector<Eigen::Vector3d> polygon;
+  for (const Eigen::Vector2d& st : {Eigen::Vector2d(0, 0), Eigen::Vector2d(rectangle.width_m, 0),
+                                    Eigen::Vector2d(rectangle.width_m, rectangle.height_m),
+                                    Eigen::Vector2d(0, rectangle.height_m)}) {
+    polygon.push_back(cam_from_base *
+                      (rectangle.base_from_surface * Eigen::Vector3d(st.x(), st.y(), 0)));
   }
-  const int u0 = std::max(0, static_cast<int>(std::floor(u_min)) - 1);
-  const int v0 = std::max(0, static_cast<int>(std::floor(v_min)) - 1);
-  const int u1 = std::min(intrinsics.width, static_cast<int>(std::ceil(u_max)) + 2);
-  const int v1 = std::min(intrinsics.height, static_cast<int>(std::ceil(v_max)) + 2);
-  if (u1 <= u0 || v1 <= v0) return cv::Rect();
-  return cv::Rect(u0, v0, u1 - u0, v1 - v0);
+  // Sutherland-Hodgman against the one plane Z = near.
+  std::vector<Eigen::Vector3d> clipped;
+  for (size_t i = 0; i < polygon.size(); ++i) {
+    const Eigen::Vector3d& a = polygon[i];
+    const Eigen::Vector3d& b = polygon[(i + 1) % polygon.size()];
+    const bool a_in = a.z() >= kNearM, b_in = b.z() >= kNearM;
+    if (a_in) clipped.push_back(a);
+    if (a_in != b_in) clipped.push_back(a + (b - a) * ((kNearM - a.z()) / (b.z() - a.z())));
+  }
+  if (clipped.empty()) return {};
+  double x_min = INFINITY, x_max = -INFINITY, y_min = INFINITY, y_max = -INFINITY;
+  for (const Eigen::Vector3d& p : clipped) {
+    // A vertex made by the clip may sit a rounding error before the plane.
+    const double z = std::max(p.z(), kNearM);
+    x_min = std::min(x_min, p.x() / z);
+    x_max = std::max(x_max, p.x() / z);
+    y_min = std::min(y_min, p.y() / z);
+    y_max = std::max(y_max, p.y() / z);
+  }
+  return rays.PixelsOf(x_min, x_max, y_min, y_max);
 }
 
 // Every rectangle the camera can see, in the camera frame.
-std::vector<CameraRectangle> PrepareView(const Scene& scene, const Intrinsics& intrinsics,
+std::vector<CameraRectangle> PrepareView(const Scene& scene, const PixelRays& rays,
                                          const Rigid3d& base_from_cam) {
   const Rigid3d cam_from_base = base_from_cam.Inverse();
   std::vector<CameraRectangle> view(scene.rectangles.size());
@@ -72,43 +81,109 @@ std::vector<CameraRectangle> PrepareView(const Scene& scene, const Intrinsics& i
     r.height = rectangle.height_m;
     r.two_sided = rectangle.two_sided;
     // A one-sided surface seen from behind covers nothing.
-    r.bounds = (r.two_sided || r.o.z() > 0) ? PixelBounds(rectangle, cam_from_base, intrinsics)
-                                            : cv::Rect();
+    if (r.two_sided || r.o.z() > 0) r.pixels = PixelsOf(rectangle, cam_from_base, rays);
   }
   return view;
 }
 
-// Normalised ray (x, y) of every pixel centre.
-std::vector<Eigen::Vector2d> PixelRays(const Intrinsics& intrinsics) {
-  std::vector<Eigen::Vector2d> rays(static_cast<size_t>(intrinsics.width) * intrinsics.height);
-  for (int v = 0; v < intrinsics.height; ++v) {
-    for (int u = 0; u < intrinsics.width; ++u) {
-      const Eigen::Vector3d ray = intrinsics.Deproject(Eigen::Vector2d(u, v), 1.0);
-      rays[static_cast<size_t>(v) * intrinsics.width + u] = ray.head<2>();
+}  // namespace
+
+PixelRays::PixelRays(const Intrinsics& intrinsics)
+    : intrinsics_(intrinsics),
+      rays_(static_cast<size_t>(intrinsics.width) * intrinsics.height),
+      row_y_min_(intrinsics.height, INFINITY),
+      row_y_max_(intrinsics.height, -INFINITY),
+      row_x_increasing_(intrinsics.height, 1) {
+  const int width = intrinsics.width, height = intrinsics.height;
+  for (int v = 0; v < height; ++v) {
+    for (int u = 0; u < width; ++u) {
+      const Eigen::Vector2d ray = intrinsics.Deproject(Eigen::Vector2d(u, v), 1.0).head<2>();
+      rays_[static_cast<size_t>(v) * width + u] = ray;
+      row_y_min_[v] = std::min(row_y_min_[v], ray.y());
+      row_y_max_[v] = std::max(row_y_max_[v], ray.y());
+      if (u > 0) {
+        const Eigen::Vector2d& left = at(u - 1, v);
+        if (!(ray.x() > left.x())) row_x_increasing_[v] = 0;
+      }
     }
   }
-  return rays;
+  double x_along_row = 0, y_along_row = 0, x_along_column = 0, y_along_column = 0;
+  for (int v = 0; v < height; ++v) {
+    for (int u = 0; u < width; ++u) {
+      if (u > 0) {
+        x_along_row = std::max(x_along_row, std::abs(at(u, v).x() - at(u - 1, v).x()));
+        y_along_row = std::max(y_along_row, std::abs(at(u, v).y() - at(u - 1, v).y()));
+      }
+      if (v > 0) {
+        x_along_column = std::max(x_along_column, std::abs(at(u, v).x() - at(u, v - 1).x()));
+        y_along_column = std::max(y_along_column, std::abs(at(u, v).y() - at(u, v - 1).y()));
+      }
+    }
+  }
+  // A footprint reaches half a step each way; a whole step is kept for the lens's curvature.
+  footprint_x_ = x_along_row + x_along_column;
+  footprint_y_ = y_along_row + y_along_column;
 }
 
-}  // namespace
+PixelRays::Span PixelRays::PixelsOf(double x_min, double x_max, double y_min, double y_max) const {
+  x_min -= footprint_x_;
+  x_max += footprint_x_;
+  y_min -= footprint_y_;
+  y_max += footprint_y_;
+  Span span;
+  const int width = intrinsics_.width;
+  int first = -1, last = -1;
+  std::vector<std::pair<int, int>> columns(intrinsics_.height, {0, 0});
+  for (int v = 0; v < intrinsics_.height; ++v) {
+    if (row_y_max_[v] < y_min || row_y_min_[v] > y_max) continue;
+    std::pair<int, int>& c = columns[v];
+    if (row_x_increasing_[v]) {
+      const Eigen::Vector2d* row = &rays_[static_cast<size_t>(v) * width];
+      c.first = static_cast<int>(
+          std::lower_bound(row, row + width, x_min,
+                           [](const Eigen::Vector2d& ray, double x) { return ray.x() < x; }) -
+          row);
+      c.second = static_cast<int>(
+          std::upper_bound(row, row + width, x_max,
+                           [](double x, const Eigen::Vector2d& ray) { return x < ray.x(); }) -
+          row);
+    } else {
+      c = {0, width};
+    }
+    if (c.first >= c.second) continue;
+    if (first < 0) first = v;
+    last = v;
+  }
+  if (first < 0) return span;
+  span.rows_begin = first;
+  span.columns.assign(columns.begin() + first, columns.begin() + last + 1);
+  return span;
+}
 
 GeometryBuffer RenderGeometry(const Scene& scene, const Intrinsics& intrinsics,
                               const Rigid3d& base_from_cam) {
+  return RenderGeometry(scene, PixelRays(intrinsics), base_from_cam);
+}
+
+GeometryBuffer RenderGeometry(const Scene& scene, const PixelRays& rays,
+                              const Rigid3d& base_from_cam) {
+  const Intrinsics& intrinsics = rays.intrinsics();
   GeometryBuffer buffer;
   buffer.z_m = cv::Mat1f(intrinsics.height, intrinsics.width, 0.0f);
   buffer.surface = cv::Mat1i(intrinsics.height, intrinsics.width, -1);
   buffer.cos_incidence = cv::Mat1f(intrinsics.height, intrinsics.width, 0.0f);
-  const std::vector<Eigen::Vector2d> rays = PixelRays(intrinsics);
-  const std::vector<CameraRectangle> view = PrepareView(scene, intrinsics, base_from_cam);
-  // Rasterise rectangle by rectangle over its pixel bounds, keeping the nearest hit (a z-buffer).
+  const std::vector<CameraRectangle> view = PrepareView(scene, rays, base_from_cam);
+  // Rasterise rectangle by rectangle over the pixels it can cover, keeping the nearest hit (a
+  // z-buffer).
   for (size_t i = 0; i < view.size(); ++i) {
     const CameraRectangle& r = view[i];
-    for (int v = r.bounds.y; v < r.bounds.y + r.bounds.height; ++v) {
+    for (size_t row = 0; row < r.pixels.columns.size(); ++row) {
+      const int v = r.pixels.rows_begin + static_cast<int>(row);
       float* z_row = buffer.z_m[v];
       int* surface_row = buffer.surface[v];
       float* cos_row = buffer.cos_incidence[v];
-      for (int u = r.bounds.x; u < r.bounds.x + r.bounds.width; ++u) {
-        const Eigen::Vector2d& ray = rays[static_cast<size_t>(v) * intrinsics.width + u];
+      for (int u = r.pixels.columns[row].first; u < r.pixels.columns[row].second; ++u) {
+        const Eigen::Vector2d& ray = rays.at(u, v);
         Eigen::Vector2d st;
         const double z = r.Intersect(ray.x(), ray.y(), &st);
         if (z <= 0 || (z_row[u] > 0 && z >= z_row[u])) continue;
@@ -125,9 +200,15 @@ GeometryBuffer RenderGeometry(const Scene& scene, const Intrinsics& intrinsics,
 cv::Mat3f RenderRadiance(const Scene& scene, const Intrinsics& intrinsics,
                          const Rigid3d& base_from_cam, const GeometryBuffer& geometry,
                          const RadianceOptions& options) {
+  return RenderRadiance(scene, PixelRays(intrinsics), base_from_cam, geometry, options);
+}
+
+cv::Mat3f RenderRadiance(const Scene& scene, const PixelRays& rays, const Rigid3d& base_from_cam,
+                         const GeometryBuffer& geometry, const RadianceOptions& options) {
+  const Intrinsics& intrinsics = rays.intrinsics();
   const Eigen::Vector3f kVoid(0.05f, 0.05f, 0.06f);  // nothing hit: dark, far away
   cv::Mat3f radiance(intrinsics.height, intrinsics.width, cv::Vec3f(0, 0, 0));
-  const std::vector<CameraRectangle> view = PrepareView(scene, intrinsics, base_from_cam);
+  const std::vector<CameraRectangle> view = PrepareView(scene, rays, base_from_cam);
   const bool pinhole = !intrinsics.HasDistortion();
   // Radiance along the ray through (u, v) of pixel (pu, pv): only rectangles whose bounds hold the
   // pixel can be hit.
@@ -138,7 +219,7 @@ cv::Mat3f RenderRadiance(const Scene& scene, const Intrinsics& intrinsics,
     double best_z = INFINITY;
     Eigen::Vector2d best_st;
     for (size_t i = 0; i < view.size(); ++i) {
-      if (!view[i].bounds.contains(cv::Point(pu, pv))) continue;
+      if (!view[i].pixels.Contains(pu, pv)) continue;
       Eigen::Vector2d st;
       const double z = view[i].Intersect(ray.x(), ray.y(), &st);
       if (z > 0 && z < best_z) {

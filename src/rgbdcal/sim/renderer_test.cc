@@ -2,6 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <random>
+
+#include "rgbdcal/sim/scenario.h"
+
 namespace rgbdcal::sim {
 namespace {
 
@@ -115,6 +119,74 @@ TEST(RenderRadiance, SupersamplingAveragesAnEdgeByCoverage) {
   EXPECT_NEAR(radiance(v, 32)[0], 0.25f * white_level, 1e-5);
   EXPECT_NEAR(radiance(v, 31)[0], white_level, 1e-5);
   EXPECT_NEAR(radiance(v, 40)[0], 0.0, 1e-6);
+}
+
+// The renderer tests each rectangle only on the pixels its clipped outline can reach; a brute-force
+// cast of every pixel's ray against the whole scene must find the same surface everywhere. The
+// paper's cell has a floor and walls that reach behind the camera, and the lens here is strongly
+// distorted, so neither the near-plane clip nor the lens can be skipped.
+TEST(RenderGeometry, MatchesCastingEveryRayAgainstTheWholeScene) {
+  ScenarioOptions options;
+  options.scenario = "paper-cuboid";
+  options.sets = 1;
+  options.width = 320;
+  options.height = 180;
+  const Scenario scenario = BuildScenario(options);
+  for (const bool distorted : {false, true}) {
+    Intrinsics intrinsics = scenario.camera.color_intrinsics;
+    if (distorted) {
+      intrinsics.model = DistortionModel::kBrownConrady;
+      intrinsics.coeffs = {-0.28, 0.09, 0.002, -0.001, 0.0};
+    }
+    const PixelRays rays(intrinsics);
+    for (const ScenarioView& view : scenario.views) {
+      const GeometryBuffer buffer = RenderGeometry(scenario.scene, rays, view.scene_from_cam_true);
+      int mismatches = 0, hits = 0;
+      for (int v = 0; v < intrinsics.height; ++v) {
+        for (int u = 0; u < intrinsics.width; ++u) {
+          const Eigen::Vector3d direction =
+              view.scene_from_cam_true.rotation * rays.at(u, v).homogeneous();
+          // Distances along (x, y, 1) are camera Z: the near plane is at 1 mm.
+          const Hit hit =
+              CastRay(scenario.scene, view.scene_from_cam_true.translation, direction, 1e-3);
+          hits += hit.surface >= 0;
+          mismatches += hit.surface != buffer.surface(v, u);
+        }
+      }
+      EXPECT_EQ(mismatches, 0) << "camera " << view.camera << (distorted ? ", distorted" : "");
+      EXPECT_GT(hits, intrinsics.width * intrinsics.height / 2);
+    }
+  }
+}
+
+// PixelsOf is conservative: a ray anywhere in a pixel's footprint that falls in the box puts the
+// pixel in the span, through a strongly distorted lens too.
+TEST(PixelRays, SpanHoldsEveryPixelWhoseFootprintReachesTheBox) {
+  Intrinsics intrinsics = Camera(160, 120);
+  intrinsics.model = DistortionModel::kBrownConrady;
+  intrinsics.coeffs = {-0.28, 0.09, 0.002, -0.001, 0.0};
+  const PixelRays rays(intrinsics);
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> offset(-0.5, 0.5);
+  int checked = 0;
+  for (int trial = 0; trial < 200; ++trial) {
+    const int u = static_cast<int>(rng() % 160), v = static_cast<int>(rng() % 120);
+    const double du = offset(rng), dv = offset(rng);
+    const Eigen::Vector2d ray =
+        intrinsics.Deproject(Eigen::Vector2d(u + du, v + dv), 1.0).head<2>();
+    // A box just around the sample's ray, not the pixel centre's.
+    const PixelRays::Span span =
+        rays.PixelsOf(ray.x() - 1e-6, ray.x() + 1e-6, ray.y() - 1e-6, ray.y() + 1e-6);
+    EXPECT_TRUE(span.Contains(u, v)) << u << "+" << du << ", " << v << "+" << dv;
+    // ... and stays small: the footprint margin is the lens's largest step between pixel centres
+    // (at the image corners, ~2x the centre's here) along both axes, so a few pixels each way.
+    int pixels = 0;
+    for (const auto& [first, last] : span.columns) pixels += last - first;
+    EXPECT_LE(pixels, 64);
+    ++checked;
+  }
+  EXPECT_EQ(checked, 200);
+  EXPECT_TRUE(rays.PixelsOf(5, 6, 5, 6).columns.empty());  // far outside the view
 }
 
 }  // namespace
