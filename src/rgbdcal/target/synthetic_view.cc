@@ -1,5 +1,6 @@
 #include "rgbdcal/target/synthetic_view.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <opencv2/imgproc.hpp>
@@ -13,10 +14,37 @@ struct Plane {
   const BoardPattern* pattern;
   Rigid3d board_from_cam;
   Eigen::Vector3d normal_in_cam;
-  double offset;  // normal . x = offset on the plane
+  double offset;    // normal . x = offset on the plane
+  cv::Rect pixels;  // pixels whose footprint the plate can reach
 };
 
-std::vector<Plane> Planes(const std::vector<PlacedBoard>& boards) {
+// The plate's projected outline's box, a pixel wider each way for samples off the pixel centre;
+// the whole image for a lens with distortion (curved edges) or a plate reaching behind the camera.
+cv::Rect PlatePixels(const BoardSpec& board, const Rigid3d& cam_from_board,
+                     const Intrinsics& intrinsics) {
+  const cv::Rect whole(0, 0, intrinsics.width, intrinsics.height);
+  if (intrinsics.HasDistortion()) return whole;
+  double u_min = INFINITY, u_max = -INFINITY, v_min = INFINITY, v_max = -INFINITY;
+  for (double x : {-board.margin, board.width() + board.margin}) {
+    for (double y : {-board.margin, board.height() + board.margin}) {
+      const Eigen::Vector3d corner = cam_from_board * Eigen::Vector3d(x, y, 0);
+      if (!(corner.z() > 1e-6)) return whole;
+      const Eigen::Vector2d pixel = intrinsics.Project(corner);
+      u_min = std::min(u_min, pixel.x());
+      u_max = std::max(u_max, pixel.x());
+      v_min = std::min(v_min, pixel.y());
+      v_max = std::max(v_max, pixel.y());
+    }
+  }
+  const double u0 = std::max(0.0, std::floor(u_min) - 1), v0 = std::max(0.0, std::floor(v_min) - 1);
+  const double u1 = std::min<double>(intrinsics.width, std::ceil(u_max) + 2);
+  const double v1 = std::min<double>(intrinsics.height, std::ceil(v_max) + 2);
+  if (!(u1 > u0 && v1 > v0)) return cv::Rect();
+  return cv::Rect(static_cast<int>(u0), static_cast<int>(v0), static_cast<int>(u1 - u0),
+                  static_cast<int>(v1 - v0));
+}
+
+std::vector<Plane> Planes(const std::vector<PlacedBoard>& boards, const Intrinsics& intrinsics) {
   std::vector<Plane> planes;
   for (const PlacedBoard& b : boards) {
     Plane plane;
@@ -24,9 +52,18 @@ std::vector<Plane> Planes(const std::vector<PlacedBoard>& boards) {
     plane.board_from_cam = b.cam_from_board.Inverse();
     plane.normal_in_cam = b.cam_from_board.rotation * Eigen::Vector3d::UnitZ();
     plane.offset = plane.normal_in_cam.dot(b.cam_from_board.translation);
+    plane.pixels = PlatePixels(b.pattern->spec(), b.cam_from_board, intrinsics);
     planes.push_back(plane);
   }
   return planes;
+}
+
+// Whether any plate can reach pixel (u, v): elsewhere every ray misses them all.
+bool AnyPlateReaches(const std::vector<Plane>& planes, int u, int v) {
+  for (const Plane& plane : planes) {
+    if (plane.pixels.contains(cv::Point(u, v))) return true;
+  }
+  return false;
 }
 
 // Nearest plate hit by the ray through `ray` (z = 1): reflectance and depth, or depth = inf.
@@ -51,12 +88,20 @@ std::pair<double, double> Trace(const std::vector<Plane>& planes, const Eigen::V
 
 cv::Mat RenderGray(const std::vector<PlacedBoard>& boards, const Intrinsics& intrinsics,
                    const RenderOptions& options) {
-  const std::vector<Plane> planes = Planes(boards);
+  const std::vector<Plane> planes = Planes(boards, intrinsics);
   cv::Mat image(intrinsics.height, intrinsics.width, CV_32FC1);
   const int n = options.supersampling;
+  // A pixel no plate reaches: n x n background samples, summed as below.
+  double background_sum = 0;
+  for (int i = 0; i < n * n; ++i) background_sum += options.background;
+  const float background = static_cast<float>(background_sum / (n * n));
   for (int v = 0; v < intrinsics.height; ++v) {
     float* row = image.ptr<float>(v);
     for (int u = 0; u < intrinsics.width; ++u) {
+      if (!AnyPlateReaches(planes, u, v)) {
+        row[u] = background;
+        continue;
+      }
       double sum = 0;
       for (int a = 0; a < n; ++a) {
         for (int b = 0; b < n; ++b) {
@@ -95,11 +140,15 @@ ColorImage RenderColor(const std::vector<PlacedBoard>& boards, const Intrinsics&
 
 DepthImage RenderDepth(const std::vector<PlacedBoard>& boards, const Intrinsics& intrinsics,
                        double depth_units_m) {
-  const std::vector<Plane> planes = Planes(boards);
+  const std::vector<Plane> planes = Planes(boards, intrinsics);
   DepthImage depth(intrinsics.width, intrinsics.height, depth_units_m);
   for (int v = 0; v < intrinsics.height; ++v) {
     uint16_t* row = depth.data.ptr<uint16_t>(v);
     for (int u = 0; u < intrinsics.width; ++u) {
+      if (!AnyPlateReaches(planes, u, v)) {
+        row[u] = 0;
+        continue;
+      }
       const Eigen::Vector3d ray = intrinsics.Deproject(Eigen::Vector2d(u, v), 1.0);
       const double z = Trace(planes, ray).second;
       const double value = std::round(z / depth_units_m);
