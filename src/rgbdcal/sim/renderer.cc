@@ -210,28 +210,46 @@ cv::Mat3f RenderRadiance(const Scene& scene, const PixelRays& rays, const Rigid3
   cv::Mat3f radiance(intrinsics.height, intrinsics.width, cv::Vec3f(0, 0, 0));
   const std::vector<CameraRectangle> view = PrepareView(scene, rays, base_from_cam);
   const bool pinhole = !intrinsics.HasDistortion();
-  // Radiance along the ray through (u, v) of pixel (pu, pv): only rectangles whose bounds hold the
-  // pixel can be hit.
-  auto sample = [&](double u, double v, int pu, int pv) -> Eigen::Vector3f {
+  std::vector<float> irradiance(view.size());
+  for (size_t i = 0; i < view.size(); ++i) irradiance[i] = Irradiance(scene, static_cast<int>(i));
+  // The rectangles that can reach the current row, then pixel: a sample tests only those.
+  std::vector<int> row_candidates, candidates;
+  row_candidates.reserve(view.size());
+  candidates.reserve(view.size());
+  // Radiance along the ray through (u, v) of the current pixel.
+  auto sample = [&](double u, double v) -> Eigen::Vector3f {
     Eigen::Vector2d ray((u - intrinsics.cx) / intrinsics.fx, (v - intrinsics.cy) / intrinsics.fy);
     if (!pinhole) ray = intrinsics.Deproject(Eigen::Vector2d(u, v), 1.0).head<2>();
     int best = -1;
     double best_z = INFINITY;
     Eigen::Vector2d best_st;
-    for (size_t i = 0; i < view.size(); ++i) {
-      if (!view[i].pixels.Contains(pu, pv)) continue;
+    for (const int i : candidates) {
       Eigen::Vector2d st;
-      const double z = view[i].Intersect(ray.x(), ray.y(), &st);
+      const double z = view[static_cast<size_t>(i)].Intersect(ray.x(), ray.y(), &st);
       if (z > 0 && z < best_z) {
-        best = static_cast<int>(i);
+        best = i;
         best_z = z;
         best_st = st;
       }
     }
-    return best < 0 ? kVoid : Shade(scene, best, best_st);
+    return best < 0 ? kVoid
+                    : Eigen::Vector3f(Albedo(scene, best, best_st) *
+                                      irradiance[static_cast<size_t>(best)]);
   };
   for (int v = 0; v < intrinsics.height; ++v) {
+    row_candidates.clear();
+    for (size_t i = 0; i < view.size(); ++i) {
+      const PixelRays::Span& pixels = view[i].pixels;
+      const int row = v - pixels.rows_begin;
+      if (row >= 0 && row < static_cast<int>(pixels.columns.size())) {
+        row_candidates.push_back(static_cast<int>(i));
+      }
+    }
     for (int u = 0; u < intrinsics.width; ++u) {
+      candidates.clear();
+      for (const int i : row_candidates) {
+        if (view[static_cast<size_t>(i)].pixels.Contains(u, v)) candidates.push_back(i);
+      }
       const int surface = geometry.surface(v, u);
       bool edge = false;
       for (const auto& [du, dv] : {std::pair{1, 0}, {-1, 0}, {0, 1}, {0, -1}}) {
@@ -248,12 +266,12 @@ cv::Mat3f RenderRadiance(const Scene& scene, const PixelRays& rays, const Rigid3
                            : 1;
       Eigen::Vector3f sum = Eigen::Vector3f::Zero();
       if (n <= 1) {
-        sum = surface < 0 ? kVoid : sample(u, v, u, v);
+        sum = surface < 0 ? kVoid : sample(u, v);
       } else {
         // Stratified samples over the pixel footprint [u-0.5, u+0.5] x [v-0.5, v+0.5].
         for (int j = 0; j < n; ++j) {
           for (int i = 0; i < n; ++i) {
-            sum += sample(u - 0.5 + (i + 0.5) / n, v - 0.5 + (j + 0.5) / n, u, v);
+            sum += sample(u - 0.5 + (i + 0.5) / n, v - 0.5 + (j + 0.5) / n);
           }
         }
         sum /= static_cast<float>(n * n);

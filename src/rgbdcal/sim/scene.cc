@@ -125,7 +125,7 @@ bool SegmentBlocked(const Scene& scene, const Eigen::Vector3d& from_in_base,
   return false;
 }
 
-Eigen::Vector3f Shade(const Scene& scene, int surface, const Eigen::Vector2d& st) {
+Eigen::Vector3f Albedo(const Scene& scene, int surface, const Eigen::Vector2d& st) {
   const Rectangle& rectangle = scene.rectangles[static_cast<size_t>(surface)];
   Eigen::Vector3f albedo;
   if (rectangle.texture) {
@@ -154,9 +154,18 @@ Eigen::Vector3f Shade(const Scene& scene, int surface, const Eigen::Vector2d& st
                                            rectangle.pattern_seed + 7);
     albedo = rectangle.albedo_rgb * (0.75f + 0.5f * noise);
   }
+  return albedo;
+}
+
+float Irradiance(const Scene& scene, int surface) {
+  const Rectangle& rectangle = scene.rectangles[static_cast<size_t>(surface)];
   const double lambert =
       std::abs(NormalInBase(rectangle).dot(scene.light_direction_in_base));  // two-sided light
-  return albedo * (scene.ambient + scene.diffuse * static_cast<float>(lambert));
+  return scene.ambient + scene.diffuse * static_cast<float>(lambert);
+}
+
+Eigen::Vector3f Shade(const Scene& scene, int surface, const Eigen::Vector2d& st) {
+  return Albedo(scene, surface, st) * Irradiance(scene, surface);
 }
 
 }  // namespace rgbdcal::sim

@@ -72,8 +72,12 @@ Hit CastRay(const Scene& scene, const Eigen::Vector3d& origin_in_base,
 bool SegmentBlocked(const Scene& scene, const Eigen::Vector3d& from_in_base,
                     const Eigen::Vector3d& to_in_base, int ignore_surface = -1);
 
-// Linear RGB radiance (0..1) of `surface` at (s, t) seen with unit normal `normal_in_base`.
+// Linear RGB radiance (0..1) of `surface` at (s, t): Albedo * Irradiance.
 Eigen::Vector3f Shade(const Scene& scene, int surface, const Eigen::Vector2d& surface_st);
+// The surface's reflectance (linear RGB, 0..1) at (s, t): its texture or procedural pattern.
+Eigen::Vector3f Albedo(const Scene& scene, int surface, const Eigen::Vector2d& surface_st);
+// The light the surface receives: ambient plus diffuse by its normal (lit from both sides).
+float Irradiance(const Scene& scene, int surface);
 
 // The rectangle's unit normal (its +z axis) in the base frame.
 Eigen::Vector3d NormalInBase(const Rectangle& rectangle);
