@@ -71,12 +71,14 @@ class Scene {
   // The plane normal . x = offset (normal need not be unit length).
   int AddPlane(const Eigen::Vector3d& normal, double offset) {
     const double norm = normal.norm();
-    objects_.push_back({true, normal / norm, offset / norm, Rigid3d(), Eigen::Vector3d::Zero()});
+    objects_.push_back(
+        {true, normal / norm, offset / norm, Rigid3d(), Eigen::Vector3d::Zero(), {}, 0});
     return static_cast<int>(objects_.size()) - 1;
   }
   // A box of half extents `half_m` centred at depth_from_box's origin.
   int AddBox(const Rigid3d& depth_from_box, const Eigen::Vector3d& half_m) {
-    objects_.push_back({false, Eigen::Vector3d::Zero(), 0, depth_from_box.Inverse(), half_m});
+    objects_.push_back({false, Eigen::Vector3d::Zero(), 0, depth_from_box.Inverse(), half_m,
+                        depth_from_box.translation, half_m.squaredNorm() * (1 + 1e-9)});
     return static_cast<int>(objects_.size()) - 1;
   }
 
@@ -101,6 +103,8 @@ class Scene {
     double offset;
     Rigid3d box_from_depth;
     Eigen::Vector3d half;
+    Eigen::Vector3d centre;  // the box's centre, depth frame
+    double radius_squared;   // of the sphere around the box
 
     double Intersect(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction) const {
       constexpr double kInf = std::numeric_limits<double>::infinity();
@@ -110,6 +114,12 @@ class Scene {
         if (std::abs(denom) < 1e-15) return kInf;
         const double t = (offset - normal.dot(origin)) / denom;
         return t > kMinT ? t : kInf;
+      }
+      // A ray that misses the box's bounding sphere misses the box: most rays, cheaply.
+      const Eigen::Vector3d to_centre = centre - origin;
+      const double along = to_centre.dot(direction);
+      if (to_centre.squaredNorm() - along * along / direction.squaredNorm() > radius_squared) {
+        return kInf;
       }
       // Slabs in the box frame.
       const Eigen::Vector3d o = box_from_depth * origin;
