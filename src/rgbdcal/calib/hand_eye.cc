@@ -1,6 +1,7 @@
 #include "rgbdcal/calib/hand_eye.h"
 
-#include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
+#include <Eigen/SVD>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -10,6 +11,7 @@
 #include <stdexcept>
 
 #include "rgbdcal/geometry/rotation_averaging.h"
+#include "rgbdcal/geometry/symmetric_eigen.h"
 #include "rgbdcal/util/error.h"
 
 namespace rgbdcal {
@@ -85,12 +87,12 @@ bool SolveHoraud(const std::vector<HandEyePose>& poses, const HandEyeOptions& op
     *message = "fewer than two usable pose pairs for the rotation";
     return false;
   }
-  const Eigen::SelfAdjointEigenSolver<Matrix4> eigen(normal);
-  if (eigen.info() != Eigen::Success) {
+  const SymmetricEigen<4> eigen = DecomposeSymmetric(normal);
+  if (!eigen.ok) {
     *message = "the rotation eigenproblem did not converge";
     return false;
   }
-  const Eigen::Vector4d q = eigen.eigenvectors().col(0);  // smallest eigenvalue
+  const Eigen::Vector4d q = eigen.vectors.col(0);  // smallest eigenvalue
   const Eigen::Quaterniond rotation = Eigen::Quaterniond(q(0), q(1), q(2), q(3)).normalized();
   const Eigen::Matrix3d r_x = rotation.toRotationMatrix();
 

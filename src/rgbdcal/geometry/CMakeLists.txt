@@ -3,6 +3,7 @@ rgbdcal_add_library(geometry
     rigid3.cc
     align_points.cc
     rotation_averaging.cc
+    symmetric_eigen.cc
   DEPS
     rgbdcal::util
     Eigen3::Eigen

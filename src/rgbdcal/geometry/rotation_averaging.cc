@@ -1,8 +1,10 @@
 #include "rgbdcal/geometry/rotation_averaging.h"
 
-#include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
 #include <cmath>
 #include <stdexcept>
+
+#include "rgbdcal/geometry/symmetric_eigen.h"
 
 namespace rgbdcal {
 namespace {
@@ -35,9 +37,8 @@ Eigen::Quaterniond AverageRotations(const std::vector<Eigen::Quaterniond>& rotat
     const Eigen::Vector4d q = rotations[i].normalized().coeffs();  // (x, y, z, w)
     accumulator += WeightAt(weights, i) * q * q.transpose();
   }
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d> solver(accumulator);
   // Eigenvalues come in increasing order; the largest one's vector is the average.
-  const Eigen::Vector4d best = solver.eigenvectors().col(3);
+  const Eigen::Vector4d best = DecomposeSymmetric(accumulator).vectors.col(3);
   Eigen::Quaterniond average(best(3), best(0), best(1), best(2));
   if (average.w() < 0) average.coeffs() *= -1;
   return average.normalized();

@@ -7,6 +7,7 @@
 #include <opencv2/calib3d.hpp>
 
 #include "rgbdcal/geometry/align_points.h"
+#include "rgbdcal/geometry/symmetric_eigen.h"
 #include "rgbdcal/util/error.h"
 
 namespace rgbdcal {
@@ -33,9 +34,9 @@ double Spread(const std::vector<Eigen::Vector3d>& points) {
   for (const Eigen::Vector3d& p : points) {
     scatter += (p.head<2>() - mean) * (p.head<2>() - mean).transpose();
   }
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> solver(scatter);
-  const double largest = solver.eigenvalues()(1);
-  return largest > 0 ? std::sqrt(std::max(0.0, solver.eigenvalues()(0)) / largest) : 0;
+  const Eigen::Vector2d values = DecomposeSymmetric(scatter).values;
+  const double largest = values(1);
+  return largest > 0 ? std::sqrt(std::max(0.0, values(0)) / largest) : 0;
 }
 
 double ReprojectionRms(const Rigid3d& cam_from_board, const std::vector<Eigen::Vector2d>& pixels,

@@ -6,6 +6,7 @@
 #include <limits>
 #include <opencv2/imgproc.hpp>
 
+#include "rgbdcal/geometry/symmetric_eigen.h"
 #include "rgbdcal/util/parallel.h"
 
 namespace rgbdcal {
@@ -37,9 +38,8 @@ std::optional<Line> FitLine(const std::vector<Eigen::Vector2d>& points) {
   mean /= static_cast<double>(points.size());
   Eigen::Matrix2d scatter = Eigen::Matrix2d::Zero();
   for (const Eigen::Vector2d& p : points) scatter += (p - mean) * (p - mean).transpose();
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> solver(scatter);
   Line line;
-  line.normal = solver.eigenvectors().col(0);  // smallest eigenvalue: across the line
+  line.normal = DecomposeSymmetric(scatter).vectors.col(0);  // smallest eigenvalue: across the line
   line.offset = line.normal.dot(mean);
   return line;
 }

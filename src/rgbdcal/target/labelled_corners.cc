@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "rgbdcal/geometry/symmetric_eigen.h"
 #include "rgbdcal/util/error.h"
 
 namespace rgbdcal {
@@ -55,8 +56,9 @@ std::optional<Eigen::Vector3d> FitInverseDepthPlane(const std::vector<DepthSampl
     rhs += row / samples[i].z;
   }
   // The spread of the samples in both image directions must support a tilt estimate.
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> spread(normal.topLeftCorner<2, 2>() / count);
-  if (spread.eigenvalues()(0) <= 1e-3 * spread.eigenvalues()(1) || spread.eigenvalues()(0) <= 0) {
+  const Eigen::Vector2d spread =
+      DecomposeSymmetric(Eigen::Matrix2d(normal.topLeftCorner<2, 2>() / count)).values;
+  if (spread(0) <= 1e-3 * spread(1) || spread(0) <= 0) {
     return std::nullopt;
   }
   const Eigen::Vector3d centred = normal.ldlt().solve(rhs);
