@@ -117,16 +117,7 @@ CommandAction SetupDemo(CLI::App& app, const GlobalOptions& globals) {
       if (!state->quick && !state->no_icp) {
         // Every method, with the ICP baselines (seconds per set: ~15 min more for both datasets
         // on 2 cores; not in the quick run).
-        evaluate.methods = {"tcp",
-                            std::string(scenario) == "paper-cuboid" ? "cuboid" : "double-sided",
-                            "bundle",
-                            "bundle-depth",
-                            "icp-p2plane",
-                            "icp-colored",
-                            "icp-p2plane-rough",
-                            "icp-colored-rough",
-                            "icp-multiway",
-                            "truth"};
+        evaluate.with_icp = true;
       }
       evaluate.threads = globals.threads;
       evaluate.progress.enabled = !globals.quiet;

@@ -106,7 +106,7 @@ EvaluationResult EvaluateDataset(const fs::path& dir, const EvaluateOptions& opt
   for (const std::string& ignored : index.ignored) result.skipped.push_back({ignored, "ignored"});
 
   const std::vector<std::string> methods =
-      internal::ResolveMethods(dir, options.methods, config, truth.has_value());
+      internal::ResolveMethods(dir, options.methods, config, truth.has_value(), options.with_icp);
   std::vector<std::string> references = options.references;
   if (references.empty()) {
     references = {"paper", "model"};

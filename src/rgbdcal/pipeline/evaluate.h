@@ -27,8 +27,10 @@ namespace rgbdcal {
 
 struct EvaluateOptions {
   // Methods: tcp, cuboid | double-sided (the rig chain; the name follows the rig), bundle,
-  // bundle-depth, truth. Empty: every method that applies to the dataset.
+  // bundle-depth, truth, the ICP baselines (icp-...). Empty: every method that applies to the
+  // dataset, the ICP baselines only `with_icp` (they take seconds per set).
   std::vector<std::string> methods;
+  bool with_icp = false;
   // References: paper, model, truth. Empty: every one that applies.
   std::vector<std::string> references;
   std::string filters = "both";  // on | off | both

@@ -3,11 +3,13 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <fstream>
 #include <map>
 #include <random>
 
 #include "rgbdcal/io/bag_test_util.h"
+#include "rgbdcal/pipeline/view_processing.h"
 #include "rgbdcal/sim/dataset_writer.h"
 #include "rgbdcal/util/error.h"
 
@@ -53,6 +55,28 @@ class EvaluateSimulated : public ::testing::Test {
   static TempDir* dir_;
 };
 TempDir* EvaluateSimulated::dir_ = nullptr;
+
+// The default method lists follow the rig and leave out the slow ICP baselines unless asked.
+TEST(Methods, ApplicableOnesFollowTheRig) {
+  RigSpec cuboid, double_sided;
+  cuboid.boards.resize(3);
+  double_sided.boards.resize(2);
+  using V = std::vector<std::string>;
+  EXPECT_EQ(internal::ApplicableMethods(cuboid, true, false),
+            (V{"tcp", "cuboid", "bundle", "bundle-depth", "truth"}));
+  EXPECT_EQ(internal::ApplicableMethods(double_sided, false, false),
+            (V{"tcp", "double-sided", "bundle", "bundle-depth"}));
+  EXPECT_EQ(internal::ApplicableMethods(cuboid, true, true),
+            (V{"tcp", "cuboid", "bundle", "bundle-depth", "icp-p2plane", "icp-colored",
+               "icp-p2plane-rough", "icp-colored-rough", "icp-multiway", "truth"}));
+  // Every known method but the other rig's chain, once.
+  V all = internal::ApplicableMethods(double_sided, true, true);
+  all.push_back("cuboid");
+  std::sort(all.begin(), all.end());
+  V known = internal::KnownMethods();
+  std::sort(known.begin(), known.end());
+  EXPECT_EQ(all, known);
+}
 
 // Views are processed in parallel; each writes only its own slot, so the thread count changes
 // nothing in the result (the ThreadSanitizer build runs this with 1 and 3 threads).

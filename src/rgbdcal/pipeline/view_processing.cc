@@ -253,15 +253,25 @@ std::string RigMethodName(const RigSpec& rig) {
   return rig.boards.size() >= 3 ? "cuboid" : "double-sided";
 }
 
+std::vector<std::string> ApplicableMethods(const RigSpec& rig, bool has_truth, bool with_icp) {
+  const std::string rig_method = RigMethodName(rig);
+  std::vector<std::string> methods;
+  for (const std::string& name : KnownMethods()) {
+    if (name == "truth" || (IsIcpMethod(name) && !with_icp)) continue;
+    if ((name == "cuboid" || name == "double-sided") && name != rig_method) continue;
+    methods.push_back(name);
+  }
+  if (has_truth) methods.push_back("truth");
+  return methods;
+}
+
 std::vector<std::string> ResolveMethods(const fs::path& dir,
                                         const std::vector<std::string>& requested,
-                                        const DatasetConfig& config, bool has_truth) {
+                                        const DatasetConfig& config, bool has_truth,
+                                        bool with_icp) {
   const std::string rig_method = RigMethodName(config.rig);
   std::vector<std::string> methods = requested;
-  if (methods.empty()) {
-    methods = {"tcp", rig_method, "bundle", "bundle-depth"};
-    if (has_truth) methods.push_back("truth");
-  }
+  if (methods.empty()) methods = ApplicableMethods(config.rig, has_truth, with_icp);
   for (const std::string& method : methods) {
     if (!IsKnownMethod(method)) {
       throw InputError("unknown method '" + method + "' (" + KnownMethodList() + ")");

@@ -95,13 +95,17 @@ constexpr double kIcpVoxelM = 0.008;
 // "tcp, cuboid, ..." for messages.
 std::string KnownMethodList();
 
-// The method names that apply to a dataset (tcp, the rig chain's name, bundle, bundle-depth, and
-// truth if it has one; the slow ICP baselines only on request), after checking `requested`
-// against it (throws InputError naming `dataset_dir`).
 std::string RigMethodName(const RigSpec& rig);
+// The methods that apply to a rig, in KnownMethods' order with truth last: tcp, the rig chain's
+// name, bundle, bundle-depth, the ICP baselines if `with_icp`, truth if `has_truth`.
+std::vector<std::string> ApplicableMethods(const RigSpec& rig, bool has_truth, bool with_icp);
+// The method names to run on a dataset: `requested` after checking it against the dataset (throws
+// InputError naming `dataset_dir`), or when empty the applicable ones (the slow ICP baselines only
+// `with_icp`).
 std::vector<std::string> ResolveMethods(const std::filesystem::path& dataset_dir,
                                         const std::vector<std::string>& requested,
-                                        const DatasetConfig& config, bool has_truth);
+                                        const DatasetConfig& config, bool has_truth,
+                                        bool with_icp = false);
 
 // Every method's poses for one complete set; `set_views` maps camera -> processed view. bundle:
 // every view's ChArUco corners, the robot poses with the arm's and the hand-eye's stated accuracy
