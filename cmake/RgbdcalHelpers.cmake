@@ -40,11 +40,10 @@ endfunction()
 # only in Release: there), two cores, -j2. CTest starts the costliest first, so that on a fresh
 # build tree (no timing history) a long test does not start last and run alone on one core.
 set(RGBDCAL_TEST_COSTS
-    target/detect_test=151 pipeline/hand_eye_dataset_test=116 pipeline/evaluate_test=81
-    sim/scenario_test=78 depth/align_test=58 calib/hand_eye_refine_test=52 pipeline/fuse_test=45
-    depth/filter_chain_test=43 target/view_test=38 e2e/demo_test=37 pipeline/hand_eye_study_test=32
-    target/board_pattern_test=31 sim/dataset_writer_test=28 e2e/detect_test=27
-    pipeline/threads_test=23 e2e/report_test=23 e2e/bad_input_test=22)
+    pipeline/hand_eye_dataset_test=95 pipeline/evaluate_test=64 calib/hand_eye_refine_test=63
+    e2e/demo_test=52 pipeline/hand_eye_study_test=43 target/detect_test=41 e2e/report_test=39
+    sim/scenario_test=38 depth/align_test=35 e2e/detect_test=35 depth/filter_chain_test=29
+    e2e/bad_input_test=24 sim/dataset_writer_test=22 pipeline/threads_test=21 pipeline/fuse_test=20)
 
 # rgbdcal_add_test(<module> <name> SOURCES ... DEPS ... [LABELS ...]) -> CTest test <module>/<name>,
 # labelled "unit" unless LABELS says otherwise; the target rgbdcal_unit_tests builds the unit tests.
