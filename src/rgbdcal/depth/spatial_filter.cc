@@ -9,6 +9,10 @@
 
 #include "rgbdcal/util/error.h"
 
+#if defined(__SSE2__)
+#include <xmmintrin.h>
+#endif
+
 namespace rgbdcal {
 namespace {
 
@@ -52,6 +56,67 @@ void ScanStrip(float* base, std::ptrdiff_t step, int num_steps, float alpha, flo
   ScanLines(base, step, num_steps, kLanes, alpha, delta, prev_raw);
 }
 
+// Rows y0 .. y0 + rows - 1 of `image` into the strip (strip[x * lanes + r] = image(y0 + r, x)), or
+// back (to_strip false). Pure data movement: with SSE, 4 x 4 blocks are transposed in registers
+// (one element at a time, the strided accesses were most of the filter's time).
+void TransposeStrip(cv::Mat& image, int y0, int rows, float* strip, bool to_strip) {
+  const int width = image.cols;
+  int r = 0;
+#if defined(__SSE2__)
+  for (; r + 4 <= rows; r += 4) {
+    float* row[4];
+    for (int i = 0; i < 4; ++i) row[i] = image.ptr<float>(y0 + r + i);
+    int x = 0;
+    for (; x + 4 <= width; x += 4) {
+      float* block = strip + static_cast<size_t>(x) * kStripLanes + r;
+      __m128 a0, a1, a2, a3;
+      if (to_strip) {
+        a0 = _mm_loadu_ps(row[0] + x);
+        a1 = _mm_loadu_ps(row[1] + x);
+        a2 = _mm_loadu_ps(row[2] + x);
+        a3 = _mm_loadu_ps(row[3] + x);
+        _MM_TRANSPOSE4_PS(a0, a1, a2, a3);
+        _mm_storeu_ps(block, a0);
+        _mm_storeu_ps(block + kStripLanes, a1);
+        _mm_storeu_ps(block + 2 * kStripLanes, a2);
+        _mm_storeu_ps(block + 3 * kStripLanes, a3);
+      } else {
+        a0 = _mm_loadu_ps(block);
+        a1 = _mm_loadu_ps(block + kStripLanes);
+        a2 = _mm_loadu_ps(block + 2 * kStripLanes);
+        a3 = _mm_loadu_ps(block + 3 * kStripLanes);
+        _MM_TRANSPOSE4_PS(a0, a1, a2, a3);
+        _mm_storeu_ps(row[0] + x, a0);
+        _mm_storeu_ps(row[1] + x, a1);
+        _mm_storeu_ps(row[2] + x, a2);
+        _mm_storeu_ps(row[3] + x, a3);
+      }
+    }
+    for (; x < width; ++x) {
+      float* column = strip + static_cast<size_t>(x) * kStripLanes + r;
+      for (int i = 0; i < 4; ++i) {
+        if (to_strip) {
+          column[i] = row[i][x];
+        } else {
+          row[i][x] = column[i];
+        }
+      }
+    }
+  }
+#endif
+  for (; r < rows; ++r) {
+    float* row = image.ptr<float>(y0 + r);
+    for (int x = 0; x < width; ++x) {
+      float& lane = strip[static_cast<size_t>(x) * kStripLanes + r];
+      if (to_strip) {
+        lane = row[x];
+      } else {
+        row[x] = lane;
+      }
+    }
+  }
+}
+
 void HorizontalPassFloat(cv::Mat& image, float alpha, float delta, std::vector<float>& strip,
                          std::vector<float>& scratch) {
   const int width = image.cols, height = image.rows;
@@ -60,20 +125,13 @@ void HorizontalPassFloat(cv::Mat& image, float alpha, float delta, std::vector<f
   scratch.resize(kStripLanes);
   for (int y0 = 0; y0 < height; y0 += kStripLanes) {
     const int rows = std::min(kStripLanes, height - y0);
-    // Transpose the strip: strip[x * lanes + r] = image(y0 + r, x). Missing rows are zeros, which
-    // are holes and never change.
+    // Missing rows are zeros, which are holes and never change.
     if (rows < kStripLanes) std::fill(strip.begin(), strip.end(), 0.0f);
-    for (int r = 0; r < rows; ++r) {
-      const float* row = image.ptr<float>(y0 + r);
-      for (int x = 0; x < width; ++x) strip[static_cast<size_t>(x) * kStripLanes + r] = row[x];
-    }
+    TransposeStrip(image, y0, rows, strip.data(), /*to_strip=*/true);
     ScanStrip<kStripLanes>(strip.data(), kStripLanes, width, alpha, delta, scratch.data());
     ScanStrip<kStripLanes>(strip.data() + static_cast<size_t>(width - 1) * kStripLanes,
                            -kStripLanes, width, alpha, delta, scratch.data());
-    for (int r = 0; r < rows; ++r) {
-      float* row = image.ptr<float>(y0 + r);
-      for (int x = 0; x < width; ++x) row[x] = strip[static_cast<size_t>(x) * kStripLanes + r];
-    }
+    TransposeStrip(image, y0, rows, strip.data(), /*to_strip=*/false);
   }
 }
 

@@ -266,6 +266,102 @@ TEST(SpatialFilterFloat, AStepLargerThanDeltaStaysAStep) {
   }
 }
 
+// realsense.md C's float path, written as the spec states it: one element at a time, every scan
+// in place, the two-state scan with its raw-neighbour edge test, then the row-only hole pass.
+void ScanAsTheSpecSays(std::vector<float>& line, float alpha, float delta) {
+  float state = line[0], prev_raw = state;
+  bool valid = state > 0;
+  for (size_t k = 1; k < line.size(); ++k) {
+    const float v = line[k];
+    if (!(v > 0)) {
+      valid = false;
+      prev_raw = v;
+    } else if (!valid) {
+      state = prev_raw = v;
+      valid = true;
+    } else {
+      if (std::fabs(prev_raw - v) < delta) {
+        const float current = v * alpha;
+        const float previous = state * (1.0f - alpha);
+        line[k] = state = current + previous;
+      } else {
+        state = v;
+      }
+      prev_raw = v;
+    }
+  }
+}
+
+void SpatialFilterAsTheSpecSays(const SpatialFilterOptions& options, DisparityImage* image) {
+  cv::Mat& data = image->data;
+  const int width = data.cols, height = data.rows;
+  const float delta = static_cast<float>(options.delta);
+  auto scan = [&](int count, auto&& at) {
+    std::vector<float> line(static_cast<size_t>(count));
+    for (int k = 0; k < count; ++k) line[static_cast<size_t>(k)] = at(k);
+    ScanAsTheSpecSays(line, options.alpha, delta);
+    for (int k = 0; k < count; ++k) at(k) = line[static_cast<size_t>(k)];
+  };
+  for (int i = 0; i < options.magnitude; ++i) {
+    for (int y = 0; y < height; ++y) {
+      scan(width, [&](int k) -> float& { return data.at<float>(y, k); });
+      scan(width, [&](int k) -> float& { return data.at<float>(y, width - 1 - k); });
+    }
+    for (int x = 0; x < width; ++x) {
+      scan(height, [&](int k) -> float& { return data.at<float>(k, x); });
+      scan(height, [&](int k) -> float& { return data.at<float>(height - 1 - k, x); });
+    }
+  }
+  if (options.holes_fill == 0) return;
+  const int radius = options.HoleFillRadius();
+  for (int y = 0; y < height; ++y) {
+    int fill = 0;
+    for (int x = 1; x < width; ++x) {
+      float& value = data.at<float>(y, x);
+      if (value == 0 && !std::signbit(value)) {
+        if (++fill < radius) value = data.at<float>(y, x - 1);
+      } else {
+        fill = 0;
+      }
+    }
+    fill = 0;
+    for (int x = width - 1; x >= 1; --x) {
+      float& value = data.at<float>(y, x);
+      if (value == 0 && !std::signbit(value)) {
+        if (++fill < radius) value = x + 1 < width ? data.at<float>(y, x + 1) : 0.0f;
+      } else {
+        fill = 0;
+      }
+    }
+  }
+}
+
+TEST(SpatialFilterFloat, EqualsTheSpecWrittenOutOnEveryImageShape) {
+  // Widths and heights around the fast path's blocks (4 x 4 transposes, 16-row strips):
+  // bit-identical output on noisy disparity with holes and steps larger than delta.
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> level(60.0f, 70.0f), noise(-3.0f, 3.0f);
+  std::uniform_int_distribution<int> pick(0, 9);
+  for (int width : {1, 2, 3, 4, 5, 7, 8, 15, 16, 17, 33, 70}) {
+    for (int height : {1, 2, 3, 4, 5, 15, 16, 17, 19, 33}) {
+      std::vector<float> values(static_cast<size_t>(width * height));
+      for (float& v : values) {
+        const int kind = pick(rng);
+        v = kind == 0 ? 0.0f : kind == 1 ? level(rng) + 30.0f : level(rng) + noise(rng);
+      }
+      for (const SpatialFilterOptions& options :
+           {Options(0.4f, 4, 3, 1), Options(0.5f, 20, 2, 0), Options(0.25f, 6, 1, 5)}) {
+        DisparityImage fast = FloatImage(width, height, values);
+        DisparityImage spec = FloatImage(width, height, values);
+        SpatialFilter(options, &fast);
+        SpatialFilterAsTheSpecSays(options, &spec);
+        ASSERT_EQ(Values(fast), Values(spec))
+            << width << "x" << height << " " << options.ToString();
+      }
+    }
+  }
+}
+
 TEST(SpatialFilterZ16, OneRowWithHoleFillingInsideTheScans) {
   // realsense.md C, integer path, holes_fill 1 (R = 2), alpha 0.5, delta 20:
   // L->R over x = 1..4: 104 -> (104 + 100)/2 + 0.5 -> 102; x2 hole next to 102 -> 102 (1st fill);
