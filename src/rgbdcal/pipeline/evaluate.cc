@@ -24,6 +24,7 @@
 #include "rgbdcal/target/detect.h"
 #include "rgbdcal/util/error.h"
 #include "rgbdcal/util/parallel.h"
+#include "rgbdcal/util/progress.h"
 #include "rgbdcal/util/version.h"
 
 namespace rgbdcal {
@@ -173,6 +174,7 @@ EvaluationResult EvaluateDataset(const fs::path& dir, const EvaluateOptions& opt
   std::map<std::tuple<std::string, std::string, std::string>,
            std::map<std::pair<int, int>, CornerErrorSums>>
       corner_errors;
+  std::vector<const std::map<int, const ViewData*>*> complete_sets;
   for (const DatasetSet& set : index.sets) {
     const auto found = by_set.find(set.take);
     std::string incomplete;
@@ -188,15 +190,34 @@ EvaluationResult EvaluateDataset(const fs::path& dir, const EvaluateOptions& opt
       result.skipped.push_back({"set " + std::to_string(set.take), "incomplete:" + incomplete});
       continue;
     }
-    const std::map<int, const ViewData*>& set_views = found->second;
     result.takes.push_back(set.take);
-    const int anchor = *cameras.begin();  // camera 0 in the paper's layout
-    std::map<std::string, PoseMethodResult> poses =
-        internal::EstimateSetPoses(methods, set_views, config, truth, set.take, anchor);
+    complete_sets.push_back(&found->second);
+  }
+  // Every method for every set, the sets in parallel: the bundle methods cost ~0.2 s a set, which
+  // run serially would be a fifth of the whole evaluation on two threads.
+  const int anchor = cameras.empty() ? 0 : *cameras.begin();  // camera 0 in the paper's layout
+  std::vector<std::map<std::string, PoseMethodResult>> set_poses(complete_sets.size());
+  {
+    Progress progress("estimate " + result.dataset, complete_sets.size(), options.progress);
+    ParallelOptions parallel;
+    parallel.num_threads = options.threads;
+    ParallelFor(
+        complete_sets.size(),
+        [&](size_t k) {
+          set_poses[k] = internal::EstimateSetPoses(methods, *complete_sets[k], config, truth,
+                                                    result.takes[k], anchor);
+          progress.Advance();
+        },
+        parallel);
+  }
+  for (size_t k = 0; k < complete_sets.size(); ++k) {
+    const int take = result.takes[k];
+    const std::map<int, const ViewData*>& set_views = *complete_sets[k];
+    std::map<std::string, PoseMethodResult>& poses = set_poses[k];
     for (const std::string& method : methods) {
       result.timings_ms["method_" + method] += poses[method].time_ms;
       for (const auto& [camera, pose_std] : poses[method].pose_std) {
-        json estimate = {{"set", set.take},
+        json estimate = {{"set", take},
                          {"camera", camera},
                          {"method", method},
                          {"rotation_std_deg", pose_std.rotation_deg},
@@ -210,17 +231,17 @@ EvaluationResult EvaluateDataset(const fs::path& dir, const EvaluateOptions& opt
         result.estimates.push_back(estimate);
       }
       for (const auto& [camera, pose] : poses[method].base_from_cam) {
-        result.poses.push_back({set.take, camera, method, pose});
+        result.poses.push_back({take, camera, method, pose});
       }
       if (truth) {
         for (const auto& [camera, pose] : poses[method].base_from_cam) {
-          const auto exact_pose = truth->base_from_cam.find({set.take, camera});
+          const auto exact_pose = truth->base_from_cam.find({take, camera});
           if (exact_pose == truth->base_from_cam.end()) continue;
           const Rigid3d& exact = exact_pose->second;
           const double board_rms_mm =
               BoardRmsMm(pose, exact, set_views.at(camera)->board, config.rig, *truth);
           for (const std::string& variant : variants) {
-            result.pose_errors.push_back({set.take, camera, method, variant,
+            result.pose_errors.push_back({take, camera, method, variant,
                                           RadToDeg(RotationDistanceRad(pose, exact)),
                                           1e3 * TranslationDistance(pose, exact), board_rms_mm});
           }
