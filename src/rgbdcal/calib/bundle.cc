@@ -8,15 +8,15 @@
 #include <chrono>
 #include <cmath>
 #include <memory>
+#include <set>
 #include <stdexcept>
 
 namespace rgbdcal {
 namespace {
 
 // One rigid transform as two parameter blocks: quaternion (Eigen's x, y, z, w) and translation.
+// A pose's two parameter blocks (quaternion x, y, z, w; translation), in ParameterStorage.
 struct PoseBlock {
-  PoseBlock() { Set(Rigid3d()); }
-  explicit PoseBlock(const Rigid3d& t) { Set(t); }
   void Set(const Rigid3d& t) {
     Eigen::Map<Eigen::Vector4d>{q} = t.rotation.normalized().coeffs();
     Eigen::Map<Eigen::Vector3d>{p} = t.translation;
@@ -25,8 +25,32 @@ struct PoseBlock {
     return Rigid3d(Eigen::Quaterniond(q[3], q[0], q[1], q[2]).normalized(),
                    Eigen::Vector3d(p[0], p[1], p[2]));
   }
-  double q[4];
-  double p[3];
+  double* q = nullptr;
+  double* p = nullptr;
+};
+
+// Every parameter block of a problem in one array, handed out in a fixed order. Ceres orders the
+// covariance's columns by the blocks' addresses: blocks in separate allocations (whose order
+// depends on the heap) made the reported standard deviations differ in their last digits from
+// run to run.
+class ParameterStorage {
+ public:
+  explicit ParameterStorage(size_t num_doubles) : values_(num_doubles, 0.0) {}
+  PoseBlock Pose(const Rigid3d& initial) {
+    PoseBlock block{Take(4), Take(3)};
+    block.Set(initial);
+    return block;
+  }
+  double* Take(size_t n) {
+    if (used_ + n > values_.size()) throw std::logic_error("ParameterStorage: out of space");
+    double* block = values_.data() + used_;
+    used_ += n;
+    return block;
+  }
+
+ private:
+  std::vector<double> values_;
+  size_t used_ = 0;
 };
 
 template <typename T>
@@ -213,12 +237,23 @@ BundleResult BundleAdjustSet(const std::vector<BundleView>& views, const RigSpec
   }
   if (!base_from_rig) return fail("no view has both a robot pose and a board pose");
 
-  PoseBlock rig_block(*base_from_rig);
-  PoseBlock x_block(tcp_from_cam.value_or(Rigid3d()));
+  std::set<int> units;
+  for (const BundleView& view : views) units.insert(view.unit);
+  ParameterStorage storage(7 * (2 + rig.boards.size() + views.size()) + 2 * units.size());
+  const PoseBlock rig_block = storage.Pose(*base_from_rig);
+  const PoseBlock x_block = storage.Pose(tcp_from_cam.value_or(Rigid3d()));
   std::vector<PoseBlock> board_blocks;
-  for (const BoardSpec& board : rig.boards) board_blocks.emplace_back(board.rig_from_board);
-  std::map<int, std::array<double, 2>> depth_blocks;
-  std::vector<PoseBlock> cam_blocks(views.size());
+  for (const BoardSpec& board : rig.boards)
+    board_blocks.push_back(storage.Pose(board.rig_from_board));
+  std::vector<PoseBlock> cam_blocks;
+  for (size_t i = 0; i < views.size(); ++i) cam_blocks.push_back(storage.Pose(Rigid3d()));
+  // Per camera unit (z_true = scale * z_measured + offset), added to the problem when used.
+  std::map<int, double*> depth_blocks, unit_depth;
+  for (int unit : units) {
+    double* depth = storage.Take(2);
+    depth[0] = 1.0;
+    unit_depth[unit] = depth;
+  }
   std::vector<bool> placed(views.size(), false);
   std::vector<int> corners_used(views.size(), 0), depth_used(views.size(), 0);
 
@@ -267,8 +302,7 @@ BundleResult BundleAdjustSet(const std::vector<BundleView>& views, const RigSpec
       }
       corners_used[i] = static_cast<int>(view.pixels.size());
       if (options.use_depth) {
-        double* depth = depth_blocks.try_emplace(view.unit, std::array<double, 2>{1.0, 0.0})
-                            .first->second.data();
+        double* depth = depth_blocks.try_emplace(view.unit, unit_depth.at(view.unit)).first->second;
         for (const Eigen::Vector3d& point : view.depth_points) {
           if (!(point.z() > 0)) continue;
           depth_ids.push_back(problem.AddResidualBlock(
@@ -334,11 +368,11 @@ BundleResult BundleAdjustSet(const std::vector<BundleView>& views, const RigSpec
   for (auto& [unit, depth] : depth_blocks) {
     if (options.estimate_depth_scale && options.estimate_depth_offset) continue;
     if (options.estimate_depth_scale) {
-      problem.SetManifold(depth.data(), new ceres::SubsetManifold(2, {1}));
+      problem.SetManifold(depth, new ceres::SubsetManifold(2, {1}));
     } else if (options.estimate_depth_offset) {
-      problem.SetManifold(depth.data(), new ceres::SubsetManifold(2, {0}));
+      problem.SetManifold(depth, new ceres::SubsetManifold(2, {0}));
     } else {
-      problem.SetParameterBlockConstant(depth.data());
+      problem.SetParameterBlockConstant(depth);
     }
   }
 
@@ -409,9 +443,11 @@ BundleResult BundleAdjustSet(const std::vector<BundleView>& views, const RigSpec
 
   if (options.compute_covariance) {
     ceres::Covariance::Options covariance_options;
-    // Sparse QR (SuiteSparse): the problem is of full rank with the priors, and it is ~3x faster
-    // than the dense SVD here.
+    // Sparse QR: the problem is of full rank with the priors, and it is ~3x faster than the dense
+    // SVD here. Eigen's, not SuiteSparse's: as fast on these problems, and its result does not
+    // vary from run to run (SuiteSparse's varied in the last digits with the threads' heaps).
     covariance_options.algorithm_type = ceres::SPARSE_QR;
+    covariance_options.sparse_linear_algebra_library_type = ceres::EIGEN_SPARSE;
     covariance_options.num_threads = 1;
     ceres::Covariance covariance(covariance_options);
     std::vector<std::pair<const double*, const double*>> blocks;
@@ -422,7 +458,7 @@ BundleResult BundleAdjustSet(const std::vector<BundleView>& views, const RigSpec
     }
     const bool depth_free = options.estimate_depth_scale || options.estimate_depth_offset;
     for (const auto& [unit, depth] : depth_blocks) {
-      if (depth_free) blocks.push_back({depth.data(), depth.data()});
+      if (depth_free) blocks.push_back({depth, depth});
     }
     if (covariance.Compute(blocks, &problem)) {
       summary.covariance_ok = true;
@@ -444,12 +480,12 @@ BundleResult BundleAdjustSet(const std::vector<BundleView>& views, const RigSpec
         BundleDepthCorrection& correction = result.depth_corrections[unit];
         if (options.estimate_depth_scale && options.estimate_depth_offset) {
           Eigen::Matrix2d c;
-          covariance.GetCovarianceBlock(depth.data(), depth.data(), c.data());
+          covariance.GetCovarianceBlock(depth, depth, c.data());
           correction.scale_std = std::sqrt(std::max(0.0, c(0, 0)));
           correction.offset_std_m = std::sqrt(std::max(0.0, c(1, 1)));
         } else {
           double c = 0;
-          covariance.GetCovarianceBlockInTangentSpace(depth.data(), depth.data(), &c);
+          covariance.GetCovarianceBlockInTangentSpace(depth, depth, &c);
           (options.estimate_depth_scale ? correction.scale_std : correction.offset_std_m) =
               std::sqrt(std::max(0.0, c));
         }

@@ -25,15 +25,16 @@ using rgbdcal::testing::TempDir;
 // about our threads, so OpenCV runs sequentially here.
 void RunOpenCvSequentially() { cv::setNumThreads(0); }
 
-// One set of the paper's cuboid (six views) at 848x480, one frame per recording, written by two
-// threads (at 424x240 the markers are too few pixels to be found).
+// Two sets of the paper's cuboid (six views each) at 848x480, one frame per recording, written by
+// two threads (at 424x240 the markers are too few pixels to be found). Two sets, so that the
+// evaluation's methods also run on two threads (over the sets).
 class ThreadsCuboid : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     RunOpenCvSequentially();
     dir_ = new TempDir("threads_cuboid");
     sim::SimulateOptions options;
-    options.scenario.sets = 1;
+    options.scenario.sets = 2;
     options.scenario.width = 848;
     options.scenario.height = 480;
     options.frames = 1;
@@ -48,14 +49,14 @@ TempDir* ThreadsCuboid::dir_ = nullptr;
 
 TEST_F(ThreadsCuboid, EvaluateOnTwoThreadsEqualsOne) {
   EvaluateOptions options;
-  options.methods = {"tcp", "cuboid", "truth"};
+  options.methods = {"tcp", "cuboid", "bundle", "truth"};
   options.filters = "on";
   options.progress.enabled = false;
   options.threads = 1;
   const EvaluationResult one = EvaluateDataset(dir_->path(), options);
   options.threads = 2;
   const EvaluationResult two = EvaluateDataset(dir_->path(), options);
-  EXPECT_EQ(one.takes, std::vector<int>{1});
+  EXPECT_EQ(one.takes, (std::vector<int>{1, 2}));
   EXPECT_TRUE(one.skipped.empty());
   ASSERT_FALSE(one.stats.empty());
   ASSERT_EQ(two.stats.size(), one.stats.size());
@@ -70,6 +71,17 @@ TEST_F(ThreadsCuboid, EvaluateOnTwoThreadsEqualsOne) {
     EXPECT_EQ(two.stats[i].pooled.rmse_mm, one.stats[i].pooled.rmse_mm);
   }
   EXPECT_EQ(two.views, one.views);
+  // Every pose bit for bit, and the bundle's standard deviations too (Ceres orders the
+  // covariance by parameter addresses; the bundle keeps them in one array for this).
+  ASSERT_EQ(two.poses.size(), one.poses.size());
+  for (size_t i = 0; i < one.poses.size(); ++i) {
+    SCOPED_TRACE(one.poses[i].method + " set " + std::to_string(one.poses[i].take) + " camera " +
+                 std::to_string(one.poses[i].camera));
+    EXPECT_EQ(two.poses[i].method, one.poses[i].method);
+    EXPECT_EQ(two.poses[i].base_from_cam.ToMatrix(), one.poses[i].base_from_cam.ToMatrix());
+  }
+  EXPECT_EQ(one.estimates.size(), 12u);  // the bundle's, per set and camera
+  EXPECT_EQ(two.estimates, one.estimates);
 }
 
 TEST_F(ThreadsCuboid, FuseOnTwoThreadsEqualsOne) {
