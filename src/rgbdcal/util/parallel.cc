@@ -1,6 +1,5 @@
 #include "rgbdcal/util/parallel.h"
 
-#include <tbb/blocked_range.h>
 #include <tbb/global_control.h>
 #include <tbb/info.h>
 #include <tbb/parallel_for.h>
@@ -46,6 +45,29 @@ inline void HappensAfter(const void* sync) {
 #endif
 }
 
+// What every item's body needs, on the calling thread's stack, filled before the job is
+// published (HappensBefore(job)).
+struct Job {
+  const std::function<void(size_t)>* run_one;
+  char done = 0;  // the address for the bodies' "happens before parallel_for returns"
+};
+
+// The body TBB copies into its task objects. Those are written by the spawning thread after the
+// job was published, and handed over inside libtbb, so even reading the one pointer they hold
+// looks racy to the sanitizer; that read is this function, the only one scripts/tsan.supp names
+// (`race_top:PublishedJob`). Everything the body touches after it is ordered by HappensAfter(job).
+__attribute__((noinline)) const Job* PublishedJob(const Job* const* slot) { return *slot; }
+
+struct Body {
+  const Job* job;
+  void operator()(size_t i) const {
+    const Job* published = PublishedJob(&job);
+    HappensAfter(published);
+    (*published->run_one)(i);
+    HappensBefore(&published->done);
+  }
+};
+
 }  // namespace
 
 int EffectiveNumThreads(const ParallelOptions& options) {
@@ -60,7 +82,7 @@ void ParallelFor(size_t count, const std::function<void(size_t i)>& fn,
   // One slot per item keeps exception capture free of locks and makes the rethrown one
   // deterministic.
   std::vector<std::exception_ptr> errors(count);
-  auto run_one = [&](size_t i) {
+  const std::function<void(size_t)> run_one_item = [&](size_t i) {
     try {
       fn(i);
     } catch (...) {
@@ -68,7 +90,7 @@ void ParallelFor(size_t count, const std::function<void(size_t i)>& fn,
     }
   };
   if (num_threads == 1 || count <= 1) {
-    for (size_t i = 0; i < count; ++i) run_one(i);
+    for (size_t i = 0; i < count; ++i) run_one_item(i);
   } else {
     // TBB caps its workers at the core count (and warns) unless told otherwise; --threads N above
     // the core count is the user's call.
@@ -78,18 +100,13 @@ void ParallelFor(size_t count, const std::function<void(size_t i)>& fn,
                                                     static_cast<size_t>(num_threads));
     }
     tbb::task_arena arena(num_threads);
-    const char start = 0, finish = 0;  // addresses for the sanitizer's happens-before edges
-    HappensBefore(&start);
-    arena.execute([&] {
-      // Grain size 1: items are coarse (a whole view), so balance beats amortised scheduling.
-      tbb::parallel_for(tbb::blocked_range<size_t>(0, count, 1),
-                        [&](const tbb::blocked_range<size_t>& range) {
-                          HappensAfter(&start);
-                          for (size_t i = range.begin(); i != range.end(); ++i) run_one(i);
-                          HappensBefore(&finish);
-                        });
-    });
-    HappensAfter(&finish);
+    Job job;
+    job.run_one = &run_one_item;
+    HappensBefore(&job);
+    // Step 1, TBB's default grain of one item: items are coarse (a whole view or set), so
+    // balance beats amortised scheduling. The index form: TBB's inline code reads the ranges.
+    arena.execute([&] { tbb::parallel_for(size_t{0}, count, size_t{1}, Body{&job}); });
+    HappensAfter(&job.done);
   }
   for (const std::exception_ptr& error : errors) {
     if (error) std::rethrow_exception(error);
