@@ -4,7 +4,6 @@
 #include <ceres/rotation.h>
 
 #include <algorithm>
-#include <array>
 #include <chrono>
 #include <cmath>
 #include <memory>
@@ -14,7 +13,6 @@
 namespace rgbdcal {
 namespace {
 
-// One rigid transform as two parameter blocks: quaternion (Eigen's x, y, z, w) and translation.
 // A pose's two parameter blocks (quaternion x, y, z, w; translation), in ParameterStorage.
 struct PoseBlock {
   void Set(const Rigid3d& t) {
@@ -445,7 +443,7 @@ BundleResult BundleAdjustSet(const std::vector<BundleView>& views, const RigSpec
     ceres::Covariance::Options covariance_options;
     // Sparse QR: the problem is of full rank with the priors, and it is ~3x faster than the dense
     // SVD here. Eigen's, not SuiteSparse's: as fast on these problems, and its result does not
-    // vary from run to run (SuiteSparse's varied in the last digits with the threads' heaps).
+    // vary from run to run (SuiteSparse's still varied in its last digits).
     covariance_options.algorithm_type = ceres::SPARSE_QR;
     covariance_options.sparse_linear_algebra_library_type = ceres::EIGEN_SPARSE;
     covariance_options.num_threads = 1;
