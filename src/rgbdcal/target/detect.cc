@@ -164,26 +164,6 @@ std::optional<Eigen::Matrix3d> BoardHomography(const BoardSpec& spec, const Boar
   return FitHomography(in_board, in_image);
 }
 
-// How many of the board's markers `homography` places wholly inside the image, at least
-// `border_px` from its edges (OpenCV's detector drops quads closer than 3 px): the ones a second
-// pass could find. Markers cut by the image border are not missing.
-int MarkersPredictedInImage(const BoardSpec& spec, const Eigen::Matrix3d& homography,
-                            const cv::Size& image_size, double border_px = 3) {
-  int inside = 0;
-  for (int id = spec.first_marker_id; id < spec.EndMarkerId(); ++id) {
-    bool in = true;
-    for (int j = 0; j < 4 && in; ++j) {
-      const Eigen::Vector3d p =
-          homography * MarkerCornerInBoard(spec, MakeLabel(id, j)).head<2>().homogeneous();
-      in = p.z() > 0 && p.allFinite() && p.x() / p.z() >= border_px && p.y() / p.z() >= border_px &&
-           p.x() / p.z() <= image_size.width - 1 - border_px &&
-           p.y() / p.z() <= image_size.height - 1 - border_px;
-    }
-    inside += in ? 1 : 0;
-  }
-  return inside;
-}
-
 // The image region where board `spec`'s plate is, predicted by `homography`; nullopt if it
 // cannot be predicted.
 std::optional<cv::Rect> BoardRegion(const BoardSpec& spec, const Eigen::Matrix3d& homography,
@@ -209,6 +189,90 @@ std::optional<cv::Rect> BoardRegion(const BoardSpec& spec, const Eigen::Matrix3d
                           image;
   if (region.area() == 0) return std::nullopt;
   return region;
+}
+
+// Whether `homography` places all four corners of marker `id` inside the image, at least
+// `border_px` from its edges (OpenCV's detector drops quads closer than 3 px).
+bool MarkerPredictedInImage(const BoardSpec& spec, const Eigen::Matrix3d& homography, int id,
+                            const cv::Size& image_size, double border_px = 3) {
+  for (int j = 0; j < 4; ++j) {
+    const Eigen::Vector3d p =
+        homography * MarkerCornerInBoard(spec, MakeLabel(id, j)).head<2>().homogeneous();
+    const bool in = p.z() > 0 && p.allFinite() && p.x() / p.z() >= border_px &&
+                    p.y() / p.z() >= border_px &&
+                    p.x() / p.z() <= image_size.width - 1 - border_px &&
+                    p.y() / p.z() <= image_size.height - 1 - border_px;
+    if (!in) return false;
+  }
+  return true;
+}
+
+// How many of the board's markers `homography` places wholly inside the image: the ones a second
+// pass could find. Markers cut by the image border are not missing.
+int MarkersPredictedInImage(const BoardSpec& spec, const Eigen::Matrix3d& homography,
+                            const cv::Size& image_size) {
+  int inside = 0;
+  for (int id = spec.first_marker_id; id < spec.EndMarkerId(); ++id) {
+    inside += MarkerPredictedInImage(spec, homography, id, image_size) ? 1 : 0;
+  }
+  return inside;
+}
+
+// The image windows to search again for board `spec`'s missing markers (predicted wholly in view
+// by `homography`, not among `found_ids`): each marker with one square of margin on every side, so
+// its white surround and the adaptive threshold's largest window (23 px) fit inside. At the
+// paper's 1 m a window is ~55 px wide, where the board's outline is ~300 px: sharpening amplifies
+// pixel noise ~9x and OpenCV's contour search slows with it, so the area searched is the cost.
+void AppendMissingMarkerWindows(const BoardSpec& spec, const Eigen::Matrix3d& homography,
+                                const std::vector<int>& found_ids, const cv::Size& image_size,
+                                std::vector<cv::Rect>* windows) {
+  const cv::Rect image(0, 0, image_size.width, image_size.height);
+  const double scale = 1 + 2 * spec.square_length / spec.marker_length;
+  for (int id = spec.first_marker_id; id < spec.EndMarkerId(); ++id) {
+    if (std::find(found_ids.begin(), found_ids.end(), id) != found_ids.end()) continue;
+    if (!MarkerPredictedInImage(spec, homography, id, image_size)) continue;
+    Eigen::Vector2d centre = Eigen::Vector2d::Zero();
+    for (int j = 0; j < 4; ++j) centre += MarkerCornerInBoard(spec, MakeLabel(id, j)).head<2>();
+    centre /= 4;
+    double x0 = 1e18, y0 = 1e18, x1 = -1e18, y1 = -1e18;
+    bool projectable = true;
+    for (int j = 0; j < 4 && projectable; ++j) {
+      const Eigen::Vector2d corner = MarkerCornerInBoard(spec, MakeLabel(id, j)).head<2>();
+      const Eigen::Vector3d p = homography * (centre + scale * (corner - centre)).homogeneous();
+      projectable = p.z() > 0 && p.allFinite();
+      x0 = std::min(x0, p.x() / p.z());
+      y0 = std::min(y0, p.y() / p.z());
+      x1 = std::max(x1, p.x() / p.z());
+      y1 = std::max(y1, p.y() / p.z());
+    }
+    // A margin beyond the horizon: the marker itself is in view, so search the whole image.
+    if (!projectable) {
+      windows->push_back(image);
+      continue;
+    }
+    const cv::Rect window(cv::Point(static_cast<int>(std::max(-1.0, std::floor(x0))),
+                                    static_cast<int>(std::max(-1.0, std::floor(y0)))),
+                          cv::Point(static_cast<int>(std::min(1e6, std::ceil(x1))) + 1,
+                                    static_cast<int>(std::min(1e6, std::ceil(y1))) + 1));
+    if ((window & image).area() > 0) windows->push_back(window & image);
+  }
+}
+
+// Replaces overlapping windows by their bounding box until none overlap, so no pixel is
+// searched twice for the same marker.
+void MergeOverlapping(std::vector<cv::Rect>* windows) {
+  bool merged = true;
+  while (merged) {
+    merged = false;
+    for (size_t i = 0; i < windows->size() && !merged; ++i) {
+      for (size_t j = i + 1; j < windows->size() && !merged; ++j) {
+        if (((*windows)[i] & (*windows)[j]).area() == 0) continue;
+        (*windows)[i] |= (*windows)[j];
+        windows->erase(windows->begin() + static_cast<std::ptrdiff_t>(j));
+        merged = true;
+      }
+    }
+  }
 }
 
 }  // namespace
@@ -329,7 +393,7 @@ Detection BoardDetector::Detect(const cv::Mat& image, std::optional<int> view) c
 
     if (options_.sharpen == SharpenMode::kWhenMarkersMissing) {
       // Where do boards lack markers that should be in view? Search the sharpened image there.
-      std::optional<cv::Rect> region;
+      std::vector<cv::Rect> windows;
       bool whole_image = false;
       for (const int b : boards_of_dictionary) {
         const BoardSpec& spec = rig_.boards[b];
@@ -337,35 +401,47 @@ Detection BoardDetector::Detect(const cv::Mat& image, std::optional<int> view) c
         const int expected = homography ? MarkersPredictedInImage(spec, *homography, gray.size())
                                         : spec.NumMarkers();
         if (found[b].ids.size() >= options_.sharpen_below * expected) continue;
-        const std::optional<cv::Rect> board_region =
-            homography ? BoardRegion(spec, *homography, gray.size()) : std::nullopt;
-        if (!board_region) {
-          whole_image = true;
+        // A homography fitted to few markers predicts the others too loosely for windows one
+        // square wide: then the board's whole outline is searched.
+        if (homography && 2 * found[b].ids.size() < static_cast<size_t>(expected)) {
+          const std::optional<cv::Rect> outline = BoardRegion(spec, *homography, gray.size());
+          if (outline) {
+            windows.push_back(*outline);
+          } else {
+            whole_image = true;
+          }
+        } else if (homography) {
+          AppendMissingMarkerWindows(spec, *homography, found[b].ids, gray.size(), &windows);
         } else {
-          region = region ? (*region | *board_region) : *board_region;
+          whole_image = true;
         }
       }
-      if (whole_image) region = cv::Rect(0, 0, gray.cols, gray.rows);
-      if (region) {
+      if (whole_image) windows = {cv::Rect(0, 0, gray.cols, gray.rows)};
+      MergeOverlapping(&windows);
+      std::vector<std::vector<cv::Point2f>> rejected;
+      for (const cv::Rect& window : windows) {
         summary.sharpened = true;
-        aruco_adapter::MarkerDetectorParameters roi_parameters = parameters;
+        aruco_adapter::MarkerDetectorParameters window_parameters = parameters;
         // The same smallest marker in pixels: the rate is relative to the searched image.
-        roi_parameters.min_marker_perimeter_rate *=
+        window_parameters.min_marker_perimeter_rate *=
             static_cast<double>(std::max(gray.cols, gray.rows)) /
-            std::max(region->width, region->height);
+            std::max(window.width, window.height);
         aruco_adapter::RawMarkers more =
-            aruco_adapter::DetectMarkers(sharp()(*region), dictionary, roi_parameters);
-        const cv::Point2f offset(static_cast<float>(region->x), static_cast<float>(region->y));
+            aruco_adapter::DetectMarkers(sharp()(window), dictionary, window_parameters);
+        const cv::Point2f offset(static_cast<float>(window.x), static_cast<float>(window.y));
         for (auto& quad : more.corners) {
           for (cv::Point2f& p : quad) p += offset;
         }
         for (auto& quad : more.rejected) {
           for (cv::Point2f& p : quad) p += offset;
+          rejected.push_back(std::move(quad));
         }
         const std::vector<int> added = assign(more, /*strays=*/false);
         for (const int b : boards_of_dictionary) summary.boards[b].markers_sharpened += added[b];
-        refine(sharp(), &more.rejected);
-        raw.rejected = std::move(more.rejected);
+      }
+      if (!windows.empty()) {
+        refine(sharp(), &rejected);
+        raw.rejected = std::move(rejected);
       }
     }
     summary.rejected_candidates += static_cast<int>(raw.rejected.size());

@@ -51,10 +51,10 @@ enum class SharpenMode {
   kAlways,  // the paper's program: every image, before detection
   // Detect on the plain image first; where a considered board then lacks markers (fewer than
   // DetectionOptions::sharpen_below of those the found ones predict wholly inside the image),
-  // detect again on the sharpened image, within the board's outline as the markers found predict
-  // it (the whole image if none were found). The
-  // paper's kernel amplifies pixel noise ~9x, which makes OpenCV's contour search 8-15x slower on
-  // noisy 1280x720 images; this keeps its benefit (markers at 45 deg and 1.3 m) where it is needed.
+  // detect again on the sharpened image, around each missing marker as the markers found predict
+  // it (the whole image if none were found). The paper's kernel amplifies pixel noise ~9x, which
+  // makes OpenCV's contour search 8-15x slower on noisy 1280x720 images; this keeps its benefit
+  // (markers at 45 deg and 1.3 m) where it is needed, and only there.
   kWhenMarkersMissing,
 };
 // "never", "always", "when_missing".

@@ -7,6 +7,7 @@
 
 #include <cstdio>
 #include <opencv2/imgproc.hpp>
+#include <set>
 
 #include "rgbdcal/geometry/rigid3_matchers.h"
 #include "rgbdcal/target/board_pose.h"
@@ -374,6 +375,54 @@ TEST(Detect, SharpenIsThePapersKernel) {
   EXPECT_EQ(sharp.at<uint8_t>(0, 0), 100);
   image.at<uint8_t>(2, 2) = 200;  // saturates
   EXPECT_EQ(SharpenPaperKernel(image).at<uint8_t>(2, 2), 255);
+}
+
+// The second pass searches the sharpened image only around the markers the first pass missed
+// (when it found at least half of those in view; else the board's outline). On oblique views
+// that leave a few markers to it, it finds every marker that sharpening the whole image first
+// finds, each as accurately.
+TEST(Detect, SharpenedSecondPassFindsWhatSharpeningEverythingFinds) {
+  const RigSpec rig = OneBoard();
+  const BoardPattern pattern(rig.boards[0]);
+  const Intrinsics k = testing::D415ColorIntrinsics();
+  testing::RenderOptions render;
+  render.blur_sigma_px = 0.7;
+  render.seed = 7;
+  int from_second_pass = 0;
+  for (const double noise : {2.0, 4.0}) {
+    for (const auto& [distance_m, yaw_deg] :
+         {std::pair{1.0, 35.0}, {1.0, 45.0}, {1.1, 40.0}, {0.9, 50.0}}) {
+      SCOPED_TRACE(::testing::Message()
+                   << distance_m << " m, " << yaw_deg << " deg, noise " << noise);
+      render.noise_sigma = noise;
+      const Rigid3d cam_from_board =
+          testing::LookAtBoard(rig.boards[0], distance_m, yaw_deg, -10, 5);
+      const cv::Mat gray = testing::RenderGray({{&pattern, cam_from_board}}, k, render);
+      DetectionOptions plain, always;
+      plain.sharpen = SharpenMode::kNever;
+      always.sharpen = SharpenMode::kAlways;
+      auto ids = [](const Detection& detection) {
+        std::set<int> found;
+        for (const MarkerDetection* m : detection.MarkersOf(0)) found.insert(m->id);
+        return found;
+      };
+      const std::set<int> first = ids(BoardDetector(rig, plain).Detect(gray));
+      const Detection detection = BoardDetector(rig).Detect(gray);
+      const std::set<int> second = ids(detection);
+      const Detection sharpened = BoardDetector(rig, always).Detect(gray);
+      ASSERT_GE(2 * first.size(), 63u);  // the windows, not the outline, were searched
+      EXPECT_TRUE(detection.summary.sharpened);
+      for (const int id : first) EXPECT_TRUE(second.count(id)) << "marker " << id;
+      for (const int id : ids(sharpened)) EXPECT_TRUE(second.count(id)) << "marker " << id;
+      from_second_pass += static_cast<int>(second.size() - first.size());
+      const Errors e = Measure(detection, rig, {cam_from_board}, k);
+      EXPECT_LE(e.marker_max,
+                std::max(0.3, Measure(sharpened, rig, {cam_from_board}, k).marker_max));
+      EXPECT_LE(e.charuco_max, 0.3);
+    }
+  }
+  std::printf("markers the second pass added: %d\n", from_second_pass);
+  EXPECT_GE(from_second_pass, 50);  // 73 as written: 8 views, 1 to 16 markers each
 }
 
 }  // namespace
