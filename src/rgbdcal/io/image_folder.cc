@@ -301,13 +301,11 @@ ImageFolderSource::ImageFolderSource(const fs::path& dir) : dir_(dir) {
   count_ = depths.size();
 }
 
-RgbdFrame ImageFolderSource::ReadFrame(size_t k) const {
+DepthImage ImageFolderSource::ReadDepth(size_t k) const {
   if (k >= count_) {
     throw std::out_of_range(dir_.string() + " has " + std::to_string(count_) + " frames");
   }
   const fs::path depth_file = dir_ / FrameFileName("depth", k);
-  const fs::path color_file = dir_ / FrameFileName("color", k);
-  RgbdFrame frame;
   CheckPngSize(depth_file, metadata_.geometry.depth_intrinsics);
   const cv::Mat depth = cv::imread(depth_file.string(), cv::IMREAD_UNCHANGED);
   if (depth.empty()) Fail(depth_file, "cannot read as an image");
@@ -322,6 +320,17 @@ RgbdFrame ImageFolderSource::ReadFrame(size_t k) const {
                          " but intrinsics.json says " + std::to_string(depth_intrinsics.width) +
                          "x" + std::to_string(depth_intrinsics.height));
   }
+  DepthImage image;
+  image.data = depth;
+  image.depth_units_m = metadata_.depth_units_m;
+  image.stamp.frame_number = k;
+  return image;
+}
+
+RgbdFrame ImageFolderSource::ReadFrame(size_t k) const {
+  RgbdFrame frame;
+  frame.depth = ReadDepth(k);
+  const fs::path color_file = dir_ / FrameFileName("color", k);
   CheckPngSize(color_file, metadata_.geometry.color_intrinsics);
   const cv::Mat color = cv::imread(color_file.string(), cv::IMREAD_UNCHANGED);
   if (color.empty()) Fail(color_file, "cannot read as an image");
@@ -334,9 +343,6 @@ RgbdFrame ImageFolderSource::ReadFrame(size_t k) const {
                          " but intrinsics.json says " + std::to_string(color_intrinsics.width) +
                          "x" + std::to_string(color_intrinsics.height));
   }
-  frame.depth.data = depth;
-  frame.depth.depth_units_m = metadata_.depth_units_m;
-  frame.depth.stamp.frame_number = k;
   // OpenCV decodes to BGR(A); our colour images are RGB.
   cv::cvtColor(color, frame.color.data,
                color.channels() == 4 ? cv::COLOR_BGRA2RGB : cv::COLOR_BGR2RGB);

@@ -69,6 +69,7 @@ class ImageFolderSource : public RgbdSource {
   // Throws InputError naming the image for unreadable files, wrong bit depth or channel count, and
   // a size that differs from intrinsics.json.
   RgbdFrame ReadFrame(size_t k) const override;
+  DepthImage ReadDepth(size_t k) const override;
   std::vector<std::string> applied_filters() const override { return metadata_.filters; }
 
  private:

@@ -50,8 +50,13 @@ TEST(ImageFolder, WriteThenReadIsExact) {
     EXPECT_TRUE(SameBits(frame.depth.data, frames[k].depth.data)) << k;
     EXPECT_TRUE(SameBits(frame.color.data, frames[k].color.data)) << k;  // RGB order preserved
     EXPECT_EQ(frame.depth.depth_units_m, 0.00025);
+    const DepthImage depth = source->ReadDepth(k);
+    EXPECT_TRUE(SameBits(depth.data, frames[k].depth.data)) << k;
+    EXPECT_EQ(depth.depth_units_m, 0.00025);
+    EXPECT_EQ(depth.stamp.frame_number, k);
   }
   EXPECT_THROW(source->ReadFrame(3), std::out_of_range);
+  EXPECT_THROW(source->ReadDepth(3), std::out_of_range);
   // Nothing but the frames and intrinsics.json is left (no staging folder).
   EXPECT_EQ(std::distance(fs::directory_iterator(dir / "view"), {}), 7);
 }
@@ -136,6 +141,11 @@ TEST_F(ImageFolderBadInput, UnpairedGappedAndBadImages) {
   // Not an image at all.
   std::ofstream(dir_ / "depth_0000.png") << "garbage";
   ExpectError("cannot read as an image", true);
+  // A damaged colour image fails the frameset, not its depth alone.
+  cv::imwrite((dir_ / "depth_0000.png").string(), cv::Mat(30, 40, CV_16UC1, cv::Scalar(7)));
+  std::ofstream(dir_ / "color_0000.png") << "garbage";
+  ExpectError("color_0000.png", true);
+  EXPECT_EQ(OpenRgbdSource(dir_.path())->ReadDepth(0).at(3, 2), 7);
 }
 
 // Fuzzing regression (image_folder_fuzz, a damaged PNG header): a depth PNG declaring 30000x30000

@@ -548,6 +548,28 @@ size_t RealSenseBagReader::FrameSetCount() const {
   return impl_->depth_stream < 0 ? 0 : impl_->frames[impl_->depth_stream].size();
 }
 
+namespace {
+
+DepthImage ToDepthImage(const VideoFrame& frame) {
+  DepthImage depth;
+  depth.data = frame.data;
+  depth.depth_units_m = frame.depth_units_m;
+  depth.stamp = frame.stamp;
+  return depth;
+}
+
+}  // namespace
+
+DepthImage RealSenseBagReader::ReadDepthFrame(size_t k) const {
+  THROW_CHECK(impl_->depth_stream >= 0) << "no depth stream";
+  const size_t count = impl_->frames[impl_->depth_stream].size();
+  if (k >= count) {
+    throw std::out_of_range("recording has " + std::to_string(count) + " framesets, asked for " +
+                            std::to_string(k));
+  }
+  return ToDepthImage(impl_->Decode(impl_->depth_stream, k));
+}
+
 RealSenseBagReader::FrameSet RealSenseBagReader::ReadFrameSet(size_t k) const {
   THROW_CHECK(impl_->depth_stream >= 0 && impl_->color_stream >= 0)
       << "framesets need a depth and a colour stream";
@@ -592,9 +614,7 @@ RealSenseBagReader::FrameSet RealSenseBagReader::ReadFrameSet(size_t k) const {
   }
   set.color_index = color_index;
   set.gap_ms = stamp_gap_ms(color);
-  set.frame.depth.data = depth.data;
-  set.frame.depth.depth_units_m = depth.depth_units_m;
-  set.frame.depth.stamp = depth.stamp;
+  set.frame.depth = ToDepthImage(depth);
   set.frame.color.stamp = color.stamp;
   switch (color.format) {
     case PixelFormat::kRgb8:

@@ -136,6 +136,8 @@ class RealSenseBagReader {
   };
   size_t FrameSetCount() const;  // = depth frame count
   FrameSet ReadFrameSet(size_t k) const;
+  // The depth frame of frameset k (= ReadFrameSet(k).frame.depth) without decoding its colour.
+  DepthImage ReadDepthFrame(size_t k) const;
 
   // Depth and colour intrinsics and color_from_depth = color_from_ref * (depth_from_ref)^-1.
   RgbdGeometry Geometry() const;

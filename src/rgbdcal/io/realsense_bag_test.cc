@@ -13,6 +13,7 @@
 
 #include "rgbdcal/geometry/rigid3_matchers.h"
 #include "rgbdcal/io/bag_test_util.h"
+#include "rgbdcal/io/rgbd_source.h"
 #include "rgbdcal/util/error.h"
 #include "rgbdcal/util/parallel.h"
 
@@ -169,7 +170,15 @@ TEST(BagWriter, RgbdFramesRoundTripThroughFramesets) {
     EXPECT_EQ(set.frame.depth.stamp.frame_number, frames[k].depth.stamp.frame_number);
     EXPECT_EQ(set.frame.color.stamp.frame_number, frames[k].color.stamp.frame_number);
     EXPECT_DOUBLE_EQ(set.frame.depth.depth_units_m, static_cast<float>(0.001));
+    // The depth alone, as the temporal filter reads the frames before the one evaluated.
+    const DepthImage depth = reader.ReadDepthFrame(k);
+    EXPECT_TRUE(SameBits(depth.data, frames[k].depth.data));
+    EXPECT_EQ(depth.stamp.frame_number, frames[k].depth.stamp.frame_number);
+    EXPECT_EQ(depth.stamp.timestamp_ms, set.frame.depth.stamp.timestamp_ms);
+    EXPECT_EQ(depth.depth_units_m, set.frame.depth.depth_units_m);
+    EXPECT_TRUE(SameBits(OpenRgbdSource(dir / "view.bag")->ReadDepth(k).data, depth.data));
   }
+  EXPECT_THROW(reader.ReadDepthFrame(5), std::out_of_range);
 }
 
 // Colour frames that arrive late (capture time 20 ms after their exposure) still pair with the

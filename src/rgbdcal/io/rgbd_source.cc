@@ -16,6 +16,7 @@ class BagRgbdSource : public RgbdSource {
   const RgbdGeometry& geometry() const override { return geometry_; }
   size_t NumFrames() const override { return reader_.FrameSetCount(); }
   RgbdFrame ReadFrame(size_t k) const override { return reader_.ReadFrameSet(k).frame; }
+  DepthImage ReadDepth(size_t k) const override { return reader_.ReadDepthFrame(k); }
   std::vector<std::string> warnings() const override { return reader_.info().warnings; }
 
  private:

@@ -25,6 +25,9 @@ class RgbdSource {
   // Frameset k, colour in RGB. Throws InputError naming the file for unreadable frames and
   // std::out_of_range for k >= NumFrames().
   virtual RgbdFrame ReadFrame(size_t k) const = 0;
+  // The depth of frameset k alone, equal to ReadFrame(k).depth; sources override it to skip
+  // decoding the colour (the temporal filter reads every frame's depth, one frame's colour).
+  virtual DepthImage ReadDepth(size_t k) const { return ReadFrame(k).depth; }
   // Depth filters already applied to the stored depth (image folders written by `export`).
   virtual std::vector<std::string> applied_filters() const { return {}; }
   // Things the reader noticed and worked around (e.g. default depth units).

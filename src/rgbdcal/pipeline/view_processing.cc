@@ -27,7 +27,7 @@ double MsSince(Clock::time_point start) {
   return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
 }
 
-// FNV-1a over the whole file: identifies the exact input in results.json.
+// XXH64 over the whole file: identifies the exact input in results.json.
 std::string HashFile(const fs::path& path) {
   std::ifstream in(path, std::ios::binary);
   XXH64_state_t* state = XXH64_createState();
@@ -71,8 +71,15 @@ ViewData ProcessView(const DatasetView& view, const DatasetConfig& config,
     const bool filtered = std::count(variants.begin(), variants.end(), "on") > 0;
     double read_ms = 0, filter_ms = 0;
     for (size_t k = 0; k <= chosen; ++k) {
+      // Only the chosen frame's colour is used: the earlier frames are read as depth alone.
+      if (k < chosen && !filtered) continue;
       auto read_start = Clock::now();
-      RgbdFrame frame = source->ReadFrame(k);
+      RgbdFrame frame;
+      if (k == chosen) {
+        frame = source->ReadFrame(k);
+      } else {
+        frame.depth = source->ReadDepth(k);
+      }
       read_ms += MsSince(read_start);
       if (filtered) {
         if (!(geometry.stereo_baseline_m > 0)) {
