@@ -176,7 +176,18 @@ IcpResult RegisterViewsIcp(const std::vector<IcpView>& views, const IcpOptions& 
             (views[j].initial_base_from_cam.Inverse() * views[i].initial_base_from_cam).ToMatrix();
         const reg::RegistrationResult registration =
             Register(*clouds[i], *clouds[j], init, false, options);
+        IcpPair& pair = result.pairs.emplace_back();
+        pair.camera_a = views[i].camera;
+        pair.camera_b = views[j].camera;
+        pair.start_fitness =
+            reg::EvaluateRegistration(*clouds[i], *clouds[j], final_distance, init).fitness_;
+        pair.fitness = registration.fitness_;
+        pair.inlier_rmse_m = registration.inlier_rmse_;
+        const Rigid3d moved = ToRigid(registration.transformation_) * ToRigid(init).Inverse();
+        pair.moved_m = moved.translation.norm();
+        pair.moved_deg = RadToDeg(RotationDistanceRad(moved, Rigid3d::Identity()));
         if (registration.fitness_ < options.min_edge_fitness) continue;
+        pair.edge = true;
         best_fitness[i] = std::max(best_fitness[i], registration.fitness_);
         best_fitness[j] = std::max(best_fitness[j], registration.fitness_);
         const Eigen::Matrix6d information = reg::GetInformationMatrixFromPointClouds(
@@ -190,6 +201,17 @@ IcpResult RegisterViewsIcp(const std::vector<IcpView>& views, const IcpOptions& 
       const reg::GlobalOptimizationOption option(final_distance, 0.25, 1.0, node_of[reference]);
       reg::GlobalOptimization(graph, reg::GlobalOptimizationLevenbergMarquardt(),
                               reg::GlobalOptimizationConvergenceCriteria(), option);
+    }
+    // The optimisation returns the graph without the edges it pruned.
+    std::map<int, int> camera_of_node;
+    for (const auto& [i, node] : node_of) camera_of_node[node] = views[i].camera;
+    for (const reg::PoseGraphEdge& edge : graph.edges_) {
+      for (IcpPair& pair : result.pairs) {
+        if (pair.camera_a == camera_of_node[edge.source_node_id_] &&
+            pair.camera_b == camera_of_node[edge.target_node_id_]) {
+          pair.kept = true;
+        }
+      }
     }
     for (size_t i : usable) {
       IcpViewResult& out = result.cameras[views[i].camera];

@@ -79,9 +79,25 @@ struct IcpSummary {
   double time_ms = 0;
 };
 
+// Multiway: one pair's registration (view a's cloud onto view b's) and what became of it. The
+// record says why a pose graph fails: pairs that share too little, and pairs whose ICP slid away
+// from a good start (on mostly planar overlap point-to-plane ICP is free to slide and turn).
+struct IcpPair {
+  int camera_a = 0, camera_b = 0;
+  // Share of a's points with a correspondence in b within the final distance: at the initial
+  // poses, and after the pair's ICP.
+  double start_fitness = 0, fitness = 0;
+  double inlier_rmse_m = 0;
+  // How far the pair's ICP moved cam_b_from_cam_a from its initial value (translation, rotation).
+  double moved_m = 0, moved_deg = 0;
+  bool edge = false;  // fitness >= min_edge_fitness: added to the pose graph
+  bool kept = false;  // an edge the line process kept
+};
+
 struct IcpResult {
   std::map<int, IcpViewResult> cameras;
   std::map<int, std::string> failures;
+  std::vector<IcpPair> pairs;  // multiway: every pair of usable views, a < b in view order
   IcpSummary summary;
 };
 

@@ -132,6 +132,56 @@ TEST(Icp, MultiwayRecoversEveryViewFromTheReference) {
                 Rigid3dNear(scene.base_from_cam[static_cast<size_t>(c)], 1e-6, 1e-6))
         << "view " << c;
   }
+  // Every pair recorded: each pair's ICP moved its relative pose from the initial poses' value to
+  // the true one, and became an edge the optimisation kept.
+  ASSERT_EQ(result.pairs.size(), 3u);
+  for (const IcpPair& pair : result.pairs) {
+    SCOPED_TRACE(::testing::Message() << pair.camera_a << "-" << pair.camera_b);
+    const auto pose = [&](int c, bool initial) {
+      return initial ? views[static_cast<size_t>(c)].initial_base_from_cam
+                     : scene.base_from_cam[static_cast<size_t>(c)];
+    };
+    const Rigid3d start = pose(pair.camera_b, true).Inverse() * pose(pair.camera_a, true);
+    const Rigid3d truth = pose(pair.camera_b, false).Inverse() * pose(pair.camera_a, false);
+    const Rigid3d moved = truth * start.Inverse();
+    EXPECT_NEAR(pair.moved_m, moved.translation.norm(), 1e-6);
+    EXPECT_NEAR(pair.moved_deg, RadToDeg(RotationDistanceRad(moved, Rigid3d::Identity())), 1e-5);
+    EXPECT_GT(pair.moved_m, 0.004);  // the offsets are 6-9 mm
+    EXPECT_LE(pair.start_fitness, pair.fitness);
+    EXPECT_GT(pair.fitness, 0.3);
+    EXPECT_LT(pair.inlier_rmse_m, 1e-6);
+    EXPECT_TRUE(pair.edge);
+    EXPECT_TRUE(pair.kept);
+  }
+  EXPECT_EQ(result.pairs[0].camera_a, 0);
+  EXPECT_EQ(result.pairs[0].camera_b, 1);
+}
+
+// A view 5 m from the others shares nothing with them: its pairs are recorded, but no edge.
+TEST(Icp, MultiwayRecordsPairsWithoutOverlap) {
+  const Scene scene;
+  std::vector<IcpView> views = {scene.View(0, scene.base_from_cam[0]),
+                                scene.View(1, scene.base_from_cam[1])};
+  IcpView far = scene.View(2, scene.base_from_cam[2]);
+  far.initial_base_from_cam =
+      Rigid3d(Eigen::Quaterniond::Identity(), Eigen::Vector3d(5, 0, 0)) * scene.base_from_cam[2];
+  views.push_back(far);
+  IcpOptions options = ExactOptions(IcpMethod::kMultiway);
+  options.reference_camera = 0;
+  const IcpResult result = RegisterViewsIcp(views, options);
+  ASSERT_TRUE(result.summary.success);
+  ASSERT_EQ(result.pairs.size(), 3u);
+  EXPECT_EQ(result.summary.edges, 1);
+  for (const IcpPair& pair : result.pairs) {
+    const bool with_far = pair.camera_b == 2;
+    EXPECT_EQ(pair.edge, !with_far) << pair.camera_a << "-" << pair.camera_b;
+    if (with_far) {
+      EXPECT_EQ(pair.start_fitness, 0);
+    } else {
+      EXPECT_NEAR(pair.moved_m, 0, 1e-6);  // exact start, exact end
+    }
+  }
+  EXPECT_FALSE(result.cameras.at(2).registered);
 }
 
 TEST(Icp, WithoutOverlapAViewKeepsItsInitialPose) {

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "rgbdcal/calib/icp.h"
 #include "rgbdcal/geometry/rigid3.h"
 #include "rgbdcal/target/rig.h"
 
@@ -49,8 +50,9 @@ struct PoseMethodResult {
   // to its lifted corners and clouds before they are placed).
   std::map<int, PoseStd> pose_std;
   std::map<int, DepthCorrection> depth_correction;
-  double time_ms = 0;   // the method's run time for the set
-  std::string message;  // the method's own summary (e.g. the solver's report), if any
+  std::vector<IcpPair> icp_pairs;  // icp-multiway: its pairwise registrations
+  double time_ms = 0;              // the method's run time for the set
+  std::string message;             // the method's own summary (e.g. the solver's report), if any
 };
 
 // Method 3, robot TCP + hand-eye: base_from_cam_i = base_from_tcp_i * tcp_from_cam.

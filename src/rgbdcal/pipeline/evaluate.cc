@@ -230,6 +230,18 @@ EvaluationResult EvaluateDataset(const fs::path& dir, const EvaluateOptions& opt
         }
         result.estimates.push_back(estimate);
       }
+      for (const IcpPair& pair : poses[method].icp_pairs) {
+        result.icp_pairs.push_back({{"set", take},
+                                    {"method", method},
+                                    {"cameras", {pair.camera_a, pair.camera_b}},
+                                    {"start_fitness", pair.start_fitness},
+                                    {"fitness", pair.fitness},
+                                    {"inlier_rmse_mm", 1e3 * pair.inlier_rmse_m},
+                                    {"moved_mm", 1e3 * pair.moved_m},
+                                    {"moved_deg", pair.moved_deg},
+                                    {"edge", pair.edge},
+                                    {"kept", pair.kept}});
+      }
       for (const auto& [camera, pose] : poses[method].base_from_cam) {
         result.poses.push_back({take, camera, method, pose});
       }
@@ -440,6 +452,7 @@ json ResultsJson(const std::vector<EvaluationResult>& results) {
                         {"config", result.config},
                         {"timings_ms", result.timings_ms},
                         {"estimates", result.estimates},
+                        {"icp_pairs", result.icp_pairs},
                         {"inputs", result.inputs},
                         {"views", result.views},
                         {"statistics", per_set},

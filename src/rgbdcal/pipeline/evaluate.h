@@ -99,6 +99,8 @@ struct EvaluationResult {
   // Per set and camera, what the methods that estimate more than a pose report (bundle): pose
   // standard deviations and depth corrections.
   nlohmann::json estimates = nlohmann::json::array();
+  // icp-multiway's pairwise registrations, per set (see IcpPair).
+  nlohmann::json icp_pairs = nlohmann::json::array();
   nlohmann::json boards;  // the rig's boards: size and every marker corner in the board frame
 };
 

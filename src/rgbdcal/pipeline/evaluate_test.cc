@@ -7,6 +7,8 @@
 #include <fstream>
 #include <map>
 #include <random>
+#include <set>
+#include <tuple>
 
 #include "rgbdcal/io/bag_test_util.h"
 #include "rgbdcal/pipeline/view_processing.h"
@@ -98,6 +100,31 @@ TEST_F(EvaluateSimulated, ThreadCountDoesNotChangeTheResult) {
   }
   EXPECT_EQ(three.views, one.views);
   EXPECT_EQ(three.inputs, one.inputs);
+}
+
+// icp-multiway records every pairwise registration of every set, as results.json lists them.
+TEST_F(EvaluateSimulated, MultiwayListsEveryPairOfEverySet) {
+  EvaluateOptions options = Options(2, "on");
+  options.methods = {"tcp", "icp-multiway"};
+  const EvaluationResult result = EvaluateDataset(dir_->path(), options);
+  ASSERT_EQ(result.takes.size(), 3u);
+  ASSERT_EQ(result.icp_pairs.size(), 3u * 15);  // six views: 15 pairs per set
+  std::set<std::tuple<int, int, int>> seen;
+  for (const nlohmann::json& pair : result.icp_pairs) {
+    SCOPED_TRACE(pair.dump());
+    EXPECT_EQ(pair["method"], "icp-multiway");
+    const int a = pair["cameras"][0], b = pair["cameras"][1];
+    EXPECT_LT(a, b);
+    seen.insert({pair["set"].get<int>(), a, b});
+    for (const char* fitness : {"start_fitness", "fitness"}) {
+      EXPECT_GE(pair[fitness].get<double>(), 0);
+      EXPECT_LE(pair[fitness].get<double>(), 1);
+    }
+    EXPECT_GE(pair["moved_mm"].get<double>(), 0);
+    EXPECT_EQ(pair["edge"].get<bool>(), pair["fitness"].get<double>() >= 0.3);
+    EXPECT_TRUE(!pair["kept"].get<bool>() || pair["edge"].get<bool>());
+  }
+  EXPECT_EQ(seen.size(), result.icp_pairs.size());
 }
 
 // Batch resilience: two sets with corrupt recordings (one cut off, one random bytes) are listed

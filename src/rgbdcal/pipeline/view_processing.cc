@@ -428,6 +428,7 @@ PoseMethodResult EstimateIcpPoses(const std::string& method,
     }
     result.base_from_cam[camera] = pose.base_from_cam;
   }
+  result.icp_pairs = icp.pairs;
   result.message = icp.summary.message;
   return result;
 }
