@@ -71,10 +71,10 @@ ViewData ProcessView(const DatasetView& view, const DatasetConfig& config,
     const bool filtered = std::count(variants.begin(), variants.end(), "on") > 0;
     double read_ms = 0, filter_ms = 0;
     for (size_t k = 0; k <= chosen; ++k) {
-      // Only the chosen frame's colour is used: the earlier frames are read as depth alone.
-      if (k < chosen && !filtered) continue;
+      if (k < chosen && !filtered) continue;  // unfiltered, the earlier frames are not used
       auto read_start = Clock::now();
       RgbdFrame frame;
+      // Only the chosen frame's colour is used: the earlier frames are read as depth alone.
       if (k == chosen) {
         frame = source->ReadFrame(k);
       } else {
