@@ -131,7 +131,6 @@ void DepthFilterChain::Reset() { temporal_.Reset(); }
 void DepthFilterChain::Process(const DepthImage& depth, const Intrinsics& intrinsics,
                                double baseline_m, DepthImage* filtered,
                                Intrinsics* filtered_intrinsics, DepthFilterChainSummary* summary) {
-  THROW_CHECK(filtered != nullptr);
   THROW_CHECK(depth.data.type() == CV_16UC1) << "depth must be CV_16UC1";
   THROW_CHECK(depth.width() == intrinsics.width && depth.height() == intrinsics.height)
       << "depth image " << depth.width() << "x" << depth.height() << " vs intrinsics "
@@ -152,11 +151,14 @@ void DepthFilterChain::Process(const DepthImage& depth, const Intrinsics& intrin
     DecimationFilter(options_.decimation_options, depth, &work_);
     current = DecimatedIntrinsics(intrinsics, options_.decimation_options.factor);
     s.decimation_ms = MsSince(t);
-  } else {
-    depth.data.copyTo(work_.data);
+  } else if (options_.threshold || !options_.UsesDisparity()) {
+    depth.data.copyTo(work_.data);  // the filters below work in place
     work_.depth_units_m = depth.depth_units_m;
     work_.stamp = depth.stamp;
   }
+  // Without decimation or threshold the disparity conversion reads the input itself.
+  const DepthImage& to_convert =
+      options_.decimation || options_.threshold || !options_.UsesDisparity() ? work_ : depth;
   if (options_.threshold) {
     t = Clock::now();
     ThresholdFilter(options_.threshold_options, &work_);
@@ -164,7 +166,7 @@ void DepthFilterChain::Process(const DepthImage& depth, const Intrinsics& intrin
   }
   if (options_.UsesDisparity()) {
     t = Clock::now();
-    DepthToDisparity(work_, DisparityFactor(baseline_m, current.fx, work_.depth_units_m),
+    DepthToDisparity(to_convert, DisparityFactor(baseline_m, current.fx, to_convert.depth_units_m),
                      &disparity_);
     s.to_disparity_ms = MsSince(t);
     if (options_.spatial) {
@@ -176,6 +178,10 @@ void DepthFilterChain::Process(const DepthImage& depth, const Intrinsics& intrin
       t = Clock::now();
       temporal_.Apply(&disparity_);
       s.temporal_ms = MsSince(t);
+    }
+    if (filtered == nullptr) {  // the frame only advances the temporal state
+      s.total_ms = MsSince(start);
+      return;
     }
     if (options_.hole_filling) {
       t = Clock::now();
@@ -195,6 +201,10 @@ void DepthFilterChain::Process(const DepthImage& depth, const Intrinsics& intrin
       t = Clock::now();
       temporal_.Apply(&work_);
       s.temporal_ms = MsSince(t);
+    }
+    if (filtered == nullptr) {
+      s.total_ms = MsSince(start);
+      return;
     }
     if (options_.hole_filling) {
       t = Clock::now();

@@ -97,8 +97,11 @@ class DepthFilterChain {
   // Filters the next frame. `intrinsics` describe `depth` (their fx converts to disparity, and
   // decimation rescales them into `filtered_intrinsics`); `baseline_m` is the stereo baseline in
   // metres (RealSense Stereo_Baseline / 1000), used only if options().UsesDisparity().
-  // `filtered` may be `depth` itself. Throws std::logic_error on violated preconditions (depth
-  // not CV_16UC1 of the intrinsics' size, baseline not positive when needed).
+  // `filtered` may be `depth` itself, or nullptr: the frame then only advances the temporal state
+  // (the frames before the one a caller uses), and hole filling and the conversion back to depth
+  // are skipped; the next output is the same as if every frame had been output. Throws
+  // std::logic_error on violated preconditions (depth not CV_16UC1 of the intrinsics' size,
+  // baseline not positive when needed).
   void Process(const DepthImage& depth, const Intrinsics& intrinsics, double baseline_m,
                DepthImage* filtered, Intrinsics* filtered_intrinsics = nullptr,
                DepthFilterChainSummary* summary = nullptr);

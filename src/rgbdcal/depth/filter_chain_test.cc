@@ -149,6 +149,39 @@ TEST(DepthFilterChain, DepthDomainRunsTheZ16PathsWithHoleFilling) {
   EXPECT_TRUE(SameImage(depth.data, expected.data));
 }
 
+// Frames fed without an output (the ones before the frame a caller uses) advance the temporal
+// state exactly as output frames do, in every domain and with every stage.
+TEST(DepthFilterChain, FramesWithoutOutputLeaveTheSameState) {
+  DepthFilterChainOptions depth_domain = DepthFilterChainOptions::Paper();
+  depth_domain.disparity_domain = false;
+  depth_domain.hole_filling = true;
+  DepthFilterChainOptions with_hole_filling = DepthFilterChainOptions::Paper();
+  with_hole_filling.hole_filling = true;
+  const Intrinsics intrinsics = depth_test::D415DepthIntrinsics();
+  for (const DepthFilterChainOptions& options :
+       {DepthFilterChainOptions::Paper(), DepthFilterChainOptions::Viewer(), depth_domain,
+        with_hole_filling}) {
+    DepthFilterChain every(options), last(options);
+    DepthImage from_every, from_last;
+    Intrinsics every_intrinsics, last_intrinsics;
+    for (uint32_t frame = 1; frame <= 4; ++frame) {
+      const DepthImage depth = NoisyFrame(frame);
+      every.Process(depth, intrinsics, kD415BaselineM, &from_every, &every_intrinsics);
+      last.Process(depth, intrinsics, kD415BaselineM, frame < 4 ? nullptr : &from_last,
+                   &last_intrinsics);
+    }
+    EXPECT_TRUE(SameImage(from_every.data, from_last.data));
+    EXPECT_EQ(every_intrinsics, last_intrinsics);
+    EXPECT_EQ(from_last.stamp.frame_number, 4u);
+    EXPECT_EQ(from_last.depth_units_m, from_every.depth_units_m);
+    // The temporal filter did smooth over the frames: the last frame alone differs.
+    DepthFilterChain single(options);
+    DepthImage alone;
+    single.Process(NoisyFrame(4), intrinsics, kD415BaselineM, &alone);
+    EXPECT_FALSE(SameImage(alone.data, from_last.data));
+  }
+}
+
 TEST(DepthFilterChain, PaperPresetReducesDepthNoiseOverASequence) {
   const Intrinsics intrinsics = depth_test::D415DepthIntrinsics();
   const DepthImage truth = NoisyFrame(1, 0.0);

@@ -87,7 +87,9 @@ ViewData ProcessView(const DatasetView& view, const DatasetConfig& config,
         }
         auto filter_start = Clock::now();
         DepthImage out;
-        chain.Process(frame.depth, geometry.depth_intrinsics, geometry.stereo_baseline_m, &out);
+        // The earlier frames only feed the temporal filter's state.
+        chain.Process(frame.depth, geometry.depth_intrinsics, geometry.stereo_baseline_m,
+                      k == chosen ? &out : nullptr);
         filter_ms += MsSince(filter_start);
         if (k == chosen) depth["on"] = out;
       }
