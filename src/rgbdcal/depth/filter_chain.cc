@@ -143,6 +143,7 @@ void DepthFilterChain::Process(const DepthImage& depth, const Intrinsics& intrin
   DepthFilterChainSummary local;
   DepthFilterChainSummary& s = summary ? *summary : local;
   s = DepthFilterChainSummary();
+  if (filtered == nullptr && !options_.temporal) return;  // no state to advance
   if (summary) s.input_valid_pixels = CountValid(depth.data);
 
   Intrinsics current = intrinsics;
@@ -157,8 +158,8 @@ void DepthFilterChain::Process(const DepthImage& depth, const Intrinsics& intrin
     work_.stamp = depth.stamp;
   }
   // Without decimation or threshold the disparity conversion reads the input itself.
-  const DepthImage& to_convert =
-      options_.decimation || options_.threshold || !options_.UsesDisparity() ? work_ : depth;
+  const bool read_input = !options_.decimation && !options_.threshold && options_.UsesDisparity();
+  const DepthImage& to_convert = read_input ? depth : work_;
   if (options_.threshold) {
     t = Clock::now();
     ThresholdFilter(options_.threshold_options, &work_);

@@ -157,10 +157,12 @@ TEST(DepthFilterChain, FramesWithoutOutputLeaveTheSameState) {
   depth_domain.hole_filling = true;
   DepthFilterChainOptions with_hole_filling = DepthFilterChainOptions::Paper();
   with_hole_filling.hole_filling = true;
+  DepthFilterChainOptions spatial_only = DepthFilterChainOptions::Paper();
+  spatial_only.temporal = false;
   const Intrinsics intrinsics = depth_test::D415DepthIntrinsics();
   for (const DepthFilterChainOptions& options :
        {DepthFilterChainOptions::Paper(), DepthFilterChainOptions::Viewer(), depth_domain,
-        with_hole_filling}) {
+        with_hole_filling, spatial_only}) {
     DepthFilterChain every(options), last(options);
     DepthImage from_every, from_last;
     Intrinsics every_intrinsics, last_intrinsics;
@@ -174,11 +176,12 @@ TEST(DepthFilterChain, FramesWithoutOutputLeaveTheSameState) {
     EXPECT_EQ(every_intrinsics, last_intrinsics);
     EXPECT_EQ(from_last.stamp.frame_number, 4u);
     EXPECT_EQ(from_last.depth_units_m, from_every.depth_units_m);
-    // The temporal filter did smooth over the frames: the last frame alone differs.
+    // The temporal filter did smooth over the frames: the last frame alone differs (without it,
+    // the earlier frames change nothing).
     DepthFilterChain single(options);
     DepthImage alone;
     single.Process(NoisyFrame(4), intrinsics, kD415BaselineM, &alone);
-    EXPECT_FALSE(SameImage(alone.data, from_last.data));
+    EXPECT_EQ(SameImage(alone.data, from_last.data), !options.temporal);
   }
 }
 
