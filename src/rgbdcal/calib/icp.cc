@@ -172,8 +172,9 @@ IcpResult RegisterViewsIcp(const std::vector<IcpView>& views, const IcpOptions& 
       for (size_t b = a + 1; b < usable.size(); ++b) {
         const size_t i = usable[a], j = usable[b];
         // cam_j_from_cam_i, from the initial poses.
-        const Eigen::Matrix4d init =
-            (views[j].initial_base_from_cam.Inverse() * views[i].initial_base_from_cam).ToMatrix();
+        const Rigid3d start =
+            views[j].initial_base_from_cam.Inverse() * views[i].initial_base_from_cam;
+        const Eigen::Matrix4d init = start.ToMatrix();
         const reg::RegistrationResult registration =
             Register(*clouds[i], *clouds[j], init, false, options);
         IcpPair& pair = result.pairs.emplace_back();
@@ -183,7 +184,7 @@ IcpResult RegisterViewsIcp(const std::vector<IcpView>& views, const IcpOptions& 
             reg::EvaluateRegistration(*clouds[i], *clouds[j], final_distance, init).fitness_;
         pair.fitness = registration.fitness_;
         pair.inlier_rmse_m = registration.inlier_rmse_;
-        const Rigid3d moved = ToRigid(registration.transformation_) * ToRigid(init).Inverse();
+        const Rigid3d moved = ToRigid(registration.transformation_) * start.Inverse();
         pair.moved_m = moved.translation.norm();
         pair.moved_deg = RadToDeg(RotationDistanceRad(moved, Rigid3d::Identity()));
         if (registration.fitness_ < options.min_edge_fitness) continue;

@@ -64,14 +64,14 @@ ViewData ProcessView(const DatasetView& view, const DatasetConfig& config,
       throw InputError(view.recording, "has " + std::to_string(count) + " frames; --frame " +
                                            std::to_string(options.frame) + " does not exist");
     }
-    // Raw frames up to the chosen one: the temporal filter runs over all of them.
+    // Raw frames up to the chosen one: the temporal filter runs over all of them (unfiltered, only
+    // the chosen one is read).
     std::map<std::string, DepthImage> depth;
     ColorImage color;
     DepthFilterChain chain(options.filter_chain);
     const bool filtered = std::count(variants.begin(), variants.end(), "on") > 0;
     double read_ms = 0, filter_ms = 0;
-    for (size_t k = 0; k <= chosen; ++k) {
-      if (k < chosen && !filtered) continue;  // unfiltered, the earlier frames are not used
+    for (size_t k = filtered ? 0 : chosen; k <= chosen; ++k) {
       auto read_start = Clock::now();
       RgbdFrame frame;
       // Only the chosen frame's colour is used: the earlier frames are read as depth alone.

@@ -1,5 +1,7 @@
 #include "rgbdcal/target/detect.h"
 
+#include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -164,30 +166,39 @@ std::optional<Eigen::Matrix3d> BoardHomography(const BoardSpec& spec, const Boar
   return FitHomography(in_board, in_image);
 }
 
-// The image region where board `spec`'s plate is, predicted by `homography`; nullopt if it
-// cannot be predicted.
-std::optional<cv::Rect> BoardRegion(const BoardSpec& spec, const Eigen::Matrix3d& homography,
+// The pixel rectangle, clipped to the image, around the board-plane points `in_board` placed by
+// `homography` (it may be empty); nullopt if a point lies beyond the horizon.
+std::optional<cv::Rect> ImageBounds(const Eigen::Matrix3d& homography,
+                                    const std::array<Eigen::Vector2d, 4>& in_board,
                                     const cv::Size& image_size) {
-  const double m = spec.margin + spec.square_length;
   double x0 = 1e18, y0 = 1e18, x1 = -1e18, y1 = -1e18;
-  for (const Eigen::Vector2d& corner :
-       {Eigen::Vector2d(-m, -m), Eigen::Vector2d(spec.width() + m, -m),
-        Eigen::Vector2d(spec.width() + m, spec.height() + m),
-        Eigen::Vector2d(-m, spec.height() + m)}) {
-    const Eigen::Vector3d p = homography * corner.homogeneous();
-    if (!(p.z() > 0) || !p.allFinite()) return std::nullopt;  // the outline crosses the horizon
+  for (const Eigen::Vector2d& point : in_board) {
+    const Eigen::Vector3d p = homography * point.homogeneous();
+    if (!(p.z() > 0) || !p.allFinite()) return std::nullopt;
     x0 = std::min(x0, p.x() / p.z());
     y0 = std::min(y0, p.y() / p.z());
     x1 = std::max(x1, p.x() / p.z());
     y1 = std::max(y1, p.y() / p.z());
   }
-  const cv::Rect image(0, 0, image_size.width, image_size.height);
-  const cv::Rect region = cv::Rect(cv::Point(static_cast<int>(std::max(-1.0, std::floor(x0))),
-                                             static_cast<int>(std::max(-1.0, std::floor(y0)))),
-                                   cv::Point(static_cast<int>(std::min(1e6, std::ceil(x1))) + 1,
-                                             static_cast<int>(std::min(1e6, std::ceil(y1))) + 1)) &
-                          image;
-  if (region.area() == 0) return std::nullopt;
+  const cv::Rect bounds(cv::Point(static_cast<int>(std::max(-1.0, std::floor(x0))),
+                                  static_cast<int>(std::max(-1.0, std::floor(y0)))),
+                        cv::Point(static_cast<int>(std::min(1e6, std::ceil(x1))) + 1,
+                                  static_cast<int>(std::min(1e6, std::ceil(y1))) + 1));
+  return bounds & cv::Rect(0, 0, image_size.width, image_size.height);
+}
+
+// The image region where board `spec`'s plate is, predicted by `homography`; nullopt if it
+// cannot be predicted (the outline crosses the horizon or misses the image).
+std::optional<cv::Rect> BoardRegion(const BoardSpec& spec, const Eigen::Matrix3d& homography,
+                                    const cv::Size& image_size) {
+  const double m = spec.margin + spec.square_length;
+  const std::optional<cv::Rect> region =
+      ImageBounds(homography,
+                  {Eigen::Vector2d(-m, -m), Eigen::Vector2d(spec.width() + m, -m),
+                   Eigen::Vector2d(spec.width() + m, spec.height() + m),
+                   Eigen::Vector2d(-m, spec.height() + m)},
+                  image_size);
+  if (!region || region->area() == 0) return std::nullopt;
   return region;
 }
 
@@ -226,35 +237,21 @@ int MarkersPredictedInImage(const BoardSpec& spec, const Eigen::Matrix3d& homogr
 void AppendMissingMarkerWindows(const BoardSpec& spec, const Eigen::Matrix3d& homography,
                                 const std::vector<int>& found_ids, const cv::Size& image_size,
                                 std::vector<cv::Rect>* windows) {
-  const cv::Rect image(0, 0, image_size.width, image_size.height);
   const double scale = 1 + 2 * spec.square_length / spec.marker_length;
   for (int id = spec.first_marker_id; id < spec.EndMarkerId(); ++id) {
     if (std::find(found_ids.begin(), found_ids.end(), id) != found_ids.end()) continue;
     if (!MarkerPredictedInImage(spec, homography, id, image_size)) continue;
-    Eigen::Vector2d centre = Eigen::Vector2d::Zero();
-    for (int j = 0; j < 4; ++j) centre += MarkerCornerInBoard(spec, MakeLabel(id, j)).head<2>();
-    centre /= 4;
-    double x0 = 1e18, y0 = 1e18, x1 = -1e18, y1 = -1e18;
-    bool projectable = true;
-    for (int j = 0; j < 4 && projectable; ++j) {
-      const Eigen::Vector2d corner = MarkerCornerInBoard(spec, MakeLabel(id, j)).head<2>();
-      const Eigen::Vector3d p = homography * (centre + scale * (corner - centre)).homogeneous();
-      projectable = p.z() > 0 && p.allFinite();
-      x0 = std::min(x0, p.x() / p.z());
-      y0 = std::min(y0, p.y() / p.z());
-      x1 = std::max(x1, p.x() / p.z());
-      y1 = std::max(y1, p.y() / p.z());
+    std::array<Eigen::Vector2d, 4> corners;
+    for (int j = 0; j < 4; ++j) corners[j] = MarkerCornerInBoard(spec, MakeLabel(id, j)).head<2>();
+    const Eigen::Vector2d centre = (corners[0] + corners[1] + corners[2] + corners[3]) / 4;
+    for (Eigen::Vector2d& corner : corners) corner = centre + scale * (corner - centre);
+    const std::optional<cv::Rect> window = ImageBounds(homography, corners, image_size);
+    if (!window) {
+      // A margin beyond the horizon: the marker itself is in view, so search the whole image.
+      windows->push_back(cv::Rect(0, 0, image_size.width, image_size.height));
+    } else if (window->area() > 0) {
+      windows->push_back(*window);
     }
-    // A margin beyond the horizon: the marker itself is in view, so search the whole image.
-    if (!projectable) {
-      windows->push_back(image);
-      continue;
-    }
-    const cv::Rect window(cv::Point(static_cast<int>(std::max(-1.0, std::floor(x0))),
-                                    static_cast<int>(std::max(-1.0, std::floor(y0)))),
-                          cv::Point(static_cast<int>(std::min(1e6, std::ceil(x1))) + 1,
-                                    static_cast<int>(std::min(1e6, std::ceil(y1))) + 1));
-    if ((window & image).area() > 0) windows->push_back(window & image);
   }
 }
 
