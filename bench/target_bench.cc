@@ -88,6 +88,15 @@ void BM_DetectCharuco_AllThreads(benchmark::State& state) {
 }
 BENCHMARK(BM_DetectCharuco_AllThreads)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime();
 
+// Without the check of every marker against its neighbours (DetectionOptions's
+// max_marker_inconsistency_sides): what that check costs.
+void BM_DetectCharuco_NoLayoutCheck(benchmark::State& state) {
+  DetectionOptions options;
+  options.max_marker_inconsistency_sides = 0;
+  RunDetector(state, TypicalView(), options);
+}
+BENCHMARK(BM_DetectCharuco_NoLayoutCheck)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime();
+
 void BM_DetectCharuco_HardView(benchmark::State& state) { RunDetector(state, HardView(), {}); }
 BENCHMARK(BM_DetectCharuco_HardView)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime();
 

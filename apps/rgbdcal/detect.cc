@@ -121,6 +121,7 @@ json ViewJson(const ViewResult& view, const RigSpec& rig, const ViewInput& input
                         {"markers_expected", b.markers_expected},
                         {"markers_recovered", stats.markers_recovered},
                         {"markers_sharpened", stats.markers_sharpened},
+                        {"markers_inconsistent", stats.markers_inconsistent},
                         {"charuco_corners", b.charuco_corners},
                         {"charuco_expected", b.charuco_expected},
                         {"charuco_rejected", stats.charuco_rejected},

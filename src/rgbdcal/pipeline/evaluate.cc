@@ -153,6 +153,7 @@ EvaluationResult EvaluateDataset(const fs::path& dir, const EvaluateOptions& opt
         {"file", view.file.filename().string()},
         {"board", view.board >= 0 ? config.rig.boards[static_cast<size_t>(view.board)].name : ""},
         {"markers_found", view.markers_found},
+        {"markers_inconsistent", view.markers_inconsistent},
         {"pnp_found", view.cam_from_board.has_value()},
         {"pnp_rms_px", view.pnp_rms_px}};
     for (const auto& [variant, points] : view.variants) {

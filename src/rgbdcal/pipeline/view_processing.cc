@@ -135,6 +135,8 @@ ViewData ProcessView(const DatasetView& view, const DatasetConfig& config,
     if (board) {
       data.board = *board;
       data.markers_found = detection.summary.boards[static_cast<size_t>(*board)].markers_found;
+      data.markers_inconsistent =
+          detection.summary.boards[static_cast<size_t>(*board)].markers_inconsistent;
       const BoardPose pose =
           EstimateBoardPosePnp(detection, *board, config.rig.boards[static_cast<size_t>(*board)],
                                geometry.color_intrinsics);

@@ -46,6 +46,7 @@ struct ViewData {
   std::optional<Rigid3d> cam_from_board;
   double pnp_rms_px = 0;
   int markers_found = 0;
+  int markers_inconsistent = 0;  // dropped: the board's layout puts them elsewhere (detect.h)
   std::map<std::string, LiftedPoints> variants;  // "off" / "on"
   // The ChArUco corners found on the view's board: pixels and their positions on the board (the
   // bundle method's observations), and the colour intrinsics they were seen with.

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <limits>
 #include <map>
+#include <numeric>
 #include <opencv2/imgproc.hpp>
 #include <set>
 #include <stdexcept>
@@ -102,7 +103,7 @@ bool DetectionOptions::Check() const {
          sharpen_below <= 1 && adaptive_threshold_window_min >= 3 &&
          adaptive_threshold_window_max >= adaptive_threshold_window_min &&
          adaptive_threshold_window_step >= 1 && min_marker_perimeter_rate > 0 && num_threads >= 0 &&
-         min_marker_perimeter_rate < 4;
+         min_marker_perimeter_rate < 4 && max_marker_inconsistency_sides >= 0;
 }
 
 std::vector<const MarkerDetection*> Detection::MarkersOf(int board) const {
@@ -164,6 +165,97 @@ std::optional<Eigen::Matrix3d> BoardHomography(const BoardSpec& spec, const Boar
     }
   }
   return FitHomography(in_board, in_image);
+}
+
+// Drops the markers that their neighbours on the board do not place where they were found: a
+// marker decoded with another marker's id, or with its corners in the wrong order (seen at steep
+// views, where the cells are little more than a pixel). Each marker is predicted by the
+// homography of up to kNeighbours nearest other markers (near, so lens distortion hardly bends
+// it), and the marker whose corners miss their prediction by the most, relative to its side, goes
+// first while that exceeds `max_error_sides`; then the rest are checked again without it. Boards
+// with fewer than kMinMarkers markers are left alone (too few to outvote one). Returns the ids
+// dropped.
+std::vector<int> DropInconsistentMarkers(const BoardSpec& spec, double max_error_sides,
+                                         BoardMarkers* markers) {
+  constexpr size_t kMinMarkers = 5, kNeighbours = 6;
+  std::vector<int> dropped;
+  // Each marker's corners on the board and in the image, and its centre on the board.
+  struct Marker {
+    std::array<Eigen::Vector2d, 4> in_board, in_image;
+    Eigen::Vector2d centre = Eigen::Vector2d::Zero();
+  };
+  std::vector<Marker> all(markers->ids.size());
+  for (size_t i = 0; i < all.size(); ++i) {
+    for (int j = 0; j < 4; ++j) {
+      all[i].in_board[j] = MarkerCornerInBoard(spec, MakeLabel(markers->ids[i], j)).head<2>();
+      all[i].in_image[j] = Eigen::Vector2d(markers->corners[i][j].x, markers->corners[i][j].y);
+      all[i].centre += 0.25 * all[i].in_board[j];
+    }
+  }
+  std::vector<size_t> alive(all.size());
+  std::iota(alive.begin(), alive.end(), size_t{0});
+  std::vector<std::pair<double, size_t>> by_distance;
+  std::vector<Eigen::Vector2d> in_board, in_image;
+  while (alive.size() >= kMinMarkers) {
+    double worst_error = 0;
+    size_t worst = alive.size();  // index into alive
+    for (size_t a = 0; a < alive.size(); ++a) {
+      const Marker& marker = all[alive[a]];
+      // The nearest other markers on the board (ties by index, so the result is deterministic).
+      by_distance.clear();
+      for (size_t b = 0; b < alive.size(); ++b) {
+        if (b != a)
+          by_distance.emplace_back((all[alive[b]].centre - marker.centre).squaredNorm(), b);
+      }
+      const size_t k = std::min(kNeighbours, by_distance.size());
+      std::partial_sort(by_distance.begin(), by_distance.begin() + static_cast<std::ptrdiff_t>(k),
+                        by_distance.end());
+      in_board.clear();
+      in_image.clear();
+      for (size_t m = 0; m < k; ++m) {
+        const Marker& other = all[alive[by_distance[m].second]];
+        in_board.insert(in_board.end(), other.in_board.begin(), other.in_board.end());
+        in_image.insert(in_image.end(), other.in_image.begin(), other.in_image.end());
+      }
+      const std::optional<Eigen::Matrix3d> homography = FitHomography(in_board, in_image);
+      if (!homography) continue;
+      std::array<Eigen::Vector2d, 4> predicted;
+      bool finite = true;
+      for (int j = 0; j < 4; ++j) {
+        const Eigen::Vector3d p = *homography * marker.in_board[j].homogeneous();
+        predicted[j] = p.hnormalized();
+        finite = finite && p.z() > 0 && predicted[j].allFinite();
+      }
+      if (!finite) continue;
+      double side_px = 0, miss_px = 0;
+      for (int j = 0; j < 4; ++j) {
+        side_px += 0.25 * (predicted[(j + 1) % 4] - predicted[j]).norm();
+        miss_px = std::max(miss_px, (marker.in_image[j] - predicted[j]).norm());
+      }
+      const double error = miss_px / std::max(side_px, 1.0);
+      if (error > worst_error) {
+        worst_error = error;
+        worst = a;
+      }
+    }
+    if (worst == alive.size() || worst_error <= max_error_sides) break;
+    alive.erase(alive.begin() + static_cast<std::ptrdiff_t>(worst));
+  }
+  if (alive.size() == all.size()) return dropped;
+  BoardMarkers kept;
+  std::vector<bool> keep(all.size(), false);
+  for (const size_t i : alive) keep[i] = true;
+  for (size_t i = 0; i < all.size(); ++i) {
+    if (!keep[i]) {
+      dropped.push_back(markers->ids[i]);
+      continue;
+    }
+    kept.ids.push_back(markers->ids[i]);
+    kept.corners.push_back(std::move(markers->corners[i]));
+    kept.recovered.push_back(markers->recovered[i]);
+  }
+  *markers = std::move(kept);
+  return dropped;
 }
 
 // The pixel rectangle, clipped to the image, around the board-plane points `in_board` placed by
@@ -323,6 +415,7 @@ Detection BoardDetector::Detect(const cv::Mat& image, std::optional<int> view) c
 
   const aruco_adapter::MarkerDetectorParameters parameters = DetectorParameters(options_);
   std::vector<BoardMarkers> found(num_boards);
+  std::vector<std::set<int>> inconsistent(num_boards);  // ids dropped by the layout check
   std::set<int> dictionaries;
   for (int b = 0; b < num_boards; ++b) {
     if (considered[b]) dictionaries.insert(boards_->aruco[b].dictionary_opencv_id());
@@ -380,6 +473,19 @@ Detection BoardDetector::Detect(const cv::Mat& image, std::optional<int> view) c
       }
     };
 
+    // Before the sharpened pass, whose windows the markers found so far place (it may find a
+    // dropped marker again, and it is dropped again: counted once).
+    auto drop_inconsistent = [&]() {
+      if (!(options_.max_marker_inconsistency_sides > 0)) return;
+      for (const int b : boards_of_dictionary) {
+        const std::vector<int> dropped = DropInconsistentMarkers(
+            rig_.boards[b], options_.max_marker_inconsistency_sides, &found[b]);
+        inconsistent[b].insert(dropped.begin(), dropped.end());
+        summary.boards[b].markers_inconsistent = static_cast<int>(inconsistent[b].size());
+        summary.markers_total -= static_cast<int>(dropped.size());
+      }
+    };
+
     const bool sharpen_first = options_.sharpen == SharpenMode::kAlways;
     if (sharpen_first) summary.sharpened = true;
     const cv::Mat& first_input = sharpen_first ? sharp() : gray;
@@ -387,6 +493,7 @@ Detection BoardDetector::Detect(const cv::Mat& image, std::optional<int> view) c
         aruco_adapter::DetectMarkers(first_input, dictionary, parameters);
     assign(raw, /*strays=*/true);
     refine(first_input, &raw.rejected);
+    drop_inconsistent();
 
     if (options_.sharpen == SharpenMode::kWhenMarkersMissing) {
       // Where do boards lack markers that should be in view? Search the sharpened image there.
@@ -438,6 +545,7 @@ Detection BoardDetector::Detect(const cv::Mat& image, std::optional<int> view) c
       }
       if (!windows.empty()) {
         refine(sharp(), &rejected);
+        drop_inconsistent();
         raw.rejected = std::move(rejected);
       }
     }

@@ -91,6 +91,9 @@ struct DetectionOptions {
   // ~10 px sides at 1280 px: the paper's 15.56 mm markers at 1.3 m and 25 deg tilt fall below it
   // (46 of 63 markers found on a synthetic view; 59 with 0.02; detect_test.cc).
   double min_marker_perimeter_rate = 0.02;
+  // A marker whose corners miss, by more than this many of its sides, where the homography of its
+  // nearest found neighbours puts them is dropped (a wrong id or corner order; 0: keep all).
+  double max_marker_inconsistency_sides = 0.3;
   // Threads for the per-corner refinements (util/parallel.h: 0 all, 1 inline). Results do not
   // depend on it. Inline by default: the ~170 refinements of a view take ~1 ms in all, less than
   // handing them to the thread pool costs (the 1280x720 benchmark, bench/target_bench.cc, is
@@ -122,11 +125,13 @@ struct BoardDetectionStats {
   int markers_sharpened = 0;  // found only on the sharpened image (kWhenMarkersMissing)
   int markers_expected = 0;   // markers on the board
   int markers_refined = 0;    // whose corners the chosen refinement improved
-  int charuco_corners = 0;    // interpolated and kept
-  int charuco_rejected = 0;   // interpolated but dropped by the re-refinement (not symmetric)
-  int charuco_expected = 0;   // inner corners of the board
-  bool ambiguous = false;     // shares ids with another considered board
-  std::string note;           // why not considered / what the ambiguity is
+  int markers_inconsistent =
+      0;                     // dropped: their neighbours place them elsewhere (not counted found)
+  int charuco_corners = 0;   // interpolated and kept
+  int charuco_rejected = 0;  // interpolated but dropped by the re-refinement (not symmetric)
+  int charuco_expected = 0;  // inner corners of the board
+  bool ambiguous = false;    // shares ids with another considered board
+  std::string note;          // why not considered / what the ambiguity is
 };
 
 struct DetectionSummary {

@@ -5,6 +5,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <opencv2/imgproc.hpp>
 #include <set>
@@ -423,6 +424,72 @@ TEST(Detect, SharpenedSecondPassFindsWhatSharpeningEverythingFinds) {
   }
   std::printf("markers the second pass added: %d\n", from_second_pass);
   EXPECT_GE(from_second_pass, 50);  // 73 as written: 8 views, 1 to 16 markers each
+}
+
+// Markers the board's own layout contradicts are dropped: on a rendered view, markers 10 and 40
+// swap places and marker 25 is turned a quarter in place, so the detector decodes two markers
+// two and more squares from where their ids belong and one with its corners in the wrong order.
+// (A steep simulated view once decoded one marker so; its 4 corners then carried errors of 14-18
+// cm and the board's pose failed.) Everything else is kept, and the pose is as without the harm.
+TEST(Detect, MarkersTheBoardContradictsAreDropped) {
+  const RigSpec rig = OneBoard();
+  const BoardSpec& spec = rig.boards[0];
+  const BoardPattern pattern(spec);
+  const Intrinsics k = testing::D415ColorIntrinsics();
+  const Rigid3d cam_from_board = testing::LookAtBoard(spec, 0.8, 20, -10, 5);
+  const cv::Mat clean = testing::RenderGray({{&pattern, cam_from_board}}, k);
+  // A marker's outline in the image: its black square.
+  auto quad = [&](int id) {
+    std::vector<cv::Point2f> q;
+    for (int j = 0; j < 4; ++j) {
+      const Eigen::Vector2d uv =
+          k.Project(cam_from_board * MarkerCornerInBoard(spec, MakeLabel(id, j)));
+      q.emplace_back(static_cast<float>(uv.x()), static_cast<float>(uv.y()));
+    }
+    return q;
+  };
+  // Paints marker `from`'s image into marker `to`'s outline, its corners turned by `turn`.
+  cv::Mat harmed = clean.clone();
+  auto paint = [&](int from, int to, int turn) {
+    std::vector<cv::Point2f> target = quad(to);
+    std::rotate(target.begin(), target.begin() + turn, target.end());
+    const cv::Mat warp = cv::getPerspectiveTransform(quad(from), target);
+    cv::Mat moved, mask(clean.size(), CV_8U, cv::Scalar(0)), moved_mask;
+    cv::warpPerspective(clean, moved, warp, clean.size(), cv::INTER_LINEAR);
+    std::vector<cv::Point> source_outline;
+    for (const cv::Point2f& p : quad(from)) source_outline.emplace_back(cvRound(p.x), cvRound(p.y));
+    cv::fillConvexPoly(mask, source_outline, cv::Scalar(255));
+    cv::warpPerspective(mask, moved_mask, warp, clean.size(), cv::INTER_NEAREST);
+    moved.copyTo(harmed, moved_mask);
+  };
+  paint(10, 40, 0);
+  paint(40, 10, 0);
+  paint(25, 25, 1);
+
+  const BoardDetector detector(rig);
+  const Detection detection = detector.Detect(harmed);
+  std::set<int> found;
+  for (const MarkerDetection* m : detection.MarkersOf(0)) found.insert(m->id);
+  EXPECT_FALSE(found.count(10));
+  EXPECT_FALSE(found.count(40));
+  EXPECT_FALSE(found.count(25));
+  EXPECT_EQ(found.size(), 60u);
+  EXPECT_EQ(detection.summary.boards[0].markers_inconsistent, 3);
+  const Errors e = Measure(detection, rig, {cam_from_board}, k);
+  EXPECT_LE(e.marker_max, 0.3);
+  EXPECT_LE(e.charuco_max, 0.3);
+  const BoardPose pose = EstimateBoardPosePnp(detection, 0, spec, k);
+  ASSERT_TRUE(pose.summary.success) << pose.summary.reason;
+  EXPECT_LE(1e3 * TranslationDistance(pose.cam_from_board, cam_from_board), 1.0);
+
+  // Without the check the harm is kept: the markers are found where they were painted.
+  DetectionOptions keep_all;
+  keep_all.max_marker_inconsistency_sides = 0;
+  const Detection kept = BoardDetector(rig, keep_all).Detect(harmed);
+  EXPECT_GT(Measure(kept, rig, {cam_from_board}, k).marker_max, 10.0);
+  // And a clean view loses nothing.
+  EXPECT_EQ(detector.Detect(clean).MarkersOf(0).size(), 63u);
+  EXPECT_EQ(detector.Detect(clean).summary.boards[0].markers_inconsistent, 0);
 }
 
 }  // namespace
