@@ -8,11 +8,16 @@
 # RMSE and at the corners, how often the truth poses are the floor, and the mean excess over that
 # floor.
 #
-# usage: scripts/method-ordering-study.sh [BUILD_DIR] [SEEDS] [SETS]     (defaults: build, 8, 3)
+# CELL is simulate's --cell: per-rig (the robot taught to face each rig) or shared (the cuboid's six
+# positions for both rigs, the double-sided pair tilted 45 deg where the cuboid stood).
+#
+# usage: scripts/method-ordering-study.sh [BUILD_DIR] [SEEDS] [SETS] [CELL]
+#        (defaults: build, 8, 3, per-rig)
 set -euo pipefail
 build=${1:-build}
 seeds=${2:-8}
 sets=${3:-3}
+cell=${4:-per-rig}
 cli="$build/bin/rgbdcal"
 [[ -x "$cli" ]] || { echo "no $cli: run 'make build' first" >&2; exit 2; }
 work=$(mktemp -d)
@@ -35,7 +40,7 @@ for scenario in paper-cuboid paper-double-sided; do
     for seed in $(seq 1 "$seeds"); do
       data="$work/$scenario-$budget-$seed"
       "$cli" --quiet simulate --scenario "$scenario" --sets "$sets" --frames 2 --seed "$seed" \
-        --tcp-from-cam handeye.yaml --out "$data" "${flags[@]}"
+        --tcp-from-cam handeye.yaml --cell "$cell" --out "$data" "${flags[@]}"
       cp "$work/handeye.yaml" "$data/"
       "$cli" --quiet evaluate "$data" --filters on --methods "tcp,$rig,truth" --reference truth \
         --out "$data-out" > "$data.txt"

@@ -27,6 +27,11 @@ CommandAction SetupSimulate(CLI::App& app, const GlobalOptions& globals) {
   app.add_option("--seed", state->options.scenario.seed, "Random seed; same seed, same files");
   app.add_option("--size", state->size, "Colour and depth resolution WxH (default 1280x720)");
   app.add_option("--noise", state->noise, "d415 (default) or none (exact depth)");
+  app.add_option(
+      "--cell", state->options.scenario.cell,
+      "Paper scenarios' camera positions: per-rig (default; taught to face each rig) or "
+      "shared (the cuboid's six for both rigs, the double-sided pair tilted 45 deg where "
+      "the cuboid stood)");
   app.add_option("--configuration", state->options.scenario.configuration,
                  "handeye scenario: eye_in_hand (default; the camera on the flange) or "
                  "eye_to_hand (the camera fixed, the board on the flange)");

@@ -3,6 +3,9 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <filesystem>
+#include <string>
+
 #include "rgbdcal/util/version.h"
 #include "tests/e2e/cli_runner.h"
 
@@ -41,6 +44,13 @@ TEST(Cli, BadFlagIsAUsageError) {
   const CliResult negative = RunCli({"--threads", "-3"});
   EXPECT_EQ(negative.exit_code, 2);
   EXPECT_THAT(negative.err, HasSubstr("threads"));
+  // A value the option does not know: named, and nothing written.
+  const std::string out = ::testing::TempDir() + "/rgbdcal_cli_bad_cell";
+  const CliResult cell =
+      RunCli({"simulate", "--scenario", "paper-cuboid", "--cell", "mixed", "--out", out});
+  EXPECT_EQ(cell.exit_code, 2);
+  EXPECT_THAT(cell.err, HasSubstr("--cell must be per-rig or shared, not 'mixed'"));
+  EXPECT_FALSE(std::filesystem::exists(out));
 }
 
 }  // namespace

@@ -178,6 +178,7 @@ std::string TruthJson(const Scenario& scenario, const SimulateOptions& options) 
            "\n";
   }
   const json truth = {{"scenario", scenario.name},
+                      {"cell", options.scenario.cell},
                       {"seed", options.scenario.seed},
                       {"noise", options.noise ? "d415" : "none"},
                       {"frames", options.frames},

@@ -232,6 +232,9 @@ void ScenarioOptions::Check() const {
   if (configuration != "eye_in_hand" && configuration != "eye_to_hand") {
     throw InputError("--configuration must be eye_in_hand or eye_to_hand");
   }
+  if (cell != "per-rig" && cell != "shared") {
+    throw InputError("--cell must be per-rig or shared, not '" + cell + "'");
+  }
   if (configuration == "eye_to_hand" && scenario != "handeye") {
     throw InputError("--configuration eye_to_hand applies to the handeye scenario only");
   }
@@ -290,20 +293,56 @@ Scenario BuildScenario(const ScenarioOptions& options) {
   std::vector<FaceShot> shots;
   const Eigen::Vector3d X = Eigen::Vector3d::UnitX(), Y = Eigen::Vector3d::UnitY(),
                         Z = Eigen::Vector3d::UnitZ();
+  const bool shared_cell = options.cell == "shared";
+  // The cuboid's CAD faces, and the camera positions taught to look at them.
+  const RigSpec cuboid = PaperCuboidRig();
+  // Front face looking to -y (the robot's left), upright; a few degrees of yaw, as a real cell.
+  const Rigid3d base_from_cuboid =
+      Rigid3d(Eigen::Matrix3d(Eigen::AngleAxisd(DegToRad(3.0), Z)) * Columns(X, -Z, Y),
+              Eigen::Vector3d(1.30, -0.14, 1.05));
+  std::vector<FaceShot> cuboid_shots;
+  // Paper's camera order: 0 Left/Front, 1 Left/Back, 2 Up/Back, 3 Up/Front, 4 Right/Front,
+  // 5 Right/Back; boards 0 front, 1 top, 2 back. In the shared cell the upper camera 2 and the
+  // right cameras sit on the other side of their faces' normals (towards the left, and below),
+  // so that one tilted plane can face all six.
+  // (Element-wise: GCC 12 warns falsely, -Wnonnull, on assigning an initializer list here.)
+  for (const FaceShot& shot :
+       {FaceShot{0, 22, 12, 1.00}, FaceShot{0, -20, 8, 0.97},
+        FaceShot{1, -18, shared_cell ? -10.0 : 10.0, 1.02}, FaceShot{1, 24, -8, 0.98},
+        FaceShot{2, 21, shared_cell ? -14.0 : 14.0, 1.03},
+        FaceShot{2, -23, shared_cell ? -6.0 : 6.0, 0.99}}) {
+    cuboid_shots.push_back(shot);
+  }
+  // Taught poses fixed here (the shared cell's); otherwise from the shots on this rig's faces.
+  std::vector<Rigid3d> taught;
   if (options.scenario == "paper-cuboid") {
     scenario.prefix = "cuboid";
-    scenario.rig_nominal = PaperCuboidRig();
-    // Front face looking to -y (the robot's left), upright; a few degrees of yaw, as a real cell.
+    scenario.rig_nominal = cuboid;
+    scenario.base_from_rig = base_from_cuboid;
+    shots = cuboid_shots;
+  } else if (options.scenario == "paper-double-sided" && shared_cell) {
+    scenario.prefix = "double";
+    scenario.rig_nominal = PaperDoubleSidedRig();
+    // The robot visits the cuboid's positions; the pair stands where the cuboid stood (its centre
+    // at the cuboid's), the front side tilted 45 deg up towards the left, between the left and the
+    // upper cameras; the back side faces down to the right.
+    const double beta = DegToRad(45);
+    const Eigen::Vector3d z_board(0, std::cos(beta), -std::sin(beta));  // into the front print
+    const Eigen::Matrix3d rotation = Columns(X, z_board.cross(X), z_board);
+    const BoardSpec& board = scenario.rig_nominal.boards[0];
+    const Eigen::Vector3d cuboid_centre =
+        0.5 * (FaceCentre(cuboid.boards[0], base_from_cuboid * cuboid.boards[0].rig_from_board) +
+               FaceCentre(cuboid.boards[2], base_from_cuboid * cuboid.boards[2].rig_from_board));
     scenario.base_from_rig =
-        Rigid3d(Eigen::Matrix3d(Eigen::AngleAxisd(DegToRad(3.0), Z)) * Columns(X, -Z, Y),
-                Eigen::Vector3d(1.30, -0.14, 1.05));
-    // Paper's camera order: 0 Left/Front, 1 Left/Back, 2 Up/Back, 3 Up/Front, 4 Right/Front,
-    // 5 Right/Back; boards 0 front, 1 top, 2 back.
-    // (Element-wise: GCC 12 warns falsely, -Wnonnull, on assigning an initializer list here.)
-    for (const FaceShot& shot :
-         {FaceShot{0, 22, 12, 1.00}, FaceShot{0, -20, 8, 0.97}, FaceShot{1, -18, 10, 1.02},
-          FaceShot{1, 24, -8, 0.98}, FaceShot{2, 21, 14, 1.03}, FaceShot{2, -23, 6, 0.99}}) {
-      shots.push_back(shot);
+        Rigid3d(rotation, cuboid_centre -
+                              rotation * Eigen::Vector3d(board.width() / 2, board.height() / 2, 0));
+    for (size_t i = 0; i < cuboid_shots.size(); ++i) {
+      const FaceShot& shot = cuboid_shots[i];
+      const BoardSpec& face = cuboid.boards[static_cast<size_t>(shot.board)];
+      const Rigid3d base_from_face = base_from_cuboid * face.rig_from_board;
+      taught.push_back(FaceCamera(FaceCentre(face, base_from_face), FaceNormal(base_from_face), X,
+                                  shot.lateral_deg, shot.elevation_deg, shot.distance_m));
+      shots.push_back(FaceShot{i < 4 ? 0 : 1, 0, 0, 0});  // the side each one sees
     }
   } else if (options.scenario == "paper-double-sided") {
     scenario.prefix = "double";
@@ -413,12 +452,17 @@ Scenario BuildScenario(const ScenarioOptions& options) {
                        " hand-eye poses at least 20 deg apart; ask for fewer");
     }
   } else {
-    for (const FaceShot& shot : shots) {
-      const BoardSpec& board = scenario.rig_nominal.boards[static_cast<size_t>(shot.board)];
-      const Rigid3d base_from_board = scenario.base_from_rig * board.rig_from_board;
-      base_from_cam_nominal.push_back(FaceCamera(FaceCentre(board, base_from_board),
-                                                 FaceNormal(base_from_board), X, shot.lateral_deg,
-                                                 shot.elevation_deg, shot.distance_m));
+    for (size_t i = 0; i < shots.size(); ++i) {
+      const FaceShot& shot = shots[i];
+      if (taught.empty()) {
+        const BoardSpec& board = scenario.rig_nominal.boards[static_cast<size_t>(shot.board)];
+        const Rigid3d base_from_board = scenario.base_from_rig * board.rig_from_board;
+        base_from_cam_nominal.push_back(FaceCamera(FaceCentre(board, base_from_board),
+                                                   FaceNormal(base_from_board), X, shot.lateral_deg,
+                                                   shot.elevation_deg, shot.distance_m));
+      } else {
+        base_from_cam_nominal.push_back(taught[i]);
+      }
       boards.push_back(shot.board);
     }
   }

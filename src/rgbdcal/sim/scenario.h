@@ -40,6 +40,10 @@ struct ScenarioOptions {
   // Of the handeye scenario: eye_in_hand (the camera on the flange) or eye_to_hand (the camera
   // fixed, the board on the flange).
   std::string configuration = "eye_in_hand";
+  // The paper scenarios' camera positions: per-rig (taught to face each rig's boards, 20-32 deg off
+  // their normals) or shared (one set of six for both rigs, as a cell whose job fixes them: the
+  // cuboid's, and the double-sided pair tilted 45 deg where the cuboid stood, 36-45 deg off it).
+  std::string cell = "per-rig";
   uint64_t seed = 1;
   int width = 1280;  // both streams
   int height = 720;

@@ -3,6 +3,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <tuple>
+
 #include "rgbdcal/geometry/rigid3_matchers.h"
 #include "rgbdcal/sim/renderer.h"
 #include "rgbdcal/util/error.h"
@@ -110,6 +112,48 @@ TEST(Scenario, CuboidPositionsAreWhereThePaperPutsThem) {
     const bool front = view.camera == 0 || view.camera == 3 || view.camera == 4;
     EXPECT_EQ((eye - centre).x() > 0, front) << view.camera;
   }
+}
+
+// --cell shared: the robot visits the same six positions for both rigs, and the double-sided pair,
+// tilted where the cuboid stood, is seen more steeply (36-45 deg) than the cuboid's faces.
+TEST(Scenario, SharedCellVisitsTheSamePositionsForBothRigs) {
+  for (uint64_t seed = 1; seed <= 4; ++seed) {
+    ScenarioOptions options = Options("paper-cuboid");
+    options.seed = seed;
+    options.sets = 1;
+    options.cell = "shared";
+    const Scenario cuboid = BuildScenario(options);
+    options.scenario = "paper-double-sided";
+    const Scenario pair = BuildScenario(options);
+    ASSERT_EQ(cuboid.views.size(), 6u);
+    ASSERT_EQ(pair.views.size(), 6u);
+    const std::vector<std::string> faces = {"front", "front", "top", "top", "back", "back"};
+    for (size_t i = 0; i < 6; ++i) {
+      SCOPED_TRACE(::testing::Message() << "seed " << seed << " camera " << i);
+      EXPECT_THAT(pair.views[i].base_from_tcp_reported,
+                  Rigid3dNear(cuboid.views[i].base_from_tcp_reported, 1e-12, 1e-12));
+      for (const auto& [scenario, expected, min_deg, max_deg] :
+           {std::tuple{&cuboid, faces[i], 15.0, 35.0},
+            std::tuple{&pair, std::string(i < 4 ? "front" : "back"), 35.0, 46.0}}) {
+        const ScenarioView& view = scenario->views[i];
+        const std::vector<int> seen = BoardsSeen(*scenario, view);
+        ASSERT_EQ(seen.size(), 1u);
+        EXPECT_EQ(scenario->rig_true.boards[static_cast<size_t>(seen[0])].name, expected);
+        const BoardSpec& board = scenario->rig_true.boards[static_cast<size_t>(view.board)];
+        const Rigid3d base_from_board = scenario->base_from_rig * board.rig_from_board;
+        const Eigen::Vector3d centre =
+            base_from_board * Eigen::Vector3d(board.width() / 2, board.height() / 2, 0);
+        const Eigen::Vector3d normal = base_from_board.rotation * -Eigen::Vector3d::UnitZ();
+        const Eigen::Vector3d ray = view.base_from_cam_true.translation - centre;
+        const double off_normal = RadToDeg(std::acos(normal.dot(ray.normalized())));
+        EXPECT_GE(off_normal, min_deg) << expected;
+        EXPECT_LE(off_normal, max_deg) << expected;
+      }
+    }
+  }
+  ScenarioOptions bad = Options("paper-cuboid");
+  bad.cell = "mixed";
+  EXPECT_THROW(BuildScenario(bad), InputError);
 }
 
 TEST(Scenario, DoubleSidedCamerasSeeFrontThenBack) {
