@@ -480,6 +480,20 @@ std::string FormatTables(const std::vector<EvaluationResult>& results) {
   char line[256];
   for (const EvaluationResult& result : results) {
     out << "\n" << result.dataset << ": " << result.takes.size() << " sets\n";
+    // Markers the detector dropped as contradicting their board's layout: worth a look at those
+    // views (an annotated `rgbdcal detect`), so say which.
+    int dropped = 0;
+    std::string dropped_in;
+    for (const nlohmann::json& view : result.views) {
+      const int markers = view.value("markers_inconsistent", 0);
+      if (markers <= 0) continue;
+      dropped += markers;
+      dropped_in += (dropped_in.empty() ? "" : ", ") + view.value("file", std::string());
+    }
+    if (dropped > 0) {
+      out << "  " << dropped << " marker(s) dropped, their board's layout puts them elsewhere (a "
+          << "wrong id or corner order): " << dropped_in << "\n";
+    }
     for (const char* filters : {"off", "on"}) {
       bool header = false;
       for (const MethodReferenceStats& entry : result.stats) {

@@ -166,5 +166,21 @@ TEST_F(EvaluateSimulated, CorruptSetsAreListedAndTheOthersEvaluated) {
   fs::remove_all(data);
 }
 
+// The tables name the views whose markers the detector dropped for contradicting their board.
+TEST(Tables, NameTheViewsWithDroppedMarkers) {
+  EvaluationResult result;
+  result.dataset = "cell";
+  result.takes = {1};
+  result.views = nlohmann::json::array({{{"file", "cuboid_0_1.bag"}, {"markers_inconsistent", 0}},
+                                        {{"file", "cuboid_2_1.bag"}, {"markers_inconsistent", 2}},
+                                        {{"file", "cuboid_4_1.bag"}, {"markers_inconsistent", 1}}});
+  EXPECT_THAT(FormatTables({result}),
+              HasSubstr("3 marker(s) dropped, their board's layout puts them elsewhere (a wrong id "
+                        "or corner order): cuboid_2_1.bag, cuboid_4_1.bag\n"));
+  result.views[1]["markers_inconsistent"] = 0;
+  result.views[2]["markers_inconsistent"] = 0;
+  EXPECT_THAT(FormatTables({result}), ::testing::Not(HasSubstr("dropped")));
+}
+
 }  // namespace
 }  // namespace rgbdcal
