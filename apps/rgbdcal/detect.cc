@@ -108,6 +108,13 @@ json ViewJson(const ViewResult& view, const RigSpec& rig, const ViewInput& input
                        {"board", m.board >= 0 ? json(rig.boards[m.board].name) : json(nullptr)},
                        {"corners", corners}});
   }
+  json inconsistent = json::array();
+  for (const MarkerDetection& m : view.detection.inconsistent_markers) {
+    json corners = json::array();
+    for (const Eigen::Vector2d& c : m.corners) corners.push_back(Point(c));
+    inconsistent.push_back(
+        {{"id", m.id}, {"board", rig.boards[m.board].name}, {"corners", corners}});
+  }
   json charuco = json::array();
   for (const CharucoCornerDetection& c : view.detection.charuco_corners) {
     charuco.push_back({{"id", c.id}, {"board", rig.boards[c.board].name}, {"uv", Point(c.pixel)}});
@@ -155,6 +162,7 @@ json ViewJson(const ViewResult& view, const RigSpec& rig, const ViewInput& input
       {"image", {{"width", input.color.width()}, {"height", input.color.height()}}},
       {"intrinsics", input.intrinsics ? IntrinsicsToJson(*input.intrinsics) : json(nullptr)},
       {"markers", markers},
+      {"inconsistent_markers", inconsistent},
       {"charuco_corners", charuco},
       {"boards", boards},
       {"summary",

@@ -12,6 +12,7 @@ const cv::Scalar kRed(230, 30, 30);
 const cv::Scalar kBlue(40, 90, 255);
 const cv::Scalar kGrey(150, 150, 150);
 const cv::Scalar kYellow(240, 220, 20);
+const cv::Scalar kMagenta(230, 40, 230);
 
 cv::Point Px(const Eigen::Vector2d& p) {
   // Sub-pixel drawing with 4 fractional bits; pixel centres at integers.
@@ -38,6 +39,21 @@ void DrawView(const ViewResult& view, const RigSpec& rig, const Intrinsics* intr
     cv::putText(*rgb, std::to_string(marker.id),
                 cv::Point(static_cast<int>(centre.x()) - 6, static_cast<int>(centre.y()) + 4),
                 cv::FONT_HERSHEY_SIMPLEX, 0.35, kBlue, 1, cv::LINE_AA);
+  }
+  // Dropped markers (their board's layout puts them elsewhere): outlined and crossed out.
+  for (const MarkerDetection& marker : view.detection.inconsistent_markers) {
+    for (int j = 0; j < 4; ++j) {
+      cv::line(*rgb, Px(marker.corners[j]), Px(marker.corners[(j + 1) % 4]), kMagenta, thickness,
+               cv::LINE_AA, kShift);
+    }
+    cv::line(*rgb, Px(marker.corners[0]), Px(marker.corners[2]), kMagenta, thickness, cv::LINE_AA,
+             kShift);
+    cv::line(*rgb, Px(marker.corners[1]), Px(marker.corners[3]), kMagenta, thickness, cv::LINE_AA,
+             kShift);
+    cv::putText(*rgb, std::to_string(marker.id) + "?",
+                cv::Point(static_cast<int>(marker.corners[1].x()) + 2,
+                          static_cast<int>(marker.corners[1].y()) - 2),
+                cv::FONT_HERSHEY_SIMPLEX, 0.35, kMagenta, 1, cv::LINE_AA);
   }
   for (const CharucoCornerDetection& corner : view.detection.charuco_corners) {
     cv::circle(*rgb, Px(corner.pixel), 2 << kShift, kRed, thickness, cv::LINE_AA, kShift);

@@ -173,12 +173,12 @@ std::optional<Eigen::Matrix3d> BoardHomography(const BoardSpec& spec, const Boar
 // homography of up to kNeighbours nearest other markers (near, so lens distortion hardly bends
 // it), and the marker whose corners miss their prediction by the most, relative to its side, goes
 // first while that exceeds `max_error_sides`; then the rest are checked again without it. Boards
-// with fewer than kMinMarkers markers are left alone (too few to outvote one). Returns the ids
-// dropped.
-std::vector<int> DropInconsistentMarkers(const BoardSpec& spec, double max_error_sides,
-                                         BoardMarkers* markers) {
+// with fewer than kMinMarkers markers are left alone (too few to outvote one). Returns the
+// markers dropped.
+BoardMarkers DropInconsistentMarkers(const BoardSpec& spec, double max_error_sides,
+                                     BoardMarkers* markers) {
   constexpr size_t kMinMarkers = 5, kNeighbours = 6;
-  std::vector<int> dropped;
+  BoardMarkers dropped;
   // Each marker's corners on the board and in the image, and its centre on the board.
   struct Marker {
     std::array<Eigen::Vector2d, 4> in_board, in_image;
@@ -246,13 +246,10 @@ std::vector<int> DropInconsistentMarkers(const BoardSpec& spec, double max_error
   std::vector<bool> keep(all.size(), false);
   for (const size_t i : alive) keep[i] = true;
   for (size_t i = 0; i < all.size(); ++i) {
-    if (!keep[i]) {
-      dropped.push_back(markers->ids[i]);
-      continue;
-    }
-    kept.ids.push_back(markers->ids[i]);
-    kept.corners.push_back(std::move(markers->corners[i]));
-    kept.recovered.push_back(markers->recovered[i]);
+    BoardMarkers& to = keep[i] ? kept : dropped;
+    to.ids.push_back(markers->ids[i]);
+    to.corners.push_back(std::move(markers->corners[i]));
+    to.recovered.push_back(markers->recovered[i]);
   }
   *markers = std::move(kept);
   return dropped;
@@ -478,11 +475,19 @@ Detection BoardDetector::Detect(const cv::Mat& image, std::optional<int> view) c
     auto drop_inconsistent = [&]() {
       if (!(options_.max_marker_inconsistency_sides > 0)) return;
       for (const int b : boards_of_dictionary) {
-        const std::vector<int> dropped = DropInconsistentMarkers(
+        const BoardMarkers dropped = DropInconsistentMarkers(
             rig_.boards[b], options_.max_marker_inconsistency_sides, &found[b]);
-        inconsistent[b].insert(dropped.begin(), dropped.end());
+        for (size_t i = 0; i < dropped.ids.size(); ++i) {
+          if (!inconsistent[b].insert(dropped.ids[i]).second) continue;  // kept as first found
+          MarkerDetection marker;
+          marker.id = dropped.ids[i];
+          marker.board = b;
+          marker.corners = ToQuad(dropped.corners[i]);
+          marker.recovered = dropped.recovered[i];
+          detection.inconsistent_markers.push_back(marker);
+        }
         summary.boards[b].markers_inconsistent = static_cast<int>(inconsistent[b].size());
-        summary.markers_total -= static_cast<int>(dropped.size());
+        summary.markers_total -= static_cast<int>(dropped.ids.size());
       }
     };
 

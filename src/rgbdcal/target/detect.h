@@ -147,6 +147,9 @@ struct DetectionSummary {
 
 struct Detection {
   std::vector<MarkerDetection> markers;  // assigned ones first by board, then unassigned
+  // Markers dropped because their board's layout puts them elsewhere (DetectionOptions's
+  // max_marker_inconsistency_sides), where they were found: not in `markers`, not used.
+  std::vector<MarkerDetection> inconsistent_markers;
   std::vector<CharucoCornerDetection> charuco_corners;
   DetectionSummary summary;
 

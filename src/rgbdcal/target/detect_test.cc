@@ -7,12 +7,16 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <map>
 #include <opencv2/imgproc.hpp>
 #include <set>
+#include <tuple>
 
 #include "rgbdcal/geometry/rigid3_matchers.h"
+#include "rgbdcal/target/annotate.h"
 #include "rgbdcal/target/board_pose.h"
 #include "rgbdcal/target/synthetic_view.h"
+#include "rgbdcal/target/view.h"
 
 namespace rgbdcal {
 namespace {
@@ -475,6 +479,22 @@ TEST(Detect, MarkersTheBoardContradictsAreDropped) {
   EXPECT_FALSE(found.count(25));
   EXPECT_EQ(found.size(), 60u);
   EXPECT_EQ(detection.summary.boards[0].markers_inconsistent, 3);
+  // The dropped ones are kept aside, where they were found: 10 where 40 belongs, and so on.
+  std::map<int, const MarkerDetection*> dropped;
+  for (const MarkerDetection& m : detection.inconsistent_markers) dropped[m.id] = &m;
+  ASSERT_EQ(dropped.size(), 3u);
+  for (const auto& [id, painted_at, turn] : {std::tuple{10, 40, 0}, {40, 10, 0}, {25, 25, 1}}) {
+    ASSERT_TRUE(dropped.count(id)) << id;
+    EXPECT_EQ(dropped[id]->board, 0);
+    // Decoded corner j sits where the painted marker's corner (j + turn) % 4 is (the decoder's
+    // own corners, not refined: within 2 px; a neighbouring corner is a side, ~17 px, away).
+    for (int j = 0; j < 4; ++j) {
+      const std::vector<cv::Point2f> at = quad(painted_at);
+      const cv::Point2f& expected = at[static_cast<size_t>((j + turn) % 4)];
+      EXPECT_LT((dropped[id]->corners[j] - Eigen::Vector2d(expected.x, expected.y)).norm(), 2.0)
+          << "marker " << id << " corner " << j;
+    }
+  }
   const Errors e = Measure(detection, rig, {cam_from_board}, k);
   EXPECT_LE(e.marker_max, 0.3);
   EXPECT_LE(e.charuco_max, 0.3);
@@ -487,6 +507,24 @@ TEST(Detect, MarkersTheBoardContradictsAreDropped) {
   keep_all.max_marker_inconsistency_sides = 0;
   const Detection kept = BoardDetector(rig, keep_all).Detect(harmed);
   EXPECT_GT(Measure(kept, rig, {cam_from_board}, k).marker_max, 10.0);
+  // The annotation crosses them out in magenta (RGB 230, 40, 230), and only them.
+  auto magenta_pixels = [&](const cv::Mat& gray, const std::vector<int>& ids) {
+    cv::Mat canvas = gray.clone();
+    DrawView(AnalyzeView(detector, gray, &k, nullptr, std::nullopt), rig, &k, &canvas);
+    int count = 0;
+    for (const int id : ids) {
+      const cv::Rect box = cv::boundingRect(quad(id)) & cv::Rect(0, 0, canvas.cols, canvas.rows);
+      for (int y = box.y; y < box.y + box.height; ++y) {
+        for (int x = box.x; x < box.x + box.width; ++x) {
+          const cv::Vec3b& p = canvas.at<cv::Vec3b>(y, x);
+          count += p[0] > 180 && p[1] < 120 && p[2] > 180;
+        }
+      }
+    }
+    return count;
+  };
+  EXPECT_GT(magenta_pixels(harmed, {10, 40, 25}), 20);
+  EXPECT_EQ(magenta_pixels(clean, {10, 40, 25}), 0);
   // And a clean view loses nothing.
   EXPECT_EQ(detector.Detect(clean).MarkersOf(0).size(), 63u);
   EXPECT_EQ(detector.Detect(clean).summary.boards[0].markers_inconsistent, 0);
