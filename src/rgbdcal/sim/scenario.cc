@@ -217,6 +217,15 @@ Eigen::Vector3d FaceNormal(const Rigid3d& base_from_board) {
   return base_from_board.rotation * -Eigen::Vector3d::UnitZ();
 }
 
+// The camera a shot places at its face of `rig`, the rig standing at base_from_rig.
+Rigid3d ShotCamera(const RigSpec& rig, const Rigid3d& base_from_rig, const FaceShot& shot) {
+  const BoardSpec& board = rig.boards[static_cast<size_t>(shot.board)];
+  const Rigid3d base_from_board = base_from_rig * board.rig_from_board;
+  return FaceCamera(FaceCentre(board, base_from_board), FaceNormal(base_from_board),
+                    Eigen::Vector3d::UnitX(), shot.lateral_deg, shot.elevation_deg,
+                    shot.distance_m);
+}
+
 }  // namespace
 
 Rigid3d PaperTcpFromCam() {
@@ -337,11 +346,7 @@ Scenario BuildScenario(const ScenarioOptions& options) {
         Rigid3d(rotation, cuboid_centre -
                               rotation * Eigen::Vector3d(board.width() / 2, board.height() / 2, 0));
     for (size_t i = 0; i < cuboid_shots.size(); ++i) {
-      const FaceShot& shot = cuboid_shots[i];
-      const BoardSpec& face = cuboid.boards[static_cast<size_t>(shot.board)];
-      const Rigid3d base_from_face = base_from_cuboid * face.rig_from_board;
-      taught.push_back(FaceCamera(FaceCentre(face, base_from_face), FaceNormal(base_from_face), X,
-                                  shot.lateral_deg, shot.elevation_deg, shot.distance_m));
+      taught.push_back(ShotCamera(cuboid, base_from_cuboid, cuboid_shots[i]));
       shots.push_back(FaceShot{i < 4 ? 0 : 1, 0, 0, 0});  // the side each one sees
     }
   } else if (options.scenario == "paper-double-sided") {
@@ -453,17 +458,10 @@ Scenario BuildScenario(const ScenarioOptions& options) {
     }
   } else {
     for (size_t i = 0; i < shots.size(); ++i) {
-      const FaceShot& shot = shots[i];
-      if (taught.empty()) {
-        const BoardSpec& board = scenario.rig_nominal.boards[static_cast<size_t>(shot.board)];
-        const Rigid3d base_from_board = scenario.base_from_rig * board.rig_from_board;
-        base_from_cam_nominal.push_back(FaceCamera(FaceCentre(board, base_from_board),
-                                                   FaceNormal(base_from_board), X, shot.lateral_deg,
-                                                   shot.elevation_deg, shot.distance_m));
-      } else {
-        base_from_cam_nominal.push_back(taught[i]);
-      }
-      boards.push_back(shot.board);
+      base_from_cam_nominal.push_back(
+          taught.empty() ? ShotCamera(scenario.rig_nominal, scenario.base_from_rig, shots[i])
+                         : taught[i]);
+      boards.push_back(shots[i].board);
     }
   }
   std::vector<Rigid3d> base_from_tcp_nominal;
