@@ -1,6 +1,24 @@
 #include "commands.h"
 
+#include <sstream>
+
 namespace rgbdcal::cli {
+
+CLI::Validator NonNegative(double max) {
+  return CLI::Validator(
+      [max](std::string& value) -> std::string {
+        double number = 0;
+        if (!CLI::detail::lexical_cast(value, number)) return "'" + value + "' is not a number";
+        if (!(number >= 0)) return "must be >= 0, not " + value;
+        if (max >= 0 && number > max) {
+          std::ostringstream out;
+          out << "must be at most " << max << ", not " << value;
+          return out.str();
+        }
+        return "";
+      },
+      "NONNEGATIVE");
+}
 
 // Each subcommand lives in its own file (inspect.cc, export.cc, ...) and adds one line here.
 const std::vector<Command>& Commands() {

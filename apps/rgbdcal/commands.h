@@ -28,6 +28,10 @@ struct Command {
   CommandAction (*setup)(CLI::App& app, const GlobalOptions& globals);
 };
 
+// A check for counts and indices: "must be >= 0, not -3" (CLI11's own check prints the range up
+// to the largest double), and at most `max` when one is given.
+CLI::Validator NonNegative(double max = -1);
+
 // Every subcommand, in the order `rgbdcal --help` lists them.
 const std::vector<Command>& Commands();
 

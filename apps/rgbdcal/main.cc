@@ -17,6 +17,13 @@ namespace {
 constexpr int kExitInternal = 1;
 constexpr int kExitBadInput = 2;
 
+// "rgbdcal evaluate" when the failing flag belongs to a subcommand: where its --help is.
+std::string CommandPath(CLI::App& app) {
+  std::string path = "rgbdcal";
+  for (const CLI::App* sub : app.get_subcommands()) path += " " + sub->get_name();
+  return path;
+}
+
 int Run(int argc, char** argv) {
   using rgbdcal::cli::CommandAction;
   CLI::App app(
@@ -29,8 +36,9 @@ int Run(int argc, char** argv) {
 
   rgbdcal::cli::GlobalOptions globals;
   app.add_flag("-q,--quiet", globals.quiet, "No progress bars or informational messages");
-  app.add_option("-j,--threads", globals.threads, "Worker threads (0 = all cores)")
-      ->check(CLI::NonNegativeNumber);
+  // A bound, so that a typo cannot ask the system for more threads than it will start.
+  app.add_option("-j,--threads", globals.threads, "Worker threads (0 = all cores, at most 256)")
+      ->check(rgbdcal::cli::NonNegative(256));
 
   std::map<CLI::App*, CommandAction> actions;
   for (const rgbdcal::cli::Command& command : rgbdcal::cli::Commands()) {
@@ -47,7 +55,9 @@ int Run(int argc, char** argv) {
   } catch (const CLI::CallForVersion& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
-    std::cerr << "rgbdcal: " << e.what() << "\n\n" << app.help();
+    // One line, as for every other bad input; the options are one --help away.
+    const std::string path = CommandPath(app);
+    std::cerr << path << ": error: " << e.what() << " (see '" << path << " --help')\n";
     return kExitBadInput;
   }
 

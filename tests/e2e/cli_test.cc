@@ -1,8 +1,9 @@
 // The CLI contract (DESIGN.md): --help and --version on stdout with exit 0; unknown subcommands and
-// bad flags print usage on stderr and exit 2.
+// bad flags print one line on stderr, naming the problem and where --help is, and exit 2.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <string>
 
@@ -33,7 +34,8 @@ TEST(Cli, UnknownSubcommandIsAUsageError) {
   const CliResult result = RunCli({"frobnicate", "x.bag"});
   EXPECT_EQ(result.exit_code, 2);
   EXPECT_THAT(result.err, HasSubstr("frobnicate"));
-  EXPECT_THAT(result.err, HasSubstr("Usage:"));
+  EXPECT_THAT(result.err, HasSubstr("(see 'rgbdcal --help')"));
+  EXPECT_EQ(std::count(result.err.begin(), result.err.end(), '\n'), 1) << result.err;
   EXPECT_EQ(result.out, "");
 }
 
@@ -43,7 +45,13 @@ TEST(Cli, BadFlagIsAUsageError) {
   EXPECT_THAT(unknown.err, HasSubstr("--no-such-flag"));
   const CliResult negative = RunCli({"--threads", "-3"});
   EXPECT_EQ(negative.exit_code, 2);
-  EXPECT_THAT(negative.err, HasSubstr("threads"));
+  EXPECT_THAT(negative.err, HasSubstr("--threads: must be >= 0, not -3"));
+  // A subcommand's flag: its own --help is named, and the help text is not dumped.
+  const CliResult missing = RunCli({"evaluate", "somewhere"});
+  EXPECT_EQ(missing.exit_code, 2);
+  EXPECT_THAT(missing.err, HasSubstr("rgbdcal evaluate: error: --out is required"));
+  EXPECT_THAT(missing.err, HasSubstr("(see 'rgbdcal evaluate --help')"));
+  EXPECT_EQ(std::count(missing.err.begin(), missing.err.end(), '\n'), 1) << missing.err;
   // A value the option does not know: named, and nothing written.
   const std::string out = ::testing::TempDir() + "/rgbdcal_cli_bad_cell";
   const CliResult cell =
