@@ -67,7 +67,7 @@ CommandAction SetupEvaluate(CLI::App& app, const GlobalOptions& globals) {
     options.filters = state->filters;
     options.frame = state->frame;
     options.Check();
-    EnsureWritableDirectory(state->out);  // fail before the long work, not after
+    OutputDirectory out(state->out);  // fail before the long work, not after
     const EvaluationResult result = EvaluateDataset(state->dataset, options);
     for (const auto& [input, reason] : result.skipped) {
       std::fprintf(stderr, "skipped %s: %s\n", input.c_str(), reason.c_str());
@@ -78,6 +78,7 @@ CommandAction SetupEvaluate(CLI::App& app, const GlobalOptions& globals) {
                                            " inputs skipped, listed above)");
     }
     WriteResults({result}, state->out);
+    out.Keep();
     std::cout << FormatTables({result});
     const ReportSummary report = WriteReportFor(state->out, globals);
     std::cout << FormatRunSummary(ResultsJson({result}), report);

@@ -107,4 +107,23 @@ void EnsureWritableDirectory(const fs::path& dir) {
   fs::remove(probe, ec);
 }
 
+OutputDirectory::OutputDirectory(const fs::path& dir) {
+  std::error_code ec;
+  // The folders that do not exist yet, from the outermost missing one down to `dir`.
+  for (fs::path p = fs::absolute(dir, ec).lexically_normal(); !p.empty() && !fs::exists(p, ec);
+       p = p.parent_path()) {
+    created_.insert(created_.begin(), p);
+    if (p == p.parent_path()) break;
+  }
+  EnsureWritableDirectory(dir);
+}
+
+OutputDirectory::~OutputDirectory() {
+  if (keep_) return;
+  std::error_code ec;
+  for (auto it = created_.rbegin(); it != created_.rend(); ++it) {
+    if (!fs::is_empty(*it, ec) || ec || !fs::remove(*it, ec)) break;
+  }
+}
+
 }  // namespace rgbdcal

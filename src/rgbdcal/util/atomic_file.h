@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <functional>
 #include <string_view>
+#include <vector>
 
 namespace rgbdcal {
 
@@ -48,5 +49,23 @@ class AtomicOutputPath {
 // InputError naming `dir` otherwise. Call before long work so that an unwritable output fails
 // first, not last.
 void EnsureWritableDirectory(const std::filesystem::path& dir);
+
+// A command's output folder for the length of the command: EnsureWritableDirectory(dir), and, if
+// the command fails before Keep() (the destructor runs during the exception), the folders it
+// created are removed again while they are empty, so a failed run leaves no trace. Folders that
+// existed before, and anything written into them, are never touched.
+class OutputDirectory {
+ public:
+  explicit OutputDirectory(const std::filesystem::path& dir);
+  ~OutputDirectory();
+  OutputDirectory(const OutputDirectory&) = delete;
+  OutputDirectory& operator=(const OutputDirectory&) = delete;
+
+  void Keep() { keep_ = true; }
+
+ private:
+  std::vector<std::filesystem::path> created_;  // the outermost first
+  bool keep_ = false;
+};
 
 }  // namespace rgbdcal

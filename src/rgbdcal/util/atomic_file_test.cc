@@ -110,5 +110,26 @@ TEST_F(AtomicFileTest, EnsureWritableDirectoryCreatesAndRejects) {
   EXPECT_THROW(EnsureWritableDirectory(dir_ / "file" / "sub"), InputError);
 }
 
+TEST_F(AtomicFileTest, OutputDirectoryOfAFailedRunLeavesNoTrace) {
+  {
+    OutputDirectory out(dir_ / "new" / "deeper");
+    EXPECT_TRUE(fs::is_directory(dir_ / "new" / "deeper"));
+  }  // not kept: both folders it made go
+  EXPECT_FALSE(fs::exists(dir_ / "new"));
+  {
+    OutputDirectory out(dir_ / "kept" / "out");
+    out.Keep();
+  }
+  EXPECT_TRUE(fs::is_directory(dir_ / "kept" / "out"));
+  // A folder that existed, or one that got a file, stays.
+  { OutputDirectory out(dir_ / "kept" / "out"); }
+  EXPECT_TRUE(fs::is_directory(dir_ / "kept" / "out"));
+  {
+    OutputDirectory out(dir_ / "written" / "out");
+    WriteFileAtomically(dir_ / "written" / "out" / "results.json", "{}");
+  }
+  EXPECT_TRUE(fs::exists(dir_ / "written" / "out" / "results.json"));
+}
+
 }  // namespace
 }  // namespace rgbdcal
