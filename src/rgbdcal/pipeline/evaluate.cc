@@ -246,6 +246,15 @@ EvaluationResult EvaluateDataset(const fs::path& dir, const EvaluateOptions& opt
       for (const auto& [camera, pose] : poses[method].base_from_cam) {
         result.poses.push_back({take, camera, method, pose});
       }
+      for (const auto& [camera, why] : poses[method].failures) {
+        const auto view = set_views.find(camera);
+        result.pose_failures.push_back(
+            {{"set", take},
+             {"camera", camera},
+             {"method", method},
+             {"file", view != set_views.end() ? view->second->file.filename().string() : ""},
+             {"reason", why}});
+      }
       if (truth) {
         for (const auto& [camera, pose] : poses[method].base_from_cam) {
           const auto exact_pose = truth->base_from_cam.find({take, camera});
@@ -454,6 +463,7 @@ json ResultsJson(const std::vector<EvaluationResult>& results) {
                         {"timings_ms", result.timings_ms},
                         {"estimates", result.estimates},
                         {"icp_pairs", result.icp_pairs},
+                        {"pose_failures", result.pose_failures},
                         {"inputs", result.inputs},
                         {"views", result.views},
                         {"statistics", per_set},
@@ -493,6 +503,19 @@ std::string FormatTables(const std::vector<EvaluationResult>& results) {
     if (dropped > 0) {
       out << "  " << dropped << " marker(s) dropped, their board's layout puts them elsewhere (a "
           << "wrong id or corner order): " << dropped_in << "\n";
+    }
+    // Views a method could not place: their corners are missing from its rows, so say why.
+    std::map<std::pair<std::string, std::string>, std::vector<std::string>> unplaced;
+    for (const nlohmann::json& failure : result.pose_failures) {
+      unplaced[{failure.value("method", std::string()), failure.value("reason", std::string())}]
+          .push_back(failure.value("file", std::string()));
+    }
+    for (const auto& [method_reason, files] : unplaced) {
+      std::string list;
+      for (size_t i = 0; i < files.size() && i < 6; ++i) list += (i ? ", " : "") + files[i];
+      if (files.size() > 6) list += ", and " + std::to_string(files.size() - 6) + " more";
+      out << "  " << method_reason.first << " placed no pose for " << files.size() << " view(s) ("
+          << method_reason.second << "): " << list << "\n";
     }
     for (const char* filters : {"off", "on"}) {
       bool header = false;

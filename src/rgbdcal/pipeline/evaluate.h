@@ -101,6 +101,9 @@ struct EvaluationResult {
   nlohmann::json estimates = nlohmann::json::array();
   // icp-multiway's pairwise registrations, per set (see IcpPair).
   nlohmann::json icp_pairs = nlohmann::json::array();
+  // Views a method could not place, per set: {set, camera, method, file, reason}. Their corners
+  // are missing from that method's statistics.
+  nlohmann::json pose_failures = nlohmann::json::array();
   nlohmann::json boards;  // the rig's boards: size and every marker corner in the board frame
 };
 

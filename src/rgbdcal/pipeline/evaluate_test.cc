@@ -166,6 +166,41 @@ TEST_F(EvaluateSimulated, CorruptSetsAreListedAndTheOthersEvaluated) {
   fs::remove_all(data);
 }
 
+// A view whose robot pose file is missing cannot be placed by the TCP chain (nor anchor the rig
+// chain, when it is camera 0): the results and the tables say which view, by which method and why,
+// and that method's statistics leave its corners out rather than silently shrinking.
+TEST_F(EvaluateSimulated, ViewsAMethodCannotPlaceAreListed) {
+  const fs::path data = Copy("_no_pose");
+  ASSERT_TRUE(fs::remove(data / "cuboid_4_2.txt"));
+  const EvaluationResult result = EvaluateDataset(data, Options(2, "off"));
+  const EvaluationResult whole = EvaluateDataset(dir_->path(), Options(2, "off"));
+  EXPECT_EQ(result.takes, (std::vector<int>{1, 2, 3}));
+  std::set<std::string> failures;
+  for (const nlohmann::json& failure : result.pose_failures) {
+    failures.insert(
+        failure["method"].get<std::string>() + " " + std::to_string(failure["set"].get<int>()) +
+        " " + std::to_string(failure["camera"].get<int>()) + " " +
+        failure["file"].get<std::string>() + " " + failure["reason"].get<std::string>());
+  }
+  EXPECT_TRUE(failures.count("tcp 2 4 cuboid_4_2.bag no robot pose")) << result.pose_failures;
+  EXPECT_TRUE(whole.pose_failures.empty()) << whole.pose_failures;
+  // The tcp rows lose that view's corners; the cuboid chain, anchored at camera 0, keeps them.
+  auto pairs = [](const EvaluationResult& r, const std::string& method) {
+    for (const MethodReferenceStats& stats : r.stats) {
+      if (stats.method == method && stats.reference == "truth") return stats.pooled.pairs;
+    }
+    return size_t{0};
+  };
+  EXPECT_LT(pairs(result, "tcp"), pairs(whole, "tcp"));
+  EXPECT_GT(pairs(result, "tcp"), 0u);
+  EXPECT_EQ(pairs(result, "cuboid"), pairs(whole, "cuboid"));
+  EXPECT_THAT(FormatTables({result}),
+              HasSubstr("tcp placed no pose for 1 view(s) (no robot pose): cuboid_4_2.bag\n"));
+  EXPECT_THAT(FormatTables({whole}), ::testing::Not(HasSubstr("placed no pose")));
+  EXPECT_EQ(ResultsJson({result})["datasets"][0]["pose_failures"], result.pose_failures);
+  fs::remove_all(data);
+}
+
 // The tables name the views whose markers the detector dropped for contradicting their board.
 TEST(Tables, NameTheViewsWithDroppedMarkers) {
   EvaluationResult result;
