@@ -231,7 +231,8 @@ std::vector<HandEyeMethod> AllHandEyeMethods() {
 bool HandEyeOptions::Check() const {
   return small_rotation_deg >= 0 && min_axis_separation_deg >= 0 && max_rotation_deg > 0 &&
          max_rotation_deg <= 180 && outlier_factor > 0 && outlier_min_rotation_deg >= 0 &&
-         outlier_min_translation_mm >= 0;
+         outlier_min_translation_mm >= 0 && implausible_translation_rms_mm > 0 &&
+         implausible_rotation_rms_deg > 0;
 }
 
 Rigid3d HandEyeA(const HandEyePose& pose, HandEyeConfiguration configuration) {

@@ -95,6 +95,11 @@ struct HandEyeOptions {
   double outlier_factor = 5.0;
   double outlier_min_rotation_deg = 0.2;
   double outlier_min_translation_mm = 2.0;
+  // The chosen result fits the poses badly when its AX = XB residuals exceed these (rms): a
+  // sound calibration of a D415 on an industrial arm leaves under a millimetre and a tenth of a
+  // degree; tens of millimetres mean wrong units, a wrong quaternion order or a failed solver.
+  double implausible_translation_rms_mm = 10.0;
+  double implausible_rotation_rms_deg = 1.0;
   bool Check() const;
 };
 

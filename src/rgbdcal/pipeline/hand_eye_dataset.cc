@@ -340,6 +340,18 @@ HandEyeCalibration CalibrateHandEye(const HandEyeData& data,
     return out;
   }
   const HandEyeResult& best = out.methods[static_cast<size_t>(out.best)];
+  if (best.residuals.translation_rms_mm > hand_eye.implausible_translation_rms_mm ||
+      best.residuals.rotation_rms_deg > hand_eye.implausible_rotation_rms_deg) {
+    // Alone (--method X) a bad closed form would otherwise pass unremarked.
+    std::ostringstream w;
+    w << HandEyeMethodKey(best.summary.method) << " fits the poses badly (AX=XB rms "
+      << best.residuals.translation_rms_mm << " mm, " << best.residuals.rotation_rms_deg
+      << " deg; a sound calibration leaves under " << hand_eye.implausible_translation_rms_mm
+      << " mm and " << hand_eye.implausible_rotation_rms_deg
+      << " deg): check the robot poses (mm, quaternion w,x,y,z)"
+      << (options.methods.size() == 1 ? " or try another method (--method all)" : "");
+    out.warnings.push_back(w.str());
+  }
   for (const HandEyeResult& r : out.methods) {
     if (!r.summary.success) continue;
     out.spread_rotation_deg =

@@ -80,6 +80,35 @@ TEST(HandEyePairsTest, ReadsPairsAndCalibrates) {
   EXPECT_THAT(yaml, HasSubstr("base_from_cam: {translation: ["));
 }
 
+// A result that does not fit its poses is called out even when only one method ran: here the
+// robot's positions are read a thousand times too small (millimetres taken for metres).
+TEST(HandEyePairsTest, AResultThatFitsThePosesBadlyIsWarnedAbout) {
+  std::mt19937_64 rng(9);
+  testing::HandEyeProblem problem =
+      testing::MakeHandEyeProblem(rng, HandEyeConfiguration::kEyeInHand, 10, false);
+  auto warned = [](const HandEyeCalibration& calibration) {
+    for (const std::string& w : calibration.warnings) {
+      if (w.find("fits the poses badly") != std::string::npos) return w;
+    }
+    return std::string();
+  };
+  HandEyeCalibrationOptions one;
+  one.methods = {HandEyeMethod::kHoraud};
+  const HandEyeData exact =
+      ParseHandEyePairsJson(PairsText(problem.poses, "eye_in_hand"), "pairs.json");
+  EXPECT_EQ(warned(CalibrateHandEye(exact, one)), "");
+  EXPECT_EQ(warned(CalibrateHandEye(exact)), "");
+  for (HandEyePose& pose : problem.poses) pose.base_from_tcp.translation *= 1e-3;
+  const HandEyeData shrunk =
+      ParseHandEyePairsJson(PairsText(problem.poses, "eye_in_hand"), "pairs.json");
+  const HandEyeCalibration alone = CalibrateHandEye(shrunk, one);
+  ASSERT_GE(alone.best, 0);
+  ASSERT_GT(alone.methods[0].residuals.translation_rms_mm, 10.0);
+  EXPECT_THAT(warned(alone), HasSubstr("horaud fits the poses badly (AX=XB rms "));
+  EXPECT_THAT(warned(alone), HasSubstr("--method all"));
+  EXPECT_THAT(warned(CalibrateHandEye(shrunk)), HasSubstr("fits the poses badly"));
+}
+
 TEST(HandEyePairsTest, BadInputNamesTheProblem) {
   std::mt19937_64 rng(10);
   const testing::HandEyeProblem problem =
