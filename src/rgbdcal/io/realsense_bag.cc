@@ -125,6 +125,15 @@ class LockedBag {
   }
   ~LockedBag() {
     std::lock_guard<std::mutex> lock(BagLibraryMutex());
+    try {
+      bag_->close();  // a no-op unless a write failed before the bag was closed
+    } catch (...) {
+      // rosbag's destructor would try to close it again and throw out of a destructor, which
+      // ends the process (a full disk does this). The failed bag is let go undestroyed instead:
+      // its buffers and file handle are lost, not the run; the temporary file is still removed.
+      static_cast<void>(bag_.release());
+      return;
+    }
     bag_.reset();
   }
   LockedBag(const LockedBag&) = delete;
@@ -698,8 +707,17 @@ struct RealSenseBagWriter::Impl {
     try {
       bag.write(topic, time, message);
     } catch (const rosbag::BagException& e) {
-      throw InputError(output.path(), std::string("cannot write: ") + e.what());
+      Fail(e);
     }
+  }
+
+  // rosbag reports a full disk as a failed compression or write: say so when it is.
+  [[noreturn]] void Fail(const rosbag::BagException& e) const {
+    std::string why = std::string("cannot write: ") + e.what();
+    std::error_code ec;
+    const fs::space_info space = fs::space(output.temp_path().parent_path(), ec);
+    if (!ec && space.available < (1u << 20)) why += " (the disk is full)";
+    throw InputError(output.path(), why);
   }
 
   void WriteKeyValue(const std::string& topic, const ros::Time& time, const std::string& key,
@@ -789,7 +807,7 @@ RealSenseBagWriter::RealSenseBagWriter(const fs::path& path, BagWriterOptions op
     std::lock_guard<std::mutex> lock(BagLibraryMutex());
     impl_->bag.open(impl_->output.temp_path().string(), rosbag::bagmode::Write);
   } catch (const rosbag::BagException& e) {
-    throw InputError(path, std::string("cannot write: ") + e.what());
+    impl_->Fail(e);
   }
   impl_->bag.setCompression(impl_->options.lz4 ? rosbag::compression::LZ4
                                                : rosbag::compression::Uncompressed);
@@ -878,7 +896,7 @@ void RealSenseBagWriter::Close() {
     std::lock_guard<std::mutex> lock(BagLibraryMutex());
     impl_->bag.close();
   } catch (const rosbag::BagException& e) {
-    throw InputError(impl_->output.path(), std::string("cannot write: ") + e.what());
+    impl_->Fail(e);
   }
   impl_->closed = true;
   impl_->output.Commit();

@@ -8,6 +8,9 @@
 
 #include <opencv2/core.hpp>
 
+#include <sys/resource.h>
+
+#include <csignal>
 #include <fstream>
 #include <map>
 
@@ -338,6 +341,40 @@ TEST(BagWriter, AbandonedWriterLeavesNoFile) {
   }
   EXPECT_TRUE(fs::is_empty(dir.path()));
   EXPECT_THROW(RealSenseBagWriter(dir / "missing" / "x.bag"), InputError);
+}
+
+// A write that fails part-way (here the file-size limit, as a full disk would) is one InputError
+// naming the recording, leaves no file, and does not end the process: rosbag's own destructor
+// would close the failed bag again and throw out of it.
+TEST(BagWriter, AFailedWriteIsAnErrorAndLeavesNoFile) {
+  TempDir dir("bag_full");
+  const RgbdGeometry geometry = testing::D415Geometry(320, 240);
+  const std::vector<RgbdFrame> frames = testing::RandomRgbdFrames(geometry, 4, 5);
+  rlimit saved{};
+  ASSERT_EQ(getrlimit(RLIMIT_FSIZE, &saved), 0);
+  void (*previous)(int) = std::signal(SIGXFSZ, SIG_IGN);  // a failed write, not a signal
+  rlimit limit = saved;
+  limit.rlim_cur = 64 * 1024;
+  ASSERT_EQ(setrlimit(RLIMIT_FSIZE, &limit), 0);
+  std::string error;
+  for (bool lz4 : {true, false}) {
+    BagWriterOptions options;
+    options.lz4 = lz4;
+    try {
+      WriteRgbdBag(dir / "view.bag", geometry, frames, options);
+    } catch (const InputError& e) {
+      error = e.what();
+    }
+    EXPECT_THAT(error, ::testing::StartsWith((dir / "view.bag").string() + ": cannot write: "))
+        << "lz4 " << lz4;
+    EXPECT_TRUE(fs::is_empty(dir.path())) << "lz4 " << lz4;
+    error.clear();
+  }
+  setrlimit(RLIMIT_FSIZE, &saved);
+  std::signal(SIGXFSZ, previous);
+  // Within the limit the same writer works.
+  WriteRgbdBag(dir / "view.bag", geometry, frames);
+  EXPECT_EQ(RealSenseBagReader(dir / "view.bag").FrameSetCount(), 4u);
 }
 
 // --- A recording made by the real SDK (tests/data/realsense/README.md)
