@@ -2,6 +2,7 @@
 // colour PNGs, 16-bit depth PNGs and intrinsics.json, with the depth optionally filtered (as the
 // SDK does, on raw depth in the depth camera) and then aligned to the colour camera.
 #include <cstdio>
+#include <filesystem>
 
 #include "commands.h"
 #include "rgbdcal/depth/align.h"
@@ -63,6 +64,11 @@ CommandAction SetupExport(CLI::App& app, const GlobalOptions& globals) {
                  "--filter, the preset's own stages");
   return [state, &globals] {
     const DepthFilterChainOptions filter_options = FilterOptions(state->filter, state->preset);
+    std::error_code ec;
+    if (std::filesystem::equivalent(state->input, state->out, ec)) {
+      // Frames are read as they are written: the folder would be rewritten while read.
+      throw InputError(state->out, "--out is the recording being exported; name another folder");
+    }
     const std::unique_ptr<RgbdSource> source = OpenRgbdSource(state->input);
     const RgbdGeometry& geometry = source->geometry();
     const bool filtering = filter_options.spatial || filter_options.temporal ||

@@ -1,8 +1,11 @@
 // rgbdcal fuse DIR --method M [--set N] --out CLOUD.ply: one set's views in the base frame.
+#include <cctype>
 #include <cstdio>
+#include <filesystem>
 
 #include "commands.h"
 #include "rgbdcal/pipeline/fuse.h"
+#include "rgbdcal/util/atomic_file.h"
 #include "rgbdcal/util/error.h"
 
 namespace rgbdcal::cli {
@@ -19,10 +22,12 @@ CommandAction SetupFuse(CLI::App& app, const GlobalOptions& globals) {
                  "tcp, cuboid | double-sided, bundle, bundle-depth, truth, icp-p2plane, "
                  "icp-colored, icp-p2plane-rough, icp-colored-rough, icp-multiway")
       ->required();
-  app.add_option("--set", state->options.set, "Take number to fuse (default: the first set)");
+  app.add_option("--set", state->options.set, "Take number to fuse (default: the first set)")
+      ->check(AtLeast(1));
   app.add_option("--filters", state->options.filters,
                  "on (the paper's filter preset, default) or off");
-  app.add_option("--frame", state->options.frame, "Frame of each recording (default: the last)");
+  app.add_option("--frame", state->options.frame, "Frame of each recording (default: the last)")
+      ->check(NonNegative());
   app.add_option("--voxel", state->voxel_mm,
                  "Voxel edge in mm: one point (mean) per voxel; 0 keeps every point (default)");
   app.add_option("--min-z", state->options.min_z_m, "Nearest depth kept, m (default 0.4)");
@@ -35,6 +40,13 @@ CommandAction SetupFuse(CLI::App& app, const GlobalOptions& globals) {
     options.threads = globals.threads;
     options.progress.enabled = !globals.quiet;
     options.Check();
+    // The cloud is PLY whatever the name says; a name of another kind is most likely a slip
+    // that would replace an input (a recording), so it is refused.
+    const std::filesystem::path out(state->out);
+    std::string extension = out.extension().string();
+    for (char& c : extension) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    if (extension != ".ply") throw InputError(out, "--out must name a .ply file");
+    CheckOutputFile(out);  // before the long work
     const FuseResult result = FuseDataset(state->dataset, options);
     WritePly(state->out, result.cloud);
     for (const auto& [input, reason] : result.skipped) {

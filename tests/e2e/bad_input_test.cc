@@ -122,6 +122,17 @@ CliResult* BadInputCatalogue::simulate_ = nullptr;
 CliResult* BadInputCatalogue::simulate_handeye_ = nullptr;
 CliResult* BadInputCatalogue::export_ = nullptr;
 
+// An output named like an input is refused before anything is written: fuse writes PLY only, so
+// `--out` naming a recording is a slip that would have replaced it.
+TEST_F(BadInputCatalogue, FuseDoesNotReplaceARecording) {
+  const std::string before = ReadBytes(GoodBag());
+  const CliResult result = RunCli(
+      {"fuse", GoodBag().parent_path().string(), "--method", "tcp", "--out", GoodBag().string()});
+  EXPECT_EQ(result.exit_code, 2) << result.err;
+  EXPECT_THAT(result.err, HasSubstr(GoodBag().string() + ": --out must name a .ply file"));
+  EXPECT_EQ(ReadBytes(GoodBag()), before);
+}
+
 TEST_F(BadInputCatalogue, EveryCaseExitsTwoNamesFileAndProblemAndWritesNothing) {
   std::vector<BadInput> cases;
   const std::string bag = ReadBytes(GoodBag());
@@ -456,6 +467,8 @@ TEST_F(BadInputCatalogue, EveryCaseExitsTwoNamesFileAndProblemAndWritesNothing) 
       "cuboid_0_1.txt", "has norm 0.953939");
 
   // --- Run them ---------------------------------------------------------------------------------
+  // The outputs' folder exists (fuse checks its output before the work); nothing may land in it.
+  fs::create_directories(Path("out"));
   std::set<std::string> names;
   for (const BadInput& bad : cases) {
     SCOPED_TRACE(bad.name);
@@ -476,6 +489,9 @@ TEST_F(BadInputCatalogue, EveryCaseExitsTwoNamesFileAndProblemAndWritesNothing) 
       EXPECT_THAT(FilesUnder(bad.output), ::testing::IsEmpty());
     }
     EXPECT_THAT(FilesUnder(Path("out")), ::testing::IsEmpty());
+    if (bad.args[0] == "evaluate" && bad.output.parent_path() == Path("out")) {
+      EXPECT_FALSE(fs::exists(bad.output)) << "an empty output folder was left";
+    }
   }
   EXPECT_GE(cases.size(), 30u);
   std::printf("bad-input catalogue: %zu cases\n", cases.size());

@@ -28,12 +28,29 @@ fs::path TemporaryPathFor(const fs::path& path) {
 
 std::string ErrnoText(int error) { return std::strerror(error); }
 
-void CheckParentExists(const fs::path& path) {
-  const fs::path parent = path.has_parent_path() ? path.parent_path() : fs::path(".");
+// Where the file will be: `path`, or the file a symbolic link there points to (the link stays).
+// What exists there must be a regular file: renaming over a device, a pipe or a socket would
+// replace it (as root, /dev/null itself), and over a folder fails later with a vaguer message.
+fs::path CheckDestination(const fs::path& path) {
+  if (path.empty()) throw InputError("cannot write: the output path is empty");
   std::error_code ec;
+  fs::path destination = path;
+  if (fs::is_symlink(path, ec)) {
+    destination = fs::weakly_canonical(path, ec);
+    if (ec) throw InputError(path, "cannot write: cannot follow the link: " + ec.message());
+  }
+  const fs::file_status status = fs::status(destination, ec);
+  if (fs::is_directory(status)) throw InputError(path, "cannot write: it is a folder");
+  if (fs::exists(status) && !fs::is_regular_file(status)) {
+    throw InputError(path,
+                     "cannot write: it exists and is not a regular file (a device, pipe "
+                     "or socket)");
+  }
+  const fs::path parent = destination.has_parent_path() ? destination.parent_path() : fs::path(".");
   if (!fs::is_directory(parent, ec)) {
     throw InputError(path, "cannot write: folder " + parent.string() + " does not exist");
   }
+  return destination;
 }
 
 void RenameInto(const fs::path& temp, const fs::path& path) {
@@ -56,7 +73,7 @@ void WriteFileAtomically(const fs::path& path, std::string_view contents) {
       const ssize_t n = ::write(fd, contents.data() + written, contents.size() - written);
       if (n < 0 && errno == EINTR) continue;
       if (n <= 0) {
-        const int error = errno;
+        const int error = n < 0 ? errno : ENOSPC;  // a write of nothing: no room left
         ::close(fd);
         throw InputError(path, "cannot write: " + ErrnoText(error));
       }
@@ -66,9 +83,11 @@ void WriteFileAtomically(const fs::path& path, std::string_view contents) {
   });
 }
 
-AtomicOutputPath::AtomicOutputPath(fs::path path) : path_(std::move(path)) {
-  CheckParentExists(path_);
-  temp_path_ = TemporaryPathFor(path_);
+void CheckOutputFile(const fs::path& path) { CheckDestination(path); }
+
+AtomicOutputPath::AtomicOutputPath(fs::path path)
+    : path_(std::move(path)), destination_(CheckDestination(path_)) {
+  temp_path_ = TemporaryPathFor(destination_);
 }
 
 AtomicOutputPath::~AtomicOutputPath() {
@@ -82,7 +101,7 @@ void AtomicOutputPath::Commit() {
   if (!fs::is_regular_file(temp_path_, ec)) {
     throw InputError(path_, "cannot write: the writer produced no file");
   }
-  RenameInto(temp_path_, path_);
+  RenameInto(temp_path_, destination_);
   committed_ = true;
 }
 

@@ -25,7 +25,8 @@ void WriteFileAtomically(const std::filesystem::path& path,
 
 // For outputs written over many calls (a .bag recording): a temporary path next to `path` that
 // Commit() renames to `path`. Destroyed uncommitted, it removes the temporary file. Throws
-// InputError naming `path` if its folder does not exist.
+// InputError naming `path` if it is empty, a folder, a device, pipe or socket, or its folder does
+// not exist. A symbolic link at `path` is followed: the file it points to is written.
 class AtomicOutputPath {
  public:
   explicit AtomicOutputPath(std::filesystem::path path);
@@ -41,9 +42,14 @@ class AtomicOutputPath {
 
  private:
   std::filesystem::path path_;
+  std::filesystem::path destination_;  // path_, or the file its symbolic link points to
   std::filesystem::path temp_path_;
   bool committed_ = false;
 };
+
+// The checks AtomicOutputPath makes of `path` (see there), for a command to run before its long
+// work so that an output it cannot write fails first, not last.
+void CheckOutputFile(const std::filesystem::path& path);
 
 // Creates `dir` (and parents) if needed and checks that files can be created in it. Throws
 // InputError naming `dir` otherwise. Call before long work so that an unwritable output fails

@@ -1,5 +1,7 @@
 #include "rgbdcal/util/atomic_file.h"
 
+#include <sys/stat.h>
+
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -108,6 +110,38 @@ TEST_F(AtomicFileTest, EnsureWritableDirectoryCreatesAndRejects) {
   WriteFileAtomically(dir_ / "file", "x");
   EXPECT_THROW(EnsureWritableDirectory(dir_ / "file"), InputError);
   EXPECT_THROW(EnsureWritableDirectory(dir_ / "file" / "sub"), InputError);
+}
+
+// Only a regular file (or nothing) is replaced: a pipe or a folder at the path is refused and left
+// as it was (as root, renaming over a device would replace the device node itself). A symbolic
+// link is followed: its target gets the contents and the link stays a link.
+TEST_F(AtomicFileTest, OnlyRegularFilesAreReplacedAndLinksAreFollowed) {
+  const fs::path pipe = dir_ / "pipe";
+  ASSERT_EQ(::mkfifo(pipe.c_str(), 0644), 0);
+  const fs::path folder = dir_ / "folder.json";
+  fs::create_directory(folder);
+  for (const fs::path& path : {pipe, folder}) {
+    try {
+      WriteFileAtomically(path, "x");
+      ADD_FAILURE() << path << " was replaced";
+    } catch (const InputError& e) {
+      EXPECT_EQ(e.file(), path);
+      EXPECT_THAT(e.reason(), ::testing::StartsWith("cannot write: "));
+    }
+    EXPECT_THROW(CheckOutputFile(path), InputError);
+  }
+  EXPECT_TRUE(fs::is_fifo(pipe));
+  EXPECT_TRUE(fs::is_directory(folder));
+  EXPECT_THROW(WriteFileAtomically("", "x"), InputError);
+
+  fs::create_directory(dir_ / "real");
+  WriteFileAtomically(dir_ / "real" / "target.txt", "old");
+  fs::create_symlink(dir_ / "real" / "target.txt", dir_ / "link.txt");
+  WriteFileAtomically(dir_ / "link.txt", "new");
+  EXPECT_TRUE(fs::is_symlink(dir_ / "link.txt"));
+  std::ifstream in(dir_ / "real" / "target.txt");
+  EXPECT_EQ(std::string(std::istreambuf_iterator<char>(in), {}), "new");
+  EXPECT_EQ(static_cast<size_t>(std::distance(fs::directory_iterator(dir_ / "real"), {})), 1u);
 }
 
 TEST_F(AtomicFileTest, OutputDirectoryOfAFailedRunLeavesNoTrace) {
