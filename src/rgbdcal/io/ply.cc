@@ -86,7 +86,8 @@ ViewCloud ReadPly(const std::filesystem::path& path) {
         throw InputError(path, "unexpected element line '" + line + "'");
       }
     } else if (keyword == "property") {
-      const std::string rest = line.substr(std::string("property ").size());
+      std::string rest;  // what follows the keyword; a bare "property" leaves it empty
+      std::getline(words >> std::ws, rest);
       if (property >= std::size(kProperties) || rest != kProperties[property]) {
         throw InputError(path, "unexpected property '" + rest + "' (x y z red green blue view)");
       }

@@ -74,8 +74,10 @@ TEST_F(PlyTest, BadFilesNameTheFileAndTheProblem) {
       "ply\nformat binary_little_endian 1.0\nelement vertex 0\nproperty float nx\nend_header\n");
   WriteText(dir_ / "noheader.ply", "ply\nformat binary_little_endian 1.0\n");
   WriteText(dir_ / "text.ply", "hello\n");
-  for (const char* name :
-       {"truncated.ply", "ascii.ply", "normals.ply", "noheader.ply", "text.ply", "missing.ply"}) {
+  WriteText(dir_ / "bare.ply",  // a property line with nothing after the keyword
+            "ply\nformat binary_little_endian 1.0\nelement vertex 1\nproperty\nend_header\n");
+  for (const char* name : {"truncated.ply", "ascii.ply", "normals.ply", "noheader.ply", "text.ply",
+                           "bare.ply", "missing.ply"}) {
     try {
       ReadPly(dir_ / name);
       ADD_FAILURE() << name << " was accepted";

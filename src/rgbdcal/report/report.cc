@@ -848,6 +848,8 @@ json LoadHandEye(const fs::path& dir, const json& results, std::vector<std::stri
 
 json LoadResults(const fs::path& dir) {
   const fs::path file = dir / "results.json";
+  std::error_code ec;
+  if (fs::is_directory(file, ec)) throw InputError(file, "is a folder, not a results file");
   std::ifstream in(file);
   if (!in) throw InputError(file, "cannot be read (run rgbdcal evaluate or demo first)");
   json results = json::parse(in, nullptr, false);

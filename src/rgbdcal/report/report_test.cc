@@ -312,6 +312,15 @@ TEST(Report, BadResultsAreInputErrorsNamingTheFile) {
   std::ofstream(dir / "results.json") << "{\"other\": 1}";
   EXPECT_THROW(WriteReport(dir, options), InputError);
   EXPECT_FALSE(fs::exists(dir / "report.html"));
+  // A folder where the file belongs: named as such, not a stream error.
+  fs::remove(dir / "results.json");
+  fs::create_directory(dir / "results.json");
+  try {
+    WriteReport(dir, options);
+    ADD_FAILURE() << "no exception";
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("results.json: is a folder"));
+  }
   fs::remove_all(dir);
 }
 
