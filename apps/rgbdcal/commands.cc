@@ -4,20 +4,20 @@
 
 namespace rgbdcal::cli {
 
-CLI::Validator NonNegative(double max) {
+CLI::Validator AtLeast(double min, double max) {
   return CLI::Validator(
-      [max](std::string& value) -> std::string {
+      [min, max](std::string& value) -> std::string {
         double number = 0;
         if (!CLI::detail::lexical_cast(value, number)) return "'" + value + "' is not a number";
-        if (!(number >= 0)) return "must be >= 0, not " + value;
-        if (max >= 0 && number > max) {
-          std::ostringstream out;
+        std::ostringstream out;
+        if (!(number >= min)) {
+          out << "must be >= " << min << ", not " << value;
+        } else if (max >= min && number > max) {
           out << "must be at most " << max << ", not " << value;
-          return out.str();
         }
-        return "";
+        return out.str();
       },
-      "NONNEGATIVE");
+      min == 0 ? "NONNEGATIVE" : "NUMBER");
 }
 
 // Each subcommand lives in its own file (inspect.cc, export.cc, ...) and adds one line here.

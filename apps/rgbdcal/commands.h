@@ -28,9 +28,11 @@ struct Command {
   CommandAction (*setup)(CLI::App& app, const GlobalOptions& globals);
 };
 
-// A check for counts and indices: "must be >= 0, not -3" (CLI11's own check prints the range up
-// to the largest double), and at most `max` when one is given.
-CLI::Validator NonNegative(double max = -1);
+// Checks for counts, indices and seeds: "must be >= 0, not -3" (CLI11's own check prints the
+// range up to the largest double, and unsigned options would take -1 as 2^64 - 1); at most `max`
+// when one is given.
+CLI::Validator AtLeast(double min, double max = -1);
+inline CLI::Validator NonNegative(double max = -1) { return AtLeast(0, max); }
 
 // Every subcommand, in the order `rgbdcal --help` lists them.
 const std::vector<Command>& Commands();

@@ -81,7 +81,7 @@ CommandAction SetupDemo(CLI::App& app, const GlobalOptions& globals) {
   app.add_flag("--quick", state->quick,
                "3 sets of 2-frame recordings (the end-to-end test's size); full resolution, "
                "since the paper's 15.56 mm markers need it at 1 m");
-  app.add_option("--seed", state->seed, "Simulation seed");
+  app.add_option("--seed", state->seed, "Simulation seed")->check(NonNegative());
   app.add_flag("--no-icp", state->no_icp,
                "Leave out the ICP baselines (icp-*: seconds per set; never in --quick)");
   app.add_option("--voxel", state->voxel_mm,

@@ -247,7 +247,8 @@ CommandAction SetupDetect(CLI::App& app, const GlobalOptions&) {
                  "Camera position, for the rig's views (default: from <prefix>_<cam>_<take>.bag, "
                  "else every board is considered)")
       ->check(NonNegative());
-  app.add_option("--frame", state->frame, "Frameset of a recording or folder (default 0)");
+  app.add_option("--frame", state->frame, "Frameset of a recording or folder (default 0)")
+      ->check(NonNegative());
   app.add_option("--labels", state->labels,
                  "3-D corners from aligned depth: paper (depth at the rounded pixel) or robust "
                  "(local plane at the sub-pixel corner)")

@@ -60,7 +60,8 @@ CommandAction SetupEvaluate(CLI::App& app, const GlobalOptions& globals) {
   app.add_option("--filters", state->filters, "on | off | both (default both)");
   app.add_option("--labels", state->labels,
                  "3-D corners: paper (depth pixel at the rounded corner) or robust (local plane)");
-  app.add_option("--frame", state->frame, "Frame of each recording to use (default: the last)");
+  app.add_option("--frame", state->frame, "Frame of each recording to use (default: the last)")
+      ->check(NonNegative());
   return [state, &globals] {
     EvaluateOptions options =
         ParseEvaluateFlags(state->methods, state->references, state->labels, globals);

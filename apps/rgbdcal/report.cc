@@ -35,7 +35,8 @@ CommandAction SetupReport(CLI::App& app, const GlobalOptions& globals) {
       "Where Debian's libjs-three is (default " + state->options.javascript_dir.string() + ")");
   app.add_option("--max-points", state->options.max_points_per_cloud,
                  "Points shown per fused cloud (decimated; default " +
-                     std::to_string(state->options.max_points_per_cloud) + ")");
+                     std::to_string(state->options.max_points_per_cloud) + ")")
+      ->check(AtLeast(1));
   return [state, &globals] {
     if (!state->javascript_dir.empty()) state->options.javascript_dir = state->javascript_dir;
     if (state->options.max_points_per_cloud < 1) throw InputError("--max-points must be >= 1");

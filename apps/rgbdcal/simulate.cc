@@ -24,7 +24,8 @@ CommandAction SetupSimulate(CLI::App& app, const GlobalOptions& globals) {
   app.add_option("-o,--out", state->out, "Dataset folder to write (created if needed)")->required();
   app.add_option("--sets", state->options.scenario.sets, "Takes per camera position (default 20)");
   app.add_option("--frames", state->options.frames, "Frames per recording (default 5)");
-  app.add_option("--seed", state->options.scenario.seed, "Random seed; same seed, same files");
+  app.add_option("--seed", state->options.scenario.seed, "Random seed; same seed, same files")
+      ->check(NonNegative());
   app.add_option("--size", state->size, "Colour and depth resolution WxH (default 1280x720)");
   app.add_option("--noise", state->noise, "d415 (default) or none (exact depth)");
   app.add_option(

@@ -52,6 +52,17 @@ TEST(Cli, BadFlagIsAUsageError) {
   EXPECT_THAT(missing.err, HasSubstr("rgbdcal evaluate: error: --out is required"));
   EXPECT_THAT(missing.err, HasSubstr("(see 'rgbdcal evaluate --help')"));
   EXPECT_EQ(std::count(missing.err.begin(), missing.err.end(), '\n'), 1) << missing.err;
+  // Unsigned and index options do not wrap a negative value round to a huge one.
+  for (const std::vector<std::string>& args :
+       {std::vector<std::string>{"simulate", "--seed", "-1", "--out", "x"},
+        std::vector<std::string>{"fuse", "d", "--method", "tcp", "--set", "0", "--out", "x.ply"},
+        std::vector<std::string>{"evaluate", "d", "--frame", "-2", "--out", "x"},
+        std::vector<std::string>{"report", "d", "--max-points", "-1"}}) {
+    const CliResult result = RunCli(args);
+    EXPECT_EQ(result.exit_code, 2) << args[1] << ": " << result.err;
+    EXPECT_THAT(result.err, HasSubstr(": must be >= ")) << result.err;
+  }
+  EXPECT_THAT(RunCli({"--threads", "100000"}).err, HasSubstr("must be at most 256"));
   // A value the option does not know: named, and nothing written.
   const std::string out = ::testing::TempDir() + "/rgbdcal_cli_bad_cell";
   const CliResult cell =
