@@ -48,6 +48,12 @@ Rigid3d ReadTransform(const YAML::Node& node, const fs::path& file, const std::s
   if (std::abs(norm - 1) > 1e-3) {
     throw InputError(file, "'" + key + ".rotation_xyzw' is not a unit quaternion");
   }
+  for (double x_m : t) {
+    // Finite but absurd (1e308) would overflow later into NaN statistics.
+    if (std::abs(x_m) > 1e3) {
+      throw InputError(file, "'" + key + ".translation' is beyond 1 km (translations are metres)");
+    }
+  }
   return Rigid3d::FromQuaternionXyzw(q[0], q[1], q[2], q[3], Eigen::Vector3d(t[0], t[1], t[2]));
 }
 

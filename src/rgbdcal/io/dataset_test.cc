@@ -59,6 +59,9 @@ TEST(DatasetConfig, NonScalarKeysAndValuesAreInputErrors) {
   EXPECT_THAT(ConfigError(RigBlock() + "tcp_from_cam: {translation: [0, 0, [1]], "
                                        "rotation_xyzw: [0, 0, 0, 1]}\n"),
               HasSubstr("'tcp_from_cam.translation' must hold numbers"));
+  EXPECT_THAT(ConfigError(RigBlock() + "tcp_from_cam: {translation: [0, 1e308, 0], "
+                                       "rotation_xyzw: [0, 0, 0, 1]}\n"),
+              HasSubstr("'tcp_from_cam.translation' is beyond 1 km (translations are metres)"));
   EXPECT_THAT(ConfigError("{"), HasSubstr("data/rgbdcal.yaml: invalid YAML"));
 }
 

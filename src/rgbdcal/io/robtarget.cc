@@ -118,6 +118,16 @@ Rigid3d ParseRobTarget(std::string_view text, const std::filesystem::path& file,
     parser.Fail(0, "orientation must have 4 numbers [q1,q2,q3,q4] (w,x,y,z), found " +
                        std::to_string(q.size()));
   }
+  for (double x_mm : position_mm) {
+    // Finite but absurd (1e308) would overflow later into NaN statistics.
+    if (std::abs(x_mm) > 1e6) {
+      char reason[120];
+      std::snprintf(reason, sizeof(reason),
+                    "position %g mm is beyond 1 km of the robot base (positions are millimetres)",
+                    x_mm);
+      parser.Fail(0, reason);
+    }
+  }
   const double norm = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
   if (std::abs(norm - 1.0) > options.max_quaternion_norm_error) {
     char reason[160];

@@ -58,6 +58,8 @@ TEST(RobTarget, BadInputNamesFileLineAndProblem) {
       {"[[1,2,3],[1,0,0,0,5]]", "orientation must have 4 numbers"},
       {"[[1,nan,3],[1,0,0,0]]", "not a finite number"},
       {"[[1,2,inf],[1,0,0,0]]", "not a finite number"},
+      {"[[1e308,2,3],[1,0,0,0]]", "position 1e+308 mm is beyond 1 km of the robot base"},
+      {"[[1,-1000001,3],[1,0,0,0]]", "beyond 1 km"},
       {"[[1,2,3],[0.5,0,0,0]]", "norm 0.500000, not 1"},
       {"[[1,2,3],[0,0,0,0]]", "norm 0.000000"},
       {"[[1,2,3],[1,0,0,0],[0,0", "cut off"},
@@ -82,14 +84,23 @@ TEST(RobTarget, BadInputNamesFileLineAndProblem) {
   EXPECT_THROW(ReadRobTargetFile("/nonexistent/cam.txt"), InputError);
 }
 
-// Fuzz finding (robtarget_fuzz's round-trip property, input [[1e300,0,0],[1,0,0,0]]): the parser
-// takes any finite position, but FormatRobTarget printed into 256 bytes, cutting a large one off
-// into text that did not parse.
+// Fuzz finding (robtarget_fuzz's round-trip property, input [[1e300,0,0],[1,0,0,0]]):
+// FormatRobTarget printed into 256 bytes, cutting a large position off into text that did not
+// parse. It prints any finite pose whole; the parser then names such a position as beyond the
+// 1 km it accepts (finite but absurd values overflowed into NaN statistics), and reads back the
+// largest it accepts.
 TEST(RobTarget, FormatPrintsLargePositionsWhole) {
-  const Rigid3d pose = ParseRobTarget("[[1e300,-2e200,3],[1,0,0,0]]", "big.txt");
-  const std::string text = FormatRobTarget(pose);
+  const Rigid3d huge(Eigen::Quaterniond::Identity(), Eigen::Vector3d(1e297, -2e197, 3e-3));
+  const std::string text = FormatRobTarget(huge);
   EXPECT_GT(text.size(), 500u);
-  const Rigid3d again = ParseRobTarget(text, "formatted.txt");
+  try {
+    ParseRobTarget(text, "formatted.txt");
+    ADD_FAILURE() << "accepted " << text;
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("mm is beyond 1 km of the robot base"));
+  }
+  const Rigid3d pose = ParseRobTarget("[[999999.5,-2e5,3],[1,0,0,0]]", "big.txt");
+  const Rigid3d again = ParseRobTarget(FormatRobTarget(pose), "formatted.txt");
   EXPECT_TRUE(again.translation.isApprox(pose.translation, 1e-12));
 }
 

@@ -55,6 +55,10 @@ Rigid3d MatrixFromJson(const json& value, const fs::path& file, const std::strin
       }
     }
   }
+  if (m.topRightCorner<3, 1>().lpNorm<Eigen::Infinity>() > 1e3) {
+    // Finite but absurd (1e308) overflows the solvers; poses are metres.
+    throw InputError(file, key + ": the translation is beyond 1 km (the pairs are in metres)");
+  }
   try {
     return Rigid3d::FromMatrix(m, 1e-4);
   } catch (const std::invalid_argument&) {

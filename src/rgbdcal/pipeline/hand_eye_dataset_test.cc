@@ -144,6 +144,12 @@ TEST(HandEyePairsTest, BadInputNamesTheProblem) {
   const std::string original = MatrixText(problem.poses[1].cam_from_target);
   text.replace(text.find(original), original.size(), scaled_text.str());
   EXPECT_THAT(ErrorOf(text), HasSubstr("pairs[1].cam_from_target: not a rigid transform"));
+  // Finite but absurd: it would overflow the solvers (1e308 made the refinement print Ceres'
+  // complaints and write a result of 1e306 m).
+  std::vector<HandEyePose> far = problem.poses;
+  far[2].base_from_tcp.translation.x() = 1e308;
+  EXPECT_THAT(ErrorOf(PairsText(far, "eye_in_hand")),
+              HasSubstr("pairs[2].base_from_tcp: the translation is beyond 1 km"));
   // Parallel lists of different lengths.
   const std::string a = MatrixText(problem.poses[0].base_from_tcp);
   const std::string b = MatrixText(problem.poses[0].cam_from_target);

@@ -102,6 +102,10 @@ Rigid3d ParseRigid(const YAML::Node& node, const std::string& key) {
   if (node["translation"]) {
     const std::vector<double> t = AsVector(node["translation"], key + ".translation", 3);
     translation = Eigen::Vector3d(t[0], t[1], t[2]);
+    // Finite but absurd (1e308) would overflow later into NaN statistics; a rig is metres across.
+    if (translation.lpNorm<Eigen::Infinity>() > 1e3) {
+      Fail(key + ".translation", "beyond 1 km; translations are in metres", node["translation"]);
+    }
   }
   Eigen::Quaterniond rotation = Eigen::Quaterniond::Identity();
   if (node["rotation_xyzw"]) {

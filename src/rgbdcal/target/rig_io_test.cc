@@ -176,6 +176,8 @@ TEST(RigIo, EveryBadInputNamesFileKeyAndProblem) {
        "translation[2]: expected a number, got 'x'"},
       {std::string(kBoard) + "    rig_from_board: [1, 2]\n",
        "rig_from_board: expected {translation"},
+      {std::string(kBoard) + "    rig_from_board: {translation: [0, 1e308, 0]}\n",
+       "boards[0].rig_from_board.translation: beyond 1 km; translations are in metres"},
       // the rig as a whole
       {std::string(kBoard) + "views:\n  0: top\n", "views.0: unknown board 'top'"},
       {std::string(kBoard) + "views:\n  -1: front\n", "views.-1: camera positions must be"},
