@@ -167,6 +167,32 @@ EvaluationResult EvaluateDataset(const fs::path& dir, const EvaluateOptions& opt
   for (const DatasetSet& set : index.sets) {
     for (const auto& [camera, view] : set.views) cameras.insert(camera);
   }
+  for (const auto& [camera, board] : config.rig.views) {
+    if (!cameras.count(camera)) {
+      result.warnings.push_back("camera " + std::to_string(camera) + " (the rig's view of " +
+                                board + ") has no recording in any set; evaluated without it");
+    }
+  }
+  if (!config.rig.views.empty()) {
+    for (int camera : cameras) {
+      if (!config.rig.views.count(camera)) {
+        result.warnings.push_back("camera " + std::to_string(camera) +
+                                  " is not one of the rig's views; its board is the one it sees "
+                                  "most of");
+      }
+    }
+  }
+  // The same bytes twice is a copy, not a second view.
+  std::map<std::string, std::string> first_with_hash;
+  for (const ViewData& view : data) {
+    if (view.hash.empty()) continue;
+    const auto [first, inserted] =
+        first_with_hash.emplace(view.hash, view.file.filename().string());
+    if (!inserted) {
+      result.warnings.push_back(view.file.filename().string() + " has the same contents as " +
+                                first->second + " (a copied file?)");
+    }
+  }
 
   std::map<std::tuple<std::string, std::string, std::string>, MethodReferenceStats> stats;
   std::map<std::tuple<std::string, std::string, std::string>, std::vector<double>> pooled_errors;
@@ -464,6 +490,7 @@ json ResultsJson(const std::vector<EvaluationResult>& results) {
                         {"estimates", result.estimates},
                         {"icp_pairs", result.icp_pairs},
                         {"pose_failures", result.pose_failures},
+                        {"warnings", result.warnings},
                         {"inputs", result.inputs},
                         {"views", result.views},
                         {"statistics", per_set},
@@ -504,6 +531,7 @@ std::string FormatTables(const std::vector<EvaluationResult>& results) {
       out << "  " << dropped << " marker(s) dropped, their board's layout puts them elsewhere (a "
           << "wrong id or corner order): " << dropped_in << "\n";
     }
+    for (const std::string& warning : result.warnings) out << "  warning: " << warning << "\n";
     // Views a method could not place: their corners are missing from its rows, so say why.
     std::map<std::pair<std::string, std::string>, std::vector<std::string>> unplaced;
     for (const nlohmann::json& failure : result.pose_failures) {

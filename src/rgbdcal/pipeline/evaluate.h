@@ -92,6 +92,9 @@ struct EvaluationResult {
   std::vector<PoseError> pose_errors;
   std::vector<SetPose> poses;  // every method's base_from_cam of every view of every evaluated set
   std::vector<std::pair<std::string, std::string>> skipped;  // (file or set, reason)
+  // What was evaluated but deserves a look: a camera the rig names that no set recorded, a
+  // camera the rig does not name, two views with identical recordings.
+  std::vector<std::string> warnings;
   std::map<std::string, double> timings_ms;  // per stage, summed over views; and "wall"
   nlohmann::json views;                      // per-view diagnostics
   nlohmann::json inputs;                     // files with sizes and hashes

@@ -201,6 +201,31 @@ TEST_F(EvaluateSimulated, ViewsAMethodCannotPlaceAreListed) {
   fs::remove_all(data);
 }
 
+// What is evaluated but looks wrong is said: a camera the rig names that no set recorded, and a
+// view whose recording is a copy of another's.
+TEST_F(EvaluateSimulated, MissingCamerasAndCopiedRecordingsAreWarnedAbout) {
+  const fs::path data = Copy("_warnings");
+  for (int take = 1; take <= 3; ++take) {
+    ASSERT_TRUE(fs::remove(data / ("cuboid_5_" + std::to_string(take) + ".bag")));
+    ASSERT_TRUE(fs::remove(data / ("cuboid_5_" + std::to_string(take) + ".txt")));
+  }
+  ASSERT_TRUE(fs::remove(data / "cuboid_3_2.bag"));
+  fs::copy_file(data / "cuboid_2_2.bag", data / "cuboid_3_2.bag");
+  EvaluateOptions options = Options(2, "off");
+  options.methods = {"tcp", "truth"};
+  const EvaluationResult result = EvaluateDataset(data, options);
+  EXPECT_EQ(result.takes, (std::vector<int>{1, 2, 3}));
+  EXPECT_THAT(result.warnings,
+              ::testing::UnorderedElementsAre(
+                  "camera 5 (the rig's view of back) has no recording in any set; evaluated "
+                  "without it",
+                  "cuboid_3_2.bag has the same contents as cuboid_2_2.bag (a copied file?)"));
+  EXPECT_THAT(FormatTables({result}), HasSubstr("  warning: camera 5 (the rig's view of back)"));
+  EXPECT_EQ(ResultsJson({result})["datasets"][0]["warnings"].size(), 2u);
+  EXPECT_THAT(EvaluateDataset(dir_->path(), options).warnings, ::testing::IsEmpty());
+  fs::remove_all(data);
+}
+
 // The tables name the views whose markers the detector dropped for contradicting their board.
 TEST(Tables, NameTheViewsWithDroppedMarkers) {
   EvaluationResult result;
