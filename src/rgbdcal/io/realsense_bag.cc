@@ -1,5 +1,6 @@
 #include "rgbdcal/io/realsense_bag.h"
 
+#include <console_bridge/console.h>
 #include <diagnostic_msgs/KeyValue.h>
 #include <geometry_msgs/Transform.h>
 #include <rosbag/bag.h>
@@ -112,6 +113,14 @@ double ToSeconds(const ros::Time& time) { return time.sec + time.nsec * 1e-9; }
 // rosbag::NoEncryptor". Every open and close in the process goes through this lock.
 std::mutex& BagLibraryMutex() {
   static std::mutex mutex;
+  // The bag library also prints what it finds wrong ("Error: Received an invalid TCPROS
+  // header...", with its source line) on stderr, before throwing the exception that becomes our
+  // one error line. Every such case throws, so its own log is turned off, once.
+  static const bool quiet = [] {
+    console_bridge::setLogLevel(console_bridge::CONSOLE_BRIDGE_LOG_NONE);
+    return true;
+  }();
+  static_cast<void>(quiet);
   return mutex;
 }
 

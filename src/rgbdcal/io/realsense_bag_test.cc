@@ -518,6 +518,22 @@ TEST(BagBadInput, CorruptChunkIsNamed) {
   ExpectInputError(dir / "corrupt.bag", "corrupt");
 }
 
+// A connection header without its '=' (a bad-input probe on the SDK's sample): one InputError, and
+// nothing of the bag library's own logging on stderr, so the CLI's error stays one line.
+TEST(BagBadInput, ABrokenConnectionHeaderIsOneErrorAndNothingOnStderr) {
+  TempDir dir("bag_header");
+  std::string bytes =
+      ReadBytes(SourceDir() / "tests/data/realsense/single_depth_color_640x480.bag");
+  // The '=' of a connection record's message_definition field, in the index after the chunks.
+  const size_t at = bytes.find("message_definition=string key", 1000000);
+  ASSERT_NE(at, std::string::npos);
+  bytes[at + std::string("message_definition").size()] = 'f';
+  WriteBytes(dir / "header.bag", bytes);
+  ::testing::internal::CaptureStderr();
+  ExpectInputError(dir / "header.bag", "");
+  EXPECT_EQ(::testing::internal::GetCapturedStderr(), "");
+}
+
 TEST(BagBadInput, MissingStreamsCameraInfoAndBadImages) {
   TempDir dir("bag_broken");
   const fs::path path = dir / "broken.bag";
