@@ -90,7 +90,13 @@ CommandAction SetupDemo(CLI::App& app, const GlobalOptions& globals) {
   return [state, &globals] {
     namespace fs = std::filesystem;
     if (!(state->voxel_mm >= 0)) throw InputError("--voxel must be >= 0");
-    if (state->sets < 1) throw InputError("--sets must be >= 1");
+    {
+      // The datasets' options are checked before the hand-eye stage writes anything.
+      sim::ScenarioOptions scenario;
+      scenario.sets = state->sets;
+      scenario.seed = state->seed;
+      scenario.Check();
+    }
     EnsureWritableDirectory(state->out);
     const fs::path clouds = fs::path(state->out) / "clouds";
     EnsureWritableDirectory(clouds);

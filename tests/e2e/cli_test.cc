@@ -63,6 +63,12 @@ TEST(Cli, BadFlagIsAUsageError) {
     EXPECT_THAT(result.err, HasSubstr(": must be >= ")) << result.err;
   }
   EXPECT_THAT(RunCli({"--threads", "100000"}).err, HasSubstr("must be at most 256"));
+  // demo checks its datasets' size before the hand-eye stage writes anything.
+  const std::string demo_out = ::testing::TempDir() + "/rgbdcal_cli_bad_demo";
+  const CliResult demo = RunCli({"demo", "--sets", "100000", "--out", demo_out});
+  EXPECT_EQ(demo.exit_code, 2);
+  EXPECT_THAT(demo.err, HasSubstr("--sets must be between 1 and 1000"));
+  EXPECT_FALSE(std::filesystem::exists(demo_out));
   // A value the option does not know: named, and nothing written.
   const std::string out = ::testing::TempDir() + "/rgbdcal_cli_bad_cell";
   const CliResult cell =
