@@ -148,6 +148,9 @@ DatasetConfig ParseDatasetConfig(std::string_view text, const fs::path& file) {
 DatasetConfig ReadDatasetConfig(const fs::path& dir) {
   const fs::path file = dir / "rgbdcal.yaml";
   std::error_code ec;
+  if (fs::exists(dir, ec) && !fs::is_directory(dir, ec)) {
+    throw InputError(dir, "is a file; a dataset is a folder (rgbdcal.yaml and the recordings)");
+  }
   if (!fs::is_directory(dir, ec)) throw InputError(dir, "dataset folder does not exist");
   if (!fs::exists(file, ec)) throw InputError(dir, "dataset folder has no rgbdcal.yaml");
   std::ifstream in(file, std::ios::binary);

@@ -146,5 +146,15 @@ TEST_F(DatasetIndexTest, TwoRecordingsOfOneViewAreAnError) {
   }
 }
 
+TEST_F(DatasetIndexTest, ARecordingGivenForTheFolderIsNamedAsAFile) {
+  Touch("cam_0_1.bag");
+  try {
+    IndexDataset(dir_ / "cam_0_1.bag");
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.reason(), HasSubstr("is a file; a dataset is a folder"));
+  }
+}
+
 }  // namespace
 }  // namespace rgbdcal

@@ -198,6 +198,8 @@ ImageFolderMetadata MetadataFromJson(const json& root, const fs::path& file) {
       IntrinsicsFromJson(Require(root, "color", file, ""), file, "color");
   metadata.depth_units_m = RequireNumber(root, "depth_units", file, "");
   if (!(metadata.depth_units_m > 0)) Fail(file, "'depth_units' must be positive");
+  // A 16-bit depth unit of more than a metre would put every pixel beyond any depth camera.
+  if (metadata.depth_units_m > 1) Fail(file, "'depth_units' must be at most 1 (metres per unit)");
   metadata.geometry.color_from_depth =
       RigidFromJson(Require(root, "color_from_depth", file, ""), file, "color_from_depth");
   if (root.contains("aligned_to_color")) {
@@ -295,8 +297,11 @@ ImageFolderSource::ImageFolderSource(const fs::path& dir) : dir_(dir) {
       Fail(dir / FrameFileName("color", k), "has no matching " + FrameFileName("depth", k));
   }
   if (*depths.begin() != 0 || *depths.rbegin() != depths.size() - 1) {
-    Fail(dir,
-         "frames must be numbered 0000 to " + std::to_string(depths.size() - 1) + " without gaps");
+    size_t missing = 0;
+    while (depths.count(missing)) ++missing;
+    Fail(dir, "has no " + FrameFileName("depth", missing) + ": frames are numbered from 0000 " +
+                  "without gaps (found " + std::to_string(depths.size()) + ", the last " +
+                  FrameFileName("depth", *depths.rbegin()) + ")");
   }
   count_ = depths.size();
 }

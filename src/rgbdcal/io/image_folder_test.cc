@@ -120,6 +120,8 @@ TEST_F(ImageFolderBadInput, MissingOrMalformedIntrinsics) {
   ExpectError("'color.model' is 'fisheye'");
   WriteJson(JsonWith("\"depth_units\": 0.00025", "\"depth_units\": -1"));
   ExpectError("'depth_units' must be positive");
+  WriteJson(JsonWith("\"depth_units\": 0.00025", "\"depth_units\": 1e308"));
+  ExpectError("'depth_units' must be at most 1");
   WriteJson(JsonWith("\"width\": 40", "\"width\": \"forty\""));
   ExpectError("must be a number");
 }
@@ -129,7 +131,9 @@ TEST_F(ImageFolderBadInput, UnpairedGappedAndBadImages) {
   ExpectError("has no matching color_0001.png");
   fs::rename(dir_ / "depth_0001.png", dir_ / "depth_0002.png");
   fs::copy_file(dir_ / "color_0000.png", dir_ / "color_0002.png");
-  ExpectError("without gaps");
+  ExpectError(
+      "has no depth_0001.png: frames are numbered from 0000 without gaps (found 2, the "
+      "last depth_0002.png)");
   fs::remove(dir_ / "depth_0002.png");
   fs::remove(dir_ / "color_0002.png");
   // An 8-bit depth image.
