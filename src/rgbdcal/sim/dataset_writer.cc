@@ -212,6 +212,20 @@ std::string ViewStem(const Scenario& scenario, const ScenarioView& view) {
 
 SimulateSummary SimulateDataset(const SimulateOptions& options, const fs::path& out_dir) {
   options.Check();
+  if (!options.tcp_from_cam_file.empty()) {
+    // The dataset names the file (relative to its folder); evaluate would refuse it, so the
+    // simulation does first.
+    const fs::path file = fs::path(options.tcp_from_cam_file).is_absolute()
+                              ? fs::path(options.tcp_from_cam_file)
+                              : out_dir / options.tcp_from_cam_file;
+    // The folder may not exist yet, so ".." is also taken lexically.
+    std::error_code ec;
+    if (!fs::is_regular_file(file, ec) && !fs::is_regular_file(file.lexically_normal(), ec)) {
+      throw InputError(
+          options.tcp_from_cam_file,
+          "--tcp-from-cam: no such file (relative to the dataset folder " + out_dir.string() + ")");
+    }
+  }
   const auto start = std::chrono::steady_clock::now();
   EnsureWritableDirectory(out_dir);
   const Scenario scenario = BuildScenario(options.scenario);

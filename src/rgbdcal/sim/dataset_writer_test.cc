@@ -140,5 +140,24 @@ TEST(SimulateDataset, UnwritableOutputIsAnInputError) {
   EXPECT_THROW(SimulateDataset(Small(1), dir.path() / "file"), InputError);
 }
 
+// A hand-eye file the dataset would name but that is not there: refused before anything is
+// written (evaluate would refuse the dataset); one beside the dataset folder is found.
+TEST(SimulateDataset, AMissingHandEyeFileIsRefusedFirst) {
+  TempDir dir("sim_handeye");
+  SimulateOptions options = Small(1);
+  options.tcp_from_cam_file = "../handeye/handeye.yaml";
+  try {
+    SimulateDataset(options, dir.path() / "cuboid");
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), ::testing::HasSubstr("--tcp-from-cam: no such file"));
+  }
+  EXPECT_FALSE(fs::exists(dir.path() / "cuboid"));
+  fs::create_directories(dir.path() / "handeye");
+  std::ofstream(dir.path() / "handeye" / "handeye.yaml") << "tcp_from_cam: {}\n";
+  options.scenario.scenario = "paper-cuboid";
+  EXPECT_NO_THROW(SimulateDataset(options, dir.path() / "cuboid"));
+}
+
 }  // namespace
 }  // namespace rgbdcal::sim

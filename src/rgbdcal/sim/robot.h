@@ -27,8 +27,11 @@ struct RobotErrorOptions {
   double repeatability_sigma_deg = 0.001;
 
   bool Check() const {
-    return accuracy_sigma_m >= 0 && accuracy_sigma_deg >= 0 && repeatability_sigma_m >= 0 &&
-           repeatability_sigma_deg >= 0;
+    // At most 10 cm and 10 deg: an industrial arm is far better; a typo must not become NaN.
+    const auto distance = [](double sigma_m) { return sigma_m >= 0 && sigma_m <= 0.1; };
+    const auto angle = [](double sigma_deg) { return sigma_deg >= 0 && sigma_deg <= 10; };
+    return distance(accuracy_sigma_m) && angle(accuracy_sigma_deg) &&
+           distance(repeatability_sigma_m) && angle(repeatability_sigma_deg);
   }
 };
 

@@ -3,6 +3,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <tuple>
 
 #include "rgbdcal/geometry/rigid3_matchers.h"
@@ -258,6 +259,21 @@ TEST(Scenario, BadOptionsAreInputErrors) {
   options = ScenarioOptions();
   options.width = 10;
   EXPECT_THROW(BuildScenario(options), InputError);
+  // Error sigmas: negative, NaN, or absurd (1e300 m made NaN poses and null results).
+  for (double sigma : {-1e-3, std::nan(""), 1e300, 0.2}) {
+    options = ScenarioOptions();
+    options.rig_build_sigma_m = sigma;
+    EXPECT_THROW(BuildScenario(options), InputError) << sigma;
+    options = ScenarioOptions();
+    options.robot.accuracy_sigma_m = sigma;
+    EXPECT_THROW(BuildScenario(options), InputError) << sigma;
+  }
+  options = ScenarioOptions();
+  options.handeye_error_sigma_deg = 45;
+  EXPECT_THROW(BuildScenario(options), InputError);
+  options = ScenarioOptions();
+  options.rig_build_sigma_m = 0.1;  // the largest accepted
+  EXPECT_NO_THROW(options.Check());
 }
 
 }  // namespace
