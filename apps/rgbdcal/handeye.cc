@@ -110,8 +110,8 @@ CommandAction SetupHandEye(CLI::App& app, const GlobalOptions& globals) {
     }
     if (state->json) {
       std::cout << HandEyeCalibrationToJson(calibration, data).dump(2) << "\n";
-    } else if (!globals.quiet) {
-      PrintText(calibration, data);
+    } else {
+      PrintText(calibration, data);  // the result itself, which --quiet does not silence
     }
     if (calibration.best < 0) {
       std::fprintf(stderr, "handeye: no method succeeded (%d usable poses)\n", calibration.poses);

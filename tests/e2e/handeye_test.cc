@@ -56,6 +56,11 @@ TEST(HandEyeCli, CalibratesSimulatedDataset) {
   std::ifstream yaml(out);
   const std::string text((std::istreambuf_iterator<char>(yaml)), std::istreambuf_iterator<char>());
   EXPECT_THAT(text, HasSubstr("tcp_from_cam: {translation: ["));
+  // --quiet silences progress, not the result (as evaluate's tables).
+  const CliResult quiet = RunCli({"--quiet", "handeye", (dir / "data").string()});
+  ASSERT_EQ(quiet.exit_code, 0) << quiet.err;
+  EXPECT_THAT(quiet.out, HasSubstr("horaud"));
+  EXPECT_EQ(quiet.err, "");
   fs::remove_all(dir);
 }
 
