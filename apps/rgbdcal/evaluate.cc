@@ -69,6 +69,9 @@ CommandAction SetupEvaluate(CLI::App& app, const GlobalOptions& globals) {
     options.frame = state->frame;
     options.Check();
     OutputDirectory out(state->out);  // fail before the long work, not after
+    for (const char* file : {"results.json", "report.html"}) {
+      CheckOutputFile(std::filesystem::path(state->out) / file);
+    }
     const EvaluationResult result = EvaluateDataset(state->dataset, options);
     for (const auto& [input, reason] : result.skipped) {
       std::fprintf(stderr, "skipped %s: %s\n", input.c_str(), reason.c_str());

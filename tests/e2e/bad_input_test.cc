@@ -265,6 +265,18 @@ TEST_F(BadInputCatalogue, EveryCaseExitsTwoNamesFileAndProblemAndWritesNothing) 
                    "",
                    {}});
 
+  {
+    // A folder where the report goes: refused before the evaluation, so no results.json is left
+    // without its report.
+    const fs::path out = Path("report_blocked");
+    fs::create_directories(out / "report.html");
+    cases.push_back({"evaluate into a folder whose report.html is a folder",
+                     {"evaluate", Path("cuboid").string(), "--out", out.string()},
+                     out / "report.html",
+                     "cannot write: it is a folder",
+                     out});
+  }
+
   // --- Rigs and intrinsics for detect ----------------------------------------------------------
   const fs::path rigs = Path("rigs");
   fs::create_directories(rigs);
