@@ -75,7 +75,8 @@ int JsonIndex(const nlohmann::json& value, const fs::path& file, const std::stri
 
 DatasetConfig ParseConfigRoot(const YAML::Node& root, const fs::path& file) {
   if (!root.IsMap()) throw InputError(file, "must hold a YAML mapping");
-  static const std::set<std::string> kKeys = {"prefix", "rig", "tcp_from_cam", "configuration"};
+  static const std::set<std::string> kKeys = {"prefix", "rig", "tcp_from_cam", "configuration",
+                                              "conventions"};
   for (const auto& entry : root) {
     if (!entry.first.IsScalar()) throw InputError(file, "keys must be plain names");
     const std::string& key = entry.first.Scalar();
@@ -104,6 +105,33 @@ DatasetConfig ParseConfigRoot(const YAML::Node& root, const fs::path& file) {
     config.configuration = configuration.IsScalar() ? configuration.Scalar() : "";
     if (config.configuration != "eye_in_hand" && config.configuration != "eye_to_hand") {
       throw InputError(file, "'configuration' must be eye_in_hand or eye_to_hand");
+    }
+  }
+  if (const YAML::Node conventions = root["conventions"]) {
+    if (!conventions.IsMap()) {
+      throw InputError(file,
+                       "'conventions' must be a mapping (robot_position_unit, "
+                       "robot_rotation)");
+    }
+    for (const auto& entry : conventions) {
+      const std::string key = entry.first.IsScalar() ? entry.first.Scalar() : "";
+      const std::string value = entry.second.IsScalar() ? entry.second.Scalar() : "";
+      if (key == "robot_position_unit") {
+        const std::optional<double> unit = ParsePositionUnit(value);
+        if (!unit) throw InputError(file, "'conventions.robot_position_unit' must be mm or m");
+        config.robot_pose.position_unit_m = *unit;
+      } else if (key == "robot_rotation") {
+        const std::optional<RobotRotation> rotation = ParseRobotRotation(value);
+        if (!rotation) {
+          throw InputError(file,
+                           "'conventions.robot_rotation' must be quaternion_wxyz, "
+                           "quaternion_xyzw or rotation_vector");
+        }
+        config.robot_pose.rotation = *rotation;
+      } else {
+        throw InputError(
+            file, "unknown key 'conventions." + key + "' (robot_position_unit, robot_rotation)");
+      }
     }
   }
   if (const YAML::Node tcp = root["tcp_from_cam"]) {

@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "rgbdcal/geometry/rigid3.h"
+#include "rgbdcal/io/robtarget.h"
 #include "rgbdcal/target/rig.h"
 
 namespace rgbdcal {
@@ -33,6 +34,10 @@ struct DatasetConfig {
   std::optional<Rigid3d> tcp_from_cam;
   std::filesystem::path tcp_from_cam_file;    // the hand-eye result it came from, if one
   std::string configuration = "eye_in_hand";  // of a hand-eye dataset
+  // How the robot pose files are written (`conventions: {robot_position_unit: mm | m,
+  // robot_rotation: quaternion_wxyz | quaternion_xyzw | rotation_vector}`; default ABB's
+  // robtarget: mm and w,x,y,z).
+  RobTargetOptions robot_pose;
 };
 
 // Throws InputError naming the file and key for a missing or malformed rgbdcal.yaml.

@@ -46,6 +46,17 @@ TEST(DatasetConfig, ParsesPrefixRigAndTcpFromCam) {
   EXPECT_TRUE(config.tcp_from_cam->translation.isApprox(Eigen::Vector3d(0.01, 0.02, 0.1)));
 }
 
+TEST(DatasetConfig, ConventionsNameTheRobotPoseFormat) {
+  const DatasetConfig abb = ParseDatasetConfig(RigBlock(), "data/rgbdcal.yaml");
+  EXPECT_EQ(abb.robot_pose.position_unit_m, 1e-3);
+  EXPECT_EQ(abb.robot_pose.rotation, RobotRotation::kQuaternionWxyz);
+  const DatasetConfig ur = ParseDatasetConfig(
+      RigBlock() + "conventions: {robot_position_unit: m, robot_rotation: rotation_vector}\n",
+      "data/rgbdcal.yaml");
+  EXPECT_EQ(ur.robot_pose.position_unit_m, 1.0);
+  EXPECT_EQ(ur.robot_pose.rotation, RobotRotation::kRotationVector);
+}
+
 // Fuzzing regressions: yaml-cpp's own exceptions (a key or a prefix that is not a plain scalar)
 // escaped as internal errors; now every one is an InputError naming the file.
 TEST(DatasetConfig, NonScalarKeysAndValuesAreInputErrors) {
@@ -63,6 +74,14 @@ TEST(DatasetConfig, NonScalarKeysAndValuesAreInputErrors) {
                                        "rotation_xyzw: [0, 0, 0, 1]}\n"),
               HasSubstr("'tcp_from_cam.translation' is beyond 1 km (translations are metres)"));
   EXPECT_THAT(ConfigError("{"), HasSubstr("data/rgbdcal.yaml: invalid YAML"));
+  EXPECT_THAT(ConfigError(RigBlock() + "conventions: mm\n"),
+              HasSubstr("'conventions' must be a mapping"));
+  EXPECT_THAT(ConfigError(RigBlock() + "conventions: {robot_position_unit: inch}\n"),
+              HasSubstr("'conventions.robot_position_unit' must be mm or m"));
+  EXPECT_THAT(ConfigError(RigBlock() + "conventions: {robot_rotation: euler_zyx}\n"),
+              HasSubstr("'conventions.robot_rotation' must be quaternion_wxyz"));
+  EXPECT_THAT(ConfigError(RigBlock() + "conventions: {quaternion: wxyz}\n"),
+              HasSubstr("unknown key 'conventions.quaternion'"));
 }
 
 // The message of the InputError that parsing `json` as truth.json throws ("" if none).

@@ -30,12 +30,17 @@ class Parser {
     throw InputError(file_, "line " + std::to_string(line) + ": " + what);
   }
 
-  // Reads the outer group and returns the numbers of each of its first `groups` inner groups.
+  // Reads the outer group and returns the numbers of each of its first `groups` inner groups; or,
+  // when the outer group holds numbers (`[x, y, z, r...]`), those numbers as one group.
   std::vector<std::vector<double>> Groups(size_t groups) {
     const size_t open = text_.find('[');
     if (open == std::string_view::npos)
       Fail(0, "no robtarget ('[[x,y,z],[q1,q2,q3,q4],...]') found");
     pos_ = open + 1;
+    SkipSpace();
+    if (Peek() != '[') {
+      return {Numbers()};  // what follows is ignored, as after a robtarget's groups
+    }
     std::vector<std::vector<double>> result;
     while (result.size() < groups) {
       SkipSpace();
@@ -104,41 +109,109 @@ class Parser {
 
 }  // namespace
 
+bool RobTargetOptions::Check() const {
+  return max_quaternion_norm_error >= 0 && (position_unit_m == 1e-3 || position_unit_m == 1);
+}
+
+std::optional<double> ParsePositionUnit(const std::string& name) {
+  if (name == "mm") return 1e-3;
+  if (name == "m") return 1.0;
+  return std::nullopt;
+}
+
+std::optional<RobotRotation> ParseRobotRotation(const std::string& name) {
+  for (RobotRotation r : {RobotRotation::kQuaternionWxyz, RobotRotation::kQuaternionXyzw,
+                          RobotRotation::kRotationVector}) {
+    if (name == RobotRotationName(r)) return r;
+  }
+  return std::nullopt;
+}
+
+const char* RobotRotationName(RobotRotation rotation) {
+  switch (rotation) {
+    case RobotRotation::kQuaternionWxyz:
+      return "quaternion_wxyz";
+    case RobotRotation::kQuaternionXyzw:
+      return "quaternion_xyzw";
+    case RobotRotation::kRotationVector:
+      return "rotation_vector";
+  }
+  return "?";
+}
+
 Rigid3d ParseRobTarget(std::string_view text, const std::filesystem::path& file,
                        const RobTargetOptions& options) {
+  THROW_CHECK(options.Check());
   Parser parser(text, file);
-  const std::vector<std::vector<double>> groups = parser.Groups(2);
-  const std::vector<double>& position_mm = groups[0];
-  const std::vector<double>& q = groups[1];
-  if (position_mm.size() != 3) {
-    parser.Fail(0, "position must have 3 numbers [x,y,z] (mm), found " +
-                       std::to_string(position_mm.size()));
+  const bool metres = options.position_unit_m == 1;
+  const char* unit = metres ? "m" : "mm";
+  const size_t rotation_size = options.rotation == RobotRotation::kRotationVector ? 3 : 4;
+  const char* rotation_form = options.rotation == RobotRotation::kQuaternionWxyz ? "w,x,y,z"
+                              : options.rotation == RobotRotation::kQuaternionXyzw
+                                  ? "x,y,z,w"
+                                  : "rx,ry,rz (rad)";
+  std::vector<std::vector<double>> groups = parser.Groups(2);
+  if (groups.size() == 1) {
+    // Flat: [x, y, z, r...].
+    std::vector<double> all = groups[0];
+    if (all.size() != 3 + rotation_size) {
+      parser.Fail(0, "a flat pose must have " + std::to_string(3 + rotation_size) +
+                         " numbers [x,y,z," + rotation_form + "], found " +
+                         std::to_string(all.size()));
+    }
+    groups = {std::vector<double>(all.begin(), all.begin() + 3),
+              std::vector<double>(all.begin() + 3, all.end())};
   }
-  if (q.size() != 4) {
-    parser.Fail(0, "orientation must have 4 numbers [q1,q2,q3,q4] (w,x,y,z), found " +
-                       std::to_string(q.size()));
+  const std::vector<double>& position = groups[0];
+  const std::vector<double>& r = groups[1];
+  if (position.size() != 3) {
+    parser.Fail(0, std::string("position must have 3 numbers [x,y,z] (") + unit + "), found " +
+                       std::to_string(position.size()));
   }
-  for (double x_mm : position_mm) {
+  if (r.size() != rotation_size) {
+    parser.Fail(0, "orientation must have " + std::to_string(rotation_size) + " numbers (" +
+                       rotation_form + "), found " + std::to_string(r.size()));
+  }
+  for (double x : position) {
     // Finite but absurd (1e308) would overflow later into NaN statistics.
-    if (std::abs(x_mm) > 1e6) {
+    if (std::abs(x) * options.position_unit_m > 1e3) {
       char reason[120];
       std::snprintf(reason, sizeof(reason),
-                    "position %g mm is beyond 1 km of the robot base (positions are millimetres)",
-                    x_mm);
+                    "position %g %s is beyond 1 km of the robot base (positions are %s)", x, unit,
+                    metres ? "metres" : "millimetres");
       parser.Fail(0, reason);
     }
   }
-  const double norm = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+  const Eigen::Vector3d translation_m =
+      Eigen::Vector3d(position[0], position[1], position[2]) * options.position_unit_m;
+  if (options.rotation == RobotRotation::kRotationVector) {
+    const Eigen::Vector3d rotation_vector(r[0], r[1], r[2]);
+    const double angle = rotation_vector.norm();
+    if (angle > 2 * M_PI + 1e-6) {
+      char reason[160];
+      std::snprintf(reason, sizeof(reason),
+                    "rotation vector [%g,%g,%g] turns %g rad, more than a full turn (radians "
+                    "expected, not degrees)",
+                    r[0], r[1], r[2], angle);
+      parser.Fail(0, reason);
+    }
+    const Eigen::Quaterniond q =
+        angle > 0 ? Eigen::Quaterniond(Eigen::AngleAxisd(angle, rotation_vector / angle))
+                  : Eigen::Quaterniond::Identity();
+    return Rigid3d(q, translation_m);
+  }
+  const double norm = std::sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2] + r[3] * r[3]);
   if (std::abs(norm - 1.0) > options.max_quaternion_norm_error) {
     char reason[160];
-    std::snprintf(reason, sizeof(reason),
-                  "quaternion [%g,%g,%g,%g] has norm %.6f, not 1 (ABB order is w,x,y,z)", q[0],
-                  q[1], q[2], q[3], norm);
+    std::snprintf(reason, sizeof(reason), "quaternion [%g,%g,%g,%g] has norm %.6f, not 1 (%s%s)",
+                  r[0], r[1], r[2], r[3], norm,
+                  options.rotation == RobotRotation::kQuaternionWxyz ? "ABB order is " : "order ",
+                  rotation_form);
     parser.Fail(0, reason);
   }
-  return Rigid3d::FromQuaternionWxyz(
-      q[0], q[1], q[2], q[3],
-      Eigen::Vector3d(position_mm[0], position_mm[1], position_mm[2]) * 1e-3);
+  return options.rotation == RobotRotation::kQuaternionWxyz
+             ? Rigid3d::FromQuaternionWxyz(r[0], r[1], r[2], r[3], translation_m)
+             : Rigid3d::FromQuaternionXyzw(r[0], r[1], r[2], r[3], translation_m);
 }
 
 Rigid3d ReadRobTargetFile(const std::filesystem::path& file, const RobTargetOptions& options) {

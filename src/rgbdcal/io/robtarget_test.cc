@@ -7,6 +7,7 @@
 
 #include <filesystem>
 #include <random>
+#include <tuple>
 
 #include "rgbdcal/geometry/rigid3_matchers.h"
 #include "rgbdcal/util/error.h"
@@ -34,6 +35,48 @@ TEST(RobTarget, AcceptsRapidDeclarationsWhitespaceAndExtraGroups) {
   EXPECT_NEAR(pose.RotationAngleRad(), 0, 1e-15);
   // Only the first two groups are required.
   EXPECT_NO_THROW(ParseRobTarget("[[1,2,3],[1,0,0,0]]", "short.txt"));
+}
+
+// Other controllers' poses, by the conventions a dataset names: a Universal Robots script pose
+// (metres, rotation vector in radians) and a flat x,y,z + x,y,z,w quaternion (ROS order); the same
+// pose as the robtarget above in every form.
+TEST(RobTarget, OtherConventionsGiveTheSamePose) {
+  const Rigid3d abb = ParseRobTarget("[[1200.5,-300,850.25],[0.707106781,0,0,0.707106781]]", "a");
+  RobTargetOptions ur;
+  ur.position_unit_m = 1;
+  ur.rotation = RobotRotation::kRotationVector;
+  EXPECT_THAT(ParseRobTarget("p[1.2005, -0.3, 0.85025, 0, 0, 1.5707963267948966]\n", "ur.txt", ur),
+              Rigid3dNear(abb, 1e-8, 1e-12));
+  EXPECT_THAT(ParseRobTarget("p[1.2005,-0.3,0.85025,0,0,0]", "ur.txt", ur).RotationAngleRad(),
+              ::testing::DoubleEq(0));
+  RobTargetOptions ros;
+  ros.position_unit_m = 1;
+  ros.rotation = RobotRotation::kQuaternionXyzw;
+  EXPECT_THAT(ParseRobTarget("[1.2005, -0.3, 0.85025, 0, 0, 0.707106781, 0.707106781]", "r", ros),
+              Rigid3dNear(abb, 1e-8, 1e-12));
+  // The default reads the flat form too (millimetres, w,x,y,z).
+  EXPECT_THAT(ParseRobTarget("[1200.5,-300,850.25,0.707106781,0,0,0.707106781]", "f"),
+              Rigid3dNear(abb, 1e-12, 1e-12));
+  const std::vector<std::tuple<std::string, RobTargetOptions, std::string>> bad = {
+      {"p[1, 2, 3, 0, 0]", ur, "a flat pose must have 6 numbers [x,y,z,rx,ry,rz (rad)], found 5"},
+      {"p[1, 2, 3, 0, 0, 90]", ur, "turns 90 rad, more than a full turn (radians expected"},
+      {"p[1001, 2, 3, 0, 0, 0]", ur, "position 1001 m is beyond 1 km"},
+      {"[1, 2, 3, 0, 0, 0, 2]", ros, "has norm 2.000000, not 1 (order x,y,z,w)"},
+      {"[[1, 2, 3], [0, 0, 1]]", ros, "orientation must have 4 numbers (x,y,z,w), found 3"},
+  };
+  for (const auto& [text, options, reason] : bad) {
+    try {
+      ParseRobTarget(text, "pose.txt", options);
+      ADD_FAILURE() << "accepted: " << text;
+    } catch (const InputError& e) {
+      EXPECT_THAT(e.what(), HasSubstr(reason)) << text;
+    }
+  }
+  EXPECT_EQ(ParseRobotRotation("rotation_vector"), RobotRotation::kRotationVector);
+  EXPECT_EQ(ParseRobotRotation("quaternion_wxyz"), RobotRotation::kQuaternionWxyz);
+  EXPECT_EQ(ParseRobotRotation("euler"), std::nullopt);
+  EXPECT_EQ(ParsePositionUnit("m"), 1.0);
+  EXPECT_EQ(ParsePositionUnit("inch"), std::nullopt);
 }
 
 TEST(RobTarget, FormatThenParseRoundTripsToPrintedPrecision) {

@@ -4,13 +4,16 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <fstream>
 #include <map>
 #include <random>
 #include <set>
 #include <tuple>
 
+#include "rgbdcal/geometry/rigid3_matchers.h"
 #include "rgbdcal/io/bag_test_util.h"
+#include "rgbdcal/io/robtarget.h"
 #include "rgbdcal/pipeline/view_processing.h"
 #include "rgbdcal/sim/dataset_writer.h"
 #include "rgbdcal/util/error.h"
@@ -223,6 +226,55 @@ TEST_F(EvaluateSimulated, MissingCamerasAndCopiedRecordingsAreWarnedAbout) {
   EXPECT_THAT(FormatTables({result}), HasSubstr("  warning: camera 5 (the rig's view of back)"));
   EXPECT_EQ(ResultsJson({result})["datasets"][0]["warnings"].size(), 2u);
   EXPECT_THAT(EvaluateDataset(dir_->path(), options).warnings, ::testing::IsEmpty());
+  fs::remove_all(data);
+}
+
+// A dataset whose robot poses are Universal Robots script poses (metres, rotation vector), with
+// rgbdcal.yaml naming those conventions, places every view where the robtargets placed it.
+TEST_F(EvaluateSimulated, RobotPosesInOtherConventionsGiveTheSamePoses) {
+  const fs::path data = Copy("_ur");
+  for (const fs::directory_entry& entry : fs::directory_iterator(data)) {
+    if (entry.path().extension() != ".txt") continue;
+    const Rigid3d pose = ReadRobTargetFile(entry.path());
+    const Eigen::AngleAxisd rotation(pose.rotation);
+    const Eigen::Vector3d r = rotation.angle() * rotation.axis();
+    char text[256];
+    std::snprintf(text, sizeof(text), "p[%.17g, %.17g, %.17g, %.17g, %.17g, %.17g]\n",
+                  pose.translation.x(), pose.translation.y(), pose.translation.z(), r.x(), r.y(),
+                  r.z());
+    fs::remove(entry.path());
+    std::ofstream(entry.path()) << text;
+  }
+  std::string yaml;
+  {
+    std::ifstream in(data / "rgbdcal.yaml");
+    yaml.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  const std::string abb_conventions =
+      "conventions: {robot_position_unit: mm, robot_rotation: quaternion_wxyz}";
+  ASSERT_NE(yaml.find(abb_conventions), std::string::npos);
+  yaml.replace(yaml.find(abb_conventions), abb_conventions.size(),
+               "conventions: {robot_position_unit: m, robot_rotation: rotation_vector}");
+  fs::remove(data / "rgbdcal.yaml");
+  std::ofstream(data / "rgbdcal.yaml") << yaml;
+  EvaluateOptions options = Options(2, "off");
+  options.methods = {"tcp", "cuboid"};
+  const EvaluationResult ur = EvaluateDataset(data, options);
+  const EvaluationResult abb = EvaluateDataset(dir_->path(), options);
+  ASSERT_EQ(ur.poses.size(), abb.poses.size());
+  ASSERT_EQ(ur.poses.size(), 3u * 6u * 2u);
+  for (size_t i = 0; i < ur.poses.size(); ++i) {
+    EXPECT_EQ(ur.poses[i].method, abb.poses[i].method);
+    EXPECT_THAT(ur.poses[i].base_from_cam, Rigid3dNear(abb.poses[i].base_from_cam, 1e-12, 1e-12))
+        << ur.poses[i].method << " set " << ur.poses[i].take << " camera " << ur.poses[i].camera;
+  }
+  // Read with the default (ABB) conventions the same files are refused, naming one.
+  fs::remove(data / "rgbdcal.yaml");
+  fs::copy_file(dir_->path() / "rgbdcal.yaml", data / "rgbdcal.yaml");
+  const EvaluationResult wrong = EvaluateDataset(data, options);
+  EXPECT_TRUE(wrong.takes.empty());
+  ASSERT_FALSE(wrong.skipped.empty());
+  EXPECT_THAT(wrong.skipped.front().second, HasSubstr("a flat pose must have 7 numbers"));
   fs::remove_all(data);
 }
 

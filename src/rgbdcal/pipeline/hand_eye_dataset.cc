@@ -272,7 +272,7 @@ HandEyeData ReadHandEyeDataset(const fs::path& dir, const HandEyeDatasetOptions&
         HandEyeView& view = data.views[i];
         view.name = views[i]->recording.stem().string();
         view.pose.name = view.name;
-        view.pose.base_from_tcp = ReadRobTargetFile(views[i]->robot_pose);
+        view.pose.base_from_tcp = ReadRobTargetFile(views[i]->robot_pose, index.config.robot_pose);
         const std::unique_ptr<RgbdSource> source = OpenRgbdSource(views[i]->recording);
         if (source->NumFrames() == 0) {
           view.reason = "no frames";

@@ -167,7 +167,9 @@ ViewData ProcessView(const DatasetView& view, const DatasetConfig& config,
         points.no_depth = lifted.summary.num_no_depth;
       }
     }
-    if (!view.robot_pose.empty()) data.base_from_tcp = ReadRobTargetFile(view.robot_pose);
+    if (!view.robot_pose.empty()) {
+      data.base_from_tcp = ReadRobTargetFile(view.robot_pose, config.robot_pose);
+    }
     data.timings_ms["estimate"] = MsSince(start);
     data.color_intrinsics = geometry.color_intrinsics;
     if (processing.icp_voxel_m > 0) {

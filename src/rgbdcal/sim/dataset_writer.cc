@@ -124,6 +124,8 @@ std::string ConfigYaml(const Scenario& scenario, const SimulateOptions& options)
        << "# Frames: transforms are target_from_source (x_in_target = R x_in_source + t), metres;\n"
        << "# cam = the colour camera's optical frame; robtargets are mm with quaternions w,x,y,z.\n"
        << "prefix: " << scenario.prefix << "\n"
+       << "# The robot pose files: ABB robtargets (the defaults, written out).\n"
+       << "conventions: {robot_position_unit: mm, robot_rotation: quaternion_wxyz}\n"
        << "rig:\n"
        << Indent(RigToYaml(scenario.rig_nominal), "  ")
        << (scenario.eye_to_hand ? "configuration: eye_to_hand  # the camera fixed, the board on "
