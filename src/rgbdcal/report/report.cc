@@ -1033,12 +1033,104 @@ std::string FormatRunSummary(const json& results, const ReportSummary& report) {
       out << "\n";
     }
   }
-  std::snprintf(line, sizeof(line), "report: %s (%.1f MB)\n", report.html.string().c_str(),
-                report.bytes / 1e6);
+  std::snprintf(line, sizeof(line), "report: %s (%.1f MB)%s%s\n", report.html.string().c_str(),
+                report.bytes / 1e6, report.markdown.empty() ? "" : ", the tables as Markdown: ",
+                report.markdown.string().c_str());
   out << line;
   if (!report.exports.empty()) {
     out << "extrinsics: " << report.exports.front().parent_path().string() << "/ ("
         << report.exports.size() << " files: JSON, OpenCV YAML, ROS static transforms, URDF)\n";
+  }
+  return out.str();
+}
+
+std::string RenderReportMarkdown(const json& results) {
+  std::ostringstream out;
+  const json& tool = results.contains("tool") ? results["tool"] : json::object();
+  out << "# rgbdcal results\n\n"
+      << "Written by " << Str(tool, "name", "rgbdcal") << " " << Str(tool, "version", "?")
+      << " from `results.json` (the HTML report has the charts and the 3-D view). Errors in mm: "
+         "each labelled corner against the reference's point for it; **pooled** over every pair "
+         "of every set, **mean of sets** as the paper averages.\n";
+  for (const json& dataset : Arr(results, "datasets")) {
+    const std::string name = Str(dataset, "dataset");
+    out << "\n## " << name << "\n\n"
+        << Arr(dataset, "sets").size() << " sets, rig method `" << Str(dataset, "rig_method")
+        << "`.\n";
+    for (const json& s : Arr(results, "skipped")) {
+      if (Str(s, "dataset") == name) {
+        out << "- skipped `" << Str(s, "input") << "`: " << Str(s, "reason") << "\n";
+      }
+    }
+    for (const json& w : Arr(dataset, "warnings")) {
+      if (w.is_string()) out << "- warning: " << w.get<std::string>() << "\n";
+    }
+    for (const json& f : Arr(dataset, "pose_failures")) {
+      out << "- `" << Str(f, "method") << "` placed no pose for `" << Str(f, "file")
+          << "`: " << Str(f, "reason") << "\n";
+    }
+    for (const std::string& filters : Distinct(Arr(results, "summary"), "filters", name)) {
+      out << "\n### Depth filters " << filters << "\n\n"
+          << "| method | reference | aggregation | MAE | MSE mm^2 | RMSE | median | P95 | pairs |\n"
+          << "|---|---|---|---:|---:|---:|---:|---:|---:|\n";
+      for (const std::string& method : DatasetMethods(results, name)) {
+        for (const std::string& reference : Distinct(Arr(results, "summary"), "reference", name)) {
+          for (const char* aggregation : {"pooled", "mean_of_sets"}) {
+            const json* row = FindSummary(results, name, method, reference, filters, aggregation);
+            if (!row) continue;
+            out << "| " << method << " | " << reference << " | " << aggregation << " | "
+                << Num(Dbl(*row, "mae_mm"), 3) << " | " << Num(Dbl(*row, "mse_mm2"), 3) << " | **"
+                << Num(Dbl(*row, "rmse_mm"), 3) << "** | " << Num(Dbl(*row, "median_mm"), 3)
+                << " | " << Num(Dbl(*row, "p95_mm"), 3) << " | " << Int(*row, "pairs", 0) << " |\n";
+          }
+        }
+      }
+    }
+    // Pose errors against the truth, mean over views (one filter setting: poses do not depend
+    // on it).
+    std::map<std::string, std::tuple<double, double, double, int>> pose;
+    std::string pose_filters;
+    for (const json& e : Arr(results, "pose_errors")) {
+      if (Str(e, "dataset") != name) continue;
+      if (pose_filters.empty()) pose_filters = Str(e, "filters");
+      if (Str(e, "filters") != pose_filters) continue;
+      auto& [r, t, board_sq, n] = pose[Str(e, "method")];
+      r += Dbl(e, "rotation_deg", 0);
+      t += Dbl(e, "translation_mm", 0);
+      board_sq += std::pow(Dbl(e, "board_rms_mm", 0), 2);
+      ++n;
+    }
+    if (!pose.empty()) {
+      out << "\n### Pose errors against the truth\n\n"
+          << "| method | views | rotation mean deg | translation mean mm | at its board's corners "
+             "RMS mm |\n|---|---:|---:|---:|---:|\n";
+      for (const std::string& method : DatasetMethods(results, name)) {
+        const auto found = pose.find(method);
+        if (found == pose.end()) continue;
+        const auto& [r, t, board_sq, n] = found->second;
+        out << "| " << method << " | " << n << " | " << Num(r / n, 4) << " | " << Num(t / n, 3)
+            << " | " << Num(std::sqrt(board_sq / n), 3) << " |\n";
+      }
+    }
+    // The paper's Tables 2-3 beside ours (its reference, mean of sets).
+    const std::string rig = Str(dataset, "rig_method");
+    bool header = false;
+    for (const PublishedResult& published : PaperPublishedResults()) {
+      if (published.rig != rig || published.table == 1) continue;
+      const json* ours = FindSummary(results, name, published.method, "paper",
+                                     published.table == 3 ? "on" : "off", "mean_of_sets");
+      if (!header) {
+        out << "\n### Beside the paper (its reference, mean of sets)\n\n"
+            << "| table | method | paper MAE | paper RMSE | paper points | our MAE | our RMSE | "
+               "our pairs |\n|---|---|---:|---:|---:|---:|---:|---:|\n";
+        header = true;
+      }
+      out << "| " << published.table << " | " << published.method << " | "
+          << Num(published.mae_mm, 4) << " | " << Num(published.rmse_mm, 4) << " | "
+          << published.points << " | " << (ours ? Num(Dbl(*ours, "mae_mm"), 3) : "-") << " | "
+          << (ours ? Num(Dbl(*ours, "rmse_mm"), 3) : "-") << " | "
+          << (ours ? std::to_string(Int(*ours, "pairs", 0)) : "-") << " |\n";
+    }
   }
   return out.str();
 }
@@ -1131,6 +1223,8 @@ ReportSummary WriteReport(const fs::path& dir, const ReportOptions& options) {
         RenderPage(results, clouds, handeye, three_js, why, exports, cloud_files);
     WriteFileAtomically(summary.html, html);
     summary.bytes = html.size();
+    summary.markdown = dir / "report.md";
+    WriteFileAtomically(summary.markdown, RenderReportMarkdown(results));
     if (summary.bytes > (50u << 20)) {
       summary.warnings.push_back("the page is " + std::to_string(summary.bytes >> 20) +
                                  " MB; lower the points per cloud (--max-points) to lighten it");

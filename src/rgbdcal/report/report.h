@@ -50,6 +50,7 @@ struct ReportCloud {
 
 struct ReportSummary {
   std::filesystem::path html;
+  std::filesystem::path markdown;  // report.md: the tables as Markdown, for notes and tickets
   uint64_t bytes = 0;
   std::vector<ReportCloud> clouds;
   bool viewer = false;                         // three.js found and embedded
@@ -63,13 +64,19 @@ struct ReportSummary {
 // in results_dir/clouds/ whose names match a dataset of the results, and a hand-eye result
 // (results.json's `handeye`, or results_dir/handeye.json, the `handeye --json` output, or
 // results_dir/handeye.yaml, its `--out`; also in results_dir/handeye/, where the demo writes them),
-// and writes results_dir/report.html and the exports (exports.h) atomically.
+// and writes results_dir/report.html, results_dir/report.md and the exports (exports.h)
+// atomically.
 ReportSummary WriteReport(const std::filesystem::path& results_dir, const ReportOptions& options);
 
 // A one-screen text summary of results.json for the end of a run: per dataset the pooled RMSE of
 // every method against each reference (filtered when there is a filtered run), ranked, and the
 // mean pose error against the truth; then the files written.
 std::string FormatRunSummary(const nlohmann::json& results, const ReportSummary& report);
+
+// The tables of `results` as Markdown (report.md): per dataset the skipped inputs, warnings and
+// views a method could not place, every summary row, the pose errors against the truth, and the
+// paper's Tables 2-3 beside ours.
+std::string RenderReportMarkdown(const nlohmann::json& results);
 
 // The page for `results` without clouds, hand-eye or three.js (for tests of the tables).
 std::string RenderReportHtml(const nlohmann::json& results);

@@ -158,6 +158,30 @@ TEST(Report, TablesHoldEveryMethodAndThePapersValues) {
   EXPECT_THAT(html, HasSubstr("incomplete"));
 }
 
+// report.md holds the same figures as the page, as Markdown table rows.
+TEST(Report, MarkdownHoldsEverySummaryRowPoseErrorsAndThePaper) {
+  json results = SmallResults();
+  results["datasets"][0]["warnings"] = {"camera 5 (the rig's view of back) has no recording"};
+  results["datasets"][0]["pose_failures"] = {{{"set", 2},
+                                              {"camera", 1},
+                                              {"method", "tcp"},
+                                              {"file", "cuboid_1_2.bag"},
+                                              {"reason", "no robot pose"}}};
+  const std::string md = RenderReportMarkdown(results);
+  EXPECT_EQ(md.rfind("# rgbdcal results\n", 0), 0u);
+  EXPECT_THAT(md, HasSubstr("\n## paper-cuboid\n\n2 sets, rig method `cuboid`."));
+  // cuboid (the second method: base 1.25) against the truth, filters on, pooled.
+  EXPECT_THAT(md, HasSubstr("| cuboid | truth | pooled | 1.000 | 1.562 | **1.250** | 0.875 | "
+                            "2.375 | 1234 |\n"));
+  EXPECT_THAT(md, HasSubstr("| icp-point-to-plane | paper | mean_of_sets | "));
+  EXPECT_THAT(md, HasSubstr("| tcp | 1 | 0.0123 | 0.456 | 0.000 |\n"));
+  // Table 2 (unfiltered) tcp: 0.8734 / 1.9651 / 23117 published; ours mean of sets 1.01.
+  EXPECT_THAT(md, HasSubstr("| 2 | tcp | 0.8734 | 1.9651 | 23117 | 0.808 | 1.010 | 1234 |\n"));
+  EXPECT_THAT(md, HasSubstr("- skipped `set 3`: incomplete\n"));
+  EXPECT_THAT(md, HasSubstr("- warning: camera 5 (the rig's view of back) has no recording\n"));
+  EXPECT_THAT(md, HasSubstr("- `tcp` placed no pose for `cuboid_1_2.bag`: no robot pose\n"));
+}
+
 TEST(Report, PageIsOneDocumentWithTheDataEmbeddedAndNoNetwork) {
   const std::string html = RenderReportHtml(SmallResults());
   EXPECT_EQ(html.rfind("<!DOCTYPE html>", 0), 0u);
@@ -246,6 +270,12 @@ TEST(Report, WritesThePageWithDecimatedCloudsExportsAndHandEye) {
   EXPECT_EQ(summary.clouds[0].points_embedded, 1000u);
   EXPECT_TRUE(summary.clouds[0].has_error);
   EXPECT_EQ(summary.html, dir / "report.html");
+  EXPECT_EQ(summary.markdown, dir / "report.md");
+  {
+    std::ifstream md(dir / "report.md");
+    EXPECT_THAT(std::string(std::istreambuf_iterator<char>(md), {}),
+                HasSubstr("# rgbdcal results"));
+  }
 
   std::ifstream in(dir / "report.html");
   const std::string html((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
@@ -312,6 +342,7 @@ TEST(Report, BadResultsAreInputErrorsNamingTheFile) {
   std::ofstream(dir / "results.json") << "{\"other\": 1}";
   EXPECT_THROW(WriteReport(dir, options), InputError);
   EXPECT_FALSE(fs::exists(dir / "report.html"));
+  EXPECT_FALSE(fs::exists(dir / "report.md"));
   // A folder where the file belongs: named as such, not a stream error.
   fs::remove(dir / "results.json");
   fs::create_directory(dir / "results.json");
