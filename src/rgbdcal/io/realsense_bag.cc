@@ -138,9 +138,11 @@ class LockedBag {
       bag_->close();  // a no-op unless a write failed before the bag was closed
     } catch (...) {
       // rosbag's destructor would try to close it again and throw out of a destructor, which
-      // ends the process (a full disk does this). The failed bag is let go undestroyed instead:
-      // its buffers and file handle are lost, not the run; the temporary file is still removed.
-      static_cast<void>(bag_.release());
+      // ends the process (a full disk does this). The failed bag is kept, never destroyed,
+      // for the rest of the process instead: its buffers and file handle are lost, not the
+      // run; the temporary file is still removed. (Kept where the leak checker sees it held.)
+      static auto* const failed_bags = new std::vector<std::unique_ptr<rosbag::Bag>>();
+      failed_bags->push_back(std::move(bag_));
       return;
     }
     bag_.reset();
