@@ -264,6 +264,15 @@ CommandAction SetupDetect(CLI::App& app, const GlobalOptions&) {
     std::optional<int> camera;
     std::string view_source = "none";
     if (state->view >= 0) {
+      if (!rig.views.empty() && !rig.views.count(state->view)) {
+        // Silently considering every board instead would hide the slip.
+        std::string views;
+        for (const auto& [v, board] : rig.views)
+          views += (views.empty() ? "" : ", ") + std::to_string(v);
+        throw InputError(state->rig, "--view " + std::to_string(state->view) +
+                                         " is not one of the rig's views (" + views +
+                                         "); leave --view out to consider every board");
+      }
       camera = state->view;
       view_source = "option";
     } else if ((camera = ViewFromFileName(input_path))) {

@@ -182,6 +182,11 @@ TEST(DetectCli, BagRecordingOfTheCuboid) {
                               Rig("paper-cuboid.yaml").string(), "--view", "0", "--json"});
   EXPECT_TRUE(front["boards"][0]["found"].get<bool>());
   EXPECT_FALSE(front["boards"][1]["found"].get<bool>());
+  // A view the rig does not have is a slip, named, not a silent look at every board.
+  const CliResult unknown = RunCli({"detect", (dir / "cell_2_1.bag").string(), "--rig",
+                                    Rig("paper-cuboid.yaml").string(), "--view", "9"});
+  EXPECT_EQ(unknown.exit_code, 2);
+  EXPECT_THAT(unknown.err, HasSubstr("--view 9 is not one of the rig's views (0, 1, 2, 3, 4, 5)"));
 }
 
 TEST(DetectCli, ViewWithoutTheBoardIsNotAnError) {
