@@ -103,16 +103,30 @@ CommandAction SetupInspect(CLI::App& app, const GlobalOptions&) {
   struct State {
     std::string file;
     bool json = false;
+    bool verify = false;
   };
   auto state = std::make_shared<State>();
   app.add_option("FILE", state->file, "RealSense recording (.bag)")->required();
   app.add_flag("--json", state->json, "Print one JSON object on stdout (keys: see README)");
+  app.add_flag("--verify", state->verify,
+               "Also read and decode every frame (inspect alone reads the index, so damage inside "
+               "the compressed frames shows only here)");
   return [state] {
     const RealSenseBagReader reader(state->file);
+    size_t verified = 0;
+    if (state->verify) {
+      // Throws InputError naming the file and the frame that cannot be read.
+      for (const BagStreamInfo& stream : reader.info().streams) {
+        for (size_t k = 0; k < stream.frame_count; ++k, ++verified) reader.ReadFrame(stream, k);
+      }
+    }
     if (state->json) {
-      std::cout << InspectJson(reader).dump(2) << "\n";
+      nlohmann::json json = InspectJson(reader);
+      if (state->verify) json["verified_frames"] = verified;
+      std::cout << json.dump(2) << "\n";
     } else {
       PrintText(reader);
+      if (state->verify) std::printf("verified     every frame read and decoded (%zu)\n", verified);
     }
     return 0;
   };

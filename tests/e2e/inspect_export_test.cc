@@ -86,6 +86,27 @@ TEST(Inspect, BadInputIsOneLineAndExitTwo) {
   EXPECT_EQ(RunCli({"inspect"}).exit_code, 2);  // FILE is required
 }
 
+// inspect reads the index and the metadata; damage inside a later chunk's frames shows only with
+// --verify, which decodes every frame and names the one it cannot read.
+TEST(Inspect, VerifyReadsEveryFrame) {
+  TempDir dir("e2e_inspect_verify");
+  const RgbdGeometry geometry = D415Geometry(640, 480);
+  WriteRgbdBag(dir / "whole.bag", geometry, RandomRgbdFrames(geometry, 4, 3));
+  const CliResult good = RunCli({"inspect", "--verify", (dir / "whole.bag").string()});
+  ASSERT_EQ(good.exit_code, 0) << good.err;
+  EXPECT_THAT(good.out, HasSubstr("every frame read and decoded (8)"));
+  std::ifstream in(dir / "whole.bag", std::ios::binary);
+  std::string bytes((std::istreambuf_iterator<char>(in)), {});
+  for (size_t i = bytes.size() / 2; i < bytes.size() / 2 + 200; ++i) bytes[i] ^= 0x5a;
+  std::ofstream(dir / "damaged.bag", std::ios::binary) << bytes;
+  EXPECT_EQ(RunCli({"inspect", (dir / "damaged.bag").string()}).exit_code, 0);
+  const CliResult verify = RunCli({"inspect", "--verify", (dir / "damaged.bag").string()});
+  EXPECT_EQ(verify.exit_code, 2);
+  EXPECT_EQ(CountLines(verify.err), 1u) << verify.err;
+  EXPECT_THAT(verify.err, HasSubstr((dir / "damaged.bag").string() + ": "));
+  EXPECT_THAT(verify.err, HasSubstr(" frame "));
+}
+
 TEST(Export, WritesTheImageFolderLayoutExactly) {
   TempDir dir("e2e_export");
   const RgbdGeometry geometry = D415Geometry(48, 36);
