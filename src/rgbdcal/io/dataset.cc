@@ -200,9 +200,16 @@ DatasetIndex IndexDataset(const fs::path& dir) {
   for (const fs::directory_entry& entry : fs::directory_iterator(dir))
     files.push_back(entry.path());
   std::sort(files.begin(), files.end());
+  static const std::regex kExportedView(R"((.+)_(\d+)_(\d+))");
   for (const fs::path& path : files) {
     const std::string name = path.filename().string();
     std::smatch match;
+    std::error_code ec;
+    if (fs::is_directory(path, ec) && std::regex_match(name, kExportedView)) {
+      // `rgbdcal export`'s image folder of a view: a dataset's views are its recordings.
+      index.ignored.push_back(name + "/: an image folder; a dataset's views are .bag recordings");
+      continue;
+    }
     if (!std::regex_match(name, match, kView)) continue;
     if (!index.config.prefix.empty() && match[1] != index.config.prefix) {
       index.ignored.push_back(name + ": prefix is not '" + index.config.prefix + "'");

@@ -151,6 +151,17 @@ TEST_F(DatasetIndexTest, NumbersBeyondIntAreIgnoredAndListed) {
   EXPECT_THAT(index.ignored[0], HasSubstr("cam_99999999999_1.bag: camera or take number"));
 }
 
+// An exported image folder named like a view is listed as ignored, not passed over in silence.
+TEST_F(DatasetIndexTest, ImageFoldersNamedLikeViewsAreListed) {
+  Touch("cam_0_1.bag");
+  fs::create_directories(dir_ / "cam_0_1");
+  const DatasetIndex index = IndexDataset(dir_.path());
+  ASSERT_EQ(index.sets.size(), 1u);
+  EXPECT_THAT(
+      index.ignored,
+      ::testing::ElementsAre("cam_0_1/: an image folder; a dataset's views are .bag recordings"));
+}
+
 // Review regression: cam_00_1.bag silently replaced cam_0_1.bag (or the reverse, by the folder's
 // order); two recordings of one view are an error naming both.
 TEST_F(DatasetIndexTest, TwoRecordingsOfOneViewAreAnError) {
