@@ -39,7 +39,6 @@ CommandAction SetupReport(CLI::App& app, const GlobalOptions& globals) {
       ->check(AtLeast(1));
   return [state, &globals] {
     if (!state->javascript_dir.empty()) state->options.javascript_dir = state->javascript_dir;
-    if (state->options.max_points_per_cloud < 1) throw InputError("--max-points must be >= 1");
     const ReportSummary summary = WriteReportFor(state->dir, globals, state->options);
     size_t points = 0;
     for (const ReportCloud& cloud : summary.clouds) points += cloud.points_embedded;

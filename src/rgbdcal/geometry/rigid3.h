@@ -84,6 +84,9 @@ double AngularDistanceRad(const Eigen::Quaterniond& a, const Eigen::Quaterniond&
 bool IsRotationMatrix(const Eigen::Matrix3d& rotation, double tolerance = 1e-6);
 
 constexpr double kPi = 3.14159265358979323846;
+// Input positions and translations (robot poses, rig geometry, hand-eye pairs) farther than this
+// from their origin are refused: finite but absurd values (1e308) would overflow later into NaN.
+constexpr double kMaxInputDistanceM = 1e3;
 constexpr double DegToRad(double deg) { return deg * kPi / 180.0; }
 constexpr double RadToDeg(double rad) { return rad * 180.0 / kPi; }
 

@@ -49,8 +49,7 @@ Rigid3d ReadTransform(const YAML::Node& node, const fs::path& file, const std::s
     throw InputError(file, "'" + key + ".rotation_xyzw' is not a unit quaternion");
   }
   for (double x_m : t) {
-    // Finite but absurd (1e308) would overflow later into NaN statistics.
-    if (std::abs(x_m) > 1e3) {
+    if (std::abs(x_m) > kMaxInputDistanceM) {
       throw InputError(file, "'" + key + ".translation' is beyond 1 km (translations are metres)");
     }
   }

@@ -135,7 +135,7 @@ class LockedBag {
   ~LockedBag() {
     std::lock_guard<std::mutex> lock(BagLibraryMutex());
     try {
-      bag_->close();  // a no-op unless a write failed before the bag was closed
+      bag_->close();  // a no-op once closed; closes a writer's bag it abandoned
     } catch (...) {
       // rosbag's destructor would try to close it again and throw out of a destructor, which
       // ends the process (a full disk does this). The failed bag is kept, never destroyed,
@@ -824,16 +824,8 @@ RealSenseBagWriter::RealSenseBagWriter(const fs::path& path, BagWriterOptions op
                                                : rosbag::compression::Uncompressed);
 }
 
-RealSenseBagWriter::~RealSenseBagWriter() {
-  if (impl_ && !impl_->closed) {
-    try {
-      std::lock_guard<std::mutex> lock(BagLibraryMutex());
-      impl_->bag.close();
-    } catch (...) {
-      // The temporary file is removed by AtomicOutputPath either way.
-    }
-  }
-}
+// An abandoned writer's bag is closed by LockedBag; its temporary file removed by AtomicOutputPath.
+RealSenseBagWriter::~RealSenseBagWriter() = default;
 
 int RealSenseBagWriter::AddStream(StreamType type, int index, PixelFormat format,
                                   const Intrinsics& intrinsics,

@@ -153,7 +153,7 @@ Rigid3d ParseRobTarget(std::string_view text, const std::filesystem::path& file,
   std::vector<std::vector<double>> groups = parser.Groups(2);
   if (groups.size() == 1) {
     // Flat: [x, y, z, r...].
-    std::vector<double> all = groups[0];
+    const std::vector<double> all = std::move(groups[0]);
     if (all.size() != 3 + rotation_size) {
       parser.Fail(0, "a flat pose must have " + std::to_string(3 + rotation_size) +
                          " numbers [x,y,z," + rotation_form + "], found " +
@@ -173,8 +173,7 @@ Rigid3d ParseRobTarget(std::string_view text, const std::filesystem::path& file,
                        rotation_form + "), found " + std::to_string(r.size()));
   }
   for (double x : position) {
-    // Finite but absurd (1e308) would overflow later into NaN statistics.
-    if (std::abs(x) * options.position_unit_m > 1e3) {
+    if (std::abs(x) * options.position_unit_m > kMaxInputDistanceM) {
       char reason[120];
       std::snprintf(reason, sizeof(reason),
                     "position %g %s is beyond 1 km of the robot base (positions are %s)", x, unit,
@@ -187,7 +186,7 @@ Rigid3d ParseRobTarget(std::string_view text, const std::filesystem::path& file,
   if (options.rotation == RobotRotation::kRotationVector) {
     const Eigen::Vector3d rotation_vector(r[0], r[1], r[2]);
     const double angle = rotation_vector.norm();
-    if (angle > 2 * M_PI + 1e-6) {
+    if (angle > 2 * kPi + 1e-6) {
       char reason[160];
       std::snprintf(reason, sizeof(reason),
                     "rotation vector [%g,%g,%g] turns %g rad, more than a full turn (radians "

@@ -55,8 +55,7 @@ Rigid3d MatrixFromJson(const json& value, const fs::path& file, const std::strin
       }
     }
   }
-  if (m.topRightCorner<3, 1>().lpNorm<Eigen::Infinity>() > 1e3) {
-    // Finite but absurd (1e308) overflows the solvers; poses are metres.
+  if (m.topRightCorner<3, 1>().lpNorm<Eigen::Infinity>() > kMaxInputDistanceM) {
     throw InputError(file, key + ": the translation is beyond 1 km (the pairs are in metres)");
   }
   try {
@@ -352,7 +351,7 @@ HandEyeCalibration CalibrateHandEye(const HandEyeData& data,
       << best.residuals.translation_rms_mm << " mm, " << best.residuals.rotation_rms_deg
       << " deg; a sound calibration leaves under " << hand_eye.implausible_translation_rms_mm
       << " mm and " << hand_eye.implausible_rotation_rms_deg
-      << " deg): check the robot poses (mm, quaternion w,x,y,z)"
+      << " deg): check the robot poses' units and rotation order"
       << (options.methods.size() == 1 ? " or try another method (--method all)" : "");
     out.warnings.push_back(w.str());
   }

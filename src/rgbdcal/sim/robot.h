@@ -26,14 +26,18 @@ struct RobotErrorOptions {
   double repeatability_sigma_m = 0.00002;  // per axis: 0.06 mm = ~3 sigma of the 3-D spread
   double repeatability_sigma_deg = 0.001;
 
-  bool Check() const {
-    // At most 10 cm and 10 deg: an industrial arm is far better; a typo must not become NaN.
-    const auto distance = [](double sigma_m) { return sigma_m >= 0 && sigma_m <= 0.1; };
-    const auto angle = [](double sigma_deg) { return sigma_deg >= 0 && sigma_deg <= 10; };
-    return distance(accuracy_sigma_m) && angle(accuracy_sigma_deg) &&
-           distance(repeatability_sigma_m) && angle(repeatability_sigma_deg);
-  }
+  bool Check() const;
 };
+
+// A simulated error's sigma is at most 10 cm or 10 deg (NaN is not): no error of the cell comes
+// near, and a typo (1e300) must not become NaN poses.
+inline bool PlausibleSigmaM(double sigma_m) { return sigma_m >= 0 && sigma_m <= 0.1; }
+inline bool PlausibleSigmaDeg(double sigma_deg) { return sigma_deg >= 0 && sigma_deg <= 10; }
+
+inline bool RobotErrorOptions::Check() const {
+  return PlausibleSigmaM(accuracy_sigma_m) && PlausibleSigmaDeg(accuracy_sigma_deg) &&
+         PlausibleSigmaM(repeatability_sigma_m) && PlausibleSigmaDeg(repeatability_sigma_deg);
+}
 
 // A random rigid perturbation with per-axis sigmas (translation metres, rotation degrees).
 Rigid3d RandomPerturbation(double sigma_m, double sigma_deg, std::mt19937_64& rng);

@@ -254,17 +254,16 @@ void ScenarioOptions::Check() const {
   if (width < 160 || height < 120 || width > 4096 || height > 4096) {
     throw InputError("--size must be between 160x120 and 4096x4096");
   }
-  // Written as !(x >= 0 && ...) so that NaN is rejected too; 1 (100 %) bounds the depth bias.
-  // The upper bounds keep a typo (1e300) from becoming NaN poses: no error of this cell is
-  // anywhere near 10 cm, 10 deg or 100 px.
-  const auto distance = [](double sigma_m) { return sigma_m >= 0 && sigma_m <= 0.1; };
-  const auto angle = [](double sigma_deg) { return sigma_deg >= 0 && sigma_deg <= 10; };
-  if (!robot.Check() || !distance(rig_build_sigma_m) || !angle(rig_build_sigma_deg) ||
-      !distance(handeye_error_sigma_m) || !angle(handeye_error_sigma_deg) ||
+  // Written as !(x >= 0 && ...) so that NaN is rejected too; 1 (100 %) bounds the depth bias,
+  // 100 px the principal point's error.
+  if (!robot.Check() || !PlausibleSigmaM(rig_build_sigma_m) ||
+      !PlausibleSigmaDeg(rig_build_sigma_deg) || !PlausibleSigmaM(handeye_error_sigma_m) ||
+      !PlausibleSigmaDeg(handeye_error_sigma_deg) ||
       !(depth_scale_bias_sigma >= 0 && depth_scale_bias_sigma < 1) ||
       !(calibration_focal_sigma >= 0 && calibration_focal_sigma < 0.1) ||
       !(calibration_center_sigma_px >= 0 && calibration_center_sigma_px <= 100) ||
-      !distance(calibration_extrinsics_sigma_m) || !angle(calibration_extrinsics_sigma_deg)) {
+      !PlausibleSigmaM(calibration_extrinsics_sigma_m) ||
+      !PlausibleSigmaDeg(calibration_extrinsics_sigma_deg)) {
     throw InputError(
         "simulation error sigmas must be >= 0 and at most 100 mm, 10 deg or 100 px (the depth "
         "bias below 1)");

@@ -102,8 +102,7 @@ Rigid3d ParseRigid(const YAML::Node& node, const std::string& key) {
   if (node["translation"]) {
     const std::vector<double> t = AsVector(node["translation"], key + ".translation", 3);
     translation = Eigen::Vector3d(t[0], t[1], t[2]);
-    // Finite but absurd (1e308) would overflow later into NaN statistics; a rig is metres across.
-    if (translation.lpNorm<Eigen::Infinity>() > 1e3) {
+    if (translation.lpNorm<Eigen::Infinity>() > kMaxInputDistanceM) {
       Fail(key + ".translation", "beyond 1 km; translations are in metres", node["translation"]);
     }
   }
