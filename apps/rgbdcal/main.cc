@@ -10,6 +10,7 @@
 
 #include "commands.h"
 #include "rgbdcal/util/error.h"
+#include "rgbdcal/util/parallel.h"
 #include "rgbdcal/util/version.h"
 
 namespace {
@@ -61,6 +62,8 @@ int Run(int argc, char** argv) {
     return kExitBadInput;
   }
 
+  // --threads N bounds the libraries' threads too, so that -j 1 leaves the other cores free.
+  const rgbdcal::ProcessThreadLimit thread_limit(globals.threads);
   for (const auto& [sub, action] : actions) {
     if (sub->parsed()) return action();
   }

@@ -13,5 +13,5 @@ rgbdcal_add_library(util
 
 rgbdcal_add_test(util atomic_file_test SOURCES atomic_file_test.cc DEPS rgbdcal::util)
 rgbdcal_add_test(util error_test SOURCES error_test.cc DEPS rgbdcal::util)
-rgbdcal_add_test(util parallel_test SOURCES parallel_test.cc DEPS rgbdcal::util)
+rgbdcal_add_test(util parallel_test SOURCES parallel_test.cc DEPS rgbdcal::util rgbdcal_opencv_core)
 rgbdcal_add_test(util progress_test SOURCES progress_test.cc DEPS rgbdcal::util)

@@ -113,4 +113,17 @@ void ParallelFor(size_t count, const std::function<void(size_t i)>& fn,
   }
 }
 
+struct ProcessThreadLimit::Control {
+  explicit Control(size_t threads)
+      : control(tbb::global_control::max_allowed_parallelism, threads) {}
+  tbb::global_control control;
+};
+
+ProcessThreadLimit::ProcessThreadLimit(int num_threads) {
+  THROW_CHECK(num_threads >= 0) << "num_threads must be >= 0, got " << num_threads;
+  if (num_threads > 0) control_ = std::make_unique<Control>(static_cast<size_t>(num_threads));
+}
+
+ProcessThreadLimit::~ProcessThreadLimit() = default;
+
 }  // namespace rgbdcal

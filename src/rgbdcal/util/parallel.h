@@ -3,6 +3,7 @@
 
 #include <cstddef>
 #include <functional>
+#include <memory>
 
 namespace rgbdcal {
 
@@ -23,5 +24,22 @@ int EffectiveNumThreads(const ParallelOptions& options);
 // (lowest index) is rethrown afterwards, so a batch can report every failure it collected itself.
 void ParallelFor(size_t count, const std::function<void(size_t i)>& fn,
                  const ParallelOptions& options = {});
+
+// Caps every TBB-based parallel loop in the process at `num_threads` threads (0: no cap) while it
+// lives, the libraries' own ones included: OpenCV runs its loops (ArUco's thresholding, for one) on
+// TBB in an arena of its own, which an item of ParallelFor does not bound, so without the cap
+// "--threads 1" still ran detection on every core. For a program's main, not for a library: the cap
+// is process-wide.
+class ProcessThreadLimit {
+ public:
+  explicit ProcessThreadLimit(int num_threads);
+  ~ProcessThreadLimit();
+  ProcessThreadLimit(const ProcessThreadLimit&) = delete;
+  ProcessThreadLimit& operator=(const ProcessThreadLimit&) = delete;
+
+ private:
+  struct Control;
+  std::unique_ptr<Control> control_;
+};
 
 }  // namespace rgbdcal

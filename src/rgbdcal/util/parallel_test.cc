@@ -4,6 +4,7 @@
 
 #include <atomic>
 #include <mutex>
+#include <opencv2/core/utility.hpp>
 #include <set>
 #include <stdexcept>
 #include <thread>
@@ -65,6 +66,37 @@ TEST(ParallelFor, RejectsNegativeThreadCount) {
   EXPECT_THROW(ParallelFor(1, [](size_t) {}, {-1}), std::logic_error);
   EXPECT_GE(EffectiveNumThreads({}), 1);
   EXPECT_EQ(EffectiveNumThreads({3}), 3);
+}
+
+// The threads OpenCV's parallel_for_ runs 64 short sleeps on (OpenCV runs them on TBB, in an arena
+// of its own).
+std::set<std::thread::id> OpenCvLoopThreads() {
+  std::mutex mutex;
+  std::set<std::thread::id> ids;
+  cv::parallel_for_(cv::Range(0, 64), [&](const cv::Range& range) {
+    for (int i = range.start; i < range.end; ++i) {
+      std::this_thread::sleep_for(std::chrono::microseconds(500));
+      std::lock_guard<std::mutex> lock(mutex);
+      ids.insert(std::this_thread::get_id());
+    }
+  });
+  return ids;
+}
+
+TEST(ProcessThreadLimit, BoundsOpenCvsOwnLoops) {
+  if (std::thread::hardware_concurrency() < 2) GTEST_SKIP() << "needs two cores to tell";
+  // Uncapped, OpenCV spreads the loop over the cores: the cap below has something to stop.
+  EXPECT_GE(OpenCvLoopThreads().size(), 2u);
+  {
+    const ProcessThreadLimit limit(1);
+    const std::set<std::thread::id> ids = OpenCvLoopThreads();
+    EXPECT_EQ(ids, std::set<std::thread::id>{std::this_thread::get_id()});
+  }
+  {
+    const ProcessThreadLimit no_limit(0);
+    EXPECT_GE(OpenCvLoopThreads().size(), 2u);
+  }
+  EXPECT_THROW(ProcessThreadLimit(-1), std::logic_error);
 }
 
 }  // namespace
