@@ -5,6 +5,7 @@ rgbdcal_add_library(target
     board.cc
     board_pattern.cc
     board_pose.cc
+    board_print.cc
     corner_refine.cc
     detect.cc
     labelled_corners.cc
@@ -35,6 +36,7 @@ rgbdcal_add_test(target rig_test SOURCES rig_test.cc DEPS rgbdcal::target)
 rgbdcal_add_test(target rig_io_test SOURCES rig_io_test.cc DEPS rgbdcal::target)
 rgbdcal_add_test(target labelled_corners_test SOURCES labelled_corners_test.cc
                  DEPS rgbdcal_target_test_util)
+rgbdcal_add_test(target board_print_test SOURCES board_print_test.cc DEPS rgbdcal::target)
 rgbdcal_add_test(target board_pose_test SOURCES board_pose_test.cc DEPS rgbdcal_target_test_util)
 rgbdcal_add_test(target view_test SOURCES view_test.cc DEPS rgbdcal_target_test_util)
 rgbdcal_add_test(target real_photo_test SOURCES real_photo_test.cc DEPS rgbdcal::target)

@@ -50,6 +50,13 @@ double BoardPattern::ReflectanceAt(const Eigen::Vector2d& xy_in_board) const {
   return marker_cells_[index].at<uint8_t>(cy, cx) > 127 ? 1.0 : 0.0;
 }
 
+bool BoardPattern::MarkerCellWhite(int marker_id, int row, int col) const {
+  THROW_CHECK(spec_.HasMarker(marker_id)) << marker_id;
+  THROW_CHECK(row >= 0 && row < cells_ && col >= 0 && col < cells_) << row << " " << col;
+  return marker_cells_[static_cast<size_t>(marker_id - spec_.first_marker_id)].at<uint8_t>(
+             row, col) > 127;
+}
+
 namespace {
 
 // Where one coordinate of a board point falls, along one axis. ReflectanceAt's tests split by

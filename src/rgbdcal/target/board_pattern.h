@@ -52,6 +52,12 @@ class BoardPattern {
   // (>= 1) per texture pixel. Throws std::invalid_argument for a texture above 2^28 pixels.
   BoardTexture RenderTexture(double pixels_per_metre, int supersampling = 4) const;
 
+  // A marker's pattern: cells per side (the dictionary's bits plus the black border), and whether
+  // cell (row, col) of marker `marker_id` is white. Precondition: spec().HasMarker(marker_id),
+  // row and col in [0, marker_cells()).
+  int marker_cells() const { return cells_; }
+  bool MarkerCellWhite(int marker_id, int row, int col) const;
+
  private:
   BoardSpec spec_;
   int cells_ = 0;                      // marker_bits + 2 (bits plus the black border)
