@@ -2,6 +2,7 @@
 # writes its outputs. commands.cc is the table of subcommands.
 add_executable(rgbdcal
   main.cc
+  board.cc
   commands.cc
   demo.cc
   detect.cc

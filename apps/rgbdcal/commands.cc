@@ -2,7 +2,21 @@
 
 #include <sstream>
 
+#include "rgbdcal/io/dataset.h"
+#include "rgbdcal/target/rig_io.h"
+
 namespace rgbdcal::cli {
+
+RigSpec ReadRigArgument(const std::filesystem::path& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) return ReadDatasetConfig(path).rig;
+  if (path.filename() == "rgbdcal.yaml") {
+    return ReadDatasetConfig(path.has_parent_path() ? path.parent_path()
+                                                    : std::filesystem::path("."))
+        .rig;
+  }
+  return ReadRigFile(path);
+}
 
 CLI::Validator AtLeast(double min, double max) {
   return CLI::Validator(
@@ -31,6 +45,8 @@ const std::vector<Command>& Commands() {
        &SetupExport},
       {"detect", "Find a rig's ChArUco boards in one view: corners, poses, and why not",
        &SetupDetect},
+      {"board", "Write a rig's boards at true size for printing (SVG, and PNG with its dpi)",
+       &SetupBoard},
       {"simulate", "Simulate the paper's robot cell as RealSense recordings with exact truth",
        &SetupSimulate},
       {"evaluate", "Place every view by each method and measure the fused points in mm",

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "rgbdcal/report/report.h"
+#include "rgbdcal/target/rig.h"
 
 namespace rgbdcal::cli {
 
@@ -34,6 +35,9 @@ struct Command {
 CLI::Validator AtLeast(double min, double max = -1);
 inline CLI::Validator NonNegative(double max = -1) { return AtLeast(0, max); }
 
+// A rig file, or a dataset's rgbdcal.yaml (or its folder), whose `rig:` is one (detect, board).
+RigSpec ReadRigArgument(const std::filesystem::path& path);
+
 // Every subcommand, in the order `rgbdcal --help` lists them.
 const std::vector<Command>& Commands();
 
@@ -41,6 +45,7 @@ const std::vector<Command>& Commands();
 CommandAction SetupInspect(CLI::App& app, const GlobalOptions& globals);
 CommandAction SetupExport(CLI::App& app, const GlobalOptions& globals);
 CommandAction SetupDetect(CLI::App& app, const GlobalOptions& globals);
+CommandAction SetupBoard(CLI::App& app, const GlobalOptions& globals);
 CommandAction SetupSimulate(CLI::App& app, const GlobalOptions& globals);
 CommandAction SetupEvaluate(CLI::App& app, const GlobalOptions& globals);
 CommandAction SetupFuse(CLI::App& app, const GlobalOptions& globals);

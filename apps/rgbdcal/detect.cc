@@ -70,16 +70,6 @@ ViewInput ReadInput(const fs::path& path, size_t frame) {
   return input;
 }
 
-// A rig file, or a dataset's rgbdcal.yaml (or its folder), whose `rig:` is one.
-RigSpec ReadRig(const fs::path& path) {
-  std::error_code ec;
-  if (fs::is_directory(path, ec)) return ReadDatasetConfig(path).rig;
-  if (path.filename() == "rgbdcal.yaml") {
-    return ReadDatasetConfig(path.has_parent_path() ? path.parent_path() : fs::path(".")).rig;
-  }
-  return ReadRigFile(path);
-}
-
 // The <cam> of a dataset's <prefix>_<cam>_<take>.bag.
 std::optional<int> ViewFromFileName(const fs::path& path) {
   static const std::regex pattern(R"(^.+_(\d{1,3})_\d+\.bag$)");
@@ -257,7 +247,7 @@ CommandAction SetupDetect(CLI::App& app, const GlobalOptions&) {
   app.add_option("--annotate", state->annotate,
                  "Write the image with markers, ids, ChArUco corners and board axes (PNG)");
   return [state] {
-    const RigSpec rig = ReadRig(state->rig);
+    const RigSpec rig = ReadRigArgument(state->rig);
     const fs::path input_path(state->input);
     ViewInput input = ReadInput(input_path, state->frame);
     if (!state->intrinsics.empty()) input.intrinsics = ReadColorIntrinsicsJson(state->intrinsics);

@@ -486,5 +486,70 @@ TEST(DetectCli, SimulatedCellWithD415NoiseRobustLabelsBeatThePapers) {
   EXPECT_LT(run.robust.vs_biased_truth.Max(), run.paper.vs_biased_truth.Max());
 }
 
+// `rgbdcal board` prints the rig's boards; the PNG it writes, read back by `rgbdcal detect`, is the
+// board the rig file describes: every marker and ChArUco corner found.
+TEST(BoardCli, PrintedBoardsAreFoundByDetect) {
+  TempDir dir("e2e_board");
+  const CliResult run = RunCli({"board", Rig("paper-cuboid.yaml").string(), "--out",
+                                (dir / "boards").string(), "--dpi", "150", "--json"});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const json out = json::parse(run.out);
+  ASSERT_EQ(out["boards"].size(), 3u);
+  EXPECT_EQ(out["boards"][0]["board"], "front");
+  EXPECT_EQ(out["boards"][0]["plate_mm"], json({300.0, 200.0}));
+  EXPECT_EQ(out["boards"][0]["png_px"], json({1772, 1181}));  // 300 x 200 mm at 5906 px/m
+  EXPECT_EQ(out["boards"][1]["same_artwork_as"], "front");
+  for (const char* name : {"front", "top", "back"}) {
+    EXPECT_TRUE(fs::exists(dir / "boards" / (std::string(name) + ".svg"))) << name;
+  }
+  const std::string png = (dir / "boards" / "front.png").string();
+  const cv::Mat image = cv::imread(png, cv::IMREAD_UNCHANGED);
+  ASSERT_EQ(image.cols, 1772);
+  ASSERT_EQ(image.rows, 1181);
+  const CliResult detect =
+      RunCli({"detect", png, "--rig", Rig("paper-cuboid.yaml").string(), "--view", "0", "--json"});
+  ASSERT_EQ(detect.exit_code, 0) << detect.err;
+  const json found = json::parse(detect.out)["boards"][0];
+  EXPECT_EQ(found["name"], "front");
+  EXPECT_EQ(found["diagnostics"]["markers_found"], 63);
+  EXPECT_EQ(found["diagnostics"]["charuco_corners"], 104);
+
+  // Only the boards asked for; the text output says how to check the print.
+  const CliResult one = RunCli({"board", Rig("paper-double-sided.yaml").string(), "--out",
+                                (dir / "one").string(), "--board", "back"});
+  ASSERT_EQ(one.exit_code, 0) << one.err;
+  EXPECT_THAT(one.out, HasSubstr("back: plate 300 x 200 mm"));
+  EXPECT_THAT(one.out, HasSubstr("should span 280 mm"));
+  EXPECT_TRUE(fs::exists(dir / "one" / "back.png"));
+  EXPECT_FALSE(fs::exists(dir / "one" / "front.png"));
+}
+
+TEST(BoardCli, BadInputIsOneLineAndWritesNothing) {
+  TempDir dir("e2e_board_bad");
+  std::ofstream(dir / "file") << "x\n";
+  // A plate of 4 x 4 m: 2^28 pixels are exceeded at 1200 dpi.
+  std::ofstream(dir / "huge.yaml") << "boards:\n  - name: wall\n    squares_x: 40\n"
+                                      "    squares_y: 40\n    square_length: 0.1\n"
+                                      "    marker_length: 0.07\n    dictionary: DICT_6X6_1000\n";
+  const std::string rig = Rig("paper-cuboid.yaml").string();
+  const std::string out = (dir / "out").string();
+  const std::vector<std::pair<std::vector<std::string>, std::string>> cases = {
+      {{"board", (dir / "missing.yaml").string(), "--out", out}, "missing.yaml"},
+      {{"board", rig, "--out", out, "--board", "side"},
+       "has no board 'side' (its boards: front, top, back)"},
+      {{"board", rig, "--out", out, "--dpi", "10"}, "--dpi"},
+      {{"board", rig, "--out", (dir / "file").string()}, "file"},
+      {{"board", (dir / "huge.yaml").string(), "--out", out, "--dpi", "1200"},
+       "board 'wall' at 1200"},
+  };
+  for (const auto& [args, message] : cases) {
+    const CliResult run = RunCli(args);
+    EXPECT_EQ(run.exit_code, 2) << args[1] << ": " << run.err;
+    EXPECT_THAT(run.err, HasSubstr(message)) << args[1];
+    EXPECT_EQ(std::count(run.err.begin(), run.err.end(), '\n'), 1) << run.err;
+    EXPECT_FALSE(fs::exists(out)) << args[1];
+  }
+}
+
 }  // namespace
 }  // namespace rgbdcal::testing
