@@ -18,6 +18,18 @@ RigSpec ReadRigArgument(const std::filesystem::path& path) {
   return ReadRigFile(path);
 }
 
+CLI::Validator NameList() {
+  return CLI::Validator(
+      [](std::string& value) -> std::string {
+        if (value.empty()) return "empty list (leave the flag out for the defaults)";
+        if (value.front() == ',' || value.back() == ',' || value.find(",,") != std::string::npos) {
+          return "empty name in '" + value + "'";
+        }
+        return "";
+      },
+      "LIST");
+}
+
 CLI::Validator AtLeast(double min, double max) {
   return CLI::Validator(
       [min, max](std::string& value) -> std::string {

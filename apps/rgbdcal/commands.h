@@ -35,6 +35,11 @@ struct Command {
 CLI::Validator AtLeast(double min, double max = -1);
 inline CLI::Validator NonNegative(double max = -1) { return AtLeast(0, max); }
 
+// Check for comma-separated lists of names (--methods, --reference): given, the list must not be
+// empty nor hold an empty name ("tcp,,cuboid"), which would otherwise quietly mean the defaults or
+// fewer methods.
+CLI::Validator NameList();
+
 // A rig file, or a dataset's rgbdcal.yaml (or its folder), whose `rig:` is one (detect, board).
 RigSpec ReadRigArgument(const std::filesystem::path& path);
 

@@ -54,9 +54,11 @@ CommandAction SetupEvaluate(CLI::App& app, const GlobalOptions& globals) {
   app.add_option("--methods", state->methods,
                  "Comma-separated: tcp, cuboid | double-sided, bundle, bundle-depth, truth "
                  "(default: all that apply); the ICP baselines on request: icp-p2plane, "
-                 "icp-colored, icp-p2plane-rough, icp-colored-rough, icp-multiway");
+                 "icp-colored, icp-p2plane-rough, icp-colored-rough, icp-multiway")
+      ->check(NameList());
   app.add_option("--reference", state->references,
-                 "Comma-separated: paper, model, truth (default: all that apply)");
+                 "Comma-separated: paper, model, truth (default: all that apply)")
+      ->check(NameList());
   app.add_option("--filters", state->filters, "on | off | both (default both)");
   app.add_option("--labels", state->labels,
                  "3-D corners: paper (depth pixel at the rounded corner) or robust (local plane)");

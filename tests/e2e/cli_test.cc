@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <filesystem>
 #include <string>
+#include <tuple>
 
 #include "rgbdcal/util/version.h"
 #include "tests/e2e/cli_runner.h"
@@ -63,6 +64,16 @@ TEST(Cli, BadFlagIsAUsageError) {
     EXPECT_THAT(result.err, HasSubstr(": must be >= ")) << result.err;
   }
   EXPECT_THAT(RunCli({"--threads", "100000"}).err, HasSubstr("must be at most 256"));
+  // A list with an empty name is a slip, not a request for the defaults or for fewer methods.
+  for (const auto& [flag, value, message] :
+       {std::tuple<std::string, std::string, std::string>{"--methods", "", "empty list"},
+        {"--methods", "tcp,,cuboid", "empty name in 'tcp,,cuboid'"},
+        {"--reference", "paper,", "empty name in 'paper,'"}}) {
+    const CliResult result = RunCli({"evaluate", "d", "--out", "x", flag, value});
+    EXPECT_EQ(result.exit_code, 2) << flag << " '" << value << "': " << result.err;
+    EXPECT_THAT(result.err, HasSubstr(flag + ": " + message)) << result.err;
+    EXPECT_EQ(std::count(result.err.begin(), result.err.end(), '\n'), 1) << result.err;
+  }
   // demo checks its datasets' size before the hand-eye stage writes anything.
   const std::string demo_out = ::testing::TempDir() + "/rgbdcal_cli_bad_demo";
   const CliResult demo = RunCli({"demo", "--sets", "100000", "--out", demo_out});
