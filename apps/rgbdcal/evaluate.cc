@@ -5,6 +5,7 @@
 
 #include "commands.h"
 #include "rgbdcal/pipeline/evaluate.h"
+#include "rgbdcal/target/rig_io.h"
 #include "rgbdcal/util/atomic_file.h"
 #include "rgbdcal/util/error.h"
 
@@ -38,6 +39,24 @@ EvaluateOptions ParseEvaluateFlags(const std::string& methods, const std::string
 
 void WriteResults(const std::vector<EvaluationResult>& results, const std::string& out) {
   EnsureWritableDirectory(out);
+  // The rigs as measured first: results.json names them, and is what a reader waits for.
+  for (const EvaluationResult& result : results) {
+    if (!result.rig_as_built) continue;
+    const std::filesystem::path dir = std::filesystem::path(out) / "rigs";
+    EnsureWritableDirectory(dir);
+    std::ostringstream header;
+    header << "# The rig of dataset " << result.dataset << " as the "
+           << result.rig_as_built_json.value("method", std::string())
+           << " method measured it: each "
+           << "board's rig_from_board refined per set and averaged over "
+           << result.rig_as_built_json.value("sets", 0)
+           << " sets (rgbdcal evaluate; results.json's datasets[].rig_as_built has how far each "
+              "board moved from the rig file and its spread over the sets).\n"
+              "# A rig file like any other: detect --rig, or a dataset's rgbdcal.yaml, can use "
+              "it.\n";
+    WriteFileAtomically(dir / (result.dataset + ".yaml"),
+                        header.str() + RigToYaml(*result.rig_as_built));
+  }
   WriteFileAtomically(std::filesystem::path(out) / "results.json",
                       ResultsJson(results).dump(1) + "\n");
 }

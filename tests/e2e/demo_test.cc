@@ -248,6 +248,33 @@ TEST_F(DemoQuick, WritesOneFusedCloudPerMethod) {
   }
 }
 
+// The rig as the bundle measured it: a rig file per dataset that `detect` reads, and its faces
+// nearer the truth in rotation than the rig file's (the build error is 0.12 deg per axis).
+TEST_F(DemoQuick, WritesTheRigAsBuilt) {
+  for (const json& dataset : (*results_)["datasets"]) {
+    const std::string name = dataset["dataset"];
+    const json& rig = dataset["rig_as_built"];
+    ASSERT_TRUE(rig.is_object()) << name;
+    EXPECT_EQ(rig["method"], "bundle");
+    EXPECT_EQ(rig["sets"], 3);
+    double error_deg = 0, nominal_deg = 0;
+    for (const json& board : rig["boards"]) {
+      error_deg += board["error_deg"].get<double>();
+      nominal_deg += board["nominal_error_deg"].get<double>();
+    }
+    EXPECT_GT(nominal_deg, 0.05) << name;
+    EXPECT_LT(error_deg, 0.5 * nominal_deg) << name;
+    const fs::path file = *dir_ / "rigs" / (name + ".yaml");
+    ASSERT_TRUE(fs::exists(file)) << file;
+    const CliResult detect = RunCli(
+        {"detect",
+         (*dir_ / name / (name == "paper-cuboid" ? "cuboid_2_1.bag" : "double_2_1.bag")).string(),
+         "--rig", file.string(), "--json"});
+    EXPECT_EQ(detect.exit_code, 0) << detect.err;
+  }
+  EXPECT_THAT(run_->out, HasSubstr("rig as built (bundle, 3 sets)"));
+}
+
 TEST_F(DemoQuick, FuseWritesTheRequestedSet) {
   const fs::path out = *dir_ / "fused.ply";
   const CliResult fuse = RunCli({"--quiet", "fuse", (*dir_ / "paper-cuboid").string(), "--method",

@@ -51,8 +51,10 @@ struct PoseMethodResult {
   std::map<int, PoseStd> pose_std;
   std::map<int, DepthCorrection> depth_correction;
   std::vector<IcpPair> icp_pairs;  // icp-multiway: its pairwise registrations
-  double time_ms = 0;              // the method's run time for the set
-  std::string message;             // the method's own summary (e.g. the solver's report), if any
+  // Methods that refine the rig (bundle): rig_from_board of every rig board as estimated.
+  std::vector<Rigid3d> rig_from_board;
+  double time_ms = 0;   // the method's run time for the set
+  std::string message;  // the method's own summary (e.g. the solver's report), if any
 };
 
 // Method 3, robot TCP + hand-eye: base_from_cam_i = base_from_tcp_i * tcp_from_cam.

@@ -256,6 +256,10 @@ DatasetTruth ParseDatasetTruth(std::string_view text, const fs::path& file) {
           RigidFromJson(view.at("base_from_cam"), file, "views[].base_from_cam");
     }
     for (const auto& [name, board] : root.at("boards").items()) {
+      if (board.contains("rig_from_board")) {
+        truth.rig_from_board[name] =
+            RigidFromJson(board.at("rig_from_board"), file, "boards." + name + ".rig_from_board");
+      }
       for (const auto& [label, p] : board.at("corners_in_base").items()) {
         // Labels are the object's keys: decimal integers.
         int number = 0;

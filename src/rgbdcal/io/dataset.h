@@ -76,6 +76,8 @@ struct DatasetTruth {
   std::map<std::pair<int, int>, Rigid3d> base_from_cam;
   // Per board name: label -> corner in the base frame.
   std::map<std::string, std::map<int, Eigen::Vector3d>> corners_in_base;
+  // Per board name: the board's pose in the rig as built (when truth.json states it).
+  std::map<std::string, Rigid3d> rig_from_board;
 };
 // Throws InputError naming truth.json if it is malformed.
 std::optional<DatasetTruth> ReadDatasetTruth(const std::filesystem::path& dataset_dir);

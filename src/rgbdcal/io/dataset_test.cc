@@ -107,6 +107,21 @@ TEST(DatasetTruth, ParsesViewsAndCorners) {
   EXPECT_TRUE(truth.corners_in_base.at("front").at(17).isApprox(Eigen::Vector3d(1, 2, 3)));
 }
 
+// The faces as built, when truth.json states them (the simulator does): checked like any pose.
+TEST(DatasetTruth, ParsesTheFacesAsBuilt) {
+  std::string text = Truth("1", "0");
+  const std::string face =
+      R"("rig_from_board": {"translation_m": [0.28, 0, 0.2], "rotation_xyzw": [0, 1, 0, 0]}, )";
+  text.insert(text.find(R"("corners_in_base")"), face);
+  const DatasetTruth truth = ParseDatasetTruth(text, "truth.json");
+  ASSERT_EQ(truth.rig_from_board.count("front"), 1u);
+  EXPECT_TRUE(truth.rig_from_board.at("front").translation.isApprox(Eigen::Vector3d(0.28, 0, 0.2)));
+  EXPECT_TRUE(ParseDatasetTruth(Truth("1", "0"), "truth.json").rig_from_board.empty());
+  std::string bad = Truth("1", "0");
+  bad.insert(bad.find(R"("corners_in_base")"), R"("rig_from_board": {"translation_m": [0, 0]}, )");
+  EXPECT_THAT(TruthError(bad), HasSubstr("boards.front.rig_from_board"));
+}
+
 // Fuzzing regressions: a label that is not a number (std::stoi threw std::invalid_argument, a
 // logic_error, so the CLI reported an internal error) and a take that does not fit an int (a
 // double converted to int: undefined behaviour).

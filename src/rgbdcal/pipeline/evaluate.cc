@@ -15,6 +15,7 @@
 #include "rgbdcal/depth/align.h"
 #include "rgbdcal/eval/published.h"
 #include "rgbdcal/eval/references.h"
+#include "rgbdcal/geometry/rotation_averaging.h"
 #include "rgbdcal/io/dataset.h"
 #include "rgbdcal/io/image_folder.h"
 #include "rgbdcal/io/rgbd_source.h"
@@ -70,6 +71,65 @@ json BoardsJson(const RigSpec& rig) {
                       {"y_mm", y_mm}});
   }
   return boards;
+}
+
+// The rig as the bundle measured it, averaged over the sets (see EvaluationResult::rig_as_built).
+void EstimateRigAsBuilt(const std::vector<std::string>& methods,
+                        const std::vector<std::map<std::string, PoseMethodResult>>& set_poses,
+                        const RigSpec& rig, const std::optional<DatasetTruth>& truth,
+                        EvaluationResult* result) {
+  std::string method;
+  for (const char* candidate : {"bundle", "bundle-depth"}) {
+    if (std::find(methods.begin(), methods.end(), candidate) != methods.end()) {
+      method = candidate;
+      break;
+    }
+  }
+  if (method.empty()) return;
+  std::vector<std::vector<Rigid3d>> per_board(rig.boards.size());
+  for (const std::map<std::string, PoseMethodResult>& poses : set_poses) {
+    const auto found = poses.find(method);
+    if (found == poses.end() || found->second.rig_from_board.size() != rig.boards.size()) continue;
+    for (size_t b = 0; b < rig.boards.size(); ++b) {
+      per_board[b].push_back(found->second.rig_from_board[b]);
+    }
+  }
+  if (per_board.empty() || per_board.front().empty()) return;
+  RigSpec as_built = rig;
+  json boards = json::array();
+  for (size_t b = 0; b < rig.boards.size(); ++b) {
+    const Rigid3d& nominal = rig.boards[b].rig_from_board;
+    const Rigid3d mean = AverageRigid3d(per_board[b]);
+    double spread_sq_m = 0, spread_sq_rad = 0;
+    for (const Rigid3d& estimate : per_board[b]) {
+      spread_sq_m += std::pow(TranslationDistance(estimate, mean), 2);
+      spread_sq_rad += std::pow(RotationDistanceRad(estimate, mean), 2);
+    }
+    const double n = static_cast<double>(per_board[b].size());
+    as_built.boards[b].rig_from_board = mean;
+    const Eigen::Quaterniond q = mean.rotation;
+    json entry = {
+        {"board", rig.boards[b].name},
+        {"translation_m", {mean.translation.x(), mean.translation.y(), mean.translation.z()}},
+        {"rotation_xyzw", {q.x(), q.y(), q.z(), q.w()}},
+        {"moved_mm", 1e3 * TranslationDistance(mean, nominal)},
+        {"moved_deg", RadToDeg(RotationDistanceRad(mean, nominal))},
+        {"spread_mm", 1e3 * std::sqrt(spread_sq_m / n)},
+        {"spread_deg", RadToDeg(std::sqrt(spread_sq_rad / n))}};
+    if (truth) {
+      const auto exact = truth->rig_from_board.find(rig.boards[b].name);
+      if (exact != truth->rig_from_board.end()) {
+        entry["error_mm"] = 1e3 * TranslationDistance(mean, exact->second);
+        entry["error_deg"] = RadToDeg(RotationDistanceRad(mean, exact->second));
+        entry["nominal_error_mm"] = 1e3 * TranslationDistance(nominal, exact->second);
+        entry["nominal_error_deg"] = RadToDeg(RotationDistanceRad(nominal, exact->second));
+      }
+    }
+    boards.push_back(entry);
+  }
+  result->rig_as_built = as_built;
+  result->rig_as_built_json = {
+      {"method", method}, {"sets", per_board.front().size()}, {"boards", boards}};
 }
 
 }  // namespace
@@ -364,6 +424,7 @@ EvaluationResult EvaluateDataset(const fs::path& dir, const EvaluateOptions& opt
       }
     }
   }
+  EstimateRigAsBuilt(methods, set_poses, config.rig, truth, &result);
   for (auto& [key, entry] : stats) {
     entry.pooled = ComputeErrorStats(pooled_errors[key]);
     entry.mean_of_sets = MeanOfSets(entry.per_set);
@@ -490,6 +551,7 @@ json ResultsJson(const std::vector<EvaluationResult>& results) {
                         {"estimates", result.estimates},
                         {"icp_pairs", result.icp_pairs},
                         {"pose_failures", result.pose_failures},
+                        {"rig_as_built", result.rig_as_built_json},
                         {"warnings", result.warnings},
                         {"inputs", result.inputs},
                         {"views", result.views},

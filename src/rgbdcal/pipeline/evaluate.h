@@ -108,6 +108,16 @@ struct EvaluationResult {
   // are missing from that method's statistics.
   nlohmann::json pose_failures = nlohmann::json::array();
   nlohmann::json boards;  // the rig's boards: size and every marker corner in the board frame
+  // The rig as the bundle measured it (beyond the paper: a rig calibrated once with the robot
+  // can then place cameras without one): each board's rig_from_board refined per set by the
+  // bundle method (bundle-depth's when bundle did not run), averaged over the sets. The rig file
+  // it would be (the dataset's rig with those poses), and per board {board, translation_m,
+  // rotation_xyzw, moved_mm / moved_deg from the rig file, spread_mm / spread_deg over the sets
+  // (RMS about the mean), and, when truth.json states the faces as built, error_mm / error_deg of
+  // the estimate and nominal_error_mm / nominal_error_deg of the rig file}. Empty when no method
+  // refined the rig.
+  std::optional<RigSpec> rig_as_built;
+  nlohmann::json rig_as_built_json;
 };
 
 // Throws InputError for a missing or malformed dataset (no rgbdcal.yaml, no recordings).

@@ -16,11 +16,13 @@
 #include "rgbdcal/io/robtarget.h"
 #include "rgbdcal/pipeline/view_processing.h"
 #include "rgbdcal/sim/dataset_writer.h"
+#include "rgbdcal/target/rig_io.h"
 #include "rgbdcal/util/error.h"
 
 namespace rgbdcal {
 namespace {
 namespace fs = std::filesystem;
+using nlohmann::json;
 using rgbdcal::testing::TempDir;
 using ::testing::HasSubstr;
 
@@ -103,6 +105,61 @@ TEST_F(EvaluateSimulated, ThreadCountDoesNotChangeTheResult) {
   }
   EXPECT_EQ(three.views, one.views);
   EXPECT_EQ(three.inputs, one.inputs);
+}
+
+// The rig as the bundle measured it (3 sets): its faces nearer the truth in rotation than the rig
+// file's, and a dataset whose rgbdcal.yaml names it places the cuboid chain's cameras better. (In
+// sample here; measured out of sample, 10 sets against the other 10, in the README.)
+TEST_F(EvaluateSimulated, RigAsBuiltIsNearerTheTruthAndPlacesTheCuboidBetter) {
+  EvaluateOptions options = Options(2, "on");
+  options.methods = {"cuboid", "bundle"};
+  const EvaluationResult result = EvaluateDataset(dir_->path(), options);
+  ASSERT_TRUE(result.rig_as_built.has_value());
+  const json& rig = result.rig_as_built_json;
+  EXPECT_EQ(rig["method"], "bundle");
+  EXPECT_EQ(rig["sets"], 3);
+  ASSERT_EQ(rig["boards"].size(), 3u);
+  // The first board is the rig's frame: it stays.
+  EXPECT_EQ(rig["boards"][0]["moved_mm"], 0.0);
+  for (size_t b = 1; b < 3; ++b) {
+    const json& board = rig["boards"][b];
+    SCOPED_TRACE(board["board"].get<std::string>());
+    EXPECT_GT(board["moved_deg"].get<double>(), 0.0);
+    EXPECT_GT(board["spread_deg"].get<double>(), 0.0);
+    // The build error is 0.12 deg per axis; the bundle measures it to a few hundredths.
+    EXPECT_LT(board["error_deg"].get<double>(), 0.5 * board["nominal_error_deg"].get<double>());
+  }
+  // The same recordings, the rig file replaced by the one measured.
+  const fs::path copy = Copy("_rig_as_built");
+  std::ofstream(copy / "rig_as_built.yaml") << RigToYaml(*result.rig_as_built);
+  std::ifstream in(copy / "rgbdcal.yaml");
+  std::string line, config;
+  bool in_rig = false;
+  while (std::getline(in, line)) {
+    if (line.rfind("rig:", 0) == 0) {
+      config += "rig: rig_as_built.yaml\n";
+      in_rig = true;
+    } else if (!in_rig || (!line.empty() && line[0] != ' ')) {
+      in_rig = false;
+      config += line + "\n";
+    }
+  }
+  in.close();
+  std::ofstream(copy / "rgbdcal.yaml") << config;
+  options.methods = {"cuboid"};
+  const EvaluationResult again = EvaluateDataset(copy, options);
+  auto mean_rotation_deg = [](const EvaluationResult& r) {
+    double sum = 0;
+    int n = 0;
+    for (const PoseError& e : r.pose_errors) {
+      if (e.method != "cuboid") continue;
+      sum += e.rotation_deg;
+      ++n;
+    }
+    return sum / n;
+  };
+  EXPECT_LT(mean_rotation_deg(again), 0.8 * mean_rotation_deg(result));
+  fs::remove_all(copy);
 }
 
 // icp-multiway records every pairwise registration of every set, as results.json lists them.

@@ -373,6 +373,7 @@ PoseMethodResult EstimateBundlePoses(bool with_depth,
   PoseMethodResult result;
   result.failures = bundle.failures;
   result.message = bundle.summary.message;
+  if (bundle.summary.success) result.rig_from_board = bundle.rig_from_board;
   for (const auto& [camera, pose] : bundle.cameras) {
     result.base_from_cam[camera] = pose.base_from_cam;
     result.pose_std[camera] = {pose.rotation_std_deg, pose.translation_std_mm};

@@ -1032,6 +1032,32 @@ std::string FormatRunSummary(const json& results, const ReportSummary& report) {
       }
       out << "\n";
     }
+    const json& rig = dataset.contains("rig_as_built") ? dataset["rig_as_built"] : json();
+    if (rig.is_object()) {
+      std::snprintf(line, sizeof(line),
+                    "    rig as built (%s, %d sets):", Str(rig, "method").c_str(),
+                    rig.value("sets", 0));
+      out << line;
+      bool first = true;
+      for (const json& board : Arr(rig, "boards")) {
+        if (Dbl(board, "moved_mm", 0) == 0 && Dbl(board, "moved_deg", 0) == 0)
+          continue;  // the frame
+        std::snprintf(line, sizeof(line), "%s%s moved %.2f mm %.3f deg from the rig file",
+                      first ? " " : " | ", Str(board, "board").c_str(), Dbl(board, "moved_mm", 0),
+                      Dbl(board, "moved_deg", 0));
+        out << line;
+        if (board.contains("error_mm")) {
+          std::snprintf(line, sizeof(line),
+                        ", off the truth %.2f mm %.3f deg (the rig file: %.2f mm %.3f deg)",
+                        Dbl(board, "error_mm", 0), Dbl(board, "error_deg", 0),
+                        Dbl(board, "nominal_error_mm", 0), Dbl(board, "nominal_error_deg", 0));
+          out << line;
+        }
+        first = false;
+      }
+      out << "\n      -> " << (report.html.parent_path() / "rigs" / (name + ".yaml")).string()
+          << "\n";
+    }
   }
   std::snprintf(line, sizeof(line), "report: %s (%.1f MB)%s%s\n", report.html.string().c_str(),
                 report.bytes / 1e6, report.markdown.empty() ? "" : ", the tables as Markdown: ",
