@@ -406,6 +406,50 @@ void PoseErrorTables(std::ostream& out, const json& results) {
   out << "</section>\n";
 }
 
+// The rig as the bundle measured it (results.json's datasets[].rig_as_built), per dataset.
+void RigAsBuiltTables(std::ostream& out, const json& results) {
+  bool any = false;
+  for (const json& dataset : Arr(results, "datasets")) {
+    const json& rig = dataset.contains("rig_as_built") ? dataset["rig_as_built"] : json();
+    if (!rig.is_object()) continue;
+    if (!any) {
+      out << "<section id=rig-as-built><h2>The rig as built</h2><p class=note>Each board's pose "
+             "in the rig as the bundle refined it per set, averaged over the sets: how far it "
+             "moved from the rig file, its spread over the sets (RMS) and, on simulated data, "
+             "how far the estimate and the rig file are from the faces as built. The poses are "
+             "a rig file in <code>rigs/</code>, for the rig chain without a robot.</p>";
+      any = true;
+    }
+    const std::string name = Str(dataset, "dataset");
+    const bool truth =
+        !Arr(rig, "boards").empty() && Arr(rig, "boards").front().contains("error_mm");
+    out << "<h3>" << Escape(name) << " (" << Escape(Str(rig, "method")) << ", "
+        << rig.value("sets", 0) << " sets; <code>rigs/" << Escape(name)
+        << ".yaml</code>)</h3><table class=pose><thead><tr><th>board</th><th>moved mm</th>"
+           "<th>moved deg</th><th>spread mm</th><th>spread deg</th>";
+    if (truth) {
+      out << "<th>off the truth mm</th><th>off the truth deg</th><th>rig file off mm</th>"
+             "<th>rig file off deg</th>";
+    }
+    out << "</tr></thead><tbody>";
+    for (const json& board : Arr(rig, "boards")) {
+      out << "<tr><td class=m>" << Escape(Str(board, "board")) << "</td><td>"
+          << Num(Dbl(board, "moved_mm", 0), 3) << "</td><td>" << Num(Dbl(board, "moved_deg", 0), 4)
+          << "</td><td>" << Num(Dbl(board, "spread_mm", 0), 3) << "</td><td>"
+          << Num(Dbl(board, "spread_deg", 0), 4) << "</td>";
+      if (truth) {
+        out << "<td>" << Num(Dbl(board, "error_mm", 0), 3) << "</td><td>"
+            << Num(Dbl(board, "error_deg", 0), 4) << "</td><td>"
+            << Num(Dbl(board, "nominal_error_mm", 0), 3) << "</td><td>"
+            << Num(Dbl(board, "nominal_error_deg", 0), 4) << "</td>";
+      }
+      out << "</tr>";
+    }
+    out << "</tbody></table>";
+  }
+  if (any) out << "</section>\n";
+}
+
 void ChartSections(std::ostream& out) {
   out << "<section id=charts-section><h2>Charts</h2><div id=chart-controls class=controls>"
          "</div><div id=charts class=charts></div></section>\n";
@@ -890,6 +934,7 @@ std::string RenderPage(const json& results, const std::vector<EmbeddedCloud>& cl
   }
   out << ". Lengths in mm, angles in degrees.</p><nav><a href=\"#overview\">overview</a> "
          "<a href=\"#paper-tables\">paper tables</a> <a href=\"#pose-errors\">pose errors</a> "
+         "<a href=\"#rig-as-built\">rig</a> "
          "<a href=\"#charts-section\">charts</a> <a href=\"#corners-section\">corners</a> "
          "<a href=\"#no-depth\">depth</a> <a href=\"#handeye\">hand-eye</a> "
          "<a href=\"#timings\">timings</a> <a href=\"#viewer-section\">3-D</a> "
@@ -898,6 +943,7 @@ std::string RenderPage(const json& results, const std::vector<EmbeddedCloud>& cl
   PaperTables(out, results);
   AllResultsTables(out, results);
   PoseErrorTables(out, results);
+  RigAsBuiltTables(out, results);
   ChartSections(out);
   DepthTables(out, results);
   HandEyeSection(out, handeye);
@@ -1136,6 +1182,24 @@ std::string RenderReportMarkdown(const json& results) {
         const auto& [r, t, board_sq, n] = found->second;
         out << "| " << method << " | " << n << " | " << Num(r / n, 4) << " | " << Num(t / n, 3)
             << " | " << Num(std::sqrt(board_sq / n), 3) << " |\n";
+      }
+    }
+    const json& as_built = dataset.contains("rig_as_built") ? dataset["rig_as_built"] : json();
+    if (as_built.is_object()) {
+      out << "\n### The rig as built (`" << Str(as_built, "method") << "`, "
+          << as_built.value("sets", 0) << " sets; `rigs/" << name << ".yaml`)\n\n"
+          << "| board | moved mm | moved deg | spread mm | spread deg | off the truth mm | off the "
+             "truth deg | rig file off mm | rig file off deg |\n"
+             "|---|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+      for (const json& board : Arr(as_built, "boards")) {
+        out << "| " << Str(board, "board") << " | " << Num(Dbl(board, "moved_mm", 0), 3) << " | "
+            << Num(Dbl(board, "moved_deg", 0), 4) << " | " << Num(Dbl(board, "spread_mm", 0), 3)
+            << " | " << Num(Dbl(board, "spread_deg", 0), 4);
+        for (const char* key : {"error_mm", "error_deg", "nominal_error_mm", "nominal_error_deg"}) {
+          const bool deg = std::string(key).find("deg") != std::string::npos;
+          out << " | " << (board.contains(key) ? Num(Dbl(board, key, 0), deg ? 4 : 3) : "-");
+        }
+        out << " |\n";
       }
     }
     // The paper's Tables 2-3 beside ours (its reference, mean of sets).

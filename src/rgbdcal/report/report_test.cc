@@ -167,7 +167,32 @@ TEST(Report, MarkdownHoldsEverySummaryRowPoseErrorsAndThePaper) {
                                               {"method", "tcp"},
                                               {"file", "cuboid_1_2.bag"},
                                               {"reason", "no robot pose"}}};
+  results["datasets"][0]["rig_as_built"] = {{"method", "bundle"},
+                                            {"sets", 2},
+                                            {"boards",
+                                             {{{"board", "front"},
+                                               {"moved_mm", 0.0},
+                                               {"moved_deg", 0.0},
+                                               {"spread_mm", 0.0},
+                                               {"spread_deg", 0.0}},
+                                              {{"board", "top"},
+                                               {"moved_mm", 0.25},
+                                               {"moved_deg", 0.125},
+                                               {"spread_mm", 0.5},
+                                               {"spread_deg", 0.0625},
+                                               {"error_mm", 0.75},
+                                               {"error_deg", 0.03125},
+                                               {"nominal_error_mm", 1.5},
+                                               {"nominal_error_deg", 0.25}}}}};
   const std::string md = RenderReportMarkdown(results);
+  EXPECT_THAT(md, HasSubstr("### The rig as built (`bundle`, 2 sets; `rigs/paper-cuboid.yaml`)"));
+  EXPECT_THAT(md, HasSubstr("| front | 0.000 | 0.0000 | 0.000 | 0.0000 | - | - | - | - |\n"));
+  EXPECT_THAT(md, HasSubstr("| top | 0.250 | 0.1250 | 0.500 | 0.0625 | 0.750 | 0.0312 | 1.500 | "
+                            "0.2500 |\n"));
+  const std::string html = RenderReportHtml(results);
+  EXPECT_THAT(html, HasSubstr("<section id=rig-as-built>"));
+  EXPECT_THAT(html, HasSubstr("<td class=m>top</td><td>0.250</td><td>0.1250</td>"));
+  EXPECT_THAT(RenderReportHtml(SmallResults()), Not(HasSubstr("<section id=rig-as-built>")));
   EXPECT_EQ(md.rfind("# rgbdcal results\n", 0), 0u);
   EXPECT_THAT(md, HasSubstr("\n## paper-cuboid\n\n2 sets, rig method `cuboid`."));
   // cuboid (the second method: base 1.25) against the truth, filters on, pooled.
