@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <chrono>
+#include <condition_variable>
 #include <mutex>
 #include <opencv2/core/utility.hpp>
 #include <set>
@@ -68,16 +70,19 @@ TEST(ParallelFor, RejectsNegativeThreadCount) {
   EXPECT_EQ(EffectiveNumThreads({3}), 3);
 }
 
-// The threads OpenCV's parallel_for_ runs 64 short sleeps on (OpenCV runs them on TBB, in an arena
-// of its own).
+// The threads OpenCV's parallel_for_ runs 64 items on (OpenCV runs them on TBB, in an arena of its
+// own). The first item waits (up to 2 s) for a second thread to take one, so that whether one
+// joins does not depend on how busy the machine is: where none may, the wait runs out.
 std::set<std::thread::id> OpenCvLoopThreads() {
   std::mutex mutex;
+  std::condition_variable joined;
   std::set<std::thread::id> ids;
   cv::parallel_for_(cv::Range(0, 64), [&](const cv::Range& range) {
     for (int i = range.start; i < range.end; ++i) {
-      std::this_thread::sleep_for(std::chrono::microseconds(500));
-      std::lock_guard<std::mutex> lock(mutex);
+      std::unique_lock<std::mutex> lock(mutex);
       ids.insert(std::this_thread::get_id());
+      joined.notify_all();
+      if (i == 0) joined.wait_for(lock, std::chrono::seconds(2), [&] { return ids.size() >= 2; });
     }
   });
   return ids;
