@@ -80,7 +80,7 @@ CommandAction SetupBoard(CLI::App& app, const GlobalOptions& globals) {
     struct Artwork {
       const BoardSpec* board;
       std::string svg;
-      std::vector<uint8_t> png;
+      BoardPngImage png;
       const BoardSpec* same_as = nullptr;
     };
     std::vector<Artwork> artworks;
@@ -101,19 +101,19 @@ CommandAction SetupBoard(CLI::App& app, const GlobalOptions& globals) {
       }
       artworks.push_back(std::move(artwork));
     }
-    const uint32_t pixels_per_metre = PngPixelsPerMetre(state->dpi);
     json written = json::array();
     for (const Artwork& artwork : artworks) {
       const BoardSpec& board = *artwork.board;
       const fs::path svg = out_dir / (board.name + ".svg");
       const fs::path png = out_dir / (board.name + ".png");
       WriteFileAtomically(svg, artwork.svg);
-      WriteFileAtomically(png, std::string_view(reinterpret_cast<const char*>(artwork.png.data()),
-                                                artwork.png.size()));
-      const double width_m = board.width() + 2 * board.margin;
-      const double height_m = board.height() + 2 * board.margin;
-      const long width_px = std::lround(width_m * pixels_per_metre);
-      const long height_px = std::lround(height_m * pixels_per_metre);
+      WriteFileAtomically(png,
+                          std::string_view(reinterpret_cast<const char*>(artwork.png.bytes.data()),
+                                           artwork.png.bytes.size()));
+      const double width_m = board.plate_width();
+      const double height_m = board.plate_height();
+      const int width_px = artwork.png.width_px;
+      const int height_px = artwork.png.height_px;
       written.push_back({{"board", board.name},
                          {"svg", svg.string()},
                          {"png", png.string()},

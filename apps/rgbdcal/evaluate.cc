@@ -42,8 +42,9 @@ void WriteResults(const std::vector<EvaluationResult>& results, const std::strin
   // The rigs as measured first: results.json names them, and is what a reader waits for.
   for (const EvaluationResult& result : results) {
     if (!result.rig_as_built) continue;
-    const std::filesystem::path dir = std::filesystem::path(out) / "rigs";
-    EnsureWritableDirectory(dir);
+    const std::filesystem::path file =
+        std::filesystem::path(out) / result.rig_as_built_json.value("file", std::string());
+    EnsureWritableDirectory(file.parent_path());
     std::ostringstream header;
     header << "# The rig of dataset " << result.dataset << " as the "
            << result.rig_as_built_json.value("method", std::string())
@@ -54,8 +55,7 @@ void WriteResults(const std::vector<EvaluationResult>& results, const std::strin
               "board moved from the rig file and its spread over the sets).\n"
               "# A rig file like any other: detect --rig, or a dataset's rgbdcal.yaml, can use "
               "it.\n";
-    WriteFileAtomically(dir / (result.dataset + ".yaml"),
-                        header.str() + RigToYaml(*result.rig_as_built));
+    WriteFileAtomically(file, header.str() + RigToYaml(*result.rig_as_built));
   }
   WriteFileAtomically(std::filesystem::path(out) / "results.json",
                       ResultsJson(results).dump(1) + "\n");

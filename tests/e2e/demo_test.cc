@@ -264,7 +264,8 @@ TEST_F(DemoQuick, WritesTheRigAsBuilt) {
     }
     EXPECT_GT(nominal_deg, 0.05) << name;
     EXPECT_LT(error_deg, 0.5 * nominal_deg) << name;
-    const fs::path file = *dir_ / "rigs" / (name + ".yaml");
+    const fs::path file = *dir_ / rig["file"].get<std::string>();
+    EXPECT_EQ(file, *dir_ / "rigs" / (name + ".yaml"));
     ASSERT_TRUE(fs::exists(file)) << file;
     const CliResult detect = RunCli(
         {"detect",

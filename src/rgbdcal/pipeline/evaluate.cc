@@ -128,8 +128,10 @@ void EstimateRigAsBuilt(const std::vector<std::string>& methods,
     boards.push_back(entry);
   }
   result->rig_as_built = as_built;
-  result->rig_as_built_json = {
-      {"method", method}, {"sets", per_board.front().size()}, {"boards", boards}};
+  result->rig_as_built_json = {{"method", method},
+                               {"sets", per_board.front().size()},
+                               {"file", "rigs/" + result->dataset + ".yaml"},
+                               {"boards", boards}};
 }
 
 }  // namespace

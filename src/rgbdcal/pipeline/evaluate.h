@@ -114,8 +114,9 @@ struct EvaluationResult {
   // it would be (the dataset's rig with those poses), and per board {board, translation_m,
   // rotation_xyzw, moved_mm / moved_deg from the rig file, spread_mm / spread_deg over the sets
   // (RMS about the mean), and, when truth.json states the faces as built, error_mm / error_deg of
-  // the estimate and nominal_error_mm / nominal_error_deg of the rig file}. Empty when no method
-  // refined the rig.
+  // the estimate and nominal_error_mm / nominal_error_deg of the rig file}; `file`: where evaluate
+  // and demo write the rig file, relative to their output folder. Empty when no method refined
+  // the rig.
   std::optional<RigSpec> rig_as_built;
   nlohmann::json rig_as_built_json;
 };

@@ -118,6 +118,7 @@ TEST_F(EvaluateSimulated, RigAsBuiltIsNearerTheTruthAndPlacesTheCuboidBetter) {
   const json& rig = result.rig_as_built_json;
   EXPECT_EQ(rig["method"], "bundle");
   EXPECT_EQ(rig["sets"], 3);
+  EXPECT_EQ(rig["file"], "rigs/" + result.dataset + ".yaml");
   ASSERT_EQ(rig["boards"].size(), 3u);
   // The first board is the rig's frame: it stays.
   EXPECT_EQ(rig["boards"][0]["moved_mm"], 0.0);

@@ -424,8 +424,8 @@ void RigAsBuiltTables(std::ostream& out, const json& results) {
     const bool truth =
         !Arr(rig, "boards").empty() && Arr(rig, "boards").front().contains("error_mm");
     out << "<h3>" << Escape(name) << " (" << Escape(Str(rig, "method")) << ", "
-        << rig.value("sets", 0) << " sets; <code>rigs/" << Escape(name)
-        << ".yaml</code>)</h3><table class=pose><thead><tr><th>board</th><th>moved mm</th>"
+        << rig.value("sets", 0) << " sets; <code>" << Escape(Str(rig, "file"))
+        << "</code>)</h3><table class=pose><thead><tr><th>board</th><th>moved mm</th>"
            "<th>moved deg</th><th>spread mm</th><th>spread deg</th>";
     if (truth) {
       out << "<th>off the truth mm</th><th>off the truth deg</th><th>rig file off mm</th>"
@@ -1101,8 +1101,7 @@ std::string FormatRunSummary(const json& results, const ReportSummary& report) {
         }
         first = false;
       }
-      out << "\n      -> " << (report.html.parent_path() / "rigs" / (name + ".yaml")).string()
-          << "\n";
+      out << "\n      -> " << (report.html.parent_path() / Str(rig, "file")).string() << "\n";
     }
   }
   std::snprintf(line, sizeof(line), "report: %s (%.1f MB)%s%s\n", report.html.string().c_str(),
@@ -1187,7 +1186,7 @@ std::string RenderReportMarkdown(const json& results) {
     const json& as_built = dataset.contains("rig_as_built") ? dataset["rig_as_built"] : json();
     if (as_built.is_object()) {
       out << "\n### The rig as built (`" << Str(as_built, "method") << "`, "
-          << as_built.value("sets", 0) << " sets; `rigs/" << name << ".yaml`)\n\n"
+          << as_built.value("sets", 0) << " sets; `" << Str(as_built, "file") << "`)\n\n"
           << "| board | moved mm | moved deg | spread mm | spread deg | off the truth mm | off the "
              "truth deg | rig file off mm | rig file off deg |\n"
              "|---|---:|---:|---:|---:|---:|---:|---:|---:|\n";

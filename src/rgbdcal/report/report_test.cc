@@ -169,6 +169,7 @@ TEST(Report, MarkdownHoldsEverySummaryRowPoseErrorsAndThePaper) {
                                               {"reason", "no robot pose"}}};
   results["datasets"][0]["rig_as_built"] = {{"method", "bundle"},
                                             {"sets", 2},
+                                            {"file", "rigs/paper-cuboid.yaml"},
                                             {"boards",
                                              {{{"board", "front"},
                                                {"moved_mm", 0.0},

@@ -67,7 +67,7 @@ std::shared_ptr<const Texture> BoardPrint(const BoardSpec& board) {
   // Texel column = p * (x + m) = p * s; row = p * (y + m) = p * (height + 2m - t)
   // (board_pattern.h).
   const double p = print.pixels_per_metre;
-  texture->texel_from_st << p, 0, 0, 0, -p, p * (board.height() + 2 * board.margin);
+  texture->texel_from_st << p, 0, 0, 0, -p, p * board.plate_height();
   return texture;
 }
 
@@ -78,8 +78,7 @@ void AddRigBody(Scene* scene, const RigSpec& rig, const Rigid3d& base_from_rig) 
   if (rig.boards.size() == 1) {
     const BoardSpec& board = rig.boards[0];
     const Eigen::Vector3d low(-board.margin, -board.margin, 0.0005);
-    const Eigen::Vector3d size(board.width() + 2 * board.margin, board.height() + 2 * board.margin,
-                               0.0035);
+    const Eigen::Vector3d size(board.plate_width(), board.plate_height(), 0.0035);
     scene->AddBox(
         "rig-body",
         base_from_rig * board.rig_from_board * Rigid3d(Eigen::Quaterniond::Identity(), low), size,

@@ -81,6 +81,8 @@ struct BoardSpec {
 
   double width() const { return squares_x * square_length; }   // x extent of the squares, m
   double height() const { return squares_y * square_length; }  // y extent of the squares, m
+  double plate_width() const { return width() + 2 * margin; }  // the plate, margin included, m
+  double plate_height() const { return height() + 2 * margin; }
 };
 
 // Square (column ix, row iy) holding a marker. Precondition: board.HasMarker(marker_id).

@@ -94,8 +94,8 @@ BoardTexture BoardPattern::RenderTexture(double pixels_per_metre, int supersampl
   BoardTexture texture;
   texture.pixels_per_metre = pixels_per_metre;
   texture.margin = spec_.margin;
-  const double cols = std::round((spec_.width() + 2 * spec_.margin) * pixels_per_metre);
-  const double rows = std::round((spec_.height() + 2 * spec_.margin) * pixels_per_metre);
+  const double cols = std::round(spec_.plate_width() * pixels_per_metre);
+  const double rows = std::round(spec_.plate_height() * pixels_per_metre);
   if (cols < 1 || rows < 1 || cols * rows > double(1 << 28)) {
     throw std::invalid_argument("RenderTexture: texture of " + std::to_string(cols) + " x " +
                                 std::to_string(rows) + " pixels");

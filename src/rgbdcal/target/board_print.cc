@@ -81,8 +81,8 @@ std::vector<PrintRect> BoardBlackRects(const BoardSpec& board) {
 }
 
 std::string BoardSvg(const BoardSpec& board) {
-  const double width_mm = 1e3 * (board.width() + 2 * board.margin);
-  const double height_mm = 1e3 * (board.height() + 2 * board.margin);
+  const double width_mm = 1e3 * board.plate_width();
+  const double height_mm = 1e3 * board.plate_height();
   std::ostringstream out;
   out << "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
       << "<svg xmlns=\"http://www.w3.org/2000/svg\" version=\"1.1\" width=\"" << Mm(width_mm)
@@ -110,7 +110,7 @@ uint32_t PngPixelsPerMetre(double dots_per_inch) {
   return static_cast<uint32_t>(std::lround(dots_per_inch / 0.0254));
 }
 
-std::vector<uint8_t> BoardPng(const BoardSpec& board, double dots_per_inch) {
+BoardPngImage BoardPng(const BoardSpec& board, double dots_per_inch) {
   const uint32_t pixels_per_metre = PngPixelsPerMetre(dots_per_inch);
   // One sample at each pixel's centre: black or white, no grey edges for a printer to dither.
   const BoardTexture texture = BoardPattern(board).RenderTexture(pixels_per_metre, 1);
@@ -128,7 +128,7 @@ std::vector<uint8_t> BoardPng(const BoardSpec& board, double dots_per_inch) {
   chunk.push_back(1);
   PutBigEndian(Crc32(chunk.data() + 4, chunk.size() - 4), &chunk);
   png.insert(png.begin() + 33, chunk.begin(), chunk.end());
-  return png;
+  return {std::move(png), texture.image.cols, texture.image.rows, pixels_per_metre};
 }
 
 }  // namespace rgbdcal

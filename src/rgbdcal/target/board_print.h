@@ -34,7 +34,12 @@ std::string BoardSvg(const BoardSpec& board);
 // (crisp edges, each within half a pixel), with the resolution in its pHYs chunk so that viewers
 // and printers know the true size. Throws std::invalid_argument for a resolution out of range or
 // an image over 2^28 pixels.
-std::vector<uint8_t> BoardPng(const BoardSpec& board, double dots_per_inch);
+struct BoardPngImage {
+  std::vector<uint8_t> bytes;  // the PNG file
+  int width_px = 0, height_px = 0;
+  uint32_t pixels_per_metre = 0;  // as pHYs states it
+};
+BoardPngImage BoardPng(const BoardSpec& board, double dots_per_inch);
 
 // The pixels per metre BoardPng uses (and writes into pHYs) for `dots_per_inch`: rounded to an
 // integer, as PNG stores it.

@@ -125,9 +125,11 @@ TEST(BoardPrint, PngStatesItsResolutionAndDetectsAsTheBoard) {
   // corner within 0.71 px).
   for (const auto& [dpi, corner_bound_px] : {std::pair{254.0, 0.1}, std::pair{200.0, 0.75}})
     for (const BoardSpec& board : Boards()) {
-      const std::vector<uint8_t> png = BoardPng(board, dpi);
+      const BoardPngImage written = BoardPng(board, dpi);
+      const std::vector<uint8_t>& png = written.bytes;
       const uint32_t ppm = PngPixelsPerMetre(dpi);
       EXPECT_EQ(ppm, dpi == 254.0 ? 10000u : 7874u);
+      EXPECT_EQ(written.pixels_per_metre, ppm);
       // Walk the chunks: every CRC holds, and there is one pHYs, in metres, of ppm both ways.
       ASSERT_GT(png.size(), 8u);
       int phys = 0;
@@ -151,8 +153,10 @@ TEST(BoardPrint, PngStatesItsResolutionAndDetectsAsTheBoard) {
       const cv::Mat image = cv::imdecode(png, cv::IMREAD_UNCHANGED);
       ASSERT_FALSE(image.empty()) << board.name << ": libpng rejected the file";
       ASSERT_EQ(image.type(), CV_8UC1);
-      EXPECT_EQ(image.cols, std::lround((board.width() + 2 * board.margin) * ppm));
-      EXPECT_EQ(image.rows, std::lround((board.height() + 2 * board.margin) * ppm));
+      EXPECT_EQ(image.cols, std::lround(board.plate_width() * ppm));
+      EXPECT_EQ(image.rows, std::lround(board.plate_height() * ppm));
+      EXPECT_EQ(written.width_px, image.cols);
+      EXPECT_EQ(written.height_px, image.rows);
 
       // The printed board is the detector's board: every marker, with its id, where it belongs.
       RigSpec rig;
