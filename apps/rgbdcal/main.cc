@@ -67,9 +67,14 @@ int Run(int argc, char** argv) {
   for (const auto& [sub, action] : actions) {
     if (sub->parsed()) return action();
   }
-  // No subcommand: show what there is.
-  std::cout << app.help();
-  return 0;
+  // No subcommand is a usage error (a script that forgot its command must not pass): one line
+  // that names the commands.
+  std::string names;
+  for (const CLI::App* sub : app.get_subcommands({})) {
+    names += (names.empty() ? "" : ", ") + sub->get_name();
+  }
+  std::cerr << "rgbdcal: error: no command given; one of " << names << " (see 'rgbdcal --help')\n";
+  return kExitBadInput;
 }
 
 }  // namespace

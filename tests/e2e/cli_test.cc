@@ -1,5 +1,6 @@
-// The CLI contract (DESIGN.md): --help and --version on stdout with exit 0; unknown subcommands and
-// bad flags print one line on stderr, naming the problem and where --help is, and exit 2.
+// The CLI contract (DESIGN.md): --help and --version on stdout with exit 0; unknown subcommands,
+// bad flags and no subcommand at all print one line on stderr, naming the problem and where --help
+// is, and exit 2.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -38,6 +39,18 @@ TEST(Cli, UnknownSubcommandIsAUsageError) {
   EXPECT_THAT(result.err, HasSubstr("(see 'rgbdcal --help')"));
   EXPECT_EQ(std::count(result.err.begin(), result.err.end(), '\n'), 1) << result.err;
   EXPECT_EQ(result.out, "");
+}
+
+TEST(Cli, NoSubcommandIsAUsageErrorNamingTheCommands) {
+  const CliResult result = RunCli({});
+  EXPECT_EQ(result.exit_code, 2);
+  EXPECT_THAT(result.err, HasSubstr("rgbdcal: error: no command given; one of demo, inspect"));
+  EXPECT_THAT(result.err, HasSubstr("evaluate"));
+  EXPECT_THAT(result.err, HasSubstr("(see 'rgbdcal --help')"));
+  EXPECT_EQ(std::count(result.err.begin(), result.err.end(), '\n'), 1) << result.err;
+  EXPECT_EQ(result.out, "");
+  // A global flag alone is no command either.
+  EXPECT_EQ(RunCli({"--quiet"}).exit_code, 2);
 }
 
 TEST(Cli, BadFlagIsAUsageError) {
