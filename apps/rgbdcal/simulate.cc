@@ -14,6 +14,7 @@ CommandAction SetupSimulate(CLI::App& app, const GlobalOptions& globals) {
     sim::SimulateOptions options;
     std::string out;
     std::string size = "1280x720";
+    std::string depth_size;
     std::string noise = "d415";
     double rig_build_mm = 0, handeye_error_mm = 0, robot_accuracy_mm = 0;
   };
@@ -27,6 +28,9 @@ CommandAction SetupSimulate(CLI::App& app, const GlobalOptions& globals) {
   app.add_option("--seed", state->options.scenario.seed, "Random seed; same seed, same files")
       ->check(NonNegative());
   app.add_option("--size", state->size, "Colour and depth resolution WxH (default 1280x720)");
+  app.add_option("--depth-size", state->depth_size,
+                 "Depth resolution WxH when it differs from --size (e.g. 848x480 with 1280x720 "
+                 "colour)");
   app.add_option("--noise", state->noise, "d415 (default) or none (exact depth)");
   app.add_option(
       "--cell", state->options.scenario.cell,
@@ -79,13 +83,22 @@ CommandAction SetupSimulate(CLI::App& app, const GlobalOptions& globals) {
     state->options.scenario.rig_build_sigma_m = state->rig_build_mm * 1e-3;
     state->options.scenario.handeye_error_sigma_m = state->handeye_error_mm * 1e-3;
     state->options.scenario.robot.accuracy_sigma_m = state->robot_accuracy_mm * 1e-3;
-    static const std::regex kSize(R"((\d+)x(\d+))");
-    std::smatch match;
-    if (!std::regex_match(state->size, match, kSize)) {
-      throw InputError("--size must be WxH, e.g. 1280x720, not '" + state->size + "'");
+    const auto parse_size = [](const std::string& flag, const std::string& text, int* width,
+                               int* height) {
+      static const std::regex kSize(R"((\d{1,5})x(\d{1,5}))");
+      std::smatch match;
+      if (!std::regex_match(text, match, kSize)) {
+        throw InputError(flag + " must be WxH, e.g. 1280x720, not '" + text + "'");
+      }
+      *width = std::stoi(match[1]);
+      *height = std::stoi(match[2]);
+    };
+    parse_size("--size", state->size, &state->options.scenario.width,
+               &state->options.scenario.height);
+    if (!state->depth_size.empty()) {
+      parse_size("--depth-size", state->depth_size, &state->options.scenario.depth_width,
+                 &state->options.scenario.depth_height);
     }
-    state->options.scenario.width = std::stoi(match[1]);
-    state->options.scenario.height = std::stoi(match[2]);
     if (state->noise != "d415" && state->noise != "none") {
       throw InputError("--noise must be d415 or none, not '" + state->noise + "'");
     }

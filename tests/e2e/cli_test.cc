@@ -100,6 +100,19 @@ TEST(Cli, BadFlagIsAUsageError) {
   EXPECT_EQ(cell.exit_code, 2);
   EXPECT_THAT(cell.err, HasSubstr("--cell must be per-rig or shared, not 'mixed'"));
   EXPECT_FALSE(std::filesystem::exists(out));
+  // Sizes: not WxH, too many digits for an int, or out of range.
+  for (const auto& [flag, value, message] :
+       {std::tuple<std::string, std::string, std::string>{"--depth-size", "848",
+                                                          "--depth-size must be WxH"},
+        {"--size", "99999999999x720", "--size must be WxH"},
+        {"--depth-size", "100x80", "--depth-size must be between 160x120 and 4096x4096"}}) {
+    const CliResult size =
+        RunCli({"simulate", "--scenario", "paper-cuboid", flag, value, "--out", out});
+    EXPECT_EQ(size.exit_code, 2) << flag << " " << value;
+    EXPECT_THAT(size.err, HasSubstr(message)) << size.err;
+    EXPECT_EQ(std::count(size.err.begin(), size.err.end(), '\n'), 1) << size.err;
+    EXPECT_FALSE(std::filesystem::exists(out));
+  }
 }
 
 }  // namespace

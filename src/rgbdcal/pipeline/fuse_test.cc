@@ -64,6 +64,40 @@ class FuseSimulated : public ::testing::Test {
 TempDir* FuseSimulated::dir_ = nullptr;
 sim::SimulateOptions* FuseSimulated::options_ = nullptr;
 
+// How a fused cloud lies on the true rig's faces: the points over a face's print (within 3 mm of
+// its plane) per view, and their distances to the plane, sorted.
+struct OnTheFaces {
+  std::vector<int> points_per_view;
+  std::vector<double> errors_mm;
+  double Quantile(double q) const {
+    return errors_mm[static_cast<size_t>(static_cast<double>(errors_mm.size() - 1) * q)];
+  }
+};
+OnTheFaces PointsOnTheTrueFaces(const FuseResult& result, const sim::Scenario& scenario) {
+  OnTheFaces out;
+  out.points_per_view.assign(result.cloud.view_names.size(), 0);
+  for (size_t i = 0; i < result.cloud.size(); ++i) {
+    const Eigen::Vector3d x_in_base = result.cloud.points_m[i].cast<double>();
+    // Distance to the nearest face whose print the point lies over (faces meet at the rig's
+    // edges, so a point can be near two planes).
+    double nearest_m = INFINITY;
+    for (const BoardSpec& face : scenario.rig_true.boards) {
+      const Eigen::Vector3d x =
+          (scenario.base_from_rig * face.rig_from_board).Inverse() * x_in_base;
+      if (x.x() < 0.005 || x.y() < 0.005 || x.x() > face.width() - 0.005 ||
+          x.y() > face.height() - 0.005 || std::abs(x.z()) > 0.003) {
+        continue;
+      }
+      nearest_m = std::min(nearest_m, std::abs(x.z()));
+    }
+    if (nearest_m == INFINITY) continue;
+    ++out.points_per_view[static_cast<size_t>(result.cloud.view[i])];
+    out.errors_mm.push_back(1e3 * nearest_m);
+  }
+  std::sort(out.errors_mm.begin(), out.errors_mm.end());
+  return out;
+}
+
 // Exact depth, true poses: every fused point that falls on a face of the true rig lies on that
 // face's plane (depth units 0.1 mm), and every view puts thousands of points there.
 TEST_F(FuseSimulated, TruthPosesPutEveryViewOnTheTrueFaces) {
@@ -81,45 +115,59 @@ TEST_F(FuseSimulated, TruthPosesPutEveryViewOnTheTrueFaces) {
   for (size_t count : result.points_per_view) total += count;
   EXPECT_EQ(total, result.cloud.size());
 
-  std::vector<int> on_face(6, 0);
-  std::vector<double> errors_mm;
-  for (size_t i = 0; i < result.cloud.size(); ++i) {
-    const Eigen::Vector3d x_in_base = result.cloud.points_m[i].cast<double>();
-    // Distance to the nearest face whose print the point lies over (faces meet at the rig's
-    // edges, so a point can be near two planes).
-    double nearest_m = INFINITY;
-    for (const BoardSpec& face : scenario.rig_true.boards) {
-      const Eigen::Vector3d x =
-          (scenario.base_from_rig * face.rig_from_board).Inverse() * x_in_base;
-      if (x.x() < 0.005 || x.y() < 0.005 || x.x() > face.width() - 0.005 ||
-          x.y() > face.height() - 0.005 || std::abs(x.z()) > 0.003) {
-        continue;
-      }
-      nearest_m = std::min(nearest_m, std::abs(x.z()));
-    }
-    if (nearest_m == INFINITY) continue;
-    ++on_face[static_cast<size_t>(result.cloud.view[i])];
-    errors_mm.push_back(1e3 * nearest_m);
+  const OnTheFaces faces = PointsOnTheTrueFaces(result, scenario);
+  for (size_t v = 0; v < 6; ++v) {
+    EXPECT_GT(faces.points_per_view[v], 20000) << result.cloud.view_names[v];
   }
-  for (size_t v = 0; v < 6; ++v) EXPECT_GT(on_face[v], 20000) << result.cloud.view_names[v];
   // Points within 3 mm of a face's print count as on it (the rig body behind the plates shows
   // through the gaps between them 4-8 mm below; a misplaced view would leave far fewer points on
   // the faces). Aligned depth takes the value of the depth pixel whose footprint covers the colour
   // pixel, not of the colour pixel's own ray: on faces 15-35 deg off the view that is up to ~0.7 mm
   // per pixel of offset (median here 0.26 mm, P99.9 1.3 mm).
-  std::sort(errors_mm.begin(), errors_mm.end());
-  const double p999_mm = errors_mm[errors_mm.size() * 999 / 1000];
-  const double median_mm = errors_mm[errors_mm.size() / 2];
+  const double p999_mm = faces.Quantile(0.999);
+  const double median_mm = faces.Quantile(0.5);
   EXPECT_LT(median_mm, 0.4);
   EXPECT_LT(p999_mm, 1.5);
   std::printf(
       "fused truth cloud: %zu points, %zu on the faces: median %.3f, P99.9 %.3f, worst %.3f mm\n",
-      result.cloud.size(), errors_mm.size(), median_mm, p999_mm, errors_mm.back());
+      result.cloud.size(), faces.errors_mm.size(), median_mm, p999_mm, faces.errors_mm.back());
 
   options.voxel_m = 0.005;
   const FuseResult voxels = FuseDataset(dir_->path(), options);
   EXPECT_LT(voxels.cloud.size(), result.cloud.size() / 10);
   EXPECT_GT(voxels.cloud.size(), 1000u);
+}
+
+// Depth recorded smaller than colour (848x480 under 1280x720, as many recordings are made): each
+// depth pixel's footprint covers about 1.5 x 1.5 colour pixels, which alignment fills without
+// holes, so every view still lies on the true faces, as densely as at equal sizes. The median is
+// the same (set by the depth camera's Z written for the colour's, as the SDK does: measured 0.263
+// mm at both sizes); the tail is longer with the larger footprint (P99.9 1.51 mm against 1.25).
+TEST_F(FuseSimulated, DepthSmallerThanColourIsAlignedOntoTheTrueFaces) {
+  TempDir dir("fuse_exact_848x480");
+  sim::SimulateOptions simulate = *options_;
+  simulate.scenario.sets = 1;
+  simulate.scenario.depth_width = 848;
+  simulate.scenario.depth_height = 480;
+  sim::SimulateDataset(simulate, dir.path());
+  FuseOptions options;
+  options.method = "truth";
+  options.filters = "off";
+  options.set = 1;
+  options.progress.enabled = false;
+  const sim::Scenario scenario = sim::BuildScenario(simulate.scenario);
+  const OnTheFaces smaller = PointsOnTheTrueFaces(FuseDataset(dir.path(), options), scenario);
+  const OnTheFaces equal = PointsOnTheTrueFaces(FuseDataset(dir_->path(), options),
+                                                sim::BuildScenario(options_->scenario));
+  for (size_t v = 0; v < 6; ++v) {
+    EXPECT_GT(smaller.points_per_view[v], 0.95 * equal.points_per_view[v]) << v;
+  }
+  std::printf("848x480 depth: median %.3f, P99.9 %.3f mm; 1280x720: median %.3f, P99.9 %.3f mm\n",
+              smaller.Quantile(0.5), smaller.Quantile(0.999), equal.Quantile(0.5),
+              equal.Quantile(0.999));
+  EXPECT_LT(smaller.Quantile(0.5), 0.5);
+  EXPECT_LT(smaller.Quantile(0.999), 2.0);
+  EXPECT_LT(smaller.Quantile(0.5), 1.8 * equal.Quantile(0.5));
 }
 
 TEST_F(FuseSimulated, BadRequestsNameTheProblem) {

@@ -16,24 +16,28 @@ Eigen::Matrix3d Columns(const Eigen::Vector3d& x, const Eigen::Vector3d& y,
   return m;
 }
 
-// The D415 unit: factory-calibration-like values scaled to the requested size (realsense.md F.2).
-SimCamera MakeCamera(int width, int height) {
-  const double scale = width / 1280.0;
+// The D415 unit: factory-calibration-like values scaled to each stream's size (realsense.md F.2):
+// the focal length with the width (a 4:3 size crops the 16:9 field of view), the principal point
+// from the centre. The stereo matcher's noise is per pixel of the depth stream, so a smaller depth
+// stream is noisier in millimetres, as on the unit.
+SimCamera MakeCamera(int color_width, int color_height, int depth_width, int depth_height) {
   SimCamera camera;
+  const double depth_scale = depth_width / 1280.0;
   Intrinsics& depth = camera.depth_intrinsics;
-  depth.width = width;
-  depth.height = height;
-  depth.fx = depth.fy = 941.72 * scale;
-  depth.cx = (width - 1) / 2.0 + 2.31 * scale;
-  depth.cy = (height - 1) / 2.0 - 1.64 * scale;
+  depth.width = depth_width;
+  depth.height = depth_height;
+  depth.fx = depth.fy = 941.72 * depth_scale;
+  depth.cx = (depth_width - 1) / 2.0 + 2.31 * depth_scale;
+  depth.cy = (depth_height - 1) / 2.0 - 1.64 * depth_scale;
   depth.model = DistortionModel::kBrownConrady;
+  const double color_scale = color_width / 1280.0;
   Intrinsics& color = camera.color_intrinsics;
-  color.width = width;
-  color.height = height;
-  color.fx = 921.37 * scale;
-  color.fy = 920.18 * scale;
-  color.cx = (width - 1) / 2.0 + 3.18 * scale;
-  color.cy = (height - 1) / 2.0 + 1.27 * scale;
+  color.width = color_width;
+  color.height = color_height;
+  color.fx = 921.37 * color_scale;
+  color.fy = 920.18 * color_scale;
+  color.cx = (color_width - 1) / 2.0 + 3.18 * color_scale;
+  color.cy = (color_height - 1) / 2.0 + 1.27 * color_scale;
   color.model = DistortionModel::kInverseBrownConrady;
   camera.color_from_depth = Rigid3d::FromTranslationEulerXyzDeg(
       Eigen::Vector3d(0.014862, 0.000091, 0.000244), 0.117, -0.206, 0.071);
@@ -253,6 +257,11 @@ void ScenarioOptions::Check() const {
   if (width < 160 || height < 120 || width > 4096 || height > 4096) {
     throw InputError("--size must be between 160x120 and 4096x4096");
   }
+  if (depth_width < 0 || depth_height < 0 || (depth_width > 0) != (depth_height > 0) ||
+      (depth_width > 0 &&
+       (depth_width < 160 || depth_height < 120 || depth_width > 4096 || depth_height > 4096))) {
+    throw InputError("--depth-size must be between 160x120 and 4096x4096");
+  }
   // Written as !(x >= 0 && ...) so that NaN is rejected too; 1 (100 %) bounds the depth bias,
   // 100 px the principal point's error.
   if (!robot.Check() || !PlausibleSigmaM(rig_build_sigma_m) ||
@@ -275,15 +284,16 @@ Scenario BuildScenario(const ScenarioOptions& options) {
   std::mt19937_64 rng(options.seed * 0x9E3779B97F4A7C15ull + 17);
   Scenario scenario;
   scenario.name = options.scenario;
-  scenario.camera = MakeCamera(options.width, options.height);
+  scenario.camera =
+      MakeCamera(options.width, options.height, options.DepthWidth(), options.DepthHeight());
   scenario.camera.depth_scale_bias =
       std::normal_distribution<double>(0.0, options.depth_scale_bias_sigma)(rng);
   {
     // A stream of its own, so the other draws of a seed stay what they were without it.
     std::mt19937_64 calibration_rng(options.seed * 0x9E3779B97F4A7C15ull + 29);
     std::normal_distribution<double> normal(0.0, 1.0);
-    const double scale = options.width / 1280.0;
     auto perturb = [&](const Intrinsics& exact) {
+      const double scale = exact.width / 1280.0;  // the sigma is in pixels at 1280 px width
       Intrinsics recorded = exact;
       recorded.fx *= 1 + options.calibration_focal_sigma * normal(calibration_rng);
       recorded.fy *= 1 + options.calibration_focal_sigma * normal(calibration_rng);

@@ -45,8 +45,14 @@ struct ScenarioOptions {
   // cuboid's, and the double-sided pair tilted 45 deg where the cuboid stood, 36-45 deg off it).
   std::string cell = "per-rig";
   uint64_t seed = 1;
-  int width = 1280;  // both streams
+  int width = 1280;  // the colour stream's, and the depth stream's unless depth_width is set
   int height = 720;
+  // The depth stream's size when it differs from the colour's (0: the same), e.g. 848x480 depth
+  // with 1280x720 colour, as many recordings are made; the pipeline aligns one to the other.
+  int depth_width = 0;
+  int depth_height = 0;
+  int DepthWidth() const { return depth_width > 0 ? depth_width : width; }
+  int DepthHeight() const { return depth_height > 0 ? depth_height : height; }
   // A careful hand assembly puts each face within about 1 mm and 0.2 deg of its CAD pose: per-axis
   // sigmas of the true faces around the nominal geometry the rig file states (the front face
   // defines the rig frame and is exact).

@@ -249,6 +249,48 @@ TEST(Scenario, SameSeedSameScenarioOtherSeedOther) {
   EXPECT_GT(TranslationDistance(a.views[7].base_from_tcp_true, c.views[7].base_from_tcp_true), 0);
 }
 
+// A depth stream of another size (848x480 under 1280x720 colour) changes the depth intrinsics only:
+// the same field of view (focal length with the width), the same unit otherwise.
+TEST(Scenario, DepthOfAnotherSizeScalesOnlyTheDepthIntrinsics) {
+  const Scenario same = BuildScenario(Options("paper-cuboid"));
+  ScenarioOptions options = Options("paper-cuboid");
+  options.depth_width = 848;
+  options.depth_height = 480;
+  const Scenario other = BuildScenario(options);
+  const Intrinsics& depth = other.camera.depth_intrinsics;
+  EXPECT_EQ(depth.width, 848);
+  EXPECT_EQ(depth.height, 480);
+  EXPECT_NEAR(depth.fx, same.camera.depth_intrinsics.fx * 848 / 1280, 1e-9);
+  EXPECT_NEAR(depth.fy, depth.fx, 1e-12);
+  // The principal point keeps its offset from the centre, in units of the width.
+  EXPECT_NEAR(depth.cx - 847 / 2.0, (same.camera.depth_intrinsics.cx - 1279 / 2.0) * 848 / 1280,
+              1e-9);
+  EXPECT_NEAR(depth.cy - 479 / 2.0, (same.camera.depth_intrinsics.cy - 719 / 2.0) * 848 / 1280,
+              1e-9);
+  // The half-angle of view is the same to 0.1 %: the streams still cover one another.
+  EXPECT_NEAR(std::atan(depth.width / 2.0 / depth.fx),
+              std::atan(same.camera.depth_intrinsics.width / 2.0 / same.camera.depth_intrinsics.fx),
+              1e-3);
+  const Intrinsics& color = other.camera.color_intrinsics;
+  EXPECT_EQ(color.width, 1280);
+  EXPECT_EQ(color.fx, same.camera.color_intrinsics.fx);
+  EXPECT_EQ(color.cx, same.camera.color_intrinsics.cx);
+  EXPECT_THAT(other.camera.color_from_depth, Rigid3dNear(same.camera.color_from_depth, 0, 0));
+  EXPECT_EQ(other.camera.depth_scale_bias, same.camera.depth_scale_bias);
+  ASSERT_EQ(other.views.size(), same.views.size());
+  EXPECT_THAT(other.views[7].base_from_tcp_true,
+              Rigid3dNear(same.views[7].base_from_tcp_true, 0, 0));
+  // Zero means "as --size"; one of the two alone, or out of range, is an error.
+  options.depth_height = 0;
+  EXPECT_THROW(options.Check(), InputError);
+  options.depth_width = 100;
+  options.depth_height = 80;
+  EXPECT_THROW(options.Check(), InputError);
+  options.depth_width = -848;
+  options.depth_height = 480;
+  EXPECT_THROW(options.Check(), InputError);
+}
+
 TEST(Scenario, BadOptionsAreInputErrors) {
   ScenarioOptions options;
   options.scenario = "paper-pyramid";
