@@ -72,10 +72,48 @@ int JsonIndex(const nlohmann::json& value, const fs::path& file, const std::stri
   return static_cast<int>(value.get<int64_t>());
 }
 
+// `uncertainty: {robot_accuracy_mm, robot_accuracy_deg, rig_build_mm, rig_build_deg, handeye_mm,
+// handeye_deg}`: each a sigma above 0 (a zero would make its prior a constraint) and at most
+// 100 mm or 10 deg.
+ErrorBudget ParseErrorBudget(const YAML::Node& node, const fs::path& file) {
+  static const char* kKeys =
+      "robot_accuracy_mm, robot_accuracy_deg, rig_build_mm, rig_build_deg, handeye_mm, "
+      "handeye_deg";
+  if (!node.IsMap()) {
+    throw InputError(file, std::string("'uncertainty' must be a mapping (") + kKeys + ")");
+  }
+  ErrorBudget budget;
+  const std::map<std::string, std::pair<std::optional<double>*, double>> fields = {
+      {"robot_accuracy_mm", {&budget.robot_accuracy_m, 1e-3}},
+      {"robot_accuracy_deg", {&budget.robot_accuracy_deg, 1.0}},
+      {"rig_build_mm", {&budget.rig_build_m, 1e-3}},
+      {"rig_build_deg", {&budget.rig_build_deg, 1.0}},
+      {"handeye_mm", {&budget.handeye_m, 1e-3}},
+      {"handeye_deg", {&budget.handeye_deg, 1.0}}};
+  for (const auto& entry : node) {
+    const std::string key = entry.first.IsScalar() ? entry.first.Scalar() : "";
+    const auto field = fields.find(key);
+    if (field == fields.end()) {
+      throw InputError(file, "unknown key 'uncertainty." + key + "' (" + kKeys + ")");
+    }
+    const bool degrees = key.size() > 4 && key.compare(key.size() - 4, 4, "_deg") == 0;
+    const double limit = degrees ? 10.0 : 100.0;
+    double value = 0;
+    // !(0 < value <= limit) rejects NaN too.
+    if (!entry.second.IsScalar() || !YAML::convert<double>::decode(entry.second, value) ||
+        !(value > 0 && value <= limit)) {
+      throw InputError(file, "'uncertainty." + key + "' must be a number above 0 and at most " +
+                                 (degrees ? "10 (deg)" : "100 (mm)"));
+    }
+    *field->second.first = value * field->second.second;
+  }
+  return budget;
+}
+
 DatasetConfig ParseConfigRoot(const YAML::Node& root, const fs::path& file) {
   if (!root.IsMap()) throw InputError(file, "must hold a YAML mapping");
-  static const std::set<std::string> kKeys = {"prefix", "rig", "tcp_from_cam", "configuration",
-                                              "conventions"};
+  static const std::set<std::string> kKeys = {"prefix",        "rig",         "tcp_from_cam",
+                                              "configuration", "conventions", "uncertainty"};
   for (const auto& entry : root) {
     if (!entry.first.IsScalar()) throw InputError(file, "keys must be plain names");
     const std::string& key = entry.first.Scalar();
@@ -132,6 +170,9 @@ DatasetConfig ParseConfigRoot(const YAML::Node& root, const fs::path& file) {
             file, "unknown key 'conventions." + key + "' (robot_position_unit, robot_rotation)");
       }
     }
+  }
+  if (const YAML::Node uncertainty = root["uncertainty"]) {
+    config.uncertainty = ParseErrorBudget(uncertainty, file);
   }
   if (const YAML::Node tcp = root["tcp_from_cam"]) {
     if (tcp.IsScalar()) {

@@ -12,6 +12,8 @@
 //   tcp_from_cam: {translation: [x, y, z], rotation_xyzw: [x, y, z, w]}   # metres; cam = colour
 //   tcp_from_cam: handeye.yaml         # or: the output of `rgbdcal handeye --out`, relative path
 //   configuration: eye_in_hand         # hand-eye datasets: eye_in_hand (default) or eye_to_hand
+//   uncertainty: {robot_accuracy_mm: 0.15, robot_accuracy_deg: 0.015, rig_build_mm: 0.6,
+//                 rig_build_deg: 0.12, handeye_mm: 0.4, handeye_deg: 0.03}   # optional, each key
 // Unknown keys are an error.
 #pragma once
 
@@ -28,6 +30,16 @@
 
 namespace rgbdcal {
 
+// The error budget the bundle weighs its priors by (`uncertainty:`; 1-sigma per axis): what the
+// robot's absolute accuracy, the rig's build and the hand-eye calibration are good for. A key left
+// out keeps the bundle's default (an ABB-class arm, a hand-built rig; for the hand-eye, the
+// calibration file's own standard deviations when tcp_from_cam names one).
+struct ErrorBudget {
+  std::optional<double> robot_accuracy_m, robot_accuracy_deg;
+  std::optional<double> rig_build_m, rig_build_deg;
+  std::optional<double> handeye_m, handeye_deg;
+};
+
 struct DatasetConfig {
   std::string prefix;
   RigSpec rig;
@@ -38,6 +50,7 @@ struct DatasetConfig {
   // robot_rotation: quaternion_wxyz | quaternion_xyzw | rotation_vector}`; default ABB's
   // robtarget: mm and w,x,y,z).
   RobTargetOptions robot_pose;
+  ErrorBudget uncertainty;
 };
 
 // Throws InputError naming the file and key for a missing or malformed rgbdcal.yaml.

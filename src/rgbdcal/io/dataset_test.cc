@@ -57,6 +57,40 @@ TEST(DatasetConfig, ConventionsNameTheRobotPoseFormat) {
   EXPECT_EQ(ur.robot_pose.rotation, RobotRotation::kRotationVector);
 }
 
+TEST(DatasetConfig, UncertaintyStatesTheErrorBudgetKeyByKey) {
+  const DatasetConfig none = ParseDatasetConfig(RigBlock(), "data/rgbdcal.yaml");
+  EXPECT_FALSE(none.uncertainty.robot_accuracy_m || none.uncertainty.robot_accuracy_deg ||
+               none.uncertainty.rig_build_m || none.uncertainty.rig_build_deg ||
+               none.uncertainty.handeye_m || none.uncertainty.handeye_deg);
+  const DatasetConfig some = ParseDatasetConfig(
+      RigBlock() +
+          "uncertainty: {robot_accuracy_mm: 1.5, robot_accuracy_deg: 0.1, rig_build_mm: "
+          "0.25, handeye_deg: 0.05}\n",
+      "data/rgbdcal.yaml");
+  EXPECT_DOUBLE_EQ(*some.uncertainty.robot_accuracy_m, 0.0015);
+  EXPECT_DOUBLE_EQ(*some.uncertainty.robot_accuracy_deg, 0.1);
+  EXPECT_DOUBLE_EQ(*some.uncertainty.rig_build_m, 0.00025);
+  EXPECT_FALSE(some.uncertainty.rig_build_deg);
+  EXPECT_FALSE(some.uncertainty.handeye_m);
+  EXPECT_DOUBLE_EQ(*some.uncertainty.handeye_deg, 0.05);
+
+  EXPECT_THAT(ConfigError(RigBlock() + "uncertainty: 0.1\n"),
+              HasSubstr("'uncertainty' must be a mapping (robot_accuracy_mm"));
+  EXPECT_THAT(ConfigError(RigBlock() + "uncertainty: {robot_mm: 1}\n"),
+              HasSubstr("unknown key 'uncertainty.robot_mm'"));
+  // Zero (a prior cannot be exact), negative, NaN, infinite, absurd, or not a number.
+  for (const char* value : {"0", "-0.1", ".nan", ".inf", "101", "one", "[1, 2]"}) {
+    EXPECT_THAT(ConfigError(RigBlock() + "uncertainty: {rig_build_mm: " + value + "}\n"),
+                HasSubstr("'uncertainty.rig_build_mm' must be a number above 0 and at most 100 "
+                          "(mm)"))
+        << value;
+  }
+  EXPECT_THAT(ConfigError(RigBlock() + "uncertainty: {handeye_deg: 11}\n"),
+              HasSubstr("'uncertainty.handeye_deg' must be a number above 0 and at most 10 (deg)"));
+  EXPECT_THAT(ConfigError(RigBlock() + "uncertainty: {robot_accuracy_deg: 0.1}\n"),
+              ::testing::IsEmpty());
+}
+
 // Fuzzing regressions: yaml-cpp's own exceptions (a key or a prefix that is not a plain scalar)
 // escaped as internal errors; now every one is an InputError naming the file.
 TEST(DatasetConfig, NonScalarKeysAndValuesAreInputErrors) {

@@ -336,6 +336,87 @@ TEST_F(EvaluateSimulated, RobotPosesInOtherConventionsGiveTheSamePoses) {
   fs::remove_all(data);
 }
 
+// The bundle weighs each robot pose by the arm's stated accuracy. On an arm five times less
+// accurate than the default assumes (1 mm, 0.1 deg per axis, a cobot's class), the budget the
+// dataset states (the simulator writes what it drew from) keeps the bundle's standard deviations
+// honest and its cameras on their boards; the default budget trusts the robot too much. Measured
+// on seeds 1-3 (corner RMS, stated against default): 1.29/2.39, 1.54/2.38, 1.32/2.12 mm; the
+// errors over the reported sigmas (RMS) 0.9-1.6 against 3.2-6.8.
+TEST(EvaluateErrorBudget, TheStatedRobotAccuracyKeepsTheBundleHonest) {
+  TempDir stated("evaluate_budget");
+  sim::SimulateOptions simulate;
+  simulate.scenario.sets = 2;
+  simulate.scenario.robot.accuracy_sigma_m = 0.001;
+  simulate.scenario.robot.accuracy_sigma_deg = 0.1;
+  simulate.frames = 1;
+  simulate.progress.enabled = false;
+  sim::SimulateDataset(simulate, stated.path());
+  // The same recordings, with rgbdcal.yaml's uncertainty line left out.
+  TempDir unstated("evaluate_budget_default");
+  std::string yaml;
+  for (const fs::directory_entry& entry : fs::directory_iterator(stated.path())) {
+    if (entry.path().filename() != "rgbdcal.yaml") {
+      fs::create_hard_link(entry.path(), unstated.path() / entry.path().filename());
+      continue;
+    }
+    std::ifstream in(entry.path());
+    for (std::string line; std::getline(in, line);) {
+      if (line.rfind("uncertainty:", 0) == 0) {
+        EXPECT_THAT(line, HasSubstr("robot_accuracy_mm: 1, robot_accuracy_deg: 0.1"));
+        continue;
+      }
+      yaml += line + "\n";
+    }
+  }
+  std::ofstream(unstated.path() / "rgbdcal.yaml") << yaml;
+
+  EvaluateOptions options;
+  options.methods = {"tcp", "bundle"};
+  options.filters = "off";
+  options.progress.enabled = false;
+  struct Outcome {
+    double corner_rms_mm = 0, z_rms = 0;
+  };
+  const auto evaluate = [&](const fs::path& dir, double expected_robot_mm) {
+    const EvaluationResult result = EvaluateDataset(dir, options);
+    EXPECT_DOUBLE_EQ(result.config["bundle_priors"]["robot_accuracy_mm"].get<double>(),
+                     expected_robot_mm);
+    std::map<std::pair<int, int>, double> error_mm;
+    double corner_sq = 0;
+    int corners = 0;
+    for (const PoseError& error : result.pose_errors) {
+      if (error.method != "bundle") continue;
+      error_mm[{error.take, error.camera}] = error.translation_mm;
+      corner_sq += error.board_rms_mm * error.board_rms_mm;
+      ++corners;
+    }
+    // The translation error against its reported standard deviation (norm over norm).
+    double z_sq = 0;
+    int z_count = 0;
+    for (const json& estimate : result.estimates) {
+      if (estimate["method"] != "bundle") continue;
+      const auto std_mm = estimate["translation_std_mm"].get<std::vector<double>>();
+      const double sigma_mm = std::hypot(std_mm[0], std_mm[1], std_mm[2]);
+      const double error = error_mm.at({estimate["set"].get<int>(), estimate["camera"].get<int>()});
+      z_sq += std::pow(error / sigma_mm, 2);
+      ++z_count;
+    }
+    EXPECT_EQ(corners, 12);
+    EXPECT_EQ(z_count, 12);
+    return Outcome{std::sqrt(corner_sq / std::max(corners, 1)),
+                   std::sqrt(z_sq / std::max(z_count, 1))};
+  };
+  const Outcome with = evaluate(stated.path(), 1.0);
+  const Outcome without = evaluate(unstated.path(), 0.15);
+  std::printf(
+      "corner RMS %.2f mm (stated budget) against %.2f (default); error / sigma %.2f "
+      "against %.2f\n",
+      with.corner_rms_mm, without.corner_rms_mm, with.z_rms, without.z_rms);
+  EXPECT_LT(with.corner_rms_mm, 0.8 * without.corner_rms_mm);
+  EXPECT_LT(with.z_rms, 2.0);
+  EXPECT_GT(without.z_rms, 2.5);
+}
+
 // The tables name the views whose markers the detector dropped for contradicting their board.
 TEST(Tables, NameTheViewsWithDroppedMarkers) {
   EvaluationResult result;

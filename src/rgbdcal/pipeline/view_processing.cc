@@ -329,6 +329,25 @@ void HandEyeSigmasFromFile(const fs::path& file, BundleOptions* options) {
   }
 }
 
+}  // namespace
+
+void ApplyErrorBudget(const DatasetConfig& config, BundleOptions* options) {
+  HandEyeSigmasFromFile(config.tcp_from_cam_file, options);
+  const ErrorBudget& budget = config.uncertainty;
+  options->robot_translation_sigma_m =
+      budget.robot_accuracy_m.value_or(options->robot_translation_sigma_m);
+  options->robot_rotation_sigma_deg =
+      budget.robot_accuracy_deg.value_or(options->robot_rotation_sigma_deg);
+  options->rig_translation_sigma_m = budget.rig_build_m.value_or(options->rig_translation_sigma_m);
+  options->rig_rotation_sigma_deg = budget.rig_build_deg.value_or(options->rig_rotation_sigma_deg);
+  options->handeye_translation_sigma_m =
+      budget.handeye_m.value_or(options->handeye_translation_sigma_m);
+  options->handeye_rotation_sigma_deg =
+      budget.handeye_deg.value_or(options->handeye_rotation_sigma_deg);
+}
+
+namespace {
+
 PoseMethodResult EstimateBundlePoses(bool with_depth,
                                      const std::map<int, const ViewData*>& set_views,
                                      const DatasetConfig& config, int anchor) {
@@ -367,7 +386,7 @@ PoseMethodResult EstimateBundlePoses(bool with_depth,
   options.refine_rig = true;
   options.use_depth = with_depth;
   options.estimate_depth_scale = with_depth;
-  HandEyeSigmasFromFile(config.tcp_from_cam_file, &options);
+  ApplyErrorBudget(config, &options);
   const BundleResult bundle =
       BundleAdjustSet(views, config.rig, config.tcp_from_cam, start, options);
   PoseMethodResult result;

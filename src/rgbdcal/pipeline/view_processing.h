@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "rgbdcal/calib/bundle.h"
 #include "rgbdcal/calib/pose_methods.h"
 #include "rgbdcal/depth/point_cloud.h"
 #include "rgbdcal/io/dataset.h"
@@ -108,12 +109,16 @@ std::vector<std::string> ResolveMethods(const std::filesystem::path& dataset_dir
                                         const DatasetConfig& config, bool has_truth,
                                         bool with_icp = false);
 
+// The bundle's prior sigmas for a dataset: the defaults, then the hand-eye result's own standard
+// deviations when rgbdcal.yaml takes tcp_from_cam from a file, then rgbdcal.yaml's `uncertainty:`,
+// key by key.
+void ApplyErrorBudget(const DatasetConfig& config, BundleOptions* options);
+
 // Every method's poses for one complete set; `set_views` maps camera -> processed view. bundle:
 // every view's ChArUco corners, the robot poses with the arm's and the hand-eye's stated accuracy
-// (the hand-eye result's own standard deviations when rgbdcal.yaml takes it from a file),
-// the rig refined within its build tolerance; bundle-depth: the same with the lifted corners
-// against their board planes and one depth scale for the set's camera (the paper's cell carries
-// one camera), from the filtered depth ("on") when it was processed, else the raw.
+// (ApplyErrorBudget), the rig refined within its build tolerance; bundle-depth: the same with the
+// lifted corners against their board planes and one depth scale for the set's camera (the paper's
+// cell carries one camera), from the filtered depth ("on") when it was processed, else the raw.
 std::map<std::string, PoseMethodResult> EstimateSetPoses(
     const std::vector<std::string>& methods, const std::map<int, const ViewData*>& set_views,
     const DatasetConfig& config, const std::optional<DatasetTruth>& truth, int take, int anchor);

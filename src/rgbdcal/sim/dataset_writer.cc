@@ -138,6 +138,37 @@ std::string ConfigYaml(const Scenario& scenario, const SimulateOptions& options)
   } else {
     yaml << "tcp_from_cam: " << options.tcp_from_cam_file << "  # a hand-eye result\n";
   }
+  {
+    // What a careful user states: the arm's datasheet accuracy, the rig's build tolerance (of a
+    // rig of several boards) and the hand-eye's error (of a tcp_from_cam written above, not of a
+    // hand-eye result, which carries its own standard deviations): here the sigmas the simulation
+    // drew from. A sigma of 0 (a perfect rig, say) is left out: a prior cannot be exact, and the
+    // default stands in.
+    const ScenarioOptions& s = options.scenario;
+    std::vector<std::pair<const char*, double>> budget = {
+        {"robot_accuracy_mm", 1e3 * s.robot.accuracy_sigma_m},
+        {"robot_accuracy_deg", s.robot.accuracy_sigma_deg}};
+    if (scenario.rig_nominal.boards.size() > 1) {
+      budget.push_back({"rig_build_mm", 1e3 * s.rig_build_sigma_m});
+      budget.push_back({"rig_build_deg", s.rig_build_sigma_deg});
+    }
+    if (!scenario.eye_to_hand && options.tcp_from_cam_file.empty()) {
+      budget.push_back({"handeye_mm", 1e3 * s.handeye_error_sigma_m});
+      budget.push_back({"handeye_deg", s.handeye_error_sigma_deg});
+    }
+    std::string entries;
+    for (const auto& [key, value] : budget) {
+      if (value <= 0) continue;
+      std::ostringstream entry;
+      entry << (entries.empty() ? "" : ", ") << key << ": " << value;
+      entries += entry.str();
+    }
+    if (!entries.empty()) {
+      yaml << "# The error budget the bundle and the hand-eye refinement weigh their priors by "
+              "(1-sigma per axis).\n"
+           << "uncertainty: {" << entries << "}\n";
+    }
+  }
   return yaml.str();
 }
 
