@@ -249,6 +249,8 @@ HandEyeData ReadHandEyeDataset(const fs::path& dir, const HandEyeDatasetOptions&
   data.has_corners = true;
   data.has_depth = options.depth;
   data.configuration = *ParseHandEyeConfiguration(index.config.configuration);
+  data.robot_accuracy_m = index.config.uncertainty.robot_accuracy_m;
+  data.robot_accuracy_deg = index.config.uncertainty.robot_accuracy_deg;
   std::vector<const DatasetView*> views;
   for (const DatasetSet& set : index.sets) {
     for (const auto& [camera, view] : set.views) {
@@ -378,6 +380,10 @@ HandEyeCalibration CalibrateHandEye(const HandEyeData& data,
   if (options.refine) {
     HandEyeRefineOptions refine = options.refine_options;
     refine.configuration = data.configuration;
+    refine.robot_translation_sigma_m =
+        data.robot_accuracy_m.value_or(refine.robot_translation_sigma_m);
+    refine.robot_rotation_sigma_deg =
+        data.robot_accuracy_deg.value_or(refine.robot_rotation_sigma_deg);
     if (refine.use_depth && !data.has_depth) {
       out.warnings.push_back("depth residuals asked for, but the data has no depth: not used");
       refine.use_depth = false;
@@ -385,6 +391,10 @@ HandEyeCalibration CalibrateHandEye(const HandEyeData& data,
     if (data.has_corners) {
       out.refined = RefineHandEyeReprojection(poses, data.Corners(), best, refine);
       out.refined_objective = "reprojection";
+      if (refine.estimate_robot_errors) {
+        out.robot_prior_mm = 1e3 * refine.robot_translation_sigma_m;
+        out.robot_prior_deg = refine.robot_rotation_sigma_deg;
+      }
     } else {
       out.refined = RefineHandEyePoses(poses, best, refine);
       out.refined_objective = "poses";
@@ -435,6 +445,10 @@ nlohmann::json HandEyeCalibrationToJson(const HandEyeCalibration& calibration,
       if (calibration.refined_objective == "reprojection") {
         m["reprojection_rms_px"] = r.summary.reprojection_rms_px;
         m["pixel_sigma_px"] = r.summary.pixel_sigma_px;  // the corner noise estimated (or given)
+        if (calibration.robot_prior_mm > 0) {
+          m["robot_prior"] = {{"translation_mm", calibration.robot_prior_mm},
+                              {"rotation_deg", calibration.robot_prior_deg}};
+        }
       }
       if (r.summary.depth_residuals > 0) {
         m["depth_residuals"] = r.summary.depth_residuals;

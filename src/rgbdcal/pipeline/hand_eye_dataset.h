@@ -54,6 +54,9 @@ struct HandEyeData {
   std::vector<HandEyeView> views;  // every view found, used or not
   bool has_corners = false;
   bool has_depth = false;  // the corners carry their depths (HandEyeDatasetOptions::depth)
+  // The arm's accuracy the folder's rgbdcal.yaml states (`uncertainty:`), per-axis sigmas; the
+  // refinement's robot-error priors take them in place of their defaults.
+  std::optional<double> robot_accuracy_m, robot_accuracy_deg;
 
   std::vector<HandEyePose> Poses() const;       // of the used views
   std::vector<HandEyeCorners> Corners() const;  // of the used views
@@ -100,6 +103,9 @@ struct HandEyeCalibration {
   int best = -1;
   std::optional<HandEyeRefineResult> refined;
   std::string refined_objective;  // "reprojection" or "poses"
+  // The robot-error prior the reprojection refinement weighed each pose by (per-axis sigmas: the
+  // data's stated accuracy, else the options'); 0 when it estimated no robot errors.
+  double robot_prior_mm = 0, robot_prior_deg = 0;
   // Largest distance of any successful closed form from the best one (methods more than 10 mm
   // or 1 deg away are also named in the warnings).
   double spread_rotation_deg = 0;

@@ -263,6 +263,62 @@ TEST(HandEyeDatasetTest, SimulatedScenario) {
   fs::remove_all(dir);
 }
 
+// The refinement's robot-error priors follow the accuracy rgbdcal.yaml states. With an arm of 1 mm
+// and 0.1 deg per axis (a cobot's class) the default prior (0.15 mm, 0.015 deg) trusts the poses
+// too much: its standard deviations come out about 6x too small. Measured on seeds 1-4 (error over
+// its standard deviation, norms): stated 1.64, 1.41, 1.21, 0.46; default 6.19, 8.61, 6.24, 5.66;
+// the errors themselves are alike (mean 0.64 mm either way). The bundle takes these deviations as
+// its hand-eye prior, so honest ones matter downstream.
+TEST(HandEyeDatasetTest, TheStatedRobotAccuracyGivesHonestDeviations) {
+  const fs::path dir = fs::path(::testing::TempDir()) / "rgbdcal_handeye_budget_test";
+  fs::remove_all(dir);
+  sim::SimulateOptions simulate;
+  simulate.scenario.scenario = "handeye";
+  simulate.scenario.robot.accuracy_sigma_m = 0.001;
+  simulate.scenario.robot.accuracy_sigma_deg = 0.1;
+  simulate.frames = 1;
+  simulate.progress.enabled = false;
+  sim::SimulateDataset(simulate, dir);
+  std::ifstream truth_file(dir / "truth.json");
+  const Rigid3d tcp_from_cam = RigidFromJson(nlohmann::json::parse(truth_file)["tcp_from_cam"],
+                                             "truth.json", "tcp_from_cam");
+  HandEyeCalibrationOptions options;
+  options.refine = true;
+  const auto calibrate = [&] {
+    const HandEyeData data = ReadHandEyeDataset(dir);
+    const HandEyeCalibration calibration = CalibrateHandEye(data, options);
+    EXPECT_TRUE(calibration.refined && calibration.refined->summary.success);
+    const HandEyeRefineResult& refined = *calibration.refined;
+    const double error_mm = TranslationDistance(refined.x, tcp_from_cam) * 1e3;
+    const double z = error_mm / refined.translation_std_mm.norm();
+    EXPECT_DOUBLE_EQ(calibration.robot_prior_mm, data.robot_accuracy_m ? 1.0 : 0.15);
+    EXPECT_DOUBLE_EQ(HandEyeCalibrationToJson(
+                         calibration, data)["methods"]["refined"]["robot_prior"]["rotation_deg"]
+                         .get<double>(),
+                     data.robot_accuracy_m ? 0.1 : 0.015);
+    std::printf("  robot accuracy %s: error %.3f mm, std %.3f mm, error / std %.2f\n",
+                data.robot_accuracy_m ? "stated" : "default", error_mm,
+                refined.translation_std_mm.norm(), z);
+    return std::make_pair(data.robot_accuracy_m, z);
+  };
+  const auto [stated_m, stated_z] = calibrate();
+  ASSERT_TRUE(stated_m.has_value());
+  EXPECT_DOUBLE_EQ(*stated_m, 0.001);
+  // The same folder with the uncertainty line left out.
+  std::ifstream in(dir / "rgbdcal.yaml");
+  std::string yaml;
+  for (std::string line; std::getline(in, line);) {
+    if (line.rfind("uncertainty:", 0) != 0) yaml += line + "\n";
+  }
+  in.close();
+  WriteFileAtomically(dir / "rgbdcal.yaml", yaml);
+  const auto [default_m, default_z] = calibrate();
+  EXPECT_FALSE(default_m.has_value());
+  EXPECT_LT(stated_z, 2.5);
+  EXPECT_GT(default_z, 3.0);
+  fs::remove_all(dir);
+}
+
 // Eye-to-hand from a folder: the simulated camera stands still and the flange carries the board
 // (rgbdcal.yaml says configuration: eye_to_hand); 20 poses at 848x480. The refined base_from_cam
 // must be within 0.5 mm and 0.05 deg of the truth, and no worse than the best closed form.
