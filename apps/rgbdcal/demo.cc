@@ -33,8 +33,8 @@ std::filesystem::path CalibrateDemoHandEye(const std::filesystem::path& out, uin
   const fs::path dataset = out / "handeye";
   const sim::SimulateSummary summary = sim::SimulateDataset(simulate, dataset);
   if (!globals.quiet) {
-    std::fprintf(stderr, "demo: handeye: %zu views, %.0f MB, %.1f s\n", summary.views,
-                 summary.bytes / 1e6, summary.seconds);
+    std::fprintf(stderr, "demo: handeye: %zu views, %.0f MB, %.1f s%s\n", summary.views,
+                 summary.bytes / 1e6, summary.seconds, summary.StaleNote().c_str());
   }
   HandEyeDatasetOptions read;
   read.parallel.num_threads = globals.threads;
@@ -116,8 +116,8 @@ CommandAction SetupDemo(CLI::App& app, const GlobalOptions& globals) {
       const fs::path dataset = fs::path(state->out) / scenario;
       const sim::SimulateSummary summary = sim::SimulateDataset(simulate, dataset);
       if (!globals.quiet) {
-        std::fprintf(stderr, "demo: %s: %zu views, %.0f MB, %.1f s\n", scenario, summary.views,
-                     summary.bytes / 1e6, summary.seconds);
+        std::fprintf(stderr, "demo: %s: %zu views, %.0f MB, %.1f s%s\n", scenario, summary.views,
+                     summary.bytes / 1e6, summary.seconds, summary.StaleNote().c_str());
       }
       EvaluateOptions evaluate;
       if (!state->quick && !state->no_icp) {

@@ -107,8 +107,9 @@ CommandAction SetupSimulate(CLI::App& app, const GlobalOptions& globals) {
     state->options.progress.enabled = !globals.quiet;
     const sim::SimulateSummary summary = sim::SimulateDataset(state->options, state->out);
     if (!globals.quiet) {
-      std::fprintf(stderr, "simulate: %zu views, %zu files, %.1f MB in %s, %.1f s\n", summary.views,
-                   summary.files, summary.bytes / 1e6, state->out.c_str(), summary.seconds);
+      std::fprintf(stderr, "simulate: %zu views, %zu files, %.1f MB in %s, %.1f s%s\n",
+                   summary.views, summary.files, summary.bytes / 1e6, state->out.c_str(),
+                   summary.seconds, summary.StaleNote().c_str());
     }
     return 0;
   };

@@ -2,6 +2,8 @@
 
 #include <chrono>
 #include <nlohmann/json.hpp>
+#include <regex>
+#include <set>
 #include <sstream>
 
 #include "rgbdcal/io/image_folder.h"
@@ -231,7 +233,46 @@ std::string TruthJson(const Scenario& scenario, const SimulateOptions& options) 
   return truth.dump(1) + "\n";
 }
 
+// See the header: refuses a recorded dataset, removes an earlier simulation's rgbdcal.yaml and
+// truth.json and the views this one will not write. Returns the number of views' files removed.
+size_t ClearEarlierSimulation(const Scenario& scenario, const fs::path& out_dir) {
+  std::error_code ec;
+  if (fs::exists(out_dir / "rgbdcal.yaml", ec) && !fs::exists(out_dir / "truth.json", ec)) {
+    throw InputError(out_dir,
+                     "holds a recorded dataset (rgbdcal.yaml, no truth.json); simulate into "
+                     "another folder");
+  }
+  EnsureWritableDirectory(out_dir);
+  const auto remove = [](const fs::path& path) {
+    std::error_code error;
+    fs::remove(path, error);
+    if (error) throw InputError(path, "cannot be removed: " + error.message());
+  };
+  remove(out_dir / "rgbdcal.yaml");
+  remove(out_dir / "truth.json");
+  std::set<std::string> written;
+  for (const ScenarioView& view : scenario.views) written.insert(ViewStem(scenario, view));
+  static const std::regex kSimulatedView(R"((cuboid|double|handeye)_\d+_\d+\.(bag|txt))");
+  size_t removed = 0;
+  for (const fs::directory_entry& entry : fs::directory_iterator(out_dir)) {
+    const std::string name = entry.path().filename().string();
+    if (!entry.is_regular_file(ec) || !std::regex_match(name, kSimulatedView) ||
+        written.count(entry.path().stem().string())) {
+      continue;
+    }
+    remove(entry.path());
+    ++removed;
+  }
+  return removed;
+}
+
 }  // namespace
+
+std::string SimulateSummary::StaleNote() const {
+  if (stale_files_removed == 0) return "";
+  return ", removed " + std::to_string(stale_files_removed) +
+         " files of views an earlier simulation left";
+}
 
 void SimulateOptions::Check() const {
   scenario.Check();
@@ -260,8 +301,8 @@ SimulateSummary SimulateDataset(const SimulateOptions& options, const fs::path& 
     }
   }
   const auto start = std::chrono::steady_clock::now();
-  EnsureWritableDirectory(out_dir);
   const Scenario scenario = BuildScenario(options.scenario);
+  const size_t stale = ClearEarlierSimulation(scenario, out_dir);
   Progress progress("simulate " + scenario.name, scenario.views.size(), options.progress);
   ParallelOptions parallel;
   parallel.num_threads = options.threads;
@@ -287,6 +328,7 @@ SimulateSummary SimulateDataset(const SimulateOptions& options, const fs::path& 
     summary.bytes += entry.file_size();
   }
   summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  summary.stale_files_removed = stale;
   return summary;
 }
 

@@ -10,6 +10,12 @@
 //
 // Views render in parallel; every view's randomness is seeded from (seed, camera, take), so the
 // files are byte-identical for the same options whatever the thread count.
+//
+// Into a folder that holds an earlier simulation: its rgbdcal.yaml and truth.json are removed
+// first (the folder is a dataset again only when this one is complete), and so are its views that
+// this simulation does not write (the simulator's prefixes: cuboid_, double_, handeye_), so that
+// fewer sets after more do not leave the old ones to be evaluated with the new. A folder holding a
+// recorded dataset (rgbdcal.yaml without truth.json) is refused.
 #pragma once
 
 #include <filesystem>
@@ -43,9 +49,12 @@ struct SimulateSummary {
   size_t files = 0;
   uint64_t bytes = 0;
   double seconds = 0;
+  size_t stale_files_removed = 0;  // views of an earlier simulation this one does not write
+  // ", removed 34 files of views an earlier simulation left" or "".
+  std::string StaleNote() const;
 };
 
-// Throws InputError if `out_dir` cannot be written.
+// Throws InputError if `out_dir` cannot be written or holds a recorded dataset.
 SimulateSummary SimulateDataset(const SimulateOptions& options,
                                 const std::filesystem::path& out_dir);
 

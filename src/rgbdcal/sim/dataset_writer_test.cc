@@ -3,6 +3,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <set>
+
 #include <fstream>
 #include <nlohmann/json.hpp>
 
@@ -138,6 +140,49 @@ TEST(SimulateDataset, UnwritableOutputIsAnInputError) {
   fs::create_directories(dir.path());
   std::ofstream(dir.path() / "file") << "x";
   EXPECT_THROW(SimulateDataset(Small(1), dir.path() / "file"), InputError);
+}
+
+// Fewer sets after more, into the same folder (`make demo`, then `make demo DEMO_ARGS=--quick`):
+// the views the new simulation does not write are removed with the old rgbdcal.yaml, so the folder
+// holds this simulation only. Other files stay; a recorded dataset is not simulated over.
+TEST(SimulateDataset, AnEarlierSimulationsExtraViewsAreRemoved) {
+  TempDir dir("sim_again");
+  SimulateOptions options = Small(2);
+  options.frames = 1;
+  options.scenario.sets = 2;
+  EXPECT_EQ(SimulateDataset(options, dir.path()).stale_files_removed, 0u);
+  ASSERT_TRUE(fs::exists(dir.path() / "cuboid_5_2.bag"));
+  std::ofstream(dir.path() / "notes.txt") << "mine";
+  std::ofstream(dir.path() / "other_0_2.bag") << "not the simulator's";
+  options.scenario.sets = 1;
+  const SimulateSummary again = SimulateDataset(options, dir.path());
+  EXPECT_EQ(again.stale_files_removed, 12u);  // 6 recordings and 6 robot poses of set 2
+  EXPECT_EQ(again.StaleNote(), ", removed 12 files of views an earlier simulation left");
+  std::set<std::string> names;
+  for (const fs::directory_entry& entry : fs::directory_iterator(dir.path())) {
+    names.insert(entry.path().filename().string());
+  }
+  std::set<std::string> expected = {"rgbdcal.yaml", "truth.json", "notes.txt", "other_0_2.bag"};
+  for (int camera = 0; camera < 6; ++camera) {
+    expected.insert("cuboid_" + std::to_string(camera) + "_1.bag");
+    expected.insert("cuboid_" + std::to_string(camera) + "_1.txt");
+  }
+  EXPECT_EQ(names, expected);
+  // Another scenario into the same folder replaces this one's views too.
+  options.scenario.scenario = "paper-double-sided";
+  EXPECT_EQ(SimulateDataset(options, dir.path()).stale_files_removed, 12u);
+  EXPECT_FALSE(fs::exists(dir.path() / "cuboid_0_1.bag"));
+  EXPECT_TRUE(fs::exists(dir.path() / "double_0_1.bag"));
+  // A recorded dataset (rgbdcal.yaml, no truth.json) is refused, and nothing in it is touched.
+  fs::remove(dir.path() / "truth.json");
+  try {
+    SimulateDataset(options, dir.path());
+    ADD_FAILURE() << "simulated over a recorded dataset";
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), ::testing::HasSubstr("holds a recorded dataset"));
+  }
+  EXPECT_TRUE(fs::exists(dir.path() / "rgbdcal.yaml"));
+  EXPECT_TRUE(fs::exists(dir.path() / "double_0_1.bag"));
 }
 
 // A hand-eye file the dataset would name but that is not there: refused before anything is
