@@ -64,6 +64,28 @@ std::filesystem::path CalibrateDemoHandEye(const std::filesystem::path& out, uin
   return result;
 }
 
+// An earlier demo's results in `out`: they describe datasets this run replaces, so they go before
+// it starts (a failed run then leaves none that pass for its own), and clouds of methods this run
+// does not have would otherwise stay in the report. The datasets replace themselves (simulate),
+// the exports are replaced by the report.
+void RemoveEarlierResults(const std::filesystem::path& out) {
+  namespace fs = std::filesystem;
+  const auto remove = [](const fs::path& path) {
+    std::error_code ec;
+    fs::remove(path, ec);
+    if (ec) throw InputError(path, "an earlier demo's result cannot be removed: " + ec.message());
+  };
+  for (const char* name : {"results.json", "report.html", "report.md"}) remove(out / name);
+  for (const auto& [folder, extension] :
+       {std::pair<const char*, const char*>{"clouds", ".ply"}, {"rigs", ".yaml"}}) {
+    std::error_code ec;
+    if (!fs::is_directory(out / folder, ec)) continue;
+    for (const fs::directory_entry& entry : fs::directory_iterator(out / folder, ec)) {
+      if (entry.path().extension() == extension && entry.is_regular_file(ec)) remove(entry.path());
+    }
+  }
+}
+
 }  // namespace
 
 CommandAction SetupDemo(CLI::App& app, const GlobalOptions& globals) {
@@ -98,6 +120,7 @@ CommandAction SetupDemo(CLI::App& app, const GlobalOptions& globals) {
       scenario.Check();
     }
     EnsureWritableDirectory(state->out);
+    RemoveEarlierResults(state->out);
     const fs::path clouds = fs::path(state->out) / "clouds";
     EnsureWritableDirectory(clouds);
     const fs::path hand_eye = CalibrateDemoHandEye(state->out, state->seed, state->quick, globals);

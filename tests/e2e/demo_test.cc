@@ -28,6 +28,15 @@ class DemoQuick : public ::testing::Test {
   static void SetUpTestSuite() {
     dir_ = new fs::path(fs::temp_directory_path() / ("rgbdcal_demo_" + std::to_string(::getpid())));
     fs::remove_all(*dir_);
+    // What an earlier, larger demo with the ICP baselines leaves in the folder (see
+    // AnEarlierDemosLeftoversAreReplaced).
+    for (const char* file :
+         {"paper-cuboid/truth.json", "paper-cuboid/cuboid_0_9.bag", "paper-cuboid/cuboid_0_9.txt",
+          "clouds/paper-cuboid_icp-multiway.ply", "rigs/an-old-rig.yaml",
+          "extrinsics/paper-cuboid_icp-multiway.json", "report.md"}) {
+      fs::create_directories((*dir_ / file).parent_path());
+      std::ofstream(*dir_ / file) << "an earlier demo's\n";
+    }
     run_ = new CliResult(RunCli({"--quiet", "demo", "--quick", "--out", dir_->string()}));
     results_ = new json;
     std::ifstream in(*dir_ / "results.json");
@@ -62,6 +71,21 @@ class DemoQuick : public ::testing::Test {
 fs::path* DemoQuick::dir_ = nullptr;
 CliResult* DemoQuick::run_ = nullptr;
 json* DemoQuick::results_ = nullptr;
+
+// Into the folder of an earlier demo: its views, clouds, rigs, exports and report are gone, not
+// evaluated or shown beside this run's.
+TEST_F(DemoQuick, AnEarlierDemosLeftoversAreReplaced) {
+  for (const char* file : {"paper-cuboid/cuboid_0_9.bag", "paper-cuboid/cuboid_0_9.txt",
+                           "clouds/paper-cuboid_icp-multiway.ply", "rigs/an-old-rig.yaml",
+                           "extrinsics/paper-cuboid_icp-multiway.json"}) {
+    EXPECT_FALSE(fs::exists(*dir_ / file)) << file;
+  }
+  std::ifstream report(*dir_ / "report.md");
+  const std::string text((std::istreambuf_iterator<char>(report)), {});
+  EXPECT_THAT(text, HasSubstr("paper-cuboid"));
+  EXPECT_THAT(text, ::testing::Not(HasSubstr("an earlier demo's")));
+  EXPECT_THAT(run_->out, HasSubstr("paper-cuboid: 3 sets, 0 inputs skipped"));
+}
 
 TEST_F(DemoQuick, PrintsThePaperComparison) {
   EXPECT_THAT(run_->out, HasSubstr("paper-cuboid: 3 sets"));

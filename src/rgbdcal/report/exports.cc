@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <map>
+#include <set>
 #include <sstream>
 
 #include "rgbdcal/geometry/rotation_averaging.h"
@@ -189,11 +190,43 @@ std::string UrdfSnippet(const ExtrinsicsExport& extrinsics) {
   return out.str();
 }
 
+namespace {
+
+bool EndsWith(const std::string& text, const std::string& suffix) {
+  return text.size() >= suffix.size() &&
+         text.compare(text.size() - suffix.size(), suffix.size(), suffix) == 0;
+}
+
+// The exports in `dir` that `exports` will not rewrite: an earlier run's, of methods or datasets
+// these results do not have (a stale file would pass for a current one).
+void RemoveEarlierExports(const fs::path& dir, const std::vector<ExtrinsicsExport>& exports) {
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) return;
+  std::set<std::string> stems;
+  for (const ExtrinsicsExport& extrinsics : exports) stems.insert(FileStem(extrinsics));
+  for (const fs::directory_entry& entry : fs::directory_iterator(dir, ec)) {
+    const std::string name = entry.path().filename().string();
+    std::string stem;
+    for (const char* suffix : {"_static_transforms.txt", ".json", ".yaml", ".urdf"}) {
+      if (EndsWith(name, suffix)) {
+        stem = name.substr(0, name.size() - std::string(suffix).size());
+        break;
+      }
+    }
+    if (stem.empty() || stems.count(stem) || !entry.is_regular_file(ec)) continue;
+    fs::remove(entry.path(), ec);
+    if (ec) throw InputError(entry.path(), "an earlier export cannot be removed: " + ec.message());
+  }
+}
+
+}  // namespace
+
 std::vector<fs::path> WriteExports(const json& results, const fs::path& results_dir) {
   const std::vector<ExtrinsicsExport> exports = ExtrinsicsFromResults(results);
   std::vector<fs::path> files;
-  if (exports.empty()) return files;
   const fs::path dir = results_dir / "extrinsics";
+  RemoveEarlierExports(dir, exports);
+  if (exports.empty()) return files;
   EnsureWritableDirectory(dir);
   for (const ExtrinsicsExport& extrinsics : exports) {
     const std::string stem = FileStem(extrinsics);

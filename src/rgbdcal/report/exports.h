@@ -52,6 +52,9 @@ std::string UrdfSnippet(const ExtrinsicsExport& extrinsics);
 Eigen::Vector3d RollPitchYaw(const Eigen::Matrix3d& rotation);
 
 // Writes every export into results_dir/extrinsics/ (atomically) and returns the files written.
+// The folder then holds the exports of these results only: files of the four kinds (.json, .yaml,
+// .urdf, _static_transforms.txt) that earlier results left there, of a method or dataset these do
+// not have, are removed; other files stay.
 std::vector<std::filesystem::path> WriteExports(const nlohmann::json& results,
                                                 const std::filesystem::path& results_dir);
 

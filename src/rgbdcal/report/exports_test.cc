@@ -8,6 +8,7 @@
 #include <fstream>
 #include <opencv2/core.hpp>
 #include <random>
+#include <set>
 #include <sstream>
 
 #include "rgbdcal/geometry/rigid3.h"
@@ -140,6 +141,7 @@ TEST(Exports, RollPitchYawRebuildsTheRotation) {
   }
 }
 
+// Four files per method, and only the current results' (an earlier run's extra ones are removed).
 TEST(Exports, WritesFourFilesPerMethod) {
   const fs::path dir =
       fs::temp_directory_path() / ("rgbdcal_exports_" + std::to_string(::getpid()));
@@ -152,6 +154,22 @@ TEST(Exports, WritesFourFilesPerMethod) {
   EXPECT_TRUE(fs::exists(dir / "extrinsics" / "paper-cuboid_bundle_x.urdf"));  // '/' replaced
   EXPECT_TRUE(WriteExports(json::object(), dir / "none").empty());
   EXPECT_FALSE(fs::exists(dir / "none"));
+  // Results with one method fewer: its four exports go, the user's own files stay.
+  std::ofstream(dir / "extrinsics" / "notes.txt") << "mine";
+  fs::create_directories(dir / "extrinsics" / "old");
+  const auto again = WriteExports({{"poses", {PoseJson("tcp", 1, 0, Rigid3d())}}}, dir);
+  ASSERT_EQ(again.size(), 4u);
+  std::set<std::string> names;
+  for (const fs::directory_entry& entry : fs::directory_iterator(dir / "extrinsics")) {
+    names.insert(entry.path().filename().string());
+  }
+  EXPECT_EQ(names, (std::set<std::string>{
+                       "paper-cuboid_tcp.json", "paper-cuboid_tcp.yaml", "paper-cuboid_tcp.urdf",
+                       "paper-cuboid_tcp_static_transforms.txt", "notes.txt", "old"}));
+  // No poses at all: no exports are left.
+  EXPECT_TRUE(WriteExports(json::object(), dir).empty());
+  EXPECT_FALSE(fs::exists(dir / "extrinsics" / "paper-cuboid_tcp.yaml"));
+  EXPECT_TRUE(fs::exists(dir / "extrinsics" / "notes.txt"));
   fs::remove_all(dir);
 }
 
