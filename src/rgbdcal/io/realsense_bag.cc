@@ -47,6 +47,8 @@ constexpr FormatRow kFormats[] = {
     {PixelFormat::kBgr8, "BGR8", "bgr8", CV_8UC3, 3},
     {PixelFormat::kRgba8, "RGBA8", "rgba8", CV_8UC4, 4},
     {PixelFormat::kBgra8, "BGRA8", "bgra8", CV_8UC4, 4},
+    {PixelFormat::kYuyv, "YUYV", "YUYV", CV_8UC2, 2},
+    {PixelFormat::kUyvy, "UYVY", "yuv422", CV_8UC2, 2},
 };
 
 const FormatRow& Row(PixelFormat format) {
@@ -420,6 +422,13 @@ void RealSenseBagReader::Impl::ReadStreams(
     }
     std::string why;
     if (!intrinsics.IsValid(&why)) Fail(camera_info_topic, "invalid intrinsics: " + why);
+    if ((stream.format == PixelFormat::kYuyv || stream.format == PixelFormat::kUyvy) &&
+        intrinsics.width % 2 != 0) {
+      Fail(camera_info_topic, "a " + std::string(PixelFormatName(stream.format)) +
+                                  " stream must have an even width (two pixels share their "
+                                  "chroma), not " +
+                                  std::to_string(intrinsics.width));
+    }
 
     // Extrinsics: exactly one tf/<group> (A.9).
     std::vector<std::string> tf_topics;
@@ -651,6 +660,14 @@ RealSenseBagReader::FrameSet RealSenseBagReader::ReadFrameSet(size_t k) const {
       break;
     case PixelFormat::kY8:
       cv::cvtColor(color.data, set.frame.color.data, cv::COLOR_GRAY2RGB);
+      break;
+    // ITU-R BT.601 with video range (Y 16-235), as the SDK's own YUY2 conversion; OpenCV's needs
+    // an even width, which 4:2:2 has.
+    case PixelFormat::kYuyv:
+      cv::cvtColor(color.data, set.frame.color.data, cv::COLOR_YUV2RGB_YUYV);
+      break;
+    case PixelFormat::kUyvy:
+      cv::cvtColor(color.data, set.frame.color.data, cv::COLOR_YUV2RGB_UYVY);
       break;
     default:
       impl_->Fail(impl_->info.streams[impl_->color_stream].topic,

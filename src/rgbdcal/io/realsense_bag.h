@@ -30,14 +30,18 @@ enum class StreamType { kDepth, kColor, kInfrared };
 std::string_view StreamTypeName(StreamType type);
 
 // Pixel formats of video streams, with the SDK's encoding strings (A.5).
-enum class PixelFormat { kZ16, kY16, kY8, kRgb8, kBgr8, kRgba8, kBgra8 };
+// YUYV and UYVY are 4:2:2 colour (two bytes a pixel, a chroma pair shared by two pixels): what a
+// colour stream records when the SDK's format conversion is not "full" (realsense.md F.1).
+enum class PixelFormat { kZ16, kY16, kY8, kRgb8, kBgr8, kRgba8, kBgra8, kYuyv, kUyvy };
 // "Z16", "Y16", ...: the rs2_format name, used in our JSON.
 std::string_view PixelFormatName(PixelFormat format);
-// The encoding string the SDK writes: "mono16", "16UC1", "8UC1", "rgb8", "bgr8", "rgba8", "bgra8".
+// The encoding string the SDK writes: "mono16", "16UC1", "8UC1", "rgb8", "bgr8", "rgba8", "bgra8",
+// "YUYV" (no ROS name, so the rs2_format name), "yuv422" (UYVY).
 std::string_view PixelFormatEncoding(PixelFormat format);
 // Accepts the SDK's encodings (and "mono8" for Y8); nullopt for anything else.
 std::optional<PixelFormat> PixelFormatFromEncoding(std::string_view encoding);
-// OpenCV type of a frame of `format`: CV_16UC1, CV_8UC1, CV_8UC3 or CV_8UC4.
+// OpenCV type of a frame of `format`: CV_16UC1, CV_8UC1, CV_8UC2 (YUYV, UYVY), CV_8UC3 or
+// CV_8UC4.
 int PixelFormatCvType(PixelFormat format);
 
 struct BagStreamInfo {

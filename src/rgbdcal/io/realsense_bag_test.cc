@@ -61,7 +61,8 @@ TEST_P(BagRoundTrip, ReaderReturnsWhatTheWriterWrote) {
   const RgbdGeometry geometry = testing::D415Geometry(64, 48);
   // The stream under test is colour for colour formats, infrared for Y8/Y16, depth for Z16.
   const bool is_color = c.format == PixelFormat::kRgb8 || c.format == PixelFormat::kBgr8 ||
-                        c.format == PixelFormat::kRgba8 || c.format == PixelFormat::kBgra8;
+                        c.format == PixelFormat::kRgba8 || c.format == PixelFormat::kBgra8 ||
+                        c.format == PixelFormat::kYuyv || c.format == PixelFormat::kUyvy;
   const StreamType type = c.format == PixelFormat::kZ16 ? StreamType::kDepth
                           : is_color                    ? StreamType::kColor
                                                         : StreamType::kInfrared;
@@ -139,9 +140,9 @@ TEST_P(BagRoundTrip, ReaderReturnsWhatTheWriterWrote) {
 
 std::vector<RoundTripCase> AllRoundTripCases() {
   std::vector<RoundTripCase> cases;
-  for (PixelFormat format :
-       {PixelFormat::kZ16, PixelFormat::kY16, PixelFormat::kY8, PixelFormat::kRgb8,
-        PixelFormat::kBgr8, PixelFormat::kRgba8, PixelFormat::kBgra8}) {
+  for (PixelFormat format : {PixelFormat::kZ16, PixelFormat::kY16, PixelFormat::kY8,
+                             PixelFormat::kRgb8, PixelFormat::kBgr8, PixelFormat::kRgba8,
+                             PixelFormat::kBgra8, PixelFormat::kYuyv, PixelFormat::kUyvy}) {
     for (bool lz4 : {true, false}) {
       for (int frames : {1, 3}) cases.push_back({format, lz4, frames});
     }
@@ -237,6 +238,98 @@ TEST(BagWriter, ColourFormatsAreConvertedToRgbInFramesets) {
   EXPECT_EQ(out[0], in[2]);
   EXPECT_EQ(out[1], in[1]);
   EXPECT_EQ(out[2], in[0]);
+}
+
+// 4:2:2 colour (YUYV, UYVY: the SDK's recordings without its "full" format conversion) arrives
+// in framesets as RGB by ITU-R BT.601 at video range. The image: a colour per pixel pair (which
+// share their chroma), encoded here by the standard's forward equations; decoded, each pixel is
+// within 2 levels of its colour (8-bit rounding twice), for colours across the gamut.
+TEST(BagWriter, YuvColourIsConvertedToRgbInFramesets) {
+  TempDir dir("bag_yuv");
+  const int width = 16, height = 12;
+  const RgbdGeometry geometry = testing::D415Geometry(width, height);
+  std::mt19937 rng(11);
+  std::uniform_int_distribution<int> level(0, 255);
+  cv::Mat3b rgb(height, width);
+  for (int v = 0; v < height; ++v) {
+    for (int u = 0; u < width; u += 2) {
+      const cv::Vec3b colour(static_cast<uint8_t>(level(rng)), static_cast<uint8_t>(level(rng)),
+                             static_cast<uint8_t>(level(rng)));
+      rgb(v, u) = rgb(v, u + 1) = colour;
+    }
+  }
+  rgb(0, 0) = rgb(0, 1) = cv::Vec3b(255, 255, 255);
+  rgb(0, 2) = rgb(0, 3) = cv::Vec3b(0, 0, 0);
+  const auto encode = [&](bool yuyv) {
+    cv::Mat yuv(height, width, CV_8UC2);
+    const auto byte = [](double x) {
+      return static_cast<uint8_t>(std::lround(std::clamp(x, 0.0, 255.0)));
+    };
+    for (int v = 0; v < height; ++v) {
+      for (int u = 0; u < width; u += 2) {
+        const cv::Vec3b c = rgb(v, u);
+        const double r = c[0] / 255.0, g = c[1] / 255.0, b = c[2] / 255.0;
+        const uint8_t y = byte(16 + 65.481 * r + 128.553 * g + 24.966 * b);
+        const uint8_t cb = byte(128 - 37.797 * r - 74.203 * g + 112.0 * b);
+        const uint8_t cr = byte(128 + 112.0 * r - 93.786 * g - 18.214 * b);
+        // YUYV: Y0 U Y1 V; UYVY: U Y0 V Y1 (two bytes per pixel).
+        uint8_t* p = yuv.ptr<uint8_t>(v) + 2 * u;
+        if (yuyv) {
+          p[0] = y, p[1] = cb, p[2] = y, p[3] = cr;
+        } else {
+          p[0] = cb, p[1] = y, p[2] = cr, p[3] = y;
+        }
+      }
+    }
+    return yuv;
+  };
+  for (const PixelFormat format : {PixelFormat::kYuyv, PixelFormat::kUyvy}) {
+    const fs::path path = dir / (std::string(PixelFormatName(format)) + ".bag");
+    {
+      RealSenseBagWriter writer(path);
+      const int depth = writer.AddStream(StreamType::kDepth, 0, PixelFormat::kZ16,
+                                         geometry.depth_intrinsics, Rigid3d::Identity());
+      const int color = writer.AddStream(StreamType::kColor, 0, format, geometry.color_intrinsics,
+                                         geometry.color_from_depth);
+      writer.WriteFrame(depth, cv::Mat(height, width, CV_16UC1, cv::Scalar(900)), {}, 10);
+      writer.WriteFrame(color, encode(format == PixelFormat::kYuyv), {}, 20);
+      writer.Close();
+    }
+    const RealSenseBagReader reader(path);
+    ASSERT_NE(reader.FindStream(StreamType::kColor), nullptr);
+    EXPECT_EQ(reader.FindStream(StreamType::kColor)->format, format);
+    const cv::Mat decoded = reader.ReadFrameSet(0).frame.color.data;
+    ASSERT_EQ(decoded.type(), CV_8UC3);
+    int worst = 0;
+    for (int v = 0; v < height; ++v) {
+      for (int u = 0; u < width; ++u) {
+        for (int k = 0; k < 3; ++k) {
+          worst = std::max(worst, std::abs(decoded.at<cv::Vec3b>(v, u)[k] - rgb(v, u)[k]));
+        }
+      }
+    }
+    EXPECT_LE(worst, 2) << PixelFormatName(format);
+  }
+}
+
+// An odd width cannot be 4:2:2 (two pixels share their chroma): one clear error, not OpenCV's.
+TEST(BagBadInput, YuvColourOfOddWidthIsNamed) {
+  TempDir dir("bag_yuv_odd");
+  const RgbdGeometry geometry = testing::D415Geometry(15, 12);
+  {
+    RealSenseBagWriter writer(dir / "odd.bag");
+    const int depth = writer.AddStream(StreamType::kDepth, 0, PixelFormat::kZ16,
+                                       geometry.depth_intrinsics, Rigid3d::Identity());
+    const int color = writer.AddStream(StreamType::kColor, 0, PixelFormat::kYuyv,
+                                       geometry.color_intrinsics, geometry.color_from_depth);
+    writer.WriteFrame(depth, cv::Mat(12, 15, CV_16UC1, cv::Scalar(900)), {}, 10);
+    writer.WriteFrame(color, cv::Mat(12, 15, CV_8UC2, cv::Scalar(128, 128)), {}, 20);
+    writer.Close();
+  }
+  EXPECT_THAT([&] { RealSenseBagReader reader(dir / "odd.bag"); },
+              ::testing::ThrowsMessage<InputError>(
+                  ::testing::AllOf(HasSubstr("odd.bag"), HasSubstr("Color_0/info/camera_info"),
+                                   HasSubstr("a YUYV stream must have an even width"))));
 }
 
 // What the SDK's reader relies on (realsense.md A.4, A.13): the topic names, types and md5 sums,
