@@ -4,6 +4,7 @@ rgbdcal_add_library(calib
     hand_eye.cc
     hand_eye_refine.cc
     pose_methods.cc
+    pose_uncertainty.cc
   DEPS
     rgbdcal::target
     rgbdcal::sensor
@@ -35,3 +36,5 @@ rgbdcal_add_library(calib_icp
 )
 rgbdcal_add_test(calib icp_test SOURCES icp_test.cc DEPS rgbdcal::calib_icp)
 rgbdcal_add_test(calib pose_methods_test SOURCES pose_methods_test.cc DEPS rgbdcal::calib)
+rgbdcal_add_test(calib pose_uncertainty_test SOURCES pose_uncertainty_test.cc DEPS rgbdcal::calib
+                 rgbdcal_opencv_calib3d)

@@ -453,6 +453,7 @@ BundleResult BundleAdjustSet(const std::vector<BundleView>& views, const RigSpec
       if (!placed[i]) continue;
       blocks.push_back({cam_blocks[i].q, cam_blocks[i].q});
       blocks.push_back({cam_blocks[i].p, cam_blocks[i].p});
+      blocks.push_back({cam_blocks[i].q, cam_blocks[i].p});
     }
     const bool depth_free = options.estimate_depth_scale || options.estimate_depth_offset;
     for (const auto& [unit, depth] : depth_blocks) {
@@ -462,16 +463,22 @@ BundleResult BundleAdjustSet(const std::vector<BundleView>& views, const RigSpec
       summary.covariance_ok = true;
       for (size_t i = 0; i < views.size(); ++i) {
         if (!placed[i]) continue;
-        Eigen::Matrix3d rotation, translation;
+        // Ceres returns row-major blocks.
+        Eigen::Matrix<double, 3, 3, Eigen::RowMajor> rotation, translation, cross;
         covariance.GetCovarianceBlockInTangentSpace(cam_blocks[i].q, cam_blocks[i].q,
                                                     rotation.data());
         covariance.GetCovarianceBlockInTangentSpace(cam_blocks[i].p, cam_blocks[i].p,
                                                     translation.data());
+        covariance.GetCovarianceBlockInTangentSpace(cam_blocks[i].q, cam_blocks[i].p, cross.data());
         BundleCameraPose& pose = result.cameras[views[i].camera];
         // EigenQuaternionManifold's Plus(q, d) = [cos|d|, sin|d| d/|d|] * q turns by 2|d| about
-        // d, in the base frame: the angle's std is 2 std(d).
+        // d, in the base frame: the rotation vector is 2 d, and the angle's std 2 std(d).
         pose.rotation_std_deg = 2 * rotation.diagonal().cwiseMax(0).cwiseSqrt() * (180.0 / kPi);
         pose.translation_std_mm = translation.diagonal().cwiseMax(0).cwiseSqrt() * 1e3;
+        pose.covariance.topLeftCorner<3, 3>() = 4 * rotation;
+        pose.covariance.topRightCorner<3, 3>() = 2 * cross;
+        pose.covariance.bottomLeftCorner<3, 3>() = 2 * cross.transpose();
+        pose.covariance.bottomRightCorner<3, 3>() = translation;
       }
       for (auto& [unit, depth] : depth_blocks) {
         if (!depth_free) continue;

@@ -89,6 +89,9 @@ struct BundleCameraPose {
   // when the covariance was not computed.
   Eigen::Vector3d rotation_std_deg = Eigen::Vector3d::Zero();
   Eigen::Vector3d translation_std_mm = Eigen::Vector3d::Zero();
+  // The full covariance of the pose error (rotation vector about the base axes, rad; camera
+  // centre, m): estimate = exp(d_rotation) * truth, centre + d_centre. Zero when not computed.
+  Eigen::Matrix<double, 6, 6> covariance = Eigen::Matrix<double, 6, 6>::Zero();
   int corners = 0;       // reprojection residuals used
   int depth_points = 0;  // depth residuals used
 };

@@ -10,6 +10,7 @@
 
 #include "rgbdcal/calib/bundle.h"
 #include "rgbdcal/calib/bundle_test_util.h"
+#include "rgbdcal/calib/pose_uncertainty.h"
 
 namespace rgbdcal {
 namespace {
@@ -19,6 +20,7 @@ using bundle_test::Perturbation;
 
 TEST(BundleStudy, ReportedSigmasMatchTheErrorsOver40Seeds) {
   double z_translation_sq = 0, z_rotation_sq = 0, bundle_sum = 0, tcp_sum = 0;
+  double corner_actual_sq = 0, corner_predicted_sq = 0;
   int z_count = 0, views = 0;
   for (uint64_t seed = 1; seed <= 40; ++seed) {
     std::mt19937_64 rng(seed * 7919);
@@ -59,6 +61,26 @@ TEST(BundleStudy, ReportedSigmasMatchTheErrorsOver40Seeds) {
         ++z_count;
       }
       bundle_sum += dt_mm.norm();
+      // At the corners of the board the view sees: the displacement the full covariance
+      // predicts, against the actual one.
+      const BoardSpec& board = cell.rig_true.boards[static_cast<size_t>(camera / 2)];
+      std::vector<Eigen::Vector3d> corners;
+      double actual_sq = 0;
+      for (int id = 0; id < board.NumCharucoCorners(); ++id) {
+        corners.push_back(cell.base_from_rig * board.rig_from_board *
+                          CharucoCornerInBoard(board, id));
+        actual_sq += (pose.base_from_cam * (truth.Inverse() * corners.back()) - corners.back())
+                         .squaredNorm();
+      }
+      corner_actual_sq += actual_sq / static_cast<double>(corners.size());
+      corner_predicted_sq += std::pow(
+          PredictedRmsDisplacement(pose.covariance, pose.base_from_cam.translation, corners), 2);
+      // The full covariance's diagonal is the reported standard deviations.
+      for (int k = 0; k < 3; ++k) {
+        EXPECT_NEAR(std::sqrt(pose.covariance(k, k)), DegToRad(pose.rotation_std_deg[k]), 1e-12);
+        EXPECT_NEAR(std::sqrt(pose.covariance(3 + k, 3 + k)), 1e-3 * pose.translation_std_mm[k],
+                    1e-12);
+      }
       tcp_sum += 1e3 * TranslationDistance(reported[static_cast<size_t>(camera)] * handeye, truth);
       ++views;
     }
@@ -75,6 +97,13 @@ TEST(BundleStudy, ReportedSigmasMatchTheErrorsOver40Seeds) {
   EXPECT_GT(z_rotation, 0.7);
   EXPECT_LT(z_rotation, 1.4);
   EXPECT_LT(bundle_sum, tcp_sum);
+  // 240 views: the pooled RMS at the corners, actual over predicted.
+  const double corner_ratio = std::sqrt(corner_actual_sq / corner_predicted_sq);
+  std::printf("at the corners: actual %.3f mm RMS, predicted %.3f (ratio %.3f)\n",
+              1e3 * std::sqrt(corner_actual_sq / views),
+              1e3 * std::sqrt(corner_predicted_sq / views), corner_ratio);
+  EXPECT_GT(corner_ratio, 0.7);
+  EXPECT_LT(corner_ratio, 1.4);
 }
 
 }  // namespace
