@@ -87,6 +87,34 @@ TEST_F(DemoQuick, AnEarlierDemosLeftoversAreReplaced) {
   EXPECT_THAT(run_->out, HasSubstr("paper-cuboid: 3 sets, 0 inputs skipped"));
 }
 
+// Which method to trust, without the truth: on both datasets the expected error at the boards'
+// corners ranks the bundle methods first and the rig chain last, as the actual errors there do,
+// and each is within a factor 2 of the actual (measured: expected over actual 0.95-1.59).
+TEST_F(DemoQuick, ExpectedAccuracyRanksTheMethodsAsTheirErrorsDo) {
+  for (const json& dataset : (*results_)["datasets"]) {
+    const std::string rig_method = dataset["rig_method"];
+    const json& accuracy = dataset["accuracy"];
+    ASSERT_EQ(accuracy.size(), 4u) << dataset["dataset"];
+    std::vector<std::string> order;
+    for (const json& entry : accuracy) {
+      order.push_back(entry["method"]);
+      const double ratio = entry["actual_board_rms_mm"].get<double>() /
+                           entry["predicted_board_rms_mm"].get<double>();
+      EXPECT_GT(ratio, 0.5) << entry.dump();
+      EXPECT_LT(ratio, 2.0) << entry.dump();
+    }
+    EXPECT_EQ(order[3], rig_method);
+    EXPECT_EQ(order[2], "tcp");
+    EXPECT_LT(accuracy[2]["actual_board_rms_mm"].get<double>(),
+              accuracy[3]["actual_board_rms_mm"].get<double>());
+    for (int i = 0; i < 2; ++i) {
+      EXPECT_LT(accuracy[i]["actual_board_rms_mm"].get<double>(),
+                accuracy[2]["actual_board_rms_mm"].get<double>());
+    }
+  }
+  EXPECT_THAT(run_->out, HasSubstr("-> trust bundle"));
+}
+
 TEST_F(DemoQuick, PrintsThePaperComparison) {
   EXPECT_THAT(run_->out, HasSubstr("paper-cuboid: 3 sets"));
   EXPECT_THAT(run_->out, HasSubstr("paper-double-sided: 3 sets"));

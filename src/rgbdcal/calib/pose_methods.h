@@ -50,6 +50,10 @@ struct PoseMethodResult {
   // to its lifted corners and clouds before they are placed).
   std::map<int, PoseStd> pose_std;
   std::map<int, DepthCorrection> depth_correction;
+  // The pose error expected at the corners of the view's board, RMS m, predicted from the error
+  // budget without the truth (calib/pose_uncertainty.h): camera -> value, for the methods that
+  // can say (tcp, the rig chain, bundle).
+  std::map<int, double> predicted_board_rms_m;
   std::vector<IcpPair> icp_pairs;  // icp-multiway: its pairwise registrations
   // Methods that refine the rig (bundle): rig_from_board of every rig board as estimated.
   std::vector<Rigid3d> rig_from_board;

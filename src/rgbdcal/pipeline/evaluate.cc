@@ -50,6 +50,42 @@ double BoardRmsMm(const Rigid3d& estimate, const Rigid3d& exact, int board, cons
              : PoseErrorAtPointsMm(estimate, exact, corners->second);
 }
 
+// EvaluationResult::accuracy from its predictions and, when there is truth, its pose errors.
+json AccuracySummary(const EvaluationResult& result) {
+  std::map<std::tuple<std::string, int, int>, double> actual_mm;
+  for (const PoseError& error : result.pose_errors) {
+    actual_mm[{error.method, error.take, error.camera}] = error.board_rms_mm;
+  }
+  struct Sums {
+    double predicted_sq = 0, actual_sq = 0;
+    int views = 0, actual_views = 0;
+  };
+  std::map<std::string, Sums> sums;
+  for (const json& prediction : result.predictions) {
+    const std::string method = prediction["method"];
+    Sums& s = sums[method];
+    s.predicted_sq += std::pow(prediction["board_rms_mm"].get<double>(), 2);
+    ++s.views;
+    const auto actual = actual_mm.find({method, prediction["set"], prediction["camera"]});
+    if (actual != actual_mm.end()) {
+      s.actual_sq += actual->second * actual->second;
+      ++s.actual_views;
+    }
+  }
+  std::vector<std::pair<double, std::string>> order;
+  for (const auto& [method, s] : sums)
+    order.push_back({std::sqrt(s.predicted_sq / s.views), method});
+  std::sort(order.begin(), order.end());
+  json out = json::array();
+  for (const auto& [predicted_mm, method] : order) {
+    const Sums& s = sums.at(method);
+    json entry = {{"method", method}, {"views", s.views}, {"predicted_board_rms_mm", predicted_mm}};
+    if (s.actual_views == s.views) entry["actual_board_rms_mm"] = std::sqrt(s.actual_sq / s.views);
+    out.push_back(entry);
+  }
+  return out;
+}
+
 // The rig's boards for per-corner plots: extent and every marker corner in the board frame (mm).
 json BoardsJson(const RigSpec& rig) {
   json boards = json::array();
@@ -319,6 +355,10 @@ EvaluationResult EvaluateDataset(const fs::path& dir, const EvaluateOptions& opt
         }
         result.estimates.push_back(estimate);
       }
+      for (const auto& [camera, rms_m] : poses[method].predicted_board_rms_m) {
+        result.predictions.push_back(
+            {{"set", take}, {"camera", camera}, {"method", method}, {"board_rms_mm", 1e3 * rms_m}});
+      }
       for (const IcpPair& pair : poses[method].icp_pairs) {
         result.icp_pairs.push_back({{"set", take},
                                     {"method", method},
@@ -440,6 +480,7 @@ EvaluationResult EvaluateDataset(const fs::path& dir, const EvaluateOptions& opt
     }
     result.stats.push_back(entry);
   }
+  result.accuracy = AccuracySummary(result);
   result.timings_ms["evaluate"] = MsSince(evaluate_start);
   result.timings_ms["wall"] = MsSince(wall_start);
   result.config = {{"methods", methods},
@@ -563,6 +604,8 @@ json ResultsJson(const std::vector<EvaluationResult>& results) {
                         {"config", result.config},
                         {"timings_ms", result.timings_ms},
                         {"estimates", result.estimates},
+                        {"predictions", result.predictions},
+                        {"accuracy", result.accuracy},
                         {"icp_pairs", result.icp_pairs},
                         {"pose_failures", result.pose_failures},
                         {"rig_as_built", result.rig_as_built_json},

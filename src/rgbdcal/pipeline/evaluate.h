@@ -102,6 +102,13 @@ struct EvaluationResult {
   // Per set and camera, what the methods that estimate more than a pose report (bundle): pose
   // standard deviations and depth corrections.
   nlohmann::json estimates = nlohmann::json::array();
+  // Which method to trust, without the truth: per set, camera and method the pose error predicted
+  // at the corners of the view's board from the error budget (calib/pose_uncertainty.h),
+  // {set, camera, method, board_rms_mm}; and per method over the views, `accuracy`:
+  // {method, views, predicted_board_rms_mm (RMS), and with the truth actual_board_rms_mm (RMS of
+  // pose_errors' board_rms_mm over the same views)}, lowest predicted first.
+  nlohmann::json predictions = nlohmann::json::array();
+  nlohmann::json accuracy = nlohmann::json::array();
   // icp-multiway's pairwise registrations, per set (see IcpPair).
   nlohmann::json icp_pairs = nlohmann::json::array();
   // Views a method could not place, per set: {set, camera, method, file, reason}. Their corners

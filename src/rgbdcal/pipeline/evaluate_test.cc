@@ -105,6 +105,41 @@ TEST_F(EvaluateSimulated, ThreadCountDoesNotChangeTheResult) {
   }
   EXPECT_EQ(three.views, one.views);
   EXPECT_EQ(three.inputs, one.inputs);
+  EXPECT_EQ(three.predictions, one.predictions);  // Monte Carlo seeded by the set
+}
+
+// Which method to trust, without the truth: every view gets an expected error at its board's
+// corners from tcp, the cuboid chain and the bundle methods; they rank bundle < tcp < cuboid, as
+// the errors against the truth do here, and each is within a factor 2.5 of the actual. (One
+// dataset is one draw of what its sets share, the hand-eye's and the taught poses' errors, so the
+// band is wide; over 40 cells calib/pose_uncertainty_test finds actual over expected 0.97-1.01.)
+TEST_F(EvaluateSimulated, ExpectedAccuracyRanksTheMethodsAsTheTruthDoes) {
+  const EvaluationResult result = EvaluateDataset(dir_->path(), Options(2, "off"));
+  std::map<std::string, int> views;
+  for (const json& prediction : result.predictions) {
+    ++views[prediction["method"].get<std::string>()];
+    EXPECT_GT(prediction["board_rms_mm"].get<double>(), 0.05) << prediction.dump();
+    EXPECT_LT(prediction["board_rms_mm"].get<double>(), 10) << prediction.dump();
+  }
+  EXPECT_EQ(views, (std::map<std::string, int>{
+                       {"bundle", 18}, {"bundle-depth", 18}, {"cuboid", 18}, {"tcp", 18}}));
+  std::map<std::string, std::pair<double, double>> accuracy;  // expected, actual
+  std::vector<std::string> order;
+  for (const json& entry : result.accuracy) {
+    order.push_back(entry["method"]);
+    accuracy[entry["method"]] = {entry["predicted_board_rms_mm"], entry["actual_board_rms_mm"]};
+    std::printf("  %-13s expected %.3f mm, actual %.3f mm at the corners\n", order.back().c_str(),
+                accuracy[order.back()].first, accuracy[order.back()].second);
+  }
+  ASSERT_EQ(order.size(), 4u);
+  EXPECT_EQ(std::vector<std::string>(order.begin() + 2, order.end()),
+            (std::vector<std::string>{"tcp", "cuboid"}));
+  for (const auto& [method, values] : accuracy) {
+    EXPECT_GT(values.second / values.first, 1 / 2.5) << method;
+    EXPECT_LT(values.second / values.first, 2.5) << method;
+  }
+  EXPECT_LT(accuracy["bundle"].second, accuracy["tcp"].second);
+  EXPECT_LT(accuracy["tcp"].second, accuracy["cuboid"].second);
 }
 
 // The rig as the bundle measured it (3 sets): its faces nearer the truth in rotation than the rig

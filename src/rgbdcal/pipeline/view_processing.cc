@@ -9,6 +9,7 @@
 
 #include "rgbdcal/calib/bundle.h"
 #include "rgbdcal/calib/icp.h"
+#include "rgbdcal/calib/pose_uncertainty.h"
 #include "rgbdcal/depth/align.h"
 #include "rgbdcal/depth/filter_chain.h"
 #include "rgbdcal/io/rgbd_source.h"
@@ -348,6 +349,62 @@ void ApplyErrorBudget(const DatasetConfig& config, BundleOptions* options) {
 
 namespace {
 
+// The marker corners of the board a view sees, placed in the base frame by `base_from_cam` and
+// the view's board pose; empty without one.
+std::vector<Eigen::Vector3d> BoardCornersInBase(const ViewData& view, const RigSpec& rig,
+                                                const Rigid3d& base_from_cam) {
+  std::vector<Eigen::Vector3d> corners;
+  if (view.board < 0 || !view.cam_from_board) return corners;
+  const BoardSpec& board = rig.boards[static_cast<size_t>(view.board)];
+  const Rigid3d base_from_board = base_from_cam * *view.cam_from_board;
+  for (int label = board.first_marker_id * 4; label < board.EndMarkerId() * 4; ++label) {
+    corners.push_back(base_from_board * MarkerCornerInBoard(board, label));
+  }
+  return corners;
+}
+
+PoseErrorBudget BudgetOf(const DatasetConfig& config) {
+  BundleOptions options;
+  ApplyErrorBudget(config, &options);
+  PoseErrorBudget budget;
+  budget.robot_translation_m = options.robot_translation_sigma_m;
+  budget.robot_rotation_deg = options.robot_rotation_sigma_deg;
+  budget.handeye_translation_m = options.handeye_translation_sigma_m;
+  budget.handeye_rotation_deg = options.handeye_rotation_sigma_deg;
+  budget.rig_translation_m = options.rig_translation_sigma_m;
+  budget.rig_rotation_deg = options.rig_rotation_sigma_deg;
+  return budget;
+}
+
+// tcp's and the rig chain's predicted accuracy (Monte Carlo over the budget and the board poses'
+// covariances, seeded by the set so that it does not depend on the thread count).
+void PredictChainAccuracy(ChainMethod method, const std::map<int, const ViewData*>& set_views,
+                          const DatasetConfig& config, int take, int anchor,
+                          PoseMethodResult* result) {
+  std::vector<UncertainView> views;
+  for (const auto& [camera, view] : set_views) {
+    UncertainView& entry = views.emplace_back();
+    entry.observation = {camera, view->board, view->base_from_tcp, view->cam_from_board};
+    if (view->cam_from_board) {
+      entry.cam_from_board_covariance =
+          PnpPoseCovariance(view->charuco_pixels, view->charuco_points_in_board,
+                            view->color_intrinsics, *view->cam_from_board);
+    }
+  }
+  const std::map<int, Matrix6d> covariance =
+      PredictPoseCovariance(method, views, config.rig, *config.tcp_from_cam, BudgetOf(config),
+                            anchor, 256, static_cast<uint64_t>(take));
+  for (const auto& [camera, c] : covariance) {
+    const auto pose = result->base_from_cam.find(camera);
+    if (pose == result->base_from_cam.end()) continue;
+    const std::vector<Eigen::Vector3d> corners =
+        BoardCornersInBase(*set_views.at(camera), config.rig, pose->second);
+    if (corners.empty()) continue;
+    result->predicted_board_rms_m[camera] =
+        PredictedRmsDisplacement(c, pose->second.translation, corners);
+  }
+}
+
 PoseMethodResult EstimateBundlePoses(bool with_depth,
                                      const std::map<int, const ViewData*>& set_views,
                                      const DatasetConfig& config, int anchor) {
@@ -396,6 +453,14 @@ PoseMethodResult EstimateBundlePoses(bool with_depth,
   for (const auto& [camera, pose] : bundle.cameras) {
     result.base_from_cam[camera] = pose.base_from_cam;
     result.pose_std[camera] = {pose.rotation_std_deg, pose.translation_std_mm};
+    if (bundle.summary.covariance_ok) {
+      const std::vector<Eigen::Vector3d> corners =
+          BoardCornersInBase(*set_views.at(camera), config.rig, pose.base_from_cam);
+      if (!corners.empty()) {
+        result.predicted_board_rms_m[camera] =
+            PredictedRmsDisplacement(pose.covariance, pose.base_from_cam.translation, corners);
+      }
+    }
     if (with_depth) {
       const auto depth = bundle.depth_corrections.find(0);
       if (depth != bundle.depth_corrections.end()) {
@@ -477,6 +542,7 @@ std::map<std::string, PoseMethodResult> EstimateSetPoses(
       poses[method] = EstimateIcpPoses(method, set_views, config, take, anchor);
     } else if (method == "tcp") {
       poses[method] = EstimateTcpPoses(observations, *config.tcp_from_cam);
+      PredictChainAccuracy(ChainMethod::kTcp, set_views, config, take, anchor, &poses[method]);
     } else if (method == "truth") {
       PoseMethodResult exact;
       for (const auto& [camera, view] : set_views) {
@@ -490,6 +556,7 @@ std::map<std::string, PoseMethodResult> EstimateSetPoses(
       poses[method] = exact;
     } else {
       poses[method] = EstimateRigChainPoses(observations, config.rig, *config.tcp_from_cam, anchor);
+      PredictChainAccuracy(ChainMethod::kRigChain, set_views, config, take, anchor, &poses[method]);
     }
     poses[method].time_ms = MsSince(start);
   }

@@ -406,6 +406,36 @@ void PoseErrorTables(std::ostream& out, const json& results) {
   out << "</section>\n";
 }
 
+// Which method to trust without the truth (results.json's datasets[].accuracy), per dataset.
+void ExpectedAccuracyTables(std::ostream& out, const json& results) {
+  bool any = false;
+  for (const json& dataset : Arr(results, "datasets")) {
+    const json& accuracy = Arr(dataset, "accuracy");
+    if (accuracy.empty()) continue;
+    if (!any) {
+      out << "<section id=trust><h2>Which method to trust</h2><p class=note>Each method's pose "
+             "error expected at the corners of the board each view sees (RMS over the views), "
+             "from the error budget rgbdcal.yaml states (the arm's accuracy, the hand-eye's, the "
+             "rig's build) and each board pose's own uncertainty, propagated through the method: "
+             "no truth needed. Beside it, on simulated data, the actual error there.</p>";
+      any = true;
+    }
+    const bool actual = accuracy.front().contains("actual_board_rms_mm");
+    out << "<h3>" << Escape(Str(dataset, "dataset")) << "</h3><table class=pose><thead><tr>"
+        << "<th>method</th><th>views</th><th>expected mm</th>"
+        << (actual ? "<th>actual mm</th>" : "") << "</tr></thead><tbody>";
+    for (const json& entry : accuracy) {
+      out << "<tr><td class=m>" << Escape(Str(entry, "method")) << "</td><td>"
+          << Int(entry, "views") << "</td><td>" << Num(Dbl(entry, "predicted_board_rms_mm", 0), 3)
+          << "</td>";
+      if (actual) out << "<td>" << Num(Dbl(entry, "actual_board_rms_mm", 0), 3) << "</td>";
+      out << "</tr>";
+    }
+    out << "</tbody></table>";
+  }
+  if (any) out << "</section>\n";
+}
+
 // The rig as the bundle measured it (results.json's datasets[].rig_as_built), per dataset.
 void RigAsBuiltTables(std::ostream& out, const json& results) {
   bool any = false;
@@ -934,7 +964,7 @@ std::string RenderPage(const json& results, const std::vector<EmbeddedCloud>& cl
   }
   out << ". Lengths in mm, angles in degrees.</p><nav><a href=\"#overview\">overview</a> "
          "<a href=\"#paper-tables\">paper tables</a> <a href=\"#pose-errors\">pose errors</a> "
-         "<a href=\"#rig-as-built\">rig</a> "
+         "<a href=\"#trust\">trust</a> <a href=\"#rig-as-built\">rig</a> "
          "<a href=\"#charts-section\">charts</a> <a href=\"#corners-section\">corners</a> "
          "<a href=\"#no-depth\">depth</a> <a href=\"#handeye\">hand-eye</a> "
          "<a href=\"#timings\">timings</a> <a href=\"#viewer-section\">3-D</a> "
@@ -943,6 +973,7 @@ std::string RenderPage(const json& results, const std::vector<EmbeddedCloud>& cl
   PaperTables(out, results);
   AllResultsTables(out, results);
   PoseErrorTables(out, results);
+  ExpectedAccuracyTables(out, results);
   RigAsBuiltTables(out, results);
   ChartSections(out);
   DepthTables(out, results);
@@ -1078,6 +1109,18 @@ std::string FormatRunSummary(const json& results, const ReportSummary& report) {
       }
       out << "\n";
     }
+    // Which to trust without the truth: the expected error at the corners, lowest first.
+    const json& accuracy = Arr(dataset, "accuracy");
+    if (!accuracy.empty()) {
+      out << "    expected at its board's corners (RMS mm, from the error budget; no truth needed)";
+      for (size_t i = 0; i < accuracy.size(); ++i) {
+        std::snprintf(line, sizeof(line), "%s%s %.2f", i ? " | " : " ",
+                      Str(accuracy[i], "method").c_str(),
+                      Dbl(accuracy[i], "predicted_board_rms_mm", 0));
+        out << line;
+      }
+      out << "\n      -> trust " << Str(accuracy[0], "method") << "\n";
+    }
     const json& rig = dataset.contains("rig_as_built") ? dataset["rig_as_built"] : json();
     if (rig.is_object()) {
       std::snprintf(line, sizeof(line),
@@ -1181,6 +1224,20 @@ std::string RenderReportMarkdown(const json& results) {
         const auto& [r, t, board_sq, n] = found->second;
         out << "| " << method << " | " << n << " | " << Num(r / n, 4) << " | " << Num(t / n, 3)
             << " | " << Num(std::sqrt(board_sq / n), 3) << " |\n";
+      }
+    }
+    const json& accuracy = Arr(dataset, "accuracy");
+    if (!accuracy.empty()) {
+      const bool actual = accuracy.front().contains("actual_board_rms_mm");
+      out << "\n### Which method to trust: the error expected at the board's corners\n\n"
+          << "From the error budget and each board pose's own uncertainty, no truth needed; RMS "
+             "over the views, mm, lowest first.\n\n| method | views | expected mm |"
+          << (actual ? " actual mm |\n|---|---:|---:|---:|\n" : "\n|---|---:|---:|\n");
+      for (const json& entry : accuracy) {
+        out << "| " << Str(entry, "method") << " | " << Int(entry, "views") << " | "
+            << Num(Dbl(entry, "predicted_board_rms_mm", 0), 3) << " |";
+        if (actual) out << " " << Num(Dbl(entry, "actual_board_rms_mm", 0), 3) << " |";
+        out << "\n";
       }
     }
     const json& as_built = dataset.contains("rig_as_built") ? dataset["rig_as_built"] : json();
