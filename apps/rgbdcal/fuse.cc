@@ -56,6 +56,12 @@ CommandAction SetupFuse(CLI::App& app, const GlobalOptions& globals) {
       std::fprintf(stderr, "fuse: %s set %d by %s: %zu views, %zu points -> %s\n",
                    result.dataset.c_str(), result.set, result.method.c_str(),
                    result.cloud.view_names.size(), result.cloud.size(), state->out.c_str());
+      if (result.expected_board_rms_mm > 0) {
+        std::fprintf(stderr,
+                     "fuse: the views' pose error expected at their boards: %.2f mm RMS (from "
+                     "the error budget)\n",
+                     result.expected_board_rms_mm);
+      }
     }
     return 0;
   };

@@ -173,6 +173,14 @@ std::vector<FuseResult> FuseDataset(const fs::path& dir, const FuseOptions& opti
     result.set = set->take;
     result.skipped = skipped;
     ViewCloud& cloud = result.cloud;
+    double expected_sq = 0;
+    int expected_views = 0;
+    for (const auto& [camera, rms_m] : poses.predicted_board_rms_m) {
+      expected_sq += rms_m * rms_m;
+      ++expected_views;
+    }
+    if (expected_views > 0)
+      result.expected_board_rms_mm = 1e3 * std::sqrt(expected_sq / expected_views);
     DeprojectOptions deproject;
     deproject.min_z_m = options.min_z_m;
     deproject.max_z_m = options.max_z_m;

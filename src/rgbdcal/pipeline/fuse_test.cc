@@ -132,6 +132,14 @@ TEST_F(FuseSimulated, TruthPosesPutEveryViewOnTheTrueFaces) {
       "fused truth cloud: %zu points, %zu on the faces: median %.3f, P99.9 %.3f, worst %.3f mm\n",
       result.cloud.size(), faces.errors_mm.size(), median_mm, p999_mm, faces.errors_mm.back());
 
+  EXPECT_EQ(result.expected_board_rms_mm, 0);  // the truth has no error to expect
+  // The methods that can say how well they place the views do.
+  options.filters = "off";
+  for (const FuseResult& fused : FuseDataset(dir_->path(), options, {"tcp", "cuboid", "bundle"})) {
+    EXPECT_GT(fused.expected_board_rms_mm, 0.05) << fused.method;
+    EXPECT_LT(fused.expected_board_rms_mm, 5) << fused.method;
+  }
+
   options.voxel_m = 0.005;
   const FuseResult voxels = FuseDataset(dir_->path(), options);
   EXPECT_LT(voxels.cloud.size(), result.cloud.size() / 10);
