@@ -41,7 +41,15 @@ void WriteResults(const std::vector<EvaluationResult>& results, const std::strin
   EnsureWritableDirectory(out);
   // The rigs as measured first: results.json names them, and is what a reader waits for.
   for (const EvaluationResult& result : results) {
-    if (!result.rig_as_built) continue;
+    if (!result.rig_as_built) {
+      // An earlier run's rig file of this dataset would pass for this run's, which has none.
+      const std::filesystem::path earlier =
+          std::filesystem::path(out) / "rigs" / (result.dataset + ".yaml");
+      std::error_code ec;
+      std::filesystem::remove(earlier, ec);
+      if (ec) throw InputError(earlier, "an earlier rig file cannot be removed: " + ec.message());
+      continue;
+    }
     const std::filesystem::path file =
         std::filesystem::path(out) / result.rig_as_built_json.value("file", std::string());
     EnsureWritableDirectory(file.parent_path());

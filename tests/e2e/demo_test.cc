@@ -113,6 +113,8 @@ TEST_F(DemoQuick, ExpectedAccuracyRanksTheMethodsAsTheirErrorsDo) {
     }
   }
   EXPECT_THAT(run_->out, HasSubstr("-> trust bundle"));
+  // bundle and bundle-depth expect within 10 % of each other: both are named.
+  EXPECT_THAT(run_->out, HasSubstr(" (within 10 %)"));
 }
 
 TEST_F(DemoQuick, PrintsThePaperComparison) {
@@ -326,6 +328,24 @@ TEST_F(DemoQuick, WritesTheRigAsBuilt) {
     EXPECT_EQ(detect.exit_code, 0) << detect.err;
   }
   EXPECT_THAT(run_->out, HasSubstr("rig as built (bundle, 3 sets)"));
+}
+
+// Evaluated again into the same folder without the bundle, the dataset has no rig as built: the
+// earlier run's rig file goes with it, and so do its exports of the bundle.
+TEST_F(DemoQuick, EvaluateAgainWithoutTheBundleLeavesNoEarlierRigFile) {
+  const fs::path out = *dir_ / "evaluated-twice";
+  const std::string dataset = (*dir_ / "paper-cuboid").string();
+  const CliResult first = RunCli({"--quiet", "evaluate", dataset, "--methods", "bundle",
+                                  "--filters", "off", "--out", out.string()});
+  ASSERT_EQ(first.exit_code, 0) << first.err;
+  ASSERT_TRUE(fs::exists(out / "rigs" / "paper-cuboid.yaml"));
+  ASSERT_TRUE(fs::exists(out / "extrinsics" / "paper-cuboid_bundle.yaml"));
+  const CliResult second = RunCli({"--quiet", "evaluate", dataset, "--methods", "tcp", "--filters",
+                                   "off", "--out", out.string()});
+  ASSERT_EQ(second.exit_code, 0) << second.err;
+  EXPECT_FALSE(fs::exists(out / "rigs" / "paper-cuboid.yaml"));
+  EXPECT_FALSE(fs::exists(out / "extrinsics" / "paper-cuboid_bundle.yaml"));
+  EXPECT_TRUE(fs::exists(out / "extrinsics" / "paper-cuboid_tcp.yaml"));
 }
 
 TEST_F(DemoQuick, FuseWritesTheRequestedSet) {

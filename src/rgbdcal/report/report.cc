@@ -1119,7 +1119,16 @@ std::string FormatRunSummary(const json& results, const ReportSummary& report) {
                       Dbl(accuracy[i], "predicted_board_rms_mm", 0));
         out << line;
       }
-      out << "\n      -> trust " << Str(accuracy[0], "method") << "\n";
+      // Methods within 10 % of the best are named with it: the expectation cannot tell them apart.
+      const double best = Dbl(accuracy[0], "predicted_board_rms_mm", 0);
+      out << "\n      -> trust " << Str(accuracy[0], "method");
+      std::string close;
+      for (size_t i = 1; i < accuracy.size(); ++i) {
+        if (Dbl(accuracy[i], "predicted_board_rms_mm", 0) <= 1.1 * best) {
+          close += " or " + Str(accuracy[i], "method");
+        }
+      }
+      out << (close.empty() ? "" : close + " (within 10 %)") << "\n";
     }
     const json& rig = dataset.contains("rig_as_built") ? dataset["rig_as_built"] : json();
     if (rig.is_object()) {
