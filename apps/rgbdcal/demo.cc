@@ -70,18 +70,17 @@ std::filesystem::path CalibrateDemoHandEye(const std::filesystem::path& out, uin
 // the exports are replaced by the report.
 void RemoveEarlierResults(const std::filesystem::path& out) {
   namespace fs = std::filesystem;
-  const auto remove = [](const fs::path& path) {
-    std::error_code ec;
-    fs::remove(path, ec);
-    if (ec) throw InputError(path, "an earlier demo's result cannot be removed: " + ec.message());
-  };
-  for (const char* name : {"results.json", "report.html", "report.md"}) remove(out / name);
+  for (const char* name : {"results.json", "report.html", "report.md"}) {
+    RemoveEarlierOutput(out / name);
+  }
   for (const auto& [folder, extension] :
        {std::pair<const char*, const char*>{"clouds", ".ply"}, {"rigs", ".yaml"}}) {
     std::error_code ec;
     if (!fs::is_directory(out / folder, ec)) continue;
     for (const fs::directory_entry& entry : fs::directory_iterator(out / folder, ec)) {
-      if (entry.path().extension() == extension && entry.is_regular_file(ec)) remove(entry.path());
+      if (entry.path().extension() == extension && entry.is_regular_file(ec)) {
+        RemoveEarlierOutput(entry.path());
+      }
     }
   }
 }

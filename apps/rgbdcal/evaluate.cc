@@ -43,11 +43,7 @@ void WriteResults(const std::vector<EvaluationResult>& results, const std::strin
   for (const EvaluationResult& result : results) {
     if (!result.rig_as_built) {
       // An earlier run's rig file of this dataset would pass for this run's, which has none.
-      const std::filesystem::path earlier =
-          std::filesystem::path(out) / "rigs" / (result.dataset + ".yaml");
-      std::error_code ec;
-      std::filesystem::remove(earlier, ec);
-      if (ec) throw InputError(earlier, "an earlier rig file cannot be removed: " + ec.message());
+      RemoveEarlierOutput(std::filesystem::path(out) / "rigs" / (result.dataset + ".yaml"));
       continue;
     }
     const std::filesystem::path file =

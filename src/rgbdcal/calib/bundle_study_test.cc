@@ -26,11 +26,7 @@ TEST(BundleStudy, ReportedSigmasMatchTheErrorsOver40Seeds) {
     std::mt19937_64 rng(seed * 7919);
     std::normal_distribution<double> normal(0, 1);
     Cell cell;
-    for (size_t b = 1; b < cell.rig_true.boards.size(); ++b) {
-      cell.rig_true.boards[b].rig_from_board =
-          cell.rig_true.boards[b].rig_from_board * Perturbation(0.0006, 0.12, rng);
-    }
-    cell.Place();
+    cell.BuildOffCad(0.0006, 0.12, rng);
     std::vector<Rigid3d> reported;
     for (const Rigid3d& pose : cell.base_from_tcp_true) {
       reported.push_back(pose * Perturbation(0.00015, 0.015, rng).Inverse());

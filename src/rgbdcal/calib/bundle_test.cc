@@ -102,11 +102,7 @@ TEST(Bundle, BiasedDepthWithoutItsCorrectionPullsThePoses) {
 TEST(Bundle, RefinedRigRecoversBuildErrors) {
   Cell cell;
   std::mt19937_64 rng(11);
-  for (size_t b = 1; b < cell.rig_true.boards.size(); ++b) {
-    cell.rig_true.boards[b].rig_from_board =
-        cell.rig_true.boards[b].rig_from_board * Perturbation(0.0006, 0.12, rng);
-  }
-  cell.Place();
+  cell.BuildOffCad(0.0006, 0.12, rng);
   BundleOptions options;
   // The nominal rig says nothing here: the exact robot and hand-eye place every face.
   options.estimate_tcp_from_cam = false;

@@ -13,11 +13,7 @@ inline Rigid3d Perturbation(double sigma_m, double sigma_deg, std::mt19937_64& r
   std::normal_distribution<double> normal(0, 1);
   const Eigen::Vector3d r(normal(rng), normal(rng), normal(rng));
   const Eigen::Vector3d t(normal(rng), normal(rng), normal(rng));
-  const Eigen::Vector3d rv = r * DegToRad(sigma_deg);
-  const Eigen::Quaterniond q =
-      rv.norm() > 0 ? Eigen::Quaterniond(Eigen::AngleAxisd(rv.norm(), rv.normalized()))
-                    : Eigen::Quaterniond::Identity();
-  return Rigid3d(q, t * sigma_m);
+  return Rigid3d(QuaternionFromRotationVector(r * DegToRad(sigma_deg)), t * sigma_m);
 }
 
 // The paper's cuboid cell with exact observations: six views, two per face, ~1 m away.
@@ -64,6 +60,16 @@ struct Cell {
       base_from_cam.push_back(cam);
       base_from_tcp_true.push_back(cam * tcp_from_cam.Inverse());
     }
+  }
+
+  // A rig built off its CAD geometry: every board but the first off by a random error of these
+  // per-axis sigmas; then the cell placed on it.
+  void BuildOffCad(double sigma_m, double sigma_deg, std::mt19937_64& rng) {
+    for (size_t b = 1; b < rig_true.boards.size(); ++b) {
+      rig_true.boards[b].rig_from_board =
+          rig_true.boards[b].rig_from_board * Perturbation(sigma_m, sigma_deg, rng);
+    }
+    Place();
   }
 
   // Exact observations of the true cell (robot poses `reported`, exact if empty).

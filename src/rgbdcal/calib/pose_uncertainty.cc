@@ -10,21 +10,10 @@
 namespace rgbdcal {
 namespace {
 
-Eigen::Matrix3d Skew(const Eigen::Vector3d& v) {
-  Eigen::Matrix3d m;
-  m << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
-  return m;
-}
-
-Eigen::Quaterniond ExpRotation(const Eigen::Vector3d& rotation_vector) {
-  const double angle = rotation_vector.norm();
-  return angle > 0 ? Eigen::Quaterniond(Eigen::AngleAxisd(angle, rotation_vector / angle))
-                   : Eigen::Quaterniond::Identity();
-}
-
 // exp(d_rotation) * pose, translated by d_translation: the error convention of the header.
 Rigid3d LeftPerturbed(const Rigid3d& pose, const Eigen::Matrix<double, 6, 1>& d) {
-  return Rigid3d(ExpRotation(d.head<3>()) * pose.rotation, pose.translation + d.tail<3>());
+  return Rigid3d(QuaternionFromRotationVector(d.head<3>()) * pose.rotation,
+                 pose.translation + d.tail<3>());
 }
 
 // The error of `estimate` about `reference` in that convention.
@@ -43,10 +32,21 @@ Rigid3d RandomError(double sigma_m, double sigma_deg, std::mt19937_64& rng) {
   Eigen::Vector3d r, t;
   for (int k = 0; k < 3; ++k) r(k) = normal(rng);
   for (int k = 0; k < 3; ++k) t(k) = normal(rng);
-  return Rigid3d(ExpRotation(DegToRad(sigma_deg) * r), sigma_m * t);
+  return Rigid3d(QuaternionFromRotationVector(DegToRad(sigma_deg) * r), sigma_m * t);
 }
 
 }  // namespace
+
+PoseErrorBudget BudgetOf(const BundleOptions& options) {
+  PoseErrorBudget budget;
+  budget.robot_translation_m = options.robot_translation_sigma_m;
+  budget.robot_rotation_deg = options.robot_rotation_sigma_deg;
+  budget.handeye_translation_m = options.handeye_translation_sigma_m;
+  budget.handeye_rotation_deg = options.handeye_rotation_sigma_deg;
+  budget.rig_translation_m = options.rig_translation_sigma_m;
+  budget.rig_rotation_deg = options.rig_rotation_sigma_deg;
+  return budget;
+}
 
 std::optional<Matrix6d> PnpPoseCovariance(const std::vector<Eigen::Vector2d>& pixels,
                                           const std::vector<Eigen::Vector3d>& points_in_board,

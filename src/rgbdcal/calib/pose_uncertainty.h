@@ -17,6 +17,7 @@
 #include <optional>
 #include <vector>
 
+#include "rgbdcal/calib/bundle.h"
 #include "rgbdcal/calib/pose_methods.h"
 #include "rgbdcal/geometry/rigid3.h"
 #include "rgbdcal/sensor/intrinsics.h"
@@ -26,15 +27,17 @@ namespace rgbdcal {
 
 using Matrix6d = Eigen::Matrix<double, 6, 6>;
 
-// Per-axis 1-sigma errors of a set's inputs (the defaults are BundleOptions').
+// Per-axis 1-sigma errors of a set's inputs.
 struct PoseErrorBudget {
-  double robot_translation_m = 0.00015;  // the arm's absolute accuracy, per pose
-  double robot_rotation_deg = 0.015;
-  double handeye_translation_m = 0.0004;  // tcp_from_cam, one error for every view
-  double handeye_rotation_deg = 0.03;
-  double rig_translation_m = 0.0006;  // every rig board but the first, one error each
-  double rig_rotation_deg = 0.12;
+  double robot_translation_m = 0;  // the arm's absolute accuracy, per pose
+  double robot_rotation_deg = 0;
+  double handeye_translation_m = 0;  // tcp_from_cam, one error for every view
+  double handeye_rotation_deg = 0;
+  double rig_translation_m = 0;  // every rig board but the first, one error each
+  double rig_rotation_deg = 0;
 };
+// The budget the bundle's priors state (BundleOptions holds the defaults).
+PoseErrorBudget BudgetOf(const BundleOptions& options);
 
 // The covariance of a PnP board pose (cam_from_board) from its corners, in the convention above
 // applied to cam_from_board (its rotation vector in the camera frame, its translation): sigma^2

@@ -32,9 +32,7 @@ Rigid3d SolvePnp(const std::vector<Eigen::Vector2d>& pixels,
       tvec(start.translation.x(), start.translation.y(), start.translation.z());
   cv::solvePnP(object, image, k, cv::noArray(), rvec, tvec, true, cv::SOLVEPNP_ITERATIVE);
   const Eigen::Vector3d rv(rvec[0], rvec[1], rvec[2]);
-  return Rigid3d(rv.norm() > 0 ? Eigen::Quaterniond(Eigen::AngleAxisd(rv.norm(), rv.normalized()))
-                               : Eigen::Quaterniond::Identity(),
-                 Eigen::Vector3d(tvec[0], tvec[1], tvec[2]));
+  return Rigid3d(QuaternionFromRotationVector(rv), Eigen::Vector3d(tvec[0], tvec[1], tvec[2]));
 }
 
 Eigen::Matrix<double, 6, 1> LeftError(const Rigid3d& estimate, const Rigid3d& truth) {
@@ -108,11 +106,8 @@ TEST(PredictPoseCovariance, TcpMovesTheCentreByTheRobotsError) {
     view.observation.board = camera / 2;
     view.observation.base_from_tcp = cell.base_from_tcp_true[static_cast<size_t>(camera)];
   }
-  PoseErrorBudget budget;
+  PoseErrorBudget budget;  // all zero but:
   budget.robot_translation_m = 0.001;
-  budget.robot_rotation_deg = 0;
-  budget.handeye_translation_m = 0;
-  budget.handeye_rotation_deg = 0;
   const std::map<int, Matrix6d> covariance = PredictPoseCovariance(
       ChainMethod::kTcp, views, cell.rig_nominal, cell.tcp_from_cam, budget, 0, 4000);
   ASSERT_EQ(covariance.size(), 6u);
@@ -131,19 +126,15 @@ TEST(PredictPoseCovariance, TcpMovesTheCentreByTheRobotsError) {
 // pooled RMS of the actual displacement over the predicted one is within 0.8-1.25 (40 cells x 6
 // views, each method's prediction from that cell's own noisy data).
 TEST(PredictPoseCovariance, PredictedDisplacementIsWhatTheMethodsGetOverRepeatedCells) {
-  const PoseErrorBudget budget;  // the defaults: 0.15 mm, 0.4 mm, 0.6 mm and their angles
+  // The bundle's defaults: 0.15 mm, 0.4 mm, 0.6 mm and their angles.
+  const PoseErrorBudget budget = BudgetOf(BundleOptions());
   double actual_sq[2] = {0, 0}, predicted_sq[2] = {0, 0};
   int count = 0;
   for (uint64_t seed = 1; seed <= 40; ++seed) {
     std::mt19937_64 rng(seed * 104729);
     std::normal_distribution<double> normal(0, 1);
     Cell cell;
-    for (size_t b = 1; b < cell.rig_true.boards.size(); ++b) {
-      cell.rig_true.boards[b].rig_from_board =
-          cell.rig_true.boards[b].rig_from_board *
-          Perturbation(budget.rig_translation_m, budget.rig_rotation_deg, rng);
-    }
-    cell.Place();
+    cell.BuildOffCad(budget.rig_translation_m, budget.rig_rotation_deg, rng);
     const Rigid3d hand_eye = cell.tcp_from_cam * Perturbation(budget.handeye_translation_m,
                                                               budget.handeye_rotation_deg, rng);
     std::vector<UncertainView> views;

@@ -10,12 +10,6 @@
 namespace rgbdcal {
 namespace {
 
-Eigen::Matrix3d Skew(const Eigen::Vector3d& v) {
-  Eigen::Matrix3d m;
-  m << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
-  return m;
-}
-
 Rigid3d RandomRigid(std::mt19937& rng) {
   std::normal_distribution<double> normal;
   const Eigen::Quaterniond q(normal(rng), normal(rng), normal(rng), normal(rng));

@@ -94,6 +94,18 @@ std::string Rigid3d::ToString() const {
   return text.str();
 }
 
+Eigen::Quaterniond QuaternionFromRotationVector(const Eigen::Vector3d& r) {
+  const double angle = r.norm();
+  return angle > 0 ? Eigen::Quaterniond(Eigen::AngleAxisd(angle, r / angle))
+                   : Eigen::Quaterniond::Identity();
+}
+
+Eigen::Matrix3d Skew(const Eigen::Vector3d& v) {
+  Eigen::Matrix3d m;
+  m << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
+  return m;
+}
+
 double AngularDistanceRad(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b) {
   // |<a,b>| makes q and -q equal; atan2 of the vector and scalar parts of the relative rotation is
   // accurate for tiny angles, where acos of a dot product loses half the digits.

@@ -76,6 +76,12 @@ double RotationDistanceRad(const Rigid3d& a, const Rigid3d& b);
 // Distance between the two translations, metres.
 double TranslationDistance(const Rigid3d& a, const Rigid3d& b);
 
+// The rotation by |r| rad about r / |r| (the rotation vector r); the identity for r = 0.
+Eigen::Quaterniond QuaternionFromRotationVector(const Eigen::Vector3d& r);
+
+// The cross-product matrix: Skew(a) * b == a.cross(b).
+Eigen::Matrix3d Skew(const Eigen::Vector3d& v);
+
 // Angle between two rotations, radians in [0, pi]; q and -q are equal.
 double AngularDistanceRad(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b);
 

@@ -110,6 +110,27 @@ ErrorBudget ParseErrorBudget(const YAML::Node& node, const fs::path& file) {
   return budget;
 }
 
+// A hand-eye result's own standard deviations (its refined solution's, largest axis), for the
+// budget keys `uncertainty:` leaves out; a result without usable ones leaves them unset.
+void HandEyeSigmasFromResult(const YAML::Node& hand_eye, ErrorBudget* budget) {
+  try {
+    const YAML::Node refined = hand_eye["result"]["methods"]["refined"];
+    if (!refined || !refined["translation_std_mm"] || !refined["rotation_std_deg"]) return;
+    double translation_mm = 0, rotation_deg = 0;
+    for (const YAML::Node& v : refined["translation_std_mm"]) {
+      translation_mm = std::max(translation_mm, v.as<double>());
+    }
+    for (const YAML::Node& v : refined["rotation_std_deg"]) {
+      rotation_deg = std::max(rotation_deg, v.as<double>());
+    }
+    if (!(translation_mm > 0 && rotation_deg > 0)) return;
+    if (!budget->handeye_m) budget->handeye_m = 1e-3 * translation_mm;
+    if (!budget->handeye_deg) budget->handeye_deg = rotation_deg;
+  } catch (const YAML::Exception&) {
+    // Without usable deviations the defaults stay.
+  }
+}
+
 DatasetConfig ParseConfigRoot(const YAML::Node& root, const fs::path& file) {
   if (!root.IsMap()) throw InputError(file, "must hold a YAML mapping");
   static const std::set<std::string> kKeys = {"prefix",        "rig",         "tcp_from_cam",
@@ -196,6 +217,7 @@ DatasetConfig ParseConfigRoot(const YAML::Node& root, const fs::path& file) {
       }
       config.tcp_from_cam = ReadTransform(hand_eye["tcp_from_cam"], result, "tcp_from_cam");
       config.tcp_from_cam_file = result;
+      HandEyeSigmasFromResult(hand_eye, &config.uncertainty);
     } else {
       config.tcp_from_cam = ReadTransform(tcp, file, "tcp_from_cam");
     }

@@ -32,8 +32,8 @@ namespace rgbdcal {
 
 // The error budget the bundle weighs its priors by (`uncertainty:`; 1-sigma per axis): what the
 // robot's absolute accuracy, the rig's build and the hand-eye calibration are good for. A key left
-// out keeps the bundle's default (an ABB-class arm, a hand-built rig; for the hand-eye, the
-// calibration file's own standard deviations when tcp_from_cam names one).
+// out keeps the bundle's default (an ABB-class arm, a hand-built rig), except the hand-eye's: when
+// tcp_from_cam names a hand-eye result, the parser fills them from its own standard deviations.
 struct ErrorBudget {
   std::optional<double> robot_accuracy_m, robot_accuracy_deg;
   std::optional<double> rig_build_m, rig_build_deg;

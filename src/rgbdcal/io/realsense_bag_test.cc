@@ -215,21 +215,28 @@ TEST(BagWriter, FramesetsPairByFrameTimestamp) {
   }
 }
 
+// A recording of one frameset: depth of 900 units everywhere and `color` in `format`.
+void WriteOneFrameset(const fs::path& path, const RgbdGeometry& geometry, PixelFormat format,
+                      const cv::Mat& color) {
+  RealSenseBagWriter writer(path);
+  const int depth = writer.AddStream(StreamType::kDepth, 0, PixelFormat::kZ16,
+                                     geometry.depth_intrinsics, Rigid3d::Identity());
+  const int color_stream = writer.AddStream(StreamType::kColor, 0, format,
+                                            geometry.color_intrinsics, geometry.color_from_depth);
+  writer.WriteFrame(depth,
+                    cv::Mat(geometry.depth_intrinsics.height, geometry.depth_intrinsics.width,
+                            CV_16UC1, cv::Scalar(900)),
+                    {}, 10);
+  writer.WriteFrame(color_stream, color, {}, 20);
+  writer.Close();
+}
+
 TEST(BagWriter, ColourFormatsAreConvertedToRgbInFramesets) {
   TempDir dir("bag_bgr");
   const RgbdGeometry geometry = testing::D415Geometry(16, 12);
   std::mt19937 rng(5);
   const cv::Mat bgra = testing::RandomPixels(16, 12, CV_8UC4, rng);
-  {
-    RealSenseBagWriter writer(dir / "bgra.bag");
-    const int depth = writer.AddStream(StreamType::kDepth, 0, PixelFormat::kZ16,
-                                       geometry.depth_intrinsics, Rigid3d::Identity());
-    const int color = writer.AddStream(StreamType::kColor, 0, PixelFormat::kBgra8,
-                                       geometry.color_intrinsics, geometry.color_from_depth);
-    writer.WriteFrame(depth, cv::Mat(12, 16, CV_16UC1, cv::Scalar(900)), {}, 10);
-    writer.WriteFrame(color, bgra, {}, 20);
-    writer.Close();
-  }
+  WriteOneFrameset(dir / "bgra.bag", geometry, PixelFormat::kBgra8, bgra);
   const RealSenseBagReader reader(dir / "bgra.bag");
   const cv::Mat rgb = reader.ReadFrameSet(0).frame.color.data;
   ASSERT_EQ(rgb.type(), CV_8UC3);
@@ -285,16 +292,7 @@ TEST(BagWriter, YuvColourIsConvertedToRgbInFramesets) {
   };
   for (const PixelFormat format : {PixelFormat::kYuyv, PixelFormat::kUyvy}) {
     const fs::path path = dir / (std::string(PixelFormatName(format)) + ".bag");
-    {
-      RealSenseBagWriter writer(path);
-      const int depth = writer.AddStream(StreamType::kDepth, 0, PixelFormat::kZ16,
-                                         geometry.depth_intrinsics, Rigid3d::Identity());
-      const int color = writer.AddStream(StreamType::kColor, 0, format, geometry.color_intrinsics,
-                                         geometry.color_from_depth);
-      writer.WriteFrame(depth, cv::Mat(height, width, CV_16UC1, cv::Scalar(900)), {}, 10);
-      writer.WriteFrame(color, encode(format == PixelFormat::kYuyv), {}, 20);
-      writer.Close();
-    }
+    WriteOneFrameset(path, geometry, format, encode(format == PixelFormat::kYuyv));
     const RealSenseBagReader reader(path);
     ASSERT_NE(reader.FindStream(StreamType::kColor), nullptr);
     EXPECT_EQ(reader.FindStream(StreamType::kColor)->format, format);
@@ -316,16 +314,8 @@ TEST(BagWriter, YuvColourIsConvertedToRgbInFramesets) {
 TEST(BagBadInput, YuvColourOfOddWidthIsNamed) {
   TempDir dir("bag_yuv_odd");
   const RgbdGeometry geometry = testing::D415Geometry(15, 12);
-  {
-    RealSenseBagWriter writer(dir / "odd.bag");
-    const int depth = writer.AddStream(StreamType::kDepth, 0, PixelFormat::kZ16,
-                                       geometry.depth_intrinsics, Rigid3d::Identity());
-    const int color = writer.AddStream(StreamType::kColor, 0, PixelFormat::kYuyv,
-                                       geometry.color_intrinsics, geometry.color_from_depth);
-    writer.WriteFrame(depth, cv::Mat(12, 15, CV_16UC1, cv::Scalar(900)), {}, 10);
-    writer.WriteFrame(color, cv::Mat(12, 15, CV_8UC2, cv::Scalar(128, 128)), {}, 20);
-    writer.Close();
-  }
+  WriteOneFrameset(dir / "odd.bag", geometry, PixelFormat::kYuyv,
+                   cv::Mat(12, 15, CV_8UC2, cv::Scalar(128, 128)));
   EXPECT_THAT([&] { RealSenseBagReader reader(dir / "odd.bag"); },
               ::testing::ThrowsMessage<InputError>(
                   ::testing::AllOf(HasSubstr("odd.bag"), HasSubstr("Color_0/info/camera_info"),

@@ -194,10 +194,7 @@ Rigid3d ParseRobTarget(std::string_view text, const std::filesystem::path& file,
                     r[0], r[1], r[2], angle);
       parser.Fail(0, reason);
     }
-    const Eigen::Quaterniond q =
-        angle > 0 ? Eigen::Quaterniond(Eigen::AngleAxisd(angle, rotation_vector / angle))
-                  : Eigen::Quaterniond::Identity();
-    return Rigid3d(q, translation_m);
+    return Rigid3d(QuaternionFromRotationVector(rotation_vector), translation_m);
   }
   const double norm = std::sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2] + r[3] * r[3]);
   if (std::abs(norm - 1.0) > options.max_quaternion_norm_error) {

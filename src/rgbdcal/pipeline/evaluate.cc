@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "rgbdcal/calib/pose_methods.h"
+#include "rgbdcal/calib/pose_uncertainty.h"
 #include "rgbdcal/depth/align.h"
 #include "rgbdcal/eval/published.h"
 #include "rgbdcal/eval/references.h"
@@ -492,16 +493,17 @@ EvaluationResult EvaluateDataset(const fs::path& dir, const EvaluateOptions& opt
                    {"z_range_m", {options.min_z_m, options.max_z_m}},
                    {"threads", EffectiveNumThreads({options.threads})}};
   {
-    // The priors the bundle methods weighed (rgbdcal.yaml's uncertainty, the hand-eye file's
-    // standard deviations, or the defaults), per-axis sigmas.
+    // The priors the bundle methods and the predictions weighed (rgbdcal.yaml's uncertainty, the
+    // hand-eye file's standard deviations, or the defaults), per-axis sigmas.
     BundleOptions bundle;
     internal::ApplyErrorBudget(config, &bundle);
-    result.config["bundle_priors"] = {{"robot_accuracy_mm", 1e3 * bundle.robot_translation_sigma_m},
-                                      {"robot_accuracy_deg", bundle.robot_rotation_sigma_deg},
-                                      {"rig_build_mm", 1e3 * bundle.rig_translation_sigma_m},
-                                      {"rig_build_deg", bundle.rig_rotation_sigma_deg},
-                                      {"handeye_mm", 1e3 * bundle.handeye_translation_sigma_m},
-                                      {"handeye_deg", bundle.handeye_rotation_sigma_deg}};
+    const PoseErrorBudget budget = BudgetOf(bundle);
+    result.config["bundle_priors"] = {{"robot_accuracy_mm", 1e3 * budget.robot_translation_m},
+                                      {"robot_accuracy_deg", budget.robot_rotation_deg},
+                                      {"rig_build_mm", 1e3 * budget.rig_translation_m},
+                                      {"rig_build_deg", budget.rig_rotation_deg},
+                                      {"handeye_mm", 1e3 * budget.handeye_translation_m},
+                                      {"handeye_deg", budget.handeye_rotation_deg}};
   }
   result.boards = BoardsJson(config.rig);
   return result;

@@ -253,6 +253,20 @@ TEST(HandEyeDatasetTest, SimulatedScenario) {
   EXPECT_LT(TranslationDistance(*config.tcp_from_cam, refined.x), 1e-12);
   EXPECT_LT(RotationDistanceRad(*config.tcp_from_cam, refined.x), 1e-12);
   EXPECT_EQ(config.tcp_from_cam_file, dir / "handeye.yaml");
+  // The budget's hand-eye sigmas: as rgbdcal.yaml states them (the simulator's), else the result's
+  // own deviations (its largest axis).
+  ASSERT_TRUE(config.uncertainty.handeye_m.has_value());
+  EXPECT_DOUBLE_EQ(*config.uncertainty.handeye_m, 0.0004);
+  std::string unstated;
+  for (std::istringstream lines(config_text); std::getline(lines, line);) {
+    if (line.rfind("uncertainty:", 0) != 0) unstated += line + "\n";
+  }
+  WriteFileAtomically(dir / "rgbdcal.yaml", unstated + "tcp_from_cam: handeye.yaml\n");
+  const DatasetConfig from_result = ReadDatasetConfig(dir);
+  ASSERT_TRUE(from_result.uncertainty.handeye_m && from_result.uncertainty.handeye_deg);
+  EXPECT_DOUBLE_EQ(*from_result.uncertainty.handeye_m,
+                   1e-3 * refined.translation_std_mm.maxCoeff());
+  EXPECT_DOUBLE_EQ(*from_result.uncertainty.handeye_deg, refined.rotation_std_deg.maxCoeff());
   // A result without tcp_from_cam (eye-to-hand gives base_from_cam) or a missing one: errors.
   WriteFileAtomically(dir / "handeye.yaml", "configuration: eye_to_hand\nbase_from_cam: {}\n");
   EXPECT_THAT([&] { ReadDatasetConfig(dir); },

@@ -1,7 +1,6 @@
 #include "rgbdcal/pipeline/view_processing.h"
 
 #include <xxhash.h>
-#include <yaml-cpp/yaml.h>
 #include <algorithm>
 #include <cstdio>
 #include <fstream>
@@ -303,37 +302,7 @@ std::vector<std::string> ResolveMethods(const fs::path& dir,
   return methods;
 }
 
-namespace {
-
-// When rgbdcal.yaml takes tcp_from_cam from a hand-eye result (`rgbdcal handeye --out`), that
-// calibration's own standard deviations (its refined solution's, largest axis) are the bundle's
-// hand-eye prior; otherwise, or if the file has none, the options keep their defaults.
-void HandEyeSigmasFromFile(const fs::path& file, BundleOptions* options) {
-  if (file.empty()) return;
-  try {
-    const YAML::Node root = YAML::LoadFile(file.string());
-    const YAML::Node refined = root["result"]["methods"]["refined"];
-    if (!refined || !refined["translation_std_mm"] || !refined["rotation_std_deg"]) return;
-    double translation_mm = 0, rotation_deg = 0;
-    for (const YAML::Node& v : refined["translation_std_mm"]) {
-      translation_mm = std::max(translation_mm, v.as<double>());
-    }
-    for (const YAML::Node& v : refined["rotation_std_deg"]) {
-      rotation_deg = std::max(rotation_deg, v.as<double>());
-    }
-    if (translation_mm > 0 && rotation_deg > 0) {
-      options->handeye_translation_sigma_m = 1e-3 * translation_mm;
-      options->handeye_rotation_sigma_deg = rotation_deg;
-    }
-  } catch (const YAML::Exception&) {
-    // Read already by the dataset's config; without usable sigmas the defaults stay.
-  }
-}
-
-}  // namespace
-
 void ApplyErrorBudget(const DatasetConfig& config, BundleOptions* options) {
-  HandEyeSigmasFromFile(config.tcp_from_cam_file, options);
   const ErrorBudget& budget = config.uncertainty;
   options->robot_translation_sigma_m =
       budget.robot_accuracy_m.value_or(options->robot_translation_sigma_m);
@@ -366,14 +335,7 @@ std::vector<Eigen::Vector3d> BoardCornersInBase(const ViewData& view, const RigS
 PoseErrorBudget BudgetOf(const DatasetConfig& config) {
   BundleOptions options;
   ApplyErrorBudget(config, &options);
-  PoseErrorBudget budget;
-  budget.robot_translation_m = options.robot_translation_sigma_m;
-  budget.robot_rotation_deg = options.robot_rotation_sigma_deg;
-  budget.handeye_translation_m = options.handeye_translation_sigma_m;
-  budget.handeye_rotation_deg = options.handeye_rotation_sigma_deg;
-  budget.rig_translation_m = options.rig_translation_sigma_m;
-  budget.rig_rotation_deg = options.rig_rotation_sigma_deg;
-  return budget;
+  return BudgetOf(options);
 }
 
 // tcp's and the rig chain's predicted accuracy (Monte Carlo over the budget and the board poses'
@@ -498,9 +460,7 @@ PoseMethodResult EstimateIcpPoses(const std::string& method,
       Eigen::Vector3d t, r;
       for (int k = 2; k >= 0; --k) t(k) = normal(rng);
       for (int k = 2; k >= 0; --k) r(k) = normal(rng);
-      const Eigen::Vector3d rv = DegToRad(1.0) * r;
-      const Rigid3d error(Eigen::Quaterniond(Eigen::AngleAxisd(rv.norm(), rv.normalized())),
-                          0.01 * t);
+      const Rigid3d error(QuaternionFromRotationVector(DegToRad(1.0) * r), 0.01 * t);
       entry.initial_base_from_cam = entry.initial_base_from_cam * error;
     }
   }

@@ -109,9 +109,8 @@ std::vector<std::string> ResolveMethods(const std::filesystem::path& dataset_dir
                                         const DatasetConfig& config, bool has_truth,
                                         bool with_icp = false);
 
-// The bundle's prior sigmas for a dataset: the defaults, then the hand-eye result's own standard
-// deviations when rgbdcal.yaml takes tcp_from_cam from a file, then rgbdcal.yaml's `uncertainty:`,
-// key by key.
+// The bundle's prior sigmas for a dataset: rgbdcal.yaml's `uncertainty:` (with the hand-eye
+// result's own deviations when it names one, DatasetConfig), key by key, else the defaults.
 void ApplyErrorBudget(const DatasetConfig& config, BundleOptions* options);
 
 // Every method's poses for one complete set; `set_views` maps camera -> processed view. bundle:

@@ -214,8 +214,7 @@ void RemoveEarlierExports(const fs::path& dir, const std::vector<ExtrinsicsExpor
       }
     }
     if (stem.empty() || stems.count(stem) || !entry.is_regular_file(ec)) continue;
-    fs::remove(entry.path(), ec);
-    if (ec) throw InputError(entry.path(), "an earlier export cannot be removed: " + ec.message());
+    RemoveEarlierOutput(entry.path());
   }
 }
 

@@ -194,6 +194,22 @@ TEST(Report, MarkdownHoldsEverySummaryRowPoseErrorsAndThePaper) {
   EXPECT_THAT(html, HasSubstr("<section id=rig-as-built>"));
   EXPECT_THAT(html, HasSubstr("<td class=m>top</td><td>0.250</td><td>0.1250</td>"));
   EXPECT_THAT(RenderReportHtml(SmallResults()), Not(HasSubstr("<section id=rig-as-built>")));
+  // Which method to trust: the expected errors, and the actual ones when there is truth.
+  results["datasets"][0]["accuracy"] = {{{"method", "bundle"},
+                                         {"views", 12},
+                                         {"predicted_board_rms_mm", 0.25},
+                                         {"actual_board_rms_mm", 0.5}},
+                                        {{"method", "tcp"},
+                                         {"views", 12},
+                                         {"predicted_board_rms_mm", 0.75},
+                                         {"actual_board_rms_mm", 0.625}}};
+  const std::string trust_md = RenderReportMarkdown(results);
+  EXPECT_THAT(trust_md, HasSubstr("### Which method to trust"));
+  EXPECT_THAT(trust_md,
+              HasSubstr("| bundle | 12 | 0.250 | 0.500 |\n| tcp | 12 | 0.750 | 0.625 |\n"));
+  EXPECT_THAT(RenderReportHtml(results),
+              HasSubstr("<td class=m>bundle</td><td>12</td><td>0.250</td><td>0.500</td>"));
+  EXPECT_THAT(RenderReportHtml(SmallResults()), Not(HasSubstr("<section id=trust>")));
   EXPECT_EQ(md.rfind("# rgbdcal results\n", 0), 0u);
   EXPECT_THAT(md, HasSubstr("\n## paper-cuboid\n\n2 sets, rig method `cuboid`."));
   // cuboid (the second method: base 1.25) against the truth, filters on, pooled.

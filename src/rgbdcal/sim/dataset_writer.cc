@@ -243,13 +243,8 @@ size_t ClearEarlierSimulation(const Scenario& scenario, const fs::path& out_dir)
                      "another folder");
   }
   EnsureWritableDirectory(out_dir);
-  const auto remove = [](const fs::path& path) {
-    std::error_code error;
-    fs::remove(path, error);
-    if (error) throw InputError(path, "cannot be removed: " + error.message());
-  };
-  remove(out_dir / "rgbdcal.yaml");
-  remove(out_dir / "truth.json");
+  RemoveEarlierOutput(out_dir / "rgbdcal.yaml");
+  RemoveEarlierOutput(out_dir / "truth.json");
   std::set<std::string> written;
   for (const ScenarioView& view : scenario.views) written.insert(ViewStem(scenario, view));
   static const std::regex kSimulatedView(R"((cuboid|double|handeye)_\d+_\d+\.(bag|txt))");
@@ -260,7 +255,7 @@ size_t ClearEarlierSimulation(const Scenario& scenario, const fs::path& out_dir)
         written.count(entry.path().stem().string())) {
       continue;
     }
-    remove(entry.path());
+    RemoveEarlierOutput(entry.path());
     ++removed;
   }
   return removed;

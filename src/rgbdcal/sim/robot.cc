@@ -12,11 +12,7 @@ Rigid3d RandomPerturbation(double sigma_m, double sigma_deg, std::mt19937_64& rn
   Eigen::Vector3d translation, rotation_vector;
   for (int k = 2; k >= 0; --k) translation(k) = sigma_m * normal(rng);
   for (int k = 2; k >= 0; --k) rotation_vector(k) = DegToRad(sigma_deg) * normal(rng);
-  const double angle = rotation_vector.norm();
-  const Eigen::Quaterniond rotation =
-      angle > 0 ? Eigen::Quaterniond(Eigen::AngleAxisd(angle, rotation_vector / angle))
-                : Eigen::Quaterniond::Identity();
-  return Rigid3d(rotation, translation);
+  return Rigid3d(QuaternionFromRotationVector(rotation_vector), translation);
 }
 
 std::vector<std::vector<Rigid3d>> SimulateVisits(const std::vector<Rigid3d>& nominal, int visits,

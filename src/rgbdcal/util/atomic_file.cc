@@ -126,6 +126,12 @@ void EnsureWritableDirectory(const fs::path& dir) {
   fs::remove(probe, ec);
 }
 
+void RemoveEarlierOutput(const fs::path& path) {
+  std::error_code ec;
+  fs::remove(path, ec);
+  if (ec) throw InputError(path, "an earlier run's output cannot be removed: " + ec.message());
+}
+
 OutputDirectory::OutputDirectory(const fs::path& dir) {
   std::error_code ec;
   // The folders that do not exist yet, from the outermost missing one down to `dir`.

@@ -51,6 +51,11 @@ class AtomicOutputPath {
 // work so that an output it cannot write fails first, not last.
 void CheckOutputFile(const std::filesystem::path& path);
 
+// Removes an earlier run's output file at `path` that this run replaces by none (so it cannot pass
+// for this run's); nothing if there is none. Throws InputError naming `path` if it cannot be
+// removed.
+void RemoveEarlierOutput(const std::filesystem::path& path);
+
 // Creates `dir` (and parents) if needed and checks that files can be created in it. Throws
 // InputError naming `dir` otherwise. Call before long work so that an unwritable output fails
 // first, not last.
