@@ -37,6 +37,23 @@ Eigen::Matrix<T, 3, 1> PointInCam(const T* qx, const T* tx, const T* qy, const T
   return rx.conjugate() * (in_a - px);
 }
 
+// The same with a correction D of the robot pose: A_i^-1 becomes D * A_i^-1, D = (rotation
+// vector r, translation d).
+template <typename T>
+Eigen::Matrix<T, 3, 1> CorrectedPointInCam(const T* qx, const T* tx, const T* qy, const T* ty,
+                                           const T* correction, const Rigid3d& a_inverse,
+                                           const Eigen::Vector3d& point) {
+  const Eigen::Map<const Eigen::Quaternion<T>> rx(qx), ry(qy);
+  const Eigen::Map<const Eigen::Matrix<T, 3, 1>> px(tx), py(ty);
+  const Eigen::Matrix<T, 3, 1> in_fixed = ry * point.cast<T>() + py;
+  const Eigen::Matrix<T, 3, 1> in_a =
+      a_inverse.rotation.cast<T>() * in_fixed + a_inverse.translation.cast<T>();
+  Eigen::Matrix<T, 3, 1> corrected;
+  ceres::AngleAxisRotatePoint(correction, in_a.data(), corrected.data());
+  corrected += Eigen::Matrix<T, 3, 1>(correction[3], correction[4], correction[5]);
+  return rx.conjugate() * (corrected - px);
+}
+
 struct ReprojectionCost {
   template <typename T>
   bool operator()(const T* qx, const T* tx, const T* qy, const T* ty, T* residual) const {
@@ -49,28 +66,48 @@ struct ReprojectionCost {
     residual[1] = T(fy / sigma_px) * (p.y() / p.z() - T(normalized.y()));
     return true;
   }
+  // With the pinhole part estimated, k = (fx, fy, cx, cy): the observed pixel as the recorded
+  // intrinsics undistort it, against the model's projection through k.
+  template <typename T>
+  bool Residual(const Eigen::Matrix<T, 3, 1>& p, const T* k, T* residual) const {
+    if (p.z() <= T(1e-6)) return false;
+    residual[0] = (k[0] * p.x() / p.z() + k[2] - T(fx * normalized.x() + cx)) / T(sigma_px);
+    residual[1] = (k[1] * p.y() / p.z() + k[3] - T(fy * normalized.y() + cy)) / T(sigma_px);
+    return true;
+  }
   Rigid3d a_inverse;
   Eigen::Vector3d point;
   Eigen::Vector2d normalized;  // undistorted x/z, y/z of the observed pixel
-  double fx, fy;
+  double fx, fy, cx, cy;       // the recorded intrinsics' pinhole part
   double sigma_px;
 };
 
-// The same with a correction D of the robot pose: A_i^-1 becomes D * A_i^-1, D = (rotation
-// vector r, translation d).
 struct ReprojectionWithRobotCost {
   template <typename T>
   bool operator()(const T* qx, const T* tx, const T* qy, const T* ty, const T* correction,
                   T* residual) const {
-    const Eigen::Map<const Eigen::Quaternion<T>> rx(qx), ry(qy);
-    const Eigen::Map<const Eigen::Matrix<T, 3, 1>> px(tx), py(ty);
-    const Eigen::Matrix<T, 3, 1> in_fixed = ry * base.point.cast<T>() + py;
-    const Eigen::Matrix<T, 3, 1> in_a =
-        base.a_inverse.rotation.cast<T>() * in_fixed + base.a_inverse.translation.cast<T>();
-    Eigen::Matrix<T, 3, 1> corrected;
-    ceres::AngleAxisRotatePoint(correction, in_a.data(), corrected.data());
-    corrected += Eigen::Matrix<T, 3, 1>(correction[3], correction[4], correction[5]);
-    return base.Residual(Eigen::Matrix<T, 3, 1>(rx.conjugate() * (corrected - px)), residual);
+    return base.Residual(
+        CorrectedPointInCam(qx, tx, qy, ty, correction, base.a_inverse, base.point), residual);
+  }
+  ReprojectionCost base;
+};
+
+// The two with the colour intrinsics' pinhole part k as an unknown.
+struct ReprojectionIntrinsicsCost {
+  template <typename T>
+  bool operator()(const T* qx, const T* tx, const T* qy, const T* ty, const T* k,
+                  T* residual) const {
+    return base.Residual(PointInCam(qx, tx, qy, ty, base.a_inverse, base.point), k, residual);
+  }
+  ReprojectionCost base;
+};
+
+struct ReprojectionWithRobotIntrinsicsCost {
+  template <typename T>
+  bool operator()(const T* qx, const T* tx, const T* qy, const T* ty, const T* correction,
+                  const T* k, T* residual) const {
+    return base.Residual(
+        CorrectedPointInCam(qx, tx, qy, ty, correction, base.a_inverse, base.point), k, residual);
   }
   ReprojectionCost base;
 };
@@ -81,15 +118,8 @@ struct DepthCost {
   template <typename T>
   bool operator()(const T* qx, const T* tx, const T* qy, const T* ty, const T* correction,
                   const T* scale, T* residual) const {
-    const Eigen::Map<const Eigen::Quaternion<T>> rx(qx), ry(qy);
-    const Eigen::Map<const Eigen::Matrix<T, 3, 1>> px(tx), py(ty);
-    const Eigen::Matrix<T, 3, 1> in_fixed = ry * point.cast<T>() + py;
-    const Eigen::Matrix<T, 3, 1> in_a =
-        a_inverse.rotation.cast<T>() * in_fixed + a_inverse.translation.cast<T>();
-    Eigen::Matrix<T, 3, 1> corrected;
-    ceres::AngleAxisRotatePoint(correction, in_a.data(), corrected.data());
-    corrected += Eigen::Matrix<T, 3, 1>(correction[3], correction[4], correction[5]);
-    const Eigen::Matrix<T, 3, 1> in_cam = rx.conjugate() * (corrected - px);
+    const Eigen::Matrix<T, 3, 1> in_cam =
+        CorrectedPointInCam(qx, tx, qy, ty, correction, a_inverse, point);
     residual[0] = (scale[0] * in_cam.z() - T(depth_m)) / T(sigma_m);
     return true;
   }
@@ -157,16 +187,22 @@ void SetManifolds(ceres::Problem& problem, RigidBlock& x, RigidBlock& y) {
   }
 }
 
-// The standard deviations of X from the covariance of `problem` at its current values, times
-// `variance`.
-void AddCovariance(ceres::Problem& problem, RigidBlock& x, double variance,
+// The standard deviations of X (and of the intrinsics `k`, when estimated) from the covariance of
+// `problem` at its current values, times `variance`.
+void AddCovariance(ceres::Problem& problem, RigidBlock& x, const double* k, double variance,
                    HandEyeRefineResult* result) {
   ceres::Covariance::Options covariance_options;
   covariance_options.algorithm_type = ceres::DENSE_SVD;
   covariance_options.null_space_rank = -1;
   ceres::Covariance covariance(covariance_options);
-  const std::vector<std::pair<const double*, const double*>> blocks = {{x.q, x.q}, {x.p, x.p}};
+  std::vector<std::pair<const double*, const double*>> blocks = {{x.q, x.q}, {x.p, x.p}};
+  if (k != nullptr) blocks.push_back({k, k});
   if (!covariance.Compute(blocks, &problem)) return;
+  if (k != nullptr) {
+    Eigen::Matrix4d intrinsics;
+    covariance.GetCovarianceBlock(k, k, intrinsics.data());
+    result->color_intrinsics_std = (intrinsics.diagonal() * variance).cwiseMax(0).cwiseSqrt();
+  }
   Eigen::Matrix3d rotation, translation;
   covariance.GetCovarianceBlockInTangentSpace(x.q, x.q, rotation.data());
   covariance.GetCovarianceBlockInTangentSpace(x.p, x.p, translation.data());
@@ -180,7 +216,7 @@ void AddCovariance(ceres::Problem& problem, RigidBlock& x, double variance,
 
 // `variance_factor` scales the covariance; <= 0: the a-posteriori one, cost / (residuals -
 // parameters), for problems whose one noise level was only assumed.
-HandEyeRefineResult Solve(ceres::Problem& problem, RigidBlock& x, RigidBlock& y,
+HandEyeRefineResult Solve(ceres::Problem& problem, RigidBlock& x, RigidBlock& y, const double* k,
                           const std::vector<HandEyePose>& poses,
                           const HandEyeRefineOptions& options,
                           std::chrono::steady_clock::time_point start, bool compute_covariance,
@@ -215,7 +251,9 @@ HandEyeRefineResult Solve(ceres::Problem& problem, RigidBlock& x, RigidBlock& y,
 
   const int dof = out.residuals - (problem.NumParameters() - 2);  // tangent dimensions
   out.variance_factor = variance_factor > 0 ? variance_factor : 2 * summary.final_cost / dof;
-  if (compute_covariance && dof > 0) AddCovariance(problem, x, out.variance_factor, &result);
+  if (compute_covariance && dof > 0) {
+    AddCovariance(problem, x, k, out.variance_factor, &result);
+  }
   out.time_ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   return result;
@@ -246,6 +284,29 @@ HandEyeRefineResult RefineHandEyeReprojection(const std::vector<HandEyePose>& po
       throw std::invalid_argument("RefineHandEyeReprojection: use_depth needs a depth per corner");
     }
   }
+  // The colour camera's pinhole part (fx, fy, cx, cy), when estimated: one camera for all poses.
+  std::array<double, 4> intrinsics{};
+  const Intrinsics* recorded = nullptr;
+  if (options.estimate_intrinsics) {
+    for (const HandEyeCorners& c : corners) {
+      if (c.pixels.empty()) continue;
+      if (recorded == nullptr) recorded = &c.intrinsics;
+      if (c.intrinsics.width != recorded->width || c.intrinsics.height != recorded->height ||
+          c.intrinsics.fx != recorded->fx || c.intrinsics.fy != recorded->fy ||
+          c.intrinsics.cx != recorded->cx || c.intrinsics.cy != recorded->cy) {
+        throw std::invalid_argument(
+            "RefineHandEyeReprojection: estimating the intrinsics needs one camera for all poses");
+      }
+    }
+    if (recorded != nullptr && recorded->HasDistortion()) {
+      throw std::invalid_argument(
+          "RefineHandEyeReprojection: estimating the intrinsics needs a distortion-free stream");
+    }
+    if (recorded != nullptr) {
+      intrinsics = {recorded->fx, recorded->fy, recorded->cx, recorded->cy};
+    }
+  }
+  double* intrinsics_block = recorded != nullptr ? intrinsics.data() : nullptr;
   RigidBlock x(initial.x), y(initial.fixed_from_target);
   std::vector<std::array<double, 6>> corrections(poses.size(), std::array<double, 6>{});
   double depth_scale = 1;
@@ -264,9 +325,20 @@ HandEyeRefineResult RefineHandEyeReprojection(const std::vector<HandEyePose>& po
       double* correction = corrections[i].data();
       for (size_t k = 0; k < c.pixels.size(); ++k) {
         const Eigen::Vector3d ray = c.intrinsics.Deproject(c.pixels[k], 1.0);
-        const ReprojectionCost base{a_inverse,       c.points_in_target[k], ray.head<2>(),
-                                    c.intrinsics.fx, c.intrinsics.fy,       sigma_px};
-        if (options.estimate_robot_errors) {
+        const ReprojectionCost base{
+            a_inverse,       c.points_in_target[k], ray.head<2>(),   c.intrinsics.fx,
+            c.intrinsics.fy, c.intrinsics.cx,       c.intrinsics.cy, sigma_px};
+        if (intrinsics_block != nullptr && options.estimate_robot_errors) {
+          pixel_blocks->push_back(problem.AddResidualBlock(
+              new ceres::AutoDiffCostFunction<ReprojectionWithRobotIntrinsicsCost, 2, 4, 3, 4, 3, 6,
+                                              4>(new ReprojectionWithRobotIntrinsicsCost{base}),
+              MakeLoss(weighted), x.q, x.p, y.q, y.p, correction, intrinsics_block));
+        } else if (intrinsics_block != nullptr) {
+          pixel_blocks->push_back(problem.AddResidualBlock(
+              new ceres::AutoDiffCostFunction<ReprojectionIntrinsicsCost, 2, 4, 3, 4, 3, 4>(
+                  new ReprojectionIntrinsicsCost{base}),
+              MakeLoss(weighted), x.q, x.p, y.q, y.p, intrinsics_block));
+        } else if (options.estimate_robot_errors) {
           pixel_blocks->push_back(problem.AddResidualBlock(
               new ceres::AutoDiffCostFunction<ReprojectionWithRobotCost, 2, 4, 3, 4, 3, 6>(
                   new ReprojectionWithRobotCost{base}),
@@ -328,7 +400,7 @@ HandEyeRefineResult RefineHandEyeReprojection(const std::vector<HandEyePose>& po
           "need at least 3 poses with corners, got " + std::to_string(poses_used);
       return result;
     }
-    result = Solve(problem, x, y, poses, options, start,
+    result = Solve(problem, x, y, intrinsics_block, poses, options, start,
                    /*compute_covariance=*/options.compute_covariance && !two_levels, 0);
     result.summary.poses = poses_used;
     result.summary.pixel_sigma_px = sigma_px;
@@ -354,7 +426,7 @@ HandEyeRefineResult RefineHandEyeReprojection(const std::vector<HandEyePose>& po
       build(estimate, weighted, &unused);
       SetManifolds(weighted, x, y);
       result.summary.variance_factor = 1;
-      AddCovariance(weighted, x, 1.0, &result);
+      AddCovariance(weighted, x, intrinsics_block, 1.0, &result);
     }
     if (pass == 0) {
       first_initial_cost = result.summary.initial_cost;
@@ -366,7 +438,15 @@ HandEyeRefineResult RefineHandEyeReprojection(const std::vector<HandEyePose>& po
   // "Before" is the closed form's start (in the first pass's weights).
   result.summary.initial_cost = first_initial_cost;
   result.summary.initial_rms = first_initial_rms;
-  // Pixel RMS of the refined model (with the robot corrections when estimated).
+  if (intrinsics_block != nullptr && result.summary.success) {
+    Intrinsics refined = *recorded;
+    refined.fx = intrinsics[0];
+    refined.fy = intrinsics[1];
+    refined.cx = intrinsics[2];
+    refined.cy = intrinsics[3];
+    result.color_intrinsics = refined;
+  }
+  // Pixel RMS of the refined model (with the robot corrections and intrinsics when estimated).
   double sum = 0, depth_sum = 0;
   int n = 0, depth_n = 0;
   for (size_t i = 0; i < poses.size() && result.summary.success; ++i) {
@@ -384,9 +464,10 @@ HandEyeRefineResult RefineHandEyeReprojection(const std::vector<HandEyePose>& po
     const Rigid3d cam_from_target = result.x.Inverse() * correction *
                                     HandEyeA(poses[i], options.configuration).Inverse() *
                                     result.fixed_from_target;
+    const Intrinsics& camera = result.color_intrinsics ? *result.color_intrinsics : c.intrinsics;
     for (size_t k = 0; k < c.pixels.size(); ++k) {
       const Eigen::Vector3d in_cam = cam_from_target * c.points_in_target[k];
-      sum += (c.intrinsics.Project(in_cam) - c.pixels[k]).squaredNorm();
+      sum += (camera.Project(in_cam) - c.pixels[k]).squaredNorm();
       ++n;
       if (options.use_depth && c.depth_m[k] > 0 && std::isfinite(c.depth_m[k])) {
         depth_sum += std::pow(depth_scale * in_cam.z() - c.depth_m[k], 2);
@@ -421,7 +502,7 @@ HandEyeRefineResult RefineHandEyePoses(const std::vector<HandEyePose>& poses,
                      options.rotation_sigma_rad, options.translation_sigma_m});
     problem.AddResidualBlock(cost, nullptr, x.q, x.p, y.q, y.p);
   }
-  return Solve(problem, x, y, poses, options, start, options.compute_covariance,
+  return Solve(problem, x, y, nullptr, poses, options, start, options.compute_covariance,
                /*variance_factor=*/0);
 }
 

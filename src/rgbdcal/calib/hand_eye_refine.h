@@ -3,6 +3,8 @@
 // Unknowns: X (tcp_from_cam eye-in-hand, base_from_cam eye-to-hand) and Y, the constant pose of
 // the target (base_from_target eye-in-hand, tcp_from_target eye-to-hand), so that for every pose
 //   cam_from_target_i = X^-1 * A_i^-1 * Y,   A_i = base_from_tcp_i (or its inverse eye-to-hand).
+// Optionally (reprojection) also the colour camera's pinhole part, fx, fy, cx, cy: a hand-eye
+// sequence views one board from many directions, as a camera calibration does.
 // Two objectives:
 //  - RefineHandEyeReprojection: the reprojection error of every observed target corner in every
 //    pose (pixels; a robust loss damps bad corners). The robot poses A_i are taken as exact. The
@@ -23,6 +25,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -72,6 +75,11 @@ struct HandEyeRefineOptions {
   bool use_depth = false;
   double depth_sigma_at_1m_m = 0.002;
   bool estimate_depth_scale = true;
+  // Reprojection: also estimate the colour camera's pinhole part (fx, fy, cx, cy), one for all
+  // poses, from the recorded values (the factory calibration can be off: a 2 px principal point
+  // error moves every lifted corner ~2 mm at 1 m). Needs every pose's corners seen with the same
+  // distortion-free intrinsics (the D415's colour stream has none); throws otherwise.
+  bool estimate_intrinsics = false;
   int max_iterations = 100;
   bool compute_covariance = true;
   bool Check() const;
@@ -106,6 +114,10 @@ struct HandEyeRefineResult {
   // translation, mm. Zero when the covariance was not computed.
   Eigen::Vector3d rotation_std_deg = Eigen::Vector3d::Zero();
   Eigen::Vector3d translation_std_mm = Eigen::Vector3d::Zero();
+  // With HandEyeRefineOptions::estimate_intrinsics: the colour intrinsics as estimated (the
+  // recorded ones with fx, fy, cx, cy refined), and the standard deviations of fx, fy, cx, cy, px.
+  std::optional<Intrinsics> color_intrinsics;
+  Eigen::Vector4d color_intrinsics_std = Eigen::Vector4d::Zero();
   HandEyeResiduals residuals;  // AX = XB residuals of the refined X on the poses
   HandEyeRefineSummary summary;
 };

@@ -263,6 +263,115 @@ TEST(HandEyeRefineTest, StandardDeviationsWithRobotPriorsMatchTheErrors) {
   EXPECT_GT(rms[2], 2.0);
 }
 
+// The corners of `scene` as a camera whose recorded intrinsics are off by a factory-calibration
+// error: fx +0.5 %, fy -0.4 %, cx +2 px, cy -1.5 px (the pixels stay those of the true camera).
+std::vector<HandEyeCorners> WithRecordedIntrinsicsOff(const CornerScene& scene) {
+  std::vector<HandEyeCorners> corners = scene.corners;
+  for (HandEyeCorners& c : corners) {
+    c.intrinsics.fx *= 1.005;
+    c.intrinsics.fy *= 0.996;
+    c.intrinsics.cx += 2.0;
+    c.intrinsics.cy -= 1.5;
+  }
+  return corners;
+}
+
+Eigen::Vector4d PinholeOf(const Intrinsics& intrinsics) {
+  return {intrinsics.fx, intrinsics.fy, intrinsics.cx, intrinsics.cy};
+}
+
+// Exact corners seen through recorded intrinsics that are off: with the intrinsics estimated the
+// refinement recovers the true ones (1e-4 px, 1e-7 of fx) and X (1e-6 m, rad); without, X is
+// biased.
+TEST(HandEyeRefineTest, EstimatedIntrinsicsRecoverTheTrueCameraFromExactCorners) {
+  std::mt19937_64 rng(5);
+  const CornerScene scene = MakeCornerScene(rng, 15, 1e-9);
+  const std::vector<HandEyeCorners> corners = WithRecordedIntrinsicsOff(scene);
+  const HandEyeResult initial = SolveHandEye(scene.poses, HandEyeMethod::kHoraud);
+  ASSERT_TRUE(initial.summary.success);
+  HandEyeRefineOptions options;
+  options.estimate_robot_errors = false;
+  options.estimate_intrinsics = true;
+  const HandEyeRefineResult refined =
+      RefineHandEyeReprojection(scene.poses, corners, initial, options);
+  ASSERT_TRUE(refined.summary.success) << refined.summary.message;
+  ASSERT_TRUE(refined.color_intrinsics.has_value());
+  EXPECT_LT(
+      (PinholeOf(*refined.color_intrinsics) - PinholeOf(scene.intrinsics)).cwiseAbs().maxCoeff(),
+      1e-4);
+  EXPECT_EQ(refined.color_intrinsics->width, 1280);
+  EXPECT_THAT(refined.x, Rigid3dNear(scene.tcp_from_cam, 1e-6, 1e-6));
+  EXPECT_LT(refined.summary.reprojection_rms_px, 1e-5);
+  EXPECT_TRUE(refined.summary.covariance_ok);
+  EXPECT_GT(refined.color_intrinsics_std.minCoeff(), 0);
+
+  options.estimate_intrinsics = false;
+  const HandEyeRefineResult biased =
+      RefineHandEyeReprojection(scene.poses, corners, initial, options);
+  ASSERT_TRUE(biased.summary.success);
+  EXPECT_FALSE(biased.color_intrinsics.has_value());
+  EXPECT_GT(TranslationDistance(biased.x, scene.tcp_from_cam), 5e-4);
+  EXPECT_GT(biased.summary.reprojection_rms_px, 0.3);
+  std::printf("recorded intrinsics off: X off by %.3f mm without estimating them, %.1e with\n",
+              TranslationDistance(biased.x, scene.tcp_from_cam) * 1e3,
+              TranslationDistance(refined.x, scene.tcp_from_cam) * 1e3);
+}
+
+// Noisy corners (0.1 px) and robot poses (0.15 mm, 0.015 deg per axis), 30 poses, 8 trials: the
+// estimated fx, fy, cx, cy lie within their reported standard deviations as normal errors do
+// (normalised RMS 0.6-1.5, none beyond 4.5).
+TEST(HandEyeRefineTest, EstimatedIntrinsicsAreWithinTheirStandardDeviations) {
+  std::mt19937_64 rng(9);
+  double sum = 0, largest = 0;
+  int n = 0;
+  Eigen::Vector4d std_sum = Eigen::Vector4d::Zero();
+  constexpr int kTrials = 8;
+  for (int trial = 0; trial < kTrials; ++trial) {
+    const CornerScene scene = MakeCornerScene(rng, 30, 0.1, 0.00015, DegToRad(0.015));
+    const std::vector<HandEyeCorners> corners = WithRecordedIntrinsicsOff(scene);
+    const HandEyeResult initial = SolveHandEye(scene.poses, HandEyeMethod::kHoraud);
+    ASSERT_TRUE(initial.summary.success);
+    HandEyeRefineOptions options;
+    options.estimate_intrinsics = true;
+    const HandEyeRefineResult r = RefineHandEyeReprojection(scene.poses, corners, initial, options);
+    ASSERT_TRUE(r.summary.success && r.summary.covariance_ok) << "trial " << trial;
+    const Eigen::Vector4d z = (PinholeOf(*r.color_intrinsics) - PinholeOf(scene.intrinsics))
+                                  .cwiseQuotient(r.color_intrinsics_std);
+    sum += z.squaredNorm();
+    largest = std::max(largest, z.cwiseAbs().maxCoeff());
+    std_sum += r.color_intrinsics_std;
+    n += 4;
+  }
+  const double rms = std::sqrt(sum / n);
+  std::printf(
+      "intrinsics: normalised error RMS %.2f (largest %.2f); mean std fx %.3f fy %.3f "
+      "cx %.3f cy %.3f px\n",
+      rms, largest, std_sum[0] / kTrials, std_sum[1] / kTrials, std_sum[2] / kTrials,
+      std_sum[3] / kTrials);
+  EXPECT_GT(rms, 0.6);
+  EXPECT_LT(rms, 1.5);
+  EXPECT_LT(largest, 4.5);
+}
+
+TEST(HandEyeRefineTest, EstimatingIntrinsicsNeedsOneDistortionFreeCamera) {
+  std::mt19937_64 rng(3);
+  const CornerScene scene = MakeCornerScene(rng, 6, 0.1);
+  const HandEyeResult initial = SolveHandEye(scene.poses, HandEyeMethod::kHoraud);
+  HandEyeRefineOptions options;
+  options.estimate_intrinsics = true;
+  std::vector<HandEyeCorners> corners = scene.corners;
+  corners[2].intrinsics.fx += 1;
+  EXPECT_THROW(RefineHandEyeReprojection(scene.poses, corners, initial, options),
+               std::invalid_argument);
+  corners = scene.corners;
+  for (HandEyeCorners& c : corners) {
+    c.intrinsics.model = DistortionModel::kBrownConrady;
+    c.intrinsics.coeffs[0] = 0.1;
+  }
+  EXPECT_THROW(RefineHandEyeReprojection(scene.poses, corners, initial, options),
+               std::invalid_argument);
+}
+
 TEST(HandEyeRefineTest, FailsWithTooFewPosesAndRejectsBadSizes) {
   std::mt19937_64 rng(2);
   const HandEyeProblem problem =
