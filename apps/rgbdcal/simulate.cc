@@ -79,6 +79,9 @@ CommandAction SetupSimulate(CLI::App& app, const GlobalOptions& globals) {
   app.add_option("--calibration-center-px", scenario.calibration_center_sigma_px,
                  "Factory calibration error: sigma of each principal point coordinate, px")
       ->capture_default_str();
+  app.add_option("--calibration-streams", scenario.calibration_streams,
+                 "Streams whose intrinsics carry those errors: both, color or depth")
+      ->capture_default_str();
   return [state, &globals] {
     state->options.scenario.rig_build_sigma_m = state->rig_build_mm * 1e-3;
     state->options.scenario.handeye_error_sigma_m = state->handeye_error_mm * 1e-3;

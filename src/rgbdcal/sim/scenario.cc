@@ -262,6 +262,11 @@ void ScenarioOptions::Check() const {
        (depth_width < 160 || depth_height < 120 || depth_width > 4096 || depth_height > 4096))) {
     throw InputError("--depth-size must be between 160x120 and 4096x4096");
   }
+  if (calibration_streams != "both" && calibration_streams != "color" &&
+      calibration_streams != "depth") {
+    throw InputError("--calibration-streams must be both, color or depth, not '" +
+                     calibration_streams + "'");
+  }
   // Written as !(x >= 0 && ...) so that NaN is rejected too; 1 (100 %) bounds the depth bias,
   // 100 px the principal point's error.
   if (!robot.Check() || !PlausibleSigmaM(rig_build_sigma_m) ||
@@ -301,8 +306,13 @@ Scenario BuildScenario(const ScenarioOptions& options) {
       recorded.cy += options.calibration_center_sigma_px * scale * normal(calibration_rng);
       return recorded;
     };
-    scenario.calibration.depth_intrinsics = perturb(scenario.camera.depth_intrinsics);
-    scenario.calibration.color_intrinsics = perturb(scenario.camera.color_intrinsics);
+    const Intrinsics depth = perturb(scenario.camera.depth_intrinsics);
+    const Intrinsics color = perturb(scenario.camera.color_intrinsics);
+    const std::string& streams = options.calibration_streams;
+    scenario.calibration.depth_intrinsics =
+        streams == "color" ? scenario.camera.depth_intrinsics : depth;
+    scenario.calibration.color_intrinsics =
+        streams == "depth" ? scenario.camera.color_intrinsics : color;
     scenario.calibration.color_from_depth =
         scenario.camera.color_from_depth *
         RandomPerturbation(options.calibration_extrinsics_sigma_m,

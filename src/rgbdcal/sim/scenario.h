@@ -76,6 +76,9 @@ struct ScenarioOptions {
   double calibration_center_sigma_px = 0;
   double calibration_extrinsics_sigma_m = 0;
   double calibration_extrinsics_sigma_deg = 0;
+  // Which streams' intrinsics carry the focal and principal point errors: "both", "color" or
+  // "depth" (the draws are the same whichever: a seed's colour error is the same alone or not).
+  std::string calibration_streams = "both";
   RobotErrorOptions robot;
 
   // Throws InputError for an unknown scenario or out-of-range values.

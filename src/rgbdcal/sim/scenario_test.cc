@@ -291,6 +291,31 @@ TEST(Scenario, DepthOfAnotherSizeScalesOnlyTheDepthIntrinsics) {
   EXPECT_THROW(options.Check(), InputError);
 }
 
+// The factory-calibration error lands on the streams named, with the same draws whichever.
+TEST(Scenario, CalibrationErrorsLandOnTheStreamsNamed) {
+  ScenarioOptions options = Options("paper-cuboid");
+  options.calibration_focal_sigma = 0.005;
+  options.calibration_center_sigma_px = 2;
+  const Scenario both = BuildScenario(options);
+  options.calibration_streams = "color";
+  const Scenario color = BuildScenario(options);
+  options.calibration_streams = "depth";
+  const Scenario depth = BuildScenario(options);
+  const auto pinhole = [](const Intrinsics& k) { return Eigen::Vector4d(k.fx, k.fy, k.cx, k.cy); };
+  const Eigen::Vector4d exact_color = pinhole(both.camera.color_intrinsics);
+  const Eigen::Vector4d exact_depth = pinhole(both.camera.depth_intrinsics);
+  EXPECT_GT((pinhole(both.calibration.color_intrinsics) - exact_color).cwiseAbs().maxCoeff(), 0.1);
+  EXPECT_GT((pinhole(both.calibration.depth_intrinsics) - exact_depth).cwiseAbs().maxCoeff(), 0.1);
+  EXPECT_EQ(pinhole(color.calibration.color_intrinsics),
+            pinhole(both.calibration.color_intrinsics));
+  EXPECT_EQ(pinhole(color.calibration.depth_intrinsics), exact_depth);
+  EXPECT_EQ(pinhole(depth.calibration.depth_intrinsics),
+            pinhole(both.calibration.depth_intrinsics));
+  EXPECT_EQ(pinhole(depth.calibration.color_intrinsics), exact_color);
+  options.calibration_streams = "infrared";
+  EXPECT_THROW(options.Check(), InputError);
+}
+
 TEST(Scenario, BadOptionsAreInputErrors) {
   ScenarioOptions options;
   options.scenario = "paper-pyramid";
