@@ -131,10 +131,68 @@ void HandEyeSigmasFromResult(const YAML::Node& hand_eye, ErrorBudget* budget) {
   }
 }
 
+// A YAML mapping of plain values and lists as JSON (integers, numbers, true/false and strings), for
+// the JSON parsers of io/image_folder.h.
+nlohmann::json YamlToJson(const YAML::Node& node) {
+  if (node.IsMap()) {
+    nlohmann::json out = nlohmann::json::object();
+    for (const auto& entry : node) out[entry.first.Scalar()] = YamlToJson(entry.second);
+    return out;
+  }
+  if (node.IsSequence()) {
+    nlohmann::json out = nlohmann::json::array();
+    for (const YAML::Node& item : node) out.push_back(YamlToJson(item));
+    return out;
+  }
+  if (!node.IsScalar()) return nullptr;
+  if (node.Tag() == "!") return node.Scalar();  // quoted: a string
+  long long integer = 0;
+  double number = 0;
+  bool flag = false;
+  if (YAML::convert<long long>::decode(node, integer)) return integer;
+  if (YAML::convert<double>::decode(node, number)) return number;
+  if (YAML::convert<bool>::decode(node, flag)) return flag;
+  return node.Scalar();
+}
+
+// `color_intrinsics:` -- one camera's {width, height, fx, fy, cx, cy, model, coeffs} inline, or
+// the name of a file holding them: the output of `rgbdcal handeye --intrinsics --out FILE.yaml`
+// (its top-level color_intrinsics) or a JSON file as `detect --intrinsics` reads.
+Intrinsics ParseColorIntrinsicsKey(const YAML::Node& node, const fs::path& file, fs::path* source) {
+  if (node.IsMap()) {
+    *source = file;
+    return IntrinsicsFromJson(YamlToJson(node), file, "color_intrinsics");
+  }
+  if (!node.IsScalar()) {
+    throw InputError(file, "'color_intrinsics' must be intrinsics or the name of a file");
+  }
+  const fs::path named = file.parent_path() / node.Scalar();
+  std::error_code ec;
+  if (!fs::is_regular_file(named, ec)) {
+    throw InputError(file, "'color_intrinsics' names " + named.string() + ", which is not a file");
+  }
+  *source = named;
+  const std::string extension = named.extension().string();
+  if (extension != ".yaml" && extension != ".yml") return ReadColorIntrinsicsJson(named);
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(named.string());
+  } catch (const YAML::Exception& e) {
+    throw InputError(named, std::string("invalid YAML: ") + e.what());
+  }
+  if (!root.IsMap() || !root["color_intrinsics"] || !root["color_intrinsics"].IsMap()) {
+    throw InputError(named,
+                     "has no top-level color_intrinsics (the output of `rgbdcal handeye "
+                     "--refine --intrinsics --out`)");
+  }
+  return IntrinsicsFromJson(YamlToJson(root["color_intrinsics"]), named, "color_intrinsics");
+}
+
 DatasetConfig ParseConfigRoot(const YAML::Node& root, const fs::path& file) {
   if (!root.IsMap()) throw InputError(file, "must hold a YAML mapping");
-  static const std::set<std::string> kKeys = {"prefix",        "rig",         "tcp_from_cam",
-                                              "configuration", "conventions", "uncertainty"};
+  static const std::set<std::string> kKeys = {"prefix",          "rig",         "tcp_from_cam",
+                                              "configuration",   "conventions", "uncertainty",
+                                              "color_intrinsics"};
   for (const auto& entry : root) {
     if (!entry.first.IsScalar()) throw InputError(file, "keys must be plain names");
     const std::string& key = entry.first.Scalar();
@@ -222,6 +280,10 @@ DatasetConfig ParseConfigRoot(const YAML::Node& root, const fs::path& file) {
       config.tcp_from_cam = ReadTransform(tcp, file, "tcp_from_cam");
     }
   }
+  if (const YAML::Node intrinsics = root["color_intrinsics"]) {
+    config.color_intrinsics =
+        ParseColorIntrinsicsKey(intrinsics, file, &config.color_intrinsics_file);
+  }
   return config;
 }
 
@@ -233,6 +295,20 @@ DatasetConfig ParseDatasetConfig(std::string_view text, const fs::path& file) {
   } catch (const YAML::Exception& e) {
     throw InputError(file, std::string("invalid YAML: ") + e.what());
   }
+}
+
+Intrinsics ColorIntrinsicsFor(const DatasetConfig& config, const Intrinsics& recorded,
+                              const fs::path& recording) {
+  if (!config.color_intrinsics) return recorded;
+  const Intrinsics& stated = *config.color_intrinsics;
+  if (stated.width != recorded.width || stated.height != recorded.height) {
+    throw InputError(recording,
+                     "colour stream is " + std::to_string(recorded.width) + "x" +
+                         std::to_string(recorded.height) + ", but the color_intrinsics " + "of " +
+                         config.color_intrinsics_file.string() + " are for " +
+                         std::to_string(stated.width) + "x" + std::to_string(stated.height));
+  }
+  return stated;
 }
 
 DatasetConfig ReadDatasetConfig(const fs::path& dir) {

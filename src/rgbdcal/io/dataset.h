@@ -14,6 +14,10 @@
 //   configuration: eye_in_hand         # hand-eye datasets: eye_in_hand (default) or eye_to_hand
 //   uncertainty: {robot_accuracy_mm: 0.15, robot_accuracy_deg: 0.015, rig_build_mm: 0.6,
 //                 rig_build_deg: 0.12, handeye_mm: 0.4, handeye_deg: 0.03}   # optional, each key
+//   color_intrinsics: handeye.yaml     # optional: the colour camera's intrinsics in place of the
+//                                      # recordings' (`rgbdcal handeye --refine --intrinsics`), a
+//                                      # JSON file as `detect --intrinsics` reads, or inline
+//                                      # {width, height, fx, fy, cx, cy, model, coeffs}
 // Unknown keys are an error.
 #pragma once
 
@@ -26,6 +30,7 @@
 
 #include "rgbdcal/geometry/rigid3.h"
 #include "rgbdcal/io/robtarget.h"
+#include "rgbdcal/sensor/intrinsics.h"
 #include "rgbdcal/target/rig.h"
 
 namespace rgbdcal {
@@ -51,6 +56,10 @@ struct DatasetConfig {
   // robtarget: mm and w,x,y,z).
   RobTargetOptions robot_pose;
   ErrorBudget uncertainty;
+  // The colour camera's intrinsics, when rgbdcal.yaml states them (a factory calibration can be
+  // off), and where they came from (the file named, or rgbdcal.yaml itself).
+  std::optional<Intrinsics> color_intrinsics;
+  std::filesystem::path color_intrinsics_file;
 };
 
 // Throws InputError naming the file and key for a missing or malformed rgbdcal.yaml.
@@ -58,6 +67,12 @@ DatasetConfig ReadDatasetConfig(const std::filesystem::path& dataset_dir);
 // The same from the text of `file` (which names the source in errors; `rig: FILE.yaml` is read
 // relative to its folder).
 DatasetConfig ParseDatasetConfig(std::string_view text, const std::filesystem::path& file);
+
+// The colour intrinsics to use for `recording`, whose stream states `recorded`: the config's
+// color_intrinsics when it has them, else `recorded`. Throws InputError naming the recording when
+// the stated ones are for another image size.
+Intrinsics ColorIntrinsicsFor(const DatasetConfig& config, const Intrinsics& recorded,
+                              const std::filesystem::path& recording);
 
 struct DatasetView {
   int camera = 0;

@@ -93,6 +93,77 @@ TEST(DatasetConfig, UncertaintyStatesTheErrorBudgetKeyByKey) {
 
 // Fuzzing regressions: yaml-cpp's own exceptions (a key or a prefix that is not a plain scalar)
 // escaped as internal errors; now every one is an InputError naming the file.
+constexpr const char* kIntrinsics =
+    "{width: 848, height: 480, fx: 610.5, fy: 610.25, cx: 424.5, cy: 239.75, model: none, "
+    "coeffs: [0, 0, 0, 0, 0]}";
+
+TEST(DatasetConfig, ColourIntrinsicsAreStatedInlineOrByAFile) {
+  const DatasetConfig none = ParseDatasetConfig(RigBlock(), "data/rgbdcal.yaml");
+  EXPECT_FALSE(none.color_intrinsics.has_value());
+  const DatasetConfig inline_config = ParseDatasetConfig(
+      RigBlock() + "color_intrinsics: " + kIntrinsics + "\n", "data/rgbdcal.yaml");
+  ASSERT_TRUE(inline_config.color_intrinsics.has_value());
+  EXPECT_EQ(inline_config.color_intrinsics->width, 848);
+  EXPECT_EQ(inline_config.color_intrinsics->height, 480);
+  EXPECT_DOUBLE_EQ(inline_config.color_intrinsics->fy, 610.25);
+  EXPECT_DOUBLE_EQ(inline_config.color_intrinsics->cy, 239.75);
+  EXPECT_EQ(inline_config.color_intrinsics_file, fs::path("data/rgbdcal.yaml"));
+
+  TempDir dir("dataset_intrinsics");
+  // A hand-eye result's top-level color_intrinsics, and a JSON camera as `detect` reads.
+  std::ofstream(dir / "handeye.yaml")
+      << "configuration: eye_in_hand\ncolor_intrinsics: " << kIntrinsics << "\nresult: {}\n";
+  std::ofstream(dir / "camera.json")
+      << R"({"width": 848, "height": 480, "fx": 611, "fy": 612, "cx": 420, "cy": 240,)"
+      << R"( "model": "none", "coeffs": [0, 0, 0, 0, 0]})";
+  const DatasetConfig from_yaml =
+      ParseDatasetConfig(RigBlock() + "color_intrinsics: handeye.yaml\n", dir / "rgbdcal.yaml");
+  ASSERT_TRUE(from_yaml.color_intrinsics.has_value());
+  EXPECT_DOUBLE_EQ(from_yaml.color_intrinsics->fx, 610.5);
+  EXPECT_EQ(from_yaml.color_intrinsics_file, dir / "handeye.yaml");
+  const DatasetConfig from_json =
+      ParseDatasetConfig(RigBlock() + "color_intrinsics: camera.json\n", dir / "rgbdcal.yaml");
+  ASSERT_TRUE(from_json.color_intrinsics.has_value());
+  EXPECT_DOUBLE_EQ(from_json.color_intrinsics->fy, 612);
+
+  // Used in place of a recording's of the same size; another size is an error naming both.
+  Intrinsics recorded = *from_json.color_intrinsics;
+  recorded.fx = 600;
+  EXPECT_DOUBLE_EQ(ColorIntrinsicsFor(from_json, recorded, "v_0_1.bag").fx, 611);
+  EXPECT_DOUBLE_EQ(ColorIntrinsicsFor(none, recorded, "v_0_1.bag").fx, 600);
+  recorded.width = 1280;
+  recorded.height = 720;
+  EXPECT_THAT([&] { ColorIntrinsicsFor(from_json, recorded, "v_0_1.bag"); },
+              ::testing::ThrowsMessage<InputError>(
+                  HasSubstr("v_0_1.bag: colour stream is 1280x720, but the color_intrinsics of " +
+                            (dir / "camera.json").string() + " are for 848x480")));
+
+  // Errors name the file and the key.
+  const auto error_in = [&](const std::string& value) {
+    try {
+      ParseDatasetConfig(RigBlock() + "color_intrinsics: " + value + "\n", dir / "rgbdcal.yaml");
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_THAT(error_in("missing.yaml"), HasSubstr("which is not a file"));
+  EXPECT_THAT(error_in("[1, 2]"), HasSubstr("'color_intrinsics' must be intrinsics or the name"));
+  EXPECT_THAT(error_in("{width: 848, height: 480, fx: -1, fy: 1, cx: 0, cy: 0, model: none, "
+                       "coeffs: [0, 0, 0, 0, 0]}"),
+              HasSubstr("rgbdcal.yaml: 'color_intrinsics'"));
+  EXPECT_THAT(error_in("{width: 848, height: 480, fx: 1, fy: 1, cx: 0, cy: 0, model: none, "
+                       "coeffs: [0, 0, 0, 0, 0], skew: 0}"),
+              HasSubstr("unknown key 'color_intrinsics.skew'"));
+  EXPECT_THAT(error_in("{width: 848, height: 480, fx: .nan, fy: 1, cx: 0, cy: 0, model: none, "
+                       "coeffs: [0, 0, 0, 0, 0]}"),
+              HasSubstr("'color_intrinsics"));
+  std::ofstream(dir / "other.yaml") << "configuration: eye_in_hand\n";
+  EXPECT_THAT(error_in("other.yaml"), HasSubstr("other.yaml: has no top-level color_intrinsics"));
+  std::ofstream(dir / "broken.json") << "{";
+  EXPECT_THAT(error_in("broken.json"), HasSubstr("broken.json"));
+}
+
 TEST(DatasetConfig, NonScalarKeysAndValuesAreInputErrors) {
   EXPECT_THAT(ConfigError("? [a, b]\n: 1\n" + RigBlock()),
               HasSubstr("data/rgbdcal.yaml: keys must be plain names"));

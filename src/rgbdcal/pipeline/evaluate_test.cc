@@ -452,6 +452,92 @@ TEST(EvaluateErrorBudget, TheStatedRobotAccuracyKeepsTheBundleHonest) {
   EXPECT_GT(without.z_rms, 2.5);
 }
 
+// A unit whose recorded colour intrinsics are off (the simulator's factory-calibration error, 0.5 %
+// focal and 2 px principal point sigmas, colour only): every lifted corner looks along the wrong
+// ray and PnP places the boards wrong. With the camera's intrinsics stated in rgbdcal.yaml (here
+// the true ones; `handeye --refine --intrinsics` estimates them, pipeline/hand_eye_dataset_test)
+// the truth poses' RMSE against the truth falls back to the depth noise's, and the rig chain,
+// which rests on PnP, is placed as well as on a unit without the error.
+TEST(EvaluateColourIntrinsics, StatedIntrinsicsReplaceAnOffFactoryCalibration) {
+  const auto simulate = [](const fs::path& dir, double focal_sigma, double center_sigma_px) {
+    sim::SimulateOptions options;
+    options.scenario.sets = 2;
+    options.scenario.seed = 3;
+    options.scenario.calibration_focal_sigma = focal_sigma;
+    options.scenario.calibration_center_sigma_px = center_sigma_px;
+    options.scenario.calibration_streams = "color";
+    options.frames = 1;
+    options.progress.enabled = false;
+    sim::SimulateDataset(options, dir);
+  };
+  TempDir off("evaluate_intrinsics_off"), exact("evaluate_intrinsics_exact");
+  simulate(off.path(), 0.005, 2);
+  simulate(exact.path(), 0, 0);
+  // The off unit's folder again, with its true colour intrinsics stated (JSON is YAML).
+  TempDir stated("evaluate_intrinsics_stated");
+  for (const fs::directory_entry& entry : fs::directory_iterator(off.path())) {
+    fs::create_hard_link(entry.path(), stated.path() / entry.path().filename());
+  }
+  std::ifstream truth_in(off.path() / "truth.json");
+  const json truth = json::parse(truth_in);
+  fs::remove(stated.path() / "rgbdcal.yaml");
+  fs::copy_file(off.path() / "rgbdcal.yaml", stated.path() / "rgbdcal.yaml");
+  std::ofstream(stated.path() / "rgbdcal.yaml", std::ios::app)
+      << "color_intrinsics: " << truth["intrinsics"]["color"].dump() << "\n";
+
+  EvaluateOptions options;
+  options.methods = {"truth", "cuboid"};
+  options.references = {"truth"};
+  options.filters = "off";
+  options.progress.enabled = false;
+  struct Outcome {
+    double truth_rmse_mm = 0, cuboid_corners_mm = 0;
+  };
+  const auto evaluate = [&](const fs::path& dir) {
+    const EvaluationResult result = EvaluateDataset(dir, options);
+    Outcome outcome;
+    for (const MethodReferenceStats& stats : result.stats) {
+      if (stats.method == "truth") outcome.truth_rmse_mm = stats.pooled.rmse_mm;
+    }
+    double sq = 0;
+    int n = 0;
+    for (const PoseError& error : result.pose_errors) {
+      if (error.method != "cuboid") continue;
+      sq += error.board_rms_mm * error.board_rms_mm;
+      ++n;
+    }
+    EXPECT_EQ(n, 12);
+    outcome.cuboid_corners_mm = std::sqrt(sq / std::max(n, 1));
+    return outcome;
+  };
+  const Outcome with_off = evaluate(off.path());
+  const Outcome with_stated = evaluate(stated.path());
+  const Outcome with_exact = evaluate(exact.path());
+  std::printf(
+      "truth poses' RMSE vs truth: recorded intrinsics %.2f mm, stated %.2f, exact unit %.2f; "
+      "cuboid at the corners %.2f, %.2f, %.2f mm\n",
+      with_off.truth_rmse_mm, with_stated.truth_rmse_mm, with_exact.truth_rmse_mm,
+      with_off.cuboid_corners_mm, with_stated.cuboid_corners_mm, with_exact.cuboid_corners_mm);
+  EXPECT_GT(with_off.truth_rmse_mm, 1.5 * with_exact.truth_rmse_mm);
+  EXPECT_LT(with_stated.truth_rmse_mm, 1.05 * with_exact.truth_rmse_mm);
+  EXPECT_GT(with_off.cuboid_corners_mm, 2 * with_exact.cuboid_corners_mm);
+  EXPECT_LT(with_stated.cuboid_corners_mm, 1.2 * with_exact.cuboid_corners_mm);
+
+  // Intrinsics for another image size: each view is skipped with the reason.
+  json other = truth["intrinsics"]["color"];
+  other["width"] = 848;
+  fs::remove(stated.path() / "rgbdcal.yaml");
+  fs::copy_file(off.path() / "rgbdcal.yaml", stated.path() / "rgbdcal.yaml");
+  std::ofstream(stated.path() / "rgbdcal.yaml", std::ios::app)
+      << "color_intrinsics: " << other.dump() << "\n";
+  const EvaluationResult result = EvaluateDataset(stated.path(), options);
+  ASSERT_FALSE(result.skipped.empty());
+  EXPECT_THAT(result.skipped.front().first, HasSubstr("cuboid_0_1.bag"));
+  EXPECT_THAT(result.skipped.front().second,
+              HasSubstr("colour stream is 1280x720, but the color_intrinsics of"));
+  EXPECT_THAT(result.skipped.front().second, HasSubstr("are for 848x720"));
+}
+
 // The tables name the views whose markers the detector dropped for contradicting their board.
 TEST(Tables, NameTheViewsWithDroppedMarkers) {
   EvaluationResult result;

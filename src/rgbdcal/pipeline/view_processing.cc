@@ -56,7 +56,10 @@ ViewData ProcessView(const DatasetView& view, const DatasetConfig& config,
   try {
     auto start = Clock::now();
     const std::unique_ptr<RgbdSource> source = OpenRgbdSource(view.recording);
-    const RgbdGeometry& geometry = source->geometry();
+    RgbdGeometry geometry = source->geometry();
+    // rgbdcal.yaml's colour intrinsics replace the recording's everywhere: alignment, PnP, lifting.
+    geometry.color_intrinsics =
+        ColorIntrinsicsFor(config, geometry.color_intrinsics, view.recording);
     const size_t count = source->NumFrames();
     if (count == 0) throw InputError(view.recording, "recording has no frames");
     const size_t chosen = options.frame < 0 ? count - 1 : static_cast<size_t>(options.frame);
