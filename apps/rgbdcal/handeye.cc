@@ -43,6 +43,20 @@ void PrintText(const HandEyeCalibration& calibration, const HandEyeData& data) {
       std::printf("  depth: %d corners, scale %.5f, rms %.3f mm\n", r.summary.depth_residuals,
                   r.summary.depth_scale, r.summary.depth_rms_mm);
     }
+    if (r.color_intrinsics) {
+      const Intrinsics& recorded = data.Corners().front().intrinsics;
+      const Intrinsics& k = *r.color_intrinsics;
+      const Eigen::Vector4d& sd = r.color_intrinsics_std;
+      std::printf(
+          "  colour intrinsics (px): fx %.2f +- %.2f, fy %.2f +- %.2f, cx %.2f +- %.2f, cy %.2f "
+          "+- %.2f; the recording's %.2f %.2f %.2f %.2f\n",
+          k.fx, sd[0], k.fy, sd[1], k.cx, sd[2], k.cy, sd[3], recorded.fx, recorded.fy, recorded.cx,
+          recorded.cy);
+      std::printf(
+          "  with them the corners reproject to %.3f px RMS (the AX=XB residuals above are of the "
+          "board poses PnP found with the recording's)\n",
+          r.summary.reprojection_rms_px);
+    }
   }
   std::printf("spread of the closed forms around the best: %.3f mm, %.4f deg\n",
               calibration.spread_translation_mm, calibration.spread_rotation_deg);
@@ -58,6 +72,7 @@ CommandAction SetupHandEye(CLI::App& app, const GlobalOptions& globals) {
     std::string method = "all";
     bool refine = false;
     bool depth = false;
+    bool intrinsics = false;
     std::string out;
     bool json = false;
   };
@@ -75,6 +90,10 @@ CommandAction SetupHandEye(CLI::App& app, const GlobalOptions& globals) {
   app.add_flag("--depth", state->depth,
                "With --refine on a dataset: add each corner's measured depth to the refinement "
                "(and estimate the depth scale)");
+  app.add_flag("--intrinsics", state->intrinsics,
+               "With --refine on a dataset: also estimate the colour camera's fx, fy, cx, cy (when "
+               "its factory calibration is off); rgbdcal.yaml's `color_intrinsics: FILE.yaml` "
+               "then uses them");
   app.add_option("-o,--out", state->out, "Write the result as YAML (atomically)");
   app.add_flag("--json", state->json, "Print one JSON object on stdout");
   return [state, &globals] {
@@ -97,7 +116,12 @@ CommandAction SetupHandEye(CLI::App& app, const GlobalOptions& globals) {
     if (state->depth && !state->pairs.empty()) {
       throw InputError("--depth needs a dataset folder (pose pairs carry no depth)");
     }
+    if (state->intrinsics && !state->refine) throw InputError("--intrinsics needs --refine");
+    if (state->intrinsics && !state->pairs.empty()) {
+      throw InputError("--intrinsics needs a dataset folder (pose pairs carry no corners)");
+    }
     options.refine_options.use_depth = state->depth;
+    options.refine_options.estimate_intrinsics = state->intrinsics;
     HandEyeDatasetOptions read;
     read.depth = state->depth;
     read.parallel.num_threads = globals.threads;

@@ -61,6 +61,27 @@ TEST(HandEyeCli, CalibratesSimulatedDataset) {
   ASSERT_EQ(quiet.exit_code, 0) << quiet.err;
   EXPECT_THAT(quiet.out, HasSubstr("horaud"));
   EXPECT_EQ(quiet.err, "");
+  // --intrinsics: the colour camera's estimate, printed and at the YAML's top level (where
+  // rgbdcal.yaml's `color_intrinsics: FILE` reads it). This unit's are exact: the estimate stays
+  // within 1 px of them.
+  const fs::path with_intrinsics = dir / "handeye-intrinsics.yaml";
+  const CliResult estimated = RunCli({"--quiet", "handeye", (dir / "data").string(), "--refine",
+                                      "--intrinsics", "--out", with_intrinsics.string()});
+  ASSERT_EQ(estimated.exit_code, 0) << estimated.err;
+  EXPECT_THAT(estimated.out, HasSubstr("colour intrinsics (px): fx "));
+  std::ifstream estimated_yaml(with_intrinsics);
+  const std::string estimated_text((std::istreambuf_iterator<char>(estimated_yaml)),
+                                   std::istreambuf_iterator<char>());
+  EXPECT_THAT(estimated_text, HasSubstr("\ncolor_intrinsics: {"));
+  const Intrinsics truth_color =
+      IntrinsicsFromJson(truth["intrinsics"]["color"], "truth.json", "intrinsics.color");
+  const CliResult as_json =
+      RunCli({"--quiet", "handeye", (dir / "data").string(), "--refine", "--intrinsics", "--json"});
+  ASSERT_EQ(as_json.exit_code, 0) << as_json.err;
+  const nlohmann::json k =
+      nlohmann::json::parse(as_json.out)["methods"]["refined"]["color_intrinsics"];
+  EXPECT_NEAR(k["fx"].get<double>(), truth_color.fx, 1.0);
+  EXPECT_NEAR(k["cx"].get<double>(), truth_color.cx, 1.0);
   fs::remove_all(dir);
 }
 
@@ -81,6 +102,12 @@ TEST(HandEyeCli, BadInputExitsTwoWithOneClearLine) {
   result = RunCli({"handeye", "--pairs", pairs.string(), "--method", "magic"});
   EXPECT_EQ(result.exit_code, 2);
   EXPECT_THAT(result.err, HasSubstr("--method"));
+  result = RunCli({"handeye", "--pairs", pairs.string(), "--intrinsics"});
+  EXPECT_EQ(result.exit_code, 2);
+  EXPECT_THAT(result.err, HasSubstr("--intrinsics needs --refine"));
+  result = RunCli({"handeye", "--pairs", pairs.string(), "--refine", "--intrinsics"});
+  EXPECT_EQ(result.exit_code, 2);
+  EXPECT_THAT(result.err, HasSubstr("--intrinsics needs a dataset folder"));
   EXPECT_FALSE(fs::exists(dir / "never.yaml"));
   fs::remove_all(dir);
 }

@@ -261,6 +261,25 @@ HandEyeRefineResult Solve(ceres::Problem& problem, RigidBlock& x, RigidBlock& y,
 
 }  // namespace
 
+std::string WhyIntrinsicsCannotBeEstimated(const std::vector<HandEyeCorners>& corners) {
+  const Intrinsics* first = nullptr;
+  for (const HandEyeCorners& c : corners) {
+    if (c.pixels.empty()) continue;
+    if (c.intrinsics.HasDistortion()) {
+      return "the colour stream has lens distortion: estimating the intrinsics covers a "
+             "distortion-free camera's fx, fy, cx, cy only";
+    }
+    if (first == nullptr) first = &c.intrinsics;
+    if (c.intrinsics.width != first->width || c.intrinsics.height != first->height ||
+        c.intrinsics.fx != first->fx || c.intrinsics.fy != first->fy ||
+        c.intrinsics.cx != first->cx || c.intrinsics.cy != first->cy) {
+      return "the views state different colour intrinsics: estimating them needs one camera at "
+             "one size";
+    }
+  }
+  return "";
+}
+
 bool HandEyeRefineOptions::Check() const {
   return loss_scale_px > 0 && pixel_sigma_px > 0 && rotation_sigma_rad > 0 &&
          depth_sigma_at_1m_m > 0 && translation_sigma_m > 0 && robot_rotation_sigma_deg > 0 &&
@@ -288,19 +307,10 @@ HandEyeRefineResult RefineHandEyeReprojection(const std::vector<HandEyePose>& po
   std::array<double, 4> intrinsics{};
   const Intrinsics* recorded = nullptr;
   if (options.estimate_intrinsics) {
+    const std::string why = WhyIntrinsicsCannotBeEstimated(corners);
+    if (!why.empty()) throw std::invalid_argument("RefineHandEyeReprojection: " + why);
     for (const HandEyeCorners& c : corners) {
-      if (c.pixels.empty()) continue;
-      if (recorded == nullptr) recorded = &c.intrinsics;
-      if (c.intrinsics.width != recorded->width || c.intrinsics.height != recorded->height ||
-          c.intrinsics.fx != recorded->fx || c.intrinsics.fy != recorded->fy ||
-          c.intrinsics.cx != recorded->cx || c.intrinsics.cy != recorded->cy) {
-        throw std::invalid_argument(
-            "RefineHandEyeReprojection: estimating the intrinsics needs one camera for all poses");
-      }
-    }
-    if (recorded != nullptr && recorded->HasDistortion()) {
-      throw std::invalid_argument(
-          "RefineHandEyeReprojection: estimating the intrinsics needs a distortion-free stream");
+      if (!c.pixels.empty() && recorded == nullptr) recorded = &c.intrinsics;
     }
     if (recorded != nullptr) {
       intrinsics = {recorded->fx, recorded->fy, recorded->cx, recorded->cy};

@@ -122,6 +122,10 @@ struct HandEyeRefineResult {
   HandEyeRefineSummary summary;
 };
 
+// Why HandEyeRefineOptions::estimate_intrinsics cannot be used on `corners` (views with lens
+// distortion, or with different intrinsics); "" when it can.
+std::string WhyIntrinsicsCannotBeEstimated(const std::vector<HandEyeCorners>& corners);
+
 // `corners[i]` belongs to `poses[i]` (poses without corners are skipped; at least 3 poses must
 // have >= 4 corners). `initial` is a closed-form solution (X and Y). Throws std::invalid_argument
 // for bad options or mismatched sizes.

@@ -10,6 +10,7 @@
 
 #include "rgbdcal/depth/align.h"
 #include "rgbdcal/io/dataset.h"
+#include "rgbdcal/io/image_folder.h"
 #include "rgbdcal/io/rgbd_source.h"
 #include "rgbdcal/io/robtarget.h"
 #include "rgbdcal/target/board.h"
@@ -281,7 +282,10 @@ HandEyeData ReadHandEyeDataset(const fs::path& dir, const HandEyeDatasetOptions&
           return;
         }
         const RgbdFrame frame = source->ReadFrame(source->NumFrames() - 1);
-        const Intrinsics& intrinsics = source->geometry().color_intrinsics;
+        RgbdGeometry geometry = source->geometry();
+        geometry.color_intrinsics =
+            ColorIntrinsicsFor(index.config, geometry.color_intrinsics, views[i]->recording);
+        const Intrinsics& intrinsics = geometry.color_intrinsics;
         const Detection detection = detector.Detect(frame.color, std::nullopt);
         const BoardPose pose = EstimateBoardPosePnp(detection, 0, board, intrinsics, options.pnp);
         if (!pose.summary.success) {
@@ -297,7 +301,6 @@ HandEyeData ReadHandEyeDataset(const fs::path& dir, const HandEyeDatasetOptions&
           view.corners.points_in_target.push_back(CharucoCornerInBoard(board, corner->id));
         }
         if (options.depth) {
-          const RgbdGeometry& geometry = source->geometry();
           DepthImage aligned = frame.depth;
           if (!geometry.depth_aligned_to_color) {
             AlignOptions align;
@@ -354,6 +357,8 @@ HandEyeCalibration CalibrateHandEye(const HandEyeData& data,
       << " deg; a sound calibration leaves under " << hand_eye.implausible_translation_rms_mm
       << " mm and " << hand_eye.implausible_rotation_rms_deg
       << " deg): check the robot poses' units and rotation order"
+      << (data.has_corners ? ", and the colour intrinsics (--refine --intrinsics estimates them)"
+                           : "")
       << (options.methods.size() == 1 ? " or try another method (--method all)" : "");
     out.warnings.push_back(w.str());
   }
@@ -387,6 +392,15 @@ HandEyeCalibration CalibrateHandEye(const HandEyeData& data,
     if (refine.use_depth && !data.has_depth) {
       out.warnings.push_back("depth residuals asked for, but the data has no depth: not used");
       refine.use_depth = false;
+    }
+    if (refine.estimate_intrinsics && !data.has_corners) {
+      out.warnings.push_back("intrinsics asked for, but pose pairs have no corners: not estimated");
+      refine.estimate_intrinsics = false;
+    }
+    if (refine.estimate_intrinsics) {
+      // What RefineHandEyeReprojection requires, as an error about the data.
+      const std::string why = WhyIntrinsicsCannotBeEstimated(data.Corners());
+      if (!why.empty()) throw InputError(data.source, why);
     }
     if (data.has_corners) {
       out.refined = RefineHandEyeReprojection(poses, data.Corners(), best, refine);
@@ -449,6 +463,16 @@ nlohmann::json HandEyeCalibrationToJson(const HandEyeCalibration& calibration,
           m["robot_prior"] = {{"translation_mm", calibration.robot_prior_mm},
                               {"rotation_deg", calibration.robot_prior_deg}};
         }
+      }
+      if (r.color_intrinsics) {
+        // The recorded ones are every used view's (RefineHandEyeReprojection checks they agree).
+        const Intrinsics& recorded = data.Corners().front().intrinsics;
+        m["color_intrinsics"] = IntrinsicsToJson(*r.color_intrinsics);
+        m["color_intrinsics_std_px"] = {{"fx", r.color_intrinsics_std[0]},
+                                        {"fy", r.color_intrinsics_std[1]},
+                                        {"cx", r.color_intrinsics_std[2]},
+                                        {"cy", r.color_intrinsics_std[3]}};
+        m["recorded_color_intrinsics"] = IntrinsicsToJson(recorded);
       }
       if (r.summary.depth_residuals > 0) {
         m["depth_residuals"] = r.summary.depth_residuals;
@@ -516,6 +540,13 @@ std::string HandEyeCalibrationToYaml(const HandEyeCalibration& calibration,
     out << YAML::Key << "rotation_xyzw" << YAML::Value << YAML::Flow << YAML::BeginSeq << q.x()
         << q.y() << q.z() << q.w() << YAML::EndSeq;
     out << YAML::EndMap;
+  }
+  if (calibration.refined && calibration.refined->summary.success &&
+      calibration.refined->color_intrinsics) {
+    // Top level, as rgbdcal.yaml's `color_intrinsics: FILE` reads it.
+    out << YAML::Comment("pixels; estimated with " + std::string(result_key));
+    out << YAML::Key << "color_intrinsics" << YAML::Value << YAML::Flow
+        << YAML::Load(IntrinsicsToJson(*calibration.refined->color_intrinsics).dump());
   }
   out << YAML::Key << "result" << YAML::Value << YAML::Load(j.dump());
   out << YAML::EndMap;

@@ -333,6 +333,109 @@ TEST(HandEyeDatasetTest, TheStatedRobotAccuracyGivesHonestDeviations) {
   fs::remove_all(dir);
 }
 
+// A unit whose recorded colour intrinsics are off (the simulator's factory-calibration error,
+// 0.5 % focal and 2 px principal point sigmas, colour only; seed 3 draws fx -0.6 %, fy +0.6 %,
+// cx -1.7 px, cy +0.6 px at 848x480): the closed forms then fit the poses badly and the refined
+// X is off by millimetres. With --intrinsics the refinement finds the true fx, fy, cx, cy (within
+// four of its standard deviations and 0.5 px) and X within 0.3 mm; the written result, named by
+// rgbdcal.yaml's color_intrinsics, replaces the recordings' intrinsics when the folder is read.
+TEST(HandEyeDatasetTest, TheColourIntrinsicsAreEstimatedWhenTheFactoryCalibrationIsOff) {
+  const fs::path dir = fs::path(::testing::TempDir()) / "rgbdcal_handeye_intrinsics_test";
+  fs::remove_all(dir);
+  sim::SimulateOptions simulate;
+  simulate.scenario.scenario = "handeye";
+  simulate.scenario.seed = 3;
+  simulate.scenario.handeye_poses = 20;
+  simulate.scenario.width = 848;
+  simulate.scenario.height = 480;
+  simulate.scenario.calibration_focal_sigma = 0.005;
+  simulate.scenario.calibration_center_sigma_px = 2;
+  simulate.scenario.calibration_streams = "color";
+  simulate.frames = 1;
+  simulate.progress.enabled = false;
+  sim::SimulateDataset(simulate, dir);
+  std::ifstream truth_file(dir / "truth.json");
+  const nlohmann::json truth = nlohmann::json::parse(truth_file);
+  const Rigid3d tcp_from_cam = RigidFromJson(truth["tcp_from_cam"], "truth.json", "tcp_from_cam");
+  const Intrinsics true_color =
+      IntrinsicsFromJson(truth["intrinsics"]["color"], "truth.json", "intrinsics.color");
+  const Intrinsics recorded =
+      IntrinsicsFromJson(truth["intrinsics"]["recorded_color"], "truth.json", "recorded_color");
+  const Eigen::Vector4d truth_k(true_color.fx, true_color.fy, true_color.cx, true_color.cy);
+  const Eigen::Vector4d recorded_k(recorded.fx, recorded.fy, recorded.cx, recorded.cy);
+  ASSERT_GT((recorded_k - truth_k).cwiseAbs().maxCoeff(), 1.0);  // the unit is off
+
+  const HandEyeData data = ReadHandEyeDataset(dir);
+  HandEyeCalibrationOptions options;
+  options.refine = true;
+  const HandEyeCalibration plain = CalibrateHandEye(data, options);
+  ASSERT_TRUE(plain.refined && plain.refined->summary.success);
+  EXPECT_FALSE(plain.refined->color_intrinsics.has_value());
+  options.refine_options.estimate_intrinsics = true;
+  const HandEyeCalibration calibration = CalibrateHandEye(data, options);
+  ASSERT_TRUE(calibration.refined && calibration.refined->summary.success);
+  const HandEyeRefineResult& refined = *calibration.refined;
+  ASSERT_TRUE(refined.color_intrinsics.has_value());
+  const Intrinsics& k = *refined.color_intrinsics;
+  const Eigen::Vector4d error = Eigen::Vector4d(k.fx, k.fy, k.cx, k.cy) - truth_k;
+  const double plain_mm = TranslationDistance(plain.refined->x, tcp_from_cam) * 1e3;
+  const double mm = TranslationDistance(refined.x, tcp_from_cam) * 1e3;
+  std::printf(
+      "  recorded intrinsics off by [%.2f %.2f %.2f %.2f] px: X off %.3f mm; estimated: off by "
+      "[%.3f %.3f %.3f %.3f] px (std [%.3f %.3f %.3f %.3f]), X off %.3f mm %.4f deg\n",
+      recorded_k[0] - truth_k[0], recorded_k[1] - truth_k[1], recorded_k[2] - truth_k[2],
+      recorded_k[3] - truth_k[3], plain_mm, error[0], error[1], error[2], error[3],
+      refined.color_intrinsics_std[0], refined.color_intrinsics_std[1],
+      refined.color_intrinsics_std[2], refined.color_intrinsics_std[3], mm,
+      RadToDeg(RotationDistanceRad(refined.x, tcp_from_cam)));
+  for (int i = 0; i < 4; ++i) {
+    EXPECT_LT(std::abs(error[i]), 4 * refined.color_intrinsics_std[i]) << i;
+    EXPECT_LT(std::abs(error[i]), 0.5) << i;
+  }
+  EXPECT_GT(plain_mm, 1.0);
+  EXPECT_LT(mm, 0.3);
+  EXPECT_LT(RadToDeg(RotationDistanceRad(refined.x, tcp_from_cam)), 0.03);
+  EXPECT_THAT(plain.warnings,
+              ::testing::Contains(HasSubstr("and the colour intrinsics (--refine --intrinsics")));
+  const nlohmann::json json = HandEyeCalibrationToJson(calibration, data);
+  EXPECT_DOUBLE_EQ(json["methods"]["refined"]["color_intrinsics"]["fx"].get<double>(), k.fx);
+  EXPECT_DOUBLE_EQ(json["methods"]["refined"]["recorded_color_intrinsics"]["cx"].get<double>(),
+                   recorded.cx);
+  EXPECT_GT(json["methods"]["refined"]["color_intrinsics_std_px"]["cy"].get<double>(), 0);
+
+  // The result named by rgbdcal.yaml: its intrinsics replace the recordings'.
+  WriteFileAtomically(dir / "handeye.yaml", HandEyeCalibrationToYaml(calibration, data));
+  {
+    std::ofstream config(dir / "rgbdcal.yaml", std::ios::app);
+    config << "color_intrinsics: handeye.yaml\n";
+  }
+  const DatasetConfig config = ReadDatasetConfig(dir);
+  ASSERT_TRUE(config.color_intrinsics.has_value());
+  EXPECT_EQ(config.color_intrinsics_file, dir / "handeye.yaml");
+  EXPECT_DOUBLE_EQ(config.color_intrinsics->fx, k.fx);
+  EXPECT_DOUBLE_EQ(config.color_intrinsics->cy, k.cy);
+  EXPECT_EQ(config.color_intrinsics->width, 848);
+  const HandEyeData restated = ReadHandEyeDataset(dir);
+  for (const HandEyeCorners& c : restated.Corners()) EXPECT_DOUBLE_EQ(c.intrinsics.cx, k.cx);
+  // Re-read with them, the plain refinement needs no intrinsics of its own.
+  options.refine_options.estimate_intrinsics = false;
+  const HandEyeCalibration again = CalibrateHandEye(restated, options);
+  ASSERT_TRUE(again.refined && again.refined->summary.success);
+  EXPECT_LT(TranslationDistance(again.refined->x, tcp_from_cam) * 1e3, 0.3);
+  // A stream with lens distortion, or views of different intrinsics: an error naming the folder.
+  options.refine_options.estimate_intrinsics = true;
+  HandEyeData distorted = restated;
+  distorted.views[0].corners.intrinsics.model = DistortionModel::kBrownConrady;
+  distorted.views[0].corners.intrinsics.coeffs[0] = 0.05;
+  EXPECT_THAT([&] { CalibrateHandEye(distorted, options); },
+              ::testing::ThrowsMessage<InputError>(HasSubstr("has lens distortion")));
+  HandEyeData mixed = restated;
+  mixed.views[1].corners.intrinsics.fx += 1;
+  EXPECT_THAT([&] { CalibrateHandEye(mixed, options); },
+              ::testing::ThrowsMessage<InputError>(HasSubstr("different colour intrinsics")));
+  fs::remove_all(dir);
+}
+
 // Eye-to-hand from a folder: the simulated camera stands still and the flange carries the board
 // (rgbdcal.yaml says configuration: eye_to_hand); 20 poses at 848x480. The refined base_from_cam
 // must be within 0.5 mm and 0.05 deg of the truth, and no worse than the best closed form.

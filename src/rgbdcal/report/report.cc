@@ -620,6 +620,21 @@ void HandEyeSection(std::ostream& out, const json& handeye) {
           << "</td><td>" << Num(Dbl(m, "time_ms"), 1) << "</td></tr>";
     }
     out << "</tbody></table>";
+    // The colour camera's intrinsics, when the refinement estimated them (handeye --intrinsics).
+    const json refined = methods->value("refined", json::object());
+    if (refined.contains("color_intrinsics")) {
+      const json& k = refined["color_intrinsics"];
+      const json std_px = refined.value("color_intrinsics_std_px", json::object());
+      const json recorded = refined.value("recorded_color_intrinsics", json::object());
+      out << "<p>Colour intrinsics as the refinement estimated them (px):";
+      const char* separator = " ";
+      for (const char* key : {"fx", "fy", "cx", "cy"}) {
+        out << separator << key << " " << Num(Dbl(k, key), 2) << " &plusmn; "
+            << Num(Dbl(std_px, key), 2) << " (recorded " << Num(Dbl(recorded, key), 2) << ")";
+        separator = ", ";
+      }
+      out << ".</p>";
+    }
   }
   const auto spread = handeye.find("spread");
   if (spread != handeye.end() && spread->is_object()) {

@@ -290,7 +290,11 @@ TEST(Report, WritesThePageWithDecimatedCloudsExportsAndHandEye) {
         {"refined",
          {{"success", true},
           {"translation_std_mm", {0.063, 0.091, 0.063}},
-          {"rotation_std_deg", {0.0054, 0.0066, 0.0056}}}}}},
+          {"rotation_std_deg", {0.0054, 0.0066, 0.0056}},
+          {"color_intrinsics", {{"fx", 921.43}, {"fy", 920.24}, {"cx", 642.7}, {"cy", 360.71}}},
+          {"color_intrinsics_std_px", {{"fx", 0.07}, {"fy", 0.07}, {"cx", 0.03}, {"cy", 0.04}}},
+          {"recorded_color_intrinsics",
+           {{"fx", 915.99}, {"fy", 925.54}, {"cx", 640.15}, {"cy", 361.66}}}}}}},
       {"spread", {{"rotation_deg", 0.002}, {"translation_mm", 0.3}}},
       {"warnings", {"few poses"}}}.dump();
 
@@ -343,6 +347,9 @@ TEST(Report, WritesThePageWithDecimatedCloudsExportsAndHandEye) {
   EXPECT_THAT(html, HasSubstr("failed: degenerate"));
   EXPECT_THAT(html, HasSubstr("<td>[10.000 20.000 30.000]</td><td>0.0000</td>"));  // horaud
   EXPECT_THAT(html, HasSubstr("<td>0.063 0.091 0.063</td><td>0.0054 0.0066 0.0056</td>"));
+  EXPECT_THAT(html, HasSubstr("estimated them (px): fx 921.43 &plusmn; 0.07 (recorded 915.99), fy "
+                              "920.24 &plusmn; 0.07 (recorded 925.54), cx 642.70"));
+  EXPECT_THAT(html, HasSubstr("cy 360.71 &plusmn; 0.04 (recorded 361.66).</p>"));
   EXPECT_THAT(html, HasSubstr("warning: few poses"));
   EXPECT_THAT(html, HasSubstr("extrinsics/paper-cuboid_tcp.yaml"));
   EXPECT_TRUE(fs::exists(dir / "extrinsics" / "paper-cuboid_truth.urdf"));
