@@ -69,6 +69,7 @@ TEST(HandEyeCli, CalibratesSimulatedDataset) {
                                       "--intrinsics", "--out", with_intrinsics.string()});
   ASSERT_EQ(estimated.exit_code, 0) << estimated.err;
   EXPECT_THAT(estimated.out, HasSubstr("colour intrinsics (px): fx "));
+  EXPECT_THAT(estimated.out, ::testing::Not(HasSubstr("differ from the estimated ones")));
   std::ifstream estimated_yaml(with_intrinsics);
   const std::string estimated_text((std::istreambuf_iterator<char>(estimated_yaml)),
                                    std::istreambuf_iterator<char>());

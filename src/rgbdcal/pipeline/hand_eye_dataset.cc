@@ -416,6 +416,33 @@ HandEyeCalibration CalibrateHandEye(const HandEyeData& data,
     if (!out.refined->summary.success) {
       out.warnings.push_back("refinement failed: " + out.refined->summary.message);
     }
+    if (out.refined->summary.success && out.refined->color_intrinsics) {
+      // Recorded intrinsics measurably and materially off (beyond 4 standard deviations, and
+      // beyond 0.1 % of the focal length or 0.5 px of principal point, ~0.5 mm at 1 m) misplace
+      // every view: say so, and how to use the estimate.
+      const Intrinsics& recorded = data.Corners().front().intrinsics;
+      const Intrinsics& estimated = *out.refined->color_intrinsics;
+      const double difference[4] = {recorded.fx - estimated.fx, recorded.fy - estimated.fy,
+                                    recorded.cx - estimated.cx, recorded.cy - estimated.cy};
+      const double material[4] = {1e-3 * estimated.fx, 1e-3 * estimated.fy, 0.5, 0.5};
+      const char* names[4] = {"fx", "fy", "cx", "cy"};
+      std::ostringstream w;
+      w.precision(3);
+      for (int i = 0; i < 4; ++i) {
+        const double sigma = out.refined->color_intrinsics_std[i];
+        if (std::abs(difference[i]) > std::max(4 * sigma, material[i])) {
+          w << (w.tellp() > 0 ? ", " : "") << names[i] << " by " << std::showpos << difference[i]
+            << std::noshowpos << " px";
+          if (sigma > 0) w << " (" << std::abs(difference[i]) / sigma << " sigma)";
+        }
+      }
+      if (w.tellp() > 0) {
+        out.warnings.push_back(
+            "the recordings' colour intrinsics differ from the estimated ones: " + w.str() +
+            "; name this result as color_intrinsics in the dataset's "
+            "rgbdcal.yaml to use the estimate");
+      }
+    }
   }
   return out;
 }

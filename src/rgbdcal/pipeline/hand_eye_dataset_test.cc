@@ -397,6 +397,9 @@ TEST(HandEyeDatasetTest, TheColourIntrinsicsAreEstimatedWhenTheFactoryCalibratio
   EXPECT_LT(RadToDeg(RotationDistanceRad(refined.x, tcp_from_cam)), 0.03);
   EXPECT_THAT(plain.warnings,
               ::testing::Contains(HasSubstr("and the colour intrinsics (--refine --intrinsics")));
+  EXPECT_THAT(calibration.warnings,
+              ::testing::Contains(HasSubstr(
+                  "the recordings' colour intrinsics differ from the estimated ones: fx by -3.")));
   const nlohmann::json json = HandEyeCalibrationToJson(calibration, data);
   EXPECT_DOUBLE_EQ(json["methods"]["refined"]["color_intrinsics"]["fx"].get<double>(), k.fx);
   EXPECT_DOUBLE_EQ(json["methods"]["refined"]["recorded_color_intrinsics"]["cx"].get<double>(),
