@@ -231,8 +231,9 @@ CommandAction SetupDetect(CLI::App& app, const GlobalOptions&) {
       ->required();
   app.add_option(
       "--intrinsics", state->intrinsics,
-      "Colour intrinsics (JSON): an export's intrinsics.json, or {width, height, fx, fy, "
-      "cx, cy, model, coeffs}; needed for poses from a plain image");
+      "Colour intrinsics: JSON (an export's intrinsics.json, or {width, height, fx, fy, cx, cy, "
+      "model, coeffs}) or a hand-eye result with them (handeye --refine --intrinsics --out "
+      "FILE.yaml); needed for poses from a plain image, and in place of a recording's");
   app.add_option("--view", state->view,
                  "Camera position, for the rig's views (default: from <prefix>_<cam>_<take>.bag, "
                  "else every board is considered)")
@@ -250,7 +251,7 @@ CommandAction SetupDetect(CLI::App& app, const GlobalOptions&) {
     const RigSpec rig = ReadRigArgument(state->rig);
     const fs::path input_path(state->input);
     ViewInput input = ReadInput(input_path, state->frame);
-    if (!state->intrinsics.empty()) input.intrinsics = ReadColorIntrinsicsJson(state->intrinsics);
+    if (!state->intrinsics.empty()) input.intrinsics = ReadColorIntrinsicsFile(state->intrinsics);
     std::optional<int> camera;
     std::string view_source = "none";
     if (state->view >= 0) {

@@ -103,6 +103,14 @@ TEST(DetectCli, ImageWithIntrinsicsGivesThePose) {
     }
   }
   EXPECT_LT(worst, 0.3);
+  // The same camera from a hand-eye result's top-level color_intrinsics (YAML) gives the same pose.
+  std::ofstream(dir / "handeye.yaml")
+      << "configuration: eye_in_hand\ncolor_intrinsics: " << IntrinsicsToJson(scene.k).dump()
+      << "\n";
+  const json from_yaml =
+      RunJson({"detect", (dir / "view.png").string(), "--rig", Rig("handeye-board.yaml").string(),
+               "--intrinsics", (dir / "handeye.yaml").string(), "--json"});
+  EXPECT_EQ(from_yaml["boards"][0]["cam_from_board"], board["cam_from_board"]);
   ASSERT_EQ(out["charuco_corners"].size(), 104u);
   for (const char* key : {"id", "board", "uv"})
     EXPECT_TRUE(out["charuco_corners"][0].contains(key));

@@ -172,20 +172,7 @@ Intrinsics ParseColorIntrinsicsKey(const YAML::Node& node, const fs::path& file,
     throw InputError(file, "'color_intrinsics' names " + named.string() + ", which is not a file");
   }
   *source = named;
-  const std::string extension = named.extension().string();
-  if (extension != ".yaml" && extension != ".yml") return ReadColorIntrinsicsJson(named);
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(named.string());
-  } catch (const YAML::Exception& e) {
-    throw InputError(named, std::string("invalid YAML: ") + e.what());
-  }
-  if (!root.IsMap() || !root["color_intrinsics"] || !root["color_intrinsics"].IsMap()) {
-    throw InputError(named,
-                     "has no top-level color_intrinsics (the output of `rgbdcal handeye "
-                     "--refine --intrinsics --out`)");
-  }
-  return IntrinsicsFromJson(YamlToJson(root["color_intrinsics"]), named, "color_intrinsics");
+  return ReadColorIntrinsicsFile(named);
 }
 
 DatasetConfig ParseConfigRoot(const YAML::Node& root, const fs::path& file) {
@@ -295,6 +282,23 @@ DatasetConfig ParseDatasetConfig(std::string_view text, const fs::path& file) {
   } catch (const YAML::Exception& e) {
     throw InputError(file, std::string("invalid YAML: ") + e.what());
   }
+}
+
+Intrinsics ReadColorIntrinsicsFile(const fs::path& file) {
+  const std::string extension = file.extension().string();
+  if (extension != ".yaml" && extension != ".yml") return ReadColorIntrinsicsJson(file);
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(file.string());
+  } catch (const YAML::Exception& e) {
+    throw InputError(file, std::string("invalid YAML: ") + e.what());
+  }
+  if (!root.IsMap() || !root["color_intrinsics"] || !root["color_intrinsics"].IsMap()) {
+    throw InputError(file,
+                     "has no top-level color_intrinsics (the output of `rgbdcal handeye "
+                     "--refine --intrinsics --out`)");
+  }
+  return IntrinsicsFromJson(YamlToJson(root["color_intrinsics"]), file, "color_intrinsics");
 }
 
 Intrinsics ColorIntrinsicsFor(const DatasetConfig& config, const Intrinsics& recorded,

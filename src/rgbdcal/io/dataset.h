@@ -68,6 +68,11 @@ DatasetConfig ReadDatasetConfig(const std::filesystem::path& dataset_dir);
 // relative to its folder).
 DatasetConfig ParseDatasetConfig(std::string_view text, const std::filesystem::path& file);
 
+// Colour intrinsics from a file: a YAML file's top-level color_intrinsics (`rgbdcal handeye
+// --refine --intrinsics --out FILE.yaml`), else JSON as ReadColorIntrinsicsJson reads it
+// (io/image_folder.h). Throws InputError naming the file.
+Intrinsics ReadColorIntrinsicsFile(const std::filesystem::path& file);
+
 // The colour intrinsics to use for `recording`, whose stream states `recorded`: the config's
 // color_intrinsics when it has them, else `recorded`. Throws InputError naming the recording when
 // the stated ones are for another image size.
