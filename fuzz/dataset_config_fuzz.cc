@@ -21,5 +21,6 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     FUZZ_CHECK(config.tcp_from_cam->translation.allFinite());
     FUZZ_CHECK(std::abs(config.tcp_from_cam->rotation.norm() - 1) < 1e-9);
   }
+  if (config.color_intrinsics) FUZZ_CHECK(config.color_intrinsics->IsValid());
   return 0;
 }

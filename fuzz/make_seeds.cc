@@ -87,6 +87,11 @@ void DatasetConfigSeeds(const fs::path& dir) {
         "prefix: cuboid\nrig:\n" + indented +
             "tcp_from_cam: {translation: [0.01, 0.02, 0.1], rotation_xyzw: [0, 0, 0, 1]}\n");
   Write(dir / "rig_file.yaml", "prefix: p\nrig: rig.yaml\n");
+  Write(dir / "intrinsics.yaml",
+        "rig:\n" + indented +
+            "color_intrinsics: {width: 1280, height: 720, fx: 920.5, fy: 920, cx: 640, cy: 360, "
+            "model: inverse_brown_conrady, coeffs: [0, 0, 0, 0, 0]}\n"
+            "uncertainty: {robot_accuracy_mm: 1}\n");
 }
 
 void DatasetTruthSeeds(const fs::path& dir) {
