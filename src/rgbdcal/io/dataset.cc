@@ -263,6 +263,13 @@ DatasetConfig ParseConfigRoot(const YAML::Node& root, const fs::path& file) {
       config.tcp_from_cam = ReadTransform(hand_eye["tcp_from_cam"], result, "tcp_from_cam");
       config.tcp_from_cam_file = result;
       HandEyeSigmasFromResult(hand_eye, &config.uncertainty);
+      if (const YAML::Node estimated = hand_eye["color_intrinsics"]) {
+        if (!estimated.IsMap()) {
+          throw InputError(result, "'color_intrinsics' must be intrinsics");
+        }
+        config.tcp_from_cam_color_intrinsics =
+            IntrinsicsFromJson(YamlToJson(estimated), result, "color_intrinsics");
+      }
     } else {
       config.tcp_from_cam = ReadTransform(tcp, file, "tcp_from_cam");
     }

@@ -49,7 +49,11 @@ struct DatasetConfig {
   std::string prefix;
   RigSpec rig;
   std::optional<Rigid3d> tcp_from_cam;
-  std::filesystem::path tcp_from_cam_file;    // the hand-eye result it came from, if one
+  std::filesystem::path tcp_from_cam_file;  // the hand-eye result it came from, if one
+  // The colour intrinsics that hand-eye result estimated with tcp_from_cam (`handeye --refine
+  // --intrinsics`), if it did. Not used unless color_intrinsics names them; evaluate warns when
+  // they differ materially from the recordings'.
+  std::optional<Intrinsics> tcp_from_cam_color_intrinsics;
   std::string configuration = "eye_in_hand";  // of a hand-eye dataset
   // How the robot pose files are written (`conventions: {robot_position_unit: mm | m,
   // robot_rotation: quaternion_wxyz | quaternion_xyzw | rotation_vector}`; default ABB's

@@ -162,6 +162,24 @@ TEST(DatasetConfig, ColourIntrinsicsAreStatedInlineOrByAFile) {
   EXPECT_THAT(error_in("other.yaml"), HasSubstr("other.yaml: has no top-level color_intrinsics"));
   std::ofstream(dir / "broken.json") << "{";
   EXPECT_THAT(error_in("broken.json"), HasSubstr("broken.json"));
+
+  // A hand-eye result named as tcp_from_cam keeps the intrinsics it estimated beside it, but they
+  // are not used unless color_intrinsics names them too.
+  std::ofstream(dir / "result.yaml")
+      << "tcp_from_cam: {translation: [0, 0, 0.1], rotation_xyzw: [0, 0, 0, 1]}\n"
+      << "color_intrinsics: " << kIntrinsics << "\n";
+  const DatasetConfig hand_eye =
+      ParseDatasetConfig(RigBlock() + "tcp_from_cam: result.yaml\n", dir / "rgbdcal.yaml");
+  ASSERT_TRUE(hand_eye.tcp_from_cam_color_intrinsics.has_value());
+  EXPECT_DOUBLE_EQ(hand_eye.tcp_from_cam_color_intrinsics->fy, 610.25);
+  EXPECT_FALSE(hand_eye.color_intrinsics.has_value());
+  std::ofstream(dir / "result.yaml")
+      << "tcp_from_cam: {translation: [0, 0, 0.1], rotation_xyzw: [0, 0, 0, 1]}\n"
+      << "color_intrinsics: [1, 2]\n";
+  EXPECT_THAT(
+      [&] { ParseDatasetConfig(RigBlock() + "tcp_from_cam: result.yaml\n", dir / "rgbdcal.yaml"); },
+      ::testing::ThrowsMessage<InputError>(
+          HasSubstr("result.yaml: 'color_intrinsics' must be intrinsics")));
 }
 
 TEST(DatasetConfig, NonScalarKeysAndValuesAreInputErrors) {

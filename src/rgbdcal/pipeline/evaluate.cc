@@ -22,6 +22,7 @@
 #include "rgbdcal/io/rgbd_source.h"
 #include "rgbdcal/io/robtarget.h"
 #include "rgbdcal/pipeline/view_processing.h"
+#include "rgbdcal/sensor/intrinsics.h"
 #include "rgbdcal/target/board_pose.h"
 #include "rgbdcal/target/detect.h"
 #include "rgbdcal/util/error.h"
@@ -290,6 +291,28 @@ EvaluationResult EvaluateDataset(const fs::path& dir, const EvaluateOptions& opt
     if (!inserted) {
       result.warnings.push_back(view.file.filename().string() + " has the same contents as " +
                                 first->second + " (a copied file?)");
+    }
+  }
+
+  // A hand-eye estimated with its own colour intrinsics fits them, not the recordings': when
+  // those differ materially, tcp_from_cam places the views by the wrong camera.
+  if (config.tcp_from_cam_color_intrinsics && !config.color_intrinsics) {
+    const Intrinsics& estimated = *config.tcp_from_cam_color_intrinsics;
+    for (const ViewData& view : data) {
+      if (!view.ok || view.color_intrinsics.width != estimated.width ||
+          view.color_intrinsics.height != estimated.height) {
+        continue;
+      }
+      const std::string differences = MaterialPinholeDifferences(estimated, view.color_intrinsics);
+      if (!differences.empty()) {
+        const std::string name = config.tcp_from_cam_file.filename().string();
+        result.warnings.push_back(
+            "tcp_from_cam comes from " + name +
+            ", whose hand-eye estimated the colour intrinsics too, and the recordings' differ " +
+            "from them (" + differences + "): add `color_intrinsics: " + name +
+            "` to rgbdcal.yaml to use the intrinsics the hand-eye was estimated with");
+      }
+      break;
     }
   }
 

@@ -9,6 +9,7 @@
 #include <map>
 #include <random>
 #include <set>
+#include <sstream>
 #include <tuple>
 
 #include "rgbdcal/geometry/rigid3_matchers.h"
@@ -536,6 +537,73 @@ TEST(EvaluateColourIntrinsics, StatedIntrinsicsReplaceAnOffFactoryCalibration) {
   EXPECT_THAT(result.skipped.front().second,
               HasSubstr("colour stream is 1280x720, but the color_intrinsics of"));
   EXPECT_THAT(result.skipped.front().second, HasSubstr("are for 848x720"));
+}
+
+// A hand-eye result that estimated the colour intrinsics too (`handeye --refine --intrinsics`)
+// fits them, not the recordings'. When rgbdcal.yaml takes its tcp_from_cam but not its intrinsics,
+// and the recordings' differ materially, evaluate says so and how to use them; once rgbdcal.yaml
+// names them too, or when they agree with the recordings', it does not.
+TEST(EvaluateColourIntrinsics, AHandEyeResultsOwnIntrinsicsAreNotSilentlyDropped) {
+  const auto simulate = [](const fs::path& dir, double focal_sigma, double center_sigma_px) {
+    sim::SimulateOptions options;
+    options.scenario.sets = 1;
+    options.scenario.seed = 3;
+    options.scenario.calibration_focal_sigma = focal_sigma;
+    options.scenario.calibration_center_sigma_px = center_sigma_px;
+    options.scenario.calibration_streams = "color";
+    options.frames = 1;
+    options.progress.enabled = false;
+    sim::SimulateDataset(options, dir);
+  };
+  // rgbdcal.yaml's tcp_from_cam moved into a hand-eye result holding the true colour intrinsics.
+  const auto name_a_hand_eye_result = [](const fs::path& dir, const std::string& extra_line) {
+    std::ifstream truth_in(dir / "truth.json");
+    const json truth = json::parse(truth_in);
+    std::ifstream in(dir / "rgbdcal.yaml");
+    std::ostringstream yaml;
+    std::string line, tcp_line;
+    while (std::getline(in, line)) {
+      if (line.rfind("tcp_from_cam:", 0) == 0) {
+        tcp_line = line;
+        yaml << "tcp_from_cam: handeye.yaml\n";
+      } else {
+        yaml << line << "\n";
+      }
+    }
+    in.close();
+    ASSERT_FALSE(tcp_line.empty());
+    std::ofstream(dir / "handeye.yaml")
+        << tcp_line << "\ncolor_intrinsics: " << truth["intrinsics"]["color"].dump() << "\n";
+    std::ofstream(dir / "rgbdcal.yaml") << yaml.str() << extra_line;
+  };
+  TempDir off("evaluate_handeye_intrinsics_off"), exact("evaluate_handeye_intrinsics_exact");
+  simulate(off.path(), 0.005, 2);
+  simulate(exact.path(), 0, 0);
+  name_a_hand_eye_result(off.path(), "");
+  name_a_hand_eye_result(exact.path(), "");
+
+  EvaluateOptions options;
+  options.methods = {"tcp"};
+  options.references = {"truth"};
+  options.filters = "off";
+  options.progress.enabled = false;
+  const auto intrinsics_warnings = [&](const fs::path& dir) {
+    std::vector<std::string> found;
+    for (const std::string& warning : EvaluateDataset(dir, options).warnings) {
+      if (warning.find("colour intrinsics") != std::string::npos) found.push_back(warning);
+    }
+    return found;
+  };
+  const std::vector<std::string> off_warnings = intrinsics_warnings(off.path());
+  ASSERT_EQ(off_warnings.size(), 1u);
+  EXPECT_THAT(off_warnings[0], HasSubstr("tcp_from_cam comes from handeye.yaml"));
+  EXPECT_THAT(off_warnings[0], HasSubstr("fx by "));
+  EXPECT_THAT(off_warnings[0], HasSubstr("add `color_intrinsics: handeye.yaml` to rgbdcal.yaml"));
+  EXPECT_TRUE(intrinsics_warnings(exact.path()).empty());
+
+  // Taking the advice silences it.
+  std::ofstream(off.path() / "rgbdcal.yaml", std::ios::app) << "color_intrinsics: handeye.yaml\n";
+  EXPECT_TRUE(intrinsics_warnings(off.path()).empty());
 }
 
 // The tables name the views whose markers the detector dropped for contradicting their board.

@@ -1,7 +1,9 @@
 #include "rgbdcal/sensor/intrinsics.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
+#include <sstream>
 
 namespace rgbdcal {
 
@@ -84,8 +86,7 @@ Eigen::Vector2d DistortWithJacobian(DistortionModel model, const std::array<doub
       *jacobian << f + x * df_dx + 2 * p1 * y + 6 * p2 * x, x * df_dy + 2 * p1 * x + 2 * p2 * y,
           y * df_dx + 2 * p2 * y + 2 * p1 * x, f + y * df_dy + 2 * p2 * x + 6 * p1 * y;
     }
-    return {x * f + 2 * p1 * x * y + p2 * (r2 + 2 * x * x),
-            y * f + 2 * p2 * x * y + p1 * (r2 + 2 * y * y)};
+    return DistortNormalized(model, coeffs.data(), x, y);
   }
   // Modified / inverse Brown-Conrady: tangential terms on the radially scaled point (xs, ys),
   // with r2 still that of the unscaled point.
@@ -99,8 +100,7 @@ Eigen::Vector2d DistortWithJacobian(DistortionModel model, const std::array<doub
         dys_dx + 2 * p2 * dxsys_dx + p1 * (2 * x + 4 * ys * dys_dx),
         dys_dy + 2 * p2 * dxsys_dy + p1 * (2 * y + 4 * ys * dys_dy);
   }
-  return {xs + 2 * p1 * xs * ys + p2 * (r2 + 2 * xs * xs),
-          ys + 2 * p2 * xs * ys + p1 * (r2 + 2 * ys * ys)};
+  return DistortNormalized(model, coeffs.data(), x, y);
 }
 
 }  // namespace
@@ -158,6 +158,41 @@ bool Intrinsics::Contains(const Eigen::Vector2d& pixel) const {
 bool Intrinsics::operator==(const Intrinsics& other) const {
   return width == other.width && height == other.height && fx == other.fx && fy == other.fy &&
          cx == other.cx && cy == other.cy && model == other.model && coeffs == other.coeffs;
+}
+
+double LensModelDifferencePx(const Intrinsics& reference, const Intrinsics& other) {
+  if (!reference.HasDistortion() && !other.HasDistortion()) return 0;
+  double largest = 0;
+  constexpr int kSteps = 16;
+  for (int i = 0; i <= kSteps; ++i) {
+    for (int j = 0; j <= kSteps; ++j) {
+      const Eigen::Vector2d pixel((reference.width - 1) * i / double(kSteps),
+                                  (reference.height - 1) * j / double(kSteps));
+      const Eigen::Vector2d ray = reference.Deproject(pixel, 1.0).head<2>();
+      const Eigen::Vector2d moved = other.Distort(ray);
+      const Eigen::Vector2d there(moved.x() * reference.fx + reference.cx,
+                                  moved.y() * reference.fy + reference.cy);
+      largest = std::max(largest, (there - pixel).norm());
+    }
+  }
+  return largest;
+}
+
+std::string MaterialPinholeDifferences(const Intrinsics& reference, const Intrinsics& other,
+                                       const Eigen::Vector4d& sigma_px) {
+  const double difference[4] = {other.fx - reference.fx, other.fy - reference.fy,
+                                other.cx - reference.cx, other.cy - reference.cy};
+  const double material[4] = {1e-3 * reference.fx, 1e-3 * reference.fy, 0.5, 0.5};
+  const char* names[4] = {"fx", "fy", "cx", "cy"};
+  std::ostringstream text;
+  text.precision(3);
+  for (int i = 0; i < 4; ++i) {
+    if (!(std::abs(difference[i]) > std::max(4 * sigma_px[i], material[i]))) continue;
+    text << (text.tellp() > 0 ? ", " : "") << names[i] << " by " << std::showpos << difference[i]
+         << std::noshowpos << " px";
+    if (sigma_px[i] > 0) text << " (" << std::abs(difference[i]) / sigma_px[i] << " sigma)";
+  }
+  return text.str();
 }
 
 }  // namespace rgbdcal

@@ -10,8 +10,8 @@
 //  - kBrownConrady: x_d = x f + 2 p1 x y + p2 (r2 + 2 x^2), y_d = y f + 2 p2 x y + p1 (r2 + 2 y^2).
 //    D400 depth and infrared streams use it with all-zero coefficients (they are rectified).
 //  - kModifiedBrownConrady and kInverseBrownConrady: the tangential terms act on the radially
-//  scaled
-//    (x f, y f), with r2 still from the undistorted point. D400 colour uses kInverseBrownConrady.
+//    scaled (x f, y f), with r2 still from the undistorted point. D400 colour uses
+//    kInverseBrownConrady.
 // Project applies the model forward; Deproject inverts it. The SDK inverts with 10 fixed-point
 // iterations; we iterate Newton's method to convergence, so Project(Deproject(p)) == p to ~1e-9 px
 // (the SDK's answer differs from ours by far less than a pixel for the small coefficients cameras
@@ -41,6 +41,26 @@ std::string_view DistortionModelName(DistortionModel model);
 std::string_view RealSenseDistortionName(DistortionModel model);
 // Accepts either spelling; nullopt for anything else.
 std::optional<DistortionModel> ParseDistortionModel(std::string_view name);
+
+// The lens model on normalised image coordinates (x = X/Z, y = Y/Z) with the coefficients k1, k2,
+// p1, p2, k3 in `coeffs`, for any scalar type (Ceres' Jets too, so that the coefficients can be
+// estimated). Intrinsics::Distort is this with its own model and coefficients.
+template <typename T>
+Eigen::Matrix<T, 2, 1> DistortNormalized(DistortionModel model, const T* coeffs, const T& x,
+                                         const T& y) {
+  if (model == DistortionModel::kNone) return {x, y};
+  const T &k1 = coeffs[0], &k2 = coeffs[1], &p1 = coeffs[2], &p2 = coeffs[3], &k3 = coeffs[4];
+  const T r2 = x * x + y * y;
+  const T f = T(1) + r2 * (k1 + r2 * (k2 + r2 * k3));
+  if (model == DistortionModel::kBrownConrady) {
+    return {x * f + T(2) * p1 * x * y + p2 * (r2 + T(2) * x * x),
+            y * f + T(2) * p2 * x * y + p1 * (r2 + T(2) * y * y)};
+  }
+  // Modified / inverse Brown-Conrady: tangential terms on the radially scaled point.
+  const T xs = x * f, ys = y * f;
+  return {xs + T(2) * p1 * xs * ys + p2 * (r2 + T(2) * xs * xs),
+          ys + T(2) * p2 * xs * ys + p1 * (r2 + T(2) * ys * ys)};
+}
 
 struct Intrinsics {
   int width = 0;   // pixels
@@ -77,5 +97,17 @@ struct Intrinsics {
   bool operator==(const Intrinsics& other) const;
   bool operator!=(const Intrinsics& other) const { return !(*this == other); }
 };
+
+// The largest distance, in `reference`'s pixels, between where `reference`'s lens model and
+// `other`'s put the same ray, over the image's border and a grid inside it (the pinhole parts
+// taken as `reference`'s: only the lens models are compared). Zero for equal models.
+double LensModelDifferencePx(const Intrinsics& reference, const Intrinsics& other);
+
+// Where `other`'s pinhole part differs from `reference`'s by more than matters: beyond 0.1 % of
+// the focal length for fx, fy and 0.5 px for cx, cy (each ~0.5 mm at 1 m), and beyond 4 of
+// `reference`'s standard deviations `sigma_px` (fx, fy, cx, cy; zero: not known). As text, e.g.
+// "fx by -5.44 px (78 sigma), cx by -2.55 px (74 sigma)"; "" when nothing does.
+std::string MaterialPinholeDifferences(const Intrinsics& reference, const Intrinsics& other,
+                                       const Eigen::Vector4d& sigma_px = Eigen::Vector4d::Zero());
 
 }  // namespace rgbdcal

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 namespace rgbdcal {
 namespace {
 
@@ -133,6 +135,36 @@ TEST(Intrinsics, ValidityNamesTheProblem) {
   EXPECT_FALSE(intrinsics.IsValid(&why));
   EXPECT_TRUE(D415Color(DistortionModel::kNone, {}).Contains({-0.5, 719.4}));
   EXPECT_FALSE(D415Color(DistortionModel::kNone, {}).Contains({1279.5, 0}));
+}
+
+// The lens difference is where the two models put a ray, in pixels, at its largest: for a
+// radial k1 alone against none, at the image's corner (farthest from the principal point),
+// fx * k1 * r^3 along the radius to first order.
+TEST(Intrinsics, LensModelDifferenceIsTheLargestMoveOfARay) {
+  const Intrinsics pinhole = D415Color(DistortionModel::kBrownConrady, {});
+  EXPECT_EQ(LensModelDifferencePx(pinhole, pinhole), 0);
+  const Intrinsics lens = D415Color(DistortionModel::kBrownConrady, {0.002, 0, 0, 0, 0});
+  const double x = 638.2 / 921.4, y = 361.7 / 919.8;  // the corner (0, 0), normalised
+  const double r = std::hypot(x, y);
+  const double expected = 921.4 * 0.002 * r * r * r;
+  EXPECT_NEAR(LensModelDifferencePx(pinhole, lens), expected, 0.02 * expected);
+  EXPECT_NEAR(LensModelDifferencePx(lens, pinhole), expected, 0.02 * expected);
+  EXPECT_LT(LensModelDifferencePx(lens, lens), 1e-9);
+}
+
+TEST(Intrinsics, MaterialPinholeDifferencesNameWhatMatters) {
+  const Intrinsics reference = D415Color(DistortionModel::kNone, {});
+  Intrinsics other = reference;
+  EXPECT_EQ(MaterialPinholeDifferences(reference, other), "");
+  other.fx += 0.5;  // 0.05 %: below 0.1 % of the focal length
+  other.cy -= 0.4;  // below 0.5 px
+  EXPECT_EQ(MaterialPinholeDifferences(reference, other), "");
+  other.fx = reference.fx + 2;
+  other.cx = reference.cx - 1;
+  EXPECT_EQ(MaterialPinholeDifferences(reference, other), "fx by +2 px, cx by -1 px");
+  // Within 4 standard deviations is not a difference, however large.
+  EXPECT_EQ(MaterialPinholeDifferences(reference, other, Eigen::Vector4d(1, 1, 0.2, 0.2)),
+            "cx by -1 px (5 sigma)");
 }
 
 }  // namespace
