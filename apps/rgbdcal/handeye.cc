@@ -1,11 +1,13 @@
 // rgbdcal handeye DIR | --pairs FILE: hand-eye calibration (AX = XB) by every method, optionally
 // refined, with residuals, spread and warnings (pipeline/hand_eye_dataset.h).
+#include <array>
 #include <cstdio>
 #include <iostream>
 #include <nlohmann/json.hpp>
 
 #include "commands.h"
 #include "rgbdcal/pipeline/hand_eye_dataset.h"
+#include "rgbdcal/sensor/intrinsics.h"
 #include "rgbdcal/util/atomic_file.h"
 #include "rgbdcal/util/error.h"
 
@@ -52,6 +54,15 @@ void PrintText(const HandEyeCalibration& calibration, const HandEyeData& data) {
           "+- %.2f; the recording's %.2f %.2f %.2f %.2f\n",
           k.fx, sd[0], k.fy, sd[1], k.cx, sd[2], k.cy, sd[3], recorded.fx, recorded.fy, recorded.cx,
           recorded.cy);
+      if (calibration.distortion_estimated) {
+        const std::array<double, 5>& sd = r.color_distortion_std;
+        std::printf(
+            "  lens (%s): k1 %.5f +- %.5f, k2 %.5f +- %.5f, p1 %.6f +- %.6f, p2 %.6f +- %.6f, k3 "
+            "%.5f (held); up to %.2f px from the recording's\n",
+            std::string(DistortionModelName(k.model)).c_str(), k.coeffs[0], sd[0], k.coeffs[1],
+            sd[1], k.coeffs[2], sd[2], k.coeffs[3], sd[3], k.coeffs[4],
+            LensModelDifferencePx(k, recorded));
+      }
       std::printf(
           "  with them the corners reproject to %.3f px RMS (the AX=XB residuals above are of the "
           "board poses PnP found with the recording's)\n",
@@ -73,6 +84,7 @@ CommandAction SetupHandEye(CLI::App& app, const GlobalOptions& globals) {
     bool refine = false;
     bool depth = false;
     bool intrinsics = false;
+    bool distortion = false;
     std::string out;
     bool json = false;
   };
@@ -94,6 +106,9 @@ CommandAction SetupHandEye(CLI::App& app, const GlobalOptions& globals) {
                "With --refine on a dataset: also estimate the colour camera's fx, fy, cx, cy (when "
                "its factory calibration is off); rgbdcal.yaml's `color_intrinsics: FILE.yaml` "
                "then uses them");
+  app.add_flag("--distortion", state->distortion,
+               "With --intrinsics: also estimate the colour lens's k1, k2, p1, p2 (a D415's "
+               "colour stream states none, though its lens has some)");
   app.add_option("-o,--out", state->out, "Write the result as YAML (atomically)");
   app.add_flag("--json", state->json, "Print one JSON object on stdout");
   return [state, &globals] {
@@ -121,7 +136,10 @@ CommandAction SetupHandEye(CLI::App& app, const GlobalOptions& globals) {
       throw InputError("--intrinsics needs a dataset folder (pose pairs carry no corners)");
     }
     options.refine_options.use_depth = state->depth;
+    if (state->distortion && !state->intrinsics)
+      throw InputError("--distortion needs --intrinsics");
     options.refine_options.estimate_intrinsics = state->intrinsics;
+    options.refine_options.estimate_distortion = state->distortion;
     HandEyeDatasetOptions read;
     read.depth = state->depth;
     read.parallel.num_threads = globals.threads;

@@ -1,7 +1,11 @@
 // rgbdcal simulate --scenario S --out DIR: the paper's cell as RealSense recordings with exact
 // truth.
+#include <algorithm>
 #include <cstdio>
 #include <regex>
+#include <sstream>
+#include <string>
+#include <vector>
 
 #include "commands.h"
 #include "rgbdcal/sim/dataset_writer.h"
@@ -16,6 +20,7 @@ CommandAction SetupSimulate(CLI::App& app, const GlobalOptions& globals) {
     std::string size = "1280x720";
     std::string depth_size;
     std::string noise = "d415";
+    std::string color_lens;
     double rig_build_mm = 0, handeye_error_mm = 0, robot_accuracy_mm = 0;
   };
   auto state = std::make_shared<State>();
@@ -82,6 +87,12 @@ CommandAction SetupSimulate(CLI::App& app, const GlobalOptions& globals) {
   app.add_option("--calibration-streams", scenario.calibration_streams,
                  "Streams whose intrinsics carry those errors: both, color or depth")
       ->capture_default_str();
+  app.add_option("--color-lens", state->color_lens,
+                 "The colour lens's true distortion K1,K2[,P1,P2[,K3]] (the stream's inverse "
+                 "Brown-Conrady model); the recordings state zero coefficients, as a D415's do, "
+                 "unless --color-lens-recorded");
+  app.add_flag("--color-lens-recorded", scenario.color_lens_recorded,
+               "The recordings state the --color-lens coefficients");
   return [state, &globals] {
     state->options.scenario.rig_build_sigma_m = state->rig_build_mm * 1e-3;
     state->options.scenario.handeye_error_sigma_m = state->handeye_error_mm * 1e-3;
@@ -101,6 +112,24 @@ CommandAction SetupSimulate(CLI::App& app, const GlobalOptions& globals) {
     if (!state->depth_size.empty()) {
       parse_size("--depth-size", state->depth_size, &state->options.scenario.depth_width,
                  &state->options.scenario.depth_height);
+    }
+    if (!state->color_lens.empty()) {
+      // K1,K2[,P1,P2[,K3]]: 2 to 5 numbers, the rest zero.
+      static const std::regex kNumber(R"(\s*[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?\s*)");
+      std::vector<std::string> fields;
+      std::string field;
+      std::istringstream in(state->color_lens + ",");
+      while (std::getline(in, field, ',')) fields.push_back(field);
+      const bool numbers = std::all_of(fields.begin(), fields.end(), [](const std::string& f) {
+        return std::regex_match(f, kNumber);
+      });
+      if (fields.size() < 2 || fields.size() > 5 || !numbers) {
+        throw InputError("--color-lens must be K1,K2[,P1,P2[,K3]] (2 to 5 numbers), not '" +
+                         state->color_lens + "'");
+      }
+      for (size_t i = 0; i < fields.size(); ++i) {
+        state->options.scenario.color_lens[i] = std::stod(fields[i]);
+      }
     }
     if (state->noise != "d415" && state->noise != "none") {
       throw InputError("--noise must be d415 or none, not '" + state->noise + "'");

@@ -105,7 +105,11 @@ TEST(Cli, BadFlagIsAUsageError) {
        {std::tuple<std::string, std::string, std::string>{"--depth-size", "848",
                                                           "--depth-size must be WxH"},
         {"--size", "99999999999x720", "--size must be WxH"},
-        {"--depth-size", "100x80", "--depth-size must be between 160x120 and 4096x4096"}}) {
+        {"--depth-size", "100x80", "--depth-size must be between 160x120 and 4096x4096"},
+        {"--color-lens", "0.05", "--color-lens must be K1,K2[,P1,P2[,K3]] (2 to 5 numbers)"},
+        {"--color-lens", "0.05,x", "--color-lens must be K1,K2[,P1,P2[,K3]]"},
+        {"--color-lens", "0.05,-0.1,,0", "--color-lens must be K1,K2[,P1,P2[,K3]]"},
+        {"--color-lens", "0.05,-3", "--color-lens coefficients must be finite and within"}}) {
     const CliResult size =
         RunCli({"simulate", "--scenario", "paper-cuboid", flag, value, "--out", out});
     EXPECT_EQ(size.exit_code, 2) << flag << " " << value;

@@ -83,6 +83,12 @@ TEST(HandEyeCli, CalibratesSimulatedDataset) {
       nlohmann::json::parse(as_json.out)["methods"]["refined"]["color_intrinsics"];
   EXPECT_NEAR(k["fx"].get<double>(), truth_color.fx, 1.0);
   EXPECT_NEAR(k["cx"].get<double>(), truth_color.cx, 1.0);
+  // --distortion: the lens too, printed; this unit has none, so no warning.
+  const CliResult lens = RunCli(
+      {"--quiet", "handeye", (dir / "data").string(), "--refine", "--intrinsics", "--distortion"});
+  ASSERT_EQ(lens.exit_code, 0) << lens.err;
+  EXPECT_THAT(lens.out, HasSubstr("  lens (inverse_brown_conrady): k1 "));
+  EXPECT_THAT(lens.out, ::testing::Not(HasSubstr("differ from the estimated ones")));
   fs::remove_all(dir);
 }
 
@@ -106,6 +112,9 @@ TEST(HandEyeCli, BadInputExitsTwoWithOneClearLine) {
   result = RunCli({"handeye", "--pairs", pairs.string(), "--intrinsics"});
   EXPECT_EQ(result.exit_code, 2);
   EXPECT_THAT(result.err, HasSubstr("--intrinsics needs --refine"));
+  result = RunCli({"handeye", "--pairs", pairs.string(), "--refine", "--distortion"});
+  EXPECT_EQ(result.exit_code, 2);
+  EXPECT_THAT(result.err, HasSubstr("--distortion needs --intrinsics"));
   result = RunCli({"handeye", "--pairs", pairs.string(), "--refine", "--intrinsics"});
   EXPECT_EQ(result.exit_code, 2);
   EXPECT_THAT(result.err, HasSubstr("--intrinsics needs a dataset folder"));

@@ -66,21 +66,29 @@ struct ReprojectionCost {
     residual[1] = T(fy / sigma_px) * (p.y() / p.z() - T(normalized.y()));
     return true;
   }
-  // With the pinhole part estimated, k = (fx, fy, cx, cy): the observed pixel as the recorded
-  // intrinsics undistort it, against the model's projection through k.
+  // With the camera estimated, k = (fx, fy, cx, cy, k1, k2, p1, p2, k3): the observed pixel
+  // against the model's projection through k and the lens model `model`.
   template <typename T>
   bool Residual(const Eigen::Matrix<T, 3, 1>& p, const T* k, T* residual) const {
     if (p.z() <= T(1e-6)) return false;
-    residual[0] = (k[0] * p.x() / p.z() + k[2] - T(fx * normalized.x() + cx)) / T(sigma_px);
-    residual[1] = (k[1] * p.y() / p.z() + k[3] - T(fy * normalized.y() + cy)) / T(sigma_px);
+    const Eigen::Matrix<T, 2, 1> distorted =
+        DistortNormalized(model, k + 4, T(p.x() / p.z()), T(p.y() / p.z()));
+    residual[0] = (k[0] * distorted.x() + k[2] - T(pixel.x())) / T(sigma_px);
+    residual[1] = (k[1] * distorted.y() + k[3] - T(pixel.y())) / T(sigma_px);
     return true;
   }
   Rigid3d a_inverse;
   Eigen::Vector3d point;
   Eigen::Vector2d normalized;  // undistorted x/z, y/z of the observed pixel
-  double fx, fy, cx, cy;       // the recorded intrinsics' pinhole part
+  Eigen::Vector2d pixel;       // the observed pixel
+  double fx, fy;               // the recorded focal lengths
+  DistortionModel model;       // the lens model the estimated camera uses
   double sigma_px;
 };
+
+// The estimated camera's parameter block: fx, fy, cx, cy, then the lens coefficients k1, k2, p1,
+// p2, k3 (sensor/intrinsics.h).
+constexpr int kCameraParameters = 9;
 
 struct ReprojectionWithRobotCost {
   template <typename T>
@@ -187,7 +195,18 @@ void SetManifolds(ceres::Problem& problem, RigidBlock& x, RigidBlock& y) {
   }
 }
 
-// The standard deviations of X (and of the intrinsics `k`, when estimated) from the covariance of
+// The parameters `problem` estimates: the tangent dimensions of its blocks not held constant.
+int FreeParameters(const ceres::Problem& problem) {
+  std::vector<double*> blocks;
+  problem.GetParameterBlocks(&blocks);
+  int free = 0;
+  for (double* block : blocks) {
+    if (!problem.IsParameterBlockConstant(block)) free += problem.ParameterBlockTangentSize(block);
+  }
+  return free;
+}
+
+// The standard deviations of X (and of the camera `k`, when estimated) from the covariance of
 // `problem` at its current values, times `variance`.
 void AddCovariance(ceres::Problem& problem, RigidBlock& x, const double* k, double variance,
                    HandEyeRefineResult* result) {
@@ -199,9 +218,13 @@ void AddCovariance(ceres::Problem& problem, RigidBlock& x, const double* k, doub
   if (k != nullptr) blocks.push_back({k, k});
   if (!covariance.Compute(blocks, &problem)) return;
   if (k != nullptr) {
-    Eigen::Matrix4d intrinsics;
-    covariance.GetCovarianceBlock(k, k, intrinsics.data());
-    result->color_intrinsics_std = (intrinsics.diagonal() * variance).cwiseMax(0).cwiseSqrt();
+    // In the block's own coordinates: the coefficients held (by its manifold) get zero.
+    Eigen::Matrix<double, kCameraParameters, kCameraParameters, Eigen::RowMajor> camera;
+    covariance.GetCovarianceBlock(k, k, camera.data());
+    const Eigen::Matrix<double, kCameraParameters, 1> sigma =
+        (camera.diagonal() * variance).cwiseMax(0).cwiseSqrt();
+    result->color_intrinsics_std = sigma.head<4>();
+    for (int i = 0; i < 5; ++i) result->color_distortion_std[i] = sigma[4 + i];
   }
   Eigen::Matrix3d rotation, translation;
   covariance.GetCovarianceBlockInTangentSpace(x.q, x.q, rotation.data());
@@ -249,7 +272,7 @@ HandEyeRefineResult Solve(ceres::Problem& problem, RigidBlock& x, RigidBlock& y,
   out.success = true;
   out.message = summary.BriefReport();
 
-  const int dof = out.residuals - (problem.NumParameters() - 2);  // tangent dimensions
+  const int dof = out.residuals - FreeParameters(problem);
   out.variance_factor = variance_factor > 0 ? variance_factor : 2 * summary.final_cost / dof;
   if (compute_covariance && dof > 0) {
     AddCovariance(problem, x, k, out.variance_factor, &result);
@@ -265,14 +288,8 @@ std::string WhyIntrinsicsCannotBeEstimated(const std::vector<HandEyeCorners>& co
   const Intrinsics* first = nullptr;
   for (const HandEyeCorners& c : corners) {
     if (c.pixels.empty()) continue;
-    if (c.intrinsics.HasDistortion()) {
-      return "the colour stream has lens distortion: estimating the intrinsics covers a "
-             "distortion-free camera's fx, fy, cx, cy only";
-    }
     if (first == nullptr) first = &c.intrinsics;
-    if (c.intrinsics.width != first->width || c.intrinsics.height != first->height ||
-        c.intrinsics.fx != first->fx || c.intrinsics.fy != first->fy ||
-        c.intrinsics.cx != first->cx || c.intrinsics.cy != first->cy) {
+    if (c.intrinsics != *first) {
       return "the views state different colour intrinsics: estimating them needs one camera at "
              "one size";
     }
@@ -303,9 +320,17 @@ HandEyeRefineResult RefineHandEyeReprojection(const std::vector<HandEyePose>& po
       throw std::invalid_argument("RefineHandEyeReprojection: use_depth needs a depth per corner");
     }
   }
-  // The colour camera's pinhole part (fx, fy, cx, cy), when estimated: one camera for all poses.
-  std::array<double, 4> intrinsics{};
+  if (options.estimate_distortion && !options.estimate_intrinsics) {
+    throw std::invalid_argument(
+        "RefineHandEyeReprojection: estimate_distortion needs "
+        "estimate_intrinsics");
+  }
+  // The colour camera (fx, fy, cx, cy, then the lens coefficients), when estimated: one camera
+  // for all poses, starting from the recorded one. A recorded camera without a lens model gets
+  // Brown-Conrady's (OpenCV's) when its distortion is estimated.
+  std::array<double, kCameraParameters> intrinsics{};
   const Intrinsics* recorded = nullptr;
+  DistortionModel estimated_model = DistortionModel::kNone;
   if (options.estimate_intrinsics) {
     const std::string why = WhyIntrinsicsCannotBeEstimated(corners);
     if (!why.empty()) throw std::invalid_argument("RefineHandEyeReprojection: " + why);
@@ -313,7 +338,13 @@ HandEyeRefineResult RefineHandEyeReprojection(const std::vector<HandEyePose>& po
       if (!c.pixels.empty() && recorded == nullptr) recorded = &c.intrinsics;
     }
     if (recorded != nullptr) {
-      intrinsics = {recorded->fx, recorded->fy, recorded->cx, recorded->cy};
+      intrinsics = {recorded->fx,        recorded->fy,        recorded->cx,
+                    recorded->cy,        recorded->coeffs[0], recorded->coeffs[1],
+                    recorded->coeffs[2], recorded->coeffs[3], recorded->coeffs[4]};
+      estimated_model = recorded->model;
+      if (options.estimate_distortion && estimated_model == DistortionModel::kNone) {
+        estimated_model = DistortionModel::kBrownConrady;
+      }
     }
   }
   double* intrinsics_block = recorded != nullptr ? intrinsics.data() : nullptr;
@@ -336,16 +367,18 @@ HandEyeRefineResult RefineHandEyeReprojection(const std::vector<HandEyePose>& po
       for (size_t k = 0; k < c.pixels.size(); ++k) {
         const Eigen::Vector3d ray = c.intrinsics.Deproject(c.pixels[k], 1.0);
         const ReprojectionCost base{
-            a_inverse,       c.points_in_target[k], ray.head<2>(),   c.intrinsics.fx,
-            c.intrinsics.fy, c.intrinsics.cx,       c.intrinsics.cy, sigma_px};
+            a_inverse,       c.points_in_target[k], ray.head<2>(),   c.pixels[k],
+            c.intrinsics.fx, c.intrinsics.fy,       estimated_model, sigma_px};
         if (intrinsics_block != nullptr && options.estimate_robot_errors) {
           pixel_blocks->push_back(problem.AddResidualBlock(
               new ceres::AutoDiffCostFunction<ReprojectionWithRobotIntrinsicsCost, 2, 4, 3, 4, 3, 6,
-                                              4>(new ReprojectionWithRobotIntrinsicsCost{base}),
+                                              kCameraParameters>(
+                  new ReprojectionWithRobotIntrinsicsCost{base}),
               MakeLoss(weighted), x.q, x.p, y.q, y.p, correction, intrinsics_block));
         } else if (intrinsics_block != nullptr) {
           pixel_blocks->push_back(problem.AddResidualBlock(
-              new ceres::AutoDiffCostFunction<ReprojectionIntrinsicsCost, 2, 4, 3, 4, 3, 4>(
+              new ceres::AutoDiffCostFunction<ReprojectionIntrinsicsCost, 2, 4, 3, 4, 3,
+                                              kCameraParameters>(
                   new ReprojectionIntrinsicsCost{base}),
               MakeLoss(weighted), x.q, x.p, y.q, y.p, intrinsics_block));
         } else if (options.estimate_robot_errors) {
@@ -385,6 +418,13 @@ HandEyeRefineResult RefineHandEyeReprojection(const std::vector<HandEyePose>& po
     if (depth_residuals > 0 && !options.estimate_depth_scale) {
       problem.SetParameterBlockConstant(&depth_scale);
     }
+    if (intrinsics_block != nullptr && problem.HasParameterBlock(intrinsics_block)) {
+      // The lens coefficients are held as recorded unless estimated; k3 always is (a hand-eye
+      // sequence of one board rarely reaches the image corners where it would show).
+      std::vector<int> held = {8};
+      if (!options.estimate_distortion) held = {4, 5, 6, 7, 8};
+      problem.SetManifold(intrinsics_block, new ceres::SubsetManifold(kCameraParameters, held));
+    }
     return poses_used;
   };
   // With robot priors there are two noise levels, the pixels' and the robot's. The robot's is a
@@ -423,7 +463,7 @@ HandEyeRefineResult RefineHandEyeReprojection(const std::vector<HandEyePose>& po
       double cost = 0;
       problem.Evaluate(evaluate, &cost, nullptr, nullptr, nullptr);
       const double redundancy =
-          2.0 * static_cast<double>(pixel_blocks.size()) - (problem.NumParameters() - 2);
+          2.0 * static_cast<double>(pixel_blocks.size()) - FreeParameters(problem);
       if (redundancy > 0) estimate = std::max(sigma_px * std::sqrt(2 * cost / redundancy), 1e-4);
       result.summary.pixel_sigma_px = estimate;
     }
@@ -454,6 +494,8 @@ HandEyeRefineResult RefineHandEyeReprojection(const std::vector<HandEyePose>& po
     refined.fy = intrinsics[1];
     refined.cx = intrinsics[2];
     refined.cy = intrinsics[3];
+    refined.model = estimated_model;
+    for (int i = 0; i < 5; ++i) refined.coeffs[i] = intrinsics[4 + i];
     result.color_intrinsics = refined;
   }
   // Pixel RMS of the refined model (with the robot corrections and intrinsics when estimated).

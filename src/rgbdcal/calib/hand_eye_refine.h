@@ -3,8 +3,9 @@
 // Unknowns: X (tcp_from_cam eye-in-hand, base_from_cam eye-to-hand) and Y, the constant pose of
 // the target (base_from_target eye-in-hand, tcp_from_target eye-to-hand), so that for every pose
 //   cam_from_target_i = X^-1 * A_i^-1 * Y,   A_i = base_from_tcp_i (or its inverse eye-to-hand).
-// Optionally (reprojection) also the colour camera's pinhole part, fx, fy, cx, cy: a hand-eye
-// sequence views one board from many directions, as a camera calibration does.
+// Optionally (reprojection) also the colour camera's pinhole part, fx, fy, cx, cy, and its lens
+// distortion: a hand-eye sequence views one board from many directions, as a camera calibration
+// does.
 // Two objectives:
 //  - RefineHandEyeReprojection: the reprojection error of every observed target corner in every
 //    pose (pixels; a robust loss damps bad corners). The robot poses A_i are taken as exact. The
@@ -25,6 +26,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <array>
 #include <optional>
 #include <string>
 #include <vector>
@@ -77,9 +79,14 @@ struct HandEyeRefineOptions {
   bool estimate_depth_scale = true;
   // Reprojection: also estimate the colour camera's pinhole part (fx, fy, cx, cy), one for all
   // poses, from the recorded values (the factory calibration can be off: a 2 px principal point
-  // error moves every lifted corner ~2 mm at 1 m). Needs every pose's corners seen with the same
-  // distortion-free intrinsics (the D415's colour stream has none); throws otherwise.
+  // error moves every lifted corner ~2 mm at 1 m). The lens model is held as recorded. Needs every
+  // pose's corners seen with the same intrinsics; throws otherwise.
   bool estimate_intrinsics = false;
+  // With estimate_intrinsics: also the lens coefficients k1, k2, p1, p2 (k3 held as recorded),
+  // in the recorded model, or Brown-Conrady's when the recording has none. The D415's colour
+  // stream states zero coefficients, though its lens has some (about 1 px at the image's
+  // extremes, by the SDK's maintainers).
+  bool estimate_distortion = false;
   int max_iterations = 100;
   bool compute_covariance = true;
   bool Check() const;
@@ -115,15 +122,17 @@ struct HandEyeRefineResult {
   Eigen::Vector3d rotation_std_deg = Eigen::Vector3d::Zero();
   Eigen::Vector3d translation_std_mm = Eigen::Vector3d::Zero();
   // With HandEyeRefineOptions::estimate_intrinsics: the colour intrinsics as estimated (the
-  // recorded ones with fx, fy, cx, cy refined), and the standard deviations of fx, fy, cx, cy, px.
+  // recorded ones with fx, fy, cx, cy refined, and the lens with estimate_distortion), and the
+  // standard deviations of fx, fy, cx, cy, px, and of k1, k2, p1, p2, k3 (zero when held).
   std::optional<Intrinsics> color_intrinsics;
   Eigen::Vector4d color_intrinsics_std = Eigen::Vector4d::Zero();
+  std::array<double, 5> color_distortion_std{};
   HandEyeResiduals residuals;  // AX = XB residuals of the refined X on the poses
   HandEyeRefineSummary summary;
 };
 
-// Why HandEyeRefineOptions::estimate_intrinsics cannot be used on `corners` (views with lens
-// distortion, or with different intrinsics); "" when it can.
+// Why HandEyeRefineOptions::estimate_intrinsics cannot be used on `corners` (views with different
+// intrinsics); "" when it can.
 std::string WhyIntrinsicsCannotBeEstimated(const std::vector<HandEyeCorners>& corners);
 
 // `corners[i]` belongs to `poses[i]` (poses without corners are skipped; at least 3 poses must

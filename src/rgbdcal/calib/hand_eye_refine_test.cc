@@ -3,6 +3,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cstdio>
 #include <limits>
 #include <random>
@@ -54,7 +55,14 @@ TEST(HandEyeRefineTest, PoseRefinementPassesOpenCvProtocol) {
 // poses 0.6..0.9 m from the board, tilted up to ~40 deg and rolled by up to 80 deg (so the
 // rotation axes differ), with Gaussian pixel noise; the target poses for the closed form are the
 // exact ones perturbed by 2 mrad / 5 mm. With robot errors the reported base_from_tcp is the
-// true one perturbed per axis (what the refinement's robot prior assumes).
+// true one perturbed per axis (what the refinement's robot prior assumes). `lens`, when given, is
+// the true camera's lens model; `aim_spread_m` moves the point each pose looks at by up to that
+// much in the board's plane, so that the board is seen across the image, not only in its centre.
+struct Lens {
+  DistortionModel model = DistortionModel::kNone;
+  std::array<double, 5> coeffs{};
+};
+
 struct CornerScene {
   Intrinsics intrinsics;
   Rigid3d tcp_from_cam;
@@ -64,7 +72,8 @@ struct CornerScene {
 };
 
 CornerScene MakeCornerScene(std::mt19937_64& rng, int num_poses, double pixel_sigma_px,
-                            double robot_sigma_m = 0, double robot_sigma_rad = 0) {
+                            double robot_sigma_m = 0, double robot_sigma_rad = 0,
+                            const Lens& lens = {}, double aim_spread_m = 0) {
   CornerScene scene;
   Intrinsics& intrinsics = scene.intrinsics;
   intrinsics.width = 1280;
@@ -72,6 +81,8 @@ CornerScene MakeCornerScene(std::mt19937_64& rng, int num_poses, double pixel_si
   intrinsics.fx = intrinsics.fy = 900;
   intrinsics.cx = 640;
   intrinsics.cy = 360;
+  intrinsics.model = lens.model;
+  intrinsics.coeffs = lens.coeffs;
   scene.tcp_from_cam = Rigid3d::FromTranslationEulerXyzDeg({-0.05, -0.044, 0.078}, 90.9, 1.2, 0.5);
   scene.base_from_target =
       Rigid3d(Eigen::Quaterniond(Eigen::AngleAxisd(kPi, Eigen::Vector3d::UnitX())),
@@ -87,7 +98,12 @@ CornerScene MakeCornerScene(std::mt19937_64& rng, int num_poses, double pixel_si
     const Eigen::Vector3d offset(0.5 * unit(rng), 0.5 * unit(rng), 0.6 + 0.15 * (unit(rng) + 1));
     const Eigen::Vector3d eye =
         centre_in_base + Eigen::Vector3d(offset.x(), offset.y(), offset.z());
-    const Eigen::Vector3d forward = (centre_in_base - eye).normalized();
+    Eigen::Vector3d aim = centre_in_base;
+    if (aim_spread_m > 0) {
+      aim += scene.base_from_target.rotation *
+             Eigen::Vector3d(aim_spread_m * unit(rng), aim_spread_m * unit(rng), 0);
+    }
+    const Eigen::Vector3d forward = (aim - eye).normalized();
     const Eigen::Vector3d level = forward.cross(Eigen::Vector3d::UnitY()).normalized();
     const Eigen::Vector3d right = Eigen::AngleAxisd(DegToRad(80) * unit(rng), forward) * level;
     const Eigen::Vector3d down = forward.cross(right);
@@ -353,7 +369,7 @@ TEST(HandEyeRefineTest, EstimatedIntrinsicsAreWithinTheirStandardDeviations) {
   EXPECT_LT(largest, 4.5);
 }
 
-TEST(HandEyeRefineTest, EstimatingIntrinsicsNeedsOneDistortionFreeCamera) {
+TEST(HandEyeRefineTest, EstimatingIntrinsicsNeedsOneCamera) {
   std::mt19937_64 rng(3);
   const CornerScene scene = MakeCornerScene(rng, 6, 0.1);
   const HandEyeResult initial = SolveHandEye(scene.poses, HandEyeMethod::kHoraud);
@@ -364,12 +380,133 @@ TEST(HandEyeRefineTest, EstimatingIntrinsicsNeedsOneDistortionFreeCamera) {
   EXPECT_THROW(RefineHandEyeReprojection(scene.poses, corners, initial, options),
                std::invalid_argument);
   corners = scene.corners;
-  for (HandEyeCorners& c : corners) {
-    c.intrinsics.model = DistortionModel::kBrownConrady;
-    c.intrinsics.coeffs[0] = 0.1;
-  }
+  corners[3].intrinsics.model = DistortionModel::kBrownConrady;
+  corners[3].intrinsics.coeffs[0] = 0.1;
   EXPECT_THROW(RefineHandEyeReprojection(scene.poses, corners, initial, options),
                std::invalid_argument);
+  // The lens, alone, is not estimated.
+  options.estimate_intrinsics = false;
+  options.estimate_distortion = true;
+  EXPECT_THROW(RefineHandEyeReprojection(scene.poses, scene.corners, initial, options),
+               std::invalid_argument);
+}
+
+Eigen::Vector4d LensOf(const Intrinsics& intrinsics) {
+  return {intrinsics.coeffs[0], intrinsics.coeffs[1], intrinsics.coeffs[2], intrinsics.coeffs[3]};
+}
+
+// A D455-like colour camera, whose stream states its lens (inverse Brown-Conrady, the coefficients
+// one such unit reports), with the pinhole part off: the lens is held as recorded and the true
+// pinhole part and X are recovered from exact corners as for a distortion-free camera.
+TEST(HandEyeRefineTest, EstimatedIntrinsicsKeepARecordedLens) {
+  std::mt19937_64 rng(5);
+  const Lens lens{DistortionModel::kInverseBrownConrady,
+                  {-0.0565, 0.0682, 0.00037, 0.00069, -0.0218}};
+  const CornerScene scene = MakeCornerScene(rng, 15, 1e-9, 0, 0, lens, 0.25);
+  const std::vector<HandEyeCorners> corners = WithRecordedIntrinsicsOff(scene);
+  const HandEyeResult initial = SolveHandEye(scene.poses, HandEyeMethod::kHoraud);
+  ASSERT_TRUE(initial.summary.success);
+  HandEyeRefineOptions options;
+  options.estimate_robot_errors = false;
+  options.estimate_intrinsics = true;
+  const HandEyeRefineResult refined =
+      RefineHandEyeReprojection(scene.poses, corners, initial, options);
+  ASSERT_TRUE(refined.summary.success) << refined.summary.message;
+  ASSERT_TRUE(refined.color_intrinsics.has_value());
+  EXPECT_LT(
+      (PinholeOf(*refined.color_intrinsics) - PinholeOf(scene.intrinsics)).cwiseAbs().maxCoeff(),
+      1e-4);
+  EXPECT_EQ(refined.color_intrinsics->model, DistortionModel::kInverseBrownConrady);
+  EXPECT_EQ(refined.color_intrinsics->coeffs, lens.coeffs);
+  EXPECT_THAT(refined.x, Rigid3dNear(scene.tcp_from_cam, 1e-6, 1e-6));
+  EXPECT_LT(refined.summary.reprojection_rms_px, 1e-5);
+  EXPECT_EQ(refined.color_distortion_std, (std::array<double, 5>{}));
+}
+
+// A lens the recording does not state (as the D415's colour stream states zero coefficients),
+// here stronger than a D415's so that exact corners pin it down: with the distortion estimated
+// too the refinement recovers the lens (1e-6), the pinhole part (1e-4 px) and X (1e-6 m, rad);
+// with the pinhole part alone it cannot fit the corners, and X is off.
+TEST(HandEyeRefineTest, EstimatedDistortionRecoversAnUnstatedLensFromExactCorners) {
+  std::mt19937_64 rng(6);
+  const Lens lens{DistortionModel::kBrownConrady, {0.08, -0.15, 0.0005, -0.0003, 0}};
+  const CornerScene scene = MakeCornerScene(rng, 20, 1e-9, 0, 0, lens, 0.25);
+  std::vector<HandEyeCorners> corners = WithRecordedIntrinsicsOff(scene);
+  for (HandEyeCorners& c : corners) {
+    c.intrinsics.model = DistortionModel::kNone;
+    c.intrinsics.coeffs = {};
+  }
+  const HandEyeResult initial = SolveHandEye(scene.poses, HandEyeMethod::kHoraud);
+  ASSERT_TRUE(initial.summary.success);
+  HandEyeRefineOptions options;
+  options.estimate_robot_errors = false;
+  options.estimate_intrinsics = true;
+  options.estimate_distortion = true;
+  const HandEyeRefineResult refined =
+      RefineHandEyeReprojection(scene.poses, corners, initial, options);
+  ASSERT_TRUE(refined.summary.success) << refined.summary.message;
+  ASSERT_TRUE(refined.color_intrinsics.has_value());
+  const Intrinsics& k = *refined.color_intrinsics;
+  EXPECT_EQ(k.model, DistortionModel::kBrownConrady);
+  EXPECT_LT((LensOf(k) - LensOf(scene.intrinsics)).cwiseAbs().maxCoeff(), 1e-6);
+  EXPECT_EQ(k.coeffs[4], 0);  // k3 held
+  EXPECT_LT((PinholeOf(k) - PinholeOf(scene.intrinsics)).cwiseAbs().maxCoeff(), 1e-4);
+  EXPECT_THAT(refined.x, Rigid3dNear(scene.tcp_from_cam, 1e-6, 1e-6));
+  EXPECT_LT(refined.summary.reprojection_rms_px, 1e-5);
+  EXPECT_TRUE(refined.summary.covariance_ok);
+  for (int i = 0; i < 4; ++i) EXPECT_GT(refined.color_distortion_std[i], 0) << i;
+  EXPECT_EQ(refined.color_distortion_std[4], 0);
+
+  options.estimate_distortion = false;
+  const HandEyeRefineResult pinhole =
+      RefineHandEyeReprojection(scene.poses, corners, initial, options);
+  ASSERT_TRUE(pinhole.summary.success);
+  EXPECT_EQ(pinhole.color_intrinsics->model, DistortionModel::kNone);
+  EXPECT_GT(pinhole.summary.reprojection_rms_px, 0.3);
+  EXPECT_GT(TranslationDistance(pinhole.x, scene.tcp_from_cam), 1e-4);
+  std::printf(
+      "unstated lens: X off by %.3f mm with the pinhole part estimated, %.1e with the lens; "
+      "reprojection %.3f px against %.1e\n",
+      TranslationDistance(pinhole.x, scene.tcp_from_cam) * 1e3,
+      TranslationDistance(refined.x, scene.tcp_from_cam) * 1e3, pinhole.summary.reprojection_rms_px,
+      refined.summary.reprojection_rms_px);
+}
+
+// Noisy corners (0.1 px) and robot poses, 30 poses, 8 trials, a D415-sized unstated lens (about
+// 1 px at the image's corners): the estimated k1, k2, p1, p2 and pinhole part lie within their
+// reported standard deviations as normal errors do (normalised RMS 0.6-1.5, none beyond 4.5).
+TEST(HandEyeRefineTest, EstimatedDistortionIsWithinItsStandardDeviations) {
+  std::mt19937_64 rng(10);
+  const Lens lens{DistortionModel::kBrownConrady, {0.004, -0.006, 0.0002, -0.0001, 0}};
+  double sum = 0, largest = 0;
+  int n = 0;
+  constexpr int kTrials = 8;
+  for (int trial = 0; trial < kTrials; ++trial) {
+    const CornerScene scene = MakeCornerScene(rng, 30, 0.1, 0.00015, DegToRad(0.015), lens, 0.25);
+    std::vector<HandEyeCorners> corners = WithRecordedIntrinsicsOff(scene);
+    for (HandEyeCorners& c : corners) c.intrinsics.coeffs = {};
+    const HandEyeResult initial = SolveHandEye(scene.poses, HandEyeMethod::kHoraud);
+    ASSERT_TRUE(initial.summary.success);
+    HandEyeRefineOptions options;
+    options.estimate_intrinsics = true;
+    options.estimate_distortion = true;
+    const HandEyeRefineResult r = RefineHandEyeReprojection(scene.poses, corners, initial, options);
+    ASSERT_TRUE(r.summary.success && r.summary.covariance_ok) << "trial " << trial;
+    const Intrinsics& k = *r.color_intrinsics;
+    Eigen::Matrix<double, 8, 1> error, sigma;
+    error << PinholeOf(k) - PinholeOf(scene.intrinsics), LensOf(k) - LensOf(scene.intrinsics);
+    sigma << r.color_intrinsics_std, r.color_distortion_std[0], r.color_distortion_std[1],
+        r.color_distortion_std[2], r.color_distortion_std[3];
+    const Eigen::Matrix<double, 8, 1> z = error.cwiseQuotient(sigma);
+    sum += z.squaredNorm();
+    largest = std::max(largest, z.cwiseAbs().maxCoeff());
+    n += 8;
+  }
+  const double rms = std::sqrt(sum / n);
+  std::printf("intrinsics and lens: normalised error RMS %.2f (largest %.2f)\n", rms, largest);
+  EXPECT_GT(rms, 0.6);
+  EXPECT_LT(rms, 1.5);
+  EXPECT_LT(largest, 4.5);
 }
 
 TEST(HandEyeRefineTest, FailsWithTooFewPosesAndRejectsBadSizes) {

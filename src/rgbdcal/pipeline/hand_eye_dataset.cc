@@ -396,6 +396,7 @@ HandEyeCalibration CalibrateHandEye(const HandEyeData& data,
     if (refine.estimate_intrinsics && !data.has_corners) {
       out.warnings.push_back("intrinsics asked for, but pose pairs have no corners: not estimated");
       refine.estimate_intrinsics = false;
+      refine.estimate_distortion = false;
     }
     if (refine.estimate_intrinsics) {
       // What RefineHandEyeReprojection requires, as an error about the data.
@@ -405,6 +406,7 @@ HandEyeCalibration CalibrateHandEye(const HandEyeData& data,
     if (data.has_corners) {
       out.refined = RefineHandEyeReprojection(poses, data.Corners(), best, refine);
       out.refined_objective = "reprojection";
+      out.distortion_estimated = refine.estimate_intrinsics && refine.estimate_distortion;
       if (refine.estimate_robot_errors) {
         out.robot_prior_mm = 1e3 * refine.robot_translation_sigma_m;
         out.robot_prior_deg = refine.robot_rotation_sigma_deg;
@@ -417,28 +419,30 @@ HandEyeCalibration CalibrateHandEye(const HandEyeData& data,
       out.warnings.push_back("refinement failed: " + out.refined->summary.message);
     }
     if (out.refined->summary.success && out.refined->color_intrinsics) {
-      // Recorded intrinsics measurably and materially off (beyond 4 standard deviations, and
-      // beyond 0.1 % of the focal length or 0.5 px of principal point, ~0.5 mm at 1 m) misplace
-      // every view: say so, and how to use the estimate.
+      // Recorded intrinsics measurably and materially off misplace every view: say so, and how
+      // to use the estimate. The lens counts when a coefficient is beyond 4 of its standard
+      // deviations and the two models put some ray more than 0.5 px apart.
+      const HandEyeRefineResult& r = *out.refined;
       const Intrinsics& recorded = data.Corners().front().intrinsics;
-      const Intrinsics& estimated = *out.refined->color_intrinsics;
-      const double difference[4] = {recorded.fx - estimated.fx, recorded.fy - estimated.fy,
-                                    recorded.cx - estimated.cx, recorded.cy - estimated.cy};
-      const double material[4] = {1e-3 * estimated.fx, 1e-3 * estimated.fy, 0.5, 0.5};
-      const char* names[4] = {"fx", "fy", "cx", "cy"};
-      std::ostringstream w;
-      w.precision(3);
-      for (int i = 0; i < 4; ++i) {
-        const double sigma = out.refined->color_intrinsics_std[i];
-        if (std::abs(difference[i]) > std::max(4 * sigma, material[i])) {
-          w << (w.tellp() > 0 ? ", " : "") << names[i] << " by " << std::showpos << difference[i]
-            << std::noshowpos << " px";
-          if (sigma > 0) w << " (" << std::abs(difference[i]) / sigma << " sigma)";
-        }
+      std::string differences =
+          MaterialPinholeDifferences(*r.color_intrinsics, recorded, r.color_intrinsics_std);
+      bool lens_measurably_off = false;
+      for (int i = 0; i < 5; ++i) {
+        const double sigma = r.color_distortion_std[i];
+        lens_measurably_off |=
+            sigma > 0 && std::abs(r.color_intrinsics->coeffs[i] - recorded.coeffs[i]) > 4 * sigma;
       }
-      if (w.tellp() > 0) {
+      const double lens_px = LensModelDifferencePx(*r.color_intrinsics, recorded);
+      if (lens_measurably_off && lens_px > 0.5) {
+        std::ostringstream lens;
+        lens.precision(2);
+        lens << std::fixed << (differences.empty() ? "" : ", ") << "the lens by up to " << lens_px
+             << " px";
+        differences += lens.str();
+      }
+      if (!differences.empty()) {
         out.warnings.push_back(
-            "the recordings' colour intrinsics differ from the estimated ones: " + w.str() +
+            "the recordings' colour intrinsics differ from the estimated ones: " + differences +
             "; name this result as color_intrinsics in the dataset's "
             "rgbdcal.yaml to use the estimate");
       }
@@ -500,6 +504,12 @@ nlohmann::json HandEyeCalibrationToJson(const HandEyeCalibration& calibration,
                                         {"cx", r.color_intrinsics_std[2]},
                                         {"cy", r.color_intrinsics_std[3]}};
         m["recorded_color_intrinsics"] = IntrinsicsToJson(recorded);
+        if (calibration.distortion_estimated) {
+          const std::array<double, 5>& sd = r.color_distortion_std;
+          m["color_distortion_std"] = {
+              {"k1", sd[0]}, {"k2", sd[1]}, {"p1", sd[2]}, {"p2", sd[3]}, {"k3", sd[4]}};
+          m["lens_difference_px"] = LensModelDifferencePx(*r.color_intrinsics, recorded);
+        }
       }
       if (r.summary.depth_residuals > 0) {
         m["depth_residuals"] = r.summary.depth_residuals;

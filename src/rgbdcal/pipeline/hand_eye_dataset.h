@@ -102,7 +102,8 @@ struct HandEyeCalibration {
   // (translation_rms_mm + 10 * rotation_rms_deg); -1 if none succeeded.
   int best = -1;
   std::optional<HandEyeRefineResult> refined;
-  std::string refined_objective;  // "reprojection" or "poses"
+  std::string refined_objective;      // "reprojection" or "poses"
+  bool distortion_estimated = false;  // the refinement estimated the colour camera's lens too
   // The robot-error prior the reprojection refinement weighed each pose by (per-axis sigmas: the
   // data's stated accuracy, else the options'); 0 when it estimated no robot errors.
   double robot_prior_mm = 0, robot_prior_deg = 0;

@@ -425,17 +425,93 @@ TEST(HandEyeDatasetTest, TheColourIntrinsicsAreEstimatedWhenTheFactoryCalibratio
   const HandEyeCalibration again = CalibrateHandEye(restated, options);
   ASSERT_TRUE(again.refined && again.refined->summary.success);
   EXPECT_LT(TranslationDistance(again.refined->x, tcp_from_cam) * 1e3, 0.3);
-  // A stream with lens distortion, or views of different intrinsics: an error naming the folder.
+  // Views of different intrinsics (a focal length, or a lens): an error naming the folder.
   options.refine_options.estimate_intrinsics = true;
   HandEyeData distorted = restated;
   distorted.views[0].corners.intrinsics.model = DistortionModel::kBrownConrady;
   distorted.views[0].corners.intrinsics.coeffs[0] = 0.05;
   EXPECT_THAT([&] { CalibrateHandEye(distorted, options); },
-              ::testing::ThrowsMessage<InputError>(HasSubstr("has lens distortion")));
+              ::testing::ThrowsMessage<InputError>(HasSubstr(
+                  "rgbdcal_handeye_intrinsics_test: the views state different colour intrinsics")));
   HandEyeData mixed = restated;
   mixed.views[1].corners.intrinsics.fx += 1;
   EXPECT_THAT([&] { CalibrateHandEye(mixed, options); },
               ::testing::ThrowsMessage<InputError>(HasSubstr("different colour intrinsics")));
+  fs::remove_all(dir);
+}
+
+// A colour lens the recordings do not state (`simulate --color-lens`, as a D415's stream states
+// zero coefficients), here a stronger one than a D415's (k1 0.05, k2 -0.1: ~7 px at the image's
+// corners): with the pinhole part alone estimated the refinement cannot fit the corners and X
+// stays off; with --distortion it recovers the lens (within four of its standard deviations,
+// and within 1 px of the true model where the board was seen) and X within 0.3 mm. The result
+// written and named by rgbdcal.yaml carries the lens.
+TEST(HandEyeDatasetTest, AnUnstatedLensIsEstimatedWithTheIntrinsics) {
+  const fs::path dir = fs::path(::testing::TempDir()) / "rgbdcal_handeye_lens_test";
+  fs::remove_all(dir);
+  sim::SimulateOptions simulate;
+  simulate.scenario.scenario = "handeye";
+  simulate.scenario.seed = 3;
+  simulate.scenario.handeye_poses = 20;
+  simulate.scenario.width = 848;
+  simulate.scenario.height = 480;
+  simulate.scenario.color_lens = {0.05, -0.1, 0.0005, -0.0003, 0};
+  simulate.frames = 1;
+  simulate.progress.enabled = false;
+  sim::SimulateDataset(simulate, dir);
+  std::ifstream truth_file(dir / "truth.json");
+  const nlohmann::json truth = nlohmann::json::parse(truth_file);
+  const Rigid3d tcp_from_cam = RigidFromJson(truth["tcp_from_cam"], "truth.json", "tcp_from_cam");
+  const Intrinsics true_color =
+      IntrinsicsFromJson(truth["intrinsics"]["color"], "truth.json", "intrinsics.color");
+  ASSERT_TRUE(true_color.HasDistortion());
+
+  const HandEyeData data = ReadHandEyeDataset(dir);
+  ASSERT_FALSE(data.Corners().front().intrinsics.HasDistortion());  // the recording states none
+  HandEyeCalibrationOptions options;
+  options.refine = true;
+  options.refine_options.estimate_intrinsics = true;
+  const HandEyeCalibration pinhole = CalibrateHandEye(data, options);
+  options.refine_options.estimate_distortion = true;
+  const HandEyeCalibration lens = CalibrateHandEye(data, options);
+  ASSERT_TRUE(pinhole.refined && pinhole.refined->summary.success);
+  ASSERT_TRUE(lens.refined && lens.refined->summary.success);
+  ASSERT_TRUE(lens.refined->color_intrinsics.has_value());
+  const HandEyeRefineResult& r = *lens.refined;
+  const Intrinsics& k = *r.color_intrinsics;
+  const double pinhole_mm = TranslationDistance(pinhole.refined->x, tcp_from_cam) * 1e3;
+  const double lens_mm = TranslationDistance(r.x, tcp_from_cam) * 1e3;
+  std::printf(
+      "  unstated lens: X off %.3f mm (pinhole part estimated, %.3f px RMS), %.3f mm with the lens "
+      "(%.3f px); k1 %.4f +- %.4f (true %.4f), k2 %.4f +- %.4f (%.4f), p1 %.5f +- %.5f, p2 %.5f +- "
+      "%.5f\n",
+      pinhole_mm, pinhole.refined->summary.reprojection_rms_px, lens_mm,
+      r.summary.reprojection_rms_px, k.coeffs[0], r.color_distortion_std[0], true_color.coeffs[0],
+      k.coeffs[1], r.color_distortion_std[1], true_color.coeffs[1], k.coeffs[2],
+      r.color_distortion_std[2], k.coeffs[3], r.color_distortion_std[3]);
+  for (int i = 0; i < 4; ++i) {
+    EXPECT_LT(std::abs(k.coeffs[i] - true_color.coeffs[i]), 4 * r.color_distortion_std[i]) << i;
+  }
+  EXPECT_EQ(k.model, true_color.model);
+  EXPECT_LT(std::abs(k.fx - true_color.fx), 0.5);
+  EXPECT_LT(std::abs(k.cx - true_color.cx), 0.5);
+  EXPECT_GT(pinhole_mm, 1.0);
+  EXPECT_LT(lens_mm, 0.3);
+  EXPECT_LT(r.summary.reprojection_rms_px, 0.85 * pinhole.refined->summary.reprojection_rms_px);
+  EXPECT_THAT(lens.warnings,
+              ::testing::Contains(HasSubstr("colour intrinsics differ from the estimated ones: "
+                                            "the lens by up to")));
+  const nlohmann::json json = HandEyeCalibrationToJson(lens, data);
+  EXPECT_GT(json["methods"]["refined"]["color_distortion_std"]["k2"].get<double>(), 0);
+  EXPECT_EQ(json["methods"]["refined"]["color_distortion_std"]["k3"].get<double>(), 0);
+  EXPECT_GT(json["methods"]["refined"]["lens_difference_px"].get<double>(), 1);
+
+  WriteFileAtomically(dir / "handeye.yaml", HandEyeCalibrationToYaml(lens, data));
+  std::ofstream(dir / "rgbdcal.yaml", std::ios::app) << "color_intrinsics: handeye.yaml\n";
+  const DatasetConfig config = ReadDatasetConfig(dir);
+  ASSERT_TRUE(config.color_intrinsics.has_value());
+  EXPECT_EQ(config.color_intrinsics->coeffs, k.coeffs);
+  EXPECT_EQ(config.color_intrinsics->model, k.model);
   fs::remove_all(dir);
 }
 

@@ -262,6 +262,11 @@ void ScenarioOptions::Check() const {
        (depth_width < 160 || depth_height < 120 || depth_width > 4096 || depth_height > 4096))) {
     throw InputError("--depth-size must be between 160x120 and 4096x4096");
   }
+  for (double c : color_lens) {
+    if (!(std::abs(c) <= 1)) {
+      throw InputError("--color-lens coefficients must be finite and within [-1, 1]");
+    }
+  }
   if (calibration_streams != "both" && calibration_streams != "color" &&
       calibration_streams != "depth") {
     throw InputError("--calibration-streams must be both, color or depth, not '" +
@@ -293,6 +298,7 @@ Scenario BuildScenario(const ScenarioOptions& options) {
       MakeCamera(options.width, options.height, options.DepthWidth(), options.DepthHeight());
   scenario.camera.depth_scale_bias =
       std::normal_distribution<double>(0.0, options.depth_scale_bias_sigma)(rng);
+  scenario.camera.color_intrinsics.coeffs = options.color_lens;
   {
     // A stream of its own, so the other draws of a seed stay what they were without it.
     std::mt19937_64 calibration_rng(options.seed * 0x9E3779B97F4A7C15ull + 29);
@@ -313,6 +319,7 @@ Scenario BuildScenario(const ScenarioOptions& options) {
         streams == "color" ? scenario.camera.depth_intrinsics : depth;
     scenario.calibration.color_intrinsics =
         streams == "depth" ? scenario.camera.color_intrinsics : color;
+    if (!options.color_lens_recorded) scenario.calibration.color_intrinsics.coeffs = {};
     scenario.calibration.color_from_depth =
         scenario.camera.color_from_depth *
         RandomPerturbation(options.calibration_extrinsics_sigma_m,

@@ -19,6 +19,7 @@
 // Every set re-visits the same taught poses (robot.h's error model); the rig stays where it is.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -79,6 +80,12 @@ struct ScenarioOptions {
   // Which streams' intrinsics carry the focal and principal point errors: "both", "color" or
   // "depth" (the draws are the same whichever: a seed's colour error is the same alone or not).
   std::string calibration_streams = "both";
+  // The colour lens's true distortion, k1, k2, p1, p2, k3 of the stream's (inverse Brown-Conrady)
+  // model (zero: none), and whether the recordings state it. A D415's colour stream states zero
+  // coefficients, though its lens has some (about 1 px at the image's extremes, by the SDK's
+  // maintainers).
+  std::array<double, 5> color_lens{};
+  bool color_lens_recorded = false;
   RobotErrorOptions robot;
 
   // Throws InputError for an unknown scenario or out-of-range values.

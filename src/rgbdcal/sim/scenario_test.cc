@@ -316,6 +316,31 @@ TEST(Scenario, CalibrationErrorsLandOnTheStreamsNamed) {
   EXPECT_THROW(options.Check(), InputError);
 }
 
+// The colour lens is the true camera's; the recordings state it only when told (a D415's colour
+// stream states zero coefficients), and the rest of the scenario is the same draw either way.
+TEST(Scenario, TheColourLensIsTheCamerasAndStatedOnlyWhenRecorded) {
+  ScenarioOptions options = Options("handeye");
+  const Scenario plain = BuildScenario(options);
+  options.color_lens = {0.05, -0.1, 0.0005, -0.0003, 0};
+  const Scenario unstated = BuildScenario(options);
+  options.color_lens_recorded = true;
+  const Scenario stated = BuildScenario(options);
+  EXPECT_FALSE(plain.camera.color_intrinsics.HasDistortion());
+  EXPECT_EQ(unstated.camera.color_intrinsics.coeffs, options.color_lens);
+  EXPECT_FALSE(unstated.calibration.color_intrinsics.HasDistortion());
+  EXPECT_EQ(stated.calibration.color_intrinsics.coeffs, options.color_lens);
+  EXPECT_FALSE(stated.camera.depth_intrinsics.HasDistortion());
+  EXPECT_TRUE(unstated.tcp_from_cam_estimate.translation ==
+              plain.tcp_from_cam_estimate.translation);
+  ASSERT_EQ(unstated.views.size(), plain.views.size());
+  EXPECT_TRUE(unstated.views.back().base_from_tcp_reported.translation ==
+              plain.views.back().base_from_tcp_reported.translation);
+  for (double bad : {1.5, -2.0, std::nan("")}) {
+    options.color_lens[1] = bad;
+    EXPECT_THROW(options.Check(), InputError) << bad;
+  }
+}
+
 TEST(Scenario, BadOptionsAreInputErrors) {
   ScenarioOptions options;
   options.scenario = "paper-pyramid";
