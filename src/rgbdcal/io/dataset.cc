@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <charconv>
+#include <cmath>
 #include <fstream>
 #include <limits>
 #include <nlohmann/json.hpp>
@@ -128,6 +129,34 @@ void HandEyeSigmasFromResult(const YAML::Node& hand_eye, ErrorBudget* budget) {
     if (!budget->handeye_deg) budget->handeye_deg = rotation_deg;
   } catch (const YAML::Exception&) {
     // Without usable deviations the defaults stay.
+  }
+}
+
+// The standard deviations of the colour intrinsics a hand-eye result estimated (its
+// result.methods.refined.color_intrinsics_std_px and color_distortion_std), when it states them.
+void EstimatedIntrinsicsSigmas(const YAML::Node& hand_eye, DatasetConfig* config) {
+  try {
+    const YAML::Node refined = hand_eye["result"]["methods"]["refined"];
+    if (!refined) return;
+    // (Anything but a positive number is no deviation.)
+    const auto sigma = [](const YAML::Node& node) {
+      const double value = node.as<double>(0.0);
+      return std::isfinite(value) && value > 0 ? value : 0.0;
+    };
+    if (const YAML::Node pinhole = refined["color_intrinsics_std_px"]) {
+      const char* keys[4] = {"fx", "fy", "cx", "cy"};
+      for (int i = 0; i < 4; ++i) {
+        config->tcp_from_cam_color_intrinsics_std[i] = sigma(pinhole[keys[i]]);
+      }
+    }
+    if (const YAML::Node lens = refined["color_distortion_std"]) {
+      const char* keys[5] = {"k1", "k2", "p1", "p2", "k3"};
+      for (int i = 0; i < 5; ++i) {
+        config->tcp_from_cam_color_distortion_std[i] = sigma(lens[keys[i]]);
+      }
+    }
+  } catch (const YAML::Exception&) {
+    // Without usable deviations only the size of a difference counts.
   }
 }
 
@@ -269,6 +298,7 @@ DatasetConfig ParseConfigRoot(const YAML::Node& root, const fs::path& file) {
         }
         config.tcp_from_cam_color_intrinsics =
             IntrinsicsFromJson(YamlToJson(estimated), result, "color_intrinsics");
+        EstimatedIntrinsicsSigmas(hand_eye, &config);
       }
     } else {
       config.tcp_from_cam = ReadTransform(tcp, file, "tcp_from_cam");

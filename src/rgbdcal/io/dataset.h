@@ -54,6 +54,10 @@ struct DatasetConfig {
   // --intrinsics`), if it did. Not used unless color_intrinsics names them; evaluate warns when
   // they differ materially from the recordings'.
   std::optional<Intrinsics> tcp_from_cam_color_intrinsics;
+  // Their standard deviations, when the result states them (fx, fy, cx, cy, px; k1, k2, p1, p2,
+  // k3; zero: not stated, or held).
+  Eigen::Vector4d tcp_from_cam_color_intrinsics_std = Eigen::Vector4d::Zero();
+  std::array<double, 5> tcp_from_cam_color_distortion_std{};
   std::string configuration = "eye_in_hand";  // of a hand-eye dataset
   // How the robot pose files are written (`conventions: {robot_position_unit: mm | m,
   // robot_rotation: quaternion_wxyz | quaternion_xyzw | rotation_vector}`; default ABB's

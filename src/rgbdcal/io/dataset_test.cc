@@ -173,6 +173,18 @@ TEST(DatasetConfig, ColourIntrinsicsAreStatedInlineOrByAFile) {
   ASSERT_TRUE(hand_eye.tcp_from_cam_color_intrinsics.has_value());
   EXPECT_DOUBLE_EQ(hand_eye.tcp_from_cam_color_intrinsics->fy, 610.25);
   EXPECT_FALSE(hand_eye.color_intrinsics.has_value());
+  EXPECT_EQ(hand_eye.tcp_from_cam_color_intrinsics_std, Eigen::Vector4d::Zero());
+  // With the deviations the result states (anything but a positive number is none).
+  std::ofstream(dir / "result.yaml")
+      << "tcp_from_cam: {translation: [0, 0, 0.1], rotation_xyzw: [0, 0, 0, 1]}\n"
+      << "color_intrinsics: " << kIntrinsics << "\n"
+      << "result: {methods: {refined: {color_intrinsics_std_px: {fx: 0.25, fy: 0.5, cx: -1, "
+         "cy: .nan}, color_distortion_std: {k1: 0.002, k2: 0.01, p1: 0, p2: x, k3: 0}}}}\n";
+  const DatasetConfig with_sigmas =
+      ParseDatasetConfig(RigBlock() + "tcp_from_cam: result.yaml\n", dir / "rgbdcal.yaml");
+  EXPECT_EQ(with_sigmas.tcp_from_cam_color_intrinsics_std, Eigen::Vector4d(0.25, 0.5, 0, 0));
+  EXPECT_EQ(with_sigmas.tcp_from_cam_color_distortion_std,
+            (std::array<double, 5>{0.002, 0.01, 0, 0, 0}));
   std::ofstream(dir / "result.yaml")
       << "tcp_from_cam: {translation: [0, 0, 0.1], rotation_xyzw: [0, 0, 0, 1]}\n"
       << "color_intrinsics: [1, 2]\n";

@@ -303,7 +303,9 @@ EvaluationResult EvaluateDataset(const fs::path& dir, const EvaluateOptions& opt
           view.color_intrinsics.height != estimated.height) {
         continue;
       }
-      const std::string differences = MaterialPinholeDifferences(estimated, view.color_intrinsics);
+      const std::string differences = MaterialIntrinsicsDifferences(
+          estimated, view.color_intrinsics, config.tcp_from_cam_color_intrinsics_std,
+          config.tcp_from_cam_color_distortion_std);
       if (!differences.empty()) {
         const std::string name = config.tcp_from_cam_file.filename().string();
         result.warnings.push_back(

@@ -600,6 +600,28 @@ TEST(EvaluateColourIntrinsics, AHandEyeResultsOwnIntrinsicsAreNotSilentlyDropped
   EXPECT_THAT(off_warnings[0], HasSubstr("fx by "));
   EXPECT_THAT(off_warnings[0], HasSubstr("add `color_intrinsics: handeye.yaml` to rgbdcal.yaml"));
   EXPECT_TRUE(intrinsics_warnings(exact.path()).empty());
+  // A hand-eye that found a lens the recordings do not state (`handeye --distortion`): named too,
+  // unless its standard deviations say the difference is noise.
+  std::ifstream exact_truth_in(exact.path() / "truth.json");
+  json lens = json::parse(exact_truth_in)["intrinsics"]["color"];
+  lens["coeffs"] = {0.01, 0, 0, 0, 0};  // ~4.4 px at the corners of 1280x720
+  std::string tcp_line;
+  {
+    std::ifstream hand_eye(exact.path() / "handeye.yaml");
+    std::getline(hand_eye, tcp_line);
+  }
+  const auto write_hand_eye = [&](double k1_sigma) {
+    std::ofstream(exact.path() / "handeye.yaml")
+        << tcp_line << "\ncolor_intrinsics: " << lens.dump()
+        << "\nresult: {methods: {refined: {color_distortion_std: {k1: " << k1_sigma
+        << ", k2: 0, p1: 0, p2: 0, k3: 0}}}}\n";
+  };
+  write_hand_eye(0.001);
+  const std::vector<std::string> lens_warnings = intrinsics_warnings(exact.path());
+  ASSERT_EQ(lens_warnings.size(), 1u);
+  EXPECT_THAT(lens_warnings[0], HasSubstr("(the lens by up to 4."));
+  write_hand_eye(0.005);  // within 4 sigma: not measurably different
+  EXPECT_TRUE(intrinsics_warnings(exact.path()).empty());
 
   // Taking the advice silences it.
   std::ofstream(off.path() / "rgbdcal.yaml", std::ios::app) << "color_intrinsics: handeye.yaml\n";

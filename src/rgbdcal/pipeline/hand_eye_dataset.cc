@@ -420,26 +420,11 @@ HandEyeCalibration CalibrateHandEye(const HandEyeData& data,
     }
     if (out.refined->summary.success && out.refined->color_intrinsics) {
       // Recorded intrinsics measurably and materially off misplace every view: say so, and how
-      // to use the estimate. The lens counts when a coefficient is beyond 4 of its standard
-      // deviations and the two models put some ray more than 0.5 px apart.
+      // to use the estimate.
       const HandEyeRefineResult& r = *out.refined;
-      const Intrinsics& recorded = data.Corners().front().intrinsics;
-      std::string differences =
-          MaterialPinholeDifferences(*r.color_intrinsics, recorded, r.color_intrinsics_std);
-      bool lens_measurably_off = false;
-      for (int i = 0; i < 5; ++i) {
-        const double sigma = r.color_distortion_std[i];
-        lens_measurably_off |=
-            sigma > 0 && std::abs(r.color_intrinsics->coeffs[i] - recorded.coeffs[i]) > 4 * sigma;
-      }
-      const double lens_px = LensModelDifferencePx(*r.color_intrinsics, recorded);
-      if (lens_measurably_off && lens_px > 0.5) {
-        std::ostringstream lens;
-        lens.precision(2);
-        lens << std::fixed << (differences.empty() ? "" : ", ") << "the lens by up to " << lens_px
-             << " px";
-        differences += lens.str();
-      }
+      const std::string differences =
+          MaterialIntrinsicsDifferences(*r.color_intrinsics, data.Corners().front().intrinsics,
+                                        r.color_intrinsics_std, r.color_distortion_std);
       if (!differences.empty()) {
         out.warnings.push_back(
             "the recordings' colour intrinsics differ from the estimated ones: " + differences +

@@ -187,12 +187,35 @@ std::string MaterialPinholeDifferences(const Intrinsics& reference, const Intrin
   std::ostringstream text;
   text.precision(3);
   for (int i = 0; i < 4; ++i) {
-    if (!(std::abs(difference[i]) > std::max(4 * sigma_px[i], material[i]))) continue;
+    const double sigma = std::isfinite(sigma_px[i]) && sigma_px[i] > 0 ? sigma_px[i] : 0;
+    if (!(std::abs(difference[i]) > std::max(4 * sigma, material[i]))) continue;
     text << (text.tellp() > 0 ? ", " : "") << names[i] << " by " << std::showpos << difference[i]
          << std::noshowpos << " px";
-    if (sigma_px[i] > 0) text << " (" << std::abs(difference[i]) / sigma_px[i] << " sigma)";
+    if (sigma > 0) text << " (" << std::abs(difference[i]) / sigma << " sigma)";
   }
   return text.str();
+}
+
+std::string MaterialIntrinsicsDifferences(const Intrinsics& reference, const Intrinsics& other,
+                                          const Eigen::Vector4d& sigma_px,
+                                          const std::array<double, 5>& coeff_sigma) {
+  std::string differences = MaterialPinholeDifferences(reference, other, sigma_px);
+  // Without any deviation known, only the size of the difference counts.
+  bool measurable = std::all_of(coeff_sigma.begin(), coeff_sigma.end(),
+                                [](double sigma) { return !(sigma > 0); });
+  for (int i = 0; i < 5; ++i) {
+    measurable |=
+        coeff_sigma[i] > 0 && std::abs(other.coeffs[i] - reference.coeffs[i]) > 4 * coeff_sigma[i];
+  }
+  const double lens_px = LensModelDifferencePx(reference, other);
+  if (measurable && lens_px > 0.5) {
+    std::ostringstream lens;
+    lens.precision(2);
+    lens << std::fixed << (differences.empty() ? "" : ", ") << "the lens by up to " << lens_px
+         << " px";
+    differences += lens.str();
+  }
+  return differences;
 }
 
 }  // namespace rgbdcal

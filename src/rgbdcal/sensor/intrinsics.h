@@ -110,4 +110,12 @@ double LensModelDifferencePx(const Intrinsics& reference, const Intrinsics& othe
 std::string MaterialPinholeDifferences(const Intrinsics& reference, const Intrinsics& other,
                                        const Eigen::Vector4d& sigma_px = Eigen::Vector4d::Zero());
 
+// MaterialPinholeDifferences, and the lens: when the models put some ray more than 0.5 px apart
+// (LensModelDifferencePx) and, where `reference`'s coefficients have standard deviations
+// `coeff_sigma` (k1, k2, p1, p2, k3; zero: not known or held), some coefficient differs by more
+// than 4 of them, "the lens by up to 2.31 px" is added.
+std::string MaterialIntrinsicsDifferences(const Intrinsics& reference, const Intrinsics& other,
+                                          const Eigen::Vector4d& sigma_px,
+                                          const std::array<double, 5>& coeff_sigma);
+
 }  // namespace rgbdcal

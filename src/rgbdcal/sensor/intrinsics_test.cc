@@ -167,5 +167,23 @@ TEST(Intrinsics, MaterialPinholeDifferencesNameWhatMatters) {
             "cx by -1 px (5 sigma)");
 }
 
+TEST(Intrinsics, MaterialIntrinsicsDifferencesAddTheLens) {
+  const Intrinsics recorded = D415Color(DistortionModel::kInverseBrownConrady, {});
+  Intrinsics estimated = recorded;
+  estimated.coeffs = {0.01, 0, 0, 0, 0};  // 4.6 px at the image's corners (r 0.8 there)
+  const Eigen::Vector4d no_sigma = Eigen::Vector4d::Zero();
+  EXPECT_EQ(MaterialIntrinsicsDifferences(estimated, recorded, no_sigma, {}),
+            "the lens by up to 4.61 px");
+  // Measurably: k1 beyond 4 of its deviations; not: within them.
+  EXPECT_EQ(MaterialIntrinsicsDifferences(estimated, recorded, no_sigma, {0.001, 0, 0, 0, 0}),
+            "the lens by up to 4.61 px");
+  EXPECT_EQ(MaterialIntrinsicsDifferences(estimated, recorded, no_sigma, {0.004, 0, 0, 0, 0}), "");
+  // Immaterially: within 0.5 px everywhere.
+  estimated.coeffs = {0.001, 0, 0, 0, 0};
+  EXPECT_EQ(MaterialIntrinsicsDifferences(estimated, recorded, no_sigma, {}), "");
+  estimated.fx += 3;
+  EXPECT_EQ(MaterialIntrinsicsDifferences(estimated, recorded, no_sigma, {}), "fx by -3 px");
+}
+
 }  // namespace
 }  // namespace rgbdcal
