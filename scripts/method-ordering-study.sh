@@ -39,9 +39,11 @@ for scenario in paper-cuboid paper-double-sided; do
     [[ $budget == no-depth-bias ]] && flags=(--depth-bias 0)
     for seed in $(seq 1 "$seeds"); do
       data="$work/$scenario-$budget-$seed"
+      # (--tcp-from-cam names a file in the dataset folder, so it must be there first.)
+      mkdir -p "$data"
+      cp "$work/handeye.yaml" "$data/"
       "$cli" --quiet simulate --scenario "$scenario" --sets "$sets" --frames 2 --seed "$seed" \
         --tcp-from-cam handeye.yaml --cell "$cell" --out "$data" "${flags[@]}"
-      cp "$work/handeye.yaml" "$data/"
       "$cli" --quiet evaluate "$data" --filters on --methods "tcp,$rig,truth" --reference truth \
         --out "$data-out" > "$data.txt"
       echo "$rig $budget $seed $(rmse "$data.txt" tcp) $(rmse "$data.txt" "$rig")" \

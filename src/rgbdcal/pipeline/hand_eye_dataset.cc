@@ -425,6 +425,29 @@ HandEyeCalibration CalibrateHandEye(const HandEyeData& data,
       const std::string differences =
           MaterialIntrinsicsDifferences(*r.color_intrinsics, data.Corners().front().intrinsics,
                                         r.color_intrinsics_std, r.color_distortion_std);
+      if (refine.estimate_intrinsics && !refine.estimate_distortion) {
+        // A lens the recordings do not state is absorbed by a pinhole fit into fx, fy, cx, cy and
+        // X, which it then misplaces (scripts/lens-study.sh: worse than not estimating at all).
+        // Look for one with the lens free too, and say so.
+        HandEyeRefineOptions with_lens = refine;
+        with_lens.estimate_distortion = true;
+        const HandEyeRefineResult lens =
+            RefineHandEyeReprojection(poses, data.Corners(), best, with_lens);
+        const double lens_px = lens.summary.success && lens.color_intrinsics
+                                   ? MaterialLensDifferencePx(*lens.color_intrinsics,
+                                                              data.Corners().front().intrinsics,
+                                                              lens.color_distortion_std)
+                                   : 0;
+        if (lens_px > 0) {
+          std::ostringstream text;
+          text.precision(2);
+          text << std::fixed << "the corners show a lens the recordings do not state (up to "
+               << lens_px
+               << " px from theirs), which a pinhole fit absorbs into fx, fy, cx, cy and "
+                  "tcp_from_cam: add --distortion";
+          out.warnings.push_back(text.str());
+        }
+      }
       if (!differences.empty()) {
         out.warnings.push_back(
             "the recordings' colour intrinsics differ from the estimated ones: " + differences +

@@ -443,9 +443,9 @@ TEST(HandEyeDatasetTest, TheColourIntrinsicsAreEstimatedWhenTheFactoryCalibratio
 // A colour lens the recordings do not state (`simulate --color-lens`, as a D415's stream states
 // zero coefficients), here a stronger one than a D415's (k1 0.05, k2 -0.1: ~7 px at the image's
 // corners): with the pinhole part alone estimated the refinement cannot fit the corners and X
-// stays off; with --distortion it recovers the lens (within four of its standard deviations,
-// and within 1 px of the true model where the board was seen) and X within 0.3 mm. The result
-// written and named by rgbdcal.yaml carries the lens.
+// stays off (and it says so); with --distortion it recovers the lens (within four of its standard
+// deviations, and within 1 px of the true model where the board was seen) and X within 0.3 mm. The
+// result written and named by rgbdcal.yaml carries the lens.
 TEST(HandEyeDatasetTest, AnUnstatedLensIsEstimatedWithTheIntrinsics) {
   const fs::path dir = fs::path(::testing::TempDir()) / "rgbdcal_handeye_lens_test";
   fs::remove_all(dir);
@@ -501,6 +501,12 @@ TEST(HandEyeDatasetTest, AnUnstatedLensIsEstimatedWithTheIntrinsics) {
   EXPECT_THAT(lens.warnings,
               ::testing::Contains(HasSubstr("colour intrinsics differ from the estimated ones: "
                                             "the lens by up to")));
+  // The pinhole fit says what it missed; the one with the lens has nothing to add.
+  EXPECT_THAT(pinhole.warnings,
+              ::testing::Contains(HasSubstr("the corners show a lens the recordings do not state "
+                                            "(up to ")));
+  EXPECT_THAT(pinhole.warnings, ::testing::Contains(HasSubstr("add --distortion")));
+  EXPECT_THAT(lens.warnings, ::testing::Not(::testing::Contains(HasSubstr("add --distortion"))));
   const nlohmann::json json = HandEyeCalibrationToJson(lens, data);
   EXPECT_GT(json["methods"]["refined"]["color_distortion_std"]["k2"].get<double>(), 0);
   EXPECT_EQ(json["methods"]["refined"]["color_distortion_std"]["k3"].get<double>(), 0);

@@ -196,10 +196,8 @@ std::string MaterialPinholeDifferences(const Intrinsics& reference, const Intrin
   return text.str();
 }
 
-std::string MaterialIntrinsicsDifferences(const Intrinsics& reference, const Intrinsics& other,
-                                          const Eigen::Vector4d& sigma_px,
-                                          const std::array<double, 5>& coeff_sigma) {
-  std::string differences = MaterialPinholeDifferences(reference, other, sigma_px);
+double MaterialLensDifferencePx(const Intrinsics& reference, const Intrinsics& other,
+                                const std::array<double, 5>& coeff_sigma) {
   // Without any deviation known, only the size of the difference counts.
   bool measurable = std::all_of(coeff_sigma.begin(), coeff_sigma.end(),
                                 [](double sigma) { return !(sigma > 0); });
@@ -208,7 +206,15 @@ std::string MaterialIntrinsicsDifferences(const Intrinsics& reference, const Int
         coeff_sigma[i] > 0 && std::abs(other.coeffs[i] - reference.coeffs[i]) > 4 * coeff_sigma[i];
   }
   const double lens_px = LensModelDifferencePx(reference, other);
-  if (measurable && lens_px > 0.5) {
+  return measurable && lens_px > 2 ? lens_px : 0;
+}
+
+std::string MaterialIntrinsicsDifferences(const Intrinsics& reference, const Intrinsics& other,
+                                          const Eigen::Vector4d& sigma_px,
+                                          const std::array<double, 5>& coeff_sigma) {
+  std::string differences = MaterialPinholeDifferences(reference, other, sigma_px);
+  const double lens_px = MaterialLensDifferencePx(reference, other, coeff_sigma);
+  if (lens_px > 0) {
     std::ostringstream lens;
     lens.precision(2);
     lens << std::fixed << (differences.empty() ? "" : ", ") << "the lens by up to " << lens_px

@@ -110,10 +110,16 @@ double LensModelDifferencePx(const Intrinsics& reference, const Intrinsics& othe
 std::string MaterialPinholeDifferences(const Intrinsics& reference, const Intrinsics& other,
                                        const Eigen::Vector4d& sigma_px = Eigen::Vector4d::Zero());
 
-// MaterialPinholeDifferences, and the lens: when the models put some ray more than 0.5 px apart
-// (LensModelDifferencePx) and, where `reference`'s coefficients have standard deviations
-// `coeff_sigma` (k1, k2, p1, p2, k3; zero: not known or held), some coefficient differs by more
-// than 4 of them, "the lens by up to 2.31 px" is added.
+// LensModelDifferencePx when it matters and is measurable: the models put some ray more than
+// 2 px apart (at the image's corners, where a lens shows most: a D415-sized lens, ~1 px there,
+// changes no pose method's error by a measurable amount, scripts/lens-study.sh) and, where
+// `reference`'s coefficients have standard deviations `coeff_sigma` (k1, k2, p1, p2, k3; zero: not
+// known or held), some coefficient differs by more than 4 of them. Zero otherwise.
+double MaterialLensDifferencePx(const Intrinsics& reference, const Intrinsics& other,
+                                const std::array<double, 5>& coeff_sigma);
+
+// MaterialPinholeDifferences, and the lens (MaterialLensDifferencePx) as "the lens by up to
+// 2.31 px".
 std::string MaterialIntrinsicsDifferences(const Intrinsics& reference, const Intrinsics& other,
                                           const Eigen::Vector4d& sigma_px,
                                           const std::array<double, 5>& coeff_sigma);

@@ -178,8 +178,8 @@ TEST(Intrinsics, MaterialIntrinsicsDifferencesAddTheLens) {
   EXPECT_EQ(MaterialIntrinsicsDifferences(estimated, recorded, no_sigma, {0.001, 0, 0, 0, 0}),
             "the lens by up to 4.61 px");
   EXPECT_EQ(MaterialIntrinsicsDifferences(estimated, recorded, no_sigma, {0.004, 0, 0, 0, 0}), "");
-  // Immaterially: within 0.5 px everywhere.
-  estimated.coeffs = {0.001, 0, 0, 0, 0};
+  // Immaterially: within 2 px everywhere (1.4 px at the corners).
+  estimated.coeffs = {0.003, 0, 0, 0, 0};
   EXPECT_EQ(MaterialIntrinsicsDifferences(estimated, recorded, no_sigma, {}), "");
   estimated.fx += 3;
   EXPECT_EQ(MaterialIntrinsicsDifferences(estimated, recorded, no_sigma, {}), "fx by -3 px");
