@@ -34,7 +34,7 @@ pose() { awk -v m="$2" '$0 ~ "pose error vs truth, " m " " {
   print mm "; " c}' "$1"; }
 
 echo
-printf '%-40s %8s  %-14s %-14s %-14s\n' "calibration (seed $seed, lens $lens)" "truth" \
+printf '%-46s %8s  %-14s %-14s %-14s\n' "calibration (seed $seed, lens $lens)" "truth" \
   "tcp" "cuboid" "bundle"
 for calibration in plain pinhole lens; do
   data="$work/cuboid-$calibration"
@@ -50,7 +50,7 @@ for calibration in plain pinhole lens; do
     pinhole) name="--intrinsics, color_intrinsics:" ;;
     lens) name="--intrinsics --distortion, color_intrinsics:" ;;
   esac
-  printf '%-40s %8s  %-14s %-14s %-14s\n' "$name" "$(rmse "$data.txt" truth)" \
+  printf '%-46s %8s  %-14s %-14s %-14s\n' "$name" "$(rmse "$data.txt" truth)" \
     "$(pose "$data.txt" tcp)" "$(pose "$data.txt" cuboid)" "$(pose "$data.txt" bundle)"
   grep "warning:.*colour intrinsics" "$data.txt" | sed 's/^/    /' || true
 done
