@@ -634,6 +634,21 @@ void HandEyeSection(std::ostream& out, const json& handeye) {
         separator = ", ";
       }
       out << ".</p>";
+      // And the lens, when it was estimated too (handeye --distortion).
+      if (refined.contains("color_distortion_std") && k.contains("coeffs") &&
+          k["coeffs"].is_array() && k["coeffs"].size() == 5) {
+        const json& sd = refined["color_distortion_std"];
+        const char* names[5] = {"k1", "k2", "p1", "p2", "k3"};
+        out << "<p>Lens (" << Escape(Str(k, "model", "?")) << "):";
+        for (int i = 0; i < 5; ++i) {
+          const double value = k["coeffs"][i].is_number() ? k["coeffs"][i].get<double>() : 0.0;
+          out << (i > 0 ? ", " : " ") << names[i] << " " << Num(value, 5);
+          const double sigma = Dbl(sd, names[i]);
+          out << (sigma > 0 ? " &plusmn; " + Num(sigma, 5) : std::string(" (held)"));
+        }
+        out << "; up to " << Num(Dbl(refined, "lens_difference_px"), 2)
+            << " px from the recordings' lens.</p>";
+      }
     }
   }
   const auto spread = handeye.find("spread");

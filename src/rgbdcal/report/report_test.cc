@@ -291,7 +291,16 @@ TEST(Report, WritesThePageWithDecimatedCloudsExportsAndHandEye) {
          {{"success", true},
           {"translation_std_mm", {0.063, 0.091, 0.063}},
           {"rotation_std_deg", {0.0054, 0.0066, 0.0056}},
-          {"color_intrinsics", {{"fx", 921.43}, {"fy", 920.24}, {"cx", 642.7}, {"cy", 360.71}}},
+          {"color_intrinsics",
+           {{"fx", 921.43},
+            {"fy", 920.24},
+            {"cx", 642.7},
+            {"cy", 360.71},
+            {"model", "inverse_brown_conrady"},
+            {"coeffs", {0.0505, -0.1063, 0.00001, 0.00002, 0}}}},
+          {"color_distortion_std",
+           {{"k1", 0.00056}, {"k2", 0.0073}, {"p1", 0.00004}, {"p2", 0.00005}, {"k3", 0}}},
+          {"lens_difference_px", 9.5},
           {"color_intrinsics_std_px", {{"fx", 0.07}, {"fy", 0.07}, {"cx", 0.03}, {"cy", 0.04}}},
           {"recorded_color_intrinsics",
            {{"fx", 915.99}, {"fy", 925.54}, {"cx", 640.15}, {"cy", 361.66}}}}}}},
@@ -347,6 +356,10 @@ TEST(Report, WritesThePageWithDecimatedCloudsExportsAndHandEye) {
   EXPECT_THAT(html, HasSubstr("failed: degenerate"));
   EXPECT_THAT(html, HasSubstr("<td>[10.000 20.000 30.000]</td><td>0.0000</td>"));  // horaud
   EXPECT_THAT(html, HasSubstr("<td>0.063 0.091 0.063</td><td>0.0054 0.0066 0.0056</td>"));
+  EXPECT_THAT(html, HasSubstr("<p>Lens (inverse_brown_conrady): k1 0.05050 &plusmn; 0.00056, k2 "
+                              "-0.10630 &plusmn; 0.00730, p1 0.00001 &plusmn; 0.00004, p2 0.00002 "
+                              "&plusmn; 0.00005, k3 0.00000 (held); up to 9.50 px from the "
+                              "recordings' lens.</p>"));
   EXPECT_THAT(html, HasSubstr("estimated them (px): fx 921.43 &plusmn; 0.07 (recorded 915.99), fy "
                               "920.24 &plusmn; 0.07 (recorded 925.54), cx 642.70"));
   EXPECT_THAT(html, HasSubstr("cy 360.71 &plusmn; 0.04 (recorded 361.66).</p>"));
