@@ -52,6 +52,9 @@ CommandAction SetupFuse(CLI::App& app, const GlobalOptions& globals) {
     for (const auto& [input, reason] : result.skipped) {
       std::fprintf(stderr, "skipped %s: %s\n", input.c_str(), reason.c_str());
     }
+    for (const std::string& warning : result.warnings) {
+      std::fprintf(stderr, "warning: %s\n", warning.c_str());
+    }
     if (!globals.quiet) {
       std::fprintf(stderr, "fuse: %s set %d by %s: %zu views, %zu points -> %s\n",
                    result.dataset.c_str(), result.set, result.method.c_str(),

@@ -294,29 +294,8 @@ EvaluationResult EvaluateDataset(const fs::path& dir, const EvaluateOptions& opt
     }
   }
 
-  // A hand-eye estimated with its own colour intrinsics fits them, not the recordings': when
-  // those differ materially, tcp_from_cam places the views by the wrong camera.
-  if (config.tcp_from_cam_color_intrinsics && !config.color_intrinsics) {
-    const Intrinsics& estimated = *config.tcp_from_cam_color_intrinsics;
-    for (const ViewData& view : data) {
-      if (!view.ok || view.color_intrinsics.width != estimated.width ||
-          view.color_intrinsics.height != estimated.height) {
-        continue;
-      }
-      const std::string differences = MaterialIntrinsicsDifferences(
-          estimated, view.color_intrinsics, config.tcp_from_cam_color_intrinsics_std,
-          config.tcp_from_cam_color_distortion_std);
-      if (!differences.empty()) {
-        const std::string name = config.tcp_from_cam_file.filename().string();
-        result.warnings.push_back(
-            "tcp_from_cam comes from " + name +
-            ", whose hand-eye estimated the colour intrinsics too, and the recordings' differ " +
-            "from them (" + differences + "): add `color_intrinsics: " + name +
-            "` to rgbdcal.yaml to use the intrinsics the hand-eye was estimated with");
-      }
-      break;
-    }
-  }
+  const std::string intrinsics_warning = internal::UnusedHandEyeIntrinsicsWarning(config, data);
+  if (!intrinsics_warning.empty()) result.warnings.push_back(intrinsics_warning);
 
   std::map<std::tuple<std::string, std::string, std::string>, MethodReferenceStats> stats;
   std::map<std::tuple<std::string, std::string, std::string>, std::vector<double>> pooled_errors;

@@ -15,6 +15,7 @@
 #include "rgbdcal/geometry/rigid3_matchers.h"
 #include "rgbdcal/io/bag_test_util.h"
 #include "rgbdcal/io/robtarget.h"
+#include "rgbdcal/pipeline/fuse.h"
 #include "rgbdcal/pipeline/view_processing.h"
 #include "rgbdcal/sim/dataset_writer.h"
 #include "rgbdcal/target/rig_io.h"
@@ -599,6 +600,13 @@ TEST(EvaluateColourIntrinsics, AHandEyeResultsOwnIntrinsicsAreNotSilentlyDropped
   EXPECT_THAT(off_warnings[0], HasSubstr("tcp_from_cam comes from handeye.yaml"));
   EXPECT_THAT(off_warnings[0], HasSubstr("fx by "));
   EXPECT_THAT(off_warnings[0], HasSubstr("add `color_intrinsics: handeye.yaml` to rgbdcal.yaml"));
+  // fuse, which makes the cloud the user keeps, says the same.
+  FuseOptions fuse;
+  fuse.method = "tcp";
+  fuse.filters = "off";
+  fuse.progress.enabled = false;
+  EXPECT_THAT(FuseDataset(off.path(), fuse).warnings, ::testing::ElementsAre(off_warnings[0]));
+  EXPECT_THAT(FuseDataset(exact.path(), fuse).warnings, ::testing::IsEmpty());
   EXPECT_TRUE(intrinsics_warnings(exact.path()).empty());
   // A hand-eye that found a lens the recordings do not state (`handeye --distortion`): named too,
   // unless its standard deviations say the difference is noise.

@@ -143,6 +143,7 @@ std::vector<FuseResult> FuseDataset(const fs::path& dir, const FuseOptions& opti
       internal::ProcessViews(views, config, detector, processing,
                              "fuse " + dataset_name + " set " + std::to_string(set->take),
                              options.threads, options.progress);
+  const std::string intrinsics_warning = internal::UnusedHandEyeIntrinsicsWarning(config, data);
   std::map<int, const internal::ViewData*> set_views;
   for (const internal::ViewData& view : data) {
     if (view.ok) {
@@ -172,6 +173,7 @@ std::vector<FuseResult> FuseDataset(const fs::path& dir, const FuseOptions& opti
     result.method = method;
     result.set = set->take;
     result.skipped = skipped;
+    if (!intrinsics_warning.empty()) result.warnings.push_back(intrinsics_warning);
     ViewCloud& cloud = result.cloud;
     double expected_sq = 0;
     int expected_views = 0;

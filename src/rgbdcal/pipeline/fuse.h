@@ -34,6 +34,7 @@ struct FuseResult {
   ViewCloud cloud;                      // base frame, metres
   std::vector<size_t> points_per_view;  // before downsampling; index as cloud.view_names
   std::vector<std::pair<std::string, std::string>> skipped;  // (view, reason)
+  std::vector<std::string> warnings;  // as evaluate's: e.g. a hand-eye's intrinsics left unused
   // The method's pose error expected at the boards' corners, RMS over the fused views, mm (from
   // the error budget, calib/pose_uncertainty.h); 0 when the method cannot say (truth, the ICP
   // baselines).

@@ -259,6 +259,32 @@ bool IsKnownMethod(const std::string& name) {
 
 bool IsIcpMethod(const std::string& name) { return name.rfind("icp-", 0) == 0; }
 
+std::string UnusedHandEyeIntrinsicsWarning(const DatasetConfig& config,
+                                           const std::vector<ViewData>& views) {
+  // A hand-eye estimated with its own colour intrinsics fits them, not the recordings': when
+  // those differ materially, tcp_from_cam places the views by the wrong camera. (The recordings
+  // are one camera's: the first readable view of the estimate's size speaks for them.)
+  if (!config.tcp_from_cam_color_intrinsics || config.color_intrinsics) return "";
+  const Intrinsics& estimated = *config.tcp_from_cam_color_intrinsics;
+  for (const ViewData& view : views) {
+    if (!view.ok || view.color_intrinsics.width != estimated.width ||
+        view.color_intrinsics.height != estimated.height) {
+      continue;
+    }
+    const std::string differences = MaterialIntrinsicsDifferences(
+        estimated, view.color_intrinsics, config.tcp_from_cam_color_intrinsics_std,
+        config.tcp_from_cam_color_distortion_std);
+    if (differences.empty()) return "";
+    const std::string name = config.tcp_from_cam_file.filename().string();
+    return "tcp_from_cam comes from " + name +
+           ", whose hand-eye estimated the colour intrinsics too, and the recordings' differ from "
+           "them (" +
+           differences + "): add `color_intrinsics: " + name +
+           "` to rgbdcal.yaml to use the intrinsics the hand-eye was estimated with";
+  }
+  return "";
+}
+
 std::string KnownMethodList() {
   std::string list;
   for (const std::string& name : KnownMethods()) list += (list.empty() ? "" : ", ") + name;

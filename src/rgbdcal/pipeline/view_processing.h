@@ -85,6 +85,13 @@ std::vector<ViewData> ProcessViews(const std::vector<const DatasetView*>& views,
                                    const ViewProcessing& processing, const std::string& what,
                                    int threads, const ProgressOptions& progress);
 
+// When rgbdcal.yaml takes a hand-eye result's tcp_from_cam but not the colour intrinsics it was
+// estimated with (`handeye --intrinsics`), and those differ materially and measurably from the
+// recordings' (sensor/intrinsics.h MaterialIntrinsicsDifferences): the warning that says so and
+// which line to add. "" otherwise.
+std::string UnusedHandEyeIntrinsicsWarning(const DatasetConfig& config,
+                                           const std::vector<ViewData>& views);
+
 // Every pose method's name: tcp, cuboid, double-sided, truth, bundle, bundle-depth, and the ICP
 // baselines icp-p2plane, icp-colored (each view onto the rest, from the TCP poses),
 // icp-p2plane-rough, icp-colored-rough (from the TCP poses off by ~1 cm and ~1 deg per axis, a
