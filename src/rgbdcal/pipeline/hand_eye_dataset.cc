@@ -425,6 +425,7 @@ HandEyeCalibration CalibrateHandEye(const HandEyeData& data,
       const std::string differences =
           MaterialIntrinsicsDifferences(*r.color_intrinsics, data.Corners().front().intrinsics,
                                         r.color_intrinsics_std, r.color_distortion_std);
+      bool lens_unmodelled = false;
       if (refine.estimate_intrinsics && !refine.estimate_distortion) {
         // A lens the recordings do not state is absorbed by a pinhole fit into fx, fy, cx, cy and
         // X, which it then misplaces (scripts/lens-study.sh: worse than not estimating at all).
@@ -444,11 +445,12 @@ HandEyeCalibration CalibrateHandEye(const HandEyeData& data,
           text << std::fixed << "the corners show a lens the recordings do not state (up to "
                << lens_px
                << " px from theirs), which a pinhole fit absorbs into fx, fy, cx, cy and "
-                  "tcp_from_cam: add --distortion";
+                  "tcp_from_cam: do not use this result; add --distortion";
           out.warnings.push_back(text.str());
+          lens_unmodelled = true;
         }
       }
-      if (!differences.empty()) {
+      if (!differences.empty() && !lens_unmodelled) {
         out.warnings.push_back(
             "the recordings' colour intrinsics differ from the estimated ones: " + differences +
             "; name this result as color_intrinsics in the dataset's "

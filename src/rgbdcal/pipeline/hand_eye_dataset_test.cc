@@ -505,7 +505,11 @@ TEST(HandEyeDatasetTest, AnUnstatedLensIsEstimatedWithTheIntrinsics) {
   EXPECT_THAT(pinhole.warnings,
               ::testing::Contains(HasSubstr("the corners show a lens the recordings do not state "
                                             "(up to ")));
-  EXPECT_THAT(pinhole.warnings, ::testing::Contains(HasSubstr("add --distortion")));
+  EXPECT_THAT(pinhole.warnings,
+              ::testing::Contains(HasSubstr("do not use this result; add --distortion")));
+  // ... and does not then advise using its intrinsics.
+  EXPECT_THAT(pinhole.warnings,
+              ::testing::Not(::testing::Contains(HasSubstr("to use the estimate"))));
   EXPECT_THAT(lens.warnings, ::testing::Not(::testing::Contains(HasSubstr("add --distortion"))));
   const nlohmann::json json = HandEyeCalibrationToJson(lens, data);
   EXPECT_GT(json["methods"]["refined"]["color_distortion_std"]["k2"].get<double>(), 0);
