@@ -46,7 +46,8 @@ void PrintText(const HandEyeCalibration& calibration, const HandEyeData& data) {
                   r.summary.depth_scale, r.summary.depth_rms_mm);
     }
     if (r.color_intrinsics) {
-      const Intrinsics& recorded = data.Corners().front().intrinsics;
+      const Intrinsics recorded =
+          data.Corners().front().intrinsics;  // (a copy: Corners() is a temporary)
       const Intrinsics& k = *r.color_intrinsics;
       const Eigen::Vector4d& sd = r.color_intrinsics_std;
       std::printf(

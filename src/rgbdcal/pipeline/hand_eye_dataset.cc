@@ -507,7 +507,8 @@ nlohmann::json HandEyeCalibrationToJson(const HandEyeCalibration& calibration,
       }
       if (r.color_intrinsics) {
         // The recorded ones are every used view's (RefineHandEyeReprojection checks they agree).
-        const Intrinsics& recorded = data.Corners().front().intrinsics;
+        const Intrinsics recorded =
+            data.Corners().front().intrinsics;  // (a copy: Corners() is a temporary)
         m["color_intrinsics"] = IntrinsicsToJson(*r.color_intrinsics);
         m["color_intrinsics_std_px"] = {{"fx", r.color_intrinsics_std[0]},
                                         {"fy", r.color_intrinsics_std[1]},
