@@ -175,6 +175,15 @@ BagContainerInfo ScanBagContainer(const std::filesystem::path& path) {
   while (offset < info.file_size) {
     const Scanner::Record record = scanner.ReadRecord(offset);
     if (record.op == kOpConnection) {
+      // Its data is the connection header (topic, type, md5sum, message_definition) in the same
+      // field encoding, which the bag library parses without checking each field's length
+      // against the data's: checked here.
+      if (record.data_len > kMaxHeaderBytes) {
+        scanner.Fail(offset, "connection header of " + std::to_string(record.data_len) + " bytes");
+      }
+      std::string data(record.data_len, '\0');
+      scanner.ReadAt(record.data_offset, data.data(), data.size(), "connection header");
+      scanner.ParseFields(data, record.data_offset);
       ++connections;
     } else if (record.op == kOpChunkInfo) {
       chunk_positions.push_back(scanner.Field<uint64_t>(record, "chunk_pos"));

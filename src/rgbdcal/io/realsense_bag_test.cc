@@ -11,6 +11,7 @@
 #include <sys/resource.h>
 
 #include <csignal>
+#include <cstring>
 #include <fstream>
 #include <map>
 
@@ -615,6 +616,22 @@ TEST(BagBadInput, ABrokenConnectionHeaderIsOneErrorAndNothingOnStderr) {
   ::testing::internal::CaptureStderr();
   ExpectInputError(dir / "header.bag", "");
   EXPECT_EQ(::testing::internal::GetCapturedStderr(), "");
+}
+
+// A connection header field whose length runs past the connection header (found by fuzzing: the
+// bag library copied past its buffer): refused before the library reads it.
+TEST(BagBadInput, AConnectionHeaderFieldPastItsHeaderIsRefused) {
+  TempDir dir("bag_header_length");
+  std::string bytes =
+      ReadBytes(SourceDir() / "tests/data/realsense/single_depth_color_640x480.bag");
+  const size_t at = bytes.find("message_definition=string key", 1000000);
+  ASSERT_NE(at, std::string::npos);
+  ASSERT_GE(at, 4u);
+  // The field's 4-byte length, just before it: far beyond the connection header.
+  const uint32_t length = 1u << 20;
+  std::memcpy(&bytes[at - 4], &length, 4);
+  WriteBytes(dir / "length.bag", bytes);
+  ExpectInputError(dir / "length.bag", "header field runs past its header");
 }
 
 TEST(BagBadInput, MissingStreamsCameraInfoAndBadImages) {
