@@ -12,10 +12,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <mutex>
 #include <opencv2/imgproc.hpp>
 #include <regex>
 #include <sstream>
+#include <type_traits>
+#include <vector>
 
 #include "rgbdcal/io/bag_container.h"
 #include "rgbdcal/io/realsense_msgs.h"
@@ -159,6 +162,57 @@ class LockedBag {
 
 }  // namespace
 
+// ROS deserialisation sizes a vector of fixed-size elements before it checks that the bytes are
+// there, so a corrupt length makes it allocate and zero gigabytes (found by the bag fuzzer: a
+// CameraInfo whose D declared ~900 million doubles). CameraInfo is the one standard message read
+// here with such a vector (RsImage has a serializer of its own), so its wire layout is walked
+// first: header, height, width, distortion_model, D, K, R, P, binning, roi.
+class WireWalker {
+ public:
+  WireWalker(const uint8_t* data, size_t size) : data_(data), left_(size) {}
+  bool Skip(size_t n) {
+    if (n > left_) return false;
+    data_ += n;
+    left_ -= n;
+    return true;
+  }
+  bool Length(uint32_t* n) {
+    if (left_ < 4) return false;
+    std::memcpy(n, data_, 4);
+    return Skip(4);
+  }
+  bool String() {
+    uint32_t n = 0;
+    return Length(&n) && Skip(n);
+  }
+  bool Array(size_t element_bytes) {
+    uint32_t n = 0;
+    return Length(&n) && n <= left_ / element_bytes && Skip(n * element_bytes);
+  }
+
+ private:
+  const uint8_t* data_;
+  size_t left_;
+};
+
+// "" when the message's lengths fit in it, else the problem.
+std::string CameraInfoWireProblem(const rosbag::MessageInstance& instance) {
+  std::vector<uint8_t> bytes(instance.size());
+  try {
+    ros::serialization::OStream stream(bytes.data(), static_cast<uint32_t>(bytes.size()));
+    instance.write(stream);
+  } catch (const std::exception& e) {
+    return std::string("corrupt data: ") + e.what();
+  }
+  WireWalker wire(bytes.data(), bytes.size());
+  const bool ok = wire.Skip(12) && wire.String() &&  // header: seq, stamp; frame_id
+                  wire.Skip(8) && wire.String() &&   // height, width; distortion_model
+                  wire.Array(8) &&                   // D
+                  wire.Skip(8 * (9 + 9 + 12)) &&     // K, R, P
+                  wire.Skip(8) && wire.Skip(17);     // binning; roi
+  return ok ? "" : "corrupt data: camera info is shorter than the lengths it declares";
+}
+
 struct RealSenseBagReader::Impl {
   fs::path path;
   BagReaderOptions options;
@@ -193,6 +247,10 @@ struct RealSenseBagReader::Impl {
   template <typename T>
   boost::shared_ptr<T> Instantiate(const rosbag::MessageInstance& instance,
                                    const std::string& what) const {
+    if constexpr (std::is_same_v<T, sensor_msgs::CameraInfo>) {
+      const std::string problem = CameraInfoWireProblem(instance);
+      if (!problem.empty()) Fail(what, problem);
+    }
     boost::shared_ptr<T> message;
     try {
       message = instance.instantiate<T>();

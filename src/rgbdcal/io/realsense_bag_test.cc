@@ -634,6 +634,27 @@ TEST(BagBadInput, AConnectionHeaderFieldPastItsHeaderIsRefused) {
   ExpectInputError(dir / "length.bag", "header field runs past its header");
 }
 
+// A camera info whose distortion coefficients D declare a billion doubles (found by fuzzing: ROS
+// deserialisation allocated and zeroed gigabytes before noticing the bytes were not there): one
+// error, before anything is allocated.
+TEST(BagBadInput, ACameraInfoDeclaringMoreThanItHoldsIsRefused) {
+  TempDir dir("bag_camera_info_length");
+  const RgbdGeometry geometry = testing::D415Geometry(64, 48);
+  BagWriterOptions options;
+  options.lz4 = false;  // so that the message bytes can be edited in the file
+  WriteRgbdBag(dir / "whole.bag", geometry, testing::RandomRgbdFrames(geometry, 1, 4), options);
+  std::string bytes = ReadBytes(dir / "whole.bag");
+  // D follows the distortion model's name: its length (5) is the next 4 bytes.
+  const std::string model = std::string(RealSenseDistortionName(geometry.depth_intrinsics.model)) +
+                            std::string("\x05\0\0\0", 4);
+  const size_t at = bytes.find(model);
+  ASSERT_NE(at, std::string::npos);
+  const uint32_t length = 1u << 30;
+  std::memcpy(&bytes[at + model.size() - 4], &length, 4);
+  WriteBytes(dir / "length.bag", bytes);
+  ExpectInputError(dir / "length.bag", "camera info is shorter than the lengths it declares");
+}
+
 TEST(BagBadInput, MissingStreamsCameraInfoAndBadImages) {
   TempDir dir("bag_broken");
   const fs::path path = dir / "broken.bag";
