@@ -197,6 +197,9 @@ class WireWalker {
 
 // "" when the message's lengths fit in it, else the problem.
 std::string CameraInfoWireProblem(const rosbag::MessageInstance& instance) {
+  // A camera info is a few hundred bytes (its D a handful of doubles).
+  if (instance.size() > (1u << 20))
+    return "corrupt data: camera info of " + std::to_string(instance.size()) + " bytes";
   std::vector<uint8_t> bytes(instance.size());
   try {
     ros::serialization::OStream stream(bytes.data(), static_cast<uint32_t>(bytes.size()));
@@ -226,6 +229,7 @@ struct RealSenseBagReader::Impl {
   std::vector<std::pair<uint64_t, double>> depth_units_option;
   int depth_stream = -1;
   int color_stream = -1;
+  uint64_t largest_chunk_bytes = 0;  // uncompressed, from the container scan
 
   [[noreturn]] void Fail(const std::string& topic, const std::string& reason) const {
     throw InputError(path, topic.empty() ? reason : topic + ": " + reason);
@@ -247,12 +251,20 @@ struct RealSenseBagReader::Impl {
   template <typename T>
   boost::shared_ptr<T> Instantiate(const rosbag::MessageInstance& instance,
                                    const std::string& what) const {
-    if constexpr (std::is_same_v<T, sensor_msgs::CameraInfo>) {
-      const std::string problem = CameraInfoWireProblem(instance);
-      if (!problem.empty()) Fail(what, problem);
-    }
     boost::shared_ptr<T> message;
     try {
+      // The bag library sizes its buffer by the message's declared length: no message can be
+      // larger than the largest chunk the container scan found (itself bounded by the file).
+      const uint32_t size = instance.size();
+      if (size > largest_chunk_bytes) {
+        Fail(what, "corrupt data: a message declares " + std::to_string(size) +
+                       " bytes, more than any chunk holds (" + std::to_string(largest_chunk_bytes) +
+                       ")");
+      }
+      if constexpr (std::is_same_v<T, sensor_msgs::CameraInfo>) {
+        const std::string problem = CameraInfoWireProblem(instance);
+        if (!problem.empty()) Fail(what, problem);
+      }
       message = instance.instantiate<T>();
     } catch (const internal::MessageFormatError& e) {
       Fail(what, e.what());
@@ -282,6 +294,7 @@ void RealSenseBagReader::Impl::Open() {
   const BagContainerInfo container = ScanBagContainer(path);
   info.file_size_bytes = container.file_size;
   info.chunk_count = container.chunk_count;
+  largest_chunk_bytes = container.largest_chunk_bytes;
   for (const auto& [kind, count] : container.chunks_by_compression) {
     info.compression += (info.compression.empty() ? "" : "+") + kind;
   }
