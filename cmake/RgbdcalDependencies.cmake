@@ -6,6 +6,7 @@ find_package(TBB REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
 find_package(RosbagStorage REQUIRED)  # cmake/FindRosbagStorage.cmake
+find_package(BZip2 REQUIRED)  # bz2 chunks, which io/bag_container decompresses to check them
 find_package(nlohmann_json 3.11 REQUIRED)
 
 if(RGBDCAL_BUILD_TESTS)

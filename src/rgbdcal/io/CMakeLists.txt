@@ -15,6 +15,7 @@ rgbdcal_add_library(io
     rgbdcal::util
   PRIVATE_DEPS
     RosbagStorage::RosbagStorage
+    BZip2::BZip2
     rgbdcal_yaml
     rgbdcal_opencv_core
 )

@@ -1,5 +1,8 @@
 #include "rgbdcal/io/bag_container.h"
 
+#include <bzlib.h>
+#include <roslz4/lz4s.h>
+
 #include <cstring>
 #include <fstream>
 #include <optional>
@@ -125,6 +128,59 @@ class Scanner {
   uint64_t size_ = 0;
 };
 
+// Decompresses `chunk` and walks its records (message data and connection records): each header
+// and each connection header parsed as the library will, each length within the chunk.
+void CheckChunkRecords(Scanner& scanner, const Scanner::Record& chunk, const std::string& kind,
+                       uint32_t uncompressed) {
+  std::string stored(chunk.data_len, '\0');
+  scanner.ReadAt(chunk.data_offset, stored.data(), stored.size(), "chunk data");
+  std::string plain;
+  if (kind == "none") {
+    plain = std::move(stored);
+  } else {
+    plain.resize(uncompressed);
+    unsigned int size = uncompressed;
+    const bool ok =
+        kind == "lz4"
+            ? roslz4_buffToBuffDecompress(stored.data(), static_cast<unsigned int>(stored.size()),
+                                          plain.data(), &size) == ROSLZ4_OK
+            : BZ2_bzBuffToBuffDecompress(plain.data(), &size, stored.data(),
+                                         static_cast<unsigned int>(stored.size()), 0, 0) == BZ_OK;
+    if (!ok || size != uncompressed) {
+      scanner.Fail(chunk.offset, kind + " chunk does not decompress to the " +
+                                     std::to_string(uncompressed) + " bytes it declares");
+    }
+  }
+  const auto u32_at = [&](size_t pos) {
+    uint32_t value;
+    std::memcpy(&value, plain.data() + pos, 4);
+    return value;
+  };
+  const uint64_t base = chunk.data_offset;  // (offsets in errors: the chunk's data, then inside)
+  size_t pos = 0;
+  while (pos < plain.size()) {
+    if (plain.size() - pos < 4) scanner.Fail(base, "truncated record in a chunk");
+    const uint32_t header_len = u32_at(pos);
+    if (header_len > plain.size() - pos - 4) {
+      scanner.Fail(base, "record header in a chunk runs past the chunk");
+    }
+    const Fields fields = scanner.ParseFields(plain.substr(pos + 4, header_len), base);
+    const auto op = fields.find("op");
+    if (op == fields.end() || op->second.size() != 1) {
+      scanner.Fail(base, "record without an op field in a chunk");
+    }
+    pos += 4 + header_len;
+    if (plain.size() - pos < 4) scanner.Fail(base, "truncated record in a chunk");
+    const uint32_t data_len = u32_at(pos);
+    pos += 4;
+    if (data_len > plain.size() - pos) scanner.Fail(base, "record data in a chunk runs past it");
+    if (static_cast<uint8_t>(op->second[0]) == kOpConnection) {
+      scanner.ParseFields(plain.substr(pos, data_len), base);
+    }
+    pos += data_len;
+  }
+}
+
 }  // namespace
 
 BagContainerInfo ScanBagContainer(const std::filesystem::path& path) {
@@ -230,6 +286,7 @@ BagContainerInfo ScanBagContainer(const std::filesystem::path& path) {
     if (kind == "none" && uncompressed != chunk.data_len) {
       scanner.Fail(chunk_pos, "uncompressed chunk size differs from its data length");
     }
+    CheckChunkRecords(scanner, chunk, kind, uncompressed);
     ++info.chunks_by_compression[kind];
     info.chunks.push_back({chunk.data_offset, chunk.data_len, uncompressed, kind});
     info.largest_chunk_bytes = std::max<uint64_t>(info.largest_chunk_bytes, uncompressed);

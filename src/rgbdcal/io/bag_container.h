@@ -3,9 +3,10 @@
 // The ROS bag library trusts the offsets and sizes a file declares; a cut-off or corrupted
 // recording would make it read past buffers or allocate gigabytes. Every .bag is therefore scanned
 // here first: the magic, every record's lengths against the file size, the bag header's index
-// position and counts, each chunk's declared compression and uncompressed size, and each index
-// entry's offset against its chunk. Only data sizes are read; chunk payloads are skipped, so the
-// scan costs a few page reads.
+// position and counts, each chunk's declared compression and uncompressed size, each index
+// entry's offset against its chunk, and every record inside every chunk (each chunk is
+// decompressed once: the library parses the records' headers without checking their lengths
+// against the chunk, so a corrupt one made it read past its buffer).
 #pragma once
 
 #include <cstdint>

@@ -655,6 +655,24 @@ TEST(BagBadInput, ACameraInfoDeclaringMoreThanItHoldsIsRefused) {
   ExpectInputError(dir / "length.bag", "camera info is shorter than the lengths it declares");
 }
 
+// A message record's header inside a chunk with a field longer than the header (found by
+// fuzzing: the bag library read past the chunk): the scan walks every chunk's records first.
+TEST(BagBadInput, ARecordHeaderInsideAChunkIsChecked) {
+  TempDir dir("bag_chunk_record");
+  const RgbdGeometry geometry = testing::D415Geometry(64, 48);
+  BagWriterOptions options;
+  options.lz4 = false;
+  WriteRgbdBag(dir / "whole.bag", geometry, testing::RandomRgbdFrames(geometry, 1, 4), options);
+  std::string bytes = ReadBytes(dir / "whole.bag");
+  // A message data record's op field (op=0x02), after the first chunk's header.
+  const size_t at = bytes.find(std::string("op=\x02", 4), 4096);
+  ASSERT_NE(at, std::string::npos);
+  const uint32_t length = 1u << 20;
+  std::memcpy(&bytes[at - 4], &length, 4);
+  WriteBytes(dir / "record.bag", bytes);
+  ExpectInputError(dir / "record.bag", "runs past");
+}
+
 TEST(BagBadInput, MissingStreamsCameraInfoAndBadImages) {
   TempDir dir("bag_broken");
   const fs::path path = dir / "broken.bag";
