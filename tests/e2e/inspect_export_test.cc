@@ -86,8 +86,9 @@ TEST(Inspect, BadInputIsOneLineAndExitTwo) {
   EXPECT_EQ(RunCli({"inspect"}).exit_code, 2);  // FILE is required
 }
 
-// inspect reads the index and the metadata; damage inside a later chunk's frames shows only with
-// --verify, which decodes every frame and names the one it cannot read.
+// --verify decodes every frame. Damage inside a later chunk no longer waits for it: opening the
+// file decompresses every chunk and walks its records (io/bag_container.h), so plain inspect
+// already names the file and the chunk.
 TEST(Inspect, VerifyReadsEveryFrame) {
   TempDir dir("e2e_inspect_verify");
   const RgbdGeometry geometry = D415Geometry(640, 480);
@@ -99,12 +100,15 @@ TEST(Inspect, VerifyReadsEveryFrame) {
   std::string bytes((std::istreambuf_iterator<char>(in)), {});
   for (size_t i = bytes.size() / 2; i < bytes.size() / 2 + 200; ++i) bytes[i] ^= 0x5a;
   std::ofstream(dir / "damaged.bag", std::ios::binary) << bytes;
-  EXPECT_EQ(RunCli({"inspect", (dir / "damaged.bag").string()}).exit_code, 0);
-  const CliResult verify = RunCli({"inspect", "--verify", (dir / "damaged.bag").string()});
-  EXPECT_EQ(verify.exit_code, 2);
-  EXPECT_EQ(CountLines(verify.err), 1u) << verify.err;
-  EXPECT_THAT(verify.err, HasSubstr((dir / "damaged.bag").string() + ": "));
-  EXPECT_THAT(verify.err, HasSubstr(" frame "));
+  for (const bool verify : {false, true}) {
+    std::vector<std::string> args = {"inspect", (dir / "damaged.bag").string()};
+    if (verify) args.push_back("--verify");
+    const CliResult damaged = RunCli(args);
+    EXPECT_EQ(damaged.exit_code, 2) << verify;
+    EXPECT_EQ(CountLines(damaged.err), 1u) << damaged.err;
+    EXPECT_THAT(damaged.err, HasSubstr((dir / "damaged.bag").string() + ": not a valid ROS bag: "));
+    EXPECT_THAT(damaged.err, HasSubstr("chunk does not decompress"));
+  }
 }
 
 TEST(Export, WritesTheImageFolderLayoutExactly) {
