@@ -93,7 +93,7 @@ class Scanner {
     return record;
   }
 
-  Fields ParseFields(const std::string& buffer, uint64_t base) const {
+  Fields ParseFields(std::string_view buffer, uint64_t base) const {
     Fields fields;
     size_t pos = 0;
     while (pos < buffer.size()) {
@@ -157,6 +157,7 @@ void CheckChunkRecords(Scanner& scanner, const Scanner::Record& chunk, const std
     return value;
   };
   const uint64_t base = chunk.data_offset;  // (offsets in errors: the chunk's data, then inside)
+  const std::string_view records(plain);
   size_t pos = 0;
   while (pos < plain.size()) {
     if (plain.size() - pos < 4) scanner.Fail(base, "truncated record in a chunk");
@@ -164,7 +165,7 @@ void CheckChunkRecords(Scanner& scanner, const Scanner::Record& chunk, const std
     if (header_len > plain.size() - pos - 4) {
       scanner.Fail(base, "record header in a chunk runs past the chunk");
     }
-    const Fields fields = scanner.ParseFields(plain.substr(pos + 4, header_len), base);
+    const Fields fields = scanner.ParseFields(records.substr(pos + 4, header_len), base);
     const auto op = fields.find("op");
     if (op == fields.end() || op->second.size() != 1) {
       scanner.Fail(base, "record without an op field in a chunk");
@@ -175,7 +176,7 @@ void CheckChunkRecords(Scanner& scanner, const Scanner::Record& chunk, const std
     pos += 4;
     if (data_len > plain.size() - pos) scanner.Fail(base, "record data in a chunk runs past it");
     if (static_cast<uint8_t>(op->second[0]) == kOpConnection) {
-      scanner.ParseFields(plain.substr(pos, data_len), base);
+      scanner.ParseFields(records.substr(pos, data_len), base);
     }
     pos += data_len;
   }

@@ -454,6 +454,21 @@ TEST(EvaluateErrorBudget, TheStatedRobotAccuracyKeepsTheBundleHonest) {
   EXPECT_GT(without.z_rms, 2.5);
 }
 
+// `sets` sets of seed 3's paper-cuboid, whose recorded colour intrinsics carry the simulator's
+// factory-calibration error of these sigmas (zero: exact).
+void SimulateColourCalibrationError(const fs::path& dir, int sets, double focal_sigma,
+                                    double center_sigma_px) {
+  sim::SimulateOptions options;
+  options.scenario.sets = sets;
+  options.scenario.seed = 3;
+  options.scenario.calibration_focal_sigma = focal_sigma;
+  options.scenario.calibration_center_sigma_px = center_sigma_px;
+  options.scenario.calibration_streams = "color";
+  options.frames = 1;
+  options.progress.enabled = false;
+  sim::SimulateDataset(options, dir);
+}
+
 // A unit whose recorded colour intrinsics are off (the simulator's factory-calibration error, 0.5 %
 // focal and 2 px principal point sigmas, colour only): every lifted corner looks along the wrong
 // ray and PnP places the boards wrong. With the camera's intrinsics stated in rgbdcal.yaml (here
@@ -462,15 +477,7 @@ TEST(EvaluateErrorBudget, TheStatedRobotAccuracyKeepsTheBundleHonest) {
 // which rests on PnP, is placed as well as on a unit without the error.
 TEST(EvaluateColourIntrinsics, StatedIntrinsicsReplaceAnOffFactoryCalibration) {
   const auto simulate = [](const fs::path& dir, double focal_sigma, double center_sigma_px) {
-    sim::SimulateOptions options;
-    options.scenario.sets = 2;
-    options.scenario.seed = 3;
-    options.scenario.calibration_focal_sigma = focal_sigma;
-    options.scenario.calibration_center_sigma_px = center_sigma_px;
-    options.scenario.calibration_streams = "color";
-    options.frames = 1;
-    options.progress.enabled = false;
-    sim::SimulateDataset(options, dir);
+    SimulateColourCalibrationError(dir, 2, focal_sigma, center_sigma_px);
   };
   TempDir off("evaluate_intrinsics_off"), exact("evaluate_intrinsics_exact");
   simulate(off.path(), 0.005, 2);
@@ -546,15 +553,7 @@ TEST(EvaluateColourIntrinsics, StatedIntrinsicsReplaceAnOffFactoryCalibration) {
 // names them too, or when they agree with the recordings', it does not.
 TEST(EvaluateColourIntrinsics, AHandEyeResultsOwnIntrinsicsAreNotSilentlyDropped) {
   const auto simulate = [](const fs::path& dir, double focal_sigma, double center_sigma_px) {
-    sim::SimulateOptions options;
-    options.scenario.sets = 1;
-    options.scenario.seed = 3;
-    options.scenario.calibration_focal_sigma = focal_sigma;
-    options.scenario.calibration_center_sigma_px = center_sigma_px;
-    options.scenario.calibration_streams = "color";
-    options.frames = 1;
-    options.progress.enabled = false;
-    sim::SimulateDataset(options, dir);
+    SimulateColourCalibrationError(dir, 1, focal_sigma, center_sigma_px);
   };
   // rgbdcal.yaml's tcp_from_cam moved into a hand-eye result holding the true colour intrinsics.
   const auto name_a_hand_eye_result = [](const fs::path& dir, const std::string& extra_line) {
@@ -612,7 +611,8 @@ TEST(EvaluateColourIntrinsics, AHandEyeResultsOwnIntrinsicsAreNotSilentlyDropped
   // unless its standard deviations say the difference is noise.
   std::ifstream exact_truth_in(exact.path() / "truth.json");
   json lens = json::parse(exact_truth_in)["intrinsics"]["color"];
-  lens["coeffs"] = {0.01, 0, 0, 0, 0};  // ~4.4 px at the corners of 1280x720
+  lens["coeffs"] = {0.01, 0, 0, 0,
+                    0};  // 4.6 px at the corners of 1280x720 (sensor/intrinsics_test)
   std::string tcp_line;
   {
     std::ifstream hand_eye(exact.path() / "handeye.yaml");

@@ -383,6 +383,8 @@ HandEyeCalibration CalibrateHandEye(const HandEyeData& data,
     out.warnings.push_back(w);
   }
   if (options.refine) {
+    // (Corners() copies every view's; once is enough.)
+    const std::vector<HandEyeCorners> corners = data.Corners();
     HandEyeRefineOptions refine = options.refine_options;
     refine.configuration = data.configuration;
     refine.robot_translation_sigma_m =
@@ -400,11 +402,11 @@ HandEyeCalibration CalibrateHandEye(const HandEyeData& data,
     }
     if (refine.estimate_intrinsics) {
       // What RefineHandEyeReprojection requires, as an error about the data.
-      const std::string why = WhyIntrinsicsCannotBeEstimated(data.Corners());
+      const std::string why = WhyIntrinsicsCannotBeEstimated(corners);
       if (!why.empty()) throw InputError(data.source, why);
     }
     if (data.has_corners) {
-      out.refined = RefineHandEyeReprojection(poses, data.Corners(), best, refine);
+      out.refined = RefineHandEyeReprojection(poses, corners, best, refine);
       out.refined_objective = "reprojection";
       out.distortion_estimated = refine.estimate_intrinsics && refine.estimate_distortion;
       if (refine.estimate_robot_errors) {
@@ -423,7 +425,7 @@ HandEyeCalibration CalibrateHandEye(const HandEyeData& data,
       // to use the estimate.
       const HandEyeRefineResult& r = *out.refined;
       const std::string differences =
-          MaterialIntrinsicsDifferences(*r.color_intrinsics, data.Corners().front().intrinsics,
+          MaterialIntrinsicsDifferences(*r.color_intrinsics, corners.front().intrinsics,
                                         r.color_intrinsics_std, r.color_distortion_std);
       bool lens_unmodelled = false;
       if (refine.estimate_intrinsics && !refine.estimate_distortion) {
@@ -432,13 +434,12 @@ HandEyeCalibration CalibrateHandEye(const HandEyeData& data,
         // Look for one with the lens free too, and say so.
         HandEyeRefineOptions with_lens = refine;
         with_lens.estimate_distortion = true;
-        const HandEyeRefineResult lens =
-            RefineHandEyeReprojection(poses, data.Corners(), best, with_lens);
-        const double lens_px = lens.summary.success && lens.color_intrinsics
-                                   ? MaterialLensDifferencePx(*lens.color_intrinsics,
-                                                              data.Corners().front().intrinsics,
-                                                              lens.color_distortion_std)
-                                   : 0;
+        const HandEyeRefineResult lens = RefineHandEyeReprojection(poses, corners, best, with_lens);
+        const double lens_px =
+            lens.summary.success && lens.color_intrinsics
+                ? MaterialLensDifferencePx(*lens.color_intrinsics, corners.front().intrinsics,
+                                           lens.color_distortion_std)
+                : 0;
         if (lens_px > 0) {
           std::ostringstream text;
           text.precision(2);

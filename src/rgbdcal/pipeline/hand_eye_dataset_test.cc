@@ -333,6 +333,19 @@ TEST(HandEyeDatasetTest, TheStatedRobotAccuracyGivesHonestDeviations) {
   fs::remove_all(dir);
 }
 
+// Seed 3's hand-eye sequence, 20 poses at 848x480, one frame each, quietly.
+sim::SimulateOptions SmallHandEyeSequence() {
+  sim::SimulateOptions simulate;
+  simulate.scenario.scenario = "handeye";
+  simulate.scenario.seed = 3;
+  simulate.scenario.handeye_poses = 20;
+  simulate.scenario.width = 848;
+  simulate.scenario.height = 480;
+  simulate.frames = 1;
+  simulate.progress.enabled = false;
+  return simulate;
+}
+
 // A unit whose recorded colour intrinsics are off (the simulator's factory-calibration error,
 // 0.5 % focal and 2 px principal point sigmas, colour only; seed 3 draws fx -0.6 %, fy +0.6 %,
 // cx -1.7 px, cy +0.6 px at 848x480): the closed forms then fit the poses badly and the refined
@@ -342,17 +355,10 @@ TEST(HandEyeDatasetTest, TheStatedRobotAccuracyGivesHonestDeviations) {
 TEST(HandEyeDatasetTest, TheColourIntrinsicsAreEstimatedWhenTheFactoryCalibrationIsOff) {
   const fs::path dir = fs::path(::testing::TempDir()) / "rgbdcal_handeye_intrinsics_test";
   fs::remove_all(dir);
-  sim::SimulateOptions simulate;
-  simulate.scenario.scenario = "handeye";
-  simulate.scenario.seed = 3;
-  simulate.scenario.handeye_poses = 20;
-  simulate.scenario.width = 848;
-  simulate.scenario.height = 480;
+  sim::SimulateOptions simulate = SmallHandEyeSequence();
   simulate.scenario.calibration_focal_sigma = 0.005;
   simulate.scenario.calibration_center_sigma_px = 2;
   simulate.scenario.calibration_streams = "color";
-  simulate.frames = 1;
-  simulate.progress.enabled = false;
   sim::SimulateDataset(simulate, dir);
   std::ifstream truth_file(dir / "truth.json");
   const nlohmann::json truth = nlohmann::json::parse(truth_file);
@@ -444,20 +450,12 @@ TEST(HandEyeDatasetTest, TheColourIntrinsicsAreEstimatedWhenTheFactoryCalibratio
 // zero coefficients), here a stronger one than a D415's (k1 0.05, k2 -0.1: ~7 px at the image's
 // corners): with the pinhole part alone estimated the refinement cannot fit the corners and X
 // stays off (and it says so); with --distortion it recovers the lens (within four of its standard
-// deviations, and within 1 px of the true model where the board was seen) and X within 0.3 mm. The
-// result written and named by rgbdcal.yaml carries the lens.
+// deviations) and X within 0.3 mm. The result written and named by rgbdcal.yaml carries the lens.
 TEST(HandEyeDatasetTest, AnUnstatedLensIsEstimatedWithTheIntrinsics) {
   const fs::path dir = fs::path(::testing::TempDir()) / "rgbdcal_handeye_lens_test";
   fs::remove_all(dir);
-  sim::SimulateOptions simulate;
-  simulate.scenario.scenario = "handeye";
-  simulate.scenario.seed = 3;
-  simulate.scenario.handeye_poses = 20;
-  simulate.scenario.width = 848;
-  simulate.scenario.height = 480;
+  sim::SimulateOptions simulate = SmallHandEyeSequence();
   simulate.scenario.color_lens = {0.05, -0.1, 0.0005, -0.0003, 0};
-  simulate.frames = 1;
-  simulate.progress.enabled = false;
   sim::SimulateDataset(simulate, dir);
   std::ifstream truth_file(dir / "truth.json");
   const nlohmann::json truth = nlohmann::json::parse(truth_file);
