@@ -16,6 +16,8 @@ find_path(RosbagStorage_RCUTILS_INCLUDE_DIR rcutils/types.h PATH_SUFFIXES rcutil
 find_path(RosbagStorage_AMENT_INDEX_INCLUDE_DIR ament_index_cpp/get_resource.hpp
           PATH_SUFFIXES ament_index_cpp)
 find_path(RosbagStorage_MSGS_INCLUDE_DIR sensor_msgs/Image.h)
+# ROS camera drivers' bags carry their extrinsics as tf2_msgs/TFMessage (libtf2-msgs-dev).
+find_path(RosbagStorage_TF2_MSGS_INCLUDE_DIR tf2_msgs/TFMessage.h)
 
 set(_rosbag_libraries rosbag_storage roscpp_serialization rostime cpp_common console_bridge roslz4)
 set(_rosbag_library_vars)
@@ -30,14 +32,15 @@ find_package_handle_standard_args(RosbagStorage
   REQUIRED_VARS RosbagStorage_INCLUDE_DIR RosbagStorage_PLUGINLIB_INCLUDE_DIR
                 RosbagStorage_CLASS_LOADER_INCLUDE_DIR RosbagStorage_RCPPUTILS_INCLUDE_DIR
                 RosbagStorage_RCUTILS_INCLUDE_DIR RosbagStorage_AMENT_INDEX_INCLUDE_DIR
-                RosbagStorage_MSGS_INCLUDE_DIR ${_rosbag_library_vars})
+                RosbagStorage_MSGS_INCLUDE_DIR RosbagStorage_TF2_MSGS_INCLUDE_DIR
+                ${_rosbag_library_vars})
 
 if(RosbagStorage_FOUND AND NOT TARGET RosbagStorage::RosbagStorage)
   add_library(RosbagStorage::RosbagStorage INTERFACE IMPORTED)
   # Imported targets' include folders are SYSTEM, so ROS and boost headers raise no warnings of ours.
   set_target_properties(RosbagStorage::RosbagStorage PROPERTIES
     INTERFACE_INCLUDE_DIRECTORIES
-      "${RosbagStorage_INCLUDE_DIR};${RosbagStorage_PLUGINLIB_INCLUDE_DIR};${RosbagStorage_CLASS_LOADER_INCLUDE_DIR};${RosbagStorage_RCPPUTILS_INCLUDE_DIR};${RosbagStorage_RCUTILS_INCLUDE_DIR};${RosbagStorage_AMENT_INDEX_INCLUDE_DIR};${RosbagStorage_MSGS_INCLUDE_DIR}")
+      "${RosbagStorage_INCLUDE_DIR};${RosbagStorage_PLUGINLIB_INCLUDE_DIR};${RosbagStorage_CLASS_LOADER_INCLUDE_DIR};${RosbagStorage_RCPPUTILS_INCLUDE_DIR};${RosbagStorage_RCUTILS_INCLUDE_DIR};${RosbagStorage_AMENT_INDEX_INCLUDE_DIR};${RosbagStorage_MSGS_INCLUDE_DIR};${RosbagStorage_TF2_MSGS_INCLUDE_DIR}")
   set(_rosbag_link)
   foreach(_lib IN LISTS _rosbag_libraries)
     list(APPEND _rosbag_link ${RosbagStorage_${_lib}_LIBRARY})

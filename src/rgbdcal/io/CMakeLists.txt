@@ -1,12 +1,14 @@
 rgbdcal_add_library(io
   SOURCES
     bag_container.cc
+    bag_library.cc
     dataset.cc
     image_folder.cc
     ply.cc
     realsense_bag.cc
     rgbd_source.cc
     robtarget.cc
+    ros_camera_bag.cc
   DEPS
     nlohmann_json::nlohmann_json
     rgbdcal::target
@@ -32,3 +34,5 @@ rgbdcal_add_test(io realsense_bag_test SOURCES realsense_bag_test.cc
                  DEPS rgbdcal_io_test_util RosbagStorage::RosbagStorage)
 rgbdcal_add_test(io ply_test SOURCES ply_test.cc DEPS rgbdcal::io)
 rgbdcal_add_test(io dataset_test SOURCES dataset_test.cc DEPS rgbdcal_io_test_util)
+rgbdcal_add_test(io ros_camera_bag_test SOURCES ros_camera_bag_test.cc
+                 DEPS rgbdcal_io_test_util RosbagStorage::RosbagStorage)

@@ -1,6 +1,5 @@
 #include "rgbdcal/io/realsense_bag.h"
 
-#include <console_bridge/console.h>
 #include <diagnostic_msgs/KeyValue.h>
 #include <geometry_msgs/Transform.h>
 #include <rosbag/bag.h>
@@ -9,6 +8,7 @@
 #include <std_msgs/Float32.h>
 #include <std_msgs/String.h>
 #include <std_msgs/UInt32.h>
+#include <tf2_msgs/TFMessage.h>
 
 #include <algorithm>
 #include <cmath>
@@ -21,12 +21,16 @@
 #include <vector>
 
 #include "rgbdcal/io/bag_container.h"
+#include "rgbdcal/io/bag_library.h"
 #include "rgbdcal/io/realsense_msgs.h"
+#include "rgbdcal/io/ros_camera_bag.h"
 #include "rgbdcal/util/atomic_file.h"
 #include "rgbdcal/util/error.h"
 
 namespace rgbdcal {
 namespace fs = std::filesystem;
+using internal::BagLibraryMutex;
+using internal::LockedBag;
 using internal::RsImage;
 using internal::RsStreamInfo;
 
@@ -83,7 +87,8 @@ std::optional<PixelFormat> PixelFormatFromEncoding(std::string_view encoding) {
   for (const FormatRow& row : kFormats) {
     if (encoding == row.encoding) return row.format;
   }
-  if (encoding == "mono8") return PixelFormat::kY8;  // RAW8 / older Y8 spelling
+  if (encoding == "mono8") return PixelFormat::kY8;          // RAW8 / older Y8 spelling
+  if (encoding == "yuv422_yuy2") return PixelFormat::kYuyv;  // ROS Noetic's spelling
   return std::nullopt;
 }
 
@@ -112,53 +117,6 @@ std::string OptionNameWithSpaces(std::string name) {
 }
 
 double ToSeconds(const ros::Time& time) { return time.sec + time.nsec * 1e-9; }
-
-// rosbag::Bag creates and destroys its encryptor through pluginlib's class loader on open and
-// close, and that registry is not thread-safe: concurrent opens fail with "no factory exists for
-// rosbag::NoEncryptor". Every open and close in the process goes through this lock.
-std::mutex& BagLibraryMutex() {
-  static std::mutex mutex;
-  // The bag library also prints what it finds wrong ("Error: Received an invalid TCPROS
-  // header...", with its source line) on stderr, before throwing the exception that becomes our
-  // one error line. Every such case throws, so its own log is turned off, once.
-  static const bool quiet = [] {
-    console_bridge::setLogLevel(console_bridge::CONSOLE_BRIDGE_LOG_NONE);
-    return true;
-  }();
-  static_cast<void>(quiet);
-  return mutex;
-}
-
-// A rosbag::Bag created and destroyed under BagLibraryMutex() (its constructor loads the
-// encryptor plugin; its destructor closes the file and unloads it).
-class LockedBag {
- public:
-  LockedBag() {
-    std::lock_guard<std::mutex> lock(BagLibraryMutex());
-    bag_ = std::make_unique<rosbag::Bag>();
-  }
-  ~LockedBag() {
-    std::lock_guard<std::mutex> lock(BagLibraryMutex());
-    try {
-      bag_->close();  // a no-op once closed; closes a writer's bag it abandoned
-    } catch (...) {
-      // rosbag's destructor would try to close it again and throw out of a destructor, which
-      // ends the process (a full disk does this). The failed bag is kept, never destroyed,
-      // for the rest of the process instead: its buffers and file handle are lost, not the
-      // run; the temporary file is still removed. (Kept where the leak checker sees it held.)
-      static auto* const failed_bags = new std::vector<std::unique_ptr<rosbag::Bag>>();
-      failed_bags->push_back(std::move(bag_));
-      return;
-    }
-    bag_.reset();
-  }
-  LockedBag(const LockedBag&) = delete;
-  LockedBag& operator=(const LockedBag&) = delete;
-  rosbag::Bag& get() const { return *bag_; }
-
- private:
-  std::unique_ptr<rosbag::Bag> bag_;
-};
 
 }  // namespace
 
@@ -216,6 +174,29 @@ std::string CameraInfoWireProblem(const rosbag::MessageInstance& instance) {
   return ok ? "" : "corrupt data: camera info is shorter than the lengths it declares";
 }
 
+// The same for tf2_msgs/TFMessage, a vector of TransformStamped (header, child_frame_id,
+// transform): each element has at least 12 + 4 + 4 + 56 bytes, so a count is checked against
+// what is left before ROS sizes the vector by it.
+std::string TfMessageWireProblem(const rosbag::MessageInstance& instance) {
+  if (instance.size() > (64u << 20)) {
+    return "corrupt data: tf message of " + std::to_string(instance.size()) + " bytes";
+  }
+  std::vector<uint8_t> bytes(instance.size());
+  try {
+    ros::serialization::OStream stream(bytes.data(), static_cast<uint32_t>(bytes.size()));
+    instance.write(stream);
+  } catch (const std::exception& e) {
+    return std::string("corrupt data: ") + e.what();
+  }
+  WireWalker wire(bytes.data(), bytes.size());
+  uint32_t count = 0;
+  bool ok = wire.Length(&count);
+  for (uint32_t i = 0; ok && i < count; ++i) {
+    ok = wire.Skip(12) && wire.String() && wire.String() && wire.Skip(56);
+  }
+  return ok ? "" : "corrupt data: tf message is shorter than the lengths it declares";
+}
+
 struct RealSenseBagReader::Impl {
   fs::path path;
   BagReaderOptions options;
@@ -230,6 +211,7 @@ struct RealSenseBagReader::Impl {
   int depth_stream = -1;
   int color_stream = -1;
   uint64_t largest_chunk_bytes = 0;  // uncompressed, from the container scan
+  double ros_stereo_baseline_m = 0;  // layout "ros": from the infra optical frames, 0 unknown
 
   [[noreturn]] void Fail(const std::string& topic, const std::string& reason) const {
     throw InputError(path, topic.empty() ? reason : topic + ": " + reason);
@@ -265,6 +247,10 @@ struct RealSenseBagReader::Impl {
         const std::string problem = CameraInfoWireProblem(instance);
         if (!problem.empty()) Fail(what, problem);
       }
+      if constexpr (std::is_same_v<T, tf2_msgs::TFMessage>) {
+        const std::string problem = TfMessageWireProblem(instance);
+        if (!problem.empty()) Fail(what, problem);
+      }
       message = instance.instantiate<T>();
     } catch (const internal::MessageFormatError& e) {
       Fail(what, e.what());
@@ -285,6 +271,7 @@ struct RealSenseBagReader::Impl {
   }
 
   void Open();
+  void OpenRosCamera(const std::vector<const rosbag::ConnectionInfo*>& connections);
   void ReadStreams(const std::vector<const rosbag::ConnectionInfo*>& connections);
   double DepthUnitsAt(uint64_t record_time_ns, const RsImage& image) const;
   VideoFrame Decode(size_t stream, size_t k) const;
@@ -320,7 +307,21 @@ void RealSenseBagReader::Impl::Open() {
     Fail("/FILE_VERSION", "legacy RealSense file format (version 1, 2017) is not supported");
   }
   if (!topics.count("/file_version")) {
-    Fail("", "no /file_version topic: a ROS bag, but not a RealSense SDK recording");
+    // A camera driver's images; a recording with the SDK's topics but no version is broken.
+    const bool has_images = std::any_of(
+        connections.begin(), connections.end(),
+        [](const rosbag::ConnectionInfo* c) { return c->datatype == "sensor_msgs/Image"; });
+    const bool has_sdk_topics =
+        std::any_of(topics.begin(), topics.end(),
+                    [](const std::string& topic) { return topic.rfind("/device_0/", 0) == 0; });
+    if (has_images && !has_sdk_topics) {
+      OpenRosCamera(connections);
+      return;
+    }
+    Fail("", has_sdk_topics
+                 ? "no /file_version topic: the SDK's topics, but not a RealSense SDK recording"
+                 : "no /file_version topic and no sensor_msgs/Image topic: a ROS bag, but not a "
+                   "RealSense SDK recording nor a camera driver's");
   }
   const auto versions = ReadTopic<std_msgs::UInt32>("/file_version");
   if (versions.size() != 1) Fail("/file_version", "expected one message");
@@ -390,8 +391,8 @@ void RealSenseBagReader::Impl::Open() {
 
   // Depth units of the recording: the first depth frame's trailer, else the option, else 1 mm.
   if (depth_stream >= 0 && !frames[depth_stream].empty()) {
-    const auto image = Instantiate<RsImage>(
-        frames[depth_stream].front(), info.streams[depth_stream].topic + "/image/data frame 0");
+    const auto image = Instantiate<RsImage>(frames[depth_stream].front(),
+                                            info.streams[depth_stream].data_topic + " frame 0");
     if (image->has_depth_units && image->depth_units > 0 && std::isfinite(image->depth_units)) {
       info.depth_units_m = image->depth_units;
       info.depth_units_source = "trailer";
@@ -421,10 +422,10 @@ void RealSenseBagReader::Impl::Open() {
     if (depth_stream < 0) Fail("", "no depth stream (no /device_0/sensor_*/Depth_*/info topic)");
     if (color_stream < 0) Fail("", "no colour stream (no /device_0/sensor_*/Color_*/info topic)");
     if (frames[depth_stream].empty()) {
-      Fail(info.streams[depth_stream].topic + "/image/data", "the depth stream has no frames");
+      Fail(info.streams[depth_stream].data_topic, "the depth stream has no frames");
     }
     if (frames[color_stream].empty()) {
-      Fail(info.streams[color_stream].topic + "/image/data", "the colour stream has no frames");
+      Fail(info.streams[color_stream].data_topic, "the colour stream has no frames");
     }
   } else if (info.streams.empty()) {
     Fail("", "no video stream");
@@ -531,7 +532,9 @@ void RealSenseBagReader::Impl::ReadStreams(
     }
 
     std::vector<rosbag::MessageInstance> stream_frames;
-    const std::string data_topic = stream.topic + "/image/data";
+    stream.data_topic = stream.topic + "/image/data";
+    stream.camera_info_topic = camera_info_topic;
+    const std::string& data_topic = stream.data_topic;
     if (by_topic.count(data_topic)) {
       rosbag::View view(bag, rosbag::TopicQuery(data_topic));
       for (const rosbag::MessageInstance& instance : view) stream_frames.push_back(instance);
@@ -556,6 +559,199 @@ void RealSenseBagReader::Impl::ReadStreams(
   }
 }
 
+// A ROS camera driver's recording (ros_camera_bag.h): its image topics, the frame tree, and the
+// chosen colour and depth streams as the SDK layout's would be.
+void RealSenseBagReader::Impl::OpenRosCamera(
+    const std::vector<const rosbag::ConnectionInfo*>& connections) {
+  info.layout = "ros";
+  std::map<std::string, const rosbag::ConnectionInfo*> by_topic;
+  for (const rosbag::ConnectionInfo* connection : connections)
+    by_topic[connection->topic] = connection;
+
+  // The frame tree: /tf first, so that /tf_static's edges replace what a dynamic broadcaster said.
+  FrameTree tree;
+  for (const char* tf_topic : {"/tf", "/tf_static"}) {
+    const auto it = by_topic.find(tf_topic);
+    if (it == by_topic.end()) continue;
+    if (it->second->datatype != "tf2_msgs/TFMessage") {
+      info.warnings.push_back(std::string(tf_topic) + " has type " + it->second->datatype +
+                              ", not tf2_msgs/TFMessage: ignored");
+      continue;
+    }
+    for (const auto& [time, message] : ReadTopic<tf2_msgs::TFMessage>(tf_topic)) {
+      for (const geometry_msgs::TransformStamped& tf : message->transforms) {
+        const std::string what =
+            std::string(tf_topic) + " " + tf.header.frame_id + " -> " + tf.child_frame_id;
+        const geometry_msgs::Transform& t = tf.transform;
+        Rigid3d parent_from_child;
+        try {
+          parent_from_child = Rigid3d::FromQuaternionXyzw(
+              t.rotation.x, t.rotation.y, t.rotation.z, t.rotation.w,
+              Eigen::Vector3d(t.translation.x, t.translation.y, t.translation.z));
+        } catch (const std::invalid_argument& e) {
+          Fail(what, e.what());
+        }
+        if (!parent_from_child.translation.allFinite()) Fail(what, "translation is not finite");
+        tree.Add(tf.header.frame_id, tf.child_frame_id, parent_from_child);
+      }
+    }
+  }
+
+  // Every image topic, described by its first message (without decoding its pixels).
+  std::vector<RosImageTopic> images;
+  std::vector<std::vector<rosbag::MessageInstance>> image_frames;
+  for (const auto& [topic, connection] : by_topic) {
+    if (connection->datatype != "sensor_msgs/Image") continue;
+    std::vector<rosbag::MessageInstance> messages;
+    rosbag::View view(bag, rosbag::TopicQuery(topic));
+    for (const rosbag::MessageInstance& instance : view) messages.push_back(instance);
+    if (messages.empty()) continue;
+    const auto header = Instantiate<internal::RsImageHeader>(messages.front(), topic + " frame 0");
+    RosImageTopic image;
+    image.topic = topic;
+    const std::string info_topic = RosCameraInfoTopicFor(topic);
+    const auto info_connection = by_topic.find(info_topic);
+    if (info_connection != by_topic.end() &&
+        info_connection->second->datatype == "sensor_msgs/CameraInfo") {
+      image.camera_info_topic = info_topic;
+    }
+    image.encoding = header->encoding;
+    image.frame_id = header->frame_id.empty() || header->frame_id.front() != '/'
+                         ? header->frame_id
+                         : header->frame_id.substr(1);
+    image.width = static_cast<int>(header->width);
+    image.height = static_cast<int>(header->height);
+    image.frames = messages.size();
+    images.push_back(image);
+    image_frames.push_back(std::move(messages));
+  }
+  const RosCameraTopics chosen =
+      ChooseRosCameraTopics(images, path, [&](const std::string& from, const std::string& to) {
+        return tree.Lookup(to, from).has_value();
+      });
+  info.depth_aligned_to_color = chosen.depth_aligned_to_color;
+
+  auto make_stream = [&](int position, StreamType type) {
+    const RosImageTopic& image = images[static_cast<size_t>(position)];
+    BagStreamInfo stream;
+    stream.type = type;
+    stream.index = 0;
+    stream.sensor_index = type == StreamType::kColor ? 1 : 0;
+    stream.topic = image.topic;
+    stream.data_topic = image.topic;
+    stream.camera_info_topic = image.camera_info_topic;
+    const std::optional<PixelFormat> format = PixelFormatFromEncoding(image.encoding);
+    if (!format) Fail(image.topic, "unknown encoding '" + image.encoding + "'");
+    stream.format = type == StreamType::kDepth ? PixelFormat::kZ16 : *format;
+
+    const auto camera_infos = ReadTopic<sensor_msgs::CameraInfo>(image.camera_info_topic);
+    if (camera_infos.empty()) Fail(image.camera_info_topic, "camera_info topic has no message");
+    const sensor_msgs::CameraInfo& camera_info = *camera_infos.front().second;
+    const std::string& what = image.camera_info_topic;
+    if (camera_info.K[0] == 0) Fail(what, "the camera is not calibrated (K is zero)");
+    if (camera_info.binning_x > 1 || camera_info.binning_y > 1 || camera_info.roi.width > 0 ||
+        camera_info.roi.height > 0) {
+      Fail(what, "binning or a region of interest is not supported");
+    }
+    Intrinsics& intrinsics = stream.intrinsics;
+    intrinsics.width = static_cast<int>(camera_info.width);
+    intrinsics.height = static_cast<int>(camera_info.height);
+    intrinsics.fx = camera_info.K[0];
+    intrinsics.fy = camera_info.K[4];
+    intrinsics.cx = camera_info.K[2];
+    intrinsics.cy = camera_info.K[5];
+    // plumb_bob is OpenCV's model, k1 k2 p1 p2 k3 (rational_polynomial adds k4..k6).
+    const std::vector<double>& d = camera_info.D;
+    const bool all_zero = std::all_of(d.begin(), d.end(), [](double c) { return c == 0; });
+    const std::string& model = camera_info.distortion_model;
+    if (all_zero) {
+      intrinsics.model = DistortionModel::kNone;
+    } else if ((model == "plumb_bob" && d.size() <= 5) ||
+               (model == "rational_polynomial" &&
+                std::all_of(d.begin() + std::min<size_t>(5, d.size()), d.end(),
+                            [](double c) { return c == 0; }))) {
+      intrinsics.model = DistortionModel::kBrownConrady;
+      for (size_t i = 0; i < std::min<size_t>(5, d.size()); ++i) intrinsics.coeffs[i] = d[i];
+    } else {
+      Fail(what, "distortion model '" + model + "' with " + std::to_string(d.size()) +
+                     " coefficients is not supported (plumb_bob is)");
+    }
+    std::string why;
+    if (!intrinsics.IsValid(&why)) Fail(what, "invalid intrinsics: " + why);
+    if (image.width != intrinsics.width || image.height != intrinsics.height) {
+      Fail(image.topic, "image is " + std::to_string(image.width) + "x" +
+                            std::to_string(image.height) + " but camera_info says " +
+                            std::to_string(intrinsics.width) + "x" +
+                            std::to_string(intrinsics.height));
+    }
+    const std::vector<rosbag::MessageInstance>& messages =
+        image_frames[static_cast<size_t>(position)];
+    stream.frame_count = messages.size();
+    stream.first_record_time_s = ToSeconds(messages.front().getTime());
+    stream.last_record_time_s = ToSeconds(messages.back().getTime());
+    // A driver's bag states no rate: the recorded one, rounded.
+    const double span_s = stream.last_record_time_s - stream.first_record_time_s;
+    if (messages.size() > 1 && span_s > 0) {
+      stream.fps = static_cast<int>(std::lround((messages.size() - 1) / span_s));
+    }
+    stream.is_recommended = true;
+    return stream;
+  };
+
+  BagStreamInfo depth = make_stream(chosen.depth, StreamType::kDepth);
+  BagStreamInfo color = make_stream(chosen.color, StreamType::kColor);
+  const std::string& depth_frame = images[static_cast<size_t>(chosen.depth)].frame_id;
+  const std::string& color_frame = images[static_cast<size_t>(chosen.color)].frame_id;
+  if (chosen.depth_aligned_to_color) {
+    if (depth.intrinsics.width != color.intrinsics.width ||
+        depth.intrinsics.height != color.intrinsics.height) {
+      Fail(depth.topic, "depth in the colour frame '" + color_frame + "' is " +
+                            std::to_string(depth.intrinsics.width) + "x" +
+                            std::to_string(depth.intrinsics.height) + ", the colour " +
+                            std::to_string(color.intrinsics.width) + "x" +
+                            std::to_string(color.intrinsics.height));
+    }
+    info.extrinsics_source = "aligned: depth is in the colour frame " + color_frame;
+  } else {
+    // stream_from_reference with the depth stream as the reference, as on a D400.
+    color.stream_from_reference = *tree.Lookup(color_frame, depth_frame);
+    info.extrinsics_source = "tf: " + depth_frame + " -> " + color_frame;
+  }
+
+  // The stereo baseline: infra1 to infra2, preferring the pair that shares the depth frame's
+  // prefix ("camera_" of camera_depth_optical_frame).
+  const std::string kInfra1 = "infra1_optical_frame", kInfra2 = "infra2_optical_frame";
+  std::vector<std::string> infra1 = tree.FramesEndingWith(kInfra1);
+  std::stable_sort(infra1.begin(), infra1.end(), [&](const std::string& a, const std::string&) {
+    const std::string prefix = a.substr(0, a.size() - kInfra1.size());
+    return !prefix.empty() && depth_frame.rfind(prefix, 0) == 0;
+  });
+  for (const std::string& left : infra1) {
+    const std::string right = left.substr(0, left.size() - kInfra1.size()) + kInfra2;
+    const std::optional<Rigid3d> left_from_right = tree.Lookup(left, right);
+    if (!left_from_right) continue;
+    ros_stereo_baseline_m = left_from_right->translation.norm();
+    info.baseline_source = "tf: " + left + " -> " + right;
+    break;
+  }
+  if (!(ros_stereo_baseline_m > 0)) {
+    info.warnings.push_back(
+        "no infra1 and infra2 optical frames in /tf_static: the stereo baseline is unknown, so "
+        "the depth filters (which work on disparity) cannot run");
+  }
+
+  info.depth_units_m = 0.001;
+  info.depth_units_source = "rep118";
+  info.streams = {depth, color};
+  frames.clear();  // rosbag::MessageInstance can be copied, not assigned
+  frames.push_back(std::move(image_frames[static_cast<size_t>(chosen.depth)]));
+  frames.push_back(std::move(image_frames[static_cast<size_t>(chosen.color)]));
+  depth_stream = 0;
+  color_stream = 1;
+  info.duration_s = std::max(depth.last_record_time_s, color.last_record_time_s) -
+                    std::min(depth.first_record_time_s, color.first_record_time_s);
+}
+
 double RealSenseBagReader::Impl::DepthUnitsAt(uint64_t record_time_ns, const RsImage& image) const {
   if (image.has_depth_units && image.depth_units > 0 && std::isfinite(image.depth_units)) {
     return image.depth_units;
@@ -577,10 +773,15 @@ VideoFrame RealSenseBagReader::Impl::Decode(size_t stream_position, size_t k) co
                             " frames, asked for frame " + std::to_string(k));
   }
   const rosbag::MessageInstance& instance = frames[stream_position][k];
-  const std::string what = stream.topic + "/image/data frame " + std::to_string(k);
+  const std::string what = stream.data_topic + " frame " + std::to_string(k);
   std::lock_guard<std::mutex> lock(mutex);
   const boost::shared_ptr<RsImage> image = Instantiate<RsImage>(instance, what);
-  const std::optional<PixelFormat> format = PixelFormatFromEncoding(image->encoding);
+  std::optional<PixelFormat> format = PixelFormatFromEncoding(image->encoding);
+  // A ROS driver's 16-bit depth is "16UC1" or "mono16"; the SDK's names tell Z16 from Y16.
+  if (info.layout == "ros" && stream.type == StreamType::kDepth &&
+      (format == PixelFormat::kY16 || format == PixelFormat::kZ16)) {
+    format = PixelFormat::kZ16;
+  }
   if (format != stream.format) {
     Fail(what, "encoding '" + image->encoding + "' differs from the stream's '" +
                    std::string(PixelFormatEncoding(stream.format)) + "'");
@@ -757,6 +958,11 @@ RgbdGeometry RealSenseBagReader::Geometry() const {
   geometry.color_intrinsics = color->intrinsics;
   // A.9: T(a -> b) = T(ref -> b) * T(ref -> a)^-1.
   geometry.color_from_depth = color->stream_from_reference * depth->stream_from_reference.Inverse();
+  if (impl_->info.layout == "ros") {
+    geometry.depth_aligned_to_color = impl_->info.depth_aligned_to_color;
+    geometry.stereo_baseline_m = impl_->ros_stereo_baseline_m;
+    return geometry;
+  }
   const auto sensor = impl_->info.options.find(depth->sensor_index);
   if (sensor != impl_->info.options.end()) {
     const auto baseline = sensor->second.find("Stereo Baseline");

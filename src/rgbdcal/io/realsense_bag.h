@@ -9,6 +9,10 @@
 //
 // Frames: `x_in_stream = stream_from_depth * x_in_depth` (the tf topics store the transform from
 // the extrinsic group's reference stream, the depth stream on D400, to each stream; A.9).
+//
+// The reader also reads a ROS 1 camera driver's recording (realsense-ros's topics, `rosbag record`;
+// ros_camera_bag.h): BagInfo::layout is then "ros", the streams are the chosen colour and depth
+// image topics, and color_from_depth comes from /tf_static.
 #pragma once
 
 #include <cstdint>
@@ -46,9 +50,11 @@ int PixelFormatCvType(PixelFormat format);
 
 struct BagStreamInfo {
   StreamType type = StreamType::kDepth;
-  int index = 0;         // Depth_0 -> 0, Infrared_1 -> 1
-  int sensor_index = 0;  // sensor_<s>
-  std::string topic;     // "/device_0/sensor_0/Depth_0"
+  int index = 0;                  // Depth_0 -> 0, Infrared_1 -> 1
+  int sensor_index = 0;           // sensor_<s>
+  std::string topic;              // "/device_0/sensor_0/Depth_0"; "ros": the image topic
+  std::string data_topic;         // its frames: "/device_0/sensor_0/Depth_0/image/data"
+  std::string camera_info_topic;  // "/device_0/sensor_0/Depth_0/info/camera_info"
   PixelFormat format = PixelFormat::kZ16;
   int fps = 0;
   bool is_recommended = false;
@@ -71,7 +77,10 @@ struct BagDeviceInfo {
 };
 
 struct BagInfo {
-  uint32_t file_version = 0;  // /file_version: 2..4
+  // "realsense": an SDK recording (realsense-viewer, rs2::recorder); "ros": a ROS camera driver's
+  // topics (ros_camera_bag.h), without device, options or file version.
+  std::string layout = "realsense";
+  uint32_t file_version = 0;  // /file_version: 2..4 (0 for "ros")
   std::string compression;    // "lz4", "none", "bz2" or e.g. "lz4+none" when mixed
   uint64_t file_size_bytes = 0;
   uint32_t chunk_count = 0;
@@ -82,10 +91,15 @@ struct BagInfo {
   std::vector<std::string> post_processing;  // v4 recommended blocks, in order
   std::vector<BagStreamInfo> streams;
   // Depth units of the depth stream (metres per unit) and where they came from: "trailer",
-  // "option" or "default".
+  // "option", "default", or "rep118" (a ROS 16UC1 depth image: millimetres).
   double depth_units_m = 0.001;
   std::string depth_units_source;
   double duration_s = 0;  // last minus first frame record time over all streams
+  // "ros": depth is on the colour camera's topic frame already (aligned_depth_to_color), and
+  // where the stereo baseline came from ("tf: camera_infra1_optical_frame -> ..."; "" unknown).
+  bool depth_aligned_to_color = false;
+  std::string extrinsics_source;  // "ros": "tf: <depth frame> -> <colour frame>" or "aligned"
+  std::string baseline_source;
   std::vector<std::string> warnings;
 };
 

@@ -5,6 +5,8 @@
 //    trailer after the pixel data when header.frame_id == "1". Its md5sum, datatype and definition
 //    are those of the standard sensor_msgs/Image, so other ROS tools read the same messages. Pixels
 //    are (de)serialised straight into a cv::Mat, without an intermediate byte vector.
+//  - RsImageHeader: the fields of a sensor_msgs/Image before its pixels (which it skips): what a
+//    ROS camera driver's topic holds, read without decoding the image.
 //  - RsStreamInfo: realsense_msgs/StreamInfo.
 #pragma once
 
@@ -40,6 +42,13 @@ struct RsImage {
   cv::Mat pixels;
   float depth_units = 0;  // metres per unit; 0 when absent
   bool has_depth_units = false;
+};
+
+struct RsImageHeader {
+  std::string frame_id;
+  uint32_t height = 0;
+  uint32_t width = 0;
+  std::string encoding;
 };
 
 // Bytes per pixel and OpenCV type of a RealSense encoding string; false if unknown.
@@ -80,6 +89,22 @@ struct Definition<rgbdcal::internal::RsImage> {
 };
 template <>
 struct HasHeader<rgbdcal::internal::RsImage> : TrueType {};
+
+template <>
+struct MD5Sum<rgbdcal::internal::RsImageHeader> {
+  static const char* value() { return MD5Sum<sensor_msgs::Image>::value(); }
+  static const char* value(const rgbdcal::internal::RsImageHeader&) { return value(); }
+};
+template <>
+struct DataType<rgbdcal::internal::RsImageHeader> {
+  static const char* value() { return DataType<sensor_msgs::Image>::value(); }
+  static const char* value(const rgbdcal::internal::RsImageHeader&) { return value(); }
+};
+template <>
+struct Definition<rgbdcal::internal::RsImageHeader> {
+  static const char* value() { return Definition<sensor_msgs::Image>::value(); }
+  static const char* value(const rgbdcal::internal::RsImageHeader&) { return value(); }
+};
 
 template <>
 struct MD5Sum<rgbdcal::internal::RsStreamInfo> {
@@ -181,6 +206,22 @@ struct Serializer<rgbdcal::internal::RsImage> {
     return 4 * 3 + 4 + static_cast<uint32_t>(m.frame_id.size()) + 4 * 2 + 4 +
            static_cast<uint32_t>(m.encoding.size()) + 1 + 4 + 4 + m.step * m.height +
            (m.frame_id == "1" ? 4 : 0);
+  }
+};
+
+// Read only: the header fields, height, width and encoding; the rest of the message is not read.
+template <>
+struct Serializer<rgbdcal::internal::RsImageHeader> {
+  template <typename Stream>
+  static void read(Stream& stream, rgbdcal::internal::RsImageHeader& m) {
+    uint32_t seq = 0, sec = 0, nsec = 0;
+    stream.next(seq);
+    stream.next(sec);
+    stream.next(nsec);
+    stream.next(m.frame_id);
+    stream.next(m.height);
+    stream.next(m.width);
+    stream.next(m.encoding);
   }
 };
 

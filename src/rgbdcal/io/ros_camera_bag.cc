@@ -1,0 +1,395 @@
+#include "rgbdcal/io/ros_camera_bag.h"
+
+#include <geometry_msgs/TransformStamped.h>
+#include <rosbag/bag.h>
+#include <sensor_msgs/CameraInfo.h>
+#include <tf2_msgs/TFMessage.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "rgbdcal/io/bag_library.h"
+#include "rgbdcal/io/realsense_msgs.h"
+#include "rgbdcal/util/atomic_file.h"
+#include "rgbdcal/util/error.h"
+
+namespace rgbdcal {
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string FrameName(const std::string& frame) {
+  return !frame.empty() && frame.front() == '/' ? frame.substr(1) : frame;
+}
+
+}  // namespace
+
+// --- Frame tree ----------------------------------------------------------------------------------
+
+void FrameTree::Add(const std::string& parent, const std::string& child,
+                    const Rigid3d& parent_from_child) {
+  const std::string p = FrameName(parent), c = FrameName(child);
+  parent_of_[c] = Edge{p, parent_from_child};
+  known_[p] = 1;
+  known_[c] = 1;
+}
+
+bool FrameTree::Has(const std::string& frame) const { return known_.count(FrameName(frame)) > 0; }
+
+Rigid3d FrameTree::RootFromFrame(const std::string& frame, std::string* root) const {
+  Rigid3d root_from_frame = Rigid3d::Identity();
+  std::string at = frame;
+  // A cycle (a corrupt or contradictory tree) ends the walk after every edge has been used once.
+  for (size_t steps = 0; steps <= parent_of_.size(); ++steps) {
+    const auto edge = parent_of_.find(at);
+    if (edge == parent_of_.end()) break;
+    root_from_frame = edge->second.parent_from_child * root_from_frame;
+    at = edge->second.parent;
+  }
+  *root = at;
+  return root_from_frame;
+}
+
+std::optional<Rigid3d> FrameTree::Lookup(const std::string& target,
+                                         const std::string& source) const {
+  const std::string t = FrameName(target), s = FrameName(source);
+  if (!Has(t) || !Has(s)) return std::nullopt;
+  std::string target_root, source_root;
+  const Rigid3d root_from_target = RootFromFrame(t, &target_root);
+  const Rigid3d root_from_source = RootFromFrame(s, &source_root);
+  if (target_root != source_root) return std::nullopt;
+  return root_from_target.Inverse() * root_from_source;
+}
+
+std::vector<std::string> FrameTree::FramesEndingWith(const std::string& suffix) const {
+  std::vector<std::string> frames;
+  for (const auto& [frame, unused] : known_) {
+    if (frame.size() >= suffix.size() &&
+        frame.compare(frame.size() - suffix.size(), suffix.size(), suffix) == 0) {
+      frames.push_back(frame);
+    }
+  }
+  return frames;
+}
+
+// --- Choosing the topics -------------------------------------------------------------------------
+
+std::string RosCameraInfoTopicFor(const std::string& image_topic) {
+  const size_t slash = image_topic.rfind('/');
+  if (slash == std::string::npos) return "camera_info";
+  return image_topic.substr(0, slash) + "/camera_info";
+}
+
+bool IsRosColorEncoding(const std::string& encoding) {
+  return encoding == "rgb8" || encoding == "bgr8" || encoding == "rgba8" || encoding == "bgra8" ||
+         encoding == "yuv422" || encoding == "yuv422_yuy2";
+}
+
+bool IsRosDepthEncoding(const std::string& encoding) {
+  return encoding == "16UC1" || encoding == "mono16";
+}
+
+namespace {
+
+std::string TopicList(const std::vector<RosImageTopic>& topics, const std::vector<int>& indices) {
+  std::string list;
+  for (const int i : indices) {
+    list += (list.empty() ? "" : ", ") + topics[static_cast<size_t>(i)].topic + " (" +
+            topics[static_cast<size_t>(i)].encoding + ")";
+  }
+  return list;
+}
+
+}  // namespace
+
+RosCameraTopics ChooseRosCameraTopics(
+    const std::vector<RosImageTopic>& topics, const fs::path& file,
+    const std::function<bool(const std::string&, const std::string&)>& can_place) {
+  std::vector<int> colors, depths, without_info;
+  for (size_t i = 0; i < topics.size(); ++i) {
+    const RosImageTopic& topic = topics[i];
+    const bool color = IsRosColorEncoding(topic.encoding);
+    const bool depth = IsRosDepthEncoding(topic.encoding);
+    if (!color && !depth) continue;
+    if (topic.camera_info_topic.empty()) {
+      without_info.push_back(static_cast<int>(i));
+      continue;
+    }
+    (color ? colors : depths).push_back(static_cast<int>(i));
+  }
+  const std::string unpaired = without_info.empty() ? ""
+                                                    : "; without a camera_info beside them: " +
+                                                          TopicList(topics, without_info);
+  if (colors.empty()) {
+    throw InputError(file,
+                     "a ROS bag without a colour image topic (sensor_msgs/Image in rgb8, bgr8, "
+                     "rgba8, bgra8 or YUV 4:2:2, with a sensor_msgs/CameraInfo in its namespace)" +
+                         unpaired);
+  }
+  if (colors.size() > 1) {
+    throw InputError(file, "several colour image topics: " + TopicList(topics, colors) +
+                               "; record one camera per file (split it with `rosbag filter`)");
+  }
+  RosCameraTopics chosen;
+  chosen.color = colors.front();
+  const std::string& color_frame = topics[static_cast<size_t>(chosen.color)].frame_id;
+  std::vector<int> raw, aligned, unplaced;
+  for (const int i : depths) {
+    const std::string& frame = topics[static_cast<size_t>(i)].frame_id;
+    if (frame == color_frame) {
+      aligned.push_back(i);
+    } else if (can_place(frame, color_frame)) {
+      raw.push_back(i);
+    } else {
+      unplaced.push_back(i);
+    }
+  }
+  // Raw depth first: the depth filters are made for it, and our alignment keeps the colour
+  // camera's Z where a driver's keeps the depth camera's.
+  for (const std::vector<int>* candidates : {&raw, &aligned}) {
+    if (candidates->empty()) continue;
+    if (candidates->size() > 1) {
+      throw InputError(file, "several depth image topics: " + TopicList(topics, *candidates) +
+                                 "; record one camera per file (split it with `rosbag filter`)");
+    }
+    chosen.depth = candidates->front();
+    chosen.depth_aligned_to_color = candidates == &aligned;
+    return chosen;
+  }
+  if (!unplaced.empty()) {
+    throw InputError(file, "depth topic " + TopicList(topics, unplaced) + " (frame '" +
+                               topics[static_cast<size_t>(unplaced.front())].frame_id +
+                               "') has no transform to the colour frame '" + color_frame +
+                               "': record /tf_static too, or the depth aligned to colour");
+  }
+  throw InputError(file,
+                   "a ROS bag without a depth image topic (sensor_msgs/Image in 16UC1 or mono16, "
+                   "with a sensor_msgs/CameraInfo in its namespace)" +
+                       unpaired);
+}
+
+// --- Writer --------------------------------------------------------------------------------------
+
+namespace {
+
+geometry_msgs::TransformStamped Stamped(const std::string& parent, const std::string& child,
+                                        const Rigid3d& parent_from_child) {
+  geometry_msgs::TransformStamped tf;
+  tf.header.frame_id = parent;
+  tf.child_frame_id = child;
+  tf.header.stamp = ros::Time(0, 1);
+  tf.transform.translation.x = parent_from_child.translation.x();
+  tf.transform.translation.y = parent_from_child.translation.y();
+  tf.transform.translation.z = parent_from_child.translation.z();
+  tf.transform.rotation.x = parent_from_child.rotation.x();
+  tf.transform.rotation.y = parent_from_child.rotation.y();
+  tf.transform.rotation.z = parent_from_child.rotation.z();
+  tf.transform.rotation.w = parent_from_child.rotation.w();
+  return tf;
+}
+
+sensor_msgs::CameraInfo CameraInfoOf(const Intrinsics& intrinsics, const std::string& frame,
+                                     const ros::Time& stamp) {
+  sensor_msgs::CameraInfo info;
+  info.header.frame_id = frame;
+  info.header.stamp = stamp;
+  info.width = static_cast<uint32_t>(intrinsics.width);
+  info.height = static_cast<uint32_t>(intrinsics.height);
+  // As realsense-ros: plumb_bob with the five coefficients (zero on a D415's streams).
+  info.distortion_model = "plumb_bob";
+  info.D.assign(intrinsics.coeffs.begin(), intrinsics.coeffs.end());
+  info.K = {intrinsics.fx, 0, intrinsics.cx, 0, intrinsics.fy, intrinsics.cy, 0, 0, 1};
+  info.R = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+  info.P = {intrinsics.fx, 0, intrinsics.cx, 0, 0, intrinsics.fy, intrinsics.cy, 0, 0, 0, 1, 0};
+  return info;
+}
+
+// link_from_optical: a ROS body frame (x forward, y left, z up) from a camera's optical frame (x
+// right, y down, z forward), REP 103.
+Rigid3d LinkFromOptical() {
+  Eigen::Matrix3d rotation;
+  rotation << 0, 0, 1, -1, 0, 0, 0, -1, 0;
+  return Rigid3d(rotation, Eigen::Vector3d::Zero());
+}
+
+}  // namespace
+
+struct RosCameraBagWriter::Impl {
+  RgbdGeometry geometry;
+  RosCameraBagOptions options;
+  AtomicOutputPath output;
+  internal::LockedBag locked_bag;
+  rosbag::Bag& bag = locked_bag.get();
+  std::string depth_topic, color_topic;
+  std::string depth_frame, color_frame;
+  uint64_t last_depth_ns = 0, last_color_ns = 0;
+  uint32_t depth_seq = 0, color_seq = 0;
+  bool closed = false;
+
+  Impl(const fs::path& path, const RgbdGeometry& rgbd, RosCameraBagOptions writer_options)
+      : geometry(rgbd), options(std::move(writer_options)), output(path) {}
+
+  template <typename T>
+  void Write(const std::string& topic, const ros::Time& time, const T& message) {
+    try {
+      bag.write(topic, time, message);
+    } catch (const rosbag::BagException& e) {
+      throw InputError(output.path(), std::string("cannot write: ") + e.what());
+    }
+  }
+
+  void WriteTfStatic() {
+    const std::string& p = options.frame_prefix;
+    const Rigid3d link_from_optical = LinkFromOptical();
+    // camera_link is the depth (left infrared) imager's body frame, as on a D400.
+    const Rigid3d depth_optical_from_color_optical = geometry.color_from_depth.Inverse();
+    const Rigid3d link_from_color_optical = link_from_optical * depth_optical_from_color_optical;
+    tf2_msgs::TFMessage message;
+    message.transforms.push_back(Stamped(p + "link", p + "depth_frame", Rigid3d::Identity()));
+    message.transforms.push_back(
+        Stamped(p + "depth_frame", p + "depth_optical_frame", link_from_optical));
+    message.transforms.push_back(Stamped(p + "link", p + "color_frame",
+                                         link_from_color_optical * link_from_optical.Inverse()));
+    message.transforms.push_back(
+        Stamped(p + "color_frame", p + "color_optical_frame", link_from_optical));
+    if (options.stereo_baseline_m > 0) {
+      const Rigid3d link_from_infra2(Eigen::Quaterniond::Identity(),
+                                     Eigen::Vector3d(0, -options.stereo_baseline_m, 0));
+      message.transforms.push_back(Stamped(p + "link", p + "infra1_frame", Rigid3d::Identity()));
+      message.transforms.push_back(
+          Stamped(p + "infra1_frame", p + "infra1_optical_frame", link_from_optical));
+      message.transforms.push_back(Stamped(p + "link", p + "infra2_frame", link_from_infra2));
+      message.transforms.push_back(
+          Stamped(p + "infra2_frame", p + "infra2_optical_frame", link_from_optical));
+    }
+    Write("/tf_static", ros::Time(0, 1), message);
+  }
+
+  void WriteImage(const std::string& topic, const std::string& frame, const cv::Mat& pixels,
+                  const std::string& encoding, const FrameStamp& stamp, uint32_t seq,
+                  uint64_t record_time_ns) {
+    internal::RsImage image;
+    image.seq = seq;
+    const double seconds = stamp.timestamp_ms * 1e-3;
+    image.stamp_sec = static_cast<uint32_t>(std::floor(seconds));
+    image.stamp_nsec = static_cast<uint32_t>(
+        std::min(999999999.0, std::round((seconds - std::floor(seconds)) * 1e9)));
+    image.frame_id = frame;
+    image.width = static_cast<uint32_t>(pixels.cols);
+    image.height = static_cast<uint32_t>(pixels.rows);
+    image.encoding = encoding;
+    image.step = static_cast<uint32_t>(pixels.cols * pixels.elemSize());
+    image.pixels = pixels;
+    ros::Time time;
+    time.fromNSec(record_time_ns);
+    Write(topic, time, image);
+  }
+};
+
+RosCameraBagWriter::RosCameraBagWriter(const fs::path& path, const RgbdGeometry& geometry,
+                                       RosCameraBagOptions options)
+    : impl_(std::make_unique<Impl>(path, geometry, std::move(options))) {
+  std::string why;
+  THROW_CHECK(geometry.depth_intrinsics.IsValid(&why)) << why;
+  THROW_CHECK(geometry.color_intrinsics.IsValid(&why)) << why;
+  THROW_CHECK(!geometry.depth_aligned_to_color) << "give the geometry of the raw streams";
+  for (const Intrinsics* intrinsics : {&geometry.depth_intrinsics, &geometry.color_intrinsics}) {
+    const bool no_lens = std::all_of(intrinsics->coeffs.begin(), intrinsics->coeffs.end(),
+                                     [](double c) { return c == 0; });
+    THROW_CHECK(no_lens || intrinsics->model == DistortionModel::kBrownConrady)
+        << "plumb_bob states OpenCV's lens model (Brown-Conrady) only";
+  }
+  Impl& impl = *impl_;
+  const std::string& ns = impl.options.camera_namespace;
+  const std::string& p = impl.options.frame_prefix;
+  impl.color_topic = ns + "/color/image_raw";
+  impl.color_frame = p + "color_optical_frame";
+  if (impl.options.aligned_depth) {
+    impl.depth_topic = ns + "/aligned_depth_to_color/image_raw";
+    impl.depth_frame = impl.color_frame;
+  } else {
+    impl.depth_topic = ns + "/depth/image_rect_raw";
+    impl.depth_frame = p + "depth_optical_frame";
+  }
+  try {
+    std::lock_guard<std::mutex> lock(internal::BagLibraryMutex());
+    impl.bag.open(impl.output.temp_path().string(), rosbag::bagmode::Write);
+  } catch (const rosbag::BagException& e) {
+    throw InputError(impl.output.path(), std::string("cannot write: ") + e.what());
+  }
+  impl.bag.setCompression(impl.options.lz4 ? rosbag::compression::LZ4
+                                           : rosbag::compression::Uncompressed);
+  if (impl.options.write_tf_static) impl.WriteTfStatic();
+}
+
+RosCameraBagWriter::~RosCameraBagWriter() = default;
+
+void RosCameraBagWriter::WriteDepth(const DepthImage& depth, uint64_t record_time_ns) {
+  Impl& impl = *impl_;
+  THROW_CHECK(!impl.closed) << "writer is closed";
+  const Intrinsics& intrinsics =
+      impl.options.aligned_depth ? impl.geometry.color_intrinsics : impl.geometry.depth_intrinsics;
+  THROW_CHECK(depth.data.type() == CV_16UC1 && depth.data.cols == intrinsics.width &&
+              depth.data.rows == intrinsics.height)
+      << impl.depth_topic << ": depth must be CV_16UC1 of " << intrinsics.width << "x"
+      << intrinsics.height;
+  THROW_CHECK(std::abs(depth.depth_units_m - 0.001) < 1e-12)
+      << "16UC1 depth is millimetres (REP 118); got units of " << depth.depth_units_m << " m";
+  THROW_CHECK(record_time_ns >= 1 && record_time_ns > impl.last_depth_ns)
+      << "record times must increase";
+  ros::Time time;
+  time.fromNSec(record_time_ns);
+  const ros::Time stamp = ros::Time().fromSec(depth.stamp.timestamp_ms * 1e-3);
+  impl.Write(RosCameraInfoTopicFor(impl.depth_topic), time,
+             CameraInfoOf(intrinsics, impl.depth_frame, stamp));
+  impl.WriteImage(impl.depth_topic, impl.depth_frame, depth.data, "16UC1", depth.stamp,
+                  impl.depth_seq++, record_time_ns);
+  impl.last_depth_ns = record_time_ns;
+}
+
+void RosCameraBagWriter::WriteColor(const ColorImage& color, uint64_t record_time_ns) {
+  Impl& impl = *impl_;
+  THROW_CHECK(!impl.closed) << "writer is closed";
+  const Intrinsics& intrinsics = impl.geometry.color_intrinsics;
+  THROW_CHECK(color.data.type() == CV_8UC3 && color.data.cols == intrinsics.width &&
+              color.data.rows == intrinsics.height)
+      << impl.color_topic << ": colour must be CV_8UC3 of " << intrinsics.width << "x"
+      << intrinsics.height;
+  THROW_CHECK(record_time_ns >= 1 && record_time_ns > impl.last_color_ns)
+      << "record times must increase";
+  ros::Time time;
+  time.fromNSec(record_time_ns);
+  const ros::Time stamp = ros::Time().fromSec(color.stamp.timestamp_ms * 1e-3);
+  impl.Write(RosCameraInfoTopicFor(impl.color_topic), time,
+             CameraInfoOf(intrinsics, impl.color_frame, stamp));
+  impl.WriteImage(impl.color_topic, impl.color_frame, color.data, "rgb8", color.stamp,
+                  impl.color_seq++, record_time_ns);
+  impl.last_color_ns = record_time_ns;
+}
+
+void RosCameraBagWriter::Close() {
+  Impl& impl = *impl_;
+  THROW_CHECK(!impl.closed) << "writer is closed";
+  try {
+    std::lock_guard<std::mutex> lock(internal::BagLibraryMutex());
+    impl.bag.close();
+  } catch (const rosbag::BagException& e) {
+    throw InputError(impl.output.path(), std::string("cannot write: ") + e.what());
+  }
+  impl.closed = true;
+  impl.output.Commit();
+}
+
+void WriteRosCameraBag(const fs::path& path, const RgbdGeometry& geometry,
+                       const std::vector<RgbdFrame>& frames, const RosCameraBagOptions& options) {
+  RosCameraBagWriter writer(path, geometry, options);
+  constexpr uint64_t kFramePeriodNs = 33333333;  // 30 fps
+  for (size_t k = 0; k < frames.size(); ++k) {
+    const uint64_t t = 1000 + k * kFramePeriodNs;
+    writer.WriteDepth(frames[k].depth, t);
+    writer.WriteColor(frames[k].color, t + 1000000);
+  }
+  writer.Close();
+}
+
+}  // namespace rgbdcal

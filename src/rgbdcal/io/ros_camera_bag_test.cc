@@ -1,0 +1,362 @@
+#include "rgbdcal/io/ros_camera_bag.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <rosbag/bag.h>
+#include <sensor_msgs/CameraInfo.h>
+#include <sensor_msgs/Image.h>
+#include <tf2_msgs/TFMessage.h>
+
+#include <cstring>
+
+#include "rgbdcal/geometry/rigid3_matchers.h"
+#include "rgbdcal/io/bag_test_util.h"
+#include "rgbdcal/io/realsense_bag.h"
+#include "rgbdcal/io/rgbd_source.h"
+#include "rgbdcal/util/error.h"
+
+// A tf2_msgs/TFMessage whose transform count claims a billion elements that are not there.
+struct BogusTfMessage {};
+namespace ros::message_traits {
+template <>
+struct MD5Sum<BogusTfMessage> {
+  static const char* value() { return MD5Sum<tf2_msgs::TFMessage>::value(); }
+  static const char* value(const BogusTfMessage&) { return value(); }
+};
+template <>
+struct DataType<BogusTfMessage> {
+  static const char* value() { return DataType<tf2_msgs::TFMessage>::value(); }
+  static const char* value(const BogusTfMessage&) { return value(); }
+};
+template <>
+struct Definition<BogusTfMessage> {
+  static const char* value() { return Definition<tf2_msgs::TFMessage>::value(); }
+  static const char* value(const BogusTfMessage&) { return value(); }
+};
+}  // namespace ros::message_traits
+namespace ros::serialization {
+template <>
+struct Serializer<BogusTfMessage> {
+  template <typename Stream>
+  static void write(Stream& stream, const BogusTfMessage&) {
+    stream.next(uint32_t{1000000000});
+  }
+  static uint32_t serializedLength(const BogusTfMessage&) { return 4; }
+};
+}  // namespace ros::serialization
+
+namespace rgbdcal {
+namespace {
+namespace fs = std::filesystem;
+using ::testing::HasSubstr;
+using testing::TempDir;
+
+bool SameBits(const cv::Mat& a, const cv::Mat& b) {
+  if (a.size() != b.size() || a.type() != b.type()) return false;
+  for (int row = 0; row < a.rows; ++row) {
+    if (std::memcmp(a.ptr(row), b.ptr(row), a.cols * a.elemSize()) != 0) return false;
+  }
+  return true;
+}
+
+Rigid3d Pose(double rx_deg, double ry_deg, double rz_deg, double x, double y, double z) {
+  return Rigid3d::FromTranslationEulerXyzDeg(Eigen::Vector3d(x, y, z), rx_deg, ry_deg, rz_deg);
+}
+
+void ExpectOpenError(const fs::path& path, const std::string& reason_part) {
+  try {
+    const std::unique_ptr<RgbdSource> source = OpenRgbdSource(path);
+    ADD_FAILURE() << path << ": no error, expected one containing '" << reason_part << "'";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.file(), path);
+    EXPECT_THAT(e.what(), HasSubstr(reason_part)) << path;
+  }
+}
+
+// --- Frame tree ----------------------------------------------------------------------------------
+
+TEST(FrameTree, LooksUpThroughTheCommonAncestorBothWays) {
+  FrameTree tree;
+  const Rigid3d link_from_a = Pose(10, 20, 30, 0.1, 0.2, 0.3);
+  const Rigid3d a_from_a_optical = Pose(-90, 0, -90, 0, 0, 0);
+  const Rigid3d link_from_b = Pose(-5, 3, 1, 0.0, -0.015, 0.001);
+  tree.Add("link", "a", link_from_a);
+  tree.Add("/a", "a_optical", a_from_a_optical);  // ROS 1's leading slash is the same frame
+  tree.Add("link", "b", link_from_b);
+  const Rigid3d b_from_a_optical = link_from_b.Inverse() * link_from_a * a_from_a_optical;
+  ASSERT_TRUE(tree.Lookup("b", "a_optical"));
+  EXPECT_THAT(*tree.Lookup("b", "a_optical"), Rigid3dNear(b_from_a_optical, 1e-12, 1e-12));
+  EXPECT_THAT(*tree.Lookup("/a_optical", "b"),
+              Rigid3dNear(b_from_a_optical.Inverse(), 1e-12, 1e-12));
+  EXPECT_THAT(*tree.Lookup("link", "link"), Rigid3dNear(Rigid3d::Identity(), 0, 0));
+  EXPECT_FALSE(tree.Lookup("link", "nowhere"));
+  tree.Add("other_root", "c", Rigid3d::Identity());
+  EXPECT_FALSE(tree.Lookup("c", "a")) << "two trees do not connect";
+  // A later edge for the same child replaces the earlier one.
+  tree.Add("link", "b", Rigid3d::Identity());
+  EXPECT_THAT(*tree.Lookup("link", "b"), Rigid3dNear(Rigid3d::Identity(), 0, 0));
+  EXPECT_THAT(tree.FramesEndingWith("optical"), ::testing::ElementsAre("a_optical"));
+}
+
+TEST(FrameTree, ACycleEndsTheWalk) {
+  FrameTree tree;
+  tree.Add("a", "b", Rigid3d::Identity());
+  tree.Add("b", "a", Rigid3d::Identity());
+  tree.Add("c", "d", Rigid3d::Identity());
+  EXPECT_FALSE(tree.Lookup("a", "d"));
+}
+
+// --- Choosing topics -----------------------------------------------------------------------------
+
+RosImageTopic Topic(const std::string& topic, const std::string& encoding, const std::string& frame,
+                    bool with_info = true) {
+  RosImageTopic image;
+  image.topic = topic;
+  image.camera_info_topic = with_info ? RosCameraInfoTopicFor(topic) : "";
+  image.encoding = encoding;
+  image.frame_id = frame;
+  image.width = 64;
+  image.height = 48;
+  image.frames = 3;
+  return image;
+}
+
+TEST(RosCameraTopics, RawDepthIsPreferredWhenTheTreePlacesIt) {
+  EXPECT_EQ(RosCameraInfoTopicFor("/camera/color/image_raw"), "/camera/color/camera_info");
+  const std::vector<RosImageTopic> topics = {
+      Topic("/camera/aligned_depth_to_color/image_raw", "16UC1", "camera_color_optical_frame"),
+      Topic("/camera/color/image_raw", "rgb8", "camera_color_optical_frame"),
+      Topic("/camera/depth/image_rect_raw", "16UC1", "camera_depth_optical_frame"),
+      Topic("/camera/infra1/image_rect_raw", "mono8", "camera_infra1_optical_frame"),
+  };
+  const auto placed = [](const std::string&, const std::string&) { return true; };
+  RosCameraTopics chosen = ChooseRosCameraTopics(topics, "v.bag", placed);
+  EXPECT_EQ(chosen.color, 1);
+  EXPECT_EQ(chosen.depth, 2);
+  EXPECT_FALSE(chosen.depth_aligned_to_color);
+  // Without the extrinsics the aligned depth is taken.
+  const auto unplaced = [](const std::string&, const std::string&) { return false; };
+  chosen = ChooseRosCameraTopics(topics, "v.bag", unplaced);
+  EXPECT_EQ(chosen.depth, 0);
+  EXPECT_TRUE(chosen.depth_aligned_to_color);
+}
+
+TEST(RosCameraTopics, WhatCannotBeChosenIsNamed) {
+  const auto placed = [](const std::string&, const std::string&) { return true; };
+  const auto unplaced = [](const std::string&, const std::string&) { return false; };
+  auto expect_error = [](const std::vector<RosImageTopic>& topics, const auto& can_place,
+                         const std::string& part) {
+    try {
+      ChooseRosCameraTopics(topics, "v.bag", can_place);
+      ADD_FAILURE() << "no error, expected '" << part << "'";
+    } catch (const InputError& e) {
+      EXPECT_THAT(e.what(), HasSubstr(part));
+      EXPECT_EQ(e.file(), "v.bag");
+    }
+  };
+  const RosImageTopic color = Topic("/cam/color/image_raw", "bgr8", "color");
+  const RosImageTopic depth = Topic("/cam/depth/image_rect_raw", "16UC1", "depth");
+  expect_error({depth}, placed, "without a colour image topic");
+  expect_error(
+      {Topic("/a/color/image_raw", "rgb8", "a"), Topic("/b/color/image_raw", "rgb8", "b"), depth},
+      placed, "several colour image topics: /a/color/image_raw (rgb8), /b/color");
+  expect_error({color, Topic("/cam/depth/image_raw", "32FC1", "depth")}, placed,
+               "without a depth image topic");
+  expect_error({color, Topic("/cam/depth/image_raw", "16UC1", "depth", false)}, placed,
+               "without a camera_info beside them: /cam/depth/image_raw (16UC1)");
+  expect_error({color, depth}, unplaced,
+               "has no transform to the colour frame 'color': record /tf_static too");
+  expect_error({color, depth, Topic("/cam/depth2/image_raw", "mono16", "depth2")}, placed,
+               "several depth image topics");
+}
+
+// --- Round trips ---------------------------------------------------------------------------------
+
+// The same pinhole and coefficients. The D415's streams state a lens model with zero
+// coefficients, which plumb_bob cannot name and which projects as no lens at all.
+void ExpectSameCamera(const Intrinsics& read, const Intrinsics& written) {
+  EXPECT_EQ(read.width, written.width);
+  EXPECT_EQ(read.height, written.height);
+  EXPECT_EQ(read.fx, written.fx);
+  EXPECT_EQ(read.fy, written.fy);
+  EXPECT_EQ(read.cx, written.cx);
+  EXPECT_EQ(read.cy, written.cy);
+  EXPECT_EQ(read.coeffs, written.coeffs);
+  EXPECT_EQ(read.model, DistortionModel::kNone);
+}
+
+// What the writer stores the reader returns: pixels bit for bit, stamps, intrinsics, the depth
+// units, and color_from_depth and the baseline through the frame tree to rounding.
+TEST(RosCameraBag, RawDepthRoundTripsAndMatchesTheSdkRecording) {
+  TempDir dir("ros_bag_raw");
+  const RgbdGeometry geometry = testing::D415Geometry(80, 60);
+  const std::vector<RgbdFrame> frames = testing::RandomRgbdFrames(geometry, 4, 7);
+  WriteRosCameraBag(dir / "ros.bag", geometry, frames);
+  WriteRgbdBag(dir / "sdk.bag", geometry, frames);
+
+  const RealSenseBagReader reader(dir / "ros.bag");
+  const BagInfo& info = reader.info();
+  EXPECT_EQ(info.layout, "ros");
+  EXPECT_EQ(info.depth_units_source, "rep118");
+  EXPECT_EQ(info.extrinsics_source, "tf: camera_depth_optical_frame -> camera_color_optical_frame");
+  EXPECT_EQ(info.baseline_source, "tf: camera_infra1_optical_frame -> camera_infra2_optical_frame");
+  EXPECT_TRUE(info.warnings.empty());
+  ASSERT_EQ(info.streams.size(), 2u);
+  EXPECT_EQ(info.streams[0].topic, "/camera/depth/image_rect_raw");
+  EXPECT_EQ(info.streams[1].camera_info_topic, "/camera/color/camera_info");
+  EXPECT_EQ(info.streams[0].fps, 30);
+
+  const RgbdGeometry read = reader.Geometry();
+  EXPECT_FALSE(read.depth_aligned_to_color);
+  EXPECT_NEAR(read.stereo_baseline_m, 0.055, 1e-12);
+  EXPECT_THAT(read.color_from_depth, Rigid3dNear(geometry.color_from_depth, 1e-12, 1e-12));
+  ExpectSameCamera(read.depth_intrinsics, geometry.depth_intrinsics);
+  ExpectSameCamera(read.color_intrinsics, geometry.color_intrinsics);
+
+  // The same frames as an SDK recording: the same framesets and geometry.
+  const std::unique_ptr<RgbdSource> ros = OpenRgbdSource(dir / "ros.bag");
+  const std::unique_ptr<RgbdSource> sdk = OpenRgbdSource(dir / "sdk.bag");
+  ASSERT_EQ(ros->NumFrames(), 4u);
+  ASSERT_EQ(sdk->NumFrames(), 4u);
+  EXPECT_THAT(ros->geometry().color_from_depth,
+              Rigid3dNear(sdk->geometry().color_from_depth, 1e-12, 1e-12));
+  EXPECT_NEAR(ros->geometry().stereo_baseline_m, sdk->geometry().stereo_baseline_m, 1e-9);
+  for (size_t k = 0; k < 4; ++k) {
+    const RgbdFrame a = ros->ReadFrame(k), b = sdk->ReadFrame(k);
+    EXPECT_TRUE(SameBits(a.depth.data, frames[k].depth.data));
+    EXPECT_TRUE(SameBits(a.depth.data, b.depth.data));
+    EXPECT_TRUE(SameBits(a.color.data, b.color.data));
+    EXPECT_DOUBLE_EQ(a.depth.depth_units_m, 0.001);
+    EXPECT_NEAR(a.depth.stamp.timestamp_ms, frames[k].depth.stamp.timestamp_ms, 1e-6);
+    EXPECT_NEAR(a.color.stamp.timestamp_ms, frames[k].color.stamp.timestamp_ms, 1e-6);
+    EXPECT_TRUE(SameBits(ros->ReadDepth(k).data, a.depth.data));
+  }
+}
+
+TEST(RosCameraBag, AlignedDepthIsReadAsAlignedWithoutExtrinsics) {
+  TempDir dir("ros_bag_aligned");
+  const RgbdGeometry geometry = testing::D415Geometry(64, 48);
+  std::vector<RgbdFrame> frames = testing::RandomRgbdFrames(geometry, 2, 11);
+  std::mt19937 rng(5);
+  for (RgbdFrame& frame : frames) {  // depth of the colour size, as the driver aligns it
+    frame.depth.data = testing::RandomPixels(geometry.color_intrinsics.width,
+                                             geometry.color_intrinsics.height, CV_16UC1, rng);
+  }
+  RosCameraBagOptions options;
+  options.aligned_depth = true;
+  options.write_tf_static = false;
+  options.camera_namespace = "/wrist";
+  WriteRosCameraBag(dir / "aligned.bag", geometry, frames, options);
+  const RealSenseBagReader reader(dir / "aligned.bag");
+  EXPECT_TRUE(reader.info().depth_aligned_to_color);
+  EXPECT_EQ(reader.info().streams[0].topic, "/wrist/aligned_depth_to_color/image_raw");
+  // No tf: the baseline is unknown, and the reader says what that costs.
+  ASSERT_EQ(reader.info().warnings.size(), 1u);
+  EXPECT_THAT(reader.info().warnings[0], HasSubstr("depth filters"));
+  const RgbdGeometry read = reader.Geometry();
+  EXPECT_TRUE(read.depth_aligned_to_color);
+  EXPECT_EQ(read.stereo_baseline_m, 0);
+  EXPECT_THAT(read.color_from_depth, Rigid3dNear(Rigid3d::Identity(), 0, 0));
+  ExpectSameCamera(read.depth_intrinsics, geometry.color_intrinsics);
+  EXPECT_TRUE(SameBits(reader.ReadFrameSet(1).frame.depth.data, frames[1].depth.data));
+}
+
+// --- Bad input -----------------------------------------------------------------------------------
+
+sensor_msgs::CameraInfo Info(int width, int height, const std::string& frame) {
+  sensor_msgs::CameraInfo info;
+  info.header.frame_id = frame;
+  info.width = static_cast<uint32_t>(width);
+  info.height = static_cast<uint32_t>(height);
+  info.distortion_model = "plumb_bob";
+  info.D = {0, 0, 0, 0, 0};
+  info.K = {40, 0, 16, 0, 40, 12, 0, 0, 1};
+  return info;
+}
+
+sensor_msgs::Image Image(int width, int height, const std::string& encoding,
+                         const std::string& frame) {
+  sensor_msgs::Image image;
+  image.header.frame_id = frame;
+  image.width = static_cast<uint32_t>(width);
+  image.height = static_cast<uint32_t>(height);
+  image.encoding = encoding;
+  const int bytes = encoding == "rgb8" ? 3 : 2;
+  image.step = static_cast<uint32_t>(width * bytes);
+  image.data.assign(static_cast<size_t>(image.step) * height, 7);
+  return image;
+}
+
+// A 32x24 aligned-depth recording, written by hand, which `edit` may change before writing.
+struct HandBuilt {
+  sensor_msgs::Image color = Image(32, 24, "rgb8", "cam_color");
+  sensor_msgs::CameraInfo color_info = Info(32, 24, "cam_color");
+  sensor_msgs::Image depth = Image(32, 24, "16UC1", "cam_color");
+  sensor_msgs::CameraInfo depth_info = Info(32, 24, "cam_color");
+  bool bogus_tf = false;
+
+  void Write(const fs::path& path) const {
+    rosbag::Bag bag(path.string(), rosbag::bagmode::Write);
+    const ros::Time t(1, 0);
+    bag.write("/cam/color/image_raw", t, color);
+    bag.write("/cam/color/camera_info", t, color_info);
+    bag.write("/cam/aligned_depth_to_color/image_raw", t, depth);
+    bag.write("/cam/aligned_depth_to_color/camera_info", t, depth_info);
+    if (bogus_tf) bag.write("/tf_static", t, BogusTfMessage{});
+    bag.close();
+  }
+};
+
+TEST(RosCameraBag, BadCameraInfoImagesAndTfAreNamed) {
+  TempDir dir("ros_bag_bad");
+  const fs::path path = dir / "view.bag";
+  HandBuilt good;
+  good.Write(path);
+  EXPECT_NO_THROW(OpenRgbdSource(path)->ReadFrame(0));
+
+  HandBuilt bad;
+  bad.color_info.K[0] = 0;
+  bad.Write(path);
+  ExpectOpenError(path, "/cam/color/camera_info: the camera is not calibrated (K is zero)");
+
+  bad = {};
+  bad.depth_info.distortion_model = "equidistant";
+  bad.depth_info.D = {0.1, 0.01, 0, 0};
+  bad.Write(path);
+  ExpectOpenError(path, "distortion model 'equidistant' with 4 coefficients is not supported");
+
+  bad = {};
+  bad.depth_info.binning_x = 2;
+  bad.Write(path);
+  ExpectOpenError(path, "binning or a region of interest is not supported");
+
+  bad = {};
+  bad.color_info.width = 30;
+  bad.Write(path);
+  ExpectOpenError(path, "/cam/color/image_raw: image is 32x24 but camera_info says 30x24");
+
+  bad = {};
+  bad.depth = Image(16, 12, "16UC1", "cam_color");
+  bad.depth_info = Info(16, 12, "cam_color");
+  bad.Write(path);
+  ExpectOpenError(path, "depth in the colour frame 'cam_color' is 16x12, the colour 32x24");
+
+  bad = {};
+  bad.bogus_tf = true;
+  bad.Write(path);
+  ExpectOpenError(path, "/tf_static: corrupt data: tf message is shorter than the lengths");
+
+  // A frame's data shorter than its step says is the frame's error, found when it is read.
+  bad = {};
+  bad.depth.data.resize(bad.depth.data.size() - 2);
+  bad.Write(path);
+  try {
+    OpenRgbdSource(path)->ReadFrame(0);
+    ADD_FAILURE() << "no error for a short depth frame";
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("/cam/aligned_depth_to_color/image_raw frame 0"));
+  }
+}
+
+}  // namespace
+}  // namespace rgbdcal
