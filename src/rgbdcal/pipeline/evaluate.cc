@@ -450,7 +450,11 @@ EvaluationResult EvaluateDataset(const fs::path& dir, const EvaluateOptions& opt
                 const auto target = ref->second.find({view.board, label});
                 if (target == ref->second.end()) continue;
                 const double e = Distance(pose * depth.Apply(point_in_cam), target->second);
-                if (e == 0) continue;  // the anchor against its own reference (paper's program)
+                // The anchor against its own points, which the paper's program skips as the
+                // errors that are exactly 0. Its chain through its own face is the identity only
+                // to rounding, so "exactly" is a nanometre here: otherwise which of its points
+                // count would depend on the last bit of the depth units.
+                if (reference == "paper" && camera == anchor && e < 1e-9) continue;
                 set_errors.push_back(e);
                 camera_errors[{method, reference, variant, camera}].push_back(e);
                 CornerErrorSums& corner = corner_errors[key][{view.board, label}];
