@@ -20,6 +20,7 @@ CommandAction SetupSimulate(CLI::App& app, const GlobalOptions& globals) {
     std::string size = "1280x720";
     std::string depth_size;
     std::string noise = "d415";
+    std::string recording = "realsense";
     std::string color_lens;
     double rig_build_mm = 0, handeye_error_mm = 0, robot_accuracy_mm = 0;
   };
@@ -37,6 +38,10 @@ CommandAction SetupSimulate(CLI::App& app, const GlobalOptions& globals) {
                  "Depth resolution WxH when it differs from --size (e.g. 848x480 with 1280x720 "
                  "colour)");
   app.add_option("--noise", state->noise, "d415 (default) or none (exact depth)");
+  app.add_option("--recording", state->recording,
+                 "realsense (default: as the SDK records), ros (rosbag record of realsense-ros's "
+                 "colour, raw depth and /tf_static) or ros-aligned (its depth aligned to colour); "
+                 "the ros formats record depth in millimetres");
   app.add_option(
       "--cell", state->options.scenario.cell,
       "Paper scenarios' camera positions: per-rig (default; taught to face each rig) or "
@@ -135,6 +140,13 @@ CommandAction SetupSimulate(CLI::App& app, const GlobalOptions& globals) {
       throw InputError("--noise must be d415 or none, not '" + state->noise + "'");
     }
     state->options.noise = state->noise == "d415";
+    const std::optional<sim::RecordingFormat> recording =
+        sim::ParseRecordingFormat(state->recording);
+    if (!recording) {
+      throw InputError("--recording must be realsense, ros or ros-aligned, not '" +
+                       state->recording + "'");
+    }
+    state->options.recording = *recording;
     state->options.threads = globals.threads;
     state->options.progress.enabled = !globals.quiet;
     const sim::SimulateSummary summary = sim::SimulateDataset(state->options, state->out);

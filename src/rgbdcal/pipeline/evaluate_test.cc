@@ -373,6 +373,56 @@ TEST_F(EvaluateSimulated, RobotPosesInOtherConventionsGiveTheSamePoses) {
   fs::remove_all(data);
 }
 
+// The same simulated cell recorded as realsense-ros publishes it (rosbag record of the colour, the
+// raw depth and /tf_static) evaluates as the SDK's recording does: the same poses, and the same
+// errors but for the SDK's depth units, a float32 (0.001f is 4.7e-8 m off a millimetre), measured
+// at most 1e-4 mm apart. With the depth the driver aligned to colour the poses stay the same (the
+// colour is), and the errors grow: the driver keeps the depth camera's Z, and the filters then run
+// on re-projected depth (+0.16 mm unfiltered and +0.69 mm filtered for every method on 2 sets).
+TEST_F(EvaluateSimulated, ARosCameraDriversRecordingEvaluatesAsTheSdksDoes) {
+  EvaluateOptions options = Options(2, "both");
+  options.methods = {"tcp", "cuboid", "truth"};
+  const EvaluationResult sdk = EvaluateDataset(dir_->path(), options);
+  for (const sim::RecordingFormat format :
+       {sim::RecordingFormat::kRos, sim::RecordingFormat::kRosAligned}) {
+    const bool aligned = format == sim::RecordingFormat::kRosAligned;
+    TempDir dir(aligned ? "evaluate_ros_aligned" : "evaluate_ros");
+    sim::SimulateOptions simulate;
+    simulate.scenario.sets = 3;
+    simulate.frames = 1;
+    simulate.progress.enabled = false;
+    simulate.recording = format;
+    sim::SimulateDataset(simulate, dir.path());
+    const EvaluationResult ros = EvaluateDataset(dir.path(), options);
+    EXPECT_TRUE(ros.skipped.empty());
+    ASSERT_EQ(ros.poses.size(), sdk.poses.size());
+    for (size_t i = 0; i < ros.poses.size(); ++i) {
+      EXPECT_EQ(ros.poses[i].method, sdk.poses[i].method);
+      EXPECT_THAT(ros.poses[i].base_from_cam, Rigid3dNear(sdk.poses[i].base_from_cam, 1e-12, 1e-12))
+          << ros.poses[i].method << " set " << ros.poses[i].take << " camera "
+          << ros.poses[i].camera;
+    }
+    ASSERT_EQ(ros.stats.size(), sdk.stats.size());
+    for (size_t i = 0; i < ros.stats.size(); ++i) {
+      const MethodReferenceStats& a = ros.stats[i];
+      const MethodReferenceStats& b = sdk.stats[i];
+      ASSERT_EQ(a.method + a.reference + a.filters, b.method + b.reference + b.filters);
+      const std::string what = a.method + " vs " + a.reference + " filters " + a.filters;
+      EXPECT_GT(b.pooled.pairs, 1000u) << what;
+      if (!aligned) {
+        EXPECT_EQ(a.pooled.pairs, b.pooled.pairs) << what;
+        EXPECT_NEAR(a.pooled.rmse_mm, b.pooled.rmse_mm, 1e-3) << what;
+      } else if (a.reference == "truth") {
+        // Within what the driver's depth-camera Z (up to 1 mm at the D415's inter-camera
+        // rotation) and filtering after alignment explain, and never better.
+        EXPECT_NEAR(a.pooled.pairs, b.pooled.pairs, 0.02 * b.pooled.pairs) << what;
+        EXPECT_GT(a.pooled.rmse_mm, b.pooled.rmse_mm) << what;
+        EXPECT_LT(a.pooled.rmse_mm, b.pooled.rmse_mm + 1.0) << what;
+      }
+    }
+  }
+}
+
 // The bundle weighs each robot pose by the arm's stated accuracy. On an arm five times less
 // accurate than the default assumes (1 mm, 0.1 deg per axis, a cobot's class), the budget the
 // dataset states (the simulator writes what it drew from) keeps the bundle's standard deviations

@@ -8,6 +8,7 @@ rgbdcal_add_library(sim
     scenario.cc
     scene.cc
   DEPS
+    rgbdcal::depth
     rgbdcal::io
     rgbdcal::target
     rgbdcal::sensor

@@ -6,9 +6,11 @@
 #include <set>
 #include <sstream>
 
+#include "rgbdcal/depth/align.h"
 #include "rgbdcal/io/image_folder.h"
 #include "rgbdcal/io/realsense_bag.h"
 #include "rgbdcal/io/robtarget.h"
+#include "rgbdcal/io/ros_camera_bag.h"
 #include "rgbdcal/target/rig_io.h"
 #include "rgbdcal/util/atomic_file.h"
 #include "rgbdcal/util/error.h"
@@ -90,32 +92,71 @@ void WriteView(const Scenario& scenario, const CameraRays& rays, const ScenarioV
   depth_options.depth_scale_bias = options.noise ? camera.depth_scale_bias : 0.0;
   if (!options.noise) depth_options.depth_units_m = 0.0001;
 
-  BagWriterOptions bag_options;
-  bag_options.device_name = "Intel RealSense D415 (rgbdcal simulator)";
-  bag_options.serial_number = "SIM" + std::to_string(options.scenario.seed);
-  bag_options.stereo_baseline_mm = camera.baseline_m * 1e3;
-  bag_options.depth_units_m = depth_options.depth_units_m;
   const std::string stem = ViewStem(scenario, view);
-  RealSenseBagWriter writer(out_dir / (stem + ".bag"), bag_options);
   // The recording carries the unit's factory calibration, not the renderer's exact geometry.
   const SimCalibration recorded = RecordedCalibration(scenario, options);
-  const int depth_stream = writer.AddStream(StreamType::kDepth, 0, PixelFormat::kZ16,
-                                            recorded.depth_intrinsics, Rigid3d::Identity());
-  const int color_stream = writer.AddStream(StreamType::kColor, 0, PixelFormat::kRgb8,
-                                            recorded.color_intrinsics, recorded.color_from_depth);
   FastRandom rng(ViewSeed(options.scenario.seed, view));
   constexpr uint64_t kFramePeriodNs = 33333333;  // 30 fps
-  for (int k = 0; k < options.frames; ++k) {
-    const DepthImage depth = SimulateDepth(depth_truth, right_sees, board_mask,
-                                           camera.depth_intrinsics, depth_options, rng);
-    const cv::Mat color = ExposeColor(blurred, options.color, rng);
-    const uint64_t t = 1000 + static_cast<uint64_t>(k) * kFramePeriodNs;
-    const double timestamp_ms = 1.0e6 + static_cast<double>(t) * 1e-6;
-    writer.WriteFrame(depth_stream, depth.data, {static_cast<uint64_t>(k + 1), timestamp_ms}, t);
-    writer.WriteFrame(color_stream, color, {static_cast<uint64_t>(k + 1), timestamp_ms + 0.5},
-                      t + 500000);
+  auto frame_time_ns = [](int k) { return 1000 + static_cast<uint64_t>(k) * kFramePeriodNs; };
+  auto depth_stamp = [&](int k) {
+    return FrameStamp{static_cast<uint64_t>(k + 1), 1.0e6 + frame_time_ns(k) * 1e-6};
+  };
+  auto color_stamp = [&](int k) {
+    return FrameStamp{static_cast<uint64_t>(k + 1), 1.0e6 + frame_time_ns(k) * 1e-6 + 0.5};
+  };
+  const fs::path bag_path = out_dir / (stem + ".bag");
+
+  if (options.recording == RecordingFormat::kRealSense) {
+    BagWriterOptions bag_options;
+    bag_options.device_name = "Intel RealSense D415 (rgbdcal simulator)";
+    bag_options.serial_number = "SIM" + std::to_string(options.scenario.seed);
+    bag_options.stereo_baseline_mm = camera.baseline_m * 1e3;
+    bag_options.depth_units_m = depth_options.depth_units_m;
+    RealSenseBagWriter writer(bag_path, bag_options);
+    const int depth_stream = writer.AddStream(StreamType::kDepth, 0, PixelFormat::kZ16,
+                                              recorded.depth_intrinsics, Rigid3d::Identity());
+    const int color_stream = writer.AddStream(StreamType::kColor, 0, PixelFormat::kRgb8,
+                                              recorded.color_intrinsics, recorded.color_from_depth);
+    for (int k = 0; k < options.frames; ++k) {
+      const DepthImage depth = SimulateDepth(depth_truth, right_sees, board_mask,
+                                             camera.depth_intrinsics, depth_options, rng);
+      const cv::Mat color = ExposeColor(blurred, options.color, rng);
+      writer.WriteFrame(depth_stream, depth.data, depth_stamp(k), frame_time_ns(k));
+      writer.WriteFrame(color_stream, color, color_stamp(k), frame_time_ns(k) + 500000);
+    }
+    writer.Close();
+  } else {
+    // As realsense-ros publishes: millimetres, and (align_depth) the SDK's alignment with the
+    // unit's calibration.
+    depth_options.depth_units_m = 0.001;
+    RgbdGeometry geometry;
+    geometry.depth_intrinsics = recorded.depth_intrinsics;
+    geometry.color_intrinsics = recorded.color_intrinsics;
+    geometry.color_from_depth = recorded.color_from_depth;
+    geometry.stereo_baseline_m = camera.baseline_m;
+    RosCameraBagOptions ros_options;
+    ros_options.aligned_depth = options.recording == RecordingFormat::kRosAligned;
+    ros_options.stereo_baseline_m = camera.baseline_m;
+    RosCameraBagWriter writer(bag_path, geometry, ros_options);
+    DepthAligner aligner;
+    for (int k = 0; k < options.frames; ++k) {
+      DepthImage depth = SimulateDepth(depth_truth, right_sees, board_mask, camera.depth_intrinsics,
+                                       depth_options, rng);
+      depth.stamp = depth_stamp(k);
+      ColorImage color;
+      color.data = ExposeColor(blurred, options.color, rng);
+      color.stamp = color_stamp(k);
+      if (ros_options.aligned_depth) {
+        DepthImage aligned;
+        aligner.AlignDepthToColor(depth, geometry, &aligned);
+        aligned.stamp = depth.stamp;
+        depth = std::move(aligned);
+      }
+      writer.WriteDepth(depth, frame_time_ns(k));
+      writer.WriteColor(color, frame_time_ns(k) + 500000);
+    }
+    writer.Close();
   }
-  writer.Close();
   WriteFileAtomically(out_dir / (stem + ".txt"), FormatRobTarget(view.base_from_tcp_reported));
 }
 
@@ -267,6 +308,13 @@ std::string SimulateSummary::StaleNote() const {
   if (stale_files_removed == 0) return "";
   return ", removed " + std::to_string(stale_files_removed) +
          " files of views an earlier simulation left";
+}
+
+std::optional<RecordingFormat> ParseRecordingFormat(const std::string& name) {
+  if (name == "realsense") return RecordingFormat::kRealSense;
+  if (name == "ros") return RecordingFormat::kRos;
+  if (name == "ros-aligned") return RecordingFormat::kRosAligned;
+  return std::nullopt;
 }
 
 void SimulateOptions::Check() const {

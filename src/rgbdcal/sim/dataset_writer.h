@@ -2,7 +2,9 @@
 //
 //   OUT/rgbdcal.yaml               prefix, the rig as the rig file states it (nominal geometry),
 //                                  tcp_from_cam (the hand-eye estimate: truth + calibration error)
-//   OUT/<prefix>_<cam>_<take>.bag  RealSense recording (depth raw, not aligned, as the SDK records)
+//   OUT/<prefix>_<cam>_<take>.bag  RealSense recording (depth raw, not aligned, as the SDK
+//   records),
+//                                  or a ROS camera driver's (SimulateOptions::recording)
 //   OUT/<prefix>_<cam>_<take>.txt  ABB robtarget the controller reports for the view
 //   OUT/truth.json                 the exact truth: true base_from_tcp, base_from_cam per view,
 //                                  tcp_from_cam, base_from_rig, rig_from_board of every face as
@@ -19,6 +21,7 @@
 #pragma once
 
 #include <filesystem>
+#include <optional>
 #include <string>
 
 #include "rgbdcal/sim/camera_model.h"
@@ -27,6 +30,14 @@
 #include "rgbdcal/util/progress.h"
 
 namespace rgbdcal::sim {
+
+// How the views are recorded: as the RealSense SDK records (realsense-viewer, rs2::recorder), or as
+// `rosbag record` of realsense-ros's topics (io/ros_camera_bag.h): raw depth with /tf_static, or
+// depth the driver aligned to colour. A driver's 16-bit depth is millimetres, so the ROS formats
+// record 1 mm depth units even with --noise none.
+enum class RecordingFormat { kRealSense, kRos, kRosAligned };
+// "realsense", "ros", "ros-aligned"; nullopt for anything else.
+std::optional<RecordingFormat> ParseRecordingFormat(const std::string& name);
 
 struct SimulateOptions {
   ScenarioOptions scenario;
@@ -40,6 +51,7 @@ struct SimulateOptions {
   // Non-empty: rgbdcal.yaml names this hand-eye result (`rgbdcal handeye --out`, a path relative
   // to the dataset folder) as its tcp_from_cam instead of the scenario's perturbed truth.
   std::string tcp_from_cam_file;
+  RecordingFormat recording = RecordingFormat::kRealSense;
 
   void Check() const;  // throws InputError
 };
