@@ -30,13 +30,16 @@ nlohmann::json InspectJson(const RealSenseBagReader& reader) {
                        {"fps", stream.fps},
                        {"frames", stream.frame_count},
                        {"intrinsics", IntrinsicsToJson(stream.intrinsics)},
-                       {"stream_from_reference", RigidToJson(stream.stream_from_reference)}});
+                       {"stream_from_reference", RigidToJson(stream.stream_from_reference)},
+                       {"topic", stream.data_topic},
+                       {"camera_info_topic", stream.camera_info_topic}});
   }
   nlohmann::json options = nlohmann::json::object();
   for (const auto& [sensor, values] : info.options) {
     for (const auto& [name, value] : values) options[std::to_string(sensor)][name] = value;
   }
   nlohmann::json result = {{"file", reader.path().string()},
+                           {"layout", info.layout},
                            {"size_bytes", info.file_size_bytes},
                            {"file_version", info.file_version},
                            {"compression", info.compression},
@@ -54,6 +57,12 @@ nlohmann::json InspectJson(const RealSenseBagReader& reader) {
                            {"options", options},
                            {"post_processing", info.post_processing},
                            {"warnings", info.warnings}};
+  if (info.layout == "ros") {
+    result["depth_aligned_to_color"] = info.depth_aligned_to_color;
+    result["extrinsics_source"] = info.extrinsics_source;
+    result["stereo_baseline_m"] = reader.Geometry().stereo_baseline_m;
+    result["baseline_source"] = info.baseline_source;
+  }
   if (reader.FindStream(StreamType::kDepth) && reader.FindStream(StreamType::kColor)) {
     result["color_from_depth"] = RigidToJson(reader.Geometry().color_from_depth);
   }
@@ -63,16 +72,23 @@ nlohmann::json InspectJson(const RealSenseBagReader& reader) {
 void PrintText(const RealSenseBagReader& reader) {
   const BagInfo& info = reader.info();
   std::printf("file         %s\n", reader.path().string().c_str());
-  std::printf("             %.2f MB, RealSense file version %u, %u chunks (%s)\n",
-              info.file_size_bytes / 1e6, info.file_version, info.chunk_count,
-              info.compression.c_str());
-  std::printf("device       %s, serial %s, product id %s, firmware %s\n", info.device.name.c_str(),
-              info.device.serial_number.c_str(), info.device.product_id.c_str(),
-              info.device.firmware_version.c_str());
+  const bool ros = info.layout == "ros";
+  if (ros) {
+    std::printf("             %.2f MB, a ROS camera driver's topics (rosbag), %u chunks (%s)\n",
+                info.file_size_bytes / 1e6, info.chunk_count, info.compression.c_str());
+  } else {
+    std::printf("             %.2f MB, RealSense file version %u, %u chunks (%s)\n",
+                info.file_size_bytes / 1e6, info.file_version, info.chunk_count,
+                info.compression.c_str());
+    std::printf("device       %s, serial %s, product id %s, firmware %s\n",
+                info.device.name.c_str(), info.device.serial_number.c_str(),
+                info.device.product_id.c_str(), info.device.firmware_version.c_str());
+  }
   std::printf("duration     %.3f s\n", info.duration_s);
   std::printf("depth units  %g m (from the %s)\n", info.depth_units_m,
               info.depth_units_source == "trailer"  ? "image trailer"
               : info.depth_units_source == "option" ? "Depth Units option"
+              : info.depth_units_source == "rep118" ? "16UC1 encoding: millimetres, REP 118"
                                                     : "default: none recorded");
   std::printf("streams\n");
   for (const BagStreamInfo& stream : info.streams) {
@@ -80,6 +96,7 @@ void PrintText(const RealSenseBagReader& reader) {
     std::printf("  %-11s %dx%d %-5s %3d fps %5zu frames  sensor %d\n", stream.Name().c_str(),
                 k.width, k.height, std::string(PixelFormatName(stream.format)).c_str(), stream.fps,
                 stream.frame_count, stream.sensor_index);
+    if (ros) std::printf("              %s\n", stream.data_topic.c_str());
     std::printf("              fx %.3f fy %.3f cx %.3f cy %.3f, %s [%g %g %g %g %g]\n", k.fx, k.fy,
                 k.cx, k.cy, std::string(DistortionModelName(k.model)).c_str(), k.coeffs[0],
                 k.coeffs[1], k.coeffs[2], k.coeffs[3], k.coeffs[4]);
@@ -92,6 +109,13 @@ void PrintText(const RealSenseBagReader& reader) {
         "color_from_depth  t = [%.3f %.3f %.3f] mm, rotation %.4f deg about [%.3f %.3f %.3f]\n",
         t_mm.x(), t_mm.y(), t_mm.z(), RadToDeg(rotation.angle()), rotation.axis().x(),
         rotation.axis().y(), rotation.axis().z());
+  }
+  if (ros) {
+    std::printf("extrinsics   %s\n", info.extrinsics_source.c_str());
+    const double baseline_m = reader.Geometry().stereo_baseline_m;
+    if (baseline_m > 0) {
+      std::printf("baseline     %.3f mm (%s)\n", baseline_m * 1e3, info.baseline_source.c_str());
+    }
   }
   for (const std::string& warning : info.warnings)
     std::printf("warning      %s\n", warning.c_str());
@@ -106,7 +130,10 @@ CommandAction SetupInspect(CLI::App& app, const GlobalOptions&) {
     bool verify = false;
   };
   auto state = std::make_shared<State>();
-  app.add_option("FILE", state->file, "RealSense recording (.bag)")->required();
+  app.add_option("FILE", state->file,
+                 "RealSense recording (.bag), or a ROS camera driver's (rosbag record of "
+                 "realsense-ros's topics)")
+      ->required();
   app.add_flag("--json", state->json, "Print one JSON object on stdout (keys: see README)");
   app.add_flag("--verify", state->verify,
                "Also read and decode every frame (inspect alone reads the index, so damage inside "
