@@ -11,6 +11,7 @@
 #include "rgbdcal/io/bag_test_util.h"
 #include "rgbdcal/io/image_folder.h"
 #include "rgbdcal/io/robtarget.h"
+#include "rgbdcal/io/ros_camera_bag.h"
 #include "rgbdcal/target/rig_io.h"
 
 namespace {
@@ -56,6 +57,19 @@ void BagSeeds(const fs::path& dir) {
   testing::BrokenBagSpec no_version;
   no_version.file_version = false;
   testing::WriteHandBuiltBag(dir / "no_version.bag", no_version);
+  // A ROS camera driver's layout: raw depth with /tf_static (uncompressed, so that mutations reach
+  // the tf messages and camera infos), and depth aligned to colour.
+  RosCameraBagOptions ros;
+  ros.lz4 = false;
+  WriteRosCameraBag(dir / "ros_raw.bag", geometry, frames, ros);
+  ros.aligned_depth = true;
+  ros.write_tf_static = false;
+  std::vector<RgbdFrame> aligned = frames;
+  for (RgbdFrame& frame : aligned) {
+    frame.depth.data = cv::Mat(geometry.color_intrinsics.height, geometry.color_intrinsics.width,
+                               CV_16UC1, cv::Scalar(1000));
+  }
+  WriteRosCameraBag(dir / "ros_aligned.bag", geometry, aligned, ros);
 }
 
 void RobTargetSeeds(const fs::path& dir) {

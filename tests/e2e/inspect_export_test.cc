@@ -10,6 +10,7 @@
 #include "rgbdcal/io/bag_test_util.h"
 #include "rgbdcal/io/image_folder.h"
 #include "rgbdcal/io/realsense_bag.h"
+#include "rgbdcal/io/ros_camera_bag.h"
 #include "tests/e2e/cli_runner.h"
 
 namespace rgbdcal::testing {
@@ -109,6 +110,63 @@ TEST(Inspect, VerifyReadsEveryFrame) {
     EXPECT_THAT(damaged.err, HasSubstr((dir / "damaged.bag").string() + ": not a valid ROS bag: "));
     EXPECT_THAT(damaged.err, HasSubstr("chunk does not decompress"));
   }
+}
+
+// A ROS camera driver's recording through the CLI: what inspect says of it, the export of its
+// frames, and the simulator's --recording.
+TEST(Inspect, ShowsARosCameraDriversRecording) {
+  TempDir dir("e2e_inspect_ros");
+  const RgbdGeometry geometry = D415Geometry(64, 48);
+  const std::vector<RgbdFrame> frames = RandomRgbdFrames(geometry, 3, 4);
+  WriteRosCameraBag(dir / "ros.bag", geometry, frames);
+  const CliResult text = RunCli({"inspect", (dir / "ros.bag").string()});
+  ASSERT_EQ(text.exit_code, 0) << text.err;
+  EXPECT_THAT(text.out, HasSubstr("a ROS camera driver's topics (rosbag)"));
+  EXPECT_THAT(text.out, HasSubstr("/camera/depth/image_rect_raw"));
+  EXPECT_THAT(text.out, HasSubstr("16UC1 encoding: millimetres"));
+  EXPECT_THAT(
+      text.out,
+      HasSubstr("extrinsics   tf: camera_depth_optical_frame -> camera_color_optical_frame"));
+  EXPECT_THAT(text.out, HasSubstr("baseline     55.000 mm"));
+  const CliResult json_run = RunCli({"inspect", "--json", (dir / "ros.bag").string()});
+  ASSERT_EQ(json_run.exit_code, 0) << json_run.err;
+  const nlohmann::json json = nlohmann::json::parse(json_run.out);
+  EXPECT_EQ(json["layout"], "ros");
+  EXPECT_EQ(json["depth_aligned_to_color"], false);
+  EXPECT_EQ(json["streams"][1]["topic"], "/camera/color/image_raw");
+  EXPECT_EQ(json["streams"][1]["camera_info_topic"], "/camera/color/camera_info");
+  EXPECT_NEAR(json["stereo_baseline_m"].get<double>(), 0.055, 1e-12);
+
+  const CliResult exported =
+      RunCli({"export", (dir / "ros.bag").string(), "--out", (dir / "out").string(), "-q"});
+  ASSERT_EQ(exported.exit_code, 0) << exported.err;
+  const ImageFolderSource folder(dir / "out");
+  ASSERT_EQ(folder.NumFrames(), 3u);
+  EXPECT_EQ(cv::countNonZero(folder.ReadFrame(2).depth.data != frames[2].depth.data), 0);
+
+  // Without /tf_static the raw depth cannot be placed: one line naming what to record.
+  RosCameraBagOptions no_tf;
+  no_tf.write_tf_static = false;
+  WriteRosCameraBag(dir / "no_tf.bag", geometry, frames, no_tf);
+  const CliResult bad = RunCli({"inspect", (dir / "no_tf.bag").string()});
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_EQ(CountLines(bad.err), 1u) << bad.err;
+  EXPECT_THAT(bad.err, HasSubstr("no_tf.bag: depth topic /camera/depth/image_rect_raw (16UC1)"));
+  EXPECT_THAT(bad.err, HasSubstr("record /tf_static too"));
+
+  const CliResult simulated =
+      RunCli({"simulate", "--scenario", "paper-cuboid", "--sets", "1", "--frames", "1", "--size",
+              "320x180", "--recording", "ros-aligned", "--out", (dir / "sim").string(), "-q"});
+  ASSERT_EQ(simulated.exit_code, 0) << simulated.err;
+  const RealSenseBagReader reader(dir / "sim/cuboid_3_1.bag");
+  EXPECT_EQ(reader.info().layout, "ros");
+  EXPECT_TRUE(reader.info().depth_aligned_to_color);
+  const CliResult unknown = RunCli({"simulate", "--scenario", "paper-cuboid", "--recording", "mcap",
+                                    "--out", (dir / "sim2").string()});
+  EXPECT_EQ(unknown.exit_code, 2);
+  EXPECT_THAT(unknown.err,
+              HasSubstr("--recording must be realsense, ros or ros-aligned, not 'mcap'"));
+  EXPECT_FALSE(fs::exists(dir / "sim2"));
 }
 
 TEST(Export, WritesTheImageFolderLayoutExactly) {

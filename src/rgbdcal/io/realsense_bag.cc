@@ -625,10 +625,23 @@ void RealSenseBagReader::Impl::OpenRosCamera(
     images.push_back(image);
     image_frames.push_back(std::move(messages));
   }
-  const RosCameraTopics chosen =
-      ChooseRosCameraTopics(images, path, [&](const std::string& from, const std::string& to) {
-        return tree.Lookup(to, from).has_value();
-      });
+  RosCameraTopics chosen;
+  try {
+    chosen =
+        ChooseRosCameraTopics(images, path, [&](const std::string& from, const std::string& to) {
+          return tree.Lookup(to, from).has_value();
+        });
+  } catch (const InputError& e) {
+    std::string compressed;
+    for (const auto& [topic, connection] : by_topic) {
+      if (connection->datatype == "sensor_msgs/CompressedImage") {
+        compressed += (compressed.empty() ? "" : ", ") + topic;
+      }
+    }
+    if (compressed.empty()) throw;
+    Fail("", e.reason() + "; compressed images (" + compressed +
+                 ") are not read: record the image_raw topics, whose pixels are exact");
+  }
   info.depth_aligned_to_color = chosen.depth_aligned_to_color;
 
   auto make_stream = [&](int position, StreamType type) {
@@ -801,7 +814,7 @@ VideoFrame RealSenseBagReader::Impl::Decode(size_t stream_position, size_t k) co
   if (stream.type == StreamType::kDepth) {
     frame.depth_units_m = DepthUnitsAt(frame.record_time_ns, *image);
   }
-  if (options.read_metadata) {
+  if (options.read_metadata && info.layout == "realsense") {
     const std::string metadata_topic = stream.topic + "/image/metadata";
     rosbag::View view(bag, rosbag::TopicQuery(metadata_topic), instance.getTime(),
                       instance.getTime());

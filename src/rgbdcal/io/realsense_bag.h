@@ -117,7 +117,7 @@ struct BagReaderOptions {
   // Require a depth and a colour stream (an RGB-D recording); otherwise only one video stream.
   bool require_depth_and_color = true;
   // Also decode each frame's image/metadata KeyValues.
-  bool read_metadata = false;
+  bool read_metadata = false;  // (SDK recordings: a driver's bag has no per-frame metadata)
 };
 
 class RealSenseBagReader {

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 #include <rosbag/bag.h>
 #include <sensor_msgs/CameraInfo.h>
+#include <sensor_msgs/CompressedImage.h>
 #include <sensor_msgs/Image.h>
 #include <tf2_msgs/TFMessage.h>
 
@@ -294,11 +295,19 @@ struct HandBuilt {
   sensor_msgs::Image depth = Image(32, 24, "16UC1", "cam_color");
   sensor_msgs::CameraInfo depth_info = Info(32, 24, "cam_color");
   bool bogus_tf = false;
+  bool compressed_color = false;  // the colour only as image_raw/compressed
 
   void Write(const fs::path& path) const {
     rosbag::Bag bag(path.string(), rosbag::bagmode::Write);
     const ros::Time t(1, 0);
-    bag.write("/cam/color/image_raw", t, color);
+    if (compressed_color) {
+      sensor_msgs::CompressedImage jpeg;
+      jpeg.format = "jpeg";
+      jpeg.data = {0xFF, 0xD8, 0xFF, 0xD9};
+      bag.write("/cam/color/image_raw/compressed", t, jpeg);
+    } else {
+      bag.write("/cam/color/image_raw", t, color);
+    }
     bag.write("/cam/color/camera_info", t, color_info);
     bag.write("/cam/aligned_depth_to_color/image_raw", t, depth);
     bag.write("/cam/aligned_depth_to_color/camera_info", t, depth_info);
@@ -340,6 +349,11 @@ TEST(RosCameraBag, BadCameraInfoImagesAndTfAreNamed) {
   bad.depth_info = Info(16, 12, "cam_color");
   bad.Write(path);
   ExpectOpenError(path, "depth in the colour frame 'cam_color' is 16x12, the colour 32x24");
+
+  bad = {};
+  bad.compressed_color = true;
+  bad.Write(path);
+  ExpectOpenError(path, "compressed images (/cam/color/image_raw/compressed) are not read");
 
   bad = {};
   bad.bogus_tf = true;
