@@ -21,6 +21,7 @@ CommandAction SetupSimulate(CLI::App& app, const GlobalOptions& globals) {
     std::string depth_size;
     std::string noise = "d415";
     std::string recording = "realsense";
+    std::string robot_poses = "file";
     std::string color_lens;
     double rig_build_mm = 0, handeye_error_mm = 0, robot_accuracy_mm = 0;
   };
@@ -42,6 +43,9 @@ CommandAction SetupSimulate(CLI::App& app, const GlobalOptions& globals) {
                  "realsense (default: as the SDK records), ros (rosbag record of realsense-ros's "
                  "colour, raw depth and /tf_static) or ros-aligned (its depth aligned to colour); "
                  "the ros formats record depth in millimetres");
+  app.add_option("--robot-poses", state->robot_poses,
+                 "file (default: a robot pose file beside each recording) or tf (ros formats: "
+                 "only in each recording's /tf, base_link -> tool0)");
   app.add_option(
       "--cell", state->options.scenario.cell,
       "Paper scenarios' camera positions: per-rig (default; taught to face each rig) or "
@@ -147,6 +151,10 @@ CommandAction SetupSimulate(CLI::App& app, const GlobalOptions& globals) {
                        state->recording + "'");
     }
     state->options.recording = *recording;
+    if (state->robot_poses != "file" && state->robot_poses != "tf") {
+      throw InputError("--robot-poses must be file or tf, not '" + state->robot_poses + "'");
+    }
+    state->options.robot_poses_from_tf = state->robot_poses == "tf";
     state->options.threads = globals.threads;
     state->options.progress.enabled = !globals.quiet;
     const sim::SimulateSummary summary = sim::SimulateDataset(state->options, state->out);

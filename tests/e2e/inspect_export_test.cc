@@ -167,6 +167,11 @@ TEST(Inspect, ShowsARosCameraDriversRecording) {
   EXPECT_THAT(unknown.err,
               HasSubstr("--recording must be realsense, ros or ros-aligned, not 'mcap'"));
   EXPECT_FALSE(fs::exists(dir / "sim2"));
+  const CliResult file_poses = RunCli({"simulate", "--scenario", "paper-cuboid", "--robot-poses",
+                                       "tf", "--out", (dir / "sim3").string()});
+  EXPECT_EQ(file_poses.exit_code, 2);
+  EXPECT_THAT(file_poses.err, HasSubstr("--robot-poses tf needs --recording ros or ros-aligned"));
+  EXPECT_FALSE(fs::exists(dir / "sim3"));
 }
 
 TEST(Export, WritesTheImageFolderLayoutExactly) {

@@ -206,9 +206,9 @@ Intrinsics ParseColorIntrinsicsKey(const YAML::Node& node, const fs::path& file,
 
 DatasetConfig ParseConfigRoot(const YAML::Node& root, const fs::path& file) {
   if (!root.IsMap()) throw InputError(file, "must hold a YAML mapping");
-  static const std::set<std::string> kKeys = {"prefix",          "rig",         "tcp_from_cam",
-                                              "configuration",   "conventions", "uncertainty",
-                                              "color_intrinsics"};
+  static const std::set<std::string> kKeys = {
+      "prefix",      "rig",         "tcp_from_cam",     "configuration",
+      "conventions", "uncertainty", "color_intrinsics", "robot_poses_from_tf"};
   for (const auto& entry : root) {
     if (!entry.first.IsScalar()) throw InputError(file, "keys must be plain names");
     const std::string& key = entry.first.Scalar();
@@ -265,6 +265,25 @@ DatasetConfig ParseConfigRoot(const YAML::Node& root, const fs::path& file) {
             file, "unknown key 'conventions." + key + "' (robot_position_unit, robot_rotation)");
       }
     }
+  }
+  if (const YAML::Node tf = root["robot_poses_from_tf"]) {
+    const char* kShape = "'robot_poses_from_tf' must be {base_frame: NAME, tcp_frame: NAME}";
+    if (!tf.IsMap()) throw InputError(file, kShape);
+    DatasetConfig::TfFrames frames;
+    for (const auto& entry : tf) {
+      const std::string key = entry.first.IsScalar() ? entry.first.Scalar() : "";
+      const std::string value = entry.second.IsScalar() ? entry.second.Scalar() : "";
+      if (key == "base_frame") {
+        frames.base_frame = value;
+      } else if (key == "tcp_frame") {
+        frames.tcp_frame = value;
+      } else {
+        throw InputError(file,
+                         "unknown key 'robot_poses_from_tf." + key + "' (base_frame, tcp_frame)");
+      }
+    }
+    if (frames.base_frame.empty() || frames.tcp_frame.empty()) throw InputError(file, kShape);
+    config.robot_poses_from_tf = frames;
   }
   if (const YAML::Node uncertainty = root["uncertainty"]) {
     config.uncertainty = ParseErrorBudget(uncertainty, file);

@@ -63,6 +63,13 @@ struct DatasetConfig {
   // robot_rotation: quaternion_wxyz | quaternion_xyzw | rotation_vector}`; default ABB's
   // robtarget: mm and w,x,y,z).
   RobTargetOptions robot_pose;
+  // `robot_poses_from_tf: {base_frame: base_link, tcp_frame: tool0}`: each view's base_from_tcp
+  // is read from its recording's own /tf (a ROS camera driver's bag recorded with the arm's tf), at
+  // the stamp of the colour frame used, instead of from a robot pose file.
+  struct TfFrames {
+    std::string base_frame, tcp_frame;
+  };
+  std::optional<TfFrames> robot_poses_from_tf;
   ErrorBudget uncertainty;
   // The colour camera's intrinsics, when rgbdcal.yaml states them (a factory calibration can be
   // off), and where they came from (the file named, or rgbdcal.yaml itself).

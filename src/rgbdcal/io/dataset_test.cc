@@ -57,6 +57,22 @@ TEST(DatasetConfig, ConventionsNameTheRobotPoseFormat) {
   EXPECT_EQ(ur.robot_pose.rotation, RobotRotation::kRotationVector);
 }
 
+TEST(DatasetConfig, RobotPosesFromTfNameTheirFrames) {
+  EXPECT_FALSE(ParseDatasetConfig(RigBlock(), "data/rgbdcal.yaml").robot_poses_from_tf);
+  const DatasetConfig tf = ParseDatasetConfig(
+      RigBlock() + "robot_poses_from_tf: {base_frame: base_link, tcp_frame: tool0}\n",
+      "data/rgbdcal.yaml");
+  ASSERT_TRUE(tf.robot_poses_from_tf);
+  EXPECT_EQ(tf.robot_poses_from_tf->base_frame, "base_link");
+  EXPECT_EQ(tf.robot_poses_from_tf->tcp_frame, "tool0");
+  EXPECT_THAT(ConfigError(RigBlock() + "robot_poses_from_tf: tool0\n"),
+              HasSubstr("'robot_poses_from_tf' must be {base_frame: NAME, tcp_frame: NAME}"));
+  EXPECT_THAT(ConfigError(RigBlock() + "robot_poses_from_tf: {base_frame: base_link}\n"),
+              HasSubstr("'robot_poses_from_tf' must be {base_frame: NAME, tcp_frame: NAME}"));
+  EXPECT_THAT(ConfigError(RigBlock() + "robot_poses_from_tf: {base: a, tcp_frame: b}\n"),
+              HasSubstr("unknown key 'robot_poses_from_tf.base' (base_frame, tcp_frame)"));
+}
+
 TEST(DatasetConfig, UncertaintyStatesTheErrorBudgetKeyByKey) {
   const DatasetConfig none = ParseDatasetConfig(RigBlock(), "data/rgbdcal.yaml");
   EXPECT_FALSE(none.uncertainty.robot_accuracy_m || none.uncertainty.robot_accuracy_deg ||

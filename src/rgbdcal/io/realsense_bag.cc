@@ -212,6 +212,7 @@ struct RealSenseBagReader::Impl {
   int color_stream = -1;
   uint64_t largest_chunk_bytes = 0;  // uncompressed, from the container scan
   double ros_stereo_baseline_m = 0;  // layout "ros": from the infra optical frames, 0 unknown
+  FrameTree tf_tree;                 // layout "ros": /tf and /tf_static
 
   [[noreturn]] void Fail(const std::string& topic, const std::string& reason) const {
     throw InputError(path, topic.empty() ? reason : topic + ": " + reason);
@@ -569,7 +570,7 @@ void RealSenseBagReader::Impl::OpenRosCamera(
     by_topic[connection->topic] = connection;
 
   // The frame tree: /tf first, so that /tf_static's edges replace what a dynamic broadcaster said.
-  FrameTree tree;
+  FrameTree& tree = tf_tree;
   for (const char* tf_topic : {"/tf", "/tf_static"}) {
     const auto it = by_topic.find(tf_topic);
     if (it == by_topic.end()) continue;
@@ -592,7 +593,12 @@ void RealSenseBagReader::Impl::OpenRosCamera(
           Fail(what, e.what());
         }
         if (!parent_from_child.translation.allFinite()) Fail(what, "translation is not finite");
-        tree.Add(tf.header.frame_id, tf.child_frame_id, parent_from_child);
+        if (std::string(tf_topic) == "/tf_static") {
+          tree.Add(tf.header.frame_id, tf.child_frame_id, parent_from_child);
+        } else {
+          tree.AddAt(tf.header.frame_id, tf.child_frame_id, parent_from_child,
+                     tf.header.stamp.toSec());
+        }
       }
     }
   }
@@ -985,6 +991,18 @@ RgbdGeometry RealSenseBagReader::Geometry() const {
     }
   }
   return geometry;
+}
+
+Rigid3d RealSenseBagReader::RecordedTransform(const std::string& target, const std::string& source,
+                                              double timestamp_ms) const {
+  if (impl_->info.layout != "ros") {
+    impl_->Fail("", "an SDK recording holds no tf (a ROS camera driver's bag with /tf does)");
+  }
+  std::string why;
+  const std::optional<Rigid3d> target_from_source =
+      impl_->tf_tree.LookupAt(target, source, timestamp_ms * 1e-3, 0.1, &why);
+  if (!target_from_source) impl_->Fail("/tf", "no " + target + " -> " + source + ": " + why);
+  return *target_from_source;
 }
 
 // --- Writer --------------------------------------------------------------------------------------

@@ -160,6 +160,14 @@ class RealSenseBagReader {
   // Depth and colour intrinsics and color_from_depth = color_from_ref * (depth_from_ref)^-1.
   RgbdGeometry Geometry() const;
 
+  // Layout "ros": target_from_source in the recording's tf (/tf and /tf_static) at `timestamp_ms`
+  // (a frame's header stamp), e.g. base_link_from_tool0, the robot's pose at that frame. Dynamic
+  // edges are interpolated and held for at most 0.1 s past their first and last sample. Throws
+  // InputError naming the file and the gap for anything else (and for an SDK recording, which
+  // holds no such tf).
+  Rigid3d RecordedTransform(const std::string& target, const std::string& source,
+                            double timestamp_ms) const;
+
  private:
   struct Impl;
   std::unique_ptr<Impl> impl_;

@@ -18,6 +18,10 @@ class BagRgbdSource : public RgbdSource {
   RgbdFrame ReadFrame(size_t k) const override { return reader_.ReadFrameSet(k).frame; }
   DepthImage ReadDepth(size_t k) const override { return reader_.ReadDepthFrame(k); }
   std::vector<std::string> warnings() const override { return reader_.info().warnings; }
+  Rigid3d RecordedTransform(const std::string& target, const std::string& source,
+                            double timestamp_ms) const override {
+    return reader_.RecordedTransform(target, source, timestamp_ms);
+  }
 
  private:
   RealSenseBagReader reader_;
@@ -25,6 +29,12 @@ class BagRgbdSource : public RgbdSource {
 };
 
 }  // namespace
+
+Rigid3d RgbdSource::RecordedTransform(const std::string& target, const std::string& source,
+                                      double) const {
+  throw InputError(path(), "holds no tf for " + target + " -> " + source +
+                               " (only a ROS camera driver's recording does)");
+}
 
 std::unique_ptr<RgbdSource> OpenRgbdSource(const fs::path& path) {
   std::error_code ec;

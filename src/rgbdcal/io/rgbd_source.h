@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "rgbdcal/geometry/rigid3.h"
 #include "rgbdcal/sensor/image.h"
 
 namespace rgbdcal {
@@ -32,6 +33,11 @@ class RgbdSource {
   virtual std::vector<std::string> applied_filters() const { return {}; }
   // Things the reader noticed and worked around (e.g. default depth units).
   virtual std::vector<std::string> warnings() const { return {}; }
+  // target_from_source from the recording's own tf at `timestamp_ms` (a ROS camera driver's bag
+  // with the robot's /tf: RealSenseBagReader::RecordedTransform). Throws InputError naming the
+  // file when the recording holds none or not that one.
+  virtual Rigid3d RecordedTransform(const std::string& target, const std::string& source,
+                                    double timestamp_ms) const;
 };
 
 // Opens `path`: a .bag file (RealSense SDK recording) or a folder holding intrinsics.json.

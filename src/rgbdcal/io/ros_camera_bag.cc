@@ -7,6 +7,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <iterator>
 
 #include "rgbdcal/io/bag_library.h"
 #include "rgbdcal/io/realsense_msgs.h"
@@ -29,36 +31,122 @@ std::string FrameName(const std::string& frame) {
 void FrameTree::Add(const std::string& parent, const std::string& child,
                     const Rigid3d& parent_from_child) {
   const std::string p = FrameName(parent), c = FrameName(child);
-  parent_of_[c] = Edge{p, parent_from_child};
+  parent_of_[c] = Edge{p, true, {{0.0, parent_from_child}}};
+  known_[p] = 1;
+  known_[c] = 1;
+}
+
+void FrameTree::AddAt(const std::string& parent, const std::string& child,
+                      const Rigid3d& parent_from_child, double stamp_s) {
+  const std::string p = FrameName(parent), c = FrameName(child);
+  Edge& edge = parent_of_[c];
+  if (edge.is_static || edge.parent != p) edge = Edge{p, false, {}};
+  // Samples arrive nearly in order: insert from the back.
+  auto at = edge.samples.end();
+  while (at != edge.samples.begin() && std::prev(at)->first > stamp_s) --at;
+  edge.samples.insert(at, {stamp_s, parent_from_child});
   known_[p] = 1;
   known_[c] = 1;
 }
 
 bool FrameTree::Has(const std::string& frame) const { return known_.count(FrameName(frame)) > 0; }
 
-Rigid3d FrameTree::RootFromFrame(const std::string& frame, std::string* root) const {
-  Rigid3d root_from_frame = Rigid3d::Identity();
-  std::string at = frame;
+std::vector<std::string> FrameTree::Chain(const std::string& frame) const {
+  std::vector<std::string> chain = {frame};
   // A cycle (a corrupt or contradictory tree) ends the walk after every edge has been used once.
-  for (size_t steps = 0; steps <= parent_of_.size(); ++steps) {
-    const auto edge = parent_of_.find(at);
+  for (size_t steps = 0; steps < parent_of_.size(); ++steps) {
+    const auto edge = parent_of_.find(chain.back());
     if (edge == parent_of_.end()) break;
-    root_from_frame = edge->second.parent_from_child * root_from_frame;
-    at = edge->second.parent;
+    chain.push_back(edge->second.parent);
   }
-  *root = at;
-  return root_from_frame;
+  return chain;
+}
+
+namespace {
+
+// parent_from_child of a dynamic edge at `time_s`, interpolated between its samples.
+Rigid3d Interpolate(const std::pair<double, Rigid3d>& a, const std::pair<double, Rigid3d>& b,
+                    double time_s) {
+  const double span = b.first - a.first;
+  const double w = span > 0 ? std::clamp((time_s - a.first) / span, 0.0, 1.0) : 0.0;
+  return Rigid3d(a.second.rotation.slerp(w, b.second.rotation),
+                 (1 - w) * a.second.translation + w * b.second.translation);
+}
+
+}  // namespace
+
+std::optional<Rigid3d> FrameTree::AncestorFromFrame(const std::string& frame,
+                                                    const std::string& ancestor,
+                                                    std::optional<double> time_s, double hold_s,
+                                                    std::string* why) const {
+  Rigid3d ancestor_from_frame = Rigid3d::Identity();
+  std::string at = frame;
+  for (size_t steps = 0; at != ancestor && steps < parent_of_.size(); ++steps) {
+    const Edge& edge = parent_of_.at(at);
+    Rigid3d parent_from_child = edge.samples.back().second;
+    if (!edge.is_static && time_s) {
+      const auto& samples = edge.samples;
+      const double first = samples.front().first, last = samples.back().first;
+      if (*time_s < first - hold_s || *time_s > last + hold_s) {
+        if (why) {
+          char text[256];
+          std::snprintf(text, sizeof(text), "tf %s -> %s covers %.3f-%.3f s, not %.3f s",
+                        edge.parent.c_str(), at.c_str(), first, last, *time_s);
+          *why = text;
+        }
+        return std::nullopt;
+      }
+      const auto later = std::lower_bound(
+          samples.begin(), samples.end(), *time_s,
+          [](const std::pair<double, Rigid3d>& sample, double t) { return sample.first < t; });
+      if (later == samples.begin()) {
+        parent_from_child = samples.front().second;
+      } else if (later == samples.end()) {
+        parent_from_child = samples.back().second;
+      } else {
+        parent_from_child = Interpolate(*std::prev(later), *later, *time_s);
+      }
+    }
+    ancestor_from_frame = parent_from_child * ancestor_from_frame;
+    at = edge.parent;
+  }
+  return ancestor_from_frame;
+}
+
+std::optional<Rigid3d> FrameTree::Find(const std::string& target, const std::string& source,
+                                       std::optional<double> time_s, double hold_s,
+                                       std::string* why) const {
+  const std::string t = FrameName(target), s = FrameName(source);
+  for (const std::string* frame : {&t, &s}) {
+    if (!Has(*frame)) {
+      if (why) *why = "no frame '" + *frame + "' in the recording's tf";
+      return std::nullopt;
+    }
+  }
+  const std::vector<std::string> target_chain = Chain(t), source_chain = Chain(s);
+  // The lowest common ancestor: the first frame of the source's chain on the target's.
+  const auto common = std::find_first_of(source_chain.begin(), source_chain.end(),
+                                         target_chain.begin(), target_chain.end());
+  if (common == source_chain.end()) {
+    if (why) *why = "frames '" + t + "' and '" + s + "' are not connected in the recording's tf";
+    return std::nullopt;
+  }
+  const std::optional<Rigid3d> ancestor_from_target =
+      AncestorFromFrame(t, *common, time_s, hold_s, why);
+  const std::optional<Rigid3d> ancestor_from_source =
+      AncestorFromFrame(s, *common, time_s, hold_s, why);
+  if (!ancestor_from_target || !ancestor_from_source) return std::nullopt;
+  return ancestor_from_target->Inverse() * *ancestor_from_source;
 }
 
 std::optional<Rigid3d> FrameTree::Lookup(const std::string& target,
                                          const std::string& source) const {
-  const std::string t = FrameName(target), s = FrameName(source);
-  if (!Has(t) || !Has(s)) return std::nullopt;
-  std::string target_root, source_root;
-  const Rigid3d root_from_target = RootFromFrame(t, &target_root);
-  const Rigid3d root_from_source = RootFromFrame(s, &source_root);
-  if (target_root != source_root) return std::nullopt;
-  return root_from_target.Inverse() * root_from_source;
+  return Find(target, source, std::nullopt, 0, nullptr);
+}
+
+std::optional<Rigid3d> FrameTree::LookupAt(const std::string& target, const std::string& source,
+                                           double time_s, double hold_s, std::string* why) const {
+  return Find(target, source, time_s, hold_s, why);
 }
 
 std::vector<std::string> FrameTree::FramesEndingWith(const std::string& suffix) const {
@@ -173,11 +261,12 @@ RosCameraTopics ChooseRosCameraTopics(
 namespace {
 
 geometry_msgs::TransformStamped Stamped(const std::string& parent, const std::string& child,
-                                        const Rigid3d& parent_from_child) {
+                                        const Rigid3d& parent_from_child,
+                                        const ros::Time& stamp = ros::Time(0, 1)) {
   geometry_msgs::TransformStamped tf;
   tf.header.frame_id = parent;
   tf.child_frame_id = child;
-  tf.header.stamp = ros::Time(0, 1);
+  tf.header.stamp = stamp;
   tf.transform.translation.x = parent_from_child.translation.x();
   tf.transform.translation.y = parent_from_child.translation.y();
   tf.transform.translation.z = parent_from_child.translation.z();
@@ -365,6 +454,18 @@ void RosCameraBagWriter::WriteColor(const ColorImage& color, uint64_t record_tim
   impl.WriteImage(impl.color_topic, impl.color_frame, color.data, "rgb8", color.stamp,
                   impl.color_seq++, record_time_ns);
   impl.last_color_ns = record_time_ns;
+}
+
+void RosCameraBagWriter::WriteTransform(const std::string& parent, const std::string& child,
+                                        const Rigid3d& parent_from_child, double stamp_ms,
+                                        uint64_t record_time_ns) {
+  THROW_CHECK(!impl_->closed) << "writer is closed";
+  ros::Time time;
+  time.fromNSec(record_time_ns);
+  tf2_msgs::TFMessage message;
+  message.transforms.push_back(
+      Stamped(parent, child, parent_from_child, ros::Time().fromSec(stamp_ms * 1e-3)));
+  impl_->Write("/tf", time, message);
 }
 
 void RosCameraBagWriter::Close() {

@@ -37,25 +37,42 @@ namespace rgbdcal {
 // A tree of ROS coordinate frames, as tf builds it from geometry_msgs/TransformStamped: each child
 // has one parent, and the edge is parent_from_child (header.frame_id is the parent; the transform
 // maps points in the child frame into the parent frame). A leading '/' (ROS 1 tf) is ignored.
+// Static edges (/tf_static) hold at every time; dynamic ones (/tf, e.g. a robot's joints) are
+// samples in time, interpolated between (linear in translation, slerp in rotation).
 class FrameTree {
  public:
-  // A later edge for the same child replaces the earlier one, as tf does.
+  // A static edge; it replaces whatever the child had, as tf does.
   void Add(const std::string& parent, const std::string& child, const Rigid3d& parent_from_child);
+  // One sample of a dynamic edge at `stamp_s` (header.stamp). A new parent for the child starts
+  // its edge afresh.
+  void AddAt(const std::string& parent, const std::string& child, const Rigid3d& parent_from_child,
+             double stamp_s);
   bool Has(const std::string& frame) const;
   size_t size() const { return parent_of_.size(); }
-  // target_from_source through the tree; nullopt when the two frames are not connected (or either
-  // is unknown). Lookup(a, a) is the identity for a known frame.
+  // target_from_source through their lowest common ancestor; nullopt when the two frames are not
+  // connected (or either is unknown). Lookup(a, a) is the identity for a known frame. Dynamic
+  // edges on the way take their latest sample.
   std::optional<Rigid3d> Lookup(const std::string& target, const std::string& source) const;
+  // The same at `time_s`: dynamic edges are interpolated, and held at their first or last sample
+  // for at most `hold_s` beyond them. nullopt with the reason in `why` otherwise.
+  std::optional<Rigid3d> LookupAt(const std::string& target, const std::string& source,
+                                  double time_s, double hold_s, std::string* why) const;
   // Every frame whose name ends with `suffix` ("infra1_optical_frame").
   std::vector<std::string> FramesEndingWith(const std::string& suffix) const;
 
  private:
   struct Edge {
     std::string parent;
-    Rigid3d parent_from_child;
+    bool is_static = true;
+    std::vector<std::pair<double, Rigid3d>> samples;  // by stamp; one for a static edge
   };
-  // root_from_frame along the chain to the frame's root, and that root's name.
-  Rigid3d RootFromFrame(const std::string& frame, std::string* root) const;
+  // ancestor_from_frame along the chain from `frame` up to `ancestor` (which is on its chain).
+  std::optional<Rigid3d> AncestorFromFrame(const std::string& frame, const std::string& ancestor,
+                                           std::optional<double> time_s, double hold_s,
+                                           std::string* why) const;
+  std::vector<std::string> Chain(const std::string& frame) const;  // frame, parent, ..., root
+  std::optional<Rigid3d> Find(const std::string& target, const std::string& source,
+                              std::optional<double> time_s, double hold_s, std::string* why) const;
   std::map<std::string, Edge> parent_of_;  // child -> its edge
   std::map<std::string, int> known_;       // every frame named, parent or child
 };
@@ -125,6 +142,10 @@ class RosCameraBagWriter {
   void WriteDepth(const DepthImage& depth, uint64_t record_time_ns);
   // Colour CV_8UC3 RGB of the colour size.
   void WriteColor(const ColorImage& color, uint64_t record_time_ns);
+  // One /tf sample of parent_from_child at header stamp `stamp_ms` (a robot's pose, as
+  // robot_state_publisher broadcasts it).
+  void WriteTransform(const std::string& parent, const std::string& child,
+                      const Rigid3d& parent_from_child, double stamp_ms, uint64_t record_time_ns);
   void Close();  // throws InputError if the file cannot be written
 
  private:

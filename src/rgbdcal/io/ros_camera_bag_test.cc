@@ -107,6 +107,34 @@ TEST(FrameTree, ACycleEndsTheWalk) {
   EXPECT_FALSE(tree.Lookup("a", "d"));
 }
 
+// A robot's dynamic tf: interpolated between its samples (translation linearly, rotation by slerp),
+// held 0.1 s past its ends and no further; above the lowest common ancestor it does not matter.
+TEST(FrameTree, DynamicEdgesAreInterpolatedInTime) {
+  FrameTree tree;
+  const Rigid3d at_1s = Pose(0, 0, 0, 1.0, 0, 0);
+  const Rigid3d at_2s = Pose(0, 0, 90, 2.0, 0, 0);
+  tree.AddAt("base_link", "tool0", at_2s, 2.0);  // out of order: sorted on the way in
+  tree.AddAt("base_link", "tool0", at_1s, 1.0);
+  tree.Add("tool0", "camera_link", Pose(0, 0, 0, 0, 0, 0.05));
+  tree.Add("camera_link", "camera_optical", Pose(-90, 0, -90, 0, 0, 0));
+  std::string why;
+  const std::optional<Rigid3d> middle = tree.LookupAt("base_link", "tool0", 1.5, 0.1, &why);
+  ASSERT_TRUE(middle) << why;
+  EXPECT_THAT(*middle, Rigid3dNear(Pose(0, 0, 45, 1.5, 0, 0), 1e-12, 1e-12));
+  EXPECT_THAT(*tree.LookupAt("base_link", "tool0", 2.05, 0.1, &why), Rigid3dNear(at_2s, 0, 0));
+  EXPECT_FALSE(tree.LookupAt("base_link", "tool0", 2.2, 0.1, &why));
+  EXPECT_EQ(why, "tf base_link -> tool0 covers 1.000-2.000 s, not 2.200 s");
+  // Without a time, the latest sample; below the robot, no time is needed at all.
+  EXPECT_THAT(*tree.Lookup("base_link", "tool0"), Rigid3dNear(at_2s, 0, 0));
+  ASSERT_TRUE(tree.LookupAt("tool0", "camera_optical", 50.0, 0.1, &why)) << why;
+  EXPECT_FALSE(tree.LookupAt("base_link", "flange", 1.5, 0.1, &why));
+  EXPECT_EQ(why, "no frame 'flange' in the recording's tf");
+  // A static edge replaces the dynamic one.
+  tree.Add("base_link", "tool0", Rigid3d::Identity());
+  EXPECT_THAT(*tree.LookupAt("base_link", "tool0", 9.0, 0.1, &why),
+              Rigid3dNear(Rigid3d::Identity(), 0, 0));
+}
+
 // --- Choosing topics -----------------------------------------------------------------------------
 
 RosImageTopic Topic(const std::string& topic, const std::string& encoding, const std::string& frame,
@@ -260,6 +288,39 @@ TEST(RosCameraBag, AlignedDepthIsReadAsAlignedWithoutExtrinsics) {
   EXPECT_THAT(read.color_from_depth, Rigid3dNear(Rigid3d::Identity(), 0, 0));
   ExpectSameCamera(read.depth_intrinsics, geometry.color_intrinsics);
   EXPECT_TRUE(SameBits(reader.ReadFrameSet(1).frame.depth.data, frames[1].depth.data));
+}
+
+TEST(RosCameraBag, TheRobotsTfIsReadAtAFramesStamp) {
+  TempDir dir("ros_bag_tf");
+  const RgbdGeometry geometry = testing::D415Geometry(32, 24);
+  const std::vector<RgbdFrame> frames = testing::RandomRgbdFrames(geometry, 2, 3);
+  const Rigid3d base_from_tool0 = Pose(10, -20, 170, 0.8, 0.1, 1.2);
+  {
+    RosCameraBagWriter writer(dir / "tf.bag", geometry);
+    for (size_t k = 0; k < frames.size(); ++k) {
+      const uint64_t t = 1000 + k * 33333333;
+      writer.WriteTransform("base_link", "tool0", base_from_tool0,
+                            frames[k].depth.stamp.timestamp_ms - 10, t);
+      writer.WriteDepth(frames[k].depth, t + 1);
+      writer.WriteColor(frames[k].color, t + 2);
+    }
+    writer.Close();
+  }
+  const std::unique_ptr<RgbdSource> source = OpenRgbdSource(dir / "tf.bag");
+  const double stamp_ms = source->ReadFrame(1).color.stamp.timestamp_ms;
+  EXPECT_THAT(source->RecordedTransform("base_link", "tool0", stamp_ms),
+              Rigid3dNear(base_from_tool0, 1e-12, 1e-12));
+  try {
+    source->RecordedTransform("base_link", "tool0", stamp_ms + 1000);
+    ADD_FAILURE() << "no error a second after the tf";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.file(), dir / "tf.bag");
+    EXPECT_THAT(e.what(), HasSubstr("/tf: no base_link -> tool0: tf base_link -> tool0 covers"));
+  }
+  // An SDK recording holds no robot tf.
+  WriteRgbdBag(dir / "sdk.bag", geometry, frames);
+  EXPECT_THROW(OpenRgbdSource(dir / "sdk.bag")->RecordedTransform("base_link", "tool0", stamp_ms),
+               InputError);
 }
 
 // --- Bad input -----------------------------------------------------------------------------------

@@ -423,6 +423,50 @@ TEST_F(EvaluateSimulated, ARosCameraDriversRecordingEvaluatesAsTheSdksDoes) {
   }
 }
 
+// The robot poses read from each recording's /tf (`robot_poses_from_tf`, no robot pose files) place
+// the views where the robtargets do: within their rounding (0.1 um, 1e-9 in the quaternion).
+// A frame the tf does not hold is each view's listed error.
+TEST_F(EvaluateSimulated, RobotPosesFromTheRecordingsTfGiveTheSamePoses) {
+  EvaluateOptions options = Options(2, "off");
+  options.methods = {"tcp", "cuboid"};
+  const EvaluationResult files = EvaluateDataset(dir_->path(), options);
+  TempDir dir("evaluate_ros_tf");
+  sim::SimulateOptions simulate;
+  simulate.scenario.sets = 3;
+  simulate.frames = 1;
+  simulate.progress.enabled = false;
+  simulate.recording = sim::RecordingFormat::kRos;
+  simulate.robot_poses_from_tf = true;
+  sim::SimulateDataset(simulate, dir.path());
+  for (const fs::directory_entry& entry : fs::directory_iterator(dir.path())) {
+    EXPECT_NE(entry.path().extension(), ".txt") << entry.path();
+  }
+  const EvaluationResult tf = EvaluateDataset(dir.path(), options);
+  EXPECT_TRUE(tf.skipped.empty());
+  ASSERT_EQ(tf.poses.size(), files.poses.size());
+  ASSERT_EQ(tf.poses.size(), 3u * 6u * 2u);
+  for (size_t i = 0; i < tf.poses.size(); ++i) {
+    EXPECT_THAT(tf.poses[i].base_from_cam, Rigid3dNear(files.poses[i].base_from_cam, 1e-8, 1e-6))
+        << tf.poses[i].method << " set " << tf.poses[i].take << " camera " << tf.poses[i].camera;
+  }
+
+  std::string yaml;
+  {
+    std::ifstream in(dir.path() / "rgbdcal.yaml");
+    yaml.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  const std::string frames = "robot_poses_from_tf: {base_frame: base_link, tcp_frame: tool0}";
+  ASSERT_NE(yaml.find(frames), std::string::npos);
+  yaml.replace(yaml.find(frames), frames.size(),
+               "robot_poses_from_tf: {base_frame: base_link, tcp_frame: flange}");
+  fs::remove(dir.path() / "rgbdcal.yaml");
+  std::ofstream(dir.path() / "rgbdcal.yaml") << yaml;
+  const EvaluationResult wrong = EvaluateDataset(dir.path(), options);
+  EXPECT_TRUE(wrong.takes.empty());
+  ASSERT_FALSE(wrong.skipped.empty());
+  EXPECT_THAT(wrong.skipped.front().second, HasSubstr("no frame 'flange' in the recording's tf"));
+}
+
 // The bundle weighs each robot pose by the arm's stated accuracy. On an arm five times less
 // accurate than the default assumes (1 mm, 0.1 deg per axis, a cobot's class), the budget the
 // dataset states (the simulator writes what it drew from) keeps the bundle's standard deviations

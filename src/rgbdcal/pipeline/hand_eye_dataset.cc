@@ -255,7 +255,7 @@ HandEyeData ReadHandEyeDataset(const fs::path& dir, const HandEyeDatasetOptions&
   std::vector<const DatasetView*> views;
   for (const DatasetSet& set : index.sets) {
     for (const auto& [camera, view] : set.views) {
-      if (view.robot_pose.empty()) {
+      if (view.robot_pose.empty() && !index.config.robot_poses_from_tf) {
         throw InputError(view.recording, "recording without its robtarget " +
                                              view.recording.stem().string() + ".txt");
       }
@@ -274,7 +274,6 @@ HandEyeData ReadHandEyeDataset(const fs::path& dir, const HandEyeDatasetOptions&
         HandEyeView& view = data.views[i];
         view.name = views[i]->recording.stem().string();
         view.pose.name = view.name;
-        view.pose.base_from_tcp = ReadRobTargetFile(views[i]->robot_pose, index.config.robot_pose);
         const std::unique_ptr<RgbdSource> source = OpenRgbdSource(views[i]->recording);
         if (source->NumFrames() == 0) {
           view.reason = "no frames";
@@ -282,6 +281,13 @@ HandEyeData ReadHandEyeDataset(const fs::path& dir, const HandEyeDatasetOptions&
           return;
         }
         const RgbdFrame frame = source->ReadFrame(source->NumFrames() - 1);
+        if (const auto& tf = index.config.robot_poses_from_tf) {
+          view.pose.base_from_tcp = source->RecordedTransform(tf->base_frame, tf->tcp_frame,
+                                                              frame.color.stamp.timestamp_ms);
+        } else {
+          view.pose.base_from_tcp =
+              ReadRobTargetFile(views[i]->robot_pose, index.config.robot_pose);
+        }
         RgbdGeometry geometry = source->geometry();
         geometry.color_intrinsics =
             ColorIntrinsicsFor(index.config, geometry.color_intrinsics, views[i]->recording);

@@ -588,6 +588,44 @@ TEST(HandEyeDatasetTest, EyeToHandFolder) {
   fs::remove_all(dir);
 }
 
+// A hand-eye folder of ROS camera-driver recordings whose robot poses are in their /tf (no robot
+// pose files) gives the poses, and so the calibration, of robtarget files: to their rounding.
+TEST(HandEyeDatasetTest, RobotPosesFromTheRecordingsTf) {
+  const fs::path files = fs::path(::testing::TempDir()) / "rgbdcal_handeye_files_test";
+  const fs::path tf = fs::path(::testing::TempDir()) / "rgbdcal_handeye_tf_test";
+  for (const bool from_tf : {false, true}) {
+    fs::remove_all(from_tf ? tf : files);
+    sim::SimulateOptions simulate;
+    simulate.scenario.scenario = "handeye";
+    simulate.scenario.handeye_poses = 12;
+    simulate.scenario.width = 640;
+    simulate.scenario.height = 360;
+    simulate.frames = 1;
+    simulate.progress.enabled = false;
+    simulate.recording = sim::RecordingFormat::kRos;
+    simulate.robot_poses_from_tf = from_tf;
+    sim::SimulateDataset(simulate, from_tf ? tf : files);
+  }
+  EXPECT_FALSE(fs::exists(tf / "handeye_0_1.txt"));
+  const HandEyeData a = ReadHandEyeDataset(files);
+  const HandEyeData b = ReadHandEyeDataset(tf);
+  ASSERT_EQ(a.views.size(), 12u);
+  ASSERT_EQ(b.views.size(), a.views.size());
+  for (size_t i = 0; i < a.views.size(); ++i) {
+    EXPECT_THAT(b.views[i].pose.base_from_tcp,
+                Rigid3dNear(a.views[i].pose.base_from_tcp, 1e-8, 1e-6))
+        << a.views[i].name;
+  }
+  const HandEyeCalibration ca = CalibrateHandEye(a, {});
+  const HandEyeCalibration cb = CalibrateHandEye(b, {});
+  ASSERT_GE(ca.best, 0);
+  ASSERT_EQ(cb.best, ca.best);
+  EXPECT_THAT(cb.methods[static_cast<size_t>(cb.best)].x,
+              Rigid3dNear(ca.methods[static_cast<size_t>(ca.best)].x, 1e-6, 1e-5));
+  fs::remove_all(files);
+  fs::remove_all(tf);
+}
+
 // Real data: MoveIt Calibration's 50 eye-to-hand samples (tests/data/moveit/README.md). Its test
 // expects base_from_cam at t = (0.659, -0.249, 0.830) m and Euler XYZ (0.230, -2.540, 1.950) rad,
 // each within a relative 0.01 (Eigen isApprox): ~11.6 mm and, for the rotation, ~0.032 rad.

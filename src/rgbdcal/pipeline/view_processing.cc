@@ -170,7 +170,12 @@ ViewData ProcessView(const DatasetView& view, const DatasetConfig& config,
         points.no_depth = lifted.summary.num_no_depth;
       }
     }
-    if (!view.robot_pose.empty()) {
+    if (config.robot_poses_from_tf) {
+      // Where the arm stood when the colour frame used was exposed.
+      data.base_from_tcp = source->RecordedTransform(config.robot_poses_from_tf->base_frame,
+                                                     config.robot_poses_from_tf->tcp_frame,
+                                                     color.stamp.timestamp_ms);
+    } else if (!view.robot_pose.empty()) {
       data.base_from_tcp = ReadRobTargetFile(view.robot_pose, config.robot_pose);
     }
     data.timings_ms["estimate"] = MsSince(start);

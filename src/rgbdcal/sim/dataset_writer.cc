@@ -152,12 +152,20 @@ void WriteView(const Scenario& scenario, const CameraRays& rays, const ScenarioV
         aligned.stamp = depth.stamp;
         depth = std::move(aligned);
       }
-      writer.WriteDepth(depth, frame_time_ns(k));
-      writer.WriteColor(color, frame_time_ns(k) + 500000);
+      // The arm's pose as robot_state_publisher broadcasts it, around each frame's stamps.
+      const uint64_t t = frame_time_ns(k);
+      writer.WriteTransform("base_link", "tool0", view.base_from_tcp_reported,
+                            depth.stamp.timestamp_ms - 10, t);
+      writer.WriteDepth(depth, t);
+      writer.WriteColor(color, t + 500000);
+      writer.WriteTransform("base_link", "tool0", view.base_from_tcp_reported,
+                            color.stamp.timestamp_ms + 10, t + 600000);
     }
     writer.Close();
   }
-  WriteFileAtomically(out_dir / (stem + ".txt"), FormatRobTarget(view.base_from_tcp_reported));
+  if (!options.robot_poses_from_tf) {
+    WriteFileAtomically(out_dir / (stem + ".txt"), FormatRobTarget(view.base_from_tcp_reported));
+  }
 }
 
 std::string ConfigYaml(const Scenario& scenario, const SimulateOptions& options) {
@@ -167,8 +175,11 @@ std::string ConfigYaml(const Scenario& scenario, const SimulateOptions& options)
        << "# Frames: transforms are target_from_source (x_in_target = R x_in_source + t), metres;\n"
        << "# cam = the colour camera's optical frame; robtargets are mm with quaternions w,x,y,z.\n"
        << "prefix: " << scenario.prefix << "\n"
-       << "# The robot pose files: ABB robtargets (the defaults, written out).\n"
-       << "conventions: {robot_position_unit: mm, robot_rotation: quaternion_wxyz}\n"
+       << (options.robot_poses_from_tf
+               ? "# The robot poses: each recording's /tf, at its colour frame.\n"
+                 "robot_poses_from_tf: {base_frame: base_link, tcp_frame: tool0}\n"
+               : "# The robot pose files: ABB robtargets (the defaults, written out).\n"
+                 "conventions: {robot_position_unit: mm, robot_rotation: quaternion_wxyz}\n")
        << "rig:\n"
        << Indent(RigToYaml(scenario.rig_nominal), "  ")
        << (scenario.eye_to_hand ? "configuration: eye_to_hand  # the camera fixed, the board on "
@@ -320,6 +331,11 @@ std::optional<RecordingFormat> ParseRecordingFormat(const std::string& name) {
 void SimulateOptions::Check() const {
   scenario.Check();
   if (frames < 1 || frames > 300) throw InputError("--frames must be between 1 and 300");
+  if (robot_poses_from_tf && recording == RecordingFormat::kRealSense) {
+    throw InputError(
+        "--robot-poses tf needs --recording ros or ros-aligned (an SDK recording "
+        "holds no tf)");
+  }
   if (threads < 0) throw InputError("--threads must be >= 0");
 }
 

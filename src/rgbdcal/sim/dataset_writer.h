@@ -52,6 +52,10 @@ struct SimulateOptions {
   // to the dataset folder) as its tcp_from_cam instead of the scenario's perturbed truth.
   std::string tcp_from_cam_file;
   RecordingFormat recording = RecordingFormat::kRealSense;
+  // With a ROS format, the reported robot poses go into each recording's /tf (base_link -> tool0,
+  // around every frame) as well. True: only there; rgbdcal.yaml then says robot_poses_from_tf and
+  // no robot pose files are written.
+  bool robot_poses_from_tf = false;
 
   void Check() const;  // throws InputError
 };
