@@ -260,6 +260,20 @@ EvaluationResult EvaluateDataset(const fs::path& dir, const EvaluateOptions& opt
       entry["corners_with_depth_filters_" + variant] = points.points.size();
       entry["corners_without_depth_filters_" + variant] = points.no_depth;
     }
+    if (view.robot_moved_mm) {
+      entry["robot_moved_mm"] = *view.robot_moved_mm;
+      entry["robot_moved_deg"] = *view.robot_moved_deg;
+      // Twice an industrial arm's repeatability, or a twentieth of a degree.
+      if (*view.robot_moved_mm > 0.1 || *view.robot_moved_deg > 0.05) {
+        char text[256];
+        std::snprintf(text, sizeof(text),
+                      "%s: the robot moved %.2f mm, %.3f deg (its tf) over the frames the "
+                      "temporal filter used; the filtered depth mixes those poses",
+                      view.file.filename().string().c_str(), *view.robot_moved_mm,
+                      *view.robot_moved_deg);
+        result.warnings.push_back(text);
+      }
+    }
     result.views.push_back(entry);
   }
   // The camera positions every complete set must have: those that appear in any set.

@@ -14,7 +14,9 @@
 
 #include "rgbdcal/geometry/rigid3_matchers.h"
 #include "rgbdcal/io/bag_test_util.h"
+#include "rgbdcal/io/realsense_bag.h"
 #include "rgbdcal/io/robtarget.h"
+#include "rgbdcal/io/ros_camera_bag.h"
 #include "rgbdcal/pipeline/fuse.h"
 #include "rgbdcal/pipeline/view_processing.h"
 #include "rgbdcal/sim/dataset_writer.h"
@@ -465,6 +467,57 @@ TEST_F(EvaluateSimulated, RobotPosesFromTheRecordingsTfGiveTheSamePoses) {
   EXPECT_TRUE(wrong.takes.empty());
   ASSERT_FALSE(wrong.skipped.empty());
   EXPECT_THAT(wrong.skipped.front().second, HasSubstr("no frame 'flange' in the recording's tf"));
+}
+
+// An arm that moves while a view is recorded (its /tf says so) is named: the temporal filter mixes
+// the depth of those poses. One view is rewritten with its TCP moving 1 mm per frame.
+TEST(EvaluateRobotTf, AnArmMovingDuringAViewIsNamed) {
+  TempDir dir("evaluate_ros_moving");
+  sim::SimulateOptions simulate;
+  simulate.scenario.sets = 1;
+  simulate.frames = 3;
+  simulate.progress.enabled = false;
+  simulate.recording = sim::RecordingFormat::kRos;
+  simulate.robot_poses_from_tf = true;
+  sim::SimulateDataset(simulate, dir.path());
+  const fs::path moved = dir.path() / "cuboid_2_1.bag";
+  const fs::path copy = dir.path() / "original.bag.keep";
+  fs::rename(moved, copy);
+  {
+    const RealSenseBagReader reader(copy);
+    RosCameraBagWriter writer(moved, reader.Geometry());
+    const Rigid3d base_from_tool0 = reader.RecordedTransform(
+        "base_link", "tool0", reader.ReadFrameSet(0).frame.color.stamp.timestamp_ms);
+    for (size_t k = 0; k < reader.FrameSetCount(); ++k) {
+      const RgbdFrame frame = reader.ReadFrameSet(k).frame;
+      const Rigid3d moving(base_from_tool0.rotation,
+                           base_from_tool0.translation + Eigen::Vector3d(1e-3 * k, 0, 0));
+      const uint64_t t = 1000 + k * 33333333;
+      writer.WriteTransform("base_link", "tool0", moving, frame.depth.stamp.timestamp_ms - 1, t);
+      writer.WriteDepth(frame.depth, t + 1);
+      writer.WriteColor(frame.color, t + 2);
+      writer.WriteTransform("base_link", "tool0", moving, frame.color.stamp.timestamp_ms + 1,
+                            t + 3);
+    }
+    writer.Close();
+  }
+  fs::remove(copy);
+  EvaluateOptions options;
+  options.filters = "on";
+  options.methods = {"tcp"};
+  options.progress.enabled = false;
+  const EvaluationResult result = EvaluateDataset(dir.path(), options);
+  ASSERT_TRUE(result.skipped.empty());
+  std::vector<std::string> moving;
+  for (const std::string& warning : result.warnings) {
+    if (warning.find("the robot moved") != std::string::npos) moving.push_back(warning);
+  }
+  ASSERT_EQ(moving.size(), 1u) << ::testing::PrintToString(result.warnings);
+  EXPECT_THAT(moving[0], HasSubstr("cuboid_2_1.bag: the robot moved 2.00 mm, 0.000 deg"));
+  for (const json& view : result.views) {
+    const double expected_mm = view["file"] == "cuboid_2_1.bag" ? 2.0 : 0.0;
+    EXPECT_NEAR(view["robot_moved_mm"].get<double>(), expected_mm, 1e-9) << view["file"];
+  }
 }
 
 // The bundle weighs each robot pose by the arm's stated accuracy. On an arm five times less

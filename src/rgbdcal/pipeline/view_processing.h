@@ -43,6 +43,9 @@ struct ViewData {
   bool ok = false;
   std::string error;
   std::optional<Rigid3d> base_from_tcp;
+  // Robot poses from the recording's tf: how far the TCP moved from the first frame used (the
+  // temporal filter's first) to the one evaluated; absent with robot pose files or one frame.
+  std::optional<double> robot_moved_mm, robot_moved_deg;
   int board = -1;
   std::optional<Rigid3d> cam_from_board;
   double pnp_rms_px = 0;
