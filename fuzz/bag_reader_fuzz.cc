@@ -41,6 +41,13 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     if (reader.FindStream(rgbdcal::StreamType::kDepth) &&
         reader.FindStream(rgbdcal::StreamType::kColor)) {
       reader.Geometry();
+      if (reader.info().layout == "ros") {
+        try {  // a robot's pose from the tf, at a frame's stamp
+          const double stamp_ms = reader.ReadFrameSet(0).frame.color.stamp.timestamp_ms;
+          reader.RecordedTransform("base_link", "tool0", stamp_ms);
+        } catch (const rgbdcal::InputError&) {
+        }
+      }
       for (size_t k = 0; k < reader.FrameSetCount(); ++k) {
         try {
           reader.ReadFrameSet(k);

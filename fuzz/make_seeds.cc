@@ -70,6 +70,21 @@ void BagSeeds(const fs::path& dir) {
                                CV_16UC1, cv::Scalar(1000));
   }
   WriteRosCameraBag(dir / "ros_aligned.bag", geometry, aligned, ros);
+  // Raw depth with the robot's /tf around each frame.
+  RosCameraBagOptions with_tf;
+  with_tf.lz4 = false;
+  RosCameraBagWriter writer(dir / "ros_tf.bag", geometry, with_tf);
+  for (size_t k = 0; k < frames.size(); ++k) {
+    const uint64_t t = 1000 + k * 33333333;
+    const Rigid3d base_from_tool0 = Pose(0.1, 0.5, 0.2, 1.0 + k, 0.5, 0.2, 1.0);
+    writer.WriteTransform("base_link", "tool0", base_from_tool0,
+                          frames[k].depth.stamp.timestamp_ms - 1, t);
+    writer.WriteDepth(frames[k].depth, t + 1);
+    writer.WriteColor(frames[k].color, t + 2);
+    writer.WriteTransform("base_link", "tool0", base_from_tool0,
+                          frames[k].color.stamp.timestamp_ms + 1, t + 3);
+  }
+  writer.Close();
 }
 
 void RobTargetSeeds(const fs::path& dir) {

@@ -51,7 +51,9 @@ const std::vector<Command>& Commands() {
   static const std::vector<Command> commands = {
       {"demo", "Simulate the paper's cell, evaluate every method, compare with the paper",
        &SetupDemo},
-      {"inspect", "Show what a RealSense recording holds: device, streams, intrinsics, extrinsics",
+      {"inspect",
+       "Show what a recording holds (RealSense SDK or ROS camera driver): streams, intrinsics, "
+       "extrinsics",
        &SetupInspect},
       {"export", "Write a recording as colour PNGs, 16-bit depth PNGs and intrinsics.json",
        &SetupExport},
