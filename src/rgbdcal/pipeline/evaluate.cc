@@ -466,8 +466,8 @@ EvaluationResult EvaluateDataset(const fs::path& dir, const EvaluateOptions& opt
                 const double e = Distance(pose * depth.Apply(point_in_cam), target->second);
                 // The anchor against its own points, which the paper's program skips as the
                 // errors that are exactly 0. Its chain through its own face is the identity only
-                // to rounding, so "exactly" is a nanometre here: otherwise which of its points
-                // count would depend on the last bit of the depth units.
+                // to rounding (errors of ~1e-16 m), so they are found by what they are: counted,
+                // they were zeros that lowered tcp's and the rig chain's RMSE by ~9 %.
                 if (reference == "paper" && camera == anchor && e < 1e-9) continue;
                 set_errors.push_back(e);
                 camera_errors[{method, reference, variant, camera}].push_back(e);
