@@ -6,7 +6,9 @@
 // report bytes_per_second of pixel data (30 x (1280 x 720 x 2 + 1280 x 720 x 3) bytes), so their
 // ratio is the reader's overhead. BM_BagIterate300Frames streams a 300-frame recording frame by
 // frame and reports the process's peak resident memory (run it alone for a meaningful figure:
-// --benchmark_filter=BM_BagIterate300Frames).
+// --benchmark_filter=BM_BagIterate300Frames). BM_RosBagReadAllFrames reads the same 30 frames
+// recorded as a ROS camera driver records them (ros_camera_bag.h), opening included: its ratio to
+// BM_BagReadAllFrames is what that layout costs.
 #include <benchmark/benchmark.h>
 #include <lz4frame.h>
 #include <sys/resource.h>
@@ -19,6 +21,7 @@
 
 #include "rgbdcal/io/bag_container.h"
 #include "rgbdcal/io/realsense_bag.h"
+#include "rgbdcal/io/ros_camera_bag.h"
 
 namespace rgbdcal {
 namespace {
@@ -50,26 +53,36 @@ RgbdFrame SyntheticFrame(int k, std::mt19937& rng) {
   return frame;
 }
 
-fs::path WriteRecording(int frames) {
-  const fs::path path = fs::temp_directory_path() / ("rgbdcal_bench_" + std::to_string(frames) +
-                                                     "_" + std::to_string(::getpid()) + ".bag");
-  if (fs::exists(path)) return path;
+RgbdGeometry BenchGeometry() {
   RgbdGeometry geometry;
   geometry.depth_intrinsics = {
       kWidth, kHeight, 942.8, 942.8, 640, 360, DistortionModel::kBrownConrady, {}};
   geometry.color_intrinsics = {
       kWidth, kHeight, 921, 920, 641, 359, DistortionModel::kInverseBrownConrady, {}};
   geometry.color_from_depth.translation = Eigen::Vector3d(0.015, 0, 0);
+  return geometry;
+}
+
+// Eight distinct frames: the content statistics matter, not uniqueness, and generating 300 noisy
+// frames would dominate the set-up.
+std::vector<RgbdFrame> DistinctFrames(int frames) {
+  std::mt19937 rng(415);
+  std::vector<RgbdFrame> distinct;
+  for (int k = 0; k < std::min(frames, 8); ++k) distinct.push_back(SyntheticFrame(k, rng));
+  return distinct;
+}
+
+fs::path WriteRecording(int frames) {
+  const fs::path path = fs::temp_directory_path() / ("rgbdcal_bench_" + std::to_string(frames) +
+                                                     "_" + std::to_string(::getpid()) + ".bag");
+  if (fs::exists(path)) return path;
+  const RgbdGeometry geometry = BenchGeometry();
   RealSenseBagWriter writer(path);
   const int depth = writer.AddStream(StreamType::kDepth, 0, PixelFormat::kZ16,
                                      geometry.depth_intrinsics, Rigid3d::Identity());
   const int color = writer.AddStream(StreamType::kColor, 0, PixelFormat::kRgb8,
                                      geometry.color_intrinsics, geometry.color_from_depth);
-  std::mt19937 rng(415);
-  // Eight distinct frames, repeated: the content statistics matter, not uniqueness, and generating
-  // 300 noisy frames would dominate the set-up.
-  std::vector<RgbdFrame> distinct;
-  for (int k = 0; k < std::min(frames, 8); ++k) distinct.push_back(SyntheticFrame(k, rng));
+  const std::vector<RgbdFrame> distinct = DistinctFrames(frames);
   for (int k = 0; k < frames; ++k) {
     const RgbdFrame& frame = distinct[static_cast<size_t>(k) % distinct.size()];
     const uint64_t t = 1000 + static_cast<uint64_t>(k) * 33333333;
@@ -81,9 +94,28 @@ fs::path WriteRecording(int frames) {
   return path;
 }
 
+// The same frames as realsense-ros records them: raw depth, colour and /tf_static.
+fs::path WriteRosRecording(int frames) {
+  const fs::path path = fs::temp_directory_path() / ("rgbdcal_bench_ros_" + std::to_string(frames) +
+                                                     "_" + std::to_string(::getpid()) + ".bag");
+  if (fs::exists(path)) return path;
+  RosCameraBagWriter writer(path, BenchGeometry());
+  const std::vector<RgbdFrame> distinct = DistinctFrames(frames);
+  for (int k = 0; k < frames; ++k) {
+    RgbdFrame frame = distinct[static_cast<size_t>(k) % distinct.size()];
+    const uint64_t t = 1000 + static_cast<uint64_t>(k) * 33333333;
+    frame.depth.stamp = {static_cast<uint64_t>(k), t * 1e-6};
+    frame.color.stamp = {static_cast<uint64_t>(k), t * 1e-6 + 1};
+    writer.WriteDepth(frame.depth, t);
+    writer.WriteColor(frame.color, t + 1000000);
+  }
+  writer.Close();
+  return path;
+}
+
 // Written once per process and removed at exit.
 struct TemporaryRecording {
-  explicit TemporaryRecording(int frames) : path(WriteRecording(frames)) {}
+  explicit TemporaryRecording(fs::path written) : path(std::move(written)) {}
   ~TemporaryRecording() {
     std::error_code ec;
     fs::remove(path, ec);
@@ -92,14 +124,18 @@ struct TemporaryRecording {
 };
 
 const fs::path& Recording30() {
-  static const TemporaryRecording recording(30);
+  static const TemporaryRecording recording(WriteRecording(30));
+  return recording.path;
+}
+
+const fs::path& RosRecording30() {
+  static const TemporaryRecording recording(WriteRosRecording(30));
   return recording.path;
 }
 
 constexpr int64_t kPixelBytesPerFrame = int64_t{kWidth} * kHeight * (2 + 3);
 
-void BM_BagReadAllFrames(benchmark::State& state) {
-  const fs::path& path = Recording30();
+void ReadAllFrames(benchmark::State& state, const fs::path& path) {
   size_t frames = 0;
   for (auto _ : state) {
     const RealSenseBagReader reader(path);
@@ -114,7 +150,12 @@ void BM_BagReadAllFrames(benchmark::State& state) {
   state.SetBytesProcessed(state.iterations() * 30 * kPixelBytesPerFrame);
   state.counters["frames"] = static_cast<double>(frames);
 }
+
+void BM_BagReadAllFrames(benchmark::State& state) { ReadAllFrames(state, Recording30()); }
 BENCHMARK(BM_BagReadAllFrames)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_RosBagReadAllFrames(benchmark::State& state) { ReadAllFrames(state, RosRecording30()); }
+BENCHMARK(BM_RosBagReadAllFrames)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_BagLz4DecompressOnly(benchmark::State& state) {
   const fs::path& path = Recording30();

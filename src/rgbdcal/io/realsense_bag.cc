@@ -663,9 +663,17 @@ void RealSenseBagReader::Impl::OpenRosCamera(
     if (!format) Fail(image.topic, "unknown encoding '" + image.encoding + "'");
     stream.format = type == StreamType::kDepth ? PixelFormat::kZ16 : *format;
 
-    const auto camera_infos = ReadTopic<sensor_msgs::CameraInfo>(image.camera_info_topic);
-    if (camera_infos.empty()) Fail(image.camera_info_topic, "camera_info topic has no message");
-    const sensor_msgs::CameraInfo& camera_info = *camera_infos.front().second;
+    // The first camera_info only: a driver publishes one beside every frame, in the chunks of the
+    // images, and decoding them all would decompress the whole recording once more.
+    boost::shared_ptr<sensor_msgs::CameraInfo> first_info;
+    {
+      rosbag::View view(bag, rosbag::TopicQuery(image.camera_info_topic));
+      if (view.begin() == view.end()) {
+        Fail(image.camera_info_topic, "camera_info topic has no message");
+      }
+      first_info = Instantiate<sensor_msgs::CameraInfo>(*view.begin(), image.camera_info_topic);
+    }
+    const sensor_msgs::CameraInfo& camera_info = *first_info;
     const std::string& what = image.camera_info_topic;
     if (camera_info.K[0] == 0) Fail(what, "the camera is not calibrated (K is zero)");
     if (camera_info.binning_x > 1 || camera_info.binning_y > 1 || camera_info.roi.width > 0 ||
