@@ -2,7 +2,12 @@
 
 #include <console_bridge/console.h>
 
+#include <stdexcept>
+#include <string>
+#include <system_error>
 #include <vector>
+
+#include "rgbdcal/util/error.h"
 
 namespace rgbdcal::internal {
 
@@ -36,6 +41,40 @@ LockedBag::~LockedBag() {
     return;
   }
   bag_.reset();
+}
+
+void ThrowBagWriteError(const AtomicOutputPath& output, const rosbag::BagException& e) {
+  std::string why = std::string("cannot write: ") + e.what();
+  std::error_code ec;
+  const std::filesystem::space_info space =
+      std::filesystem::space(output.temp_path().parent_path(), ec);
+  if (!ec && space.available < (1u << 20)) why += " (the disk is full)";
+  throw InputError(output.path(), why);
+}
+
+ros::Time RosTimeFromMs(double timestamp_ms) { return ros::Time().fromSec(timestamp_ms * 1e-3); }
+
+geometry_msgs::Transform ToRosTransform(const Rigid3d& transform) {
+  geometry_msgs::Transform tf;
+  tf.translation.x = transform.translation.x();
+  tf.translation.y = transform.translation.y();
+  tf.translation.z = transform.translation.z();
+  tf.rotation.x = transform.rotation.x();
+  tf.rotation.y = transform.rotation.y();
+  tf.rotation.z = transform.rotation.z();
+  tf.rotation.w = transform.rotation.w();
+  return tf;
+}
+
+Rigid3d FromRosTransform(const geometry_msgs::Transform& tf) {
+  // q and -q are the same rotation (the SDK may store either, A.9); Rigid3d normalises.
+  const Rigid3d transform = Rigid3d::FromQuaternionXyzw(
+      tf.rotation.x, tf.rotation.y, tf.rotation.z, tf.rotation.w,
+      Eigen::Vector3d(tf.translation.x, tf.translation.y, tf.translation.z));
+  if (!transform.translation.allFinite()) {
+    throw std::invalid_argument("translation is not finite");
+  }
+  return transform;
 }
 
 }  // namespace rgbdcal::internal

@@ -1,11 +1,16 @@
-// The ROS bag library, shared by the readers and writers of io/ (internal: nothing outside io/
-// includes ROS headers).
+// The ROS bag library and the ROS types both bag layouts share, for the readers and writers of
+// io/ (internal: nothing outside io/ includes ROS headers).
 #pragma once
 
+#include <geometry_msgs/Transform.h>
+#include <ros/time.h>
 #include <rosbag/bag.h>
 
 #include <memory>
 #include <mutex>
+
+#include "rgbdcal/geometry/rigid3.h"
+#include "rgbdcal/util/atomic_file.h"
 
 namespace rgbdcal::internal {
 
@@ -29,5 +34,17 @@ class LockedBag {
  private:
   std::unique_ptr<rosbag::Bag> bag_;
 };
+
+// The InputError of a failed write into `output`'s temporary file. rosbag reports a full disk as
+// a failed compression or write: it says so when it is.
+[[noreturn]] void ThrowBagWriteError(const AtomicOutputPath& output, const rosbag::BagException& e);
+
+// A frame's header stamp from its timestamp in milliseconds.
+ros::Time RosTimeFromMs(double timestamp_ms);
+
+// geometry_msgs/Transform <-> Rigid3d. FromRosTransform throws std::invalid_argument for a
+// rotation that is not a quaternion (zero, not finite) or a translation that is not finite.
+geometry_msgs::Transform ToRosTransform(const Rigid3d& transform);
+Rigid3d FromRosTransform(const geometry_msgs::Transform& transform);
 
 }  // namespace rgbdcal::internal

@@ -13,6 +13,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <functional>
 #include <mutex>
 #include <opencv2/imgproc.hpp>
 #include <regex>
@@ -122,9 +123,9 @@ double ToSeconds(const ros::Time& time) { return time.sec + time.nsec * 1e-9; }
 
 // ROS deserialisation sizes a vector of fixed-size elements before it checks that the bytes are
 // there, so a corrupt length makes it allocate and zero gigabytes (found by the bag fuzzer: a
-// CameraInfo whose D declared ~900 million doubles). CameraInfo is the one standard message read
-// here with such a vector (RsImage has a serializer of its own), so its wire layout is walked
-// first: header, height, width, distortion_model, D, K, R, P, binning, roi.
+// CameraInfo whose D declared ~900 million doubles). CameraInfo and tf2_msgs/TFMessage are the
+// standard messages read here with such a vector (RsImage has a serializer of its own), so their
+// wire layouts are walked first.
 class WireWalker {
  public:
   WireWalker(const uint8_t* data, size_t size) : data_(data), left_(size) {}
@@ -153,11 +154,14 @@ class WireWalker {
   size_t left_;
 };
 
-// "" when the message's lengths fit in it, else the problem.
-std::string CameraInfoWireProblem(const rosbag::MessageInstance& instance) {
-  // A camera info is a few hundred bytes (its D a handful of doubles).
-  if (instance.size() > (1u << 20))
-    return "corrupt data: camera info of " + std::to_string(instance.size()) + " bytes";
+// "" when `walk` finds the message's declared lengths within its own bytes, else the problem.
+// `name` and `max_bytes` say what the message is and how large one can reasonably be.
+std::string WireProblem(const rosbag::MessageInstance& instance, const char* name,
+                        uint32_t max_bytes, const std::function<bool(WireWalker&)>& walk) {
+  if (instance.size() > max_bytes) {
+    return std::string("corrupt data: ") + name + " of " + std::to_string(instance.size()) +
+           " bytes";
+  }
   std::vector<uint8_t> bytes(instance.size());
   try {
     ros::serialization::OStream stream(bytes.data(), static_cast<uint32_t>(bytes.size()));
@@ -166,35 +170,33 @@ std::string CameraInfoWireProblem(const rosbag::MessageInstance& instance) {
     return std::string("corrupt data: ") + e.what();
   }
   WireWalker wire(bytes.data(), bytes.size());
-  const bool ok = wire.Skip(12) && wire.String() &&  // header: seq, stamp; frame_id
-                  wire.Skip(8) && wire.String() &&   // height, width; distortion_model
-                  wire.Array(8) &&                   // D
-                  wire.Skip(8 * (9 + 9 + 12)) &&     // K, R, P
-                  wire.Skip(8) && wire.Skip(17);     // binning; roi
-  return ok ? "" : "corrupt data: camera info is shorter than the lengths it declares";
+  return walk(wire)
+             ? ""
+             : std::string("corrupt data: ") + name + " is shorter than the lengths it declares";
 }
 
-// The same for tf2_msgs/TFMessage, a vector of TransformStamped (header, child_frame_id,
-// transform): each element has at least 12 + 4 + 4 + 56 bytes, so a count is checked against
-// what is left before ROS sizes the vector by it.
+// A camera info is a few hundred bytes (its D a handful of doubles).
+std::string CameraInfoWireProblem(const rosbag::MessageInstance& instance) {
+  return WireProblem(instance, "camera info", 1u << 20, [](WireWalker& wire) {
+    return wire.Skip(12) && wire.String() &&  // header: seq, stamp; frame_id
+           wire.Skip(8) && wire.String() &&   // height, width; distortion_model
+           wire.Array(8) &&                   // D
+           wire.Skip(8 * (9 + 9 + 12)) &&     // K, R, P
+           wire.Skip(8) && wire.Skip(17);     // binning; roi
+  });
+}
+
+// tf2_msgs/TFMessage is a vector of TransformStamped (header, child_frame_id, transform), each
+// at least 12 + 4 + 4 + 56 bytes: its count is walked before ROS sizes the vector by it.
 std::string TfMessageWireProblem(const rosbag::MessageInstance& instance) {
-  if (instance.size() > (64u << 20)) {
-    return "corrupt data: tf message of " + std::to_string(instance.size()) + " bytes";
-  }
-  std::vector<uint8_t> bytes(instance.size());
-  try {
-    ros::serialization::OStream stream(bytes.data(), static_cast<uint32_t>(bytes.size()));
-    instance.write(stream);
-  } catch (const std::exception& e) {
-    return std::string("corrupt data: ") + e.what();
-  }
-  WireWalker wire(bytes.data(), bytes.size());
-  uint32_t count = 0;
-  bool ok = wire.Length(&count);
-  for (uint32_t i = 0; ok && i < count; ++i) {
-    ok = wire.Skip(12) && wire.String() && wire.String() && wire.Skip(56);
-  }
-  return ok ? "" : "corrupt data: tf message is shorter than the lengths it declares";
+  return WireProblem(instance, "tf message", 64u << 20, [](WireWalker& wire) {
+    uint32_t count = 0;
+    bool ok = wire.Length(&count);
+    for (uint32_t i = 0; ok && i < count; ++i) {
+      ok = wire.Skip(12) && wire.String() && wire.String() && wire.Skip(56);
+    }
+    return ok;
+  });
 }
 
 struct RealSenseBagReader::Impl {
@@ -269,6 +271,16 @@ struct RealSenseBagReader::Impl {
                      "), expected " + ros::message_traits::datatype<T>());
     }
     return message;
+  }
+
+  // The format of a frame of a stream of `type` in `encoding`. The SDK's encodings tell Z16 from
+  // Y16; a ROS driver's 16-bit depth is "16UC1" or "mono16", both Z16.
+  std::optional<PixelFormat> StreamFormat(StreamType type, const std::string& encoding) const {
+    const std::optional<PixelFormat> format = PixelFormatFromEncoding(encoding);
+    if (info.layout == "ros" && type == StreamType::kDepth && format == PixelFormat::kY16) {
+      return PixelFormat::kZ16;
+    }
+    return format;
   }
 
   void Open();
@@ -518,17 +530,10 @@ void RealSenseBagReader::Impl::ReadStreams(
       }
       const auto transforms = ReadTopic<geometry_msgs::Transform>(tf_topics.front());
       if (transforms.empty()) Fail(tf_topics.front(), "tf topic has no message");
-      const geometry_msgs::Transform& tf = *transforms.front().second;
       try {
-        // The SDK may store -q (A.9); Rigid3d normalises and q, -q are the same rotation.
-        stream.stream_from_reference = Rigid3d::FromQuaternionXyzw(
-            tf.rotation.x, tf.rotation.y, tf.rotation.z, tf.rotation.w,
-            Eigen::Vector3d(tf.translation.x, tf.translation.y, tf.translation.z));
+        stream.stream_from_reference = internal::FromRosTransform(*transforms.front().second);
       } catch (const std::invalid_argument& e) {
         Fail(tf_topics.front(), e.what());
-      }
-      if (!stream.stream_from_reference.translation.allFinite()) {
-        Fail(tf_topics.front(), "translation is not finite");
       }
     }
 
@@ -579,21 +584,17 @@ void RealSenseBagReader::Impl::OpenRosCamera(
                               ", not tf2_msgs/TFMessage: ignored");
       continue;
     }
+    const bool is_static = std::string(tf_topic) == "/tf_static";
     for (const auto& [time, message] : ReadTopic<tf2_msgs::TFMessage>(tf_topic)) {
       for (const geometry_msgs::TransformStamped& tf : message->transforms) {
-        const std::string what =
-            std::string(tf_topic) + " " + tf.header.frame_id + " -> " + tf.child_frame_id;
-        const geometry_msgs::Transform& t = tf.transform;
         Rigid3d parent_from_child;
         try {
-          parent_from_child = Rigid3d::FromQuaternionXyzw(
-              t.rotation.x, t.rotation.y, t.rotation.z, t.rotation.w,
-              Eigen::Vector3d(t.translation.x, t.translation.y, t.translation.z));
+          parent_from_child = internal::FromRosTransform(tf.transform);
         } catch (const std::invalid_argument& e) {
-          Fail(what, e.what());
+          Fail(std::string(tf_topic) + " " + tf.header.frame_id + " -> " + tf.child_frame_id,
+               e.what());
         }
-        if (!parent_from_child.translation.allFinite()) Fail(what, "translation is not finite");
-        if (std::string(tf_topic) == "/tf_static") {
+        if (is_static) {
           tree.Add(tf.header.frame_id, tf.child_frame_id, parent_from_child);
         } else {
           tree.AddAt(tf.header.frame_id, tf.child_frame_id, parent_from_child,
@@ -622,9 +623,7 @@ void RealSenseBagReader::Impl::OpenRosCamera(
       image.camera_info_topic = info_topic;
     }
     image.encoding = header->encoding;
-    image.frame_id = header->frame_id.empty() || header->frame_id.front() != '/'
-                         ? header->frame_id
-                         : header->frame_id.substr(1);
+    image.frame_id = RosFrameName(header->frame_id);
     image.width = static_cast<int>(header->width);
     image.height = static_cast<int>(header->height);
     image.frames = messages.size();
@@ -659,9 +658,9 @@ void RealSenseBagReader::Impl::OpenRosCamera(
     stream.topic = image.topic;
     stream.data_topic = image.topic;
     stream.camera_info_topic = image.camera_info_topic;
-    const std::optional<PixelFormat> format = PixelFormatFromEncoding(image.encoding);
+    const std::optional<PixelFormat> format = StreamFormat(type, image.encoding);
     if (!format) Fail(image.topic, "unknown encoding '" + image.encoding + "'");
-    stream.format = type == StreamType::kDepth ? PixelFormat::kZ16 : *format;
+    stream.format = *format;
 
     // The first camera_info only: a driver publishes one beside every frame, in the chunks of the
     // images, and decoding them all would decompress the whole recording once more.
@@ -749,8 +748,8 @@ void RealSenseBagReader::Impl::OpenRosCamera(
   // prefix ("camera_" of camera_depth_optical_frame).
   const std::string kInfra1 = "infra1_optical_frame", kInfra2 = "infra2_optical_frame";
   std::vector<std::string> infra1 = tree.FramesEndingWith(kInfra1);
-  std::stable_sort(infra1.begin(), infra1.end(), [&](const std::string& a, const std::string&) {
-    const std::string prefix = a.substr(0, a.size() - kInfra1.size());
+  std::stable_partition(infra1.begin(), infra1.end(), [&](const std::string& left) {
+    const std::string prefix = left.substr(0, left.size() - kInfra1.size());
     return !prefix.empty() && depth_frame.rfind(prefix, 0) == 0;
   });
   for (const std::string& left : infra1) {
@@ -803,12 +802,7 @@ VideoFrame RealSenseBagReader::Impl::Decode(size_t stream_position, size_t k) co
   const std::string what = stream.data_topic + " frame " + std::to_string(k);
   std::lock_guard<std::mutex> lock(mutex);
   const boost::shared_ptr<RsImage> image = Instantiate<RsImage>(instance, what);
-  std::optional<PixelFormat> format = PixelFormatFromEncoding(image->encoding);
-  // A ROS driver's 16-bit depth is "16UC1" or "mono16"; the SDK's names tell Z16 from Y16.
-  if (info.layout == "ros" && stream.type == StreamType::kDepth &&
-      (format == PixelFormat::kY16 || format == PixelFormat::kZ16)) {
-    format = PixelFormat::kZ16;
-  }
+  const std::optional<PixelFormat> format = StreamFormat(stream.type, image->encoding);
   if (format != stream.format) {
     Fail(what, "encoding '" + image->encoding + "' differs from the stream's '" +
                    std::string(PixelFormatEncoding(stream.format)) + "'");
@@ -1055,13 +1049,8 @@ struct RealSenseBagWriter::Impl {
     }
   }
 
-  // rosbag reports a full disk as a failed compression or write: say so when it is.
   [[noreturn]] void Fail(const rosbag::BagException& e) const {
-    std::string why = std::string("cannot write: ") + e.what();
-    std::error_code ec;
-    const fs::space_info space = fs::space(output.temp_path().parent_path(), ec);
-    if (!ec && space.available < (1u << 20)) why += " (the disk is full)";
-    throw InputError(output.path(), why);
+    internal::ThrowBagWriteError(output, e);
   }
 
   void WriteKeyValue(const std::string& topic, const ros::Time& time, const std::string& key,
@@ -1130,15 +1119,8 @@ struct RealSenseBagWriter::Impl {
                        1};
       Write(stream.topic + "/info/camera_info", kStaticTime, camera_info);
 
-      geometry_msgs::Transform tf;
-      tf.translation.x = stream.stream_from_reference.translation.x();
-      tf.translation.y = stream.stream_from_reference.translation.y();
-      tf.translation.z = stream.stream_from_reference.translation.z();
-      tf.rotation.x = stream.stream_from_reference.rotation.x();
-      tf.rotation.y = stream.stream_from_reference.rotation.y();
-      tf.rotation.z = stream.stream_from_reference.rotation.z();
-      tf.rotation.w = stream.stream_from_reference.rotation.w();
-      Write(stream.topic + "/tf/0", kStaticTime, tf);
+      Write(stream.topic + "/tf/0", kStaticTime,
+            internal::ToRosTransform(stream.stream_from_reference));
     }
     static_written = true;
   }
@@ -1195,10 +1177,9 @@ void RealSenseBagWriter::WriteFrame(int stream_handle, const cv::Mat& data, cons
 
   RsImage image;
   image.seq = static_cast<uint32_t>(stamp.frame_number);
-  const double seconds = stamp.timestamp_ms * 1e-3;
-  image.stamp_sec = static_cast<uint32_t>(std::floor(seconds));
-  image.stamp_nsec = static_cast<uint32_t>(
-      std::min(999999999.0, std::round((seconds - std::floor(seconds)) * 1e9)));
+  const ros::Time header_stamp = internal::RosTimeFromMs(stamp.timestamp_ms);
+  image.stamp_sec = header_stamp.sec;
+  image.stamp_nsec = header_stamp.nsec;
   image.frame_id = "1";  // SDK >= 2.49: the depth-units trailer follows the pixels
   image.width = static_cast<uint32_t>(data.cols);
   image.height = static_cast<uint32_t>(data.rows);

@@ -18,19 +18,15 @@
 namespace rgbdcal {
 namespace fs = std::filesystem;
 
-namespace {
-
-std::string FrameName(const std::string& frame) {
+std::string RosFrameName(const std::string& frame) {
   return !frame.empty() && frame.front() == '/' ? frame.substr(1) : frame;
 }
-
-}  // namespace
 
 // --- Frame tree ----------------------------------------------------------------------------------
 
 void FrameTree::Add(const std::string& parent, const std::string& child,
                     const Rigid3d& parent_from_child) {
-  const std::string p = FrameName(parent), c = FrameName(child);
+  const std::string p = RosFrameName(parent), c = RosFrameName(child);
   parent_of_[c] = Edge{p, true, {{0.0, parent_from_child}}};
   known_[p] = 1;
   known_[c] = 1;
@@ -38,7 +34,7 @@ void FrameTree::Add(const std::string& parent, const std::string& child,
 
 void FrameTree::AddAt(const std::string& parent, const std::string& child,
                       const Rigid3d& parent_from_child, double stamp_s) {
-  const std::string p = FrameName(parent), c = FrameName(child);
+  const std::string p = RosFrameName(parent), c = RosFrameName(child);
   Edge& edge = parent_of_[c];
   if (edge.is_static || edge.parent != p) edge = Edge{p, false, {}};
   // Samples arrive nearly in order: insert from the back.
@@ -49,7 +45,9 @@ void FrameTree::AddAt(const std::string& parent, const std::string& child,
   known_[c] = 1;
 }
 
-bool FrameTree::Has(const std::string& frame) const { return known_.count(FrameName(frame)) > 0; }
+bool FrameTree::Has(const std::string& frame) const {
+  return known_.count(RosFrameName(frame)) > 0;
+}
 
 std::vector<std::string> FrameTree::Chain(const std::string& frame) const {
   std::vector<std::string> chain = {frame};
@@ -116,7 +114,7 @@ std::optional<Rigid3d> FrameTree::AncestorFromFrame(const std::string& frame,
 std::optional<Rigid3d> FrameTree::Find(const std::string& target, const std::string& source,
                                        std::optional<double> time_s, double hold_s,
                                        std::string* why) const {
-  const std::string t = FrameName(target), s = FrameName(source);
+  const std::string t = RosFrameName(target), s = RosFrameName(source);
   for (const std::string* frame : {&t, &s}) {
     if (!Has(*frame)) {
       if (why) *why = "no frame '" + *frame + "' in the recording's tf";
@@ -267,13 +265,7 @@ geometry_msgs::TransformStamped Stamped(const std::string& parent, const std::st
   tf.header.frame_id = parent;
   tf.child_frame_id = child;
   tf.header.stamp = stamp;
-  tf.transform.translation.x = parent_from_child.translation.x();
-  tf.transform.translation.y = parent_from_child.translation.y();
-  tf.transform.translation.z = parent_from_child.translation.z();
-  tf.transform.rotation.x = parent_from_child.rotation.x();
-  tf.transform.rotation.y = parent_from_child.rotation.y();
-  tf.transform.rotation.z = parent_from_child.rotation.z();
-  tf.transform.rotation.w = parent_from_child.rotation.w();
+  tf.transform = internal::ToRosTransform(parent_from_child);
   return tf;
 }
 
@@ -323,7 +315,7 @@ struct RosCameraBagWriter::Impl {
     try {
       bag.write(topic, time, message);
     } catch (const rosbag::BagException& e) {
-      throw InputError(output.path(), std::string("cannot write: ") + e.what());
+      internal::ThrowBagWriteError(output, e);
     }
   }
 
@@ -354,24 +346,35 @@ struct RosCameraBagWriter::Impl {
     Write("/tf_static", ros::Time(0, 1), message);
   }
 
-  void WriteImage(const std::string& topic, const std::string& frame, const cv::Mat& pixels,
-                  const std::string& encoding, const FrameStamp& stamp, uint32_t seq,
-                  uint64_t record_time_ns) {
+  // One frame of one stream and the camera_info beside it, as a driver publishes them. `last_ns`
+  // and `seq` are the stream's.
+  void WriteFrame(const std::string& topic, const std::string& frame, const Intrinsics& intrinsics,
+                  const cv::Mat& pixels, int cv_type, const std::string& encoding,
+                  const FrameStamp& stamp, uint64_t record_time_ns, uint64_t* last_ns,
+                  uint32_t* seq) {
+    THROW_CHECK(!closed) << "writer is closed";
+    THROW_CHECK(pixels.type() == cv_type && pixels.cols == intrinsics.width &&
+                pixels.rows == intrinsics.height)
+        << topic << ": a frame must be " << encoding << " of " << intrinsics.width << "x"
+        << intrinsics.height;
+    THROW_CHECK(record_time_ns >= 1 && record_time_ns > *last_ns)
+        << topic << ": record times must increase";
+    ros::Time time;
+    time.fromNSec(record_time_ns);
+    const ros::Time header_stamp = internal::RosTimeFromMs(stamp.timestamp_ms);
+    Write(RosCameraInfoTopicFor(topic), time, CameraInfoOf(intrinsics, frame, header_stamp));
     internal::RsImage image;
-    image.seq = seq;
-    const double seconds = stamp.timestamp_ms * 1e-3;
-    image.stamp_sec = static_cast<uint32_t>(std::floor(seconds));
-    image.stamp_nsec = static_cast<uint32_t>(
-        std::min(999999999.0, std::round((seconds - std::floor(seconds)) * 1e9)));
+    image.seq = (*seq)++;
+    image.stamp_sec = header_stamp.sec;
+    image.stamp_nsec = header_stamp.nsec;
     image.frame_id = frame;
     image.width = static_cast<uint32_t>(pixels.cols);
     image.height = static_cast<uint32_t>(pixels.rows);
     image.encoding = encoding;
     image.step = static_cast<uint32_t>(pixels.cols * pixels.elemSize());
     image.pixels = pixels;
-    ros::Time time;
-    time.fromNSec(record_time_ns);
     Write(topic, time, image);
+    *last_ns = record_time_ns;
   }
 };
 
@@ -404,7 +407,7 @@ RosCameraBagWriter::RosCameraBagWriter(const fs::path& path, const RgbdGeometry&
     std::lock_guard<std::mutex> lock(internal::BagLibraryMutex());
     impl.bag.open(impl.output.temp_path().string(), rosbag::bagmode::Write);
   } catch (const rosbag::BagException& e) {
-    throw InputError(impl.output.path(), std::string("cannot write: ") + e.what());
+    internal::ThrowBagWriteError(impl.output, e);
   }
   impl.bag.setCompression(impl.options.lz4 ? rosbag::compression::LZ4
                                            : rosbag::compression::Uncompressed);
@@ -415,45 +418,19 @@ RosCameraBagWriter::~RosCameraBagWriter() = default;
 
 void RosCameraBagWriter::WriteDepth(const DepthImage& depth, uint64_t record_time_ns) {
   Impl& impl = *impl_;
-  THROW_CHECK(!impl.closed) << "writer is closed";
-  const Intrinsics& intrinsics =
-      impl.options.aligned_depth ? impl.geometry.color_intrinsics : impl.geometry.depth_intrinsics;
-  THROW_CHECK(depth.data.type() == CV_16UC1 && depth.data.cols == intrinsics.width &&
-              depth.data.rows == intrinsics.height)
-      << impl.depth_topic << ": depth must be CV_16UC1 of " << intrinsics.width << "x"
-      << intrinsics.height;
   THROW_CHECK(std::abs(depth.depth_units_m - 0.001) < 1e-12)
       << "16UC1 depth is millimetres (REP 118); got units of " << depth.depth_units_m << " m";
-  THROW_CHECK(record_time_ns >= 1 && record_time_ns > impl.last_depth_ns)
-      << "record times must increase";
-  ros::Time time;
-  time.fromNSec(record_time_ns);
-  const ros::Time stamp = ros::Time().fromSec(depth.stamp.timestamp_ms * 1e-3);
-  impl.Write(RosCameraInfoTopicFor(impl.depth_topic), time,
-             CameraInfoOf(intrinsics, impl.depth_frame, stamp));
-  impl.WriteImage(impl.depth_topic, impl.depth_frame, depth.data, "16UC1", depth.stamp,
-                  impl.depth_seq++, record_time_ns);
-  impl.last_depth_ns = record_time_ns;
+  const Intrinsics& intrinsics =
+      impl.options.aligned_depth ? impl.geometry.color_intrinsics : impl.geometry.depth_intrinsics;
+  impl.WriteFrame(impl.depth_topic, impl.depth_frame, intrinsics, depth.data, CV_16UC1, "16UC1",
+                  depth.stamp, record_time_ns, &impl.last_depth_ns, &impl.depth_seq);
 }
 
 void RosCameraBagWriter::WriteColor(const ColorImage& color, uint64_t record_time_ns) {
   Impl& impl = *impl_;
-  THROW_CHECK(!impl.closed) << "writer is closed";
-  const Intrinsics& intrinsics = impl.geometry.color_intrinsics;
-  THROW_CHECK(color.data.type() == CV_8UC3 && color.data.cols == intrinsics.width &&
-              color.data.rows == intrinsics.height)
-      << impl.color_topic << ": colour must be CV_8UC3 of " << intrinsics.width << "x"
-      << intrinsics.height;
-  THROW_CHECK(record_time_ns >= 1 && record_time_ns > impl.last_color_ns)
-      << "record times must increase";
-  ros::Time time;
-  time.fromNSec(record_time_ns);
-  const ros::Time stamp = ros::Time().fromSec(color.stamp.timestamp_ms * 1e-3);
-  impl.Write(RosCameraInfoTopicFor(impl.color_topic), time,
-             CameraInfoOf(intrinsics, impl.color_frame, stamp));
-  impl.WriteImage(impl.color_topic, impl.color_frame, color.data, "rgb8", color.stamp,
-                  impl.color_seq++, record_time_ns);
-  impl.last_color_ns = record_time_ns;
+  impl.WriteFrame(impl.color_topic, impl.color_frame, impl.geometry.color_intrinsics, color.data,
+                  CV_8UC3, "rgb8", color.stamp, record_time_ns, &impl.last_color_ns,
+                  &impl.color_seq);
 }
 
 void RosCameraBagWriter::WriteTransform(const std::string& parent, const std::string& child,
@@ -464,7 +441,7 @@ void RosCameraBagWriter::WriteTransform(const std::string& parent, const std::st
   time.fromNSec(record_time_ns);
   tf2_msgs::TFMessage message;
   message.transforms.push_back(
-      Stamped(parent, child, parent_from_child, ros::Time().fromSec(stamp_ms * 1e-3)));
+      Stamped(parent, child, parent_from_child, internal::RosTimeFromMs(stamp_ms)));
   impl_->Write("/tf", time, message);
 }
 
@@ -475,7 +452,7 @@ void RosCameraBagWriter::Close() {
     std::lock_guard<std::mutex> lock(internal::BagLibraryMutex());
     impl.bag.close();
   } catch (const rosbag::BagException& e) {
-    throw InputError(impl.output.path(), std::string("cannot write: ") + e.what());
+    internal::ThrowBagWriteError(impl.output, e);
   }
   impl.closed = true;
   impl.output.Commit();

@@ -77,6 +77,9 @@ class FrameTree {
   std::map<std::string, int> known_;       // every frame named, parent or child
 };
 
+// A ROS frame id without ROS 1 tf's leading '/' ("/camera_link" and "camera_link" are one frame).
+std::string RosFrameName(const std::string& frame);
+
 // One sensor_msgs/Image topic of a bag, as its first message describes it.
 struct RosImageTopic {
   std::string topic;              // "/camera/color/image_raw"
