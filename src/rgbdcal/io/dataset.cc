@@ -13,6 +13,7 @@
 #include <sstream>
 
 #include "rgbdcal/io/image_folder.h"
+#include "rgbdcal/io/rgbd_source.h"
 #include "rgbdcal/target/rig_io.h"
 #include "rgbdcal/util/error.h"
 
@@ -385,6 +386,15 @@ DatasetConfig ReadDatasetConfig(const fs::path& dir) {
   text << in.rdbuf();
   if (in.bad()) throw InputError(file, "cannot be read");
   return ParseDatasetConfig(text.str(), file);
+}
+
+std::optional<Rigid3d> ReadRobotPose(const DatasetView& view, const DatasetConfig& config,
+                                     const RgbdSource& source, double timestamp_ms) {
+  if (const auto& tf = config.robot_poses_from_tf) {
+    return source.RecordedTransform(tf->base_frame, tf->tcp_frame, timestamp_ms);
+  }
+  if (view.robot_pose.empty()) return std::nullopt;
+  return ReadRobTargetFile(view.robot_pose, config.robot_pose);
 }
 
 DatasetIndex IndexDataset(const fs::path& dir) {

@@ -101,6 +101,14 @@ struct DatasetView {
   std::filesystem::path robot_pose;  // the .txt; empty if missing
 };
 
+class RgbdSource;
+
+// A view's base_from_tcp: from its recording's own tf at `timestamp_ms` (the stamp of the colour
+// frame used) when the config has robot_poses_from_tf, else from its robot pose file; nullopt
+// when it has neither. Throws InputError naming the file that cannot give it.
+std::optional<Rigid3d> ReadRobotPose(const DatasetView& view, const DatasetConfig& config,
+                                     const RgbdSource& source, double timestamp_ms);
+
 struct DatasetSet {
   int take = 0;
   std::map<int, DatasetView> views;  // camera -> view

@@ -12,7 +12,6 @@
 #include "rgbdcal/io/dataset.h"
 #include "rgbdcal/io/image_folder.h"
 #include "rgbdcal/io/rgbd_source.h"
-#include "rgbdcal/io/robtarget.h"
 #include "rgbdcal/target/board.h"
 #include "rgbdcal/util/error.h"
 #include "rgbdcal/util/parallel.h"
@@ -281,13 +280,9 @@ HandEyeData ReadHandEyeDataset(const fs::path& dir, const HandEyeDatasetOptions&
           return;
         }
         const RgbdFrame frame = source->ReadFrame(source->NumFrames() - 1);
-        if (const auto& tf = index.config.robot_poses_from_tf) {
-          view.pose.base_from_tcp = source->RecordedTransform(tf->base_frame, tf->tcp_frame,
-                                                              frame.color.stamp.timestamp_ms);
-        } else {
-          view.pose.base_from_tcp =
-              ReadRobTargetFile(views[i]->robot_pose, index.config.robot_pose);
-        }
+        // Every view has a robot pose file or the config reads the tf (checked above).
+        view.pose.base_from_tcp =
+            *ReadRobotPose(*views[i], index.config, *source, frame.color.stamp.timestamp_ms);
         RgbdGeometry geometry = source->geometry();
         geometry.color_intrinsics =
             ColorIntrinsicsFor(index.config, geometry.color_intrinsics, views[i]->recording);

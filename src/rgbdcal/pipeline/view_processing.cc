@@ -12,7 +12,6 @@
 #include "rgbdcal/depth/align.h"
 #include "rgbdcal/depth/filter_chain.h"
 #include "rgbdcal/io/rgbd_source.h"
-#include "rgbdcal/io/robtarget.h"
 #include "rgbdcal/pipeline/fuse.h"
 #include "rgbdcal/target/board_pose.h"
 #include "rgbdcal/target/labelled_corners.h"
@@ -74,8 +73,9 @@ ViewData ProcessView(const DatasetView& view, const DatasetConfig& config,
     DepthFilterChain chain(options.filter_chain);
     const bool filtered = std::count(variants.begin(), variants.end(), "on") > 0;
     double read_ms = 0, filter_ms = 0;
-    double first_stamp_ms = 0;  // of the first frame used
-    for (size_t k = filtered ? 0 : chosen; k <= chosen; ++k) {
+    const size_t first = filtered ? 0 : chosen;
+    double first_stamp_ms = 0;
+    for (size_t k = first; k <= chosen; ++k) {
       auto read_start = Clock::now();
       RgbdFrame frame;
       // Only the chosen frame's colour is used: the earlier frames are read as depth alone.
@@ -85,7 +85,7 @@ ViewData ProcessView(const DatasetView& view, const DatasetConfig& config,
         frame.depth = source->ReadDepth(k);
       }
       read_ms += MsSince(read_start);
-      if (k == (filtered ? 0 : chosen)) first_stamp_ms = frame.depth.stamp.timestamp_ms;
+      if (k == first) first_stamp_ms = frame.depth.stamp.timestamp_ms;
       if (filtered) {
         if (!(geometry.stereo_baseline_m > 0)) {
           throw InputError(view.recording, "no stereo baseline: the filters need it");
@@ -172,24 +172,18 @@ ViewData ProcessView(const DatasetView& view, const DatasetConfig& config,
         points.no_depth = lifted.summary.num_no_depth;
       }
     }
-    if (config.robot_poses_from_tf) {
-      // Where the arm stood when the colour frame used was exposed.
-      const auto& frames = *config.robot_poses_from_tf;
-      data.base_from_tcp =
-          source->RecordedTransform(frames.base_frame, frames.tcp_frame, color.stamp.timestamp_ms);
-      // The frames before feed the temporal filter: an arm still settling mixes its poses.
-      if (chosen > 0 && filtered) {
-        try {
-          const Rigid3d first =
-              source->RecordedTransform(frames.base_frame, frames.tcp_frame, first_stamp_ms);
-          data.robot_moved_mm = 1e3 * TranslationDistance(first, *data.base_from_tcp);
-          data.robot_moved_deg = RadToDeg(RotationDistanceRad(first, *data.base_from_tcp));
-        } catch (const InputError&) {
-          // The tf begins after the first frame: nothing to compare with.
-        }
+    // Where the arm stood when the colour frame used was exposed.
+    data.base_from_tcp = ReadRobotPose(view, config, *source, color.stamp.timestamp_ms);
+    // From the tf, the earlier frames' poses too: an arm still settling mixes them in the
+    // temporal filter.
+    if (config.robot_poses_from_tf && first < chosen) {
+      try {
+        const Rigid3d at_first = *ReadRobotPose(view, config, *source, first_stamp_ms);
+        data.robot_moved_mm = 1e3 * TranslationDistance(at_first, *data.base_from_tcp);
+        data.robot_moved_deg = RadToDeg(RotationDistanceRad(at_first, *data.base_from_tcp));
+      } catch (const InputError&) {
+        // The tf begins after the first frame: nothing to compare with.
       }
-    } else if (!view.robot_pose.empty()) {
-      data.base_from_tcp = ReadRobTargetFile(view.robot_pose, config.robot_pose);
     }
     data.timings_ms["estimate"] = MsSince(start);
     data.color_intrinsics = geometry.color_intrinsics;
