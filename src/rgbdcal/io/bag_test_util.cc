@@ -9,6 +9,8 @@
 
 #include <unistd.h>
 
+#include <cstring>
+
 #include "rgbdcal/io/realsense_msgs.h"
 
 namespace rgbdcal::testing {
@@ -34,6 +36,14 @@ RgbdGeometry D415Geometry(int width, int height) {
   geometry.color_from_depth = Rigid3d::FromTranslationEulerXyzDeg(
       Eigen::Vector3d(0.01486, 0.00012, 0.00031), 0.21, -0.13, 0.05);
   return geometry;
+}
+
+bool SameBits(const cv::Mat& a, const cv::Mat& b) {
+  if (a.size() != b.size() || a.type() != b.type()) return false;
+  for (int row = 0; row < a.rows; ++row) {
+    if (std::memcmp(a.ptr(row), b.ptr(row), a.cols * a.elemSize()) != 0) return false;
+  }
+  return true;
 }
 
 cv::Mat RandomPixels(int width, int height, int cv_type, std::mt19937& rng) {

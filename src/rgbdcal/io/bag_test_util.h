@@ -15,6 +15,9 @@ RgbdGeometry D415Geometry(int width, int height);
 // Random pixels of `cv_type` (fixed seed per call site).
 cv::Mat RandomPixels(int width, int height, int cv_type, std::mt19937& rng);
 
+// The same size, type and bytes (row by row, whatever the strides).
+bool SameBits(const cv::Mat& a, const cv::Mat& b);
+
 // `count` depth + colour frames with random pixels, stamps at 30 fps.
 std::vector<RgbdFrame> RandomRgbdFrames(const RgbdGeometry& geometry, int count, unsigned seed);
 

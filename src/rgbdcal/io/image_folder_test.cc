@@ -14,6 +14,7 @@ namespace rgbdcal {
 namespace {
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
+using testing::SameBits;
 using testing::TempDir;
 
 ImageFolderMetadata Metadata() {
@@ -23,11 +24,6 @@ ImageFolderMetadata Metadata() {
   metadata.depth_units_m = 0.00025;
   metadata.filters = {"spatial", "temporal"};
   return metadata;
-}
-
-bool SameBits(const cv::Mat& a, const cv::Mat& b) {
-  return a.size() == b.size() && a.type() == b.type() &&
-         cv::countNonZero(a.reshape(1) != b.reshape(1)) == 0;
 }
 
 TEST(ImageFolder, WriteThenReadIsExact) {

@@ -28,15 +28,8 @@ namespace {
 namespace fs = std::filesystem;
 using testing::BrokenBagSpec;
 using ::testing::HasSubstr;
+using testing::SameBits;
 using testing::TempDir;
-
-bool SameBits(const cv::Mat& a, const cv::Mat& b) {
-  if (a.size() != b.size() || a.type() != b.type()) return false;
-  for (int row = 0; row < a.rows; ++row) {
-    if (std::memcmp(a.ptr(row), b.ptr(row), a.cols * a.elemSize()) != 0) return false;
-  }
-  return true;
-}
 
 fs::path SourceDir() {
   const char* dir = std::getenv("RGBDCAL_SOURCE_DIR");
@@ -618,19 +611,31 @@ TEST(BagBadInput, ABrokenConnectionHeaderIsOneErrorAndNothingOnStderr) {
   EXPECT_EQ(::testing::internal::GetCapturedStderr(), "");
 }
 
+// `bytes` with the 4-byte length field at `at` set to `length`, written to `path`.
+void WriteWithLength(const fs::path& path, std::string bytes, size_t at, uint32_t length) {
+  std::memcpy(&bytes[at], &length, 4);
+  WriteBytes(path, bytes);
+}
+
+// A one-frame 64x48 recording, uncompressed so that its messages can be edited in the file.
+std::string UncompressedRecording(const TempDir& dir, const RgbdGeometry& geometry) {
+  BagWriterOptions options;
+  options.lz4 = false;
+  WriteRgbdBag(dir / "whole.bag", geometry, testing::RandomRgbdFrames(geometry, 1, 4), options);
+  return ReadBytes(dir / "whole.bag");
+}
+
 // A connection header field whose length runs past the connection header (found by fuzzing: the
 // bag library copied past its buffer): refused before the library reads it.
 TEST(BagBadInput, AConnectionHeaderFieldPastItsHeaderIsRefused) {
   TempDir dir("bag_header_length");
-  std::string bytes =
+  const std::string bytes =
       ReadBytes(SourceDir() / "tests/data/realsense/single_depth_color_640x480.bag");
   const size_t at = bytes.find("message_definition=string key", 1000000);
   ASSERT_NE(at, std::string::npos);
   ASSERT_GE(at, 4u);
   // The field's 4-byte length, just before it: far beyond the connection header.
-  const uint32_t length = 1u << 20;
-  std::memcpy(&bytes[at - 4], &length, 4);
-  WriteBytes(dir / "length.bag", bytes);
+  WriteWithLength(dir / "length.bag", bytes, at - 4, 1u << 20);
   ExpectInputError(dir / "length.bag", "header field runs past its header");
 }
 
@@ -640,18 +645,13 @@ TEST(BagBadInput, AConnectionHeaderFieldPastItsHeaderIsRefused) {
 TEST(BagBadInput, ACameraInfoDeclaringMoreThanItHoldsIsRefused) {
   TempDir dir("bag_camera_info_length");
   const RgbdGeometry geometry = testing::D415Geometry(64, 48);
-  BagWriterOptions options;
-  options.lz4 = false;  // so that the message bytes can be edited in the file
-  WriteRgbdBag(dir / "whole.bag", geometry, testing::RandomRgbdFrames(geometry, 1, 4), options);
-  std::string bytes = ReadBytes(dir / "whole.bag");
+  const std::string bytes = UncompressedRecording(dir, geometry);
   // D follows the distortion model's name: its length (5) is the next 4 bytes.
   const std::string model = std::string(RealSenseDistortionName(geometry.depth_intrinsics.model)) +
                             std::string("\x05\0\0\0", 4);
   const size_t at = bytes.find(model);
   ASSERT_NE(at, std::string::npos);
-  const uint32_t length = 1u << 30;
-  std::memcpy(&bytes[at + model.size() - 4], &length, 4);
-  WriteBytes(dir / "length.bag", bytes);
+  WriteWithLength(dir / "length.bag", bytes, at + model.size() - 4, 1u << 30);
   ExpectInputError(dir / "length.bag", "camera info is shorter than the lengths it declares");
 }
 
@@ -659,17 +659,11 @@ TEST(BagBadInput, ACameraInfoDeclaringMoreThanItHoldsIsRefused) {
 // fuzzing: the bag library read past the chunk): the scan walks every chunk's records first.
 TEST(BagBadInput, ARecordHeaderInsideAChunkIsChecked) {
   TempDir dir("bag_chunk_record");
-  const RgbdGeometry geometry = testing::D415Geometry(64, 48);
-  BagWriterOptions options;
-  options.lz4 = false;
-  WriteRgbdBag(dir / "whole.bag", geometry, testing::RandomRgbdFrames(geometry, 1, 4), options);
-  std::string bytes = ReadBytes(dir / "whole.bag");
+  const std::string bytes = UncompressedRecording(dir, testing::D415Geometry(64, 48));
   // A message data record's op field (op=0x02), after the first chunk's header.
   const size_t at = bytes.find(std::string("op=\x02", 4), 4096);
   ASSERT_NE(at, std::string::npos);
-  const uint32_t length = 1u << 20;
-  std::memcpy(&bytes[at - 4], &length, 4);
-  WriteBytes(dir / "record.bag", bytes);
+  WriteWithLength(dir / "record.bag", bytes, at - 4, 1u << 20);
   ExpectInputError(dir / "record.bag", "runs past");
 }
 

@@ -50,15 +50,8 @@ namespace rgbdcal {
 namespace {
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
+using testing::SameBits;
 using testing::TempDir;
-
-bool SameBits(const cv::Mat& a, const cv::Mat& b) {
-  if (a.size() != b.size() || a.type() != b.type()) return false;
-  for (int row = 0; row < a.rows; ++row) {
-    if (std::memcmp(a.ptr(row), b.ptr(row), a.cols * a.elemSize()) != 0) return false;
-  }
-  return true;
-}
 
 Rigid3d Pose(double rx_deg, double ry_deg, double rz_deg, double x, double y, double z) {
   return Rigid3d::FromTranslationEulerXyzDeg(Eigen::Vector3d(x, y, z), rx_deg, ry_deg, rz_deg);

@@ -30,15 +30,25 @@ using nlohmann::json;
 using rgbdcal::testing::TempDir;
 using ::testing::HasSubstr;
 
+// The simulated paper cuboid without progress output: `sets` sets of `frames` frames per view,
+// recorded as `format`, the robot poses in pose files or only in the recordings' tf.
+sim::SimulateOptions QuietCuboid(int sets, int frames,
+                                 sim::RecordingFormat format = sim::RecordingFormat::kRealSense,
+                                 bool robot_poses_from_tf = false) {
+  sim::SimulateOptions options;
+  options.scenario.sets = sets;
+  options.frames = frames;
+  options.progress.enabled = false;
+  options.recording = format;
+  options.robot_poses_from_tf = robot_poses_from_tf;
+  return options;
+}
+
 class EvaluateSimulated : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     dir_ = new TempDir("evaluate_sim");
-    sim::SimulateOptions options;
-    options.scenario.sets = 3;
-    options.frames = 1;
-    options.progress.enabled = false;
-    sim::SimulateDataset(options, dir_->path());
+    sim::SimulateDataset(QuietCuboid(3, 1), dir_->path());
   }
   static void TearDownTestSuite() { delete dir_; }
 
@@ -389,12 +399,7 @@ TEST_F(EvaluateSimulated, ARosCameraDriversRecordingEvaluatesAsTheSdksDoes) {
        {sim::RecordingFormat::kRos, sim::RecordingFormat::kRosAligned}) {
     const bool aligned = format == sim::RecordingFormat::kRosAligned;
     TempDir dir(aligned ? "evaluate_ros_aligned" : "evaluate_ros");
-    sim::SimulateOptions simulate;
-    simulate.scenario.sets = 3;
-    simulate.frames = 1;
-    simulate.progress.enabled = false;
-    simulate.recording = format;
-    sim::SimulateDataset(simulate, dir.path());
+    sim::SimulateDataset(QuietCuboid(3, 1, format), dir.path());
     const EvaluationResult ros = EvaluateDataset(dir.path(), options);
     EXPECT_TRUE(ros.skipped.empty());
     ASSERT_EQ(ros.poses.size(), sdk.poses.size());
@@ -433,13 +438,7 @@ TEST_F(EvaluateSimulated, RobotPosesFromTheRecordingsTfGiveTheSamePoses) {
   options.methods = {"tcp", "cuboid"};
   const EvaluationResult files = EvaluateDataset(dir_->path(), options);
   TempDir dir("evaluate_ros_tf");
-  sim::SimulateOptions simulate;
-  simulate.scenario.sets = 3;
-  simulate.frames = 1;
-  simulate.progress.enabled = false;
-  simulate.recording = sim::RecordingFormat::kRos;
-  simulate.robot_poses_from_tf = true;
-  sim::SimulateDataset(simulate, dir.path());
+  sim::SimulateDataset(QuietCuboid(3, 1, sim::RecordingFormat::kRos, true), dir.path());
   for (const fs::directory_entry& entry : fs::directory_iterator(dir.path())) {
     EXPECT_NE(entry.path().extension(), ".txt") << entry.path();
   }
@@ -473,13 +472,7 @@ TEST_F(EvaluateSimulated, RobotPosesFromTheRecordingsTfGiveTheSamePoses) {
 // the depth of those poses. One view is rewritten with its TCP moving 1 mm per frame.
 TEST(EvaluateRobotTf, AnArmMovingDuringAViewIsNamed) {
   TempDir dir("evaluate_ros_moving");
-  sim::SimulateOptions simulate;
-  simulate.scenario.sets = 1;
-  simulate.frames = 3;
-  simulate.progress.enabled = false;
-  simulate.recording = sim::RecordingFormat::kRos;
-  simulate.robot_poses_from_tf = true;
-  sim::SimulateDataset(simulate, dir.path());
+  sim::SimulateDataset(QuietCuboid(1, 3, sim::RecordingFormat::kRos, true), dir.path());
   const fs::path moved = dir.path() / "cuboid_2_1.bag";
   const fs::path copy = dir.path() / "original.bag.keep";
   fs::rename(moved, copy);
@@ -528,12 +521,9 @@ TEST(EvaluateRobotTf, AnArmMovingDuringAViewIsNamed) {
 // errors over the reported sigmas (RMS) 0.9-1.6 against 3.2-6.8.
 TEST(EvaluateErrorBudget, TheStatedRobotAccuracyKeepsTheBundleHonest) {
   TempDir stated("evaluate_budget");
-  sim::SimulateOptions simulate;
-  simulate.scenario.sets = 2;
+  sim::SimulateOptions simulate = QuietCuboid(2, 1);
   simulate.scenario.robot.accuracy_sigma_m = 0.001;
   simulate.scenario.robot.accuracy_sigma_deg = 0.1;
-  simulate.frames = 1;
-  simulate.progress.enabled = false;
   sim::SimulateDataset(simulate, stated.path());
   // The same recordings, with rgbdcal.yaml's uncertainty line left out.
   TempDir unstated("evaluate_budget_default");

@@ -595,13 +595,8 @@ TEST(HandEyeDatasetTest, RobotPosesFromTheRecordingsTf) {
   const fs::path tf = fs::path(::testing::TempDir()) / "rgbdcal_handeye_tf_test";
   for (const bool from_tf : {false, true}) {
     fs::remove_all(from_tf ? tf : files);
-    sim::SimulateOptions simulate;
-    simulate.scenario.scenario = "handeye";
+    sim::SimulateOptions simulate = SmallHandEyeSequence();
     simulate.scenario.handeye_poses = 12;
-    simulate.scenario.width = 640;
-    simulate.scenario.height = 360;
-    simulate.frames = 1;
-    simulate.progress.enabled = false;
     simulate.recording = sim::RecordingFormat::kRos;
     simulate.robot_poses_from_tf = from_tf;
     sim::SimulateDataset(simulate, from_tf ? tf : files);
