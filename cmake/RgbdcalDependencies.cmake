@@ -8,6 +8,13 @@ find_package(Threads REQUIRED)
 find_package(RosbagStorage REQUIRED)  # cmake/FindRosbagStorage.cmake
 find_package(BZip2 REQUIRED)  # bz2 chunks, which io/bag_container decompresses to check them
 find_package(nlohmann_json 3.11 REQUIRED)
+# ROS 2 recordings (io/mcap, io/rosbag2_sqlite): MCAP's chunk compressions (zstd, LZ4 frames) and
+# its CRC-32 (zlib's), and rosbag2's SQLite storage.
+find_package(zstd REQUIRED CONFIG)  # zstd::libzstd_shared
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LZ4 REQUIRED IMPORTED_TARGET liblz4)  # PkgConfig::LZ4 (lz4frame.h)
+find_package(ZLIB REQUIRED)
+find_package(SQLite3 REQUIRED)  # SQLite::SQLite3
 
 if(RGBDCAL_BUILD_TESTS)
   find_package(GTest REQUIRED)

@@ -10,8 +10,9 @@ packages=(
   libeigen3-dev libceres-dev
   # vision
   libopencv-dev libopencv-contrib-dev libopen3d-dev
-  # RealSense and ROS camera-driver bags (ROS bag storage) and the message headers they need
-  librosbag-storage-dev libroslz4-dev liblz4-dev libsensor-msgs-dev libgeometry-msgs-dev libstd-msgs-dev
+  # RealSense and ROS camera-driver bags (ROS bag storage, and for ROS 2 MCAP with zstd and LZ4
+  # chunks, SQLite) and the message headers they need
+  librosbag-storage-dev libroslz4-dev liblz4-dev libzstd-dev zlib1g-dev libsqlite3-dev libsensor-msgs-dev libgeometry-msgs-dev libstd-msgs-dev
   libdiagnostic-msgs-dev libtf2-msgs-dev librcpputils-dev librcutils-dev libament-index-cpp-dev
   # configuration, output, CLI, threads
   libyaml-cpp-dev nlohmann-json3-dev libcli11-dev libfmt-dev libtbb-dev libxxhash-dev
