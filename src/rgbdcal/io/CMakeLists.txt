@@ -4,11 +4,15 @@ rgbdcal_add_library(io
     bag_library.cc
     dataset.cc
     image_folder.cc
+    mcap.cc
     ply.cc
     realsense_bag.cc
     rgbd_source.cc
     robtarget.cc
     ros_camera_bag.cc
+    ros2_cdr.cc
+    rosbag2.cc
+    rosbag2_sqlite.cc
   DEPS
     nlohmann_json::nlohmann_json
     rgbdcal::target
@@ -18,6 +22,10 @@ rgbdcal_add_library(io
   PRIVATE_DEPS
     RosbagStorage::RosbagStorage
     BZip2::BZip2
+    zstd::libzstd_shared
+    PkgConfig::LZ4
+    ZLIB::ZLIB
+    SQLite::SQLite3
     rgbdcal_yaml
     rgbdcal_opencv_core
 )
@@ -36,3 +44,8 @@ rgbdcal_add_test(io ply_test SOURCES ply_test.cc DEPS rgbdcal::io)
 rgbdcal_add_test(io dataset_test SOURCES dataset_test.cc DEPS rgbdcal_io_test_util)
 rgbdcal_add_test(io ros_camera_bag_test SOURCES ros_camera_bag_test.cc
                  DEPS rgbdcal_io_test_util RosbagStorage::RosbagStorage)
+rgbdcal_add_test(io mcap_test SOURCES mcap_test.cc DEPS rgbdcal_io_test_util)
+rgbdcal_add_test(io rosbag2_sqlite_test SOURCES rosbag2_sqlite_test.cc DEPS rgbdcal_io_test_util)
+rgbdcal_add_test(io ros2_cdr_test SOURCES ros2_cdr_test.cc
+                 DEPS rgbdcal_io_test_util RosbagStorage::RosbagStorage)
+rgbdcal_add_test(io rosbag2_test SOURCES rosbag2_test.cc DEPS rgbdcal_io_test_util)

@@ -9,6 +9,7 @@
 #include <std_msgs/String.h>
 #include <std_msgs/UInt32.h>
 #include <tf2_msgs/TFMessage.h>
+#include <boost/make_shared.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -24,7 +25,9 @@
 #include "rgbdcal/io/bag_container.h"
 #include "rgbdcal/io/bag_library.h"
 #include "rgbdcal/io/realsense_msgs.h"
+#include "rgbdcal/io/ros2_cdr.h"
 #include "rgbdcal/io/ros_camera_bag.h"
+#include "rgbdcal/io/rosbag2.h"
 #include "rgbdcal/util/atomic_file.h"
 #include "rgbdcal/util/error.h"
 
@@ -199,6 +202,19 @@ std::string TfMessageWireProblem(const rosbag::MessageInstance& instance) {
   });
 }
 
+// What reading a camera driver's recording needs of its storage, ROS 1 (rosbag) or ROS 2
+// (rosbag2): the types of the topics, in ROS 1's spelling ("sensor_msgs/Image"), and their
+// messages.
+struct RosTopicAccess {
+  std::map<std::string, std::string> types;  // topic -> type
+  std::function<std::vector<uint64_t>(const std::string&)> record_times_ns;
+  std::function<std::vector<tf2_msgs::TFMessage>(const std::string&)> read_tf;
+  // The first message's header, height, width and encoding, of a topic with messages.
+  std::function<internal::RsImageHeader(const std::string&)> first_image_header;
+  // The first message; nullopt when the topic has none.
+  std::function<std::optional<sensor_msgs::CameraInfo>(const std::string&)> first_camera_info;
+};
+
 struct RealSenseBagReader::Impl {
   fs::path path;
   BagReaderOptions options;
@@ -206,15 +222,22 @@ struct RealSenseBagReader::Impl {
   mutable std::mutex mutex;  // rosbag::Bag shares one file handle and chunk cache
   LockedBag locked_bag;
   rosbag::Bag& bag = locked_bag.get();
-  // Per stream (same order as info.streams): the frame messages in record-time order.
+  // Per stream (same order as info.streams): the frame messages in record-time order, and their
+  // record times (layout "ros2": the messages are in ros2_frames instead).
   std::vector<std::vector<rosbag::MessageInstance>> frames;
+  std::vector<std::vector<uint64_t>> record_times_ns;
+  std::unique_ptr<Rosbag2Recording> ros2;  // layout "ros2"
+  std::vector<std::vector<const Rosbag2Recording::Message*>> ros2_frames;
   // Depth Units option over time (record time, value), for frames without a trailer.
   std::vector<std::pair<uint64_t, double>> depth_units_option;
   int depth_stream = -1;
   int color_stream = -1;
   uint64_t largest_chunk_bytes = 0;  // uncompressed, from the container scan
   double ros_stereo_baseline_m = 0;  // layout "ros": from the infra optical frames, 0 unknown
-  FrameTree tf_tree;                 // layout "ros": /tf and /tf_static
+  FrameTree tf_tree;                 // layouts "ros", "ros2": /tf and /tf_static
+
+  // A camera driver's recording (ros_camera_bag.h), of ROS 1 or ROS 2.
+  bool IsDriverLayout() const { return info.layout == "ros" || info.layout == "ros2"; }
 
   [[noreturn]] void Fail(const std::string& topic, const std::string& reason) const {
     throw InputError(path, topic.empty() ? reason : topic + ": " + reason);
@@ -277,20 +300,39 @@ struct RealSenseBagReader::Impl {
   // Y16; a ROS driver's 16-bit depth is "16UC1" or "mono16", both Z16.
   std::optional<PixelFormat> StreamFormat(StreamType type, const std::string& encoding) const {
     const std::optional<PixelFormat> format = PixelFormatFromEncoding(encoding);
-    if (info.layout == "ros" && type == StreamType::kDepth && format == PixelFormat::kY16) {
+    if (IsDriverLayout() && type == StreamType::kDepth && format == PixelFormat::kY16) {
       return PixelFormat::kZ16;
     }
     return format;
   }
 
   void Open();
-  void OpenRosCamera(const std::vector<const rosbag::ConnectionInfo*>& connections);
+  void OpenRos1Bag();
+  void OpenRos1Camera(const std::vector<const rosbag::ConnectionInfo*>& connections);
+  void OpenRos2Camera();
+  // Sets up the streams and the frame tree; returns the chosen depth and colour topics.
+  std::pair<std::string, std::string> OpenRosCamera(const RosTopicAccess& access);
   void ReadStreams(const std::vector<const rosbag::ConnectionInfo*>& connections);
   double DepthUnitsAt(uint64_t record_time_ns, const RsImage& image) const;
   VideoFrame Decode(size_t stream, size_t k) const;
 };
 
 void RealSenseBagReader::Impl::Open() {
+  if (IsRosbag2Path(path)) {
+    OpenRos2Camera();
+    return;
+  }
+  OpenRos1Bag();
+  // Every layout's frames by record time, for pairing them into framesets.
+  for (const std::vector<rosbag::MessageInstance>& stream_frames : frames) {
+    std::vector<uint64_t>& times = record_times_ns.emplace_back();
+    for (const rosbag::MessageInstance& frame : stream_frames) {
+      times.push_back(frame.getTime().toNSec());
+    }
+  }
+}
+
+void RealSenseBagReader::Impl::OpenRos1Bag() {
   const BagContainerInfo container = ScanBagContainer(path);
   info.file_size_bytes = container.file_size;
   info.chunk_count = container.chunk_count;
@@ -328,7 +370,7 @@ void RealSenseBagReader::Impl::Open() {
         std::any_of(topics.begin(), topics.end(),
                     [](const std::string& topic) { return topic.rfind("/device_0/", 0) == 0; });
     if (has_images && !has_sdk_topics) {
-      OpenRosCamera(connections);
+      OpenRos1Camera(connections);
       return;
     }
     Fail("", has_sdk_topics
@@ -565,28 +607,152 @@ void RealSenseBagReader::Impl::ReadStreams(
   }
 }
 
-// A ROS camera driver's recording (ros_camera_bag.h): its image topics, the frame tree, and the
-// chosen colour and depth streams as the SDK layout's would be.
-void RealSenseBagReader::Impl::OpenRosCamera(
+// A ROS 1 camera driver's recording (ros_camera_bag.h), read through the bag library.
+void RealSenseBagReader::Impl::OpenRos1Camera(
     const std::vector<const rosbag::ConnectionInfo*>& connections) {
   info.layout = "ros";
-  std::map<std::string, const rosbag::ConnectionInfo*> by_topic;
-  for (const rosbag::ConnectionInfo* connection : connections)
-    by_topic[connection->topic] = connection;
+  RosTopicAccess access;
+  for (const rosbag::ConnectionInfo* connection : connections) {
+    access.types[connection->topic] = connection->datatype;
+  }
+  auto messages_of = [this](const std::string& topic) {
+    std::vector<rosbag::MessageInstance> messages;
+    rosbag::View view(bag, rosbag::TopicQuery(topic));
+    for (const rosbag::MessageInstance& instance : view) messages.push_back(instance);
+    return messages;
+  };
+  access.record_times_ns = [&](const std::string& topic) {
+    std::vector<uint64_t> times;
+    for (const rosbag::MessageInstance& instance : messages_of(topic)) {
+      times.push_back(instance.getTime().toNSec());
+    }
+    return times;
+  };
+  access.read_tf = [&](const std::string& topic) {
+    std::vector<tf2_msgs::TFMessage> messages;
+    for (const auto& [time, message] : ReadTopic<tf2_msgs::TFMessage>(topic)) {
+      messages.push_back(*message);
+    }
+    return messages;
+  };
+  access.first_image_header = [&](const std::string& topic) {
+    rosbag::View view(bag, rosbag::TopicQuery(topic));
+    return *Instantiate<internal::RsImageHeader>(*view.begin(), topic + " frame 0");
+  };
+  // The first camera_info only: a driver publishes one beside every frame, in the chunks of the
+  // images, and decoding them all would decompress the whole recording once more.
+  access.first_camera_info =
+      [&](const std::string& topic) -> std::optional<sensor_msgs::CameraInfo> {
+    rosbag::View view(bag, rosbag::TopicQuery(topic));
+    if (view.begin() == view.end()) return std::nullopt;
+    return *Instantiate<sensor_msgs::CameraInfo>(*view.begin(), topic);
+  };
+  const auto [depth_topic, color_topic] = OpenRosCamera(access);
+  frames.clear();  // rosbag::MessageInstance can be copied, not assigned
+  frames.push_back(messages_of(depth_topic));
+  frames.push_back(messages_of(color_topic));
+}
 
+// A ROS 2 camera driver's recording: rosbag2's storage (rosbag2.h), its messages in CDR.
+void RealSenseBagReader::Impl::OpenRos2Camera() {
+  info.layout = "ros2";
+  ros2 = std::make_unique<Rosbag2Recording>(path);
+  info.storage = ros2->storage_id();
+  info.compression = ros2->compression();
+  info.file_size_bytes = ros2->file_size_bytes();
+  for (const std::string& warning : ros2->warnings()) info.warnings.push_back(warning);
+
+  RosTopicAccess access;
+  std::map<std::string, std::vector<const Rosbag2Recording::Message*>> by_topic;
+  for (const Rosbag2Topic& topic : ros2->topics()) {
+    if (topic.serialization_format != "cdr") {
+      info.warnings.push_back(topic.name + " is serialized as " + topic.serialization_format +
+                              ", not cdr: ignored");
+      continue;
+    }
+    // "sensor_msgs/msg/Image" -> "sensor_msgs/Image", the spelling the ROS 1 layout shares.
+    std::string type = topic.type;
+    const size_t msg = type.find("/msg/");
+    if (msg != std::string::npos) type.erase(msg, 4);
+    access.types[topic.name] = type;
+    by_topic[topic.name];
+  }
+  for (const Rosbag2Recording::Message& message : ros2->messages()) {
+    const auto it = by_topic.find(ros2->topics()[message.topic].name);
+    if (it != by_topic.end()) it->second.push_back(&message);
+  }
+  // Decodes one message, turning a malformed one into an InputError naming the topic.
+  auto decode = [this](const Rosbag2Recording::Message& message, const std::string& what,
+                       const auto& decoder) {
+    const std::vector<uint8_t> bytes = ros2->Read(message);
+    try {
+      return decoder(bytes.data(), bytes.size());
+    } catch (const internal::MessageFormatError& e) {
+      Fail(what, e.what());
+    } catch (const std::runtime_error& e) {  // ros::Time out of its range
+      Fail(what, std::string("corrupt data: ") + e.what());
+    }
+  };
+  access.record_times_ns = [&](const std::string& topic) {
+    std::vector<uint64_t> times;
+    for (const Rosbag2Recording::Message* message : by_topic[topic]) {
+      times.push_back(message->record_time_ns);
+    }
+    return times;
+  };
+  access.read_tf = [&](const std::string& topic) {
+    std::vector<tf2_msgs::TFMessage> messages;
+    for (const Rosbag2Recording::Message* message : by_topic[topic]) {
+      messages.push_back(decode(*message, topic, internal::DecodeRos2TfMessage));
+    }
+    return messages;
+  };
+  access.first_image_header = [&](const std::string& topic) {
+    const internal::RsImage image =
+        decode(*by_topic[topic].front(), topic + " frame 0", [](const uint8_t* data, size_t size) {
+          return internal::DecodeRos2Image(data, size, /*header_only=*/true);
+        });
+    internal::RsImageHeader header;
+    header.frame_id = image.frame_id;
+    header.height = image.height;
+    header.width = image.width;
+    header.encoding = image.encoding;
+    return header;
+  };
+  access.first_camera_info =
+      [&](const std::string& topic) -> std::optional<sensor_msgs::CameraInfo> {
+    const auto& messages = by_topic[topic];
+    if (messages.empty()) return std::nullopt;
+    return decode(*messages.front(), topic, internal::DecodeRos2CameraInfo);
+  };
+  const auto [depth_topic, color_topic] = OpenRosCamera(access);
+  ros2_frames = {by_topic[depth_topic], by_topic[color_topic]};
+  for (const auto& stream_frames : ros2_frames) {
+    std::vector<uint64_t>& times = record_times_ns.emplace_back();
+    for (const Rosbag2Recording::Message* message : stream_frames) {
+      times.push_back(message->record_time_ns);
+    }
+  }
+}
+
+// A camera driver's recording: its image topics, the frame tree, and the chosen colour and depth
+// streams as the SDK layout's would be.
+std::pair<std::string, std::string> RealSenseBagReader::Impl::OpenRosCamera(
+    const RosTopicAccess& access) {
+  const std::map<std::string, std::string>& types = access.types;
   // The frame tree: /tf first, so that /tf_static's edges replace what a dynamic broadcaster said.
   FrameTree& tree = tf_tree;
   for (const char* tf_topic : {"/tf", "/tf_static"}) {
-    const auto it = by_topic.find(tf_topic);
-    if (it == by_topic.end()) continue;
-    if (it->second->datatype != "tf2_msgs/TFMessage") {
-      info.warnings.push_back(std::string(tf_topic) + " has type " + it->second->datatype +
+    const auto it = types.find(tf_topic);
+    if (it == types.end()) continue;
+    if (it->second != "tf2_msgs/TFMessage") {
+      info.warnings.push_back(std::string(tf_topic) + " has type " + it->second +
                               ", not tf2_msgs/TFMessage: ignored");
       continue;
     }
     const bool is_static = std::string(tf_topic) == "/tf_static";
-    for (const auto& [time, message] : ReadTopic<tf2_msgs::TFMessage>(tf_topic)) {
-      for (const geometry_msgs::TransformStamped& tf : message->transforms) {
+    for (const tf2_msgs::TFMessage& message : access.read_tf(tf_topic)) {
+      for (const geometry_msgs::TransformStamped& tf : message.transforms) {
         Rigid3d parent_from_child;
         try {
           parent_from_child = internal::FromRosTransform(tf.transform);
@@ -606,29 +772,26 @@ void RealSenseBagReader::Impl::OpenRosCamera(
 
   // Every image topic, described by its first message (without decoding its pixels).
   std::vector<RosImageTopic> images;
-  std::vector<std::vector<rosbag::MessageInstance>> image_frames;
-  for (const auto& [topic, connection] : by_topic) {
-    if (connection->datatype != "sensor_msgs/Image") continue;
-    std::vector<rosbag::MessageInstance> messages;
-    rosbag::View view(bag, rosbag::TopicQuery(topic));
-    for (const rosbag::MessageInstance& instance : view) messages.push_back(instance);
-    if (messages.empty()) continue;
-    const auto header = Instantiate<internal::RsImageHeader>(messages.front(), topic + " frame 0");
+  std::vector<std::vector<uint64_t>> image_times_ns;
+  for (const auto& [topic, type] : types) {
+    if (type != "sensor_msgs/Image") continue;
+    std::vector<uint64_t> times = access.record_times_ns(topic);
+    if (times.empty()) continue;
+    const internal::RsImageHeader header = access.first_image_header(topic);
     RosImageTopic image;
     image.topic = topic;
     const std::string info_topic = RosCameraInfoTopicFor(topic);
-    const auto info_connection = by_topic.find(info_topic);
-    if (info_connection != by_topic.end() &&
-        info_connection->second->datatype == "sensor_msgs/CameraInfo") {
+    const auto info_type = types.find(info_topic);
+    if (info_type != types.end() && info_type->second == "sensor_msgs/CameraInfo") {
       image.camera_info_topic = info_topic;
     }
-    image.encoding = header->encoding;
-    image.frame_id = RosFrameName(header->frame_id);
-    image.width = static_cast<int>(header->width);
-    image.height = static_cast<int>(header->height);
-    image.frames = messages.size();
+    image.encoding = header.encoding;
+    image.frame_id = RosFrameName(header.frame_id);
+    image.width = static_cast<int>(header.width);
+    image.height = static_cast<int>(header.height);
+    image.frames = times.size();
     images.push_back(image);
-    image_frames.push_back(std::move(messages));
+    image_times_ns.push_back(std::move(times));
   }
   RosCameraTopics chosen;
   try {
@@ -638,8 +801,8 @@ void RealSenseBagReader::Impl::OpenRosCamera(
         });
   } catch (const InputError& e) {
     std::string compressed;
-    for (const auto& [topic, connection] : by_topic) {
-      if (connection->datatype == "sensor_msgs/CompressedImage") {
+    for (const auto& [topic, type] : types) {
+      if (type == "sensor_msgs/CompressedImage") {
         compressed += (compressed.empty() ? "" : ", ") + topic;
       }
     }
@@ -662,16 +825,9 @@ void RealSenseBagReader::Impl::OpenRosCamera(
     if (!format) Fail(image.topic, "unknown encoding '" + image.encoding + "'");
     stream.format = *format;
 
-    // The first camera_info only: a driver publishes one beside every frame, in the chunks of the
-    // images, and decoding them all would decompress the whole recording once more.
-    boost::shared_ptr<sensor_msgs::CameraInfo> first_info;
-    {
-      rosbag::View view(bag, rosbag::TopicQuery(image.camera_info_topic));
-      if (view.begin() == view.end()) {
-        Fail(image.camera_info_topic, "camera_info topic has no message");
-      }
-      first_info = Instantiate<sensor_msgs::CameraInfo>(*view.begin(), image.camera_info_topic);
-    }
+    const std::optional<sensor_msgs::CameraInfo> first_info =
+        access.first_camera_info(image.camera_info_topic);
+    if (!first_info) Fail(image.camera_info_topic, "camera_info topic has no message");
     const sensor_msgs::CameraInfo& camera_info = *first_info;
     const std::string& what = image.camera_info_topic;
     if (camera_info.K[0] == 0) Fail(what, "the camera is not calibrated (K is zero)");
@@ -710,15 +866,14 @@ void RealSenseBagReader::Impl::OpenRosCamera(
                             std::to_string(intrinsics.width) + "x" +
                             std::to_string(intrinsics.height));
     }
-    const std::vector<rosbag::MessageInstance>& messages =
-        image_frames[static_cast<size_t>(position)];
-    stream.frame_count = messages.size();
-    stream.first_record_time_s = ToSeconds(messages.front().getTime());
-    stream.last_record_time_s = ToSeconds(messages.back().getTime());
+    const std::vector<uint64_t>& times = image_times_ns[static_cast<size_t>(position)];
+    stream.frame_count = times.size();
+    stream.first_record_time_s = times.front() * 1e-9;
+    stream.last_record_time_s = times.back() * 1e-9;
     // A driver's bag states no rate: the recorded one, rounded.
     const double span_s = stream.last_record_time_s - stream.first_record_time_s;
-    if (messages.size() > 1 && span_s > 0) {
-      stream.fps = static_cast<int>(std::lround((messages.size() - 1) / span_s));
+    if (times.size() > 1 && span_s > 0) {
+      stream.fps = static_cast<int>(std::lround((times.size() - 1) / span_s));
     }
     stream.is_recommended = true;
     return stream;
@@ -769,13 +924,11 @@ void RealSenseBagReader::Impl::OpenRosCamera(
   info.depth_units_m = 0.001;
   info.depth_units_source = "rep118";
   info.streams = {depth, color};
-  frames.clear();  // rosbag::MessageInstance can be copied, not assigned
-  frames.push_back(std::move(image_frames[static_cast<size_t>(chosen.depth)]));
-  frames.push_back(std::move(image_frames[static_cast<size_t>(chosen.color)]));
   depth_stream = 0;
   color_stream = 1;
   info.duration_s = std::max(depth.last_record_time_s, color.last_record_time_s) -
                     std::min(depth.first_record_time_s, color.first_record_time_s);
+  return {depth.topic, color.topic};
 }
 
 double RealSenseBagReader::Impl::DepthUnitsAt(uint64_t record_time_ns, const RsImage& image) const {
@@ -794,14 +947,25 @@ double RealSenseBagReader::Impl::DepthUnitsAt(uint64_t record_time_ns, const RsI
 
 VideoFrame RealSenseBagReader::Impl::Decode(size_t stream_position, size_t k) const {
   const BagStreamInfo& stream = info.streams[stream_position];
-  if (k >= frames[stream_position].size()) {
+  if (k >= record_times_ns[stream_position].size()) {
     throw std::out_of_range(stream.Name() + " has " + std::to_string(stream.frame_count) +
                             " frames, asked for frame " + std::to_string(k));
   }
-  const rosbag::MessageInstance& instance = frames[stream_position][k];
   const std::string what = stream.data_topic + " frame " + std::to_string(k);
-  std::lock_guard<std::mutex> lock(mutex);
-  const boost::shared_ptr<RsImage> image = Instantiate<RsImage>(instance, what);
+  // The bag library shares one file handle and chunk cache; rosbag2's storages lock themselves.
+  std::unique_lock<std::mutex> lock(mutex, std::defer_lock);
+  boost::shared_ptr<RsImage> image;
+  if (ros2) {
+    const std::vector<uint8_t> bytes = ros2->Read(*ros2_frames[stream_position][k]);
+    try {
+      image = boost::make_shared<RsImage>(internal::DecodeRos2Image(bytes.data(), bytes.size()));
+    } catch (const internal::MessageFormatError& e) {
+      Fail(what, e.what());
+    }
+  } else {
+    lock.lock();
+    image = Instantiate<RsImage>(frames[stream_position][k], what);
+  }
   const std::optional<PixelFormat> format = StreamFormat(stream.type, image->encoding);
   if (format != stream.format) {
     Fail(what, "encoding '" + image->encoding + "' differs from the stream's '" +
@@ -818,14 +982,14 @@ VideoFrame RealSenseBagReader::Impl::Decode(size_t stream_position, size_t k) co
   frame.format = *format;
   frame.stamp.frame_number = image->seq;
   frame.stamp.timestamp_ms = image->stamp_sec * 1e3 + image->stamp_nsec * 1e-6;
-  frame.record_time_ns = instance.getTime().toNSec();
+  frame.record_time_ns = record_times_ns[stream_position][k];
   if (stream.type == StreamType::kDepth) {
     frame.depth_units_m = DepthUnitsAt(frame.record_time_ns, *image);
   }
   if (options.read_metadata && info.layout == "realsense") {
     const std::string metadata_topic = stream.topic + "/image/metadata";
-    rosbag::View view(bag, rosbag::TopicQuery(metadata_topic), instance.getTime(),
-                      instance.getTime());
+    const ros::Time time = frames[stream_position][k].getTime();
+    rosbag::View view(bag, rosbag::TopicQuery(metadata_topic), time, time);
     for (const rosbag::MessageInstance& entry : view) {
       const auto kv = Instantiate<diagnostic_msgs::KeyValue>(entry, metadata_topic);
       frame.metadata[kv->key] = kv->value;
@@ -867,7 +1031,7 @@ VideoFrame RealSenseBagReader::ReadFrame(const BagStreamInfo& stream, size_t k) 
 }
 
 size_t RealSenseBagReader::FrameSetCount() const {
-  return impl_->depth_stream < 0 ? 0 : impl_->frames[impl_->depth_stream].size();
+  return impl_->depth_stream < 0 ? 0 : impl_->record_times_ns[impl_->depth_stream].size();
 }
 
 namespace {
@@ -884,7 +1048,7 @@ DepthImage ToDepthImage(const VideoFrame& frame) {
 
 DepthImage RealSenseBagReader::ReadDepthFrame(size_t k) const {
   THROW_CHECK(impl_->depth_stream >= 0) << "no depth stream";
-  const size_t count = impl_->frames[impl_->depth_stream].size();
+  const size_t count = impl_->record_times_ns[impl_->depth_stream].size();
   if (k >= count) {
     throw std::out_of_range("recording has " + std::to_string(count) + " framesets, asked for " +
                             std::to_string(k));
@@ -895,21 +1059,18 @@ DepthImage RealSenseBagReader::ReadDepthFrame(size_t k) const {
 RealSenseBagReader::FrameSet RealSenseBagReader::ReadFrameSet(size_t k) const {
   THROW_CHECK(impl_->depth_stream >= 0 && impl_->color_stream >= 0)
       << "framesets need a depth and a colour stream";
-  const auto& depth_frames = impl_->frames[impl_->depth_stream];
-  const auto& color_frames = impl_->frames[impl_->color_stream];
+  const std::vector<uint64_t>& depth_frames = impl_->record_times_ns[impl_->depth_stream];
+  const std::vector<uint64_t>& color_frames = impl_->record_times_ns[impl_->color_stream];
   if (k >= depth_frames.size()) {
     throw std::out_of_range("recording has " + std::to_string(depth_frames.size()) +
                             " framesets, asked for " + std::to_string(k));
   }
   // Nearest colour frame in record time: binary search over the time-ordered colour frames.
-  const uint64_t t = depth_frames[k].getTime().toNSec();
-  const auto later = std::lower_bound(
-      color_frames.begin(), color_frames.end(), t,
-      [](const rosbag::MessageInstance& m, uint64_t time) { return m.getTime().toNSec() < time; });
+  const uint64_t t = depth_frames[k];
+  const auto later = std::lower_bound(color_frames.begin(), color_frames.end(), t);
   size_t color_index = static_cast<size_t>(later - color_frames.begin());
   if (color_index == color_frames.size() ||
-      (color_index > 0 && t - color_frames[color_index - 1].getTime().toNSec() <
-                              color_frames[color_index].getTime().toNSec() - t)) {
+      (color_index > 0 && t - color_frames[color_index - 1] < color_frames[color_index] - t)) {
     --color_index;
   }
   FrameSet set;
@@ -979,7 +1140,7 @@ RgbdGeometry RealSenseBagReader::Geometry() const {
   geometry.color_intrinsics = color->intrinsics;
   // A.9: T(a -> b) = T(ref -> b) * T(ref -> a)^-1.
   geometry.color_from_depth = color->stream_from_reference * depth->stream_from_reference.Inverse();
-  if (impl_->info.layout == "ros") {
+  if (impl_->IsDriverLayout()) {
     geometry.depth_aligned_to_color = impl_->info.depth_aligned_to_color;
     geometry.stereo_baseline_m = impl_->ros_stereo_baseline_m;
     return geometry;
@@ -997,7 +1158,7 @@ RgbdGeometry RealSenseBagReader::Geometry() const {
 
 Rigid3d RealSenseBagReader::RecordedTransform(const std::string& target, const std::string& source,
                                               double timestamp_ms) const {
-  if (impl_->info.layout != "ros") {
+  if (!impl_->IsDriverLayout()) {
     impl_->Fail("", "an SDK recording holds no tf (a ROS camera driver's bag with /tf does)");
   }
   std::string why;

@@ -10,9 +10,10 @@
 // Frames: `x_in_stream = stream_from_depth * x_in_depth` (the tf topics store the transform from
 // the extrinsic group's reference stream, the depth stream on D400, to each stream; A.9).
 //
-// The reader also reads a ROS 1 camera driver's recording (realsense-ros's topics, `rosbag record`;
-// ros_camera_bag.h): BagInfo::layout is then "ros", the streams are the chosen colour and depth
-// image topics, and color_from_depth comes from /tf_static.
+// The reader also reads a camera driver's recording (realsense-ros's topics; ros_camera_bag.h): of
+// ROS 1 (`rosbag record`, BagInfo::layout "ros") or of ROS 2 (`ros2 bag record`, a rosbag2 folder
+// or its .mcap or .db3 file, layout "ros2"; rosbag2.h). The streams are then the chosen colour and
+// depth image topics, and color_from_depth comes from /tf_static.
 #pragma once
 
 #include <cstdint>
@@ -77,11 +78,12 @@ struct BagDeviceInfo {
 };
 
 struct BagInfo {
-  // "realsense": an SDK recording (realsense-viewer, rs2::recorder); "ros": a ROS camera driver's
-  // topics (ros_camera_bag.h), without device, options or file version.
+  // "realsense": an SDK recording (realsense-viewer, rs2::recorder); "ros" and "ros2": a ROS 1 or
+  // ROS 2 camera driver's topics (ros_camera_bag.h), without device, options or file version.
   std::string layout = "realsense";
-  uint32_t file_version = 0;  // /file_version: 2..4 (0 for "ros")
-  std::string compression;    // "lz4", "none", "bz2" or e.g. "lz4+none" when mixed
+  std::string storage = "rosbag";  // "ros2": rosbag2's storage, "mcap" or "sqlite3"
+  uint32_t file_version = 0;       // /file_version: 2..4 (0 for "ros")
+  std::string compression;  // "lz4", "none", "bz2" (ROS 2: "zstd") or e.g. "lz4+none" when mixed
   uint64_t file_size_bytes = 0;
   uint32_t chunk_count = 0;
   BagDeviceInfo device;

@@ -2,6 +2,7 @@
 
 #include "rgbdcal/io/image_folder.h"
 #include "rgbdcal/io/realsense_bag.h"
+#include "rgbdcal/io/rosbag2.h"
 #include "rgbdcal/util/error.h"
 
 namespace rgbdcal {
@@ -38,6 +39,7 @@ Rigid3d RgbdSource::RecordedTransform(const std::string& target, const std::stri
 
 std::unique_ptr<RgbdSource> OpenRgbdSource(const fs::path& path) {
   std::error_code ec;
+  if (IsRosbag2Path(path) && fs::exists(path, ec)) return std::make_unique<BagRgbdSource>(path);
   if (fs::is_directory(path, ec)) return std::make_unique<ImageFolderSource>(path);
   if (!fs::exists(path, ec)) throw InputError(path, "does not exist");
   return std::make_unique<BagRgbdSource>(path);

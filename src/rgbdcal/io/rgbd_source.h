@@ -40,7 +40,9 @@ class RgbdSource {
                                     double timestamp_ms) const;
 };
 
-// Opens `path`: a .bag file (RealSense SDK recording) or a folder holding intrinsics.json.
+// Opens `path`: a .bag file (a RealSense SDK recording or a ROS 1 camera driver's), a ROS 2
+// recording (a rosbag2 folder with metadata.yaml, or its .mcap or .db3 file), or a folder holding
+// intrinsics.json.
 // Throws InputError naming the path if it is neither, or is unreadable.
 std::unique_ptr<RgbdSource> OpenRgbdSource(const std::filesystem::path& path);
 

@@ -9,9 +9,14 @@
 #include <cmath>
 #include <cstdio>
 #include <iterator>
+#include <map>
+#include <optional>
+#include <type_traits>
 
 #include "rgbdcal/io/bag_library.h"
 #include "rgbdcal/io/realsense_msgs.h"
+#include "rgbdcal/io/ros2_cdr.h"
+#include "rgbdcal/io/rosbag2.h"
 #include "rgbdcal/util/atomic_file.h"
 #include "rgbdcal/util/error.h"
 
@@ -298,7 +303,9 @@ Rigid3d LinkFromOptical() {
 struct RosCameraBagWriter::Impl {
   RgbdGeometry geometry;
   RosCameraBagOptions options;
-  AtomicOutputPath output;
+  std::optional<AtomicOutputPath> output;       // ROS 1
+  std::unique_ptr<Rosbag2Writer> ros2;          // ROS 2
+  std::map<std::string, uint32_t> ros2_topics;  // name -> the writer's topic
   internal::LockedBag locked_bag;
   rosbag::Bag& bag = locked_bag.get();
   std::string depth_topic, color_topic;
@@ -307,16 +314,53 @@ struct RosCameraBagWriter::Impl {
   uint32_t depth_seq = 0, color_seq = 0;
   bool closed = false;
 
-  Impl(const fs::path& path, const RgbdGeometry& rgbd, RosCameraBagOptions writer_options)
-      : geometry(rgbd), options(std::move(writer_options)), output(path) {}
+  Impl(const RgbdGeometry& rgbd, RosCameraBagOptions writer_options)
+      : geometry(rgbd), options(std::move(writer_options)) {}
 
   template <typename T>
   void Write(const std::string& topic, const ros::Time& time, const T& message) {
+    if (ros2) {
+      WriteRos2(topic, time, message);
+      return;
+    }
     try {
       bag.write(topic, time, message);
     } catch (const rosbag::BagException& e) {
-      internal::ThrowBagWriteError(output, e);
+      internal::ThrowBagWriteError(*output, e);
     }
+  }
+
+  // The same message in CDR, on a topic declared at its first message.
+  template <typename T>
+  void WriteRos2(const std::string& topic, const ros::Time& time, const T& message) {
+    auto it = ros2_topics.find(topic);
+    if (it == ros2_topics.end()) {
+      Rosbag2Topic declared;
+      declared.name = topic;
+      std::string definition;
+      if constexpr (std::is_same_v<T, internal::RsImage>) {
+        declared.type = "sensor_msgs/msg/Image";
+        definition = internal::kRos2ImageDefinition;
+      } else if constexpr (std::is_same_v<T, sensor_msgs::CameraInfo>) {
+        declared.type = "sensor_msgs/msg/CameraInfo";
+        definition = internal::kRos2CameraInfoDefinition;
+      } else {
+        static_assert(std::is_same_v<T, tf2_msgs::TFMessage>, "a message type ROS 2 writes");
+        declared.type = "tf2_msgs/msg/TFMessage";
+        definition = internal::kRos2TfMessageDefinition;
+      }
+      declared.offered_qos_profiles = Rosbag2QosProfiles(topic == "/tf_static");
+      it = ros2_topics.emplace(topic, ros2->AddTopic(declared, definition)).first;
+    }
+    std::vector<uint8_t> bytes;
+    if constexpr (std::is_same_v<T, internal::RsImage>) {
+      bytes = internal::EncodeRos2Image(message);
+    } else if constexpr (std::is_same_v<T, sensor_msgs::CameraInfo>) {
+      bytes = internal::EncodeRos2CameraInfo(message);
+    } else {
+      bytes = internal::EncodeRos2TfMessage(message);
+    }
+    ros2->Write(it->second, time.toNSec(), bytes);
   }
 
   void WriteTfStatic() {
@@ -380,7 +424,7 @@ struct RosCameraBagWriter::Impl {
 
 RosCameraBagWriter::RosCameraBagWriter(const fs::path& path, const RgbdGeometry& geometry,
                                        RosCameraBagOptions options)
-    : impl_(std::make_unique<Impl>(path, geometry, std::move(options))) {
+    : impl_(std::make_unique<Impl>(geometry, std::move(options))) {
   std::string why;
   THROW_CHECK(geometry.depth_intrinsics.IsValid(&why)) << why;
   THROW_CHECK(geometry.color_intrinsics.IsValid(&why)) << why;
@@ -403,14 +447,24 @@ RosCameraBagWriter::RosCameraBagWriter(const fs::path& path, const RgbdGeometry&
     impl.depth_topic = ns + "/depth/image_rect_raw";
     impl.depth_frame = p + "depth_optical_frame";
   }
-  try {
-    std::lock_guard<std::mutex> lock(internal::BagLibraryMutex());
-    impl.bag.open(impl.output.temp_path().string(), rosbag::bagmode::Write);
-  } catch (const rosbag::BagException& e) {
-    internal::ThrowBagWriteError(impl.output, e);
+  const std::string& storage = impl.options.storage;
+  THROW_CHECK(storage == "rosbag" || storage == "mcap" || storage == "sqlite3")
+      << "storage '" << storage << "' (rosbag, mcap or sqlite3)";
+  if (storage == "rosbag") {
+    impl.output.emplace(path);
+    try {
+      std::lock_guard<std::mutex> lock(internal::BagLibraryMutex());
+      impl.bag.open(impl.output->temp_path().string(), rosbag::bagmode::Write);
+    } catch (const rosbag::BagException& e) {
+      internal::ThrowBagWriteError(*impl.output, e);
+    }
+    impl.bag.setCompression(impl.options.lz4 ? rosbag::compression::LZ4
+                                             : rosbag::compression::Uncompressed);
+  } else {
+    McapWriteOptions mcap;
+    mcap.compression = impl.options.lz4 ? "zstd" : "none";
+    impl.ros2 = std::make_unique<Rosbag2Writer>(path, storage, mcap);
   }
-  impl.bag.setCompression(impl.options.lz4 ? rosbag::compression::LZ4
-                                           : rosbag::compression::Uncompressed);
   if (impl.options.write_tf_static) impl.WriteTfStatic();
 }
 
@@ -448,14 +502,19 @@ void RosCameraBagWriter::WriteTransform(const std::string& parent, const std::st
 void RosCameraBagWriter::Close() {
   Impl& impl = *impl_;
   THROW_CHECK(!impl.closed) << "writer is closed";
+  if (impl.ros2) {
+    impl.ros2->Close();
+    impl.closed = true;
+    return;
+  }
   try {
     std::lock_guard<std::mutex> lock(internal::BagLibraryMutex());
     impl.bag.close();
   } catch (const rosbag::BagException& e) {
-    internal::ThrowBagWriteError(impl.output, e);
+    internal::ThrowBagWriteError(*impl.output, e);
   }
   impl.closed = true;
-  impl.output.Commit();
+  impl.output->Commit();
 }
 
 void WriteRosCameraBag(const fs::path& path, const RgbdGeometry& geometry,

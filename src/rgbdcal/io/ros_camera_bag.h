@@ -119,19 +119,24 @@ RosCameraTopics ChooseRosCameraTopics(
 // --- Writing -------------------------------------------------------------------------------------
 
 struct RosCameraBagOptions {
-  std::string camera_namespace = "/camera";  // topics under it, as realsense-ros names them
-  std::string frame_prefix = "camera_";      // tf frames: camera_link, camera_color_optical_frame
+  // "rosbag": a ROS 1 bag at the path. "mcap" or "sqlite3": a ROS 2 recording, the rosbag2 folder
+  // (metadata.yaml and NAME_0.mcap or NAME_0.db3) at the path, as `ros2 bag record -o` writes it.
+  std::string storage = "rosbag";
+  // Topics under it, as realsense-ros names them (its ROS 2 driver: "/camera/camera").
+  std::string camera_namespace = "/camera";
+  std::string frame_prefix = "camera_";  // tf frames: camera_link, camera_color_optical_frame
   // Depth already re-projected into the colour camera (by the caller), written on
   // <ns>/aligned_depth_to_color/ as realsense-ros's align_depth does; false: raw depth on
   // <ns>/depth/image_rect_raw.
   bool aligned_depth = false;
   bool write_tf_static = true;  // false: a bag without extrinsics (for the tests of that error)
   double stereo_baseline_m = 0.055;  // the infra2 optical frame's offset (0: no infra frames)
-  bool lz4 = true;
+  bool lz4 = true;  // ROS 1: LZ4 chunks; MCAP: zstd chunks (rosbag2's default); false: none
 };
 
-// Writes a ROS camera-driver recording frame by frame; the file appears at `path` only when Close()
-// succeeds. 16-bit depth is written in millimetres: depth frames must have 1 mm depth units.
+// Writes a ROS camera-driver recording frame by frame; the file (or ROS 2 folder) appears at `path`
+// only when Close() succeeds. 16-bit depth is written in millimetres: depth frames must have 1 mm
+// depth units.
 class RosCameraBagWriter {
  public:
   RosCameraBagWriter(const std::filesystem::path& path, const RgbdGeometry& geometry,

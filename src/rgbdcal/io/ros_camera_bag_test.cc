@@ -207,18 +207,53 @@ void ExpectSameCamera(const Intrinsics& read, const Intrinsics& written) {
   EXPECT_EQ(read.model, DistortionModel::kNone);
 }
 
+// Each test runs on each storage a driver's recording can have: ROS 1's bag, and ROS 2's MCAP
+// (zstd chunks, as rosbag2 writes by default, and uncompressed) and SQLite.
+struct Storage {
+  std::string id;  // RosCameraBagOptions::storage
+  bool compressed = true;
+};
+std::string StorageName(const ::testing::TestParamInfo<Storage>& info) {
+  return info.param.id + (info.param.compressed ? "" : "_uncompressed");
+}
+
+class RosCameraBagTest : public ::testing::TestWithParam<Storage> {
+ protected:
+  RosCameraBagOptions Options() const {
+    RosCameraBagOptions options;
+    options.storage = GetParam().id;
+    options.lz4 = GetParam().compressed;
+    return options;
+  }
+  // A ROS 1 bag is a file; a ROS 2 recording a folder.
+  fs::path Recording(const TempDir& dir, const std::string& name) const {
+    return dir / (GetParam().id == "rosbag" ? name + ".bag" : name);
+  }
+  std::string Layout() const { return GetParam().id == "rosbag" ? "ros" : "ros2"; }
+};
+
+INSTANTIATE_TEST_SUITE_P(Storages, RosCameraBagTest,
+                         ::testing::Values(Storage{"rosbag"}, Storage{"mcap"},
+                                           Storage{"mcap", false}, Storage{"sqlite3"}),
+                         StorageName);
+
 // What the writer stores the reader returns: pixels bit for bit, stamps, intrinsics, the depth
 // units, and color_from_depth and the baseline through the frame tree to rounding.
-TEST(RosCameraBag, RawDepthRoundTripsAndMatchesTheSdkRecording) {
+TEST_P(RosCameraBagTest, RawDepthRoundTripsAndMatchesTheSdkRecording) {
   TempDir dir("ros_bag_raw");
   const RgbdGeometry geometry = testing::D415Geometry(80, 60);
   const std::vector<RgbdFrame> frames = testing::RandomRgbdFrames(geometry, 4, 7);
-  WriteRosCameraBag(dir / "ros.bag", geometry, frames);
+  const fs::path path = Recording(dir, "ros");
+  WriteRosCameraBag(path, geometry, frames, Options());
   WriteRgbdBag(dir / "sdk.bag", geometry, frames);
 
-  const RealSenseBagReader reader(dir / "ros.bag");
+  const RealSenseBagReader reader(path);
   const BagInfo& info = reader.info();
-  EXPECT_EQ(info.layout, "ros");
+  EXPECT_EQ(info.layout, Layout());
+  if (GetParam().id != "rosbag") {
+    EXPECT_EQ(info.storage, GetParam().id);
+    EXPECT_EQ(info.compression, GetParam().id == "mcap" && GetParam().compressed ? "zstd" : "none");
+  }
   EXPECT_EQ(info.depth_units_source, "rep118");
   EXPECT_EQ(info.extrinsics_source, "tf: camera_depth_optical_frame -> camera_color_optical_frame");
   EXPECT_EQ(info.baseline_source, "tf: camera_infra1_optical_frame -> camera_infra2_optical_frame");
@@ -236,7 +271,7 @@ TEST(RosCameraBag, RawDepthRoundTripsAndMatchesTheSdkRecording) {
   ExpectSameCamera(read.color_intrinsics, geometry.color_intrinsics);
 
   // The same frames as an SDK recording: the same framesets and geometry.
-  const std::unique_ptr<RgbdSource> ros = OpenRgbdSource(dir / "ros.bag");
+  const std::unique_ptr<RgbdSource> ros = OpenRgbdSource(path);
   const std::unique_ptr<RgbdSource> sdk = OpenRgbdSource(dir / "sdk.bag");
   ASSERT_EQ(ros->NumFrames(), 4u);
   ASSERT_EQ(sdk->NumFrames(), 4u);
@@ -255,7 +290,7 @@ TEST(RosCameraBag, RawDepthRoundTripsAndMatchesTheSdkRecording) {
   }
 }
 
-TEST(RosCameraBag, AlignedDepthIsReadAsAlignedWithoutExtrinsics) {
+TEST_P(RosCameraBagTest, AlignedDepthIsReadAsAlignedWithoutExtrinsics) {
   TempDir dir("ros_bag_aligned");
   const RgbdGeometry geometry = testing::D415Geometry(64, 48);
   std::vector<RgbdFrame> frames = testing::RandomRgbdFrames(geometry, 2, 11);
@@ -264,12 +299,13 @@ TEST(RosCameraBag, AlignedDepthIsReadAsAlignedWithoutExtrinsics) {
     frame.depth.data = testing::RandomPixels(geometry.color_intrinsics.width,
                                              geometry.color_intrinsics.height, CV_16UC1, rng);
   }
-  RosCameraBagOptions options;
+  RosCameraBagOptions options = Options();
   options.aligned_depth = true;
   options.write_tf_static = false;
   options.camera_namespace = "/wrist";
-  WriteRosCameraBag(dir / "aligned.bag", geometry, frames, options);
-  const RealSenseBagReader reader(dir / "aligned.bag");
+  const fs::path path = Recording(dir, "aligned");
+  WriteRosCameraBag(path, geometry, frames, options);
+  const RealSenseBagReader reader(path);
   EXPECT_TRUE(reader.info().depth_aligned_to_color);
   EXPECT_EQ(reader.info().streams[0].topic, "/wrist/aligned_depth_to_color/image_raw");
   // No tf: the baseline is unknown, and the reader says what that costs.
@@ -283,13 +319,14 @@ TEST(RosCameraBag, AlignedDepthIsReadAsAlignedWithoutExtrinsics) {
   EXPECT_TRUE(SameBits(reader.ReadFrameSet(1).frame.depth.data, frames[1].depth.data));
 }
 
-TEST(RosCameraBag, TheRobotsTfIsReadAtAFramesStamp) {
+TEST_P(RosCameraBagTest, TheRobotsTfIsReadAtAFramesStamp) {
   TempDir dir("ros_bag_tf");
   const RgbdGeometry geometry = testing::D415Geometry(32, 24);
   const std::vector<RgbdFrame> frames = testing::RandomRgbdFrames(geometry, 2, 3);
   const Rigid3d base_from_tool0 = Pose(10, -20, 170, 0.8, 0.1, 1.2);
+  const fs::path path = Recording(dir, "tf");
   {
-    RosCameraBagWriter writer(dir / "tf.bag", geometry);
+    RosCameraBagWriter writer(path, geometry, Options());
     for (size_t k = 0; k < frames.size(); ++k) {
       const uint64_t t = 1000 + k * 33333333;
       writer.WriteTransform("base_link", "tool0", base_from_tool0,
@@ -299,7 +336,7 @@ TEST(RosCameraBag, TheRobotsTfIsReadAtAFramesStamp) {
     }
     writer.Close();
   }
-  const std::unique_ptr<RgbdSource> source = OpenRgbdSource(dir / "tf.bag");
+  const std::unique_ptr<RgbdSource> source = OpenRgbdSource(path);
   const double stamp_ms = source->ReadFrame(1).color.stamp.timestamp_ms;
   EXPECT_THAT(source->RecordedTransform("base_link", "tool0", stamp_ms),
               Rigid3dNear(base_from_tool0, 1e-12, 1e-12));
@@ -307,7 +344,7 @@ TEST(RosCameraBag, TheRobotsTfIsReadAtAFramesStamp) {
     source->RecordedTransform("base_link", "tool0", stamp_ms + 1000);
     ADD_FAILURE() << "no error a second after the tf";
   } catch (const InputError& e) {
-    EXPECT_EQ(e.file(), dir / "tf.bag");
+    EXPECT_EQ(e.file(), path);
     EXPECT_THAT(e.what(), HasSubstr("/tf: no base_link -> tool0: tf base_link -> tool0 covers"));
   }
   // An SDK recording holds no robot tf.
