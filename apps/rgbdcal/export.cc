@@ -49,7 +49,9 @@ CommandAction SetupExport(CLI::App& app, const GlobalOptions& globals) {
     std::string align_z = "color";
   };
   auto state = std::make_shared<State>();
-  app.add_option("FILE", state->input, "RealSense recording (.bag) or image folder")->required();
+  app.add_option("FILE", state->input,
+                 "Recording (.bag; ROS 2: the rosbag2 folder, .mcap or .db3) or image folder")
+      ->required();
   app.add_option("-o,--out", state->out, "Output folder (created if needed)")->required();
   app.add_flag("--align", state->align,
                "Align depth to the colour camera (RealSense rs2::align semantics)");

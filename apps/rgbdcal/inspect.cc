@@ -40,6 +40,7 @@ nlohmann::json InspectJson(const RealSenseBagReader& reader) {
   }
   nlohmann::json result = {{"file", reader.path().string()},
                            {"layout", info.layout},
+                           {"storage", info.storage},
                            {"size_bytes", info.file_size_bytes},
                            {"file_version", info.file_version},
                            {"compression", info.compression},
@@ -57,7 +58,7 @@ nlohmann::json InspectJson(const RealSenseBagReader& reader) {
                            {"options", options},
                            {"post_processing", info.post_processing},
                            {"warnings", info.warnings}};
-  if (info.layout == "ros") {
+  if (info.layout == "ros" || info.layout == "ros2") {
     result["depth_aligned_to_color"] = info.depth_aligned_to_color;
     result["extrinsics_source"] = info.extrinsics_source;
     result["stereo_baseline_m"] = reader.Geometry().stereo_baseline_m;
@@ -72,10 +73,13 @@ nlohmann::json InspectJson(const RealSenseBagReader& reader) {
 void PrintText(const RealSenseBagReader& reader) {
   const BagInfo& info = reader.info();
   std::printf("file         %s\n", reader.path().string().c_str());
-  const bool ros = info.layout == "ros";
-  if (ros) {
+  const bool ros = info.layout == "ros" || info.layout == "ros2";
+  if (info.layout == "ros") {
     std::printf("             %.2f MB, a ROS camera driver's topics (rosbag), %u chunks (%s)\n",
                 info.file_size_bytes / 1e6, info.chunk_count, info.compression.c_str());
+  } else if (info.layout == "ros2") {
+    std::printf("             %.2f MB, a ROS 2 camera driver's topics (rosbag2, %s, %s)\n",
+                info.file_size_bytes / 1e6, info.storage.c_str(), info.compression.c_str());
   } else {
     std::printf("             %.2f MB, RealSense file version %u, %u chunks (%s)\n",
                 info.file_size_bytes / 1e6, info.file_version, info.chunk_count,
@@ -132,7 +136,7 @@ CommandAction SetupInspect(CLI::App& app, const GlobalOptions&) {
   auto state = std::make_shared<State>();
   app.add_option("FILE", state->file,
                  "RealSense recording (.bag), or a ROS camera driver's (rosbag record of "
-                 "realsense-ros's topics)")
+                 "realsense-ros's topics; ROS 2: the rosbag2 folder, or its .mcap or .db3 file)")
       ->required();
   app.add_flag("--json", state->json, "Print one JSON object on stdout (keys: see README)");
   app.add_flag("--verify", state->verify,

@@ -41,8 +41,10 @@ CommandAction SetupSimulate(CLI::App& app, const GlobalOptions& globals) {
   app.add_option("--noise", state->noise, "d415 (default) or none (exact depth)");
   app.add_option("--recording", state->recording,
                  "realsense (default: as the SDK records), ros (rosbag record of realsense-ros's "
-                 "colour, raw depth and /tf_static) or ros-aligned (its depth aligned to colour); "
-                 "the ros formats record depth in millimetres");
+                 "colour, raw depth and /tf_static), ros-aligned (its depth aligned to colour), "
+                 "ros2 (ros2 bag record of realsense-ros 4's topics: a rosbag2 folder per view, "
+                 "MCAP) or ros2-sqlite (the same in Humble's SQLite storage); the ros formats "
+                 "record depth in millimetres");
   app.add_option("--robot-poses", state->robot_poses,
                  "file (default: a robot pose file beside each recording) or tf (ros formats: "
                  "only in each recording's /tf, base_link -> tool0)");
@@ -147,8 +149,9 @@ CommandAction SetupSimulate(CLI::App& app, const GlobalOptions& globals) {
     const std::optional<sim::RecordingFormat> recording =
         sim::ParseRecordingFormat(state->recording);
     if (!recording) {
-      throw InputError("--recording must be realsense, ros or ros-aligned, not '" +
-                       state->recording + "'");
+      throw InputError(
+          "--recording must be realsense, ros, ros-aligned, ros2 or ros2-sqlite, not '" +
+          state->recording + "'");
     }
     state->options.recording = *recording;
     if (state->robot_poses != "file" && state->robot_poses != "tf") {

@@ -164,14 +164,73 @@ TEST(Inspect, ShowsARosCameraDriversRecording) {
   const CliResult unknown = RunCli({"simulate", "--scenario", "paper-cuboid", "--recording", "mcap",
                                     "--out", (dir / "sim2").string()});
   EXPECT_EQ(unknown.exit_code, 2);
-  EXPECT_THAT(unknown.err,
-              HasSubstr("--recording must be realsense, ros or ros-aligned, not 'mcap'"));
+  EXPECT_THAT(unknown.err, HasSubstr("--recording must be realsense, ros, ros-aligned, ros2 or "
+                                     "ros2-sqlite, not 'mcap'"));
   EXPECT_FALSE(fs::exists(dir / "sim2"));
   const CliResult file_poses = RunCli({"simulate", "--scenario", "paper-cuboid", "--robot-poses",
                                        "tf", "--out", (dir / "sim3").string()});
   EXPECT_EQ(file_poses.exit_code, 2);
-  EXPECT_THAT(file_poses.err, HasSubstr("--robot-poses tf needs --recording ros or ros-aligned"));
+  EXPECT_THAT(file_poses.err, HasSubstr("--robot-poses tf needs a ROS --recording"));
   EXPECT_FALSE(fs::exists(dir / "sim3"));
+}
+
+// A ROS 2 driver's recording (ros2 bag record): the rosbag2 folder and its storage file alone read
+// alike through the CLI; the simulator writes one per view, and a view re-simulated as a .bag
+// replaces the folder rather than joining it.
+TEST(Inspect, ShowsARos2CameraDriversRecording) {
+  TempDir dir("e2e_inspect_ros2");
+  const RgbdGeometry geometry = D415Geometry(64, 48);
+  const std::vector<RgbdFrame> frames = RandomRgbdFrames(geometry, 3, 4);
+  RosCameraBagOptions options;
+  options.storage = "mcap";
+  options.camera_namespace = "/camera/camera";
+  WriteRosCameraBag(dir / "rec", geometry, frames, options);
+  for (const fs::path& path : {dir / "rec", dir / "rec" / "rec_0.mcap"}) {
+    const CliResult text = RunCli({"inspect", path.string()});
+    ASSERT_EQ(text.exit_code, 0) << text.err;
+    EXPECT_THAT(text.out, HasSubstr("a ROS 2 camera driver's topics (rosbag2, mcap, zstd)"));
+    EXPECT_THAT(text.out, HasSubstr("/camera/camera/depth/image_rect_raw"));
+    EXPECT_THAT(text.out, HasSubstr("baseline     55.000 mm"));
+  }
+  const CliResult json_run = RunCli({"inspect", "--json", "--verify", (dir / "rec").string()});
+  ASSERT_EQ(json_run.exit_code, 0) << json_run.err;
+  const nlohmann::json json = nlohmann::json::parse(json_run.out);
+  EXPECT_EQ(json["layout"], "ros2");
+  EXPECT_EQ(json["storage"], "mcap");
+  EXPECT_EQ(json["streams"][1]["camera_info_topic"], "/camera/camera/color/camera_info");
+
+  const CliResult exported =
+      RunCli({"export", (dir / "rec").string(), "--out", (dir / "out").string(), "-q"});
+  ASSERT_EQ(exported.exit_code, 0) << exported.err;
+  const ImageFolderSource folder(dir / "out");
+  ASSERT_EQ(folder.NumFrames(), 3u);
+  EXPECT_EQ(cv::countNonZero(folder.ReadFrame(2).depth.data != frames[2].depth.data), 0);
+
+  // A cut-off storage file: one line naming it.
+  const fs::path cut = dir / "cut.mcap";
+  fs::copy_file(dir / "rec" / "rec_0.mcap", cut);
+  fs::resize_file(cut, 40);
+  const CliResult bad = RunCli({"inspect", cut.string()});
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_EQ(CountLines(bad.err), 1u) << bad.err;
+  EXPECT_THAT(bad.err, HasSubstr(cut.string()));
+
+  for (const std::string format : {"ros2", "ros2-sqlite"}) {
+    const CliResult simulated =
+        RunCli({"simulate", "--scenario", "paper-cuboid", "--sets", "1", "--frames", "1", "--size",
+                "320x180", "--recording", format, "--out", (dir / "sim").string(), "-q"});
+    ASSERT_EQ(simulated.exit_code, 0) << simulated.err;
+    const RealSenseBagReader reader(dir / "sim/cuboid_3_1");
+    EXPECT_EQ(reader.info().layout, "ros2");
+    EXPECT_EQ(reader.info().storage, format == "ros2" ? "mcap" : "sqlite3");
+    EXPECT_EQ(reader.info().streams[0].topic, "/camera/camera/depth/image_rect_raw");
+  }
+  const CliResult as_bags =
+      RunCli({"simulate", "--scenario", "paper-cuboid", "--sets", "1", "--frames", "1", "--size",
+              "320x180", "--out", (dir / "sim").string(), "-q"});
+  ASSERT_EQ(as_bags.exit_code, 0) << as_bags.err;
+  EXPECT_TRUE(fs::exists(dir / "sim/cuboid_3_1.bag"));
+  EXPECT_FALSE(fs::exists(dir / "sim/cuboid_3_1"));
 }
 
 TEST(Export, WritesTheImageFolderLayoutExactly) {

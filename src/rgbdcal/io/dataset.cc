@@ -14,6 +14,7 @@
 
 #include "rgbdcal/io/image_folder.h"
 #include "rgbdcal/io/rgbd_source.h"
+#include "rgbdcal/io/rosbag2.h"
 #include "rgbdcal/target/rig_io.h"
 #include "rgbdcal/util/error.h"
 
@@ -400,7 +401,9 @@ std::optional<Rigid3d> ReadRobotPose(const DatasetView& view, const DatasetConfi
 DatasetIndex IndexDataset(const fs::path& dir) {
   DatasetIndex index;
   index.config = ReadDatasetConfig(dir);
-  static const std::regex kView(R"((.+)_(\d+)_(\d+)\.bag)");
+  // A view is a .bag (an SDK recording or a ROS 1 driver's), or a ROS 2 recording: rosbag2's
+  // folder (metadata.yaml inside) or its one storage file.
+  static const std::regex kView(R"((.+)_(\d+)_(\d+)(\.bag|\.mcap|\.db3)?)");
   std::map<int, DatasetSet> sets;
   std::set<std::string> prefixes;
   // By name, so that what is listed or reported does not depend on the folder's order.
@@ -413,12 +416,16 @@ DatasetIndex IndexDataset(const fs::path& dir) {
     const std::string name = path.filename().string();
     std::smatch match;
     std::error_code ec;
-    if (fs::is_directory(path, ec) && std::regex_match(name, kExportedView)) {
+    const bool is_folder = fs::is_directory(path, ec);
+    if (is_folder && !IsRosbag2Path(path) && std::regex_match(name, kExportedView)) {
       // `rgbdcal export`'s image folder of a view: a dataset's views are its recordings.
-      index.ignored.push_back(name + "/: an image folder; a dataset's views are .bag recordings");
+      index.ignored.push_back(name +
+                              "/: an image folder; a dataset's views are recordings (.bag, or "
+                              "a ROS 2 recording's folder)");
       continue;
     }
     if (!std::regex_match(name, match, kView)) continue;
+    if (!match[4].matched && !is_folder) continue;  // a file without an extension
     if (!index.config.prefix.empty() && match[1] != index.config.prefix) {
       index.ignored.push_back(name + ": prefix is not '" + index.config.prefix + "'");
       continue;
@@ -447,7 +454,11 @@ DatasetIndex IndexDataset(const fs::path& dir) {
     throw InputError(dir,
                      "recordings with several prefixes; name one with 'prefix' in rgbdcal.yaml");
   }
-  if (sets.empty()) throw InputError(dir, "no <prefix>_<cam>_<take>.bag recordings");
+  if (sets.empty()) {
+    throw InputError(dir,
+                     "no <prefix>_<cam>_<take>.bag recordings (nor ROS 2 recordings "
+                     "<prefix>_<cam>_<take>/, .mcap or .db3)");
+  }
   if (index.config.prefix.empty()) index.config.prefix = *prefixes.begin();
   for (auto& [take, set] : sets) index.sets.push_back(std::move(set));
   return index;

@@ -325,7 +325,30 @@ TEST_F(DatasetIndexTest, ImageFoldersNamedLikeViewsAreListed) {
   ASSERT_EQ(index.sets.size(), 1u);
   EXPECT_THAT(
       index.ignored,
-      ::testing::ElementsAre("cam_0_1/: an image folder; a dataset's views are .bag recordings"));
+      ::testing::ElementsAre("cam_0_1/: an image folder; a dataset's views are recordings (.bag, "
+                             "or a ROS 2 recording's folder)"));
+}
+
+// ROS 2 recordings are views too: rosbag2's folder (metadata.yaml inside), or its one storage file,
+// with the robot pose file beside it. A plain file without an extension is not a view.
+TEST_F(DatasetIndexTest, Ros2RecordingsAreViews) {
+  fs::create_directories(dir_ / "cam_0_1");
+  Touch("cam_0_1/metadata.yaml");
+  Touch("cam_0_1.txt");
+  Touch("cam_1_1.mcap");
+  Touch("cam_2_1.db3");
+  Touch("cam_3_1");
+  const DatasetIndex index = IndexDataset(dir_.path());
+  ASSERT_EQ(index.sets.size(), 1u);
+  const DatasetSet& set = index.sets[0];
+  ASSERT_EQ(set.views.size(), 3u);
+  EXPECT_EQ(set.views.at(0).recording, dir_ / "cam_0_1");
+  EXPECT_EQ(set.views.at(0).robot_pose, dir_ / "cam_0_1.txt");
+  EXPECT_EQ(set.views.at(1).recording, dir_ / "cam_1_1.mcap");
+  EXPECT_EQ(set.views.at(2).recording, dir_ / "cam_2_1.db3");
+  EXPECT_TRUE(index.ignored.empty());
+  Touch("cam_0_1.bag");  // the same view twice, in two formats
+  EXPECT_THROW(IndexDataset(dir_.path()), InputError);
 }
 
 // Review regression: cam_00_1.bag silently replaced cam_0_1.bag (or the reverse, by the folder's

@@ -386,7 +386,8 @@ TEST_F(EvaluateSimulated, RobotPosesInOtherConventionsGiveTheSamePoses) {
 }
 
 // The same simulated cell recorded as realsense-ros publishes it (rosbag record of the colour, the
-// raw depth and /tf_static) evaluates as the SDK's recording does: the same poses, and the same
+// raw depth and /tf_static; or ros2 bag record, in MCAP or SQLite) evaluates as the SDK's
+// recording does: the same poses, and the same
 // errors but for the SDK's depth units, a float32 (0.001f is 4.7e-8 m off a millimetre), measured
 // at most 1e-4 mm apart. With the depth the driver aligned to colour the poses stay the same (the
 // colour is), and the errors grow: the driver keeps the depth camera's Z, and the filters then run
@@ -396,9 +397,10 @@ TEST_F(EvaluateSimulated, ARosCameraDriversRecordingEvaluatesAsTheSdksDoes) {
   options.methods = {"tcp", "cuboid", "truth"};
   const EvaluationResult sdk = EvaluateDataset(dir_->path(), options);
   for (const sim::RecordingFormat format :
-       {sim::RecordingFormat::kRos, sim::RecordingFormat::kRosAligned}) {
+       {sim::RecordingFormat::kRos, sim::RecordingFormat::kRosAligned, sim::RecordingFormat::kRos2,
+        sim::RecordingFormat::kRos2Sqlite}) {
     const bool aligned = format == sim::RecordingFormat::kRosAligned;
-    TempDir dir(aligned ? "evaluate_ros_aligned" : "evaluate_ros");
+    TempDir dir("evaluate_ros_" + std::to_string(static_cast<int>(format)));
     sim::SimulateDataset(QuietCuboid(3, 1, format), dir.path());
     const EvaluationResult ros = EvaluateDataset(dir.path(), options);
     EXPECT_TRUE(ros.skipped.empty());

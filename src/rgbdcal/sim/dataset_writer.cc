@@ -11,6 +11,7 @@
 #include "rgbdcal/io/realsense_bag.h"
 #include "rgbdcal/io/robtarget.h"
 #include "rgbdcal/io/ros_camera_bag.h"
+#include "rgbdcal/io/rosbag2.h"
 #include "rgbdcal/target/rig_io.h"
 #include "rgbdcal/util/atomic_file.h"
 #include "rgbdcal/util/error.h"
@@ -104,7 +105,9 @@ void WriteView(const Scenario& scenario, const CameraRays& rays, const ScenarioV
   auto color_stamp = [&](int k) {
     return FrameStamp{static_cast<uint64_t>(k + 1), 1.0e6 + frame_time_ns(k) * 1e-6 + 0.5};
   };
-  const fs::path bag_path = out_dir / (stem + ".bag");
+  const bool ros2 = IsRos2(options.recording);
+  // A ROS 2 recording is a folder (rosbag2's), the others a .bag file.
+  const fs::path bag_path = out_dir / (ros2 ? stem : stem + ".bag");
 
   if (options.recording == RecordingFormat::kRealSense) {
     BagWriterOptions bag_options;
@@ -136,6 +139,10 @@ void WriteView(const Scenario& scenario, const CameraRays& rays, const ScenarioV
     geometry.stereo_baseline_m = camera.baseline_m;
     RosCameraBagOptions ros_options;
     ros_options.aligned_depth = options.recording == RecordingFormat::kRosAligned;
+    if (ros2) {
+      ros_options.storage = options.recording == RecordingFormat::kRos2Sqlite ? "sqlite3" : "mcap";
+      ros_options.camera_namespace = "/camera/camera";  // realsense-ros 4's default
+    }
     ros_options.stereo_baseline_m = camera.baseline_m;
     RosCameraBagWriter writer(bag_path, geometry, ros_options);
     DepthAligner aligner;
@@ -287,7 +294,7 @@ std::string TruthJson(const Scenario& scenario, const SimulateOptions& options) 
 
 // See the header: refuses a recorded dataset, removes an earlier simulation's rgbdcal.yaml and
 // truth.json and the views this one will not write. Returns the number of views' files removed.
-size_t ClearEarlierSimulation(const Scenario& scenario, const fs::path& out_dir) {
+size_t ClearEarlierSimulation(const Scenario& scenario, const fs::path& out_dir, bool ros2) {
   std::error_code ec;
   if (fs::exists(out_dir / "rgbdcal.yaml", ec) && !fs::exists(out_dir / "truth.json", ec)) {
     throw InputError(out_dir,
@@ -299,15 +306,27 @@ size_t ClearEarlierSimulation(const Scenario& scenario, const fs::path& out_dir)
   RemoveEarlierOutput(out_dir / "truth.json");
   std::set<std::string> written;
   for (const ScenarioView& view : scenario.views) written.insert(ViewStem(scenario, view));
-  static const std::regex kSimulatedView(R"((cuboid|double|handeye)_\d+_\d+\.(bag|txt))");
+  static const std::regex kSimulatedView(R"((cuboid|double|handeye)_\d+_\d+(\.(bag|txt))?)");
   size_t removed = 0;
   for (const fs::directory_entry& entry : fs::directory_iterator(out_dir)) {
     const std::string name = entry.path().filename().string();
-    if (!entry.is_regular_file(ec) || !std::regex_match(name, kSimulatedView) ||
-        written.count(entry.path().stem().string())) {
+    if (!std::regex_match(name, kSimulatedView)) continue;
+    // A ROS 2 recording's folder, or a file; a view this simulation writes in the other kind
+    // (a .bag where it writes a folder) goes too, or the dataset would hold the view twice.
+    const bool is_folder = entry.is_directory(ec);
+    if (is_folder ? !IsRosbag2Path(entry.path()) : !entry.is_regular_file(ec)) continue;
+    const bool is_recording = is_folder || entry.path().extension() == ".bag";
+    if (written.count(entry.path().stem().string()) && (!is_recording || is_folder == ros2)) {
       continue;
     }
-    RemoveEarlierOutput(entry.path());
+    if (is_folder) {
+      fs::remove_all(entry.path(), ec);
+      if (ec)
+        throw InputError(entry.path(),
+                         "cannot remove an earlier simulation's view: " + ec.message());
+    } else {
+      RemoveEarlierOutput(entry.path());
+    }
     ++removed;
   }
   return removed;
@@ -325,6 +344,8 @@ std::optional<RecordingFormat> ParseRecordingFormat(const std::string& name) {
   if (name == "realsense") return RecordingFormat::kRealSense;
   if (name == "ros") return RecordingFormat::kRos;
   if (name == "ros-aligned") return RecordingFormat::kRosAligned;
+  if (name == "ros2") return RecordingFormat::kRos2;
+  if (name == "ros2-sqlite") return RecordingFormat::kRos2Sqlite;
   return std::nullopt;
 }
 
@@ -333,8 +354,8 @@ void SimulateOptions::Check() const {
   if (frames < 1 || frames > 300) throw InputError("--frames must be between 1 and 300");
   if (robot_poses_from_tf && recording == RecordingFormat::kRealSense) {
     throw InputError(
-        "--robot-poses tf needs --recording ros or ros-aligned (an SDK recording "
-        "holds no tf)");
+        "--robot-poses tf needs a ROS --recording (ros, ros-aligned, ros2 or ros2-sqlite; an SDK "
+        "recording holds no tf)");
   }
   if (threads < 0) throw InputError("--threads must be >= 0");
 }
@@ -361,7 +382,7 @@ SimulateSummary SimulateDataset(const SimulateOptions& options, const fs::path& 
   }
   const auto start = std::chrono::steady_clock::now();
   const Scenario scenario = BuildScenario(options.scenario);
-  const size_t stale = ClearEarlierSimulation(scenario, out_dir);
+  const size_t stale = ClearEarlierSimulation(scenario, out_dir, IsRos2(options.recording));
   Progress progress("simulate " + scenario.name, scenario.views.size(), options.progress);
   ParallelOptions parallel;
   parallel.num_threads = options.threads;

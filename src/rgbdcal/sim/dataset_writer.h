@@ -3,8 +3,8 @@
 //   OUT/rgbdcal.yaml               prefix, the rig as the rig file states it (nominal geometry),
 //                                  tcp_from_cam (the hand-eye estimate: truth + calibration error)
 //   OUT/<prefix>_<cam>_<take>.bag  RealSense recording (depth raw, not aligned, as the SDK
-//   records),
-//                                  or a ROS camera driver's (SimulateOptions::recording)
+//                                  records), or a ROS camera driver's (SimulateOptions::recording;
+//                                  ROS 2: the rosbag2 folder <prefix>_<cam>_<take>/)
 //   OUT/<prefix>_<cam>_<take>.txt  ABB robtarget the controller reports for the view
 //   OUT/truth.json                 the exact truth: true base_from_tcp, base_from_cam per view,
 //                                  tcp_from_cam, base_from_rig, rig_from_board of every face as
@@ -33,11 +33,16 @@ namespace rgbdcal::sim {
 
 // How the views are recorded: as the RealSense SDK records (realsense-viewer, rs2::recorder), or as
 // `rosbag record` of realsense-ros's topics (io/ros_camera_bag.h): raw depth with /tf_static, or
-// depth the driver aligned to colour. A driver's 16-bit depth is millimetres, so the ROS formats
-// record 1 mm depth units even with --noise none.
-enum class RecordingFormat { kRealSense, kRos, kRosAligned };
-// "realsense", "ros", "ros-aligned"; nullopt for anything else.
+// depth the driver aligned to colour; or as `ros2 bag record` of realsense-ros 4's topics (raw
+// depth, /camera/camera/...), a rosbag2 folder <prefix>_<cam>_<take>/ in MCAP (Iron and later)
+// or SQLite (Humble). A driver's 16-bit depth is millimetres, so the ROS formats record 1 mm depth
+// units even with --noise none.
+enum class RecordingFormat { kRealSense, kRos, kRosAligned, kRos2, kRos2Sqlite };
+// "realsense", "ros", "ros-aligned", "ros2", "ros2-sqlite"; nullopt for anything else.
 std::optional<RecordingFormat> ParseRecordingFormat(const std::string& name);
+inline bool IsRos2(RecordingFormat format) {
+  return format == RecordingFormat::kRos2 || format == RecordingFormat::kRos2Sqlite;
+}
 
 struct SimulateOptions {
   ScenarioOptions scenario;
