@@ -17,6 +17,7 @@
 #include <filesystem>
 #include <fstream>
 #include <random>
+#include <string>
 #include <vector>
 
 #include "rgbdcal/io/bag_container.h"
@@ -94,12 +95,16 @@ fs::path WriteRecording(int frames) {
   return path;
 }
 
-// The same frames as realsense-ros records them: raw depth, colour and /tf_static.
-fs::path WriteRosRecording(int frames) {
-  const fs::path path = fs::temp_directory_path() / ("rgbdcal_bench_ros_" + std::to_string(frames) +
-                                                     "_" + std::to_string(::getpid()) + ".bag");
+// The same frames as realsense-ros records them: raw depth, colour and /tf_static; in a ROS 1 bag
+// ("rosbag") or a rosbag2 folder ("mcap" with zstd chunks, rosbag2's default, or "sqlite3").
+fs::path WriteRosRecording(int frames, const std::string& storage = "rosbag") {
+  const fs::path path = fs::temp_directory_path() /
+                        ("rgbdcal_bench_ros_" + storage + "_" + std::to_string(frames) + "_" +
+                         std::to_string(::getpid()) + (storage == "rosbag" ? ".bag" : ""));
   if (fs::exists(path)) return path;
-  RosCameraBagWriter writer(path, BenchGeometry());
+  RosCameraBagOptions options;
+  options.storage = storage;
+  RosCameraBagWriter writer(path, BenchGeometry(), options);
   const std::vector<RgbdFrame> distinct = DistinctFrames(frames);
   for (int k = 0; k < frames; ++k) {
     RgbdFrame frame = distinct[static_cast<size_t>(k) % distinct.size()];
@@ -118,7 +123,7 @@ struct TemporaryRecording {
   explicit TemporaryRecording(fs::path written) : path(std::move(written)) {}
   ~TemporaryRecording() {
     std::error_code ec;
-    fs::remove(path, ec);
+    fs::remove_all(path, ec);  // a file, or a rosbag2 folder
   }
   fs::path path;
 };
@@ -130,6 +135,16 @@ const fs::path& Recording30() {
 
 const fs::path& RosRecording30() {
   static const TemporaryRecording recording(WriteRosRecording(30));
+  return recording.path;
+}
+
+const fs::path& Ros2McapRecording30() {
+  static const TemporaryRecording recording(WriteRosRecording(30, "mcap"));
+  return recording.path;
+}
+
+const fs::path& Ros2SqliteRecording30() {
+  static const TemporaryRecording recording(WriteRosRecording(30, "sqlite3"));
   return recording.path;
 }
 
@@ -156,6 +171,16 @@ BENCHMARK(BM_BagReadAllFrames)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_RosBagReadAllFrames(benchmark::State& state) { ReadAllFrames(state, RosRecording30()); }
 BENCHMARK(BM_RosBagReadAllFrames)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_Ros2McapReadAllFrames(benchmark::State& state) {
+  ReadAllFrames(state, Ros2McapRecording30());
+}
+BENCHMARK(BM_Ros2McapReadAllFrames)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_Ros2SqliteReadAllFrames(benchmark::State& state) {
+  ReadAllFrames(state, Ros2SqliteRecording30());
+}
+BENCHMARK(BM_Ros2SqliteReadAllFrames)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_BagLz4DecompressOnly(benchmark::State& state) {
   const fs::path& path = Recording30();

@@ -45,6 +45,9 @@ Rigid3d Pose(double ax, double ay, double az, double deg, double x, double y, do
                  Eigen::Vector3d(x, y, z));
 }
 
+void DriverSeeds(const fs::path& dir, const std::string& storage, const RgbdGeometry& geometry,
+                 const std::vector<RgbdFrame>& frames);
+
 void BagSeeds(const fs::path& dir) {
   const RgbdGeometry geometry = testing::D415Geometry(8, 6);
   const std::vector<RgbdFrame> frames = testing::RandomRgbdFrames(geometry, 2, 1);
@@ -57,11 +60,27 @@ void BagSeeds(const fs::path& dir) {
   testing::BrokenBagSpec no_version;
   no_version.file_version = false;
   testing::WriteHandBuiltBag(dir / "no_version.bag", no_version);
-  // A ROS camera driver's layout: raw depth with /tf_static (uncompressed, so that mutations reach
-  // the tf messages and camera infos), and depth aligned to colour.
+  DriverSeeds(dir, "rosbag", geometry, frames);
+}
+
+// A ROS camera driver's layouts in `storage`: raw depth with /tf_static (uncompressed, so that
+// mutations reach the tf messages and camera infos), depth aligned to colour, and raw depth with
+// the robot's /tf around each frame. ROS 2's are the MCAP files of rosbag2 folders.
+void DriverSeeds(const fs::path& dir, const std::string& storage, const RgbdGeometry& geometry,
+                 const std::vector<RgbdFrame>& frames) {
+  const bool ros2 = storage != "rosbag";
+  auto path = [&](const std::string& name) { return dir / (ros2 ? name : name + ".bag"); };
+  // rosbag2's folder NAME holds NAME_0.mcap: the seed is that file.
+  auto seal = [&](const std::string& name) {
+    if (!ros2) return;
+    fs::rename(dir / name / (name + "_0.mcap"), dir / (name + ".mcap"));
+    fs::remove_all(dir / name);
+  };
   RosCameraBagOptions ros;
+  ros.storage = storage;
   ros.lz4 = false;
-  WriteRosCameraBag(dir / "ros_raw.bag", geometry, frames, ros);
+  WriteRosCameraBag(path("ros_raw"), geometry, frames, ros);
+  seal("ros_raw");
   ros.aligned_depth = true;
   ros.write_tf_static = false;
   std::vector<RgbdFrame> aligned = frames;
@@ -69,11 +88,12 @@ void BagSeeds(const fs::path& dir) {
     frame.depth.data = cv::Mat(geometry.color_intrinsics.height, geometry.color_intrinsics.width,
                                CV_16UC1, cv::Scalar(1000));
   }
-  WriteRosCameraBag(dir / "ros_aligned.bag", geometry, aligned, ros);
-  // Raw depth with the robot's /tf around each frame.
+  WriteRosCameraBag(path("ros_aligned"), geometry, aligned, ros);
+  seal("ros_aligned");
   RosCameraBagOptions with_tf;
+  with_tf.storage = storage;
   with_tf.lz4 = false;
-  RosCameraBagWriter writer(dir / "ros_tf.bag", geometry, with_tf);
+  RosCameraBagWriter writer(path("ros_tf"), geometry, with_tf);
   for (size_t k = 0; k < frames.size(); ++k) {
     const uint64_t t = 1000 + k * 33333333;
     const Rigid3d base_from_tool0 = Pose(0.1, 0.5, 0.2, 1.0 + k, 0.5, 0.2, 1.0);
@@ -85,6 +105,13 @@ void BagSeeds(const fs::path& dir) {
                           frames[k].color.stamp.timestamp_ms + 1, t + 3);
   }
   writer.Close();
+  seal("ros_tf");
+}
+
+void Ros2Seeds(const fs::path& dir) {
+  const RgbdGeometry geometry = testing::D415Geometry(8, 6);
+  fs::create_directories(dir);
+  DriverSeeds(dir, "mcap", geometry, testing::RandomRgbdFrames(geometry, 2, 1));
 }
 
 void RobTargetSeeds(const fs::path& dir) {
@@ -189,6 +216,8 @@ int main(int argc, char** argv) {
   }
   const fs::path root = argv[1];
   BagSeeds(root / "bag_reader_fuzz");
+  Ros2Seeds(root / "ros2_recording_fuzz");
+  Ros2Seeds(root / "mcap_storage_fuzz");
   RobTargetSeeds(root / "robtarget_fuzz");
   RigSeeds(root / "rig_yaml_fuzz");
   DatasetConfigSeeds(root / "dataset_config_fuzz");
