@@ -1,6 +1,6 @@
-// MCAP (https://mcap.dev/spec) for rosbag2: a checked reader of the data section and a writer of
-// what rosbag2_storage_mcap writes. Every record is opcode (uint8), content length (uint64 LE),
-// content; integers are little-endian, strings and maps uint32 byte-length-prefixed.
+// MCAP (its specification, version 0x30 "0") for rosbag2: a checked reader of the data section and
+// a writer of what rosbag2_storage_mcap writes. Every record is opcode (uint8), content length
+// (uint64 LE), content; integers are little-endian, strings and maps uint32 byte-length-prefixed.
 #include <lz4frame.h>
 #include <zlib.h>
 #include <zstd.h>

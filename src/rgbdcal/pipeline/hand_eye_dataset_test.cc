@@ -589,7 +589,8 @@ TEST(HandEyeDatasetTest, EyeToHandFolder) {
 }
 
 // A hand-eye folder of ROS camera-driver recordings whose robot poses are in their /tf (no robot
-// pose files) gives the poses, and so the calibration, of robtarget files: to their rounding.
+// pose files; here ROS 2 recordings in MCAP) gives the poses, and so the calibration, of ROS 1
+// recordings with robtarget files: to the files' rounding.
 TEST(HandEyeDatasetTest, RobotPosesFromTheRecordingsTf) {
   const fs::path files = fs::path(::testing::TempDir()) / "rgbdcal_handeye_files_test";
   const fs::path tf = fs::path(::testing::TempDir()) / "rgbdcal_handeye_tf_test";
@@ -597,7 +598,7 @@ TEST(HandEyeDatasetTest, RobotPosesFromTheRecordingsTf) {
     fs::remove_all(from_tf ? tf : files);
     sim::SimulateOptions simulate = SmallHandEyeSequence();
     simulate.scenario.handeye_poses = 12;
-    simulate.recording = sim::RecordingFormat::kRos;
+    simulate.recording = from_tf ? sim::RecordingFormat::kRos2 : sim::RecordingFormat::kRos;
     simulate.robot_poses_from_tf = from_tf;
     sim::SimulateDataset(simulate, from_tf ? tf : files);
   }
