@@ -22,12 +22,28 @@ std::mutex& BagLibraryMutex() {
   return mutex;
 }
 
-LockedBag::LockedBag() {
+rosbag::Bag& LockedBag::get() const {
+  std::call_once(created_, [this] {
+    std::lock_guard<std::mutex> lock(BagLibraryMutex());
+    bag_ = std::make_unique<rosbag::Bag>();
+  });
+  return *bag_;
+}
+
+void LockedBag::Open(const std::string& file, uint32_t mode) const {
+  rosbag::Bag& bag = get();
   std::lock_guard<std::mutex> lock(BagLibraryMutex());
-  bag_ = std::make_unique<rosbag::Bag>();
+  bag.open(file, mode);
+}
+
+void LockedBag::Close() const {
+  rosbag::Bag& bag = get();
+  std::lock_guard<std::mutex> lock(BagLibraryMutex());
+  bag.close();
 }
 
 LockedBag::~LockedBag() {
+  if (!bag_) return;  // never used
   std::lock_guard<std::mutex> lock(BagLibraryMutex());
   try {
     bag_->close();  // a no-op once closed; closes a writer's bag it abandoned

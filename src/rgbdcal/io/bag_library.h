@@ -8,6 +8,7 @@
 
 #include <memory>
 #include <mutex>
+#include <string>
 
 #include "rgbdcal/geometry/rigid3.h"
 #include "rgbdcal/util/atomic_file.h"
@@ -22,17 +23,23 @@ namespace rgbdcal::internal {
 std::mutex& BagLibraryMutex();
 
 // A rosbag::Bag created and destroyed under BagLibraryMutex() (its constructor loads the
-// encryptor plugin; its destructor closes the file and unloads it).
+// encryptor plugin; its destructor closes the file and unloads it). It is created at the first
+// get(): loading the plugin crawls every ROS package's manifest, which a reader or writer of ROS 2
+// recordings, or one refusing a file before it opens it, has no need of.
 class LockedBag {
  public:
-  LockedBag();
+  LockedBag() = default;
   ~LockedBag();
   LockedBag(const LockedBag&) = delete;
   LockedBag& operator=(const LockedBag&) = delete;
-  rosbag::Bag& get() const { return *bag_; }
+  rosbag::Bag& get() const;
+  // get().open and get().close under BagLibraryMutex(); they throw what rosbag throws.
+  void Open(const std::string& file, uint32_t mode) const;
+  void Close() const;
 
  private:
-  std::unique_ptr<rosbag::Bag> bag_;
+  mutable std::once_flag created_;
+  mutable std::unique_ptr<rosbag::Bag> bag_;
 };
 
 // The InputError of a failed write into `output`'s temporary file. rosbag reports a full disk as

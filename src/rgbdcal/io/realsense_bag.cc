@@ -33,7 +33,6 @@
 
 namespace rgbdcal {
 namespace fs = std::filesystem;
-using internal::BagLibraryMutex;
 using internal::LockedBag;
 using internal::RsImage;
 using internal::RsStreamInfo;
@@ -221,7 +220,7 @@ struct RealSenseBagReader::Impl {
   BagInfo info;
   mutable std::mutex mutex;  // rosbag::Bag shares one file handle and chunk cache
   LockedBag locked_bag;
-  rosbag::Bag& bag = locked_bag.get();
+  rosbag::Bag& bag() const { return locked_bag.get(); }
   // Per stream (same order as info.streams): the frame messages in record-time order, and their
   // record times (layout "ros2": the messages are in ros2_frames instead).
   std::vector<std::vector<rosbag::MessageInstance>> frames;
@@ -247,7 +246,7 @@ struct RealSenseBagReader::Impl {
   std::vector<std::pair<ros::Time, boost::shared_ptr<T>>> ReadTopic(
       const std::string& topic) const {
     std::vector<std::pair<ros::Time, boost::shared_ptr<T>>> messages;
-    rosbag::View view(bag, rosbag::TopicQuery(topic));
+    rosbag::View view(bag(), rosbag::TopicQuery(topic));
     for (const rosbag::MessageInstance& instance : view) {
       boost::shared_ptr<T> message = Instantiate<T>(instance, topic);
       messages.emplace_back(instance.getTime(), message);
@@ -343,8 +342,7 @@ void RealSenseBagReader::Impl::OpenRos1Bag() {
   if (info.compression.empty()) info.compression = "none";
 
   try {
-    std::lock_guard<std::mutex> lock(BagLibraryMutex());
-    bag.open(path.string(), rosbag::bagmode::Read);
+    locked_bag.Open(path.string(), rosbag::bagmode::Read);
   } catch (const rosbag::BagException& e) {
     Fail("", std::string("cannot open as a ROS bag: ") + e.what());
   }
@@ -352,7 +350,7 @@ void RealSenseBagReader::Impl::OpenRos1Bag() {
   std::vector<const rosbag::ConnectionInfo*> connections;
   std::set<std::string> topics;
   {
-    rosbag::View all(bag);
+    rosbag::View all(bag());
     connections = all.getConnections();
   }
   for (const rosbag::ConnectionInfo* connection : connections) topics.insert(connection->topic);
@@ -584,7 +582,7 @@ void RealSenseBagReader::Impl::ReadStreams(
     stream.camera_info_topic = camera_info_topic;
     const std::string& data_topic = stream.data_topic;
     if (by_topic.count(data_topic)) {
-      rosbag::View view(bag, rosbag::TopicQuery(data_topic));
+      rosbag::View view(bag(), rosbag::TopicQuery(data_topic));
       for (const rosbag::MessageInstance& instance : view) stream_frames.push_back(instance);
     }
     stream.frame_count = stream_frames.size();
@@ -617,7 +615,7 @@ void RealSenseBagReader::Impl::OpenRos1Camera(
   }
   auto messages_of = [this](const std::string& topic) {
     std::vector<rosbag::MessageInstance> messages;
-    rosbag::View view(bag, rosbag::TopicQuery(topic));
+    rosbag::View view(bag(), rosbag::TopicQuery(topic));
     for (const rosbag::MessageInstance& instance : view) messages.push_back(instance);
     return messages;
   };
@@ -636,14 +634,14 @@ void RealSenseBagReader::Impl::OpenRos1Camera(
     return messages;
   };
   access.first_image_header = [&](const std::string& topic) {
-    rosbag::View view(bag, rosbag::TopicQuery(topic));
+    rosbag::View view(bag(), rosbag::TopicQuery(topic));
     return *Instantiate<internal::RsImageHeader>(*view.begin(), topic + " frame 0");
   };
   // The first camera_info only: a driver publishes one beside every frame, in the chunks of the
   // images, and decoding them all would decompress the whole recording once more.
   access.first_camera_info =
       [&](const std::string& topic) -> std::optional<sensor_msgs::CameraInfo> {
-    rosbag::View view(bag, rosbag::TopicQuery(topic));
+    rosbag::View view(bag(), rosbag::TopicQuery(topic));
     if (view.begin() == view.end()) return std::nullopt;
     return *Instantiate<sensor_msgs::CameraInfo>(*view.begin(), topic);
   };
@@ -989,7 +987,7 @@ VideoFrame RealSenseBagReader::Impl::Decode(size_t stream_position, size_t k) co
   if (options.read_metadata && info.layout == "realsense") {
     const std::string metadata_topic = stream.topic + "/image/metadata";
     const ros::Time time = frames[stream_position][k].getTime();
-    rosbag::View view(bag, rosbag::TopicQuery(metadata_topic), time, time);
+    rosbag::View view(bag(), rosbag::TopicQuery(metadata_topic), time, time);
     for (const rosbag::MessageInstance& entry : view) {
       const auto kv = Instantiate<diagnostic_msgs::KeyValue>(entry, metadata_topic);
       frame.metadata[kv->key] = kv->value;
@@ -1193,7 +1191,7 @@ struct RealSenseBagWriter::Impl {
   BagWriterOptions options;
   AtomicOutputPath output;
   LockedBag locked_bag;
-  rosbag::Bag& bag = locked_bag.get();
+  rosbag::Bag& bag() const { return locked_bag.get(); }
   std::vector<WriterStream> streams;
   bool static_written = false;
   bool closed = false;
@@ -1204,7 +1202,7 @@ struct RealSenseBagWriter::Impl {
   template <typename T>
   void Write(const std::string& topic, const ros::Time& time, const T& message) {
     try {
-      bag.write(topic, time, message);
+      bag().write(topic, time, message);
     } catch (const rosbag::BagException& e) {
       Fail(e);
     }
@@ -1291,13 +1289,12 @@ RealSenseBagWriter::RealSenseBagWriter(const fs::path& path, BagWriterOptions op
     : impl_(std::make_unique<Impl>(path, std::move(options))) {
   THROW_CHECK(impl_->options.depth_units_m > 0) << impl_->options.depth_units_m;
   try {
-    std::lock_guard<std::mutex> lock(BagLibraryMutex());
-    impl_->bag.open(impl_->output.temp_path().string(), rosbag::bagmode::Write);
+    impl_->locked_bag.Open(impl_->output.temp_path().string(), rosbag::bagmode::Write);
   } catch (const rosbag::BagException& e) {
     impl_->Fail(e);
   }
-  impl_->bag.setCompression(impl_->options.lz4 ? rosbag::compression::LZ4
-                                               : rosbag::compression::Uncompressed);
+  impl_->bag().setCompression(impl_->options.lz4 ? rosbag::compression::LZ4
+                                                 : rosbag::compression::Uncompressed);
 }
 
 // An abandoned writer's bag is closed by LockedBag; its temporary file removed by AtomicOutputPath.
@@ -1371,8 +1368,7 @@ void RealSenseBagWriter::Close() {
   THROW_CHECK(!impl_->closed) << "writer is closed";
   if (!impl_->static_written) impl_->WriteStatic();
   try {
-    std::lock_guard<std::mutex> lock(BagLibraryMutex());
-    impl_->bag.close();
+    impl_->locked_bag.Close();
   } catch (const rosbag::BagException& e) {
     impl_->Fail(e);
   }

@@ -307,7 +307,7 @@ struct RosCameraBagWriter::Impl {
   std::unique_ptr<Rosbag2Writer> ros2;          // ROS 2
   std::map<std::string, uint32_t> ros2_topics;  // name -> the writer's topic
   internal::LockedBag locked_bag;
-  rosbag::Bag& bag = locked_bag.get();
+  rosbag::Bag& bag() const { return locked_bag.get(); }
   std::string depth_topic, color_topic;
   std::string depth_frame, color_frame;
   uint64_t last_depth_ns = 0, last_color_ns = 0;
@@ -324,7 +324,7 @@ struct RosCameraBagWriter::Impl {
       return;
     }
     try {
-      bag.write(topic, time, message);
+      bag().write(topic, time, message);
     } catch (const rosbag::BagException& e) {
       internal::ThrowBagWriteError(*output, e);
     }
@@ -453,13 +453,12 @@ RosCameraBagWriter::RosCameraBagWriter(const fs::path& path, const RgbdGeometry&
   if (storage == "rosbag") {
     impl.output.emplace(path);
     try {
-      std::lock_guard<std::mutex> lock(internal::BagLibraryMutex());
-      impl.bag.open(impl.output->temp_path().string(), rosbag::bagmode::Write);
+      impl.locked_bag.Open(impl.output->temp_path().string(), rosbag::bagmode::Write);
     } catch (const rosbag::BagException& e) {
       internal::ThrowBagWriteError(*impl.output, e);
     }
-    impl.bag.setCompression(impl.options.lz4 ? rosbag::compression::LZ4
-                                             : rosbag::compression::Uncompressed);
+    impl.bag().setCompression(impl.options.lz4 ? rosbag::compression::LZ4
+                                               : rosbag::compression::Uncompressed);
   } else {
     McapWriteOptions mcap;
     mcap.compression = impl.options.lz4 ? "zstd" : "none";
@@ -508,8 +507,7 @@ void RosCameraBagWriter::Close() {
     return;
   }
   try {
-    std::lock_guard<std::mutex> lock(internal::BagLibraryMutex());
-    impl.bag.close();
+    impl.locked_bag.Close();
   } catch (const rosbag::BagException& e) {
     internal::ThrowBagWriteError(*impl.output, e);
   }
