@@ -19,6 +19,7 @@
 #include <set>
 
 #include "rgbdcal/io/bag_test_util.h"
+#include "rgbdcal/io/ros_camera_bag.h"
 #include "tests/e2e/cli_runner.h"
 
 namespace rgbdcal::testing {
@@ -187,6 +188,38 @@ TEST_F(BadInputCatalogue, EveryCaseExitsTwoNamesFileAndProblemAndWritesNothing) 
   export_bag("depth image data shorter than its size", bags / "short_data.bag", "bytes");
   WriteBytes(bags / "cut_export.bag", bag.substr(0, bag.size() / 2));
   export_bag("export of a cut recording", bags / "cut_export.bag", "truncated");
+
+  // --- ROS 2 recordings (rosbag2 folders, .mcap, .db3) --------------------------------------
+  {
+    const RgbdGeometry geometry = D415Geometry(32, 24);
+    RosCameraBagOptions options;
+    options.storage = "mcap";
+    WriteRosCameraBag(bags / "ros2", geometry, RandomRgbdFrames(geometry, 2, 3), options);
+  }
+  const std::string mcap = ReadBytes(bags / "ros2" / "ros2_0.mcap");
+  WriteBytes(bags / "cut.mcap", mcap.substr(0, 12));
+  inspect("MCAP cut inside its header", bags / "cut.mcap", "no whole Header record");
+  WriteBytes(bags / "random.mcap", RandomBytes(20000, 2));
+  inspect("random bytes as .mcap", bags / "random.mcap", "not an MCAP file");
+  WriteBytes(bags / "bag.mcap", bag);
+  inspect("a ROS 1 bag named .mcap", bags / "bag.mcap", "not an MCAP file");
+  WriteBytes(bags / "text.db3", "not a database\n");
+  inspect("text as .db3", bags / "text.db3", "not a rosbag2 SQLite file");
+  WriteBytes(bags / "empty.db3", "");
+  inspect("empty .db3", bags / "empty.db3", "not a rosbag2 SQLite file: file is empty");
+  {
+    const fs::path dir = CopyFolder(bags / "ros2", bags / "ros2_missing_file");
+    fs::remove(dir / "ros2_0.mcap");
+    inspect("rosbag2 folder without its storage file", dir,
+            "listed in metadata.yaml but does not exist");
+    const fs::path compressed = CopyFolder(bags / "ros2", bags / "ros2_compressed");
+    std::string metadata = ReadBytes(compressed / "metadata.yaml");
+    const std::string none = "compression_format: \"\"";
+    ASSERT_NE(metadata.find(none), std::string::npos);
+    metadata.replace(metadata.find(none), none.size(), "compression_format: zstd");
+    WriteBytes(compressed / "metadata.yaml", metadata);
+    export_bag("rosbag2 file compression", compressed, "the recording is compressed (zstd");
+  }
 
   // --- Image folders (views from other cameras) ----------------------------------------------
   const fs::path folder = Path("folder");
