@@ -12,6 +12,7 @@
 #include <boost/make_shared.hpp>
 
 #include <algorithm>
+#include <climits>
 #include <cmath>
 #include <cstring>
 #include <functional>
@@ -102,6 +103,42 @@ bool EncodingLayout(const std::string& encoding, int* bytes_per_pixel, int* cv_t
   *bytes_per_pixel = Row(*format).bytes_per_pixel;
   *cv_type = Row(*format).cv_type;
   return true;
+}
+
+void CheckImageLayout(const RsImage& m, uint64_t data_bytes, int* bytes_per_pixel, int* cv_type) {
+  if (!EncodingLayout(m.encoding, bytes_per_pixel, cv_type)) {
+    throw MessageFormatError("unknown image encoding '" + m.encoding + "'");
+  }
+  if (static_cast<uint64_t>(m.step) * m.height != data_bytes) {
+    throw MessageFormatError("image data holds " + std::to_string(data_bytes) +
+                             " bytes, but step * height = " + std::to_string(m.step) + " * " +
+                             std::to_string(m.height));
+  }
+  if (static_cast<uint64_t>(m.width) * *bytes_per_pixel > m.step) {
+    throw MessageFormatError("image step " + std::to_string(m.step) + " is less than width * " +
+                             std::to_string(*bytes_per_pixel) + " bytes for " +
+                             std::to_string(m.width) + " pixels");
+  }
+  if (m.is_bigendian != 0 && *bytes_per_pixel == 2) {
+    throw MessageFormatError("big-endian 16-bit images are not supported");
+  }
+  if (m.height > INT_MAX || m.width > INT_MAX) {
+    throw MessageFormatError("image of " + std::to_string(m.width) + " x " +
+                             std::to_string(m.height) + " pixels is too large");
+  }
+}
+
+void UnpackImageRows(const uint8_t* data, int bytes_per_pixel, int cv_type, RsImage* m) {
+  if (m->width == 0 || m->height == 0) {
+    m->pixels.release();
+    return;
+  }
+  m->pixels.create(static_cast<int>(m->height), static_cast<int>(m->width), cv_type);
+  const size_t row_bytes = static_cast<size_t>(m->width) * bytes_per_pixel;
+  for (uint32_t row = 0; row < m->height; ++row) {
+    std::memcpy(m->pixels.ptr(static_cast<int>(row)), data + static_cast<size_t>(row) * m->step,
+                row_bytes);
+  }
 }
 }  // namespace internal
 

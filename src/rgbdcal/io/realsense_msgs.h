@@ -54,6 +54,15 @@ struct RsImageHeader {
 // Bytes per pixel and OpenCV type of a RealSense encoding string; false if unknown.
 bool EncodingLayout(const std::string& encoding, int* bytes_per_pixel, int* cv_type);
 
+// What every reader of a sensor_msgs Image (ROS 1's serialization, ROS 2's CDR) checks of its
+// fields before it reads the pixels: a known encoding, data of step * height bytes, a step of at
+// least width * bytes per pixel, no big-endian 16-bit data, and a size OpenCV can hold. Sets the
+// encoding's layout; throws MessageFormatError naming the problem.
+void CheckImageLayout(const RsImage& image, uint64_t data_bytes, int* bytes_per_pixel,
+                      int* cv_type);
+// image->pixels from `data` (height rows of step bytes, checked by CheckImageLayout): packed rows.
+void UnpackImageRows(const uint8_t* data, int bytes_per_pixel, int cv_type, RsImage* image);
+
 struct RsStreamInfo {
   uint32_t fps = 0;
   std::string encoding;
@@ -167,33 +176,9 @@ struct Serializer<rgbdcal::internal::RsImage> {
     uint32_t size = 0;
     stream.next(size);
     int bytes_per_pixel = 0, cv_type = 0;
-    if (!rgbdcal::internal::EncodingLayout(m.encoding, &bytes_per_pixel, &cv_type)) {
-      throw rgbdcal::internal::MessageFormatError("unknown image encoding '" + m.encoding + "'");
-    }
-    if (static_cast<uint64_t>(m.step) * m.height != size) {
-      throw rgbdcal::internal::MessageFormatError(
-          "image data holds " + std::to_string(size) + " bytes, but step * height = " +
-          std::to_string(m.step) + " * " + std::to_string(m.height));
-    }
-    if (static_cast<uint64_t>(m.width) * bytes_per_pixel > m.step) {
-      throw rgbdcal::internal::MessageFormatError(
-          "image step " + std::to_string(m.step) + " is less than width * " +
-          std::to_string(bytes_per_pixel) + " bytes for " + std::to_string(m.width) + " pixels");
-    }
-    if (m.is_bigendian != 0 && bytes_per_pixel == 2) {
-      throw rgbdcal::internal::MessageFormatError("big-endian 16-bit images are not supported");
-    }
+    rgbdcal::internal::CheckImageLayout(m, size, &bytes_per_pixel, &cv_type);
     const uint8_t* data = stream.advance(size);  // throws StreamOverrunException if short
-    if (m.width == 0 || m.height == 0) {
-      m.pixels.release();
-    } else {
-      m.pixels.create(static_cast<int>(m.height), static_cast<int>(m.width), cv_type);
-      const size_t row_bytes = static_cast<size_t>(m.width) * bytes_per_pixel;
-      for (uint32_t row = 0; row < m.height; ++row) {
-        std::memcpy(m.pixels.ptr(static_cast<int>(row)), data + static_cast<size_t>(row) * m.step,
-                    row_bytes);
-      }
-    }
+    rgbdcal::internal::UnpackImageRows(data, bytes_per_pixel, cv_type, &m);
     m.has_depth_units = false;
     m.depth_units = 0;
     if (m.frame_id == "1" && stream.getLength() >= 4) {

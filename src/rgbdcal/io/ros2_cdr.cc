@@ -1,6 +1,5 @@
 #include "rgbdcal/io/ros2_cdr.h"
 
-#include <climits>
 #include <cstring>
 #include <string>
 
@@ -201,36 +200,10 @@ RsImage DecodeRos2Image(const uint8_t* data, size_t size, bool header_only) {
   m.is_bigendian = in.U8("is_bigendian");
   m.step = in.U32("step");
   const uint32_t data_bytes = in.Count("data", 1);
-  // The checks of Serializer<RsImage>::read, so both layouts accept the same images.
+  // The checks and the packing of the ROS 1 layout, so both accept the same images.
   int bytes_per_pixel = 0, cv_type = 0;
-  if (!EncodingLayout(m.encoding, &bytes_per_pixel, &cv_type)) {
-    throw MessageFormatError("unknown image encoding '" + m.encoding + "'");
-  }
-  if (static_cast<uint64_t>(m.step) * m.height != data_bytes) {
-    throw MessageFormatError("image data holds " + std::to_string(data_bytes) +
-                             " bytes, but step * height = " + std::to_string(m.step) + " * " +
-                             std::to_string(m.height));
-  }
-  if (static_cast<uint64_t>(m.width) * bytes_per_pixel > m.step) {
-    throw MessageFormatError("image step " + std::to_string(m.step) + " is less than width * " +
-                             std::to_string(bytes_per_pixel) + " bytes for " +
-                             std::to_string(m.width) + " pixels");
-  }
-  if (m.is_bigendian != 0 && bytes_per_pixel == 2) {
-    throw MessageFormatError("big-endian 16-bit images are not supported");
-  }
-  if (m.height > INT_MAX || m.width > INT_MAX) {
-    throw MessageFormatError("image of " + std::to_string(m.width) + " x " +
-                             std::to_string(m.height) + " pixels is too large");
-  }
-  const uint8_t* pixels = in.Bytes(data_bytes, "data");
-  if (m.width == 0 || m.height == 0) return m;
-  m.pixels.create(static_cast<int>(m.height), static_cast<int>(m.width), cv_type);
-  const size_t row_bytes = static_cast<size_t>(m.width) * bytes_per_pixel;
-  for (uint32_t row = 0; row < m.height; ++row) {
-    std::memcpy(m.pixels.ptr(static_cast<int>(row)), pixels + static_cast<size_t>(row) * m.step,
-                row_bytes);
-  }
+  CheckImageLayout(m, data_bytes, &bytes_per_pixel, &cv_type);
+  UnpackImageRows(in.Bytes(data_bytes, "data"), bytes_per_pixel, cv_type, &m);
   return m;
 }
 
