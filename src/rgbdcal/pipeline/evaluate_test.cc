@@ -404,6 +404,23 @@ TEST_F(EvaluateSimulated, ARosCameraDriversRecordingEvaluatesAsTheSdksDoes) {
     sim::SimulateDataset(QuietCuboid(3, 1, format), dir.path());
     const EvaluationResult ros = EvaluateDataset(dir.path(), options);
     EXPECT_TRUE(ros.skipped.empty());
+    // A ROS 2 recording is a folder: its size and hash are its files' (no two views alike).
+    EXPECT_THAT(ros.warnings, ::testing::IsEmpty());
+    std::set<std::string> hashes;
+    for (const nlohmann::json& input : ros.inputs) {
+      hashes.insert(input["hash"].get<std::string>());
+      uint64_t bytes = 0;
+      const fs::path path = dir.path() / input["file"].get<std::string>();
+      if (fs::is_directory(path)) {
+        for (const fs::directory_entry& entry : fs::directory_iterator(path)) {
+          bytes += fs::file_size(entry.path());
+        }
+      } else {
+        bytes = fs::file_size(path);
+      }
+      EXPECT_EQ(input["bytes"].get<uint64_t>(), bytes) << input.dump();
+    }
+    EXPECT_EQ(hashes.size(), ros.inputs.size());
     ASSERT_EQ(ros.poses.size(), sdk.poses.size());
     for (size_t i = 0; i < ros.poses.size(); ++i) {
       EXPECT_EQ(ros.poses[i].method, sdk.poses[i].method);

@@ -27,21 +27,57 @@ double MsSince(Clock::time_point start) {
 }
 
 // XXH64 over the whole file: identifies the exact input in results.json.
-std::string HashFile(const fs::path& path) {
+namespace {
+
+void HashInto(XXH64_state_t* state, const fs::path& path) {
   std::ifstream in(path, std::ios::binary);
-  XXH64_state_t* state = XXH64_createState();
-  THROW_CHECK(state != nullptr);
-  XXH64_reset(state, 0);
   std::vector<char> buffer(1 << 20);
   while (in) {
     in.read(buffer.data(), static_cast<std::streamsize>(buffer.size()));
     XXH64_update(state, buffer.data(), static_cast<size_t>(in.gcount()));
+  }
+}
+
+// The regular files of a folder, by name.
+std::vector<fs::path> FilesOf(const fs::path& folder) {
+  std::vector<fs::path> files;
+  std::error_code ec;
+  for (const fs::directory_entry& entry : fs::directory_iterator(folder, ec)) {
+    if (entry.is_regular_file(ec)) files.push_back(entry.path());
+  }
+  std::sort(files.begin(), files.end());
+  return files;
+}
+
+}  // namespace
+
+std::string HashFile(const fs::path& path) {
+  XXH64_state_t* state = XXH64_createState();
+  THROW_CHECK(state != nullptr);
+  XXH64_reset(state, 0);
+  std::error_code ec;
+  if (fs::is_directory(path, ec)) {
+    for (const fs::path& file : FilesOf(path)) {
+      const std::string name = file.filename().string() + '\0';
+      XXH64_update(state, name.data(), name.size());
+      HashInto(state, file);
+    }
+  } else {
+    HashInto(state, path);
   }
   const XXH64_hash_t hash = XXH64_digest(state);
   XXH64_freeState(state);
   char text[32];
   std::snprintf(text, sizeof(text), "xxh64:%016llx", static_cast<unsigned long long>(hash));
   return text;
+}
+
+uint64_t RecordingBytes(const fs::path& path) {
+  std::error_code ec;
+  if (!fs::is_directory(path, ec)) return fs::file_size(path, ec);
+  uint64_t bytes = 0;
+  for (const fs::path& file : FilesOf(path)) bytes += fs::file_size(file, ec);
+  return bytes;
 }
 
 ViewData ProcessView(const DatasetView& view, const DatasetConfig& config,
@@ -212,8 +248,7 @@ ViewData ProcessView(const DatasetView& view, const DatasetConfig& config,
       data.aligned_depth = std::move(aligned);
       data.color = color;
     }
-    std::error_code ec;
-    data.bytes = fs::file_size(view.recording, ec);
+    data.bytes = RecordingBytes(view.recording);
     if (processing.hash_inputs) {
       start = Clock::now();
       data.hash = HashFile(view.recording);

@@ -28,8 +28,11 @@ using Clock = std::chrono::steady_clock;
 double MsSince(Clock::time_point start);
 
 // XXH64 (seed 0) of the whole file, as `xxhsum -H64` prints it: identifies the exact input in
-// results.json.
+// results.json. Of a folder (a ROS 2 recording): of its files in name order, each one's name (with
+// a NUL) and then its bytes.
 std::string HashFile(const std::filesystem::path& path);
+// The bytes of a recording: the file's size, or the sum of a folder's files.
+uint64_t RecordingBytes(const std::filesystem::path& path);
 
 // Labelled points of one view for one depth variant: label -> point in the colour camera.
 struct LiftedPoints {
