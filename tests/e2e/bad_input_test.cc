@@ -195,6 +195,8 @@ TEST_F(BadInputCatalogue, EveryCaseExitsTwoNamesFileAndProblemAndWritesNothing) 
     RosCameraBagOptions options;
     options.storage = "mcap";
     WriteRosCameraBag(bags / "ros2", geometry, RandomRgbdFrames(geometry, 2, 3), options);
+    options.storage = "sqlite3";
+    WriteRosCameraBag(bags / "ros2_sqlite", geometry, RandomRgbdFrames(geometry, 1, 3), options);
   }
   const std::string mcap = ReadBytes(bags / "ros2" / "ros2_0.mcap");
   WriteBytes(bags / "cut.mcap", mcap.substr(0, 12));
@@ -203,6 +205,10 @@ TEST_F(BadInputCatalogue, EveryCaseExitsTwoNamesFileAndProblemAndWritesNothing) 
   inspect("random bytes as .mcap", bags / "random.mcap", "not an MCAP file");
   WriteBytes(bags / "bag.mcap", bag);
   inspect("a ROS 1 bag named .mcap", bags / "bag.mcap", "not an MCAP file");
+  WriteBytes(bags / "mcap.bag", mcap);
+  inspect("an MCAP file named .bag", bags / "mcap.bag", "an MCAP file, as a ROS 2 recording");
+  fs::copy_file(bags / "ros2_sqlite" / "ros2_sqlite_0.db3", bags / "db3.bag");
+  inspect("a .db3 file named .bag", bags / "db3.bag", "an SQLite database, as a ROS 2 recording");
   WriteBytes(bags / "text.db3", "not a database\n");
   inspect("text as .db3", bags / "text.db3", "not a rosbag2 SQLite file");
   WriteBytes(bags / "empty.db3", "");

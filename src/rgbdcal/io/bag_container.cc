@@ -205,10 +205,16 @@ BagContainerInfo ScanBagContainer(const std::filesystem::path& path) {
                                  std::string(magic + 8, strnlen(magic + 8, 5) - 1) +
                                  "' (only V2.0, as the RealSense SDK writes, is supported)");
     }
-    throw InputError(
-        path,
-        "not a ROS bag v2.0 file (no '#ROSBAG V2.0' magic); rosbag2/MCAP recordings of "
-        "newer SDKs are not supported");
+    // A ROS 2 recording's storage is chosen by its name (rosbag2.h): say so for one misnamed.
+    const std::string_view start(magic, kMagic.size());
+    const char* ros2 = start.substr(0, 5) == "\x89MCAP"         ? "an MCAP file"
+                       : start.substr(0, 13) == "SQLite format" ? "an SQLite database"
+                                                                : nullptr;
+    throw InputError(path, std::string("not a ROS bag v2.0 file (no '#ROSBAG V2.0' magic)") +
+                               (ros2 ? std::string(": ") + ros2 +
+                                           ", as a ROS 2 recording stores its messages; name it "
+                                           ".mcap or .db3, or give its rosbag2 folder"
+                                     : ""));
   }
 
   const Scanner::Record header = scanner.ReadRecord(kMagic.size());

@@ -40,9 +40,9 @@ struct BagContainerInfo {
 // so 512 MiB is far beyond any real file while keeping a corrupt size from exhausting memory.
 inline constexpr uint64_t kMaxChunkBytes = 512ull << 20;
 
-// Throws InputError naming `path`, the byte offset and the problem: not a ROS bag v2.0 (including
-// rosbag2 / MCAP files), truncated, missing index (a recording that was not closed), inconsistent
-// counts or offsets, unknown compression.
+// Throws InputError naming `path`, the byte offset and the problem: not a ROS bag v2.0 (a ROS 2
+// recording's MCAP or SQLite file misnamed .bag is named as such), truncated, missing index (a
+// recording that was not closed), inconsistent counts or offsets, unknown compression.
 BagContainerInfo ScanBagContainer(const std::filesystem::path& path);
 
 }  // namespace rgbdcal
