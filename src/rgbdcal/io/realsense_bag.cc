@@ -9,7 +9,6 @@
 #include <std_msgs/String.h>
 #include <std_msgs/UInt32.h>
 #include <tf2_msgs/TFMessage.h>
-#include <boost/make_shared.hpp>
 
 #include <algorithm>
 #include <climits>
@@ -724,8 +723,6 @@ void RealSenseBagReader::Impl::OpenRos2Camera() {
       return decoder(bytes.data(), bytes.size());
     } catch (const internal::MessageFormatError& e) {
       Fail(what, e.what());
-    } catch (const std::runtime_error& e) {  // ros::Time out of its range
-      Fail(what, std::string("corrupt data: ") + e.what());
     }
   };
   access.record_times_ns = [&](const std::string& topic) {
@@ -989,37 +986,37 @@ VideoFrame RealSenseBagReader::Impl::Decode(size_t stream_position, size_t k) co
   const std::string what = stream.data_topic + " frame " + std::to_string(k);
   // The bag library shares one file handle and chunk cache; rosbag2's storages lock themselves.
   std::unique_lock<std::mutex> lock(mutex, std::defer_lock);
-  boost::shared_ptr<RsImage> image;
+  RsImage image;
   if (ros2) {
     const std::vector<uint8_t> bytes = ros2->Read(*ros2_frames[stream_position][k]);
     try {
-      image = boost::make_shared<RsImage>(internal::DecodeRos2Image(bytes.data(), bytes.size()));
+      image = internal::DecodeRos2Image(bytes.data(), bytes.size());
     } catch (const internal::MessageFormatError& e) {
       Fail(what, e.what());
     }
   } else {
     lock.lock();
-    image = Instantiate<RsImage>(frames[stream_position][k], what);
+    image = std::move(*Instantiate<RsImage>(frames[stream_position][k], what));
   }
-  const std::optional<PixelFormat> format = StreamFormat(stream.type, image->encoding);
+  const std::optional<PixelFormat> format = StreamFormat(stream.type, image.encoding);
   if (format != stream.format) {
-    Fail(what, "encoding '" + image->encoding + "' differs from the stream's '" +
+    Fail(what, "encoding '" + image.encoding + "' differs from the stream's '" +
                    std::string(PixelFormatEncoding(stream.format)) + "'");
   }
-  if (static_cast<int>(image->width) != stream.intrinsics.width ||
-      static_cast<int>(image->height) != stream.intrinsics.height) {
-    Fail(what, "image is " + std::to_string(image->width) + "x" + std::to_string(image->height) +
+  if (static_cast<int>(image.width) != stream.intrinsics.width ||
+      static_cast<int>(image.height) != stream.intrinsics.height) {
+    Fail(what, "image is " + std::to_string(image.width) + "x" + std::to_string(image.height) +
                    " but camera_info says " + std::to_string(stream.intrinsics.width) + "x" +
                    std::to_string(stream.intrinsics.height));
   }
   VideoFrame frame;
-  frame.data = image->pixels;
+  frame.data = image.pixels;
   frame.format = *format;
-  frame.stamp.frame_number = image->seq;
-  frame.stamp.timestamp_ms = image->stamp_sec * 1e3 + image->stamp_nsec * 1e-6;
+  frame.stamp.frame_number = image.seq;
+  frame.stamp.timestamp_ms = image.stamp_sec * 1e3 + image.stamp_nsec * 1e-6;
   frame.record_time_ns = record_times_ns[stream_position][k];
   if (stream.type == StreamType::kDepth) {
-    frame.depth_units_m = DepthUnitsAt(frame.record_time_ns, *image);
+    frame.depth_units_m = DepthUnitsAt(frame.record_time_ns, image);
   }
   if (options.read_metadata && info.layout == "realsense") {
     const std::string metadata_topic = stream.topic + "/image/metadata";

@@ -333,32 +333,27 @@ struct RosCameraBagWriter::Impl {
   // The same message in CDR, on a topic declared at its first message.
   template <typename T>
   void WriteRos2(const std::string& topic, const ros::Time& time, const T& message) {
-    auto it = ros2_topics.find(topic);
-    if (it == ros2_topics.end()) {
-      Rosbag2Topic declared;
-      declared.name = topic;
-      std::string definition;
-      if constexpr (std::is_same_v<T, internal::RsImage>) {
-        declared.type = "sensor_msgs/msg/Image";
-        definition = internal::kRos2ImageDefinition;
-      } else if constexpr (std::is_same_v<T, sensor_msgs::CameraInfo>) {
-        declared.type = "sensor_msgs/msg/CameraInfo";
-        definition = internal::kRos2CameraInfoDefinition;
-      } else {
-        static_assert(std::is_same_v<T, tf2_msgs::TFMessage>, "a message type ROS 2 writes");
-        declared.type = "tf2_msgs/msg/TFMessage";
-        definition = internal::kRos2TfMessageDefinition;
-      }
-      declared.offered_qos_profiles = Rosbag2QosProfiles(topic == "/tf_static");
-      it = ros2_topics.emplace(topic, ros2->AddTopic(declared, definition)).first;
-    }
+    const char* type;
+    const char* definition;
     std::vector<uint8_t> bytes;
     if constexpr (std::is_same_v<T, internal::RsImage>) {
+      type = "sensor_msgs/msg/Image";
+      definition = internal::kRos2ImageDefinition;
       bytes = internal::EncodeRos2Image(message);
     } else if constexpr (std::is_same_v<T, sensor_msgs::CameraInfo>) {
+      type = "sensor_msgs/msg/CameraInfo";
+      definition = internal::kRos2CameraInfoDefinition;
       bytes = internal::EncodeRos2CameraInfo(message);
     } else {
+      static_assert(std::is_same_v<T, tf2_msgs::TFMessage>, "a message type ROS 2 writes");
+      type = "tf2_msgs/msg/TFMessage";
+      definition = internal::kRos2TfMessageDefinition;
       bytes = internal::EncodeRos2TfMessage(message);
+    }
+    auto it = ros2_topics.find(topic);
+    if (it == ros2_topics.end()) {
+      const Rosbag2Topic declared{topic, type, "cdr", Rosbag2QosProfiles(topic == "/tf_static")};
+      it = ros2_topics.emplace(topic, ros2->AddTopic(declared, definition)).first;
     }
     ros2->Write(it->second, time.toNSec(), bytes);
   }

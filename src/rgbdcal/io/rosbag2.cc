@@ -193,11 +193,7 @@ struct Rosbag2Writer::Impl {
         << YAML::BeginMap;
     out << YAML::Key << "version" << YAML::Value << 5;
     out << YAML::Key << "storage_identifier" << YAML::Value << storage_id;
-    out << YAML::Key << "duration" << YAML::Value << YAML::BeginMap << YAML::Key << "nanoseconds"
-        << YAML::Value << duration_ns << YAML::EndMap;
-    out << YAML::Key << "starting_time" << YAML::Value << YAML::BeginMap << YAML::Key
-        << "nanoseconds_since_epoch" << YAML::Value << first_ns << YAML::EndMap;
-    out << YAML::Key << "message_count" << YAML::Value << message_count;
+    time_and_count(out);  // of the recording, and of its one file below
     out << YAML::Key << "topics_with_message_count" << YAML::Value << YAML::BeginSeq;
     for (size_t i = 0; i < topics.size(); ++i) {
       out << YAML::BeginMap << YAML::Key << "topic_metadata" << YAML::Value << YAML::BeginMap;

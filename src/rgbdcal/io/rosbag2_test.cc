@@ -18,6 +18,11 @@ std::vector<uint8_t> Bytes(const std::string& text) { return {text.begin(), text
 
 void WriteText(const fs::path& path, const std::string& text) { std::ofstream(path) << text; }
 
+// A metadata.yaml of these fields (each "  key: value\n").
+std::string Metadata(const std::string& fields) {
+  return "rosbag2_bagfile_information:\n" + fields;
+}
+
 // Two topics, written out of record-time order across them, as messages arrive.
 void WriteSmallRecording(const fs::path& folder, const std::string& storage_id,
                          uint64_t time_offset_ns = 0) {
@@ -105,10 +110,10 @@ TEST_P(Rosbag2Test, TheFilesOfASplitRecordingMerge) {
   fs::create_directory(dir / "split");
   fs::copy_file(dir / "a" / ("a_0" + extension), dir / "split" / ("split_0" + extension));
   fs::copy_file(dir / "b" / ("b_0" + extension), dir / "split" / ("split_1" + extension));
-  WriteText(dir / "split" / "metadata.yaml",
-            "rosbag2_bagfile_information:\n  version: 5\n  storage_identifier: " + GetParam() +
-                "\n  relative_file_paths:\n    - split_0" + extension + "\n    - split_1" +
-                extension + "\n");
+  WriteText(
+      dir / "split" / "metadata.yaml",
+      Metadata("  version: 5\n  storage_identifier: " + GetParam() +
+               "\n  relative_file_paths: [split_0" + extension + ", split_1" + extension + "]\n"));
   const Rosbag2Recording recording(dir / "split");
   EXPECT_EQ(recording.file_count(), 2u);
   EXPECT_EQ(recording.topics().size(), 2u);
@@ -128,20 +133,17 @@ TEST(Rosbag2, WhatIsNotARecordingIsNamed) {
   WriteText(folder / "metadata.yaml", "other: 1\n");
   ExpectOpenError(folder, folder / "metadata.yaml", "not a rosbag2 recording");
   WriteText(folder / "metadata.yaml",
-            "rosbag2_bagfile_information:\n  storage_identifier: bag\n  relative_file_paths: "
-            "[rec_0.bag]\n");
+            Metadata("  storage_identifier: bag\n  relative_file_paths: [rec_0.bag]\n"));
   ExpectOpenError(folder, folder / "metadata.yaml", "storage 'bag' is not read");
   WriteText(folder / "metadata.yaml",
-            "rosbag2_bagfile_information:\n  storage_identifier: mcap\n  compression_format: "
-            "zstd\n  compression_mode: FILE\n  relative_file_paths: [rec_0.mcap.zstd]\n");
+            Metadata("  storage_identifier: mcap\n  compression_format: zstd\n  compression_mode: "
+                     "FILE\n  relative_file_paths: [rec_0.mcap.zstd]\n"));
   ExpectOpenError(folder, folder / "metadata.yaml", "compressed (zstd, mode FILE)");
   WriteText(folder / "metadata.yaml",
-            "rosbag2_bagfile_information:\n  storage_identifier: mcap\n  relative_file_paths: "
-            "[rec_0.mcap]\n");
+            Metadata("  storage_identifier: mcap\n  relative_file_paths: [rec_0.mcap]\n"));
   ExpectOpenError(folder, folder / "rec_0.mcap", "listed in metadata.yaml but does not exist");
   WriteText(folder / "metadata.yaml",
-            "rosbag2_bagfile_information:\n  storage_identifier: mcap\n  relative_file_paths: "
-            "[]\n");
+            Metadata("  storage_identifier: mcap\n  relative_file_paths: []\n"));
   ExpectOpenError(folder, folder / "metadata.yaml", "lists no storage files");
   ExpectOpenError(dir / "none.mcap", dir / "none.mcap", "does not exist");
 
@@ -155,9 +157,9 @@ TEST(Rosbag2, WhatIsNotARecordingIsNamed) {
   WriteSmallRecording(dir / "small", "mcap");
   fs::copy_file(dir / "small" / "small_0.mcap", folder / "rec_0.mcap");
   fs::copy_file(dir / "other" / "other_0.mcap", folder / "rec_1.mcap");
-  WriteText(folder / "metadata.yaml",
-            "rosbag2_bagfile_information:\n  storage_identifier: mcap\n  relative_file_paths: "
-            "[rec_0.mcap, rec_1.mcap]\n");
+  WriteText(
+      folder / "metadata.yaml",
+      Metadata("  storage_identifier: mcap\n  relative_file_paths: [rec_0.mcap, rec_1.mcap]\n"));
   ExpectOpenError(folder, folder / "rec_1.mcap", "topic /tf_static is std_msgs/msg/String (cdr)");
 }
 
