@@ -97,13 +97,19 @@ fs::path WriteRecording(int frames) {
 
 // The same frames as realsense-ros records them: raw depth, colour and /tf_static; in a ROS 1 bag
 // ("rosbag") or a rosbag2 folder ("mcap" with zstd chunks, rosbag2's default, or "sqlite3").
-fs::path WriteRosRecording(int frames, const std::string& storage = "rosbag") {
+// `color_transport` and `depth_transport` as RosCameraBagOptions's (image_transport's plugins).
+fs::path WriteRosRecording(int frames, const std::string& storage = "rosbag",
+                           const std::string& color_transport = "raw",
+                           const std::string& depth_transport = "raw") {
   const fs::path path = fs::temp_directory_path() /
-                        ("rgbdcal_bench_ros_" + storage + "_" + std::to_string(frames) + "_" +
+                        ("rgbdcal_bench_ros_" + storage + "_" + color_transport + "_" +
+                         depth_transport + "_" + std::to_string(frames) + "_" +
                          std::to_string(::getpid()) + (storage == "rosbag" ? ".bag" : ""));
   if (fs::exists(path)) return path;
   RosCameraBagOptions options;
   options.storage = storage;
+  options.color_transport = color_transport;
+  options.depth_transport = depth_transport;
   RosCameraBagWriter writer(path, BenchGeometry(), options);
   const std::vector<RgbdFrame> distinct = DistinctFrames(frames);
   for (int k = 0; k < frames; ++k) {
@@ -148,12 +154,24 @@ const fs::path& Ros2SqliteRecording30() {
   return recording.path;
 }
 
+// realsense-ros through image_transport: colour PNG or JPEG (quality 95), depth PNG or RVL.
+const fs::path& Ros2McapPngRvlRecording30() {
+  static const TemporaryRecording recording(WriteRosRecording(30, "mcap", "png", "rvl"));
+  return recording.path;
+}
+const fs::path& Ros2McapJpegPngRecording30() {
+  static const TemporaryRecording recording(WriteRosRecording(30, "mcap", "jpeg", "png"));
+  return recording.path;
+}
+
 constexpr int64_t kPixelBytesPerFrame = int64_t{kWidth} * kHeight * (2 + 3);
 
 void ReadAllFrames(benchmark::State& state, const fs::path& path) {
   size_t frames = 0;
+  uint64_t file_bytes = 0;
   for (auto _ : state) {
     const RealSenseBagReader reader(path);
+    file_bytes = reader.info().file_size_bytes;
     frames = 0;
     for (const BagStreamInfo& stream : reader.info().streams) {
       for (size_t k = 0; k < stream.frame_count; ++k) {
@@ -164,6 +182,7 @@ void ReadAllFrames(benchmark::State& state, const fs::path& path) {
   }
   state.SetBytesProcessed(state.iterations() * 30 * kPixelBytesPerFrame);
   state.counters["frames"] = static_cast<double>(frames);
+  state.counters["file_mb"] = static_cast<double>(file_bytes) / 1e6;
 }
 
 void BM_BagReadAllFrames(benchmark::State& state) { ReadAllFrames(state, Recording30()); }
@@ -181,6 +200,16 @@ void BM_Ros2SqliteReadAllFrames(benchmark::State& state) {
   ReadAllFrames(state, Ros2SqliteRecording30());
 }
 BENCHMARK(BM_Ros2SqliteReadAllFrames)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_Ros2McapCompressedPngRvlReadAllFrames(benchmark::State& state) {
+  ReadAllFrames(state, Ros2McapPngRvlRecording30());
+}
+BENCHMARK(BM_Ros2McapCompressedPngRvlReadAllFrames)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_Ros2McapCompressedJpegPngReadAllFrames(benchmark::State& state) {
+  ReadAllFrames(state, Ros2McapJpegPngRecording30());
+}
+BENCHMARK(BM_Ros2McapCompressedJpegPngReadAllFrames)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_BagLz4DecompressOnly(benchmark::State& state) {
   const fs::path& path = Recording30();

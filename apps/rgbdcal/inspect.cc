@@ -32,7 +32,8 @@ nlohmann::json InspectJson(const RealSenseBagReader& reader) {
                        {"intrinsics", IntrinsicsToJson(stream.intrinsics)},
                        {"stream_from_reference", RigidToJson(stream.stream_from_reference)},
                        {"topic", stream.data_topic},
-                       {"camera_info_topic", stream.camera_info_topic}});
+                       {"camera_info_topic", stream.camera_info_topic},
+                       {"compression", stream.compression}});
   }
   nlohmann::json options = nlohmann::json::object();
   for (const auto& [sensor, values] : info.options) {
@@ -100,7 +101,10 @@ void PrintText(const RealSenseBagReader& reader) {
     std::printf("  %-11s %dx%d %-5s %3d fps %5zu frames  sensor %d\n", stream.Name().c_str(),
                 k.width, k.height, std::string(PixelFormatName(stream.format)).c_str(), stream.fps,
                 stream.frame_count, stream.sensor_index);
-    if (ros) std::printf("              %s\n", stream.data_topic.c_str());
+    if (ros) {
+      std::printf("              %s%s%s\n", stream.data_topic.c_str(),
+                  stream.compression.empty() ? "" : ", compressed: ", stream.compression.c_str());
+    }
     std::printf("              fx %.3f fy %.3f cx %.3f cy %.3f, %s [%g %g %g %g %g]\n", k.fx, k.fy,
                 k.cx, k.cy, std::string(DistortionModelName(k.model)).c_str(), k.coeffs[0],
                 k.coeffs[1], k.coeffs[2], k.coeffs[3], k.coeffs[4]);

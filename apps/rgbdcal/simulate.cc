@@ -45,6 +45,14 @@ CommandAction SetupSimulate(CLI::App& app, const GlobalOptions& globals) {
                  "ros2 (ros2 bag record of realsense-ros 4's topics: a rosbag2 folder per view, "
                  "MCAP) or ros2-sqlite (the same in Humble's SQLite storage); the ros formats "
                  "record depth in millimetres");
+  app.add_option("--color-transport", state->options.color_transport,
+                 "ros formats: raw (default: sensor_msgs/Image), jpeg or png (as image_transport's "
+                 "compressed plugin records it, on .../image_raw/compressed)");
+  app.add_option("--depth-transport", state->options.depth_transport,
+                 "ros formats: raw (default), png or rvl (as the compressedDepth plugin records "
+                 "it, on .../compressedDepth; both lossless)");
+  app.add_option("--jpeg-quality", state->options.jpeg_quality,
+                 "--color-transport jpeg: quality 1-100 (default 95, ROS 2's; ROS 1's is 80)");
   app.add_option("--robot-poses", state->robot_poses,
                  "file (default: a robot pose file beside each recording) or tf (ros formats: "
                  "only in each recording's /tf, base_link -> tool0)");

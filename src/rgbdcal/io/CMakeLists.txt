@@ -10,6 +10,7 @@ rgbdcal_add_library(io
     rgbd_source.cc
     robtarget.cc
     ros_camera_bag.cc
+    ros_compressed_image.cc
     ros2_cdr.cc
     rosbag2.cc
     rosbag2_sqlite.cc

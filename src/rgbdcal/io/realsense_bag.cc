@@ -27,6 +27,7 @@
 #include "rgbdcal/io/realsense_msgs.h"
 #include "rgbdcal/io/ros2_cdr.h"
 #include "rgbdcal/io/ros_camera_bag.h"
+#include "rgbdcal/io/ros_compressed_image.h"
 #include "rgbdcal/io/rosbag2.h"
 #include "rgbdcal/util/atomic_file.h"
 #include "rgbdcal/util/error.h"
@@ -248,6 +249,8 @@ struct RosTopicAccess {
   std::function<internal::RsImageHeader(const std::string&)> first_image_header;
   // The first message; nullopt when the topic has none.
   std::function<std::optional<sensor_msgs::CameraInfo>(const std::string&)> first_camera_info;
+  // The first message of a sensor_msgs/CompressedImage topic with messages.
+  std::function<internal::RsCompressedImage(const std::string&)> first_compressed_image;
 };
 
 struct RealSenseBagReader::Impl {
@@ -397,9 +400,10 @@ void RealSenseBagReader::Impl::OpenRos1Bag() {
   }
   if (!topics.count("/file_version")) {
     // A camera driver's images; a recording with the SDK's topics but no version is broken.
-    const bool has_images = std::any_of(
-        connections.begin(), connections.end(),
-        [](const rosbag::ConnectionInfo* c) { return c->datatype == "sensor_msgs/Image"; });
+    const bool has_images =
+        std::any_of(connections.begin(), connections.end(), [](const rosbag::ConnectionInfo* c) {
+          return c->datatype == "sensor_msgs/Image" || c->datatype == "sensor_msgs/CompressedImage";
+        });
     const bool has_sdk_topics =
         std::any_of(topics.begin(), topics.end(),
                     [](const std::string& topic) { return topic.rfind("/device_0/", 0) == 0; });
@@ -409,7 +413,8 @@ void RealSenseBagReader::Impl::OpenRos1Bag() {
     }
     Fail("", has_sdk_topics
                  ? "no /file_version topic: the SDK's topics, but not a RealSense SDK recording"
-                 : "no /file_version topic and no sensor_msgs/Image topic: a ROS bag, but not a "
+                 : "no /file_version topic and no image topic (sensor_msgs/Image or "
+                   "CompressedImage): a ROS bag, but not a "
                    "RealSense SDK recording nor a camera driver's");
   }
   const auto versions = ReadTopic<std_msgs::UInt32>("/file_version");
@@ -673,6 +678,10 @@ void RealSenseBagReader::Impl::OpenRos1Camera(
     rosbag::View view(bag(), rosbag::TopicQuery(topic));
     return *Instantiate<internal::RsImageHeader>(*view.begin(), topic + " frame 0");
   };
+  access.first_compressed_image = [&](const std::string& topic) {
+    rosbag::View view(bag(), rosbag::TopicQuery(topic));
+    return *Instantiate<internal::RsCompressedImage>(*view.begin(), topic + " frame 0");
+  };
   // The first camera_info only: a driver publishes one beside every frame, in the chunks of the
   // images, and decoding them all would decompress the whole recording once more.
   access.first_camera_info =
@@ -751,6 +760,10 @@ void RealSenseBagReader::Impl::OpenRos2Camera() {
     header.encoding = image.encoding;
     return header;
   };
+  access.first_compressed_image = [&](const std::string& topic) {
+    return decode(*by_topic[topic].front(), topic + " frame 0",
+                  internal::DecodeRos2CompressedImage);
+  };
   access.first_camera_info =
       [&](const std::string& topic) -> std::optional<sensor_msgs::CameraInfo> {
     const auto& messages = by_topic[topic];
@@ -802,17 +815,43 @@ std::pair<std::string, std::string> RealSenseBagReader::Impl::OpenRosCamera(
     }
   }
 
-  // Every image topic, described by its first message (without decoding its pixels).
+  // Every image topic, described by its first message (an Image without decoding its pixels; a
+  // CompressedImage decoded, which alone tells its size and channels). A compressed topic that
+  // cannot be read is left out, with the reason kept for the error should nothing else serve.
   std::vector<RosImageTopic> images;
   std::vector<std::vector<uint64_t>> image_times_ns;
+  std::vector<std::string> unreadable;
   for (const auto& [topic, type] : types) {
-    if (type != "sensor_msgs/Image") continue;
+    const bool compressed = type == "sensor_msgs/CompressedImage";
+    if (type != "sensor_msgs/Image" && !compressed) continue;
     std::vector<uint64_t> times = access.record_times_ns(topic);
     if (times.empty()) continue;
-    const internal::RsImageHeader header = access.first_image_header(topic);
+    internal::RsImageHeader header;
     RosImageTopic image;
     image.topic = topic;
-    const std::string info_topic = RosCameraInfoTopicFor(topic);
+    image.image_topic = compressed ? internal::UncompressedTopicOf(topic) : topic;
+    if (compressed) {
+      try {
+        const internal::RsCompressedImage message = access.first_compressed_image(topic);
+        const internal::CompressedFormat format = internal::ParseCompressedFormat(message.format);
+        const internal::RsImage decoded = internal::DecompressImage(message);
+        header.frame_id = decoded.frame_id;
+        header.width = decoded.width;
+        header.height = decoded.height;
+        header.encoding = decoded.encoding;
+        image.compression = format.Describe();
+        image.lossless = format.lossless();
+      } catch (const internal::MessageFormatError& e) {
+        unreadable.push_back(topic + " (" + e.what() + ")");
+        continue;
+      } catch (const InputError& e) {
+        unreadable.push_back(topic + " (" + e.reason() + ")");
+        continue;
+      }
+    } else {
+      header = access.first_image_header(topic);
+    }
+    const std::string info_topic = RosCameraInfoTopicFor(image.image_topic);
     const auto info_type = types.find(info_topic);
     if (info_type != types.end() && info_type->second == "sensor_msgs/CameraInfo") {
       image.camera_info_topic = info_topic;
@@ -832,15 +871,13 @@ std::pair<std::string, std::string> RealSenseBagReader::Impl::OpenRosCamera(
           return tree.Lookup(to, from).has_value();
         });
   } catch (const InputError& e) {
-    std::string compressed;
-    for (const auto& [topic, type] : types) {
-      if (type == "sensor_msgs/CompressedImage") {
-        compressed += (compressed.empty() ? "" : ", ") + topic;
-      }
-    }
-    if (compressed.empty()) throw;
-    Fail("", e.reason() + "; compressed images (" + compressed +
-                 ") are not read: record the image_raw topics, whose pixels are exact");
+    if (unreadable.empty()) throw;
+    std::string list;
+    for (const std::string& topic : unreadable) list += (list.empty() ? "" : "; ") + topic;
+    Fail("", e.reason() + "; compressed image topics not read: " + list);
+  }
+  for (const std::string& topic : unreadable) {
+    info.warnings.push_back("compressed image topic not read: " + topic);
   }
   info.depth_aligned_to_color = chosen.depth_aligned_to_color;
 
@@ -853,6 +890,12 @@ std::pair<std::string, std::string> RealSenseBagReader::Impl::OpenRosCamera(
     stream.topic = image.topic;
     stream.data_topic = image.topic;
     stream.camera_info_topic = image.camera_info_topic;
+    stream.compression = image.compression;
+    if (!image.lossless) {
+      info.warnings.push_back(
+          image.topic + ": the colour was recorded as " + image.compression +
+          ": its artefacts move the corners this tool measures; record image_raw, or its PNG");
+    }
     const std::optional<PixelFormat> format = StreamFormat(type, image.encoding);
     if (!format) Fail(image.topic, "unknown encoding '" + image.encoding + "'");
     stream.format = *format;
@@ -987,16 +1030,37 @@ VideoFrame RealSenseBagReader::Impl::Decode(size_t stream_position, size_t k) co
   // The bag library shares one file handle and chunk cache; rosbag2's storages lock themselves.
   std::unique_lock<std::mutex> lock(mutex, std::defer_lock);
   RsImage image;
+  const bool compressed = !stream.compression.empty();
+  internal::RsCompressedImage message;
   if (ros2) {
     const std::vector<uint8_t> bytes = ros2->Read(*ros2_frames[stream_position][k]);
     try {
-      image = internal::DecodeRos2Image(bytes.data(), bytes.size());
+      if (compressed) {
+        message = internal::DecodeRos2CompressedImage(bytes.data(), bytes.size());
+      } else {
+        image = internal::DecodeRos2Image(bytes.data(), bytes.size());
+      }
     } catch (const internal::MessageFormatError& e) {
       Fail(what, e.what());
     }
   } else {
     lock.lock();
-    image = std::move(*Instantiate<RsImage>(frames[stream_position][k], what));
+    if (compressed) {
+      message =
+          std::move(*Instantiate<internal::RsCompressedImage>(frames[stream_position][k], what));
+    } else {
+      image = std::move(*Instantiate<RsImage>(frames[stream_position][k], what));
+    }
+    if (compressed) lock.unlock();  // the SDK layout's metadata below still reads the bag
+  }
+  if (compressed) {
+    // Decoded outside the bag's lock: PNG and JPEG cost more than reading the message.
+    try {
+      image = internal::DecompressImage(message, static_cast<uint32_t>(stream.intrinsics.width),
+                                        static_cast<uint32_t>(stream.intrinsics.height));
+    } catch (const internal::MessageFormatError& e) {
+      Fail(what, e.what());
+    }
   }
   const std::optional<PixelFormat> format = StreamFormat(stream.type, image.encoding);
   if (format != stream.format) {

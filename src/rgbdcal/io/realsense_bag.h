@@ -63,6 +63,9 @@ struct BagStreamInfo {
   // The tf extrinsics: reference stream of the group -> this stream.
   Rigid3d stream_from_reference;
   size_t frame_count = 0;
+  // "ros", "ros2": how image_transport compressed the topic ("png of 16UC1", "jpeg (lossy) of
+  // rgb8"); "" for raw images.
+  std::string compression;
   double first_record_time_s = 0;  // bag (capture) times of the first and last frame
   double last_record_time_s = 0;
 

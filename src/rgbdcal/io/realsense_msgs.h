@@ -7,10 +7,12 @@
 //    are (de)serialised straight into a cv::Mat, without an intermediate byte vector.
 //  - RsImageHeader: the fields of a sensor_msgs/Image before its pixels (which it skips): what a
 //    ROS camera driver's topic holds, read without decoding the image.
+//  - RsCompressedImage: sensor_msgs/CompressedImage, as image_transport's plugins write it.
 //  - RsStreamInfo: realsense_msgs/StreamInfo.
 #pragma once
 
 #include <ros/serialization.h>
+#include <sensor_msgs/CompressedImage.h>
 #include <sensor_msgs/Image.h>
 
 #include <cstdint>
@@ -18,6 +20,7 @@
 #include <opencv2/core/mat.hpp>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 namespace rgbdcal::internal {
 
@@ -62,6 +65,17 @@ void CheckImageLayout(const RsImage& image, uint64_t data_bytes, int* bytes_per_
                       int* cv_type);
 // image->pixels from `data` (height rows of step bytes, checked by CheckImageLayout): packed rows.
 void UnpackImageRows(const uint8_t* data, int bytes_per_pixel, int cv_type, RsImage* image);
+
+// sensor_msgs/CompressedImage (ros_compressed_image.h decodes its data). Read with the data's
+// length checked against the message before anything is allocated.
+struct RsCompressedImage {
+  uint32_t seq = 0;
+  uint32_t stamp_sec = 0;
+  uint32_t stamp_nsec = 0;
+  std::string frame_id;
+  std::string format;
+  std::vector<uint8_t> data;
+};
 
 struct RsStreamInfo {
   uint32_t fps = 0;
@@ -130,6 +144,24 @@ struct Definition<rgbdcal::internal::RsStreamInfo> {
   static const char* value() { return rgbdcal::internal::kStreamInfoDefinition; }
   static const char* value(const rgbdcal::internal::RsStreamInfo&) { return value(); }
 };
+
+template <>
+struct MD5Sum<rgbdcal::internal::RsCompressedImage> {
+  static const char* value() { return MD5Sum<sensor_msgs::CompressedImage>::value(); }
+  static const char* value(const rgbdcal::internal::RsCompressedImage&) { return value(); }
+};
+template <>
+struct DataType<rgbdcal::internal::RsCompressedImage> {
+  static const char* value() { return DataType<sensor_msgs::CompressedImage>::value(); }
+  static const char* value(const rgbdcal::internal::RsCompressedImage&) { return value(); }
+};
+template <>
+struct Definition<rgbdcal::internal::RsCompressedImage> {
+  static const char* value() { return Definition<sensor_msgs::CompressedImage>::value(); }
+  static const char* value(const rgbdcal::internal::RsCompressedImage&) { return value(); }
+};
+template <>
+struct HasHeader<rgbdcal::internal::RsCompressedImage> : TrueType {};
 
 }  // namespace ros::message_traits
 
@@ -219,6 +251,45 @@ struct Serializer<rgbdcal::internal::RsStreamInfo> {
     stream.next(m.is_recommended);
   }
   ROS_DECLARE_ALLINONE_SERIALIZER
+};
+
+template <>
+struct Serializer<rgbdcal::internal::RsCompressedImage> {
+  using RsCompressedImage = rgbdcal::internal::RsCompressedImage;
+
+  template <typename Stream>
+  static void write(Stream& stream, const RsCompressedImage& m) {
+    stream.next(m.seq);
+    stream.next(m.stamp_sec);
+    stream.next(m.stamp_nsec);
+    stream.next(m.frame_id);
+    stream.next(m.format);
+    stream.next(static_cast<uint32_t>(m.data.size()));
+    if (!m.data.empty()) std::memcpy(stream.advance(m.data.size()), m.data.data(), m.data.size());
+  }
+
+  template <typename Stream>
+  static void read(Stream& stream, RsCompressedImage& m) {
+    stream.next(m.seq);
+    stream.next(m.stamp_sec);
+    stream.next(m.stamp_nsec);
+    stream.next(m.frame_id);
+    stream.next(m.format);
+    uint32_t size = 0;
+    stream.next(size);
+    if (size > stream.getLength()) {
+      throw rgbdcal::internal::MessageFormatError(
+          "sensor_msgs/CompressedImage: data of " + std::to_string(size) +
+          " bytes, but the message has " + std::to_string(stream.getLength()) + " left");
+    }
+    const uint8_t* data = stream.advance(size);
+    m.data.assign(data, data + size);
+  }
+
+  static uint32_t serializedLength(const RsCompressedImage& m) {
+    return 4 * 3 + 4 + static_cast<uint32_t>(m.frame_id.size()) + 4 +
+           static_cast<uint32_t>(m.format.size()) + 4 + static_cast<uint32_t>(m.data.size());
+  }
 };
 
 }  // namespace ros::serialization

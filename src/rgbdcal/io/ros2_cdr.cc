@@ -314,6 +314,30 @@ std::vector<uint8_t> EncodeRos2TfMessage(const tf2_msgs::TFMessage& message) {
   return out.Finish();
 }
 
+RsCompressedImage DecodeRos2CompressedImage(const uint8_t* data, size_t size) {
+  CdrReader in(data, size, "sensor_msgs/msg/CompressedImage");
+  RsCompressedImage m;
+  m.stamp_sec = StampSec(in.I32("header.stamp.sec"));
+  m.stamp_nsec = in.U32("header.stamp.nanosec");
+  m.frame_id = in.String("header.frame_id");
+  m.format = in.String("format");
+  const uint32_t count = in.Count("data", 1);
+  const uint8_t* bytes = in.Bytes(count, "data");
+  m.data.assign(bytes, bytes + count);
+  return m;
+}
+
+std::vector<uint8_t> EncodeRos2CompressedImage(const RsCompressedImage& image) {
+  CdrWriter out;
+  out.I32(static_cast<int32_t>(image.stamp_sec));
+  out.U32(image.stamp_nsec);
+  out.String(image.frame_id);
+  out.String(image.format);
+  out.U32(static_cast<uint32_t>(image.data.size()));
+  out.Bytes(image.data.data(), image.data.size());
+  return out.Finish();
+}
+
 // rosbag2 concatenates each .msg with its dependencies depth first, in sorted order, each once,
 // after a blank line, 80 '=' and "MSG: " with the type as the field names it.
 #define RGBDCAL_MSG_SEPARATOR \
@@ -337,6 +361,12 @@ const char* const kRos2ImageDefinition =
     "string encoding\n"
     "uint8 is_bigendian\n"
     "uint32 step\n"
+    "uint8[] data\n" RGBDCAL_HEADER_DEFINITION;
+
+const char* const kRos2CompressedImageDefinition =
+    "# This message contains a compressed image.\n"
+    "std_msgs/Header header\n"
+    "string format\n"
     "uint8[] data\n" RGBDCAL_HEADER_DEFINITION;
 
 const char* const kRos2CameraInfoDefinition =

@@ -34,17 +34,21 @@ RsImage DecodeRos2Image(const uint8_t* data, size_t size, bool header_only = fal
 sensor_msgs::CameraInfo DecodeRos2CameraInfo(const uint8_t* data, size_t size);
 // tf2_msgs/msg/TFMessage.
 tf2_msgs::TFMessage DecodeRos2TfMessage(const uint8_t* data, size_t size);
+// sensor_msgs/msg/CompressedImage (seq 0); its data is not decompressed (ros_compressed_image.h).
+RsCompressedImage DecodeRos2CompressedImage(const uint8_t* data, size_t size);
 
 // Little-endian CDR, as a ROS 2 node on x86 or ARM publishes. The image's pixels are written as
 // packed rows (step = width * bytes per pixel; `image.step` is ignored).
 std::vector<uint8_t> EncodeRos2Image(const RsImage& image);
 std::vector<uint8_t> EncodeRos2CameraInfo(const sensor_msgs::CameraInfo& info);
 std::vector<uint8_t> EncodeRos2TfMessage(const tf2_msgs::TFMessage& message);
+std::vector<uint8_t> EncodeRos2CompressedImage(const RsCompressedImage& image);
 
 // The types' definitions as rosbag2 stores them in MCAP schemas (encoding "ros2msg"): the type's
 // .msg text, then each type it uses after a line of 80 '=' and "MSG: <package>/<Type>".
-extern const char* const kRos2ImageDefinition;       // sensor_msgs/msg/Image
-extern const char* const kRos2CameraInfoDefinition;  // sensor_msgs/msg/CameraInfo
-extern const char* const kRos2TfMessageDefinition;   // tf2_msgs/msg/TFMessage
+extern const char* const kRos2ImageDefinition;            // sensor_msgs/msg/Image
+extern const char* const kRos2CameraInfoDefinition;       // sensor_msgs/msg/CameraInfo
+extern const char* const kRos2TfMessageDefinition;        // tf2_msgs/msg/TFMessage
+extern const char* const kRos2CompressedImageDefinition;  // sensor_msgs/msg/CompressedImage
 
 }  // namespace rgbdcal::internal

@@ -16,6 +16,7 @@
 #include "rgbdcal/io/bag_library.h"
 #include "rgbdcal/io/realsense_msgs.h"
 #include "rgbdcal/io/ros2_cdr.h"
+#include "rgbdcal/io/ros_compressed_image.h"
 #include "rgbdcal/io/rosbag2.h"
 #include "rgbdcal/util/atomic_file.h"
 #include "rgbdcal/util/error.h"
@@ -196,9 +197,22 @@ std::string TopicList(const std::vector<RosImageTopic>& topics, const std::vecto
 RosCameraTopics ChooseRosCameraTopics(
     const std::vector<RosImageTopic>& topics, const fs::path& file,
     const std::function<bool(const std::string&, const std::string&)>& can_place) {
+  // image_transport records one image topic several ways: keep its best (raw, lossless, lossy).
+  auto rank = [](const RosImageTopic& topic) {
+    return topic.compression.empty() ? 0 : topic.lossless ? 1 : 2;
+  };
+  auto carried = [](const RosImageTopic& topic) {
+    return topic.image_topic.empty() ? topic.topic : topic.image_topic;
+  };
+  std::map<std::string, size_t> best_of;
+  for (size_t i = 0; i < topics.size(); ++i) {
+    const auto [it, added] = best_of.emplace(carried(topics[i]), i);
+    if (!added && rank(topics[i]) < rank(topics[it->second])) it->second = i;
+  }
   std::vector<int> colors, depths, without_info;
   for (size_t i = 0; i < topics.size(); ++i) {
     const RosImageTopic& topic = topics[i];
+    if (best_of.at(carried(topic)) != i) continue;
     const bool color = IsRosColorEncoding(topic.encoding);
     const bool depth = IsRosDepthEncoding(topic.encoding);
     if (!color && !depth) continue;
@@ -340,6 +354,10 @@ struct RosCameraBagWriter::Impl {
       type = "sensor_msgs/msg/Image";
       definition = internal::kRos2ImageDefinition;
       bytes = internal::EncodeRos2Image(message);
+    } else if constexpr (std::is_same_v<T, internal::RsCompressedImage>) {
+      type = "sensor_msgs/msg/CompressedImage";
+      definition = internal::kRos2CompressedImageDefinition;
+      bytes = internal::EncodeRos2CompressedImage(message);
     } else if constexpr (std::is_same_v<T, sensor_msgs::CameraInfo>) {
       type = "sensor_msgs/msg/CameraInfo";
       definition = internal::kRos2CameraInfoDefinition;
@@ -385,12 +403,12 @@ struct RosCameraBagWriter::Impl {
     Write("/tf_static", ros::Time(0, 1), message);
   }
 
-  // One frame of one stream and the camera_info beside it, as a driver publishes them. `last_ns`
-  // and `seq` are the stream's.
-  void WriteFrame(const std::string& topic, const std::string& frame, const Intrinsics& intrinsics,
-                  const cv::Mat& pixels, int cv_type, const std::string& encoding,
-                  const FrameStamp& stamp, uint64_t record_time_ns, uint64_t* last_ns,
-                  uint32_t* seq) {
+  // One frame of one stream and the camera_info beside it, as a driver publishes them; compressed
+  // by `transport` unless it is "raw". `last_ns` and `seq` are the stream's.
+  void WriteFrame(const std::string& topic, const std::string& transport, const std::string& frame,
+                  const Intrinsics& intrinsics, const cv::Mat& pixels, int cv_type,
+                  const std::string& encoding, const FrameStamp& stamp, uint64_t record_time_ns,
+                  uint64_t* last_ns, uint32_t* seq) {
     THROW_CHECK(!closed) << "writer is closed";
     THROW_CHECK(pixels.type() == cv_type && pixels.cols == intrinsics.width &&
                 pixels.rows == intrinsics.height)
@@ -412,7 +430,15 @@ struct RosCameraBagWriter::Impl {
     image.encoding = encoding;
     image.step = static_cast<uint32_t>(pixels.cols * pixels.elemSize());
     image.pixels = pixels;
-    Write(topic, time, image);
+    if (transport == "raw") {
+      Write(topic, time, image);
+    } else {
+      const internal::ImageCodec codec = transport == "jpeg"  ? internal::ImageCodec::kJpeg
+                                         : transport == "rvl" ? internal::ImageCodec::kRvl
+                                                              : internal::ImageCodec::kPng;
+      Write(topic + (cv_type == CV_16UC1 ? "/compressedDepth" : "/compressed"), time,
+            internal::CompressImage(image, codec, options.jpeg_quality));
+    }
     *last_ns = record_time_ns;
   }
 };
@@ -442,6 +468,14 @@ RosCameraBagWriter::RosCameraBagWriter(const fs::path& path, const RgbdGeometry&
     impl.depth_topic = ns + "/depth/image_rect_raw";
     impl.depth_frame = p + "depth_optical_frame";
   }
+  const RosCameraBagOptions& o = impl.options;
+  THROW_CHECK(o.color_transport == "raw" || o.color_transport == "jpeg" ||
+              o.color_transport == "png")
+      << "colour transport '" << o.color_transport << "' (raw, jpeg or png)";
+  THROW_CHECK(o.depth_transport == "raw" || o.depth_transport == "png" ||
+              o.depth_transport == "rvl")
+      << "depth transport '" << o.depth_transport << "' (raw, png or rvl)";
+  THROW_CHECK(o.jpeg_quality >= 1 && o.jpeg_quality <= 100) << "JPEG quality " << o.jpeg_quality;
   const std::string& storage = impl.options.storage;
   THROW_CHECK(storage == "rosbag" || storage == "mcap" || storage == "sqlite3")
       << "storage '" << storage << "' (rosbag, mcap or sqlite3)";
@@ -470,15 +504,16 @@ void RosCameraBagWriter::WriteDepth(const DepthImage& depth, uint64_t record_tim
       << "16UC1 depth is millimetres (REP 118); got units of " << depth.depth_units_m << " m";
   const Intrinsics& intrinsics =
       impl.options.aligned_depth ? impl.geometry.color_intrinsics : impl.geometry.depth_intrinsics;
-  impl.WriteFrame(impl.depth_topic, impl.depth_frame, intrinsics, depth.data, CV_16UC1, "16UC1",
-                  depth.stamp, record_time_ns, &impl.last_depth_ns, &impl.depth_seq);
+  impl.WriteFrame(impl.depth_topic, impl.options.depth_transport, impl.depth_frame, intrinsics,
+                  depth.data, CV_16UC1, "16UC1", depth.stamp, record_time_ns, &impl.last_depth_ns,
+                  &impl.depth_seq);
 }
 
 void RosCameraBagWriter::WriteColor(const ColorImage& color, uint64_t record_time_ns) {
   Impl& impl = *impl_;
-  impl.WriteFrame(impl.color_topic, impl.color_frame, impl.geometry.color_intrinsics, color.data,
-                  CV_8UC3, "rgb8", color.stamp, record_time_ns, &impl.last_color_ns,
-                  &impl.color_seq);
+  impl.WriteFrame(impl.color_topic, impl.options.color_transport, impl.color_frame,
+                  impl.geometry.color_intrinsics, color.data, CV_8UC3, "rgb8", color.stamp,
+                  record_time_ns, &impl.last_color_ns, &impl.color_seq);
 }
 
 void RosCameraBagWriter::WriteTransform(const std::string& parent, const std::string& child,

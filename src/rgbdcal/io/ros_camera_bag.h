@@ -80,9 +80,15 @@ class FrameTree {
 // A ROS frame id without ROS 1 tf's leading '/' ("/camera_link" and "camera_link" are one frame).
 std::string RosFrameName(const std::string& frame);
 
-// One sensor_msgs/Image topic of a bag, as its first message describes it.
+// One image topic of a bag (sensor_msgs/Image, or a CompressedImage that image_transport wrote),
+// as its first message describes it.
 struct RosImageTopic {
-  std::string topic;              // "/camera/color/image_raw"
+  std::string topic;  // "/camera/color/image_raw" (or ".../image_raw/compressed")
+  // The uncompressed image topic it carries ("/camera/color/image_raw"), and how: "" for a
+  // sensor_msgs/Image, else the compression ("jpeg (lossy) of rgb8", "rvl of 16UC1").
+  std::string image_topic;
+  std::string compression;
+  bool lossless = true;
   std::string camera_info_topic;  // "/camera/color/camera_info", or "" when there is none
   std::string encoding;           // "rgb8", "16UC1", ...
   std::string frame_id;           // "camera_color_optical_frame" (no leading '/')
@@ -108,6 +114,8 @@ struct RosCameraTopics {
 };
 
 // Picks the colour topic (the one colour-encoded topic with a camera_info) and the depth topic:
+// of the topics that carry one image topic, the best (the raw image, else a lossless compression,
+// else JPEG);
 // the raw depth when `can_place(depth frame, colour frame)` says the frame tree connects it to
 // the colour camera, else depth already aligned to the colour camera (same frame). Throws
 // InputError naming `file` with what was found and what to record when there is no such choice
@@ -132,6 +140,13 @@ struct RosCameraBagOptions {
   bool write_tf_static = true;  // false: a bag without extrinsics (for the tests of that error)
   double stereo_baseline_m = 0.055;  // the infra2 optical frame's offset (0: no infra frames)
   bool lz4 = true;  // ROS 1: LZ4 chunks; MCAP: zstd chunks (rosbag2's default); false: none
+  // The images as image_transport's plugins publish them (ros_compressed_image.h). "raw":
+  // sensor_msgs/Image. Colour "jpeg" or "png": sensor_msgs/CompressedImage on
+  // <image topic>/compressed; depth "png" or "rvl" on <image topic>/compressedDepth. The
+  // camera_info stays beside the image topic.
+  std::string color_transport = "raw";
+  int jpeg_quality = 95;  // 1..100; compressed_image_transport's default in ROS 2
+  std::string depth_transport = "raw";
 };
 
 // Writes a ROS camera-driver recording frame by frame; the file (or ROS 2 folder) appears at `path`

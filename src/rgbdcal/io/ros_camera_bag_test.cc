@@ -9,6 +9,7 @@
 #include <tf2_msgs/TFMessage.h>
 
 #include <cstring>
+#include <opencv2/core.hpp>
 
 #include "rgbdcal/geometry/rigid3_matchers.h"
 #include "rgbdcal/io/bag_test_util.h"
@@ -163,6 +164,37 @@ TEST(RosCameraTopics, RawDepthIsPreferredWhenTheTreePlacesIt) {
   EXPECT_TRUE(chosen.depth_aligned_to_color);
 }
 
+// image_transport records one image several ways; the best of them is read: raw, else lossless,
+// else JPEG. Each is still one camera (no "several colour topics").
+TEST(RosCameraTopics, TheBestTransportOfAnImageIsChosen) {
+  auto compressed = [](const std::string& image_topic, const std::string& suffix,
+                       const std::string& encoding, const std::string& frame, bool lossless) {
+    RosImageTopic topic = Topic(image_topic + suffix, encoding, frame);
+    topic.image_topic = image_topic;
+    topic.camera_info_topic = RosCameraInfoTopicFor(image_topic);
+    topic.compression = lossless ? "png of " + encoding : "jpeg (lossy) of " + encoding;
+    topic.lossless = lossless;
+    return topic;
+  };
+  const auto placed = [](const std::string&, const std::string&) { return true; };
+  const std::string color = "/camera/color/image_raw", depth = "/camera/depth/image_rect_raw";
+  std::vector<RosImageTopic> topics = {
+      compressed(color, "/compressed", "bgr8", "color_optical", false),
+      compressed(depth, "/compressedDepth", "16UC1", "depth_optical", true),
+      Topic(depth, "16UC1", "depth_optical"),
+      compressed(color, "/compressed_png", "bgr8", "color_optical", true),
+  };
+  topics[2].image_topic = depth;
+  RosCameraTopics chosen = ChooseRosCameraTopics(topics, "v.bag", placed);
+  EXPECT_EQ(chosen.color, 3);  // lossless over JPEG
+  EXPECT_EQ(chosen.depth, 2);  // raw over compressedDepth
+  topics.pop_back();
+  topics.erase(topics.begin() + 2);
+  chosen = ChooseRosCameraTopics(topics, "v.bag", placed);
+  EXPECT_EQ(chosen.color, 0);  // JPEG when nothing else
+  EXPECT_EQ(chosen.depth, 1);
+}
+
 TEST(RosCameraTopics, WhatCannotBeChosenIsNamed) {
   const auto placed = [](const std::string&, const std::string&) { return true; };
   const auto unplaced = [](const std::string&, const std::string&) { return false; };
@@ -287,6 +319,76 @@ TEST_P(RosCameraBagTest, RawDepthRoundTripsAndMatchesTheSdkRecording) {
     EXPECT_NEAR(a.depth.stamp.timestamp_ms, frames[k].depth.stamp.timestamp_ms, 1e-6);
     EXPECT_NEAR(a.color.stamp.timestamp_ms, frames[k].color.stamp.timestamp_ms, 1e-6);
     EXPECT_TRUE(SameBits(ros->ReadDepth(k).data, a.depth.data));
+  }
+}
+
+// Recorded through image_transport's plugins, the frames read back as the raw ones: depth bit for
+// bit (PNG and RVL are lossless), colour bit for bit in PNG, and in JPEG within what the codec
+// loses on a smooth picture, with a warning that it is lossy.
+TEST_P(RosCameraBagTest, CompressedTopicsReadAsTheRawImages) {
+  TempDir dir("ros_bag_compressed");
+  const RgbdGeometry geometry = testing::D415Geometry(80, 60);
+  std::vector<RgbdFrame> frames = testing::RandomRgbdFrames(geometry, 3, 13);
+  for (size_t k = 0; k < frames.size(); ++k) {
+    cv::Mat& color = frames[k].color.data;  // smooth, so that JPEG's loss is small and known
+    for (int v = 0; v < color.rows; ++v) {
+      for (int u = 0; u < color.cols; ++u) {
+        color.at<cv::Vec3b>(v, u) =
+            cv::Vec3b(static_cast<uchar>(40 + 2 * u), static_cast<uchar>(30 + 3 * v),
+                      static_cast<uchar>(100 + (u + v) / 2 + 10 * static_cast<int>(k)));
+      }
+    }
+    // Runs of invalid depth, as a D415 leaves, for RVL's zero runs.
+    frames[k].depth.data(cv::Rect(5, 5, 20, 7)).setTo(0);
+  }
+  for (const auto& [color_transport, depth_transport] :
+       std::vector<std::pair<std::string, std::string>>{
+           {"png", "png"}, {"png", "rvl"}, {"jpeg", "rvl"}}) {
+    SCOPED_TRACE(color_transport + " colour, " + depth_transport + " depth");
+    RosCameraBagOptions options = Options();
+    options.color_transport = color_transport;
+    options.depth_transport = depth_transport;
+    const fs::path path = Recording(dir, "compressed_" + color_transport + depth_transport);
+    WriteRosCameraBag(path, geometry, frames, options);
+
+    const RealSenseBagReader reader(path);
+    const BagInfo& info = reader.info();
+    ASSERT_EQ(info.streams.size(), 2u);
+    EXPECT_EQ(info.streams[0].topic, "/camera/depth/image_rect_raw/compressedDepth");
+    EXPECT_EQ(info.streams[0].compression, depth_transport + " of 16UC1");
+    EXPECT_EQ(info.streams[0].camera_info_topic, "/camera/depth/camera_info");
+    EXPECT_EQ(info.streams[1].topic, "/camera/color/image_raw/compressed");
+    EXPECT_EQ(info.streams[1].camera_info_topic, "/camera/color/camera_info");
+    const bool jpeg = color_transport == "jpeg";
+    EXPECT_EQ(info.streams[1].compression, jpeg ? "jpeg (lossy) of rgb8" : "png of rgb8");
+    if (jpeg) {
+      ASSERT_EQ(info.warnings.size(), 1u);
+      EXPECT_THAT(info.warnings[0], HasSubstr("recorded as jpeg (lossy) of rgb8"));
+    } else {
+      EXPECT_TRUE(info.warnings.empty());
+    }
+    EXPECT_THAT(reader.Geometry().color_from_depth,
+                Rigid3dNear(geometry.color_from_depth, 1e-12, 1e-12));
+
+    const std::unique_ptr<RgbdSource> source = OpenRgbdSource(path);
+    ASSERT_EQ(source->NumFrames(), frames.size());
+    for (size_t k = 0; k < frames.size(); ++k) {
+      const RgbdFrame read = source->ReadFrame(k);
+      EXPECT_TRUE(SameBits(read.depth.data, frames[k].depth.data)) << "frame " << k;
+      EXPECT_NEAR(read.color.stamp.timestamp_ms, frames[k].color.stamp.timestamp_ms, 1e-6);
+      ASSERT_EQ(read.color.data.type(), CV_8UC3);
+      if (jpeg) {
+        // Quality 95 on this gradient: measured 0.5-0.6 levels mean, a few at most.
+        cv::Mat difference;
+        cv::absdiff(read.color.data, frames[k].color.data, difference);
+        EXPECT_LT(cv::mean(difference.reshape(1))[0], 1.5) << "frame " << k;
+        double worst = 0;
+        cv::minMaxLoc(difference.reshape(1), nullptr, &worst);
+        EXPECT_LE(worst, 12) << "frame " << k;
+      } else {
+        EXPECT_TRUE(SameBits(read.color.data, frames[k].color.data)) << "frame " << k;
+      }
+    }
   }
 }
 
@@ -444,7 +546,10 @@ TEST(RosCameraBag, BadCameraInfoImagesAndTfAreNamed) {
   bad = {};
   bad.compressed_color = true;
   bad.Write(path);
-  ExpectOpenError(path, "compressed images (/cam/color/image_raw/compressed) are not read");
+  // An empty JPEG: no topic left to read, and the compressed one named with why it was not read.
+  ExpectOpenError(path,
+                  "compressed image topics not read: /cam/color/image_raw/compressed "
+                  "(sensor_msgs/CompressedImage: JPEG: cut before its frame header)");
 
   bad = {};
   bad.bogus_tf = true;

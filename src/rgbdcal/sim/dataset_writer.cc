@@ -144,6 +144,9 @@ void WriteView(const Scenario& scenario, const CameraRays& rays, const ScenarioV
       ros_options.camera_namespace = "/camera/camera";  // realsense-ros 4's default
     }
     ros_options.stereo_baseline_m = camera.baseline_m;
+    ros_options.color_transport = options.color_transport;
+    ros_options.depth_transport = options.depth_transport;
+    ros_options.jpeg_quality = options.jpeg_quality;
     RosCameraBagWriter writer(bag_path, geometry, ros_options);
     DepthAligner aligner;
     for (int k = 0; k < options.frames; ++k) {
@@ -358,6 +361,21 @@ void SimulateOptions::Check() const {
         "recording holds no tf)");
   }
   if (threads < 0) throw InputError("--threads must be >= 0");
+  if (color_transport != "raw" && color_transport != "jpeg" && color_transport != "png") {
+    throw InputError("--color-transport must be raw, jpeg or png, not '" + color_transport + "'");
+  }
+  if (depth_transport != "raw" && depth_transport != "png" && depth_transport != "rvl") {
+    throw InputError("--depth-transport must be raw, png or rvl, not '" + depth_transport + "'");
+  }
+  if (jpeg_quality < 1 || jpeg_quality > 100) {
+    throw InputError("--jpeg-quality must be between 1 and 100");
+  }
+  if (recording == RecordingFormat::kRealSense &&
+      (color_transport != "raw" || depth_transport != "raw")) {
+    throw InputError(
+        "--color-transport and --depth-transport need a ROS --recording (an SDK recording "
+        "holds raw images)");
+  }
 }
 
 std::string ViewStem(const Scenario& scenario, const ScenarioView& view) {
@@ -402,7 +420,8 @@ SimulateSummary SimulateDataset(const SimulateOptions& options, const fs::path& 
 
   SimulateSummary summary;
   summary.views = scenario.views.size();
-  for (const fs::directory_entry& entry : fs::directory_iterator(out_dir)) {
+  // Recursively: a ROS 2 view is a folder.
+  for (const fs::directory_entry& entry : fs::recursive_directory_iterator(out_dir)) {
     if (!entry.is_regular_file()) continue;
     ++summary.files;
     summary.bytes += entry.file_size();

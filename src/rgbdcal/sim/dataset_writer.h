@@ -61,6 +61,11 @@ struct SimulateOptions {
   // around every frame) as well. True: only there; rgbdcal.yaml then says robot_poses_from_tf and
   // no robot pose files are written.
   bool robot_poses_from_tf = false;
+  // With a ROS format, the images as image_transport's plugins record them (RosCameraBagOptions):
+  // colour "raw", "jpeg" or "png"; depth "raw", "png" or "rvl".
+  std::string color_transport = "raw";
+  std::string depth_transport = "raw";
+  int jpeg_quality = 95;
 
   void Check() const;  // throws InputError
 };
