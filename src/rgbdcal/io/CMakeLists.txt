@@ -50,3 +50,5 @@ rgbdcal_add_test(io rosbag2_sqlite_test SOURCES rosbag2_sqlite_test.cc DEPS rgbd
 rgbdcal_add_test(io ros2_cdr_test SOURCES ros2_cdr_test.cc
                  DEPS rgbdcal_io_test_util RosbagStorage::RosbagStorage)
 rgbdcal_add_test(io rosbag2_test SOURCES rosbag2_test.cc DEPS rgbdcal_io_test_util)
+rgbdcal_add_test(io ros_compressed_image_test SOURCES ros_compressed_image_test.cc
+                 DEPS rgbdcal_io_test_util RosbagStorage::RosbagStorage)

@@ -1,5 +1,6 @@
 #include "rgbdcal/io/ros_compressed_image.h"
 
+#include <zlib.h>
 #include <cstring>
 #include <limits>
 #include <opencv2/imgcodecs.hpp>
@@ -151,6 +152,28 @@ void JpegSize(const uint8_t* data, size_t size, uint32_t* width, uint32_t* heigh
   Fail("JPEG: cut before its frame header");
 }
 
+// Walks a PNG's chunks to its IEND, checking each one's length and CRC: a cut or damaged PNG is
+// then refused here, in one message, rather than by libpng, which prints its error on stderr.
+void CheckPngChunks(const uint8_t* data, size_t size) {
+  size_t pos = 8;  // after the signature CompressedImageSize checked
+  while (true) {
+    if (size - pos < 12) Fail("PNG of " + std::to_string(size) + " bytes is cut (no IEND chunk)");
+    const uint32_t length = BigEndian32(data + pos);
+    if (length > size - pos - 12) {
+      Fail("PNG: a chunk of " + std::to_string(length) + " bytes at byte " + std::to_string(pos) +
+           " runs past the end (" + std::to_string(size) + " bytes): cut or damaged");
+    }
+    const uint8_t* type = data + pos + 4;
+    const uint32_t crc = static_cast<uint32_t>(::crc32(0L, type, 4 + length));
+    if (crc != BigEndian32(type + 4 + length)) {
+      Fail("PNG: the CRC of chunk '" + std::string(reinterpret_cast<const char*>(type), 4) +
+           "' at byte " + std::to_string(pos) + " does not match: damaged data");
+    }
+    if (std::memcmp(type, "IEND", 4) == 0) return;
+    pos += 12 + length;
+  }
+}
+
 }  // namespace
 
 const char* ImageCodecName(ImageCodec codec) {
@@ -178,8 +201,8 @@ CompressedFormat ParseCompressedFormat(const std::string& format) {
     parsed.encoding = Trim(format.substr(0, semicolon));
     const std::string rest =
         semicolon == std::string::npos ? "" : Trim(format.substr(semicolon + 1));
-    const std::string codec = Trim(rest.substr(std::string("compressedDepth").size()));
     if (rest.rfind("compressedDepth", 0) != 0) Fail("unknown format '" + format + "'");
+    const std::string codec = Trim(rest.substr(std::string("compressedDepth").size()));
     const std::optional<ImageCodec> named = codec.empty() ? ImageCodec::kPng : CodecNamed(codec);
     if (!named || *named == ImageCodec::kJpeg) {
       Fail("compressedDepth in '" + codec + "' is not read (png and rvl are)");
@@ -270,6 +293,7 @@ RsImage DecompressImage(const RsCompressedImage& message, uint32_t max_width, ui
     decoded.create(static_cast<int>(height), static_cast<int>(width), CV_16UC1);
     DecodeRvl(data + 8, size - 8, decoded.ptr<uint16_t>(), decoded.total());
   } else {
+    if (format.codec == ImageCodec::kPng) CheckPngChunks(data, size);
     if (format.codec == ImageCodec::kJpeg) {
       // libjpeg fills a cut picture with grey and only warns: a whole JPEG ends with its
       // end-of-image marker (some writers pad it with zeros).

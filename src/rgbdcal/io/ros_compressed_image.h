@@ -45,7 +45,7 @@ struct CompressedFormat {
   // Colour: the decoded picture's channels are in B, G, R order (the compressor was given BGR).
   bool decoded_bgr = true;
   bool lossless() const { return codec != ImageCodec::kJpeg; }
-  std::string Describe() const;  // "jpeg (lossy), rgb8", "png, 16UC1"
+  std::string Describe() const;  // "jpeg (lossy) of rgb8", "png of 16UC1"
 };
 
 // Parses `format`: compressedDepth's when it names "compressedDepth", else compressed's. Throws
