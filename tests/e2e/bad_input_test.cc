@@ -227,6 +227,29 @@ TEST_F(BadInputCatalogue, EveryCaseExitsTwoNamesFileAndProblemAndWritesNothing) 
     export_bag("rosbag2 file compression", compressed, "the recording is compressed (zstd");
   }
 
+  // --- Compressed image topics (image_transport) --------------------------------------------
+  {
+    const RgbdGeometry geometry = D415Geometry(32, 24);
+    RosCameraBagOptions options;
+    options.lz4 = false;  // so that the frames' bytes can be found and damaged
+    options.color_transport = "png";
+    options.depth_transport = "png";
+    WriteRosCameraBag(bags / "compressed.bag", geometry, RandomRgbdFrames(geometry, 2, 5), options);
+    std::string bytes = ReadBytes(bags / "compressed.bag");
+    // The second depth frame's PNG: after the second "compressedDepth png" format string.
+    const std::string format = "16UC1; compressedDepth png";
+    const size_t first = bytes.find(format);
+    const size_t second = bytes.find(format, first + 1);
+    ASSERT_NE(second, std::string::npos);
+    const size_t png = bytes.find("IDAT", second);
+    ASSERT_NE(png, std::string::npos);
+    for (size_t i = png + 8; i < png + 24; ++i) bytes[i] = static_cast<char>(bytes[i] ^ 0x5A);
+    WriteBytes(bags / "compressed_damaged.bag", bytes);
+    export_bag("a compressed depth frame damaged", bags / "compressed_damaged.bag",
+               "/camera/depth/image_rect_raw/compressedDepth frame 1: sensor_msgs/CompressedImage: "
+               "PNG: the CRC of chunk 'IDAT'");
+  }
+
   // --- Image folders (views from other cameras) ----------------------------------------------
   const fs::path folder = Path("folder");
   const std::string intrinsics = ReadBytes(folder / "intrinsics.json");

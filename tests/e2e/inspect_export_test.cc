@@ -233,6 +233,54 @@ TEST(Inspect, ShowsARos2CameraDriversRecording) {
   EXPECT_FALSE(fs::exists(dir / "sim/cuboid_3_1"));
 }
 
+// Compressed image topics through the CLI: inspect names each stream's compression and the JPEG
+// warning; export gives the raw depth back bit for bit; simulate writes them, and refuses them for
+// an SDK recording, whose images are raw.
+TEST(Inspect, ShowsCompressedImageTopics) {
+  TempDir dir("e2e_inspect_compressed");
+  const RgbdGeometry geometry = D415Geometry(64, 48);
+  const std::vector<RgbdFrame> frames = RandomRgbdFrames(geometry, 2, 6);
+  RosCameraBagOptions options;
+  options.color_transport = "jpeg";
+  options.depth_transport = "rvl";
+  WriteRosCameraBag(dir / "jpeg.bag", geometry, frames, options);
+  const CliResult text = RunCli({"inspect", (dir / "jpeg.bag").string()});
+  ASSERT_EQ(text.exit_code, 0) << text.err;
+  EXPECT_THAT(text.out, HasSubstr("/camera/depth/image_rect_raw/compressedDepth, compressed: rvl "
+                                  "of 16UC1"));
+  EXPECT_THAT(text.out,
+              HasSubstr("/camera/color/image_raw/compressed, compressed: jpeg (lossy) of rgb8"));
+  EXPECT_THAT(text.out, HasSubstr("warning      /camera/color/image_raw/compressed: the colour was "
+                                  "recorded as jpeg (lossy)"));
+  const CliResult json_run = RunCli({"inspect", "--json", "--verify", (dir / "jpeg.bag").string()});
+  ASSERT_EQ(json_run.exit_code, 0) << json_run.err;
+  const nlohmann::json json = nlohmann::json::parse(json_run.out);
+  EXPECT_EQ(json["streams"][0]["compression"], "rvl of 16UC1");
+  EXPECT_EQ(json["streams"][1]["compression"], "jpeg (lossy) of rgb8");
+  EXPECT_EQ(json["verified_frames"], 4);
+
+  const CliResult exported =
+      RunCli({"export", (dir / "jpeg.bag").string(), "--out", (dir / "out").string(), "-q"});
+  ASSERT_EQ(exported.exit_code, 0) << exported.err;
+  const ImageFolderSource folder(dir / "out");
+  ASSERT_EQ(folder.NumFrames(), 2u);
+  EXPECT_EQ(cv::countNonZero(folder.ReadFrame(1).depth.data != frames[1].depth.data), 0);
+
+  const CliResult simulated =
+      RunCli({"simulate", "--scenario", "paper-cuboid", "--sets", "1", "--frames", "1", "--size",
+              "320x180", "--recording", "ros2", "--color-transport", "png", "--depth-transport",
+              "png", "--out", (dir / "sim").string(), "-q"});
+  ASSERT_EQ(simulated.exit_code, 0) << simulated.err;
+  const RealSenseBagReader reader(dir / "sim/cuboid_3_1");
+  EXPECT_EQ(reader.info().streams[0].compression, "png of 16UC1");
+  EXPECT_EQ(reader.info().streams[1].compression, "png of rgb8");
+  const CliResult sdk = RunCli({"simulate", "--scenario", "paper-cuboid", "--color-transport",
+                                "jpeg", "--out", (dir / "sim2").string()});
+  EXPECT_EQ(sdk.exit_code, 2);
+  EXPECT_THAT(sdk.err, HasSubstr("--color-transport and --depth-transport need a ROS --recording"));
+  EXPECT_FALSE(fs::exists(dir / "sim2"));
+}
+
 TEST(Export, WritesTheImageFolderLayoutExactly) {
   TempDir dir("e2e_export");
   const RgbdGeometry geometry = D415Geometry(48, 36);

@@ -386,8 +386,8 @@ TEST_F(EvaluateSimulated, RobotPosesInOtherConventionsGiveTheSamePoses) {
 }
 
 // The same simulated cell recorded as realsense-ros publishes it (rosbag record of the colour, the
-// raw depth and /tf_static; or ros2 bag record, in MCAP or SQLite) evaluates as the SDK's
-// recording does: the same poses, and the same
+// raw depth and /tf_static; or ros2 bag record, in MCAP or SQLite; or through image_transport's
+// lossless compressions) evaluates as the SDK's recording does: the same poses, and the same
 // errors but for the SDK's depth units, a float32 (0.001f is 4.7e-8 m off a millimetre), measured
 // at most 1e-4 mm apart. With the depth the driver aligned to colour the poses stay the same (the
 // colour is), and the errors grow: the driver keeps the depth camera's Z, and the filters then run
@@ -396,12 +396,22 @@ TEST_F(EvaluateSimulated, ARosCameraDriversRecordingEvaluatesAsTheSdksDoes) {
   EvaluateOptions options = Options(2, "both");
   options.methods = {"tcp", "cuboid", "truth"};
   const EvaluationResult sdk = EvaluateDataset(dir_->path(), options);
-  for (const sim::RecordingFormat format :
-       {sim::RecordingFormat::kRos, sim::RecordingFormat::kRosAligned, sim::RecordingFormat::kRos2,
-        sim::RecordingFormat::kRos2Sqlite}) {
+  // The last: MCAP with image_transport's lossless compressions, PNG colour and RVL depth.
+  const std::vector<sim::RecordingFormat> formats = {
+      sim::RecordingFormat::kRos, sim::RecordingFormat::kRosAligned, sim::RecordingFormat::kRos2,
+      sim::RecordingFormat::kRos2Sqlite, sim::RecordingFormat::kRos2};
+  for (size_t f = 0; f < formats.size(); ++f) {
+    const sim::RecordingFormat format = formats[f];
     const bool aligned = format == sim::RecordingFormat::kRosAligned;
-    TempDir dir("evaluate_ros_" + std::to_string(static_cast<int>(format)));
-    sim::SimulateDataset(QuietCuboid(3, 1, format), dir.path());
+    const bool compressed = f == formats.size() - 1;
+    SCOPED_TRACE("recording " + std::to_string(f) + (compressed ? " (compressed)" : ""));
+    TempDir dir("evaluate_ros_" + std::to_string(f));
+    sim::SimulateOptions simulate = QuietCuboid(3, 1, format);
+    if (compressed) {
+      simulate.color_transport = "png";
+      simulate.depth_transport = "rvl";
+    }
+    sim::SimulateDataset(simulate, dir.path());
     const EvaluationResult ros = EvaluateDataset(dir.path(), options);
     EXPECT_TRUE(ros.skipped.empty());
     // A ROS 2 recording is a folder: its size and hash are its files' (no two views alike).
