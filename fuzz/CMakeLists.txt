@@ -16,7 +16,8 @@ if(NOT RGBDCAL_SANITIZE)
 endif()
 if(RGBDCAL_BUILD_TESTS)
   set(parser_sources io/bag_container.cc io/dataset.cc io/image_folder.cc io/mcap.cc
-      io/realsense_bag.cc io/rgbd_source.cc io/robtarget.cc io/ros2_cdr.cc io/rosbag2.cc target/rig.cc target/rig_io.cc calib/hand_eye.cc
+      io/realsense_bag.cc io/rgbd_source.cc io/robtarget.cc io/ros2_cdr.cc io/ros_compressed_image.cc
+      io/rosbag2.cc target/rig.cc target/rig_io.cc calib/hand_eye.cc
       pipeline/hand_eye_dataset.cc)
   foreach(source ${parser_sources})
     set(path ${PROJECT_SOURCE_DIR}/src/rgbdcal/${source})
@@ -29,6 +30,8 @@ endif()
 rgbdcal_add_fuzzer(bag_reader_fuzz SOURCES bag_reader_fuzz.cc DEPS rgbdcal::io)
 rgbdcal_add_fuzzer(ros2_recording_fuzz SOURCES ros2_recording_fuzz.cc DEPS rgbdcal::io)
 rgbdcal_add_fuzzer(mcap_storage_fuzz SOURCES mcap_storage_fuzz.cc DEPS rgbdcal::io)
+rgbdcal_add_fuzzer(compressed_image_fuzz SOURCES compressed_image_fuzz.cc
+                   DEPS rgbdcal::io RosbagStorage::RosbagStorage rgbdcal_opencv_core)
 rgbdcal_add_fuzzer(robtarget_fuzz SOURCES robtarget_fuzz.cc DEPS rgbdcal::io)
 rgbdcal_add_fuzzer(rig_yaml_fuzz SOURCES rig_yaml_fuzz.cc DEPS rgbdcal::target)
 rgbdcal_add_fuzzer(dataset_config_fuzz SOURCES dataset_config_fuzz.cc DEPS rgbdcal::io)
@@ -36,8 +39,8 @@ rgbdcal_add_fuzzer(dataset_truth_fuzz SOURCES dataset_truth_fuzz.cc DEPS rgbdcal
 rgbdcal_add_fuzzer(hand_eye_pairs_fuzz SOURCES hand_eye_pairs_fuzz.cc DEPS rgbdcal::pipeline)
 rgbdcal_add_fuzzer(intrinsics_json_fuzz SOURCES intrinsics_json_fuzz.cc DEPS rgbdcal::io)
 rgbdcal_add_fuzzer(image_folder_fuzz SOURCES image_folder_fuzz.cc DEPS rgbdcal::io)
-set(RGBDCAL_FUZZ_TARGETS bag_reader_fuzz ros2_recording_fuzz mcap_storage_fuzz robtarget_fuzz
-    rig_yaml_fuzz dataset_config_fuzz dataset_truth_fuzz hand_eye_pairs_fuzz intrinsics_json_fuzz
+set(RGBDCAL_FUZZ_TARGETS bag_reader_fuzz ros2_recording_fuzz mcap_storage_fuzz compressed_image_fuzz
+    robtarget_fuzz rig_yaml_fuzz dataset_config_fuzz dataset_truth_fuzz hand_eye_pairs_fuzz intrinsics_json_fuzz
     image_folder_fuzz)
 
 add_executable(rgbdcal_fuzz_seeds make_seeds.cc)

@@ -12,6 +12,7 @@
 #include "rgbdcal/io/image_folder.h"
 #include "rgbdcal/io/robtarget.h"
 #include "rgbdcal/io/ros_camera_bag.h"
+#include "rgbdcal/io/ros_compressed_image.h"
 #include "rgbdcal/target/rig_io.h"
 
 namespace {
@@ -106,6 +107,48 @@ void DriverSeeds(const fs::path& dir, const std::string& storage, const RgbdGeom
   }
   writer.Close();
   seal("ros_tf");
+  // Through image_transport's plugins: PNG colour with RVL depth, JPEG colour with PNG depth.
+  RosCameraBagOptions compressed;
+  compressed.storage = storage;
+  compressed.lz4 = false;
+  compressed.color_transport = "png";
+  compressed.depth_transport = "rvl";
+  WriteRosCameraBag(path("ros_png_rvl"), geometry, frames, compressed);
+  seal("ros_png_rvl");
+  compressed.color_transport = "jpeg";
+  compressed.depth_transport = "png";
+  WriteRosCameraBag(path("ros_jpeg_png"), geometry, frames, compressed);
+  seal("ros_jpeg_png");
+}
+
+// compressed_image_fuzz's input: the format, a newline, the data.
+void CompressedImageSeeds(const fs::path& dir) {
+  const RgbdGeometry geometry = testing::D415Geometry(16, 12);
+  const RgbdFrame frame = testing::RandomRgbdFrames(geometry, 1, 3).front();
+  internal::RsImage depth;
+  depth.encoding = "16UC1";
+  depth.pixels = frame.depth.data.clone();
+  depth.pixels(cv::Rect(2, 2, 6, 3)).setTo(0);  // a zero run for RVL
+  internal::RsImage color;
+  color.encoding = "rgb8";
+  color.pixels = frame.color.data;
+  auto write = [&](const std::string& name, const internal::RsCompressedImage& message,
+                   const std::string& format) {
+    Write(dir / name, format + "\n" + std::string(message.data.begin(), message.data.end()));
+  };
+  using internal::CompressImage;
+  using internal::ImageCodec;
+  const internal::RsCompressedImage png_depth = CompressImage(depth, ImageCodec::kPng);
+  write("depth_png", png_depth, png_depth.format);
+  write("depth_png_old", png_depth, "16UC1; compressedDepth");
+  const internal::RsCompressedImage rvl = CompressImage(depth, ImageCodec::kRvl);
+  write("depth_rvl", rvl, rvl.format);
+  const internal::RsCompressedImage png_color = CompressImage(color, ImageCodec::kPng);
+  write("color_png", png_color, png_color.format);
+  const internal::RsCompressedImage jpeg = CompressImage(color, ImageCodec::kJpeg, 80);
+  write("color_jpeg", jpeg, jpeg.format);
+  write("color_jpeg_old", jpeg, "jpeg");
+  write("color_jpeg_rgb", jpeg, "rgb8; jpeg compressed rgb8");
 }
 
 void Ros2Seeds(const fs::path& dir) {
@@ -218,6 +261,7 @@ int main(int argc, char** argv) {
   BagSeeds(root / "bag_reader_fuzz");
   Ros2Seeds(root / "ros2_recording_fuzz");
   Ros2Seeds(root / "mcap_storage_fuzz");
+  CompressedImageSeeds(root / "compressed_image_fuzz");
   RobTargetSeeds(root / "robtarget_fuzz");
   RigSeeds(root / "rig_yaml_fuzz");
   DatasetConfigSeeds(root / "dataset_config_fuzz");
