@@ -820,7 +820,7 @@ std::pair<std::string, std::string> RealSenseBagReader::Impl::OpenRosCamera(
   // cannot be read is left out, with the reason kept for the error should nothing else serve.
   std::vector<RosImageTopic> images;
   std::vector<std::vector<uint64_t>> image_times_ns;
-  std::vector<std::string> unreadable;
+  std::vector<std::pair<std::string, std::string>> unreadable;  // (image topic, topic and why)
   for (const auto& [topic, type] : types) {
     const bool compressed = type == "sensor_msgs/CompressedImage";
     if (type != "sensor_msgs/Image" && !compressed) continue;
@@ -842,10 +842,10 @@ std::pair<std::string, std::string> RealSenseBagReader::Impl::OpenRosCamera(
         image.compression = format.Describe();
         image.lossless = format.lossless();
       } catch (const internal::MessageFormatError& e) {
-        unreadable.push_back(topic + " (" + e.what() + ")");
+        unreadable.emplace_back(image.image_topic, topic + " (" + e.what() + ")");
         continue;
       } catch (const InputError& e) {
-        unreadable.push_back(topic + " (" + e.reason() + ")");
+        unreadable.emplace_back(image.image_topic, topic + " (" + e.reason() + ")");
         continue;
       }
     } else {
@@ -873,11 +873,15 @@ std::pair<std::string, std::string> RealSenseBagReader::Impl::OpenRosCamera(
   } catch (const InputError& e) {
     if (unreadable.empty()) throw;
     std::string list;
-    for (const std::string& topic : unreadable) list += (list.empty() ? "" : "; ") + topic;
+    for (const auto& [unused, topic] : unreadable) list += (list.empty() ? "" : "; ") + topic;
     Fail("", e.reason() + "; compressed image topics not read: " + list);
   }
-  for (const std::string& topic : unreadable) {
-    info.warnings.push_back("compressed image topic not read: " + topic);
+  // Said of the images not read some other way only.
+  for (const auto& [image_topic, topic] : unreadable) {
+    if (image_topic != images[static_cast<size_t>(chosen.color)].image_topic &&
+        image_topic != images[static_cast<size_t>(chosen.depth)].image_topic) {
+      info.warnings.push_back("compressed image topic not read: " + topic);
+    }
   }
   info.depth_aligned_to_color = chosen.depth_aligned_to_color;
 
@@ -894,7 +898,8 @@ std::pair<std::string, std::string> RealSenseBagReader::Impl::OpenRosCamera(
     if (!image.lossless) {
       info.warnings.push_back(
           image.topic + ": the colour was recorded as " + image.compression +
-          ": its artefacts move the corners this tool measures; record image_raw, or its PNG");
+          ": its artefacts can move the corners this tool measures a little (README, compressed "
+          "image topics); record image_raw or PNG for exact pixels");
     }
     const std::optional<PixelFormat> format = StreamFormat(type, image.encoding);
     if (!format) Fail(image.topic, "unknown encoding '" + image.encoding + "'");

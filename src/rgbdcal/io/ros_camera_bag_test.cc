@@ -489,10 +489,18 @@ struct HandBuilt {
   sensor_msgs::CameraInfo depth_info = Info(32, 24, "cam_color");
   bool bogus_tf = false;
   bool compressed_color = false;  // the colour only as image_raw/compressed
+  // More CompressedImage topics, each with one message (topic, format).
+  std::vector<std::pair<std::string, std::string>> more_compressed;
 
   void Write(const fs::path& path) const {
     rosbag::Bag bag(path.string(), rosbag::bagmode::Write);
     const ros::Time t(1, 0);
+    for (const auto& [topic, format] : more_compressed) {
+      sensor_msgs::CompressedImage message;
+      message.format = format;
+      message.data = {1, 2, 3};
+      bag.write(topic, t, message);
+    }
     if (compressed_color) {
       sensor_msgs::CompressedImage jpeg;
       jpeg.format = "jpeg";
@@ -508,6 +516,27 @@ struct HandBuilt {
     bag.close();
   }
 };
+
+// A compressed topic that cannot be read is said in a warning, unless the image it carries is
+// read from another topic (`rosbag record -a` records the transports that failed too).
+TEST(RosCameraBag, AnUnreadableCompressedTopicIsAWarningUnlessItsImageIsRead) {
+  TempDir dir("ros_bag_unreadable");
+  const fs::path path = dir / "view.bag";
+  HandBuilt bag;
+  bag.more_compressed = {{"/cam/color/image_raw/compressedDepth", "rgb8; compressedDepth png"},
+                         {"/cam/infra1/image_rect_raw/compressed", "mono8; qoi compressed mono8"}};
+  bag.Write(path);
+  const RealSenseBagReader reader(path);
+  EXPECT_EQ(reader.info().streams[1].topic, "/cam/color/image_raw");
+  std::vector<std::string> compressed;  // (the other warning: no tf, so no baseline)
+  for (const std::string& warning : reader.info().warnings) {
+    if (warning.find("compressed image topic") != std::string::npos) compressed.push_back(warning);
+  }
+  ASSERT_EQ(compressed.size(), 1u) << ::testing::PrintToString(reader.info().warnings);
+  EXPECT_THAT(compressed[0],
+              HasSubstr("compressed image topic not read: /cam/infra1/image_rect_raw/compressed "
+                        "(sensor_msgs/CompressedImage: compressed images in 'qoi' are not read"));
+}
 
 TEST(RosCameraBag, BadCameraInfoImagesAndTfAreNamed) {
   TempDir dir("ros_bag_bad");
