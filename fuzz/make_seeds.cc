@@ -119,6 +119,12 @@ void DriverSeeds(const fs::path& dir, const std::string& storage, const RgbdGeom
   compressed.depth_transport = "png";
   WriteRosCameraBag(path("ros_jpeg_png"), geometry, frames, compressed);
   seal("ros_jpeg_png");
+  RosCameraBagOptions metres;  // depth in metres, 32FC1
+  metres.storage = storage;
+  metres.lz4 = false;
+  metres.depth_encoding = "32FC1";
+  WriteRosCameraBag(path("ros_32fc1"), geometry, frames, metres);
+  seal("ros_32fc1");
 }
 
 // compressed_image_fuzz's input: the format, a newline, the data.

@@ -94,7 +94,9 @@ void PrintText(const RealSenseBagReader& reader) {
               info.depth_units_source == "trailer"  ? "image trailer"
               : info.depth_units_source == "option" ? "Depth Units option"
               : info.depth_units_source == "rep118" ? "16UC1 encoding: millimetres, REP 118"
-                                                    : "default: none recorded");
+              : info.depth_units_source == "rep118_metres"
+                  ? "32FC1 encoding: metres (REP 118), read in millimetre steps"
+                  : "default: none recorded");
   std::printf("streams\n");
   for (const BagStreamInfo& stream : info.streams) {
     const Intrinsics& k = stream.intrinsics;

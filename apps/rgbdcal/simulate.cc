@@ -53,6 +53,9 @@ CommandAction SetupSimulate(CLI::App& app, const GlobalOptions& globals) {
                  "it, on .../compressedDepth; both lossless)");
   app.add_option("--jpeg-quality", state->options.jpeg_quality,
                  "--color-transport jpeg: quality 1-100 (default 95, ROS 2's; ROS 1's is 80)");
+  app.add_option("--depth-encoding", state->options.depth_encoding,
+                 "ros formats: 16UC1 (default: millimetres, as realsense-ros) or 32FC1 (metres, "
+                 "NaN where there is none, as Gazebo's and ZED's drivers)");
   app.add_option("--robot-poses", state->robot_poses,
                  "file (default: a robot pose file beside each recording) or tf (ros formats: "
                  "only in each recording's /tf, base_link -> tool0)");

@@ -235,8 +235,8 @@ TEST(Inspect, ShowsARos2CameraDriversRecording) {
 
 // Compressed image topics through the CLI: inspect names each stream's compression and the JPEG
 // warning; export gives the raw depth back bit for bit; simulate writes them, and refuses them for
-// an SDK recording, whose images are raw.
-TEST(Inspect, ShowsCompressedImageTopics) {
+// an SDK recording, whose images are raw. And depth in metres.
+TEST(Inspect, ShowsCompressedImageTopicsAndDepthInMetres) {
   TempDir dir("e2e_inspect_compressed");
   const RgbdGeometry geometry = D415Geometry(64, 48);
   const std::vector<RgbdFrame> frames = RandomRgbdFrames(geometry, 2, 6);
@@ -279,6 +279,23 @@ TEST(Inspect, ShowsCompressedImageTopics) {
   EXPECT_EQ(sdk.exit_code, 2);
   EXPECT_THAT(sdk.err, HasSubstr("--color-transport and --depth-transport need a ROS --recording"));
   EXPECT_FALSE(fs::exists(dir / "sim2"));
+
+  // Depth in metres (32FC1), as Gazebo's and ZED's drivers publish it.
+  const CliResult metres =
+      RunCli({"simulate", "--scenario", "paper-cuboid", "--sets", "1", "--frames", "1", "--size",
+              "320x180", "--recording", "ros", "--depth-encoding", "32FC1", "--out",
+              (dir / "m").string(), "-q"});
+  ASSERT_EQ(metres.exit_code, 0) << metres.err;
+  const CliResult shown = RunCli({"inspect", (dir / "m/cuboid_0_1.bag").string()});
+  ASSERT_EQ(shown.exit_code, 0) << shown.err;
+  EXPECT_THAT(shown.out, HasSubstr("depth units  0.001 m (from the 32FC1 encoding: metres (REP "
+                                   "118), read in millimetre steps)"));
+  const CliResult lossy =
+      RunCli({"simulate", "--scenario", "paper-cuboid", "--recording", "ros", "--depth-encoding",
+              "32FC1", "--depth-transport", "png", "--out", (dir / "m2").string()});
+  EXPECT_EQ(lossy.exit_code, 2);
+  EXPECT_THAT(lossy.err, HasSubstr("--depth-encoding 32FC1 takes --depth-transport raw"));
+  EXPECT_FALSE(fs::exists(dir / "m2"));
 }
 
 TEST(Export, WritesTheImageFolderLayoutExactly) {

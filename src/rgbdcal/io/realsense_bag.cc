@@ -98,6 +98,11 @@ std::optional<PixelFormat> PixelFormatFromEncoding(std::string_view encoding) {
 
 namespace internal {
 bool EncodingLayout(const std::string& encoding, int* bytes_per_pixel, int* cv_type) {
+  if (encoding == kFloatDepthEncoding) {  // no SDK format: a driver's depth in metres
+    *bytes_per_pixel = 4;
+    *cv_type = CV_32FC1;
+    return true;
+  }
   const std::optional<PixelFormat> format = PixelFormatFromEncoding(encoding);
   if (!format) return false;
   *bytes_per_pixel = Row(*format).bytes_per_pixel;
@@ -119,13 +124,30 @@ void CheckImageLayout(const RsImage& m, uint64_t data_bytes, int* bytes_per_pixe
                              std::to_string(*bytes_per_pixel) + " bytes for " +
                              std::to_string(m.width) + " pixels");
   }
-  if (m.is_bigendian != 0 && *bytes_per_pixel == 2) {
-    throw MessageFormatError("big-endian 16-bit images are not supported");
+  if (m.is_bigendian != 0 && (*cv_type == CV_16UC1 || *cv_type == CV_32FC1)) {
+    throw MessageFormatError("big-endian " + std::string(*cv_type == CV_16UC1 ? "16" : "32") +
+                             "-bit images are not supported");
   }
   if (m.height > INT_MAX || m.width > INT_MAX) {
     throw MessageFormatError("image of " + std::to_string(m.width) + " x " +
                              std::to_string(m.height) + " pixels is too large");
   }
+}
+
+void FloatDepthToMillimetres(RsImage* image) {
+  cv::Mat millimetres(image->pixels.size(), CV_16UC1);
+  for (int v = 0; v < millimetres.rows; ++v) {
+    const float* metres = image->pixels.ptr<float>(v);
+    uint16_t* out = millimetres.ptr<uint16_t>(v);
+    for (int u = 0; u < millimetres.cols; ++u) {
+      // NaN, infinities, zero and negatives are no depth; so is what 16 bits cannot hold.
+      const float mm = metres[u] * 1000.0f;
+      out[u] = mm >= 0.5f && mm < 65535.5f ? static_cast<uint16_t>(mm + 0.5f) : 0;
+    }
+  }
+  image->pixels = millimetres;
+  image->encoding = "16UC1";
+  image->step = static_cast<uint32_t>(millimetres.cols * 2);
 }
 
 void UnpackImageRows(const uint8_t* data, int bytes_per_pixel, int cv_type, RsImage* m) {
@@ -337,6 +359,11 @@ struct RealSenseBagReader::Impl {
   // The format of a frame of a stream of `type` in `encoding`. The SDK's encodings tell Z16 from
   // Y16; a ROS driver's 16-bit depth is "16UC1" or "mono16", both Z16.
   std::optional<PixelFormat> StreamFormat(StreamType type, const std::string& encoding) const {
+    // A driver's depth in metres is read as millimetres (Decode converts it).
+    if (IsDriverLayout() && type == StreamType::kDepth &&
+        encoding == internal::kFloatDepthEncoding) {
+      return PixelFormat::kZ16;
+    }
     const std::optional<PixelFormat> format = PixelFormatFromEncoding(encoding);
     if (IsDriverLayout() && type == StreamType::kDepth && format == PixelFormat::kY16) {
       return PixelFormat::kZ16;
@@ -1002,7 +1029,10 @@ std::pair<std::string, std::string> RealSenseBagReader::Impl::OpenRosCamera(
   }
 
   info.depth_units_m = 0.001;
-  info.depth_units_source = "rep118";
+  info.depth_units_source =
+      images[static_cast<size_t>(chosen.depth)].encoding == internal::kFloatDepthEncoding
+          ? "rep118_metres"
+          : "rep118";
   info.streams = {depth, color};
   depth_stream = 0;
   color_stream = 1;
@@ -1057,6 +1087,10 @@ VideoFrame RealSenseBagReader::Impl::Decode(size_t stream_position, size_t k) co
       image = std::move(*Instantiate<RsImage>(frames[stream_position][k], what));
     }
     if (compressed) lock.unlock();  // the SDK layout's metadata below still reads the bag
+  }
+  if (!compressed && stream.type == StreamType::kDepth &&
+      image.encoding == internal::kFloatDepthEncoding) {
+    internal::FloatDepthToMillimetres(&image);
   }
   if (compressed) {
     // Decoded outside the bag's lock: PNG and JPEG cost more than reading the message.

@@ -96,7 +96,8 @@ struct BagInfo {
   std::vector<std::string> post_processing;  // v4 recommended blocks, in order
   std::vector<BagStreamInfo> streams;
   // Depth units of the depth stream (metres per unit) and where they came from: "trailer",
-  // "option", "default", or "rep118" (a ROS 16UC1 depth image: millimetres).
+  // "option", "default", "rep118" (a ROS 16UC1 depth image: millimetres) or "rep118_metres" (a
+  // ROS 32FC1 depth image in metres, read as millimetres).
   double depth_units_m = 0.001;
   std::string depth_units_source;
   double duration_s = 0;  // last minus first frame record time over all streams

@@ -54,13 +54,20 @@ struct RsImageHeader {
   std::string encoding;
 };
 
-// Bytes per pixel and OpenCV type of a RealSense encoding string; false if unknown.
+// A camera driver's depth in metres (REP 118; e.g. Gazebo's and ZED's), NaN where there is none.
+inline constexpr const char* kFloatDepthEncoding = "32FC1";
+
+// Bytes per pixel and OpenCV type of a RealSense encoding string (or kFloatDepthEncoding: 4,
+// CV_32FC1); false if unknown.
 bool EncodingLayout(const std::string& encoding, int* bytes_per_pixel, int* cv_type);
+// 32FC1 metres to 16UC1 millimetres, rounded, as a 16-bit driver gives them: NaN, infinities, no
+// more than 0.5 mm and from 65.5355 m on are 0 (no depth).
+void FloatDepthToMillimetres(RsImage* image);
 
 // What every reader of a sensor_msgs Image (ROS 1's serialization, ROS 2's CDR) checks of its
 // fields before it reads the pixels: a known encoding, data of step * height bytes, a step of at
-// least width * bytes per pixel, no big-endian 16-bit data, and a size OpenCV can hold. Sets the
-// encoding's layout; throws MessageFormatError naming the problem.
+// least width * bytes per pixel, no big-endian 16- or 32-bit data, and a size OpenCV can hold. Sets
+// the encoding's layout; throws MessageFormatError naming the problem.
 void CheckImageLayout(const RsImage& image, uint64_t data_bytes, int* bytes_per_pixel,
                       int* cv_type);
 // image->pixels from `data` (height rows of step bytes, checked by CheckImageLayout): packed rows.

@@ -178,7 +178,7 @@ bool IsRosColorEncoding(const std::string& encoding) {
 }
 
 bool IsRosDepthEncoding(const std::string& encoding) {
-  return encoding == "16UC1" || encoding == "mono16";
+  return encoding == "16UC1" || encoding == "mono16" || encoding == "32FC1";
 }
 
 namespace {
@@ -268,7 +268,8 @@ RosCameraTopics ChooseRosCameraTopics(
                                "': record /tf_static too, or the depth aligned to colour");
   }
   throw InputError(file,
-                   "a ROS bag without a depth image topic (sensor_msgs/Image in 16UC1 or mono16, "
+                   "a ROS bag without a depth image topic (sensor_msgs/Image in 16UC1, mono16 "
+                   "or 32FC1, "
                    "with a sensor_msgs/CameraInfo in its namespace)" +
                        unpaired);
 }
@@ -476,6 +477,10 @@ RosCameraBagWriter::RosCameraBagWriter(const fs::path& path, const RgbdGeometry&
               o.depth_transport == "rvl")
       << "depth transport '" << o.depth_transport << "' (raw, png or rvl)";
   THROW_CHECK(o.jpeg_quality >= 1 && o.jpeg_quality <= 100) << "JPEG quality " << o.jpeg_quality;
+  THROW_CHECK(o.depth_encoding == "16UC1" || o.depth_encoding == "32FC1")
+      << "depth encoding '" << o.depth_encoding << "' (16UC1 or 32FC1)";
+  THROW_CHECK(o.depth_encoding == "16UC1" || o.depth_transport == "raw")
+      << "compressedDepth of 32FC1 is lossy; this writer compresses 16UC1 only";
   const std::string& storage = impl.options.storage;
   THROW_CHECK(storage == "rosbag" || storage == "mcap" || storage == "sqlite3")
       << "storage '" << storage << "' (rosbag, mcap or sqlite3)";
@@ -504,6 +509,20 @@ void RosCameraBagWriter::WriteDepth(const DepthImage& depth, uint64_t record_tim
       << "16UC1 depth is millimetres (REP 118); got units of " << depth.depth_units_m << " m";
   const Intrinsics& intrinsics =
       impl.options.aligned_depth ? impl.geometry.color_intrinsics : impl.geometry.depth_intrinsics;
+  if (impl.options.depth_encoding == "32FC1") {
+    // Metres, NaN where there is no depth (as Gazebo's and ZED's drivers publish).
+    THROW_CHECK(depth.data.type() == CV_16UC1) << "depth must be CV_16UC1 millimetres";
+    cv::Mat metres(depth.data.size(), CV_32FC1);
+    for (int v = 0; v < metres.rows; ++v) {
+      for (int u = 0; u < metres.cols; ++u) {
+        const uint16_t mm = depth.data.at<uint16_t>(v, u);
+        metres.at<float>(v, u) = mm == 0 ? NAN : static_cast<float>(mm) / 1000.0f;
+      }
+    }
+    impl.WriteFrame(impl.depth_topic, "raw", impl.depth_frame, intrinsics, metres, CV_32FC1,
+                    "32FC1", depth.stamp, record_time_ns, &impl.last_depth_ns, &impl.depth_seq);
+    return;
+  }
   impl.WriteFrame(impl.depth_topic, impl.options.depth_transport, impl.depth_frame, intrinsics,
                   depth.data, CV_16UC1, "16UC1", depth.stamp, record_time_ns, &impl.last_depth_ns,
                   &impl.depth_seq);

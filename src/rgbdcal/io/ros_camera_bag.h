@@ -102,7 +102,7 @@ struct RosImageTopic {
 std::string RosCameraInfoTopicFor(const std::string& image_topic);
 
 // Encodings read as colour (rgb8, bgr8, rgba8, bgra8, and YUV 4:2:2 as yuv422 / yuv422_yuy2) and
-// as depth (16UC1, mono16).
+// as depth (16UC1 and mono16, millimetres; 32FC1, metres, read in 1 mm steps).
 bool IsRosColorEncoding(const std::string& encoding);
 bool IsRosDepthEncoding(const std::string& encoding);
 
@@ -147,6 +147,9 @@ struct RosCameraBagOptions {
   std::string color_transport = "raw";
   int jpeg_quality = 95;  // 1..100; compressed_image_transport's default in ROS 2
   std::string depth_transport = "raw";
+  // "16UC1": millimetres (realsense-ros); "32FC1": metres, NaN where there is none (Gazebo's and
+  // ZED's drivers; raw transport only).
+  std::string depth_encoding = "16UC1";
 };
 
 // Writes a ROS camera-driver recording frame by frame; the file (or ROS 2 folder) appears at `path`

@@ -8,12 +8,14 @@
 #include <sensor_msgs/Image.h>
 #include <tf2_msgs/TFMessage.h>
 
+#include <cmath>
 #include <cstring>
 #include <opencv2/core.hpp>
 
 #include "rgbdcal/geometry/rigid3_matchers.h"
 #include "rgbdcal/io/bag_test_util.h"
 #include "rgbdcal/io/realsense_bag.h"
+#include "rgbdcal/io/realsense_msgs.h"
 #include "rgbdcal/io/rgbd_source.h"
 #include "rgbdcal/util/error.h"
 
@@ -214,7 +216,7 @@ TEST(RosCameraTopics, WhatCannotBeChosenIsNamed) {
   expect_error(
       {Topic("/a/color/image_raw", "rgb8", "a"), Topic("/b/color/image_raw", "rgb8", "b"), depth},
       placed, "several colour image topics: /a/color/image_raw (rgb8), /b/color");
-  expect_error({color, Topic("/cam/depth/image_raw", "32FC1", "depth")}, placed,
+  expect_error({color, Topic("/cam/depth/image_raw", "16SC1", "depth")}, placed,
                "without a depth image topic");
   expect_error({color, Topic("/cam/depth/image_raw", "16UC1", "depth", false)}, placed,
                "without a camera_info beside them: /cam/depth/image_raw (16UC1)");
@@ -392,6 +394,29 @@ TEST_P(RosCameraBagTest, CompressedTopicsReadAsTheRawImages) {
   }
 }
 
+// Depth in metres (32FC1, NaN where there is none, as Gazebo's and ZED's drivers publish) reads as
+// the millimetres it was written from, bit for bit.
+TEST_P(RosCameraBagTest, DepthInMetresReadsAsMillimetres) {
+  TempDir dir("ros_bag_32fc1");
+  const RgbdGeometry geometry = testing::D415Geometry(48, 36);
+  std::vector<RgbdFrame> frames = testing::RandomRgbdFrames(geometry, 2, 17);
+  frames[1].depth.data(cv::Rect(3, 4, 10, 5)).setTo(0);  // no depth: NaN in the recording
+  RosCameraBagOptions options = Options();
+  options.depth_encoding = "32FC1";
+  const fs::path path = Recording(dir, "metres");
+  WriteRosCameraBag(path, geometry, frames, options);
+  const RealSenseBagReader reader(path);
+  EXPECT_EQ(reader.info().depth_units_source, "rep118_metres");
+  EXPECT_DOUBLE_EQ(reader.info().depth_units_m, 0.001);
+  EXPECT_EQ(reader.info().streams[0].format, PixelFormat::kZ16);
+  const std::unique_ptr<RgbdSource> source = OpenRgbdSource(path);
+  for (size_t k = 0; k < frames.size(); ++k) {
+    const RgbdFrame read = source->ReadFrame(k);
+    EXPECT_DOUBLE_EQ(read.depth.depth_units_m, 0.001);
+    EXPECT_TRUE(SameBits(read.depth.data, frames[k].depth.data)) << "frame " << k;
+  }
+}
+
 TEST_P(RosCameraBagTest, AlignedDepthIsReadAsAlignedWithoutExtrinsics) {
   TempDir dir("ros_bag_aligned");
   const RgbdGeometry geometry = testing::D415Geometry(64, 48);
@@ -453,6 +478,26 @@ TEST_P(RosCameraBagTest, TheRobotsTfIsReadAtAFramesStamp) {
   WriteRgbdBag(dir / "sdk.bag", geometry, frames);
   EXPECT_THROW(OpenRgbdSource(dir / "sdk.bag")->RecordedTransform("base_link", "tool0", stamp_ms),
                InputError);
+}
+
+// What has no depth in metres has none in millimetres; the rest rounds to the nearest millimetre.
+TEST(FloatDepth, MetresRoundToMillimetresAndWhatIsNoDepthIsZero) {
+  internal::RsImage image;
+  image.encoding = "32FC1";
+  const std::vector<float> metres = {1.2344f, 1.2346f, 0.0004f, 0.0006f,  65.535f,   65.6f,
+                                     -1.0f,   0.0f,    NAN,     INFINITY, -INFINITY, 1e30f};
+  const std::vector<uint16_t> expected = {1234, 1235, 0, 1, 65535, 0, 0, 0, 0, 0, 0, 0};
+  image.pixels = cv::Mat(3, 4, CV_32FC1);
+  std::memcpy(image.pixels.data, metres.data(), metres.size() * sizeof(float));
+  internal::FloatDepthToMillimetres(&image);
+  EXPECT_EQ(image.encoding, "16UC1");
+  EXPECT_EQ(image.step, 8u);
+  ASSERT_EQ(image.pixels.type(), CV_16UC1);
+  for (size_t i = 0; i < expected.size(); ++i) {
+    EXPECT_EQ(image.pixels.at<uint16_t>(static_cast<int>(i / 4), static_cast<int>(i % 4)),
+              expected[i])
+        << metres[i] << " m";
+  }
 }
 
 // --- Bad input -----------------------------------------------------------------------------------

@@ -387,7 +387,8 @@ TEST_F(EvaluateSimulated, RobotPosesInOtherConventionsGiveTheSamePoses) {
 
 // The same simulated cell recorded as realsense-ros publishes it (rosbag record of the colour, the
 // raw depth and /tf_static; or ros2 bag record, in MCAP or SQLite; or through image_transport's
-// lossless compressions) evaluates as the SDK's recording does: the same poses, and the same
+// lossless compressions; or with depth in metres) evaluates as the SDK's recording does: the same
+// poses, and the same
 // errors but for the SDK's depth units, a float32 (0.001f is 4.7e-8 m off a millimetre), measured
 // at most 1e-4 mm apart. With the depth the driver aligned to colour the poses stay the same (the
 // colour is), and the errors grow: the driver keeps the depth camera's Z, and the filters then run
@@ -396,21 +397,26 @@ TEST_F(EvaluateSimulated, ARosCameraDriversRecordingEvaluatesAsTheSdksDoes) {
   EvaluateOptions options = Options(2, "both");
   options.methods = {"tcp", "cuboid", "truth"};
   const EvaluationResult sdk = EvaluateDataset(dir_->path(), options);
-  // The last: MCAP with image_transport's lossless compressions, PNG colour and RVL depth.
+  // The last two: MCAP with image_transport's lossless compressions (PNG colour, RVL depth), and
+  // a ROS 1 bag with depth in metres (32FC1).
   const std::vector<sim::RecordingFormat> formats = {
-      sim::RecordingFormat::kRos, sim::RecordingFormat::kRosAligned, sim::RecordingFormat::kRos2,
-      sim::RecordingFormat::kRos2Sqlite, sim::RecordingFormat::kRos2};
+      sim::RecordingFormat::kRos,  sim::RecordingFormat::kRosAligned,
+      sim::RecordingFormat::kRos2, sim::RecordingFormat::kRos2Sqlite,
+      sim::RecordingFormat::kRos2, sim::RecordingFormat::kRos};
   for (size_t f = 0; f < formats.size(); ++f) {
     const sim::RecordingFormat format = formats[f];
     const bool aligned = format == sim::RecordingFormat::kRosAligned;
-    const bool compressed = f == formats.size() - 1;
-    SCOPED_TRACE("recording " + std::to_string(f) + (compressed ? " (compressed)" : ""));
+    const bool compressed = f == formats.size() - 2;
+    const bool metres = f == formats.size() - 1;
+    SCOPED_TRACE("recording " + std::to_string(f) + (compressed ? " (compressed)" : "") +
+                 (metres ? " (32FC1)" : ""));
     TempDir dir("evaluate_ros_" + std::to_string(f));
     sim::SimulateOptions simulate = QuietCuboid(3, 1, format);
     if (compressed) {
       simulate.color_transport = "png";
       simulate.depth_transport = "rvl";
     }
+    if (metres) simulate.depth_encoding = "32FC1";
     sim::SimulateDataset(simulate, dir.path());
     const EvaluationResult ros = EvaluateDataset(dir.path(), options);
     EXPECT_TRUE(ros.skipped.empty());

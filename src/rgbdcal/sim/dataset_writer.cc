@@ -147,6 +147,7 @@ void WriteView(const Scenario& scenario, const CameraRays& rays, const ScenarioV
     ros_options.color_transport = options.color_transport;
     ros_options.depth_transport = options.depth_transport;
     ros_options.jpeg_quality = options.jpeg_quality;
+    ros_options.depth_encoding = options.depth_encoding;
     RosCameraBagWriter writer(bag_path, geometry, ros_options);
     DepthAligner aligner;
     for (int k = 0; k < options.frames; ++k) {
@@ -369,6 +370,17 @@ void SimulateOptions::Check() const {
   }
   if (jpeg_quality < 1 || jpeg_quality > 100) {
     throw InputError("--jpeg-quality must be between 1 and 100");
+  }
+  if (depth_encoding != "16UC1" && depth_encoding != "32FC1") {
+    throw InputError("--depth-encoding must be 16UC1 or 32FC1, not '" + depth_encoding + "'");
+  }
+  if (depth_encoding == "32FC1" && depth_transport != "raw") {
+    throw InputError(
+        "--depth-encoding 32FC1 takes --depth-transport raw (compressedDepth quantises 32FC1, "
+        "lossily)");
+  }
+  if (recording == RecordingFormat::kRealSense && depth_encoding != "16UC1") {
+    throw InputError("--depth-encoding needs a ROS --recording (an SDK recording holds Z16)");
   }
   if (recording == RecordingFormat::kRealSense &&
       (color_transport != "raw" || depth_transport != "raw")) {

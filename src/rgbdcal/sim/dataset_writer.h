@@ -66,6 +66,9 @@ struct SimulateOptions {
   std::string color_transport = "raw";
   std::string depth_transport = "raw";
   int jpeg_quality = 95;
+  // With a ROS format: depth as "16UC1" millimetres (realsense-ros) or "32FC1" metres (Gazebo's
+  // and ZED's drivers).
+  std::string depth_encoding = "16UC1";
 
   void Check() const;  // throws InputError
 };
