@@ -8,7 +8,9 @@
 // frame and reports the process's peak resident memory (run it alone for a meaningful figure:
 // --benchmark_filter=BM_BagIterate300Frames). BM_RosBagReadAllFrames reads the same 30 frames
 // recorded as a ROS camera driver records them (ros_camera_bag.h), opening included: its ratio to
-// BM_BagReadAllFrames is what that layout costs.
+// BM_BagReadAllFrames is what that layout costs. BM_Ros2Mcap*ReadAllFrames do the same for ROS 2
+// recordings, raw and through image_transport's compressions; BM_DecompressFrame times each codec
+// on one frame.
 #include <benchmark/benchmark.h>
 #include <lz4frame.h>
 #include <sys/resource.h>
@@ -23,6 +25,7 @@
 #include "rgbdcal/io/bag_container.h"
 #include "rgbdcal/io/realsense_bag.h"
 #include "rgbdcal/io/ros_camera_bag.h"
+#include "rgbdcal/io/ros_compressed_image.h"
 
 namespace rgbdcal {
 namespace {
@@ -210,6 +213,29 @@ void BM_Ros2McapCompressedJpegPngReadAllFrames(benchmark::State& state) {
   ReadAllFrames(state, Ros2McapJpegPngRecording30());
 }
 BENCHMARK(BM_Ros2McapCompressedJpegPngReadAllFrames)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// One 1280x720 frame of the synthetic content through image_transport's codecs (decoding only):
+// 0 depth PNG, 1 depth RVL, 2 colour PNG, 3 colour JPEG (quality 95). compressed_ratio is the raw
+// pixels' bytes over the message's.
+void BM_DecompressFrame(benchmark::State& state) {
+  std::mt19937 rng(415);
+  const RgbdFrame frame = SyntheticFrame(0, rng);
+  const int variant = static_cast<int>(state.range(0));
+  internal::RsImage image;
+  image.encoding = variant < 2 ? "16UC1" : "rgb8";
+  image.pixels = variant < 2 ? frame.depth.data : frame.color.data;
+  const internal::ImageCodec codec = variant == 1   ? internal::ImageCodec::kRvl
+                                     : variant == 3 ? internal::ImageCodec::kJpeg
+                                                    : internal::ImageCodec::kPng;
+  const internal::RsCompressedImage message = internal::CompressImage(image, codec, 95);
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(internal::DecompressImage(message).pixels.data);
+  }
+  const double raw_bytes = static_cast<double>(image.pixels.total() * image.pixels.elemSize());
+  state.SetLabel(std::string(variant < 2 ? "depth " : "colour ") + internal::ImageCodecName(codec));
+  state.counters["compressed_ratio"] = raw_bytes / static_cast<double>(message.data.size());
+}
+BENCHMARK(BM_DecompressFrame)->DenseRange(0, 3)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_BagLz4DecompressOnly(benchmark::State& state) {
   const fs::path& path = Recording30();
