@@ -64,6 +64,18 @@ nlohmann::json InspectJson(const RealSenseBagReader& reader) {
     result["extrinsics_source"] = info.extrinsics_source;
     result["stereo_baseline_m"] = reader.Geometry().stereo_baseline_m;
     result["baseline_source"] = info.baseline_source;
+    nlohmann::json topics = nlohmann::json::array();
+    for (const BagImageTopic& topic : info.image_topics) {
+      topics.push_back({{"topic", topic.topic},
+                        {"encoding", topic.encoding},
+                        {"compression", topic.compression},
+                        {"width", topic.width},
+                        {"height", topic.height},
+                        {"frames", topic.frames},
+                        {"read_as", topic.read_as},
+                        {"not_read_because", topic.not_read_because}});
+    }
+    result["image_topics"] = topics;
   }
   if (reader.FindStream(StreamType::kDepth) && reader.FindStream(StreamType::kColor)) {
     result["color_from_depth"] = RigidToJson(reader.Geometry().color_from_depth);
@@ -121,6 +133,22 @@ void PrintText(const RealSenseBagReader& reader) {
         rotation.axis().y(), rotation.axis().z());
   }
   if (ros) {
+    // Every image topic, and what became of it: why a topic was not chosen is what a user asks.
+    std::printf("image topics\n");
+    for (const BagImageTopic& topic : info.image_topics) {
+      if (topic.encoding.empty()) {
+        std::printf("  %s\n", topic.topic.c_str());
+      } else {
+        std::printf("  %s  %s %dx%d, %zu frames%s%s\n", topic.topic.c_str(), topic.encoding.c_str(),
+                    topic.width, topic.height, topic.frames, topic.compression.empty() ? "" : ", ",
+                    topic.compression.c_str());
+      }
+      if (!topic.read_as.empty()) {
+        std::printf("              read as the %s\n", topic.read_as.c_str());
+      } else {
+        std::printf("              not read: %s\n", topic.not_read_because.c_str());
+      }
+    }
     std::printf("extrinsics   %s\n", info.extrinsics_source.c_str());
     const double baseline_m = reader.Geometry().stereo_baseline_m;
     if (baseline_m > 0) {

@@ -258,6 +258,15 @@ TEST(Inspect, ShowsCompressedImageTopicsAndDepthInMetres) {
   EXPECT_EQ(json["streams"][0]["compression"], "rvl of 16UC1");
   EXPECT_EQ(json["streams"][1]["compression"], "jpeg (lossy) of rgb8");
   EXPECT_EQ(json["verified_frames"], 4);
+  ASSERT_EQ(json["image_topics"].size(), 2u);
+  EXPECT_EQ(json["image_topics"][0]["topic"], "/camera/color/image_raw/compressed");
+  EXPECT_EQ(json["image_topics"][0]["read_as"], "colour");
+  EXPECT_EQ(json["image_topics"][0]["encoding"], "bgr8");
+  EXPECT_EQ(json["image_topics"][1]["read_as"], "depth");
+  EXPECT_EQ(json["image_topics"][1]["frames"], 2);
+  EXPECT_THAT(text.out, HasSubstr("image topics\n  /camera/color/image_raw/compressed  bgr8 64x48, "
+                                  "2 frames, jpeg (lossy) of rgb8\n              read as the "
+                                  "colour\n"));
 
   const CliResult exported =
       RunCli({"export", (dir / "jpeg.bag").string(), "--out", (dir / "out").string(), "-q"});

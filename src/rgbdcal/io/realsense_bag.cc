@@ -847,7 +847,11 @@ std::pair<std::string, std::string> RealSenseBagReader::Impl::OpenRosCamera(
   // cannot be read is left out, with the reason kept for the error should nothing else serve.
   std::vector<RosImageTopic> images;
   std::vector<std::vector<uint64_t>> image_times_ns;
-  std::vector<std::pair<std::string, std::string>> unreadable;  // (image topic, topic and why)
+  struct Unreadable {
+    std::string image_topic, topic, why;
+    std::string Said() const { return topic + " (" + why + ")"; }
+  };
+  std::vector<Unreadable> unreadable;
   for (const auto& [topic, type] : types) {
     const bool compressed = type == "sensor_msgs/CompressedImage";
     if (type != "sensor_msgs/Image" && !compressed) continue;
@@ -869,10 +873,10 @@ std::pair<std::string, std::string> RealSenseBagReader::Impl::OpenRosCamera(
         image.compression = format.Describe();
         image.lossless = format.lossless();
       } catch (const internal::MessageFormatError& e) {
-        unreadable.emplace_back(image.image_topic, topic + " (" + e.what() + ")");
+        unreadable.push_back({image.image_topic, topic, e.what()});
         continue;
       } catch (const InputError& e) {
-        unreadable.emplace_back(image.image_topic, topic + " (" + e.reason() + ")");
+        unreadable.push_back({image.image_topic, topic, e.reason()});
         continue;
       }
     } else {
@@ -900,14 +904,35 @@ std::pair<std::string, std::string> RealSenseBagReader::Impl::OpenRosCamera(
   } catch (const InputError& e) {
     if (unreadable.empty()) throw;
     std::string list;
-    for (const auto& [unused, topic] : unreadable) list += (list.empty() ? "" : "; ") + topic;
+    for (const Unreadable& topic : unreadable) list += (list.empty() ? "" : "; ") + topic.Said();
     Fail("", e.reason() + "; compressed image topics not read: " + list);
   }
+  for (size_t i = 0; i < images.size(); ++i) {
+    const RosImageTopic& image = images[i];
+    BagImageTopic& topic = info.image_topics.emplace_back();
+    topic.topic = image.topic;
+    topic.encoding = image.encoding;
+    topic.compression = image.compression;
+    topic.width = image.width;
+    topic.height = image.height;
+    topic.frames = image.frames;
+    topic.read_as = static_cast<int>(i) == chosen.color   ? "colour"
+                    : static_cast<int>(i) == chosen.depth ? "depth"
+                                                          : "";
+    topic.not_read_because = chosen.not_read_because[i];
+  }
+  for (const Unreadable& unread : unreadable) {
+    BagImageTopic& topic = info.image_topics.emplace_back();
+    topic.topic = unread.topic;
+    topic.not_read_because = "unreadable: " + unread.why;
+  }
+  std::sort(info.image_topics.begin(), info.image_topics.end(),
+            [](const BagImageTopic& a, const BagImageTopic& b) { return a.topic < b.topic; });
   // Said of the images not read some other way only.
-  for (const auto& [image_topic, topic] : unreadable) {
-    if (image_topic != images[static_cast<size_t>(chosen.color)].image_topic &&
-        image_topic != images[static_cast<size_t>(chosen.depth)].image_topic) {
-      info.warnings.push_back("compressed image topic not read: " + topic);
+  for (const Unreadable& unread : unreadable) {
+    if (unread.image_topic != images[static_cast<size_t>(chosen.color)].image_topic &&
+        unread.image_topic != images[static_cast<size_t>(chosen.depth)].image_topic) {
+      info.warnings.push_back("compressed image topic not read: " + unread.Said());
     }
   }
   info.depth_aligned_to_color = chosen.depth_aligned_to_color;

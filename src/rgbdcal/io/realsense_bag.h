@@ -72,6 +72,18 @@ struct BagStreamInfo {
   std::string Name() const;  // "Depth_0"
 };
 
+// "ros", "ros2": one image topic of the recording, and what became of it.
+struct BagImageTopic {
+  std::string topic;
+  std::string encoding;     // as decoded ("bgr8" for a JPEG of rgb8); "" when unreadable
+  std::string compression;  // "" for raw images
+  int width = 0;
+  int height = 0;
+  size_t frames = 0;
+  std::string read_as;           // "colour", "depth", or "" when not read
+  std::string not_read_because;  // "" when read
+};
+
 struct BagDeviceInfo {
   std::string name;  // "Intel RealSense D415"
   std::string serial_number;
@@ -104,6 +116,7 @@ struct BagInfo {
   // "ros": depth is on the colour camera's topic frame already (aligned_depth_to_color), and
   // where the stereo baseline came from ("tf: camera_infra1_optical_frame -> ..."; "" unknown).
   bool depth_aligned_to_color = false;
+  std::vector<BagImageTopic> image_topics;  // "ros", "ros2": every image topic, by name
   std::string extrinsics_source;  // "ros": "tf: <depth frame> -> <colour frame>" or "aligned"
   std::string baseline_source;
   std::vector<std::string> warnings;

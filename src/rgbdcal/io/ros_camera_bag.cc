@@ -209,14 +209,27 @@ RosCameraTopics ChooseRosCameraTopics(
     const auto [it, added] = best_of.emplace(carried(topics[i]), i);
     if (!added && rank(topics[i]) < rank(topics[it->second])) it->second = i;
   }
+  RosCameraTopics chosen;
+  std::vector<std::string>& why = chosen.not_read_because;
+  why.assign(topics.size(), "");
   std::vector<int> colors, depths, without_info;
   for (size_t i = 0; i < topics.size(); ++i) {
     const RosImageTopic& topic = topics[i];
-    if (best_of.at(carried(topic)) != i) continue;
+    const size_t best = best_of.at(carried(topic));
+    if (best != i) {
+      why[i] =
+          "its image is read from " + topics[best].topic +
+          (topics[best].compression.empty() ? " (raw)" : " (" + topics[best].compression + ")");
+      continue;
+    }
     const bool color = IsRosColorEncoding(topic.encoding);
     const bool depth = IsRosDepthEncoding(topic.encoding);
-    if (!color && !depth) continue;
+    if (!color && !depth) {
+      why[i] = "encoding '" + topic.encoding + "' is neither colour nor depth";
+      continue;
+    }
     if (topic.camera_info_topic.empty()) {
+      why[i] = "no camera_info beside it (" + RosCameraInfoTopicFor(carried(topic)) + ")";
       without_info.push_back(static_cast<int>(i));
       continue;
     }
@@ -235,7 +248,6 @@ RosCameraTopics ChooseRosCameraTopics(
     throw InputError(file, "several colour image topics: " + TopicList(topics, colors) +
                                "; record one camera per file (split it with `rosbag filter`)");
   }
-  RosCameraTopics chosen;
   chosen.color = colors.front();
   const std::string& color_frame = topics[static_cast<size_t>(chosen.color)].frame_id;
   std::vector<int> raw, aligned, unplaced;
@@ -259,6 +271,13 @@ RosCameraTopics ChooseRosCameraTopics(
     }
     chosen.depth = candidates->front();
     chosen.depth_aligned_to_color = candidates == &aligned;
+    for (const int i : aligned) {
+      if (i != chosen.depth) why[i] = "depth aligned to colour: the raw depth is read";
+    }
+    for (const int i : unplaced) {
+      why[i] = "no transform from its frame '" + topics[static_cast<size_t>(i)].frame_id +
+               "' to the colour frame";
+    }
     return chosen;
   }
   if (!unplaced.empty()) {

@@ -111,6 +111,9 @@ struct RosCameraTopics {
   int depth = -1;
   // The depth topic is in the colour camera already (its frame is the colour image's frame).
   bool depth_aligned_to_color = false;
+  // Per topic given: why it is not read ("" for the two chosen), e.g. "encoding 'mono8' is
+  // neither colour nor depth".
+  std::vector<std::string> not_read_because;
 };
 
 // Picks the colour topic (the one colour-encoded topic with a camera_info) and the depth topic:

@@ -159,6 +159,9 @@ TEST(RosCameraTopics, RawDepthIsPreferredWhenTheTreePlacesIt) {
   EXPECT_EQ(chosen.color, 1);
   EXPECT_EQ(chosen.depth, 2);
   EXPECT_FALSE(chosen.depth_aligned_to_color);
+  EXPECT_EQ(chosen.not_read_because,
+            (std::vector<std::string>{"depth aligned to colour: the raw depth is read", "", "",
+                                      "encoding 'mono8' is neither colour nor depth"}));
   // Without the extrinsics the aligned depth is taken.
   const auto unplaced = [](const std::string&, const std::string&) { return false; };
   chosen = ChooseRosCameraTopics(topics, "v.bag", unplaced);
@@ -190,6 +193,10 @@ TEST(RosCameraTopics, TheBestTransportOfAnImageIsChosen) {
   RosCameraTopics chosen = ChooseRosCameraTopics(topics, "v.bag", placed);
   EXPECT_EQ(chosen.color, 3);  // lossless over JPEG
   EXPECT_EQ(chosen.depth, 2);  // raw over compressedDepth
+  EXPECT_EQ(chosen.not_read_because,
+            (std::vector<std::string>{
+                "its image is read from /camera/color/image_raw/compressed_png (png of bgr8)",
+                "its image is read from /camera/depth/image_rect_raw (raw)", "", ""}));
   topics.pop_back();
   topics.erase(topics.begin() + 2);
   chosen = ChooseRosCameraTopics(topics, "v.bag", placed);
@@ -581,6 +588,23 @@ TEST(RosCameraBag, AnUnreadableCompressedTopicIsAWarningUnlessItsImageIsRead) {
   EXPECT_THAT(compressed[0],
               HasSubstr("compressed image topic not read: /cam/infra1/image_rect_raw/compressed "
                         "(sensor_msgs/CompressedImage: compressed images in 'qoi' are not read"));
+  // Every image topic, by name, with what became of it.
+  const std::vector<BagImageTopic>& topics = reader.info().image_topics;
+  ASSERT_EQ(topics.size(), 4u);
+  EXPECT_EQ(topics[0].topic, "/cam/aligned_depth_to_color/image_raw");
+  EXPECT_EQ(topics[0].read_as, "depth");
+  EXPECT_EQ(topics[0].encoding, "16UC1");
+  EXPECT_EQ(topics[0].width, 32);
+  EXPECT_EQ(topics[0].frames, 1u);
+  EXPECT_EQ(topics[1].topic, "/cam/color/image_raw");
+  EXPECT_EQ(topics[1].read_as, "colour");
+  EXPECT_EQ(topics[1].not_read_because, "");
+  EXPECT_EQ(topics[2].topic, "/cam/color/image_raw/compressedDepth");
+  EXPECT_EQ(topics[2].read_as, "");
+  EXPECT_THAT(topics[2].not_read_because,
+              HasSubstr("unreadable: sensor_msgs/CompressedImage: compressedDepth of 'rgb8'"));
+  EXPECT_EQ(topics[3].topic, "/cam/infra1/image_rect_raw/compressed");
+  EXPECT_THAT(topics[3].not_read_because, HasSubstr("unreadable: "));
 }
 
 TEST(RosCameraBag, BadCameraInfoImagesAndTfAreNamed) {
