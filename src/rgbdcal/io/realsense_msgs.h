@@ -40,8 +40,8 @@ struct RsImage {
   std::string encoding;
   uint8_t is_bigendian = 0;
   uint32_t step = 0;
-  // height x width pixels of the type `encoding` names (CV_16UC1, CV_8UC1, CV_8UC3, CV_8UC4),
-  // packed rows. On write, `step` must be width * bytes per pixel.
+  // height x width pixels of the type `encoding` names (CV_16UC1, CV_8UC1, CV_8UC3, CV_8UC4;
+  // CV_32FC1 for 32FC1), packed rows. On write, `step` must be width * bytes per pixel.
   cv::Mat pixels;
   float depth_units = 0;  // metres per unit; 0 when absent
   bool has_depth_units = false;
