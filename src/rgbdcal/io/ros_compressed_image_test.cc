@@ -1091,7 +1091,11 @@ std::vector<uint8_t> SerializeRos1(const T& message) {
 template <typename T>
 T DeserializeRos1(std::vector<uint8_t> bytes) {
   T message;
-  ros::serialization::IStream in(bytes.data(), static_cast<uint32_t>(bytes.size()));
+  // Never a null buffer (an empty vector's): ROS's stream offsets its pointer before it checks
+  // the length, undefined on null; a bag never hands it one.
+  const uint32_t size = static_cast<uint32_t>(bytes.size());
+  bytes.push_back(0);
+  ros::serialization::IStream in(bytes.data(), size);
   ros::serialization::deserialize(in, message);
   return message;
 }
