@@ -308,6 +308,9 @@ EvaluationResult EvaluateDataset(const fs::path& dir, const EvaluateOptions& opt
     }
   }
 
+  for (const std::string& warning : internal::GroupRecordingWarnings(data)) {
+    result.warnings.push_back(warning);
+  }
   const std::string intrinsics_warning = internal::UnusedHandEyeIntrinsicsWarning(config, data);
   if (!intrinsics_warning.empty()) result.warnings.push_back(intrinsics_warning);
 

@@ -503,6 +503,38 @@ TEST_F(EvaluateSimulated, RobotPosesFromTheRecordingsTfGiveTheSamePoses) {
   EXPECT_THAT(wrong.skipped.front().second, HasSubstr("no frame 'flange' in the recording's tf"));
 }
 
+// What a recording's reader warns of reaches the results, each text once with the views it
+// concerns: here colour recorded as JPEG, in every view of a set.
+TEST(RecordingWarnings, EachTextIsSaidOnceWithItsViews) {
+  EXPECT_EQ(
+      internal::GroupRecordingWarnings({{"a.bag", {"cut", "jpeg"}},
+                                        {"b.bag", {"jpeg"}},
+                                        {"c.bag", {}},
+                                        {"d.bag", {"jpeg", "jpeg"}},
+                                        {"e.bag", {"jpeg"}},
+                                        {"f.bag", {"jpeg"}}}),
+      (std::vector<std::string>{"a.bag: cut", "jpeg (5 views: a.bag, b.bag, d.bag and 2 more)"}));
+  EXPECT_THAT(internal::GroupRecordingWarnings(
+                  std::vector<std::pair<std::string, std::vector<std::string>>>{}),
+              ::testing::IsEmpty());
+
+  TempDir dir("evaluate_jpeg");
+  sim::SimulateOptions simulate = QuietCuboid(1, 1, sim::RecordingFormat::kRos);
+  simulate.color_transport = "jpeg";
+  sim::SimulateDataset(simulate, dir.path());
+  EvaluateOptions options;
+  options.methods = {"tcp"};
+  options.filters = "off";
+  options.progress.enabled = false;
+  const EvaluationResult result = EvaluateDataset(dir.path(), options);
+  ASSERT_EQ(result.warnings.size(), 1u) << ::testing::PrintToString(result.warnings);
+  EXPECT_THAT(result.warnings[0],
+              HasSubstr("/camera/color/image_raw/compressed: the colour was recorded as jpeg "
+                        "(lossy) of rgb8"));
+  EXPECT_THAT(result.warnings[0],
+              HasSubstr("(6 views: cuboid_0_1.bag, cuboid_1_1.bag, cuboid_2_1.bag and 3 more)"));
+}
+
 // An arm that moves while a view is recorded (its /tf says so) is named: the temporal filter mixes
 // the depth of those poses. One view is rewritten with its TCP moving 1 mm per frame.
 TEST(EvaluateRobotTf, AnArmMovingDuringAViewIsNamed) {

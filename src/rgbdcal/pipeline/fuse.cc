@@ -173,6 +173,7 @@ std::vector<FuseResult> FuseDataset(const fs::path& dir, const FuseOptions& opti
     result.method = method;
     result.set = set->take;
     result.skipped = skipped;
+    result.warnings = internal::GroupRecordingWarnings(data);
     if (!intrinsics_warning.empty()) result.warnings.push_back(intrinsics_warning);
     ViewCloud& cloud = result.cloud;
     double expected_sq = 0;

@@ -12,6 +12,7 @@
 #include "rgbdcal/io/dataset.h"
 #include "rgbdcal/io/image_folder.h"
 #include "rgbdcal/io/rgbd_source.h"
+#include "rgbdcal/pipeline/view_processing.h"
 #include "rgbdcal/target/board.h"
 #include "rgbdcal/util/error.h"
 #include "rgbdcal/util/parallel.h"
@@ -274,6 +275,7 @@ HandEyeData ReadHandEyeDataset(const fs::path& dir, const HandEyeDatasetOptions&
         view.name = views[i]->recording.stem().string();
         view.pose.name = view.name;
         const std::unique_ptr<RgbdSource> source = OpenRgbdSource(views[i]->recording);
+        view.recording_warnings = source->warnings();
         if (source->NumFrames() == 0) {
           view.reason = "no frames";
           progress.Advance();
@@ -325,8 +327,13 @@ HandEyeCalibration CalibrateHandEye(const HandEyeData& data,
   out.configuration = data.configuration;
   const std::vector<HandEyePose> poses = data.Poses();
   out.poses = static_cast<int>(poses.size());
+  std::vector<std::pair<std::string, std::vector<std::string>>> recording_warnings;
   for (const HandEyeView& view : data.views) {
     if (!view.used) out.warnings.push_back("skipped " + view.name + ": " + view.reason);
+    recording_warnings.emplace_back(view.name, view.recording_warnings);
+  }
+  for (const std::string& warning : internal::GroupRecordingWarnings(recording_warnings)) {
+    out.warnings.push_back(warning);
   }
   HandEyeOptions hand_eye = options.hand_eye;
   hand_eye.configuration = data.configuration;

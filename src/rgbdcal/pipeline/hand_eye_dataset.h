@@ -40,12 +40,13 @@ const char* HandEyeMethodKey(HandEyeMethod method);
 std::optional<HandEyeMethod> ParseHandEyeMethodKey(const std::string& key);
 
 struct HandEyeView {
-  std::string name;                // file stem or "pairs[i]"
-  bool used = false;               // false: skipped, see reason
-  std::string reason;              // why skipped
-  HandEyePose pose;                // when used
-  HandEyeCorners corners;          // ChArUco corners (datasets only)
-  double reprojection_rms_px = 0;  // of the PnP pose (datasets only)
+  std::string name;                             // file stem or "pairs[i]"
+  bool used = false;                            // false: skipped, see reason
+  std::string reason;                           // why skipped
+  HandEyePose pose;                             // when used
+  HandEyeCorners corners;                       // ChArUco corners (datasets only)
+  double reprojection_rms_px = 0;               // of the PnP pose (datasets only)
+  std::vector<std::string> recording_warnings;  // its recording's reader's (datasets only)
 };
 
 struct HandEyeData {

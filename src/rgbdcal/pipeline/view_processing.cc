@@ -91,6 +91,7 @@ ViewData ProcessView(const DatasetView& view, const DatasetConfig& config,
   try {
     auto start = Clock::now();
     const std::unique_ptr<RgbdSource> source = OpenRgbdSource(view.recording);
+    data.recording_warnings = source->warnings();
     RgbdGeometry geometry = source->geometry();
     // rgbdcal.yaml's colour intrinsics replace the recording's everywhere: alignment, PnP, lifting.
     geometry.color_intrinsics =
@@ -597,6 +598,43 @@ std::map<std::string, PoseMethodResult> EstimateSetPoses(
     poses[method].time_ms = MsSince(start);
   }
   return poses;
+}
+
+std::vector<std::string> GroupRecordingWarnings(
+    const std::vector<std::pair<std::string, std::vector<std::string>>>& views) {
+  std::vector<std::string> order;
+  std::map<std::string, std::vector<std::string>> files_of;
+  for (const auto& [file, warnings] : views) {
+    for (const std::string& warning : warnings) {
+      std::vector<std::string>& files = files_of[warning];
+      if (files.empty()) order.push_back(warning);
+      if (files.empty() || files.back() != file) files.push_back(file);
+    }
+  }
+  std::vector<std::string> said;
+  for (const std::string& warning : order) {
+    const std::vector<std::string>& files = files_of[warning];
+    if (files.size() == 1) {
+      said.push_back(files.front() + ": " + warning);
+      continue;
+    }
+    constexpr size_t kNamed = 3;
+    std::string list;
+    for (size_t i = 0; i < std::min(kNamed, files.size()); ++i) {
+      list += (i == 0 ? "" : ", ") + files[i];
+    }
+    if (files.size() > kNamed) list += " and " + std::to_string(files.size() - kNamed) + " more";
+    said.push_back(warning + " (" + std::to_string(files.size()) + " views: " + list + ")");
+  }
+  return said;
+}
+
+std::vector<std::string> GroupRecordingWarnings(const std::vector<ViewData>& views) {
+  std::vector<std::pair<std::string, std::vector<std::string>>> per_view;
+  for (const ViewData& view : views) {
+    per_view.emplace_back(view.file.filename().string(), view.recording_warnings);
+  }
+  return GroupRecordingWarnings(per_view);
 }
 
 }  // namespace rgbdcal::internal

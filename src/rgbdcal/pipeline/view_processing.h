@@ -62,6 +62,9 @@ struct ViewData {
   std::map<std::string, double> timings_ms;
   std::string hash;
   uint64_t bytes = 0;
+  // What the recording's reader warned of (RgbdSource::warnings: a recording read up to where it
+  // was cut, lossy JPEG colour, no stereo baseline, ...).
+  std::vector<std::string> recording_warnings;
   Intrinsics color_intrinsics;  // aligned depth deprojects with them
   // Only with ViewProcessing::icp_voxel_m > 0: the view's cloud for the ICP methods (colour camera
   // frame, the filtered depth when processed, else the raw; voxel-downsampled, coloured).
@@ -90,6 +93,13 @@ std::vector<ViewData> ProcessViews(const std::vector<const DatasetView*>& views,
                                    const DatasetConfig& config, const BoardDetector& detector,
                                    const ViewProcessing& processing, const std::string& what,
                                    int threads, const ProgressOptions& progress);
+
+// The views' recording warnings, each text said once: "cuboid_0_1.bag: W" for one view, "W (12
+// views: cuboid_0_1.bag, cuboid_1_1.bag, cuboid_2_1.bag and 9 more)" for several. In the order
+// first seen; `views` is (file name, its warnings).
+std::vector<std::string> GroupRecordingWarnings(
+    const std::vector<std::pair<std::string, std::vector<std::string>>>& views);
+std::vector<std::string> GroupRecordingWarnings(const std::vector<ViewData>& views);
 
 // When rgbdcal.yaml takes a hand-eye result's tcp_from_cam but not the colour intrinsics it was
 // estimated with (`handeye --intrinsics`), and those differ materially and measurably from the
