@@ -460,6 +460,15 @@ TEST(Ros2Image, AppliesTheRos1ReadersChecks) {
               HasSubstr("unknown image encoding 'jpeg'"));
   EXPECT_THAT(ImageError(HandImage("16UC1", 2, 2, 4, 1, 8)),
               HasSubstr("big-endian 16-bit images are not supported"));
+  EXPECT_THAT(ImageError(HandImage("32FC1", 2, 2, 8, 1, 16)),
+              HasSubstr("big-endian 32-bit images are not supported"));
+  EXPECT_THAT(ImageError(HandImage("32FC1", 2, 2, 7, 0, 14)),
+              HasSubstr("image step 7 is less than width * 4 bytes for 2 pixels"));
+  // Depth in metres: 4 bytes a pixel, read as CV_32FC1 (the reader turns it into millimetres).
+  const std::vector<uint8_t> metres = HandImage("32FC1", 2, 2, 8, 0, 16);
+  const RsImage decoded = DecodeRos2Image(metres.data(), metres.size());
+  EXPECT_EQ(decoded.pixels.type(), CV_32FC1);
+  EXPECT_EQ(decoded.pixels.cols, 2);
   // Big-endian 8-bit data has no byte order to get wrong.
   const std::vector<uint8_t> rgb = HandImage("rgb8", 2, 1, 6, 1, 6);
   EXPECT_EQ(DecodeRos2Image(rgb.data(), rgb.size()).pixels.cols, 2);
