@@ -31,7 +31,8 @@ struct ViewInput {
   std::optional<Intrinsics> intrinsics;
   std::optional<DepthImage> depth_in_color;
   std::optional<size_t> frame;
-  std::string depth_note;  // why depth is not used, if it is not
+  std::string depth_note;             // why depth is not used, if it is not
+  std::vector<std::string> warnings;  // the recording's reader's
 };
 
 bool IsRgbdSource(const fs::path& path) {
@@ -51,6 +52,7 @@ ViewInput ReadInput(const fs::path& path, size_t frame) {
                                  std::to_string(frame) + " is out of range");
     }
     RgbdFrame rgbd = source->ReadFrame(frame);
+    input.warnings = source->warnings();
     input.frame = frame;
     input.color = rgbd.color;
     input.intrinsics = source->geometry().color_intrinsics;
@@ -177,6 +179,7 @@ json ViewJson(const ViewResult& view, const RigSpec& rig, const ViewInput& input
   } else if (!input.depth_note.empty()) {
     result["depth"] = {{"note", input.depth_note}};
   }
+  result["warnings"] = input.warnings;
   return result;
 }
 
@@ -205,6 +208,7 @@ void PrintText(const ViewResult& view, const ViewInput& input, const std::string
     if (!b.reason.empty()) std::printf("             %s\n", b.reason.c_str());
   }
   if (!input.depth_note.empty()) std::printf("  note: %s\n", input.depth_note.c_str());
+  for (const std::string& warning : input.warnings) std::printf("  warning: %s\n", warning.c_str());
 }
 
 }  // namespace

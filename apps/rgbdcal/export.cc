@@ -130,6 +130,9 @@ CommandAction SetupExport(CLI::App& app, const GlobalOptions& globals) {
     }
     if (!writer) throw InputError(source->path(), "recording has no frames");
     const size_t written = writer->Finish();
+    for (const std::string& warning : source->warnings()) {
+      std::fprintf(stderr, "warning: %s\n", warning.c_str());
+    }
     if (!globals.quiet) {
       std::fprintf(stderr, "export: %zu frames of %s -> %s%s%s\n", written, state->input.c_str(),
                    state->out.c_str(), state->align ? ", aligned to colour" : "",

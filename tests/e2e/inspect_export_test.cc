@@ -274,6 +274,16 @@ TEST(Inspect, ShowsCompressedImageTopicsAndDepthInMetres) {
   const ImageFolderSource folder(dir / "out");
   ASSERT_EQ(folder.NumFrames(), 2u);
   EXPECT_EQ(cv::countNonZero(folder.ReadFrame(1).depth.data != frames[1].depth.data), 0);
+  // The recording's warning is said by every command that reads it, even when quiet.
+  EXPECT_THAT(exported.err, HasSubstr("warning: /camera/color/image_raw/compressed: the colour was "
+                                      "recorded as jpeg (lossy)"));
+  const fs::path rig = fs::path(std::getenv("RGBDCAL_SOURCE_DIR")) / "data/rigs/handeye-board.yaml";
+  const CliResult detected =
+      RunCli({"detect", (dir / "jpeg.bag").string(), "--rig", rig.string(), "--json"});
+  ASSERT_EQ(detected.exit_code, 0) << detected.err;
+  const nlohmann::json detection = nlohmann::json::parse(detected.out);
+  ASSERT_EQ(detection["warnings"].size(), 1u);
+  EXPECT_THAT(detection["warnings"][0].get<std::string>(), HasSubstr("recorded as jpeg (lossy)"));
 
   const CliResult simulated =
       RunCli({"simulate", "--scenario", "paper-cuboid", "--sets", "1", "--frames", "1", "--size",
