@@ -1,6 +1,6 @@
 // sensor_msgs/CompressedImage as ROS's image_transport plugins write it, for recordings of a camera
 // driver whose images were recorded compressed (to save the disk: raw 1280x720 colour and depth
-// at 30 fps is 80 MB/s):
+// at 30 fps is 138 MB/s):
 //
 //   <image topic>/compressed       compressed_image_transport: the colour image as JPEG (lossy) or
 //                                  PNG; format "rgb8; jpeg compressed bgr8" (older drivers write
