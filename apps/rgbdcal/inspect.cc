@@ -66,12 +66,13 @@ nlohmann::json InspectJson(const RealSenseBagReader& reader) {
     result["baseline_source"] = info.baseline_source;
     nlohmann::json topics = nlohmann::json::array();
     for (const BagImageTopic& topic : info.image_topics) {
-      topics.push_back({{"topic", topic.topic},
-                        {"encoding", topic.encoding},
-                        {"compression", topic.compression},
-                        {"width", topic.width},
-                        {"height", topic.height},
-                        {"frames", topic.frames},
+      const RosImageTopic& image = topic.image;
+      topics.push_back({{"topic", image.topic},
+                        {"encoding", image.encoding},
+                        {"compression", image.compression},
+                        {"width", image.width},
+                        {"height", image.height},
+                        {"frames", image.frames},
                         {"read_as", topic.read_as},
                         {"not_read_because", topic.not_read_because}});
     }
@@ -136,12 +137,13 @@ void PrintText(const RealSenseBagReader& reader) {
     // Every image topic, and what became of it: why a topic was not chosen is what a user asks.
     std::printf("image topics\n");
     for (const BagImageTopic& topic : info.image_topics) {
-      if (topic.encoding.empty()) {
-        std::printf("  %s\n", topic.topic.c_str());
+      const RosImageTopic& image = topic.image;
+      if (image.encoding.empty()) {
+        std::printf("  %s\n", image.topic.c_str());
       } else {
-        std::printf("  %s  %s %dx%d, %zu frames%s%s\n", topic.topic.c_str(), topic.encoding.c_str(),
-                    topic.width, topic.height, topic.frames, topic.compression.empty() ? "" : ", ",
-                    topic.compression.c_str());
+        std::printf("  %s  %s %dx%d, %zu frames%s%s\n", image.topic.c_str(), image.encoding.c_str(),
+                    image.width, image.height, image.frames, image.compression.empty() ? "" : ", ",
+                    image.compression.c_str());
       }
       if (!topic.read_as.empty()) {
         std::printf("              read as the %s\n", topic.read_as.c_str());

@@ -908,26 +908,20 @@ std::pair<std::string, std::string> RealSenseBagReader::Impl::OpenRosCamera(
     Fail("", e.reason() + "; compressed image topics not read: " + list);
   }
   for (size_t i = 0; i < images.size(); ++i) {
-    const RosImageTopic& image = images[i];
-    BagImageTopic& topic = info.image_topics.emplace_back();
-    topic.topic = image.topic;
-    topic.encoding = image.encoding;
-    topic.compression = image.compression;
-    topic.width = image.width;
-    topic.height = image.height;
-    topic.frames = image.frames;
-    topic.read_as = static_cast<int>(i) == chosen.color   ? "colour"
-                    : static_cast<int>(i) == chosen.depth ? "depth"
-                                                          : "";
-    topic.not_read_because = chosen.not_read_because[i];
+    const std::string read_as = static_cast<int>(i) == chosen.color   ? "colour"
+                                : static_cast<int>(i) == chosen.depth ? "depth"
+                                                                      : "";
+    info.image_topics.push_back({images[i], read_as, chosen.not_read_because[i]});
   }
   for (const Unreadable& unread : unreadable) {
     BagImageTopic& topic = info.image_topics.emplace_back();
-    topic.topic = unread.topic;
+    topic.image.topic = unread.topic;
+    topic.image.image_topic = unread.image_topic;
     topic.not_read_because = "unreadable: " + unread.why;
   }
-  std::sort(info.image_topics.begin(), info.image_topics.end(),
-            [](const BagImageTopic& a, const BagImageTopic& b) { return a.topic < b.topic; });
+  std::sort(
+      info.image_topics.begin(), info.image_topics.end(),
+      [](const BagImageTopic& a, const BagImageTopic& b) { return a.image.topic < b.image.topic; });
   // Said of the images not read some other way only.
   for (const Unreadable& unread : unreadable) {
     if (unread.image_topic != images[static_cast<size_t>(chosen.color)].image_topic &&

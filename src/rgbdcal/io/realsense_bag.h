@@ -25,6 +25,7 @@
 #include <vector>
 
 #include "rgbdcal/geometry/rigid3.h"
+#include "rgbdcal/io/ros_camera_bag.h"
 #include "rgbdcal/sensor/image.h"
 #include "rgbdcal/sensor/intrinsics.h"
 
@@ -72,14 +73,10 @@ struct BagStreamInfo {
   std::string Name() const;  // "Depth_0"
 };
 
-// "ros", "ros2": one image topic of the recording, and what became of it.
+// "ros", "ros2": one image topic of the recording, as its first message describes it (only
+// `topic` and `image_topic` when it is unreadable), and what became of it.
 struct BagImageTopic {
-  std::string topic;
-  std::string encoding;     // as decoded ("bgr8" for a JPEG of rgb8); "" when unreadable
-  std::string compression;  // "" for raw images
-  int width = 0;
-  int height = 0;
-  size_t frames = 0;
+  RosImageTopic image;
   std::string read_as;           // "colour", "depth", or "" when not read
   std::string not_read_because;  // "" when read
 };

@@ -531,13 +531,9 @@ void RosCameraBagWriter::WriteDepth(const DepthImage& depth, uint64_t record_tim
   if (impl.options.depth_encoding == "32FC1") {
     // Metres, NaN where there is no depth (as Gazebo's and ZED's drivers publish).
     THROW_CHECK(depth.data.type() == CV_16UC1) << "depth must be CV_16UC1 millimetres";
-    cv::Mat metres(depth.data.size(), CV_32FC1);
-    for (int v = 0; v < metres.rows; ++v) {
-      for (int u = 0; u < metres.cols; ++u) {
-        const uint16_t mm = depth.data.at<uint16_t>(v, u);
-        metres.at<float>(v, u) = mm == 0 ? NAN : static_cast<float>(mm) / 1000.0f;
-      }
-    }
+    cv::Mat metres;
+    depth.data.convertTo(metres, CV_32FC1, 1e-3);
+    metres.setTo(NAN, depth.data == 0);
     impl.WriteFrame(impl.depth_topic, "raw", impl.depth_frame, intrinsics, metres, CV_32FC1,
                     "32FC1", depth.stamp, record_time_ns, &impl.last_depth_ns, &impl.depth_seq);
     return;

@@ -591,19 +591,19 @@ TEST(RosCameraBag, AnUnreadableCompressedTopicIsAWarningUnlessItsImageIsRead) {
   // Every image topic, by name, with what became of it.
   const std::vector<BagImageTopic>& topics = reader.info().image_topics;
   ASSERT_EQ(topics.size(), 4u);
-  EXPECT_EQ(topics[0].topic, "/cam/aligned_depth_to_color/image_raw");
+  EXPECT_EQ(topics[0].image.topic, "/cam/aligned_depth_to_color/image_raw");
   EXPECT_EQ(topics[0].read_as, "depth");
-  EXPECT_EQ(topics[0].encoding, "16UC1");
-  EXPECT_EQ(topics[0].width, 32);
-  EXPECT_EQ(topics[0].frames, 1u);
-  EXPECT_EQ(topics[1].topic, "/cam/color/image_raw");
+  EXPECT_EQ(topics[0].image.encoding, "16UC1");
+  EXPECT_EQ(topics[0].image.width, 32);
+  EXPECT_EQ(topics[0].image.frames, 1u);
+  EXPECT_EQ(topics[1].image.topic, "/cam/color/image_raw");
   EXPECT_EQ(topics[1].read_as, "colour");
   EXPECT_EQ(topics[1].not_read_because, "");
-  EXPECT_EQ(topics[2].topic, "/cam/color/image_raw/compressedDepth");
+  EXPECT_EQ(topics[2].image.topic, "/cam/color/image_raw/compressedDepth");
   EXPECT_EQ(topics[2].read_as, "");
   EXPECT_THAT(topics[2].not_read_because,
               HasSubstr("unreadable: sensor_msgs/CompressedImage: compressedDepth of 'rgb8'"));
-  EXPECT_EQ(topics[3].topic, "/cam/infra1/image_rect_raw/compressed");
+  EXPECT_EQ(topics[3].image.topic, "/cam/infra1/image_rect_raw/compressed");
   EXPECT_THAT(topics[3].not_read_because, HasSubstr("unreadable: "));
 }
 
