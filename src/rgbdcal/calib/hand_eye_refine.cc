@@ -66,8 +66,8 @@ struct ReprojectionCost {
     residual[1] = T(fy / sigma_px) * (p.y() / p.z() - T(normalized.y()));
     return true;
   }
-  // With the camera estimated, k = (fx, fy, cx, cy, k1, k2, p1, p2, k3): the observed pixel
-  // against the model's projection through k and the lens model `model`.
+  // With the camera estimated, k = (fx, fy, cx, cy, k1, k2, p1, p2, k3, k4, k5, k6): the observed
+  // pixel against the model's projection through k and the lens model `model`.
   template <typename T>
   bool Residual(const Eigen::Matrix<T, 3, 1>& p, const T* k, T* residual) const {
     if (p.z() <= T(1e-6)) return false;
@@ -87,8 +87,9 @@ struct ReprojectionCost {
 };
 
 // The estimated camera's parameter block: fx, fy, cx, cy, then the lens coefficients k1, k2, p1,
-// p2, k3 (sensor/intrinsics.h).
-constexpr int kCameraParameters = 9;
+// p2, k3, k4, k5, k6 (sensor/intrinsics.h).
+constexpr int kCameraParameters = 4 + kLensCoefficients;
+static_assert(kCameraParameters == 12, "the held coefficients below count on k1..k6");
 
 struct ReprojectionWithRobotCost {
   template <typename T>
@@ -338,9 +339,8 @@ HandEyeRefineResult RefineHandEyeReprojection(const std::vector<HandEyePose>& po
       if (!c.pixels.empty() && recorded == nullptr) recorded = &c.intrinsics;
     }
     if (recorded != nullptr) {
-      intrinsics = {recorded->fx,        recorded->fy,        recorded->cx,
-                    recorded->cy,        recorded->coeffs[0], recorded->coeffs[1],
-                    recorded->coeffs[2], recorded->coeffs[3], recorded->coeffs[4]};
+      intrinsics = {recorded->fx, recorded->fy, recorded->cx, recorded->cy};
+      std::copy(recorded->coeffs.begin(), recorded->coeffs.end(), intrinsics.begin() + 4);
       estimated_model = recorded->model;
       if (options.estimate_distortion && estimated_model == DistortionModel::kNone) {
         estimated_model = DistortionModel::kBrownConrady;
@@ -420,9 +420,10 @@ HandEyeRefineResult RefineHandEyeReprojection(const std::vector<HandEyePose>& po
     }
     if (intrinsics_block != nullptr && problem.HasParameterBlock(intrinsics_block)) {
       // The lens coefficients are held as recorded unless estimated; k3 always is (a hand-eye
-      // sequence of one board rarely reaches the image corners where it would show).
-      std::vector<int> held = {8};
-      if (!options.estimate_distortion) held = {4, 5, 6, 7, 8};
+      // sequence of one board rarely reaches the image corners where it would show), and so are
+      // a rational lens's k4..k6 (they trade off against k1..k3 in the numerator).
+      std::vector<int> held = {8, 9, 10, 11};
+      if (!options.estimate_distortion) held = {4, 5, 6, 7, 8, 9, 10, 11};
       problem.SetManifold(intrinsics_block, new ceres::SubsetManifold(kCameraParameters, held));
     }
     return poses_used;
@@ -495,7 +496,7 @@ HandEyeRefineResult RefineHandEyeReprojection(const std::vector<HandEyePose>& po
     refined.cx = intrinsics[2];
     refined.cy = intrinsics[3];
     refined.model = estimated_model;
-    for (int i = 0; i < 5; ++i) refined.coeffs[i] = intrinsics[4 + i];
+    std::copy(intrinsics.begin() + 4, intrinsics.end(), refined.coeffs.begin());
     result.color_intrinsics = refined;
   }
   // Pixel RMS of the refined model (with the robot corrections and intrinsics when estimated).

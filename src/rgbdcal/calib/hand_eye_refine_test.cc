@@ -60,7 +60,7 @@ TEST(HandEyeRefineTest, PoseRefinementPassesOpenCvProtocol) {
 // much in the board's plane, so that the board is seen across the image, not only in its centre.
 struct Lens {
   DistortionModel model = DistortionModel::kNone;
-  std::array<double, 5> coeffs{};
+  std::array<double, kLensCoefficients> coeffs{};
 };
 
 struct CornerScene {

@@ -17,7 +17,7 @@ struct TargetCamera {
   int height = 0;
   float fx = 0, fy = 0, cx = 0, cy = 0;
   DistortionModel model = DistortionModel::kNone;
-  float k1 = 0, k2 = 0, p1 = 0, p2 = 0, k3 = 0;
+  float k1 = 0, k2 = 0, p1 = 0, p2 = 0, k3 = 0, k4 = 0, k5 = 0, k6 = 0;
   bool distorted = false;
 
   explicit TargetCamera(const Intrinsics& intrinsics)
@@ -33,13 +33,17 @@ struct TargetCamera {
         p1(static_cast<float>(intrinsics.coeffs[2])),
         p2(static_cast<float>(intrinsics.coeffs[3])),
         k3(static_cast<float>(intrinsics.coeffs[4])),
+        k4(static_cast<float>(intrinsics.coeffs[5])),
+        k5(static_cast<float>(intrinsics.coeffs[6])),
+        k6(static_cast<float>(intrinsics.coeffs[7])),
         distorted(intrinsics.HasDistortion()) {}
 
   // The lens model of Intrinsics::Distort (realsense.md B, "Project"), in float.
   void Distort(float& x, float& y) const {
     const float r2 = x * x + y * y;
-    const float f = 1 + r2 * (k1 + r2 * (k2 + r2 * k3));
-    if (model == DistortionModel::kBrownConrady) {
+    float f = 1 + r2 * (k1 + r2 * (k2 + r2 * k3));
+    if (model == DistortionModel::kRationalPolynomial) f /= 1 + r2 * (k4 + r2 * (k5 + r2 * k6));
+    if (model == DistortionModel::kBrownConrady || model == DistortionModel::kRationalPolynomial) {
       const float xd = x * f + 2 * p1 * x * y + p2 * (r2 + 2 * x * x);
       const float yd = y * f + 2 * p2 * x * y + p1 * (r2 + 2 * y * y);
       x = xd;

@@ -205,7 +205,13 @@ struct RoundTripCase {
   AlignedDepthValue value;
   bool distorted_color;
   bool distorted_depth;
+  // The distorted streams' lens is an Azure Kinect colour camera's rational_polynomial one.
+  bool rational = false;
 };
+
+// An Azure Kinect colour camera's rational lens (k1, k2, p1, p2, k3, k4, k5, k6 at 1280x720).
+constexpr std::array<double, kLensCoefficients> kRationalLens = {0.5157, -2.6167, 0.0007,  -0.0002,
+                                                                 1.5485, 0.3964,  -2.4426, 1.4748};
 
 class AlignRoundTrip : public ::testing::TestWithParam<RoundTripCase> {};
 
@@ -219,6 +225,12 @@ TEST_P(AlignRoundTrip, FewerThanOnePerMilleOffByMoreThanOnePixel) {
     geometry.color_intrinsics.coeffs = {0.12, -0.25, 0.0012, -0.0008, 0.09};
   if (param.distorted_depth) {
     geometry.depth_intrinsics.coeffs = {0.05, -0.08, 0.0005, 0.0003, 0.01};
+  }
+  for (Intrinsics* lens : {&geometry.color_intrinsics, &geometry.depth_intrinsics}) {
+    if (param.rational && lens->HasDistortion()) {
+      lens->model = DistortionModel::kRationalPolynomial;
+      lens->coeffs = kRationalLens;
+    }
   }
   const Scene scene = BoxesScene();
   RenderOptions render;
@@ -246,7 +258,9 @@ INSTANTIATE_TEST_SUITE_P(
         RoundTripCase{"source_z", AlignedDepthValue::kSourceZ, false, false},
         RoundTripCase{"target_z", AlignedDepthValue::kTargetZ, false, false},
         RoundTripCase{"source_z_distorted_color", AlignedDepthValue::kSourceZ, true, false},
-        RoundTripCase{"target_z_distorted_depth", AlignedDepthValue::kTargetZ, false, true}),
+        RoundTripCase{"target_z_distorted_depth", AlignedDepthValue::kTargetZ, false, true},
+        RoundTripCase{"source_z_rational_color", AlignedDepthValue::kSourceZ, true, false, true},
+        RoundTripCase{"target_z_rational_both", AlignedDepthValue::kTargetZ, true, true, true}),
     [](const auto& info) { return std::string(info.param.name); });
 
 // Every colour pixel that sees, away from occlusion boundaries, a surface the depth camera also

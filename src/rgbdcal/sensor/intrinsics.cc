@@ -17,6 +17,8 @@ std::string_view DistortionModelName(DistortionModel model) {
       return "modified_brown_conrady";
     case DistortionModel::kInverseBrownConrady:
       return "inverse_brown_conrady";
+    case DistortionModel::kRationalPolynomial:
+      return "rational_polynomial";
   }
   return "none";
 }
@@ -31,6 +33,8 @@ std::string_view RealSenseDistortionName(DistortionModel model) {
       return "Modified Brown Conrady";
     case DistortionModel::kInverseBrownConrady:
       return "Inverse Brown Conrady";
+    case DistortionModel::kRationalPolynomial:
+      return "";
   }
   return "None";
 }
@@ -38,8 +42,12 @@ std::string_view RealSenseDistortionName(DistortionModel model) {
 std::optional<DistortionModel> ParseDistortionModel(std::string_view name) {
   for (DistortionModel model :
        {DistortionModel::kNone, DistortionModel::kBrownConrady,
-        DistortionModel::kModifiedBrownConrady, DistortionModel::kInverseBrownConrady}) {
-    if (name == DistortionModelName(model) || name == RealSenseDistortionName(model)) return model;
+        DistortionModel::kModifiedBrownConrady, DistortionModel::kInverseBrownConrady,
+        DistortionModel::kRationalPolynomial}) {
+    const std::string_view sdk_name = RealSenseDistortionName(model);
+    if (name == DistortionModelName(model) || (!sdk_name.empty() && name == sdk_name)) {
+      return model;
+    }
   }
   return std::nullopt;
 }
@@ -57,6 +65,31 @@ bool Intrinsics::IsValid(std::string* why) const {
   for (double c : coeffs) {
     if (!std::isfinite(c)) return fail("distortion coefficients must be finite");
   }
+  if (model != DistortionModel::kRationalPolynomial &&
+      (coeffs[5] != 0 || coeffs[6] != 0 || coeffs[7] != 0)) {
+    return fail("k4, k5 and k6 belong to the rational_polynomial lens model only");
+  }
+  if (model == DistortionModel::kRationalPolynomial && HasDistortion()) {
+    // Walk the image's border (where a lens bends most): every pixel there must deproject to a
+    // ray that projects back onto it, with the denominator positive along the way.
+    constexpr int kSteps = 32;
+    for (int i = 0; i <= kSteps; ++i) {
+      const double s = static_cast<double>(i) / kSteps;
+      const double w = width - 1, h = height - 1;
+      for (const Eigen::Vector2d& pixel : {Eigen::Vector2d(s * w, 0), Eigen::Vector2d(s * w, h),
+                                           Eigen::Vector2d(0, s * h), Eigen::Vector2d(w, s * h)}) {
+        const Eigen::Vector2d ray =
+            Undistort(Eigen::Vector2d((pixel.x() - cx) / fx, (pixel.y() - cy) / fy));
+        const double r2 = ray.squaredNorm();
+        const double denominator = 1 + r2 * (coeffs[5] + r2 * (coeffs[6] + r2 * coeffs[7]));
+        const Eigen::Vector2d back = Distort(ray);
+        const Eigen::Vector2d there(back.x() * fx + cx, back.y() * fy + cy);
+        if (!(denominator > 0) || !((there - pixel).norm() < 1e-6)) {
+          return fail("the rational_polynomial lens is not invertible over the image");
+        }
+      }
+    }
+  }
   return true;
 }
 
@@ -72,16 +105,24 @@ namespace {
 
 // The distortion of `undistorted` and, when `jacobian` is given, its derivative with respect to
 // the undistorted point (analytic, so Newton's method below needs one evaluation per step).
-Eigen::Vector2d DistortWithJacobian(DistortionModel model, const std::array<double, 5>& coeffs,
+Eigen::Vector2d DistortWithJacobian(DistortionModel model,
+                                    const std::array<double, kLensCoefficients>& coeffs,
                                     const Eigen::Vector2d& undistorted, Eigen::Matrix2d* jacobian) {
   const double k1 = coeffs[0], k2 = coeffs[1], p1 = coeffs[2], p2 = coeffs[3], k3 = coeffs[4];
   const double x = undistorted.x(), y = undistorted.y();
   const double r2 = x * x + y * y;
-  const double f = 1 + r2 * (k1 + r2 * (k2 + r2 * k3));
+  double f = 1 + r2 * (k1 + r2 * (k2 + r2 * k3));
   // Derivatives of the radial factor f(r2) along x and y (dr2/dx = 2x).
-  const double df_dr2 = k1 + r2 * (2 * k2 + 3 * k3 * r2);
+  double df_dr2 = k1 + r2 * (2 * k2 + 3 * k3 * r2);
+  if (model == DistortionModel::kRationalPolynomial) {
+    // f = n / d: f' = (n' - f d') / d.
+    const double k4 = coeffs[5], k5 = coeffs[6], k6 = coeffs[7];
+    const double d = 1 + r2 * (k4 + r2 * (k5 + r2 * k6));
+    f /= d;
+    df_dr2 = (df_dr2 - f * (k4 + r2 * (2 * k5 + 3 * k6 * r2))) / d;
+  }
   const double df_dx = 2 * x * df_dr2, df_dy = 2 * y * df_dr2;
-  if (model == DistortionModel::kBrownConrady) {
+  if (model == DistortionModel::kBrownConrady || model == DistortionModel::kRationalPolynomial) {
     if (jacobian) {
       *jacobian << f + x * df_dx + 2 * p1 * y + 6 * p2 * x, x * df_dy + 2 * p1 * x + 2 * p2 * y,
           y * df_dx + 2 * p2 * y + 2 * p1 * x, f + y * df_dy + 2 * p2 * x + 6 * p1 * y;

@@ -4,14 +4,20 @@
 // Pixel convention: the centre of pixel (u, v) is at (u, v); the pixel covers [u-0.5, u+0.5].
 // u grows to the right (columns), v downwards (rows). Camera frame: x right, y down, z forward.
 //
-// Models (coefficients k1, k2, p1, p2, k3 as RealSense stores them, coeffs[0..4]); with x = X/Z,
-// y = Y/Z, r2 = x^2 + y^2 and f = 1 + k1 r2 + k2 r2^2 + k3 r2^3:
+// Models (coefficients k1, k2, p1, p2, k3, k4, k5, k6 in coeffs[0..7], the order of RealSense,
+// OpenCV and ROS; k4..k6 belong to kRationalPolynomial alone and are zero for every other model);
+// with x = X/Z, y = Y/Z, r2 = x^2 + y^2 and f = 1 + k1 r2 + k2 r2^2 + k3 r2^3:
 //  - kNone: pinhole, u = fx x + cx.
 //  - kBrownConrady: x_d = x f + 2 p1 x y + p2 (r2 + 2 x^2), y_d = y f + 2 p2 x y + p1 (r2 + 2 y^2).
-//    D400 depth and infrared streams use it with all-zero coefficients (they are rectified).
+//    OpenCV's and ROS's plumb_bob. D400 depth and infrared streams use it with all-zero
+//    coefficients (they are rectified).
 //  - kModifiedBrownConrady and kInverseBrownConrady: the tangential terms act on the radially
 //    scaled (x f, y f), with r2 still from the undistorted point. D400 colour uses
 //    kInverseBrownConrady.
+//  - kRationalPolynomial: kBrownConrady with f = (1 + k1 r2 + k2 r2^2 + k3 r2^3) /
+//    (1 + k4 r2 + k5 r2^2 + k6 r2^3): OpenCV's CALIB_RATIONAL_MODEL and ROS's
+//    rational_polynomial, what Azure Kinect and Orbbec Femto drivers publish. The RealSense SDK
+//    has no such model.
 // Project applies the model forward; Deproject inverts it. The SDK inverts with 10 fixed-point
 // iterations; we iterate Newton's method to convergence, so Project(Deproject(p)) == p to ~1e-9 px
 // (the SDK's answer differs from ours by far less than a pixel for the small coefficients cameras
@@ -31,28 +37,37 @@ enum class DistortionModel {
   kBrownConrady,
   kModifiedBrownConrady,
   kInverseBrownConrady,
+  kRationalPolynomial,
 };
 
 // Our spelling in JSON and on the command line: none, brown_conrady, modified_brown_conrady,
-// inverse_brown_conrady.
+// inverse_brown_conrady, rational_polynomial.
 std::string_view DistortionModelName(DistortionModel model);
 // The RealSense SDK's spelling in camera_info (rs2_distortion_to_string): "None", "Brown Conrady",
-// "Modified Brown Conrady", "Inverse Brown Conrady".
+// "Modified Brown Conrady", "Inverse Brown Conrady"; "" for kRationalPolynomial (not an SDK
+// model).
 std::string_view RealSenseDistortionName(DistortionModel model);
 // Accepts either spelling; nullopt for anything else.
 std::optional<DistortionModel> ParseDistortionModel(std::string_view name);
 
+// The number of lens coefficients Intrinsics holds (k1, k2, p1, p2, k3, k4, k5, k6).
+inline constexpr int kLensCoefficients = 8;
+
 // The lens model on normalised image coordinates (x = X/Z, y = Y/Z) with the coefficients k1, k2,
-// p1, p2, k3 in `coeffs`, for any scalar type (Ceres' Jets too, so that the coefficients can be
-// estimated). Intrinsics::Distort is this with its own model and coefficients.
+// p1, p2, k3, k4, k5, k6 in `coeffs` (kLensCoefficients values; only kRationalPolynomial reads the
+// last three), for any scalar type (Ceres' Jets too, so that the coefficients can be estimated).
+// Intrinsics::Distort is this with its own model and coefficients.
 template <typename T>
 Eigen::Matrix<T, 2, 1> DistortNormalized(DistortionModel model, const T* coeffs, const T& x,
                                          const T& y) {
   if (model == DistortionModel::kNone) return {x, y};
   const T &k1 = coeffs[0], &k2 = coeffs[1], &p1 = coeffs[2], &p2 = coeffs[3], &k3 = coeffs[4];
   const T r2 = x * x + y * y;
-  const T f = T(1) + r2 * (k1 + r2 * (k2 + r2 * k3));
-  if (model == DistortionModel::kBrownConrady) {
+  T f = T(1) + r2 * (k1 + r2 * (k2 + r2 * k3));
+  if (model == DistortionModel::kRationalPolynomial) {
+    f /= T(1) + r2 * (coeffs[5] + r2 * (coeffs[6] + r2 * coeffs[7]));
+  }
+  if (model == DistortionModel::kBrownConrady || model == DistortionModel::kRationalPolynomial) {
     return {x * f + T(2) * p1 * x * y + p2 * (r2 + T(2) * x * x),
             y * f + T(2) * p2 * x * y + p1 * (r2 + T(2) * y * y)};
   }
@@ -70,10 +85,13 @@ struct Intrinsics {
   double cx = 0;  // principal point, pixels (RealSense ppx, ppy)
   double cy = 0;
   DistortionModel model = DistortionModel::kNone;
-  std::array<double, 5> coeffs{};  // k1, k2, p1, p2, k3
+  std::array<double, kLensCoefficients> coeffs{};  // k1, k2, p1, p2, k3, k4, k5, k6
 
   // True if the values describe a usable camera; otherwise false and, if `why` is given, the
-  // reason.
+  // reason. Besides sizes and finite values: k4..k6 must be zero unless the model is
+  // kRationalPolynomial, and a rational lens must be invertible over the image (its denominator
+  // positive and Deproject finding every border pixel's ray), since its coefficients are large
+  // and cancel, and a mistyped one folds the image over.
   bool IsValid(std::string* why = nullptr) const;
   // True unless the model is kNone or every coefficient is zero.
   bool HasDistortion() const;

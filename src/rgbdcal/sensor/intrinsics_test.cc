@@ -3,11 +3,13 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <opencv2/calib3d.hpp>
+#include <vector>
 
 namespace rgbdcal {
 namespace {
 
-Intrinsics D415Color(DistortionModel model, std::array<double, 5> coeffs) {
+Intrinsics D415Color(DistortionModel model, std::array<double, kLensCoefficients> coeffs) {
   Intrinsics intrinsics;
   intrinsics.width = 1280;
   intrinsics.height = 720;
@@ -21,12 +23,22 @@ Intrinsics D415Color(DistortionModel model, std::array<double, 5> coeffs) {
 }
 
 // Coefficients of the size colour lenses have (a few per cent of radial distortion at the corners).
-constexpr std::array<double, 5> kLensCoeffs = {0.12, -0.25, 0.0012, -0.0008, 0.09};
+constexpr std::array<double, kLensCoefficients> kLensCoeffs = {0.12, -0.25, 0.0012, -0.0008, 0.09};
+
+// A rational lens of an Azure Kinect's colour camera (its calibration's k1..k6 and p1, p2 at
+// 1280x720): large coefficients whose numerator and denominator nearly cancel.
+constexpr std::array<double, kLensCoefficients> kRationalCoeffs = {
+    0.5157, -2.6167, 0.0007, -0.0002, 1.5485, 0.3964, -2.4426, 1.4748};
+
+// The coefficients a model is tested with.
+std::array<double, kLensCoefficients> CoeffsFor(DistortionModel model) {
+  return model == DistortionModel::kRationalPolynomial ? kRationalCoeffs : kLensCoeffs;
+}
 
 class RoundTrip : public ::testing::TestWithParam<DistortionModel> {};
 
 TEST_P(RoundTrip, ProjectOfDeprojectIsIdentityOverTheFullImage) {
-  const Intrinsics intrinsics = D415Color(GetParam(), kLensCoeffs);
+  const Intrinsics intrinsics = D415Color(GetParam(), CoeffsFor(GetParam()));
   double worst_px = 0;
   // Every 4th pixel of the image including all borders and corners, at several depths.
   for (int v = 0; v < intrinsics.height; v += (v + 4 < intrinsics.height ? 4 : 1)) {
@@ -43,7 +55,7 @@ TEST_P(RoundTrip, ProjectOfDeprojectIsIdentityOverTheFullImage) {
 }
 
 TEST_P(RoundTrip, DeprojectOfProjectIsIdentity) {
-  const Intrinsics intrinsics = D415Color(GetParam(), kLensCoeffs);
+  const Intrinsics intrinsics = D415Color(GetParam(), CoeffsFor(GetParam()));
   for (double x = -0.6; x <= 0.6; x += 0.05) {
     for (double y = -0.35; y <= 0.35; y += 0.05) {
       const Eigen::Vector3d point(x, y, 1.0);
@@ -53,7 +65,7 @@ TEST_P(RoundTrip, DeprojectOfProjectIsIdentity) {
 }
 
 TEST_P(RoundTrip, JacobianMatchesCentralDifferences) {
-  const Intrinsics intrinsics = D415Color(GetParam(), kLensCoeffs);
+  const Intrinsics intrinsics = D415Color(GetParam(), CoeffsFor(GetParam()));
   constexpr double kStep = 1e-6;
   for (double x = -0.7; x <= 0.7; x += 0.1) {
     for (double y = -0.4; y <= 0.4; y += 0.1) {
@@ -75,7 +87,8 @@ TEST_P(RoundTrip, JacobianMatchesCentralDifferences) {
 INSTANTIATE_TEST_SUITE_P(AllModels, RoundTrip,
                          ::testing::Values(DistortionModel::kNone, DistortionModel::kBrownConrady,
                                            DistortionModel::kModifiedBrownConrady,
-                                           DistortionModel::kInverseBrownConrady),
+                                           DistortionModel::kInverseBrownConrady,
+                                           DistortionModel::kRationalPolynomial),
                          [](const auto& info) {
                            return std::string(DistortionModelName(info.param));
                          });
@@ -96,7 +109,7 @@ TEST(Intrinsics, ModelsDifferOnlyInTheTangentialTerm) {
   // r2 = 0.13, f = 1.013. Brown: x_d = 0.3039 + 2*0.01*0.3*(-0.2) = 0.3027,
   // y_d = -0.2026 + 0.01*(0.13 + 0.08) = -0.2005. Modified: xs = 0.3039, ys = -0.2026,
   // x_d = 0.3039 + 2*0.01*0.3039*(-0.2026) = 0.302668..., y_d = -0.2026 + 0.01*(0.13 + 2*0.2026^2).
-  const std::array<double, 5> coeffs = {0.1, 0, 0.01, 0, 0};
+  const std::array<double, kLensCoefficients> coeffs = {0.1, 0, 0.01, 0, 0};
   const Eigen::Vector2d brown =
       D415Color(DistortionModel::kBrownConrady, coeffs).Distort({0.3, -0.2});
   EXPECT_NEAR(brown.x(), 0.3027, 1e-12);
@@ -109,6 +122,81 @@ TEST(Intrinsics, ModelsDifferOnlyInTheTangentialTerm) {
             Eigen::Vector2d(0.3, -0.2));
 }
 
+// OpenCV's projectPoints with eight coefficients is its rational model (CALIB_RATIONAL_MODEL),
+// and with five its plumb_bob: ours must put every point where OpenCV does.
+TEST(Intrinsics, RationalAndBrownConradyProjectAsOpenCv) {
+  for (const DistortionModel model :
+       {DistortionModel::kBrownConrady, DistortionModel::kRationalPolynomial}) {
+    const Intrinsics intrinsics = D415Color(model, CoeffsFor(model));
+    const cv::Matx33d camera(intrinsics.fx, 0, intrinsics.cx, 0, intrinsics.fy, intrinsics.cy, 0, 0,
+                             1);
+    const int count = model == DistortionModel::kRationalPolynomial ? 8 : 5;
+    const std::vector<double> coeffs(intrinsics.coeffs.begin(), intrinsics.coeffs.begin() + count);
+    std::vector<cv::Point3d> points;
+    for (double x = -0.7; x <= 0.7; x += 0.05) {
+      for (double y = -0.4; y <= 0.4; y += 0.05) points.emplace_back(x * 1.5, y * 1.5, 1.5);
+    }
+    std::vector<cv::Point2d> pixels;
+    cv::projectPoints(points, cv::Vec3d(0, 0, 0), cv::Vec3d(0, 0, 0), camera, coeffs, pixels);
+    double worst_px = 0;
+    for (size_t i = 0; i < points.size(); ++i) {
+      const Eigen::Vector2d ours =
+          intrinsics.Project(Eigen::Vector3d(points[i].x, points[i].y, points[i].z));
+      worst_px = std::max(worst_px, (ours - Eigen::Vector2d(pixels[i].x, pixels[i].y)).norm());
+    }
+    EXPECT_LT(worst_px, 1e-9) << DistortionModelName(model);
+  }
+}
+
+// With k4..k6 zero the rational model is Brown-Conrady (ROS's plumb_bob), to the last bit.
+TEST(Intrinsics, RationalWithoutADenominatorIsBrownConrady) {
+  const Intrinsics brown = D415Color(DistortionModel::kBrownConrady, kLensCoeffs);
+  const Intrinsics rational = D415Color(DistortionModel::kRationalPolynomial, kLensCoeffs);
+  for (double x = -0.7; x <= 0.7; x += 0.1) {
+    for (double y = -0.4; y <= 0.4; y += 0.1) {
+      EXPECT_EQ(rational.Distort({x, y}), brown.Distort({x, y}));
+      EXPECT_EQ(rational.DistortJacobian({x, y}), brown.DistortJacobian({x, y}));
+    }
+  }
+  // The denominator acts: k4 = 0.1 divides the radial factor by 1 + 0.1 r2 (hand-computed at
+  // x = 0.3, y = -0.2 with k1 = 0.1 only: r2 = 0.13, f = 1.013 / 1.013 = 1).
+  const Intrinsics divided =
+      D415Color(DistortionModel::kRationalPolynomial, {0.1, 0, 0, 0, 0, 0.1, 0, 0});
+  EXPECT_NEAR((divided.Distort({0.3, -0.2}) - Eigen::Vector2d(0.3, -0.2)).norm(), 0, 1e-15);
+}
+
+TEST(Intrinsics, RationalLensMustBeInvertibleAndOnlyRationalHasK4ToK6) {
+  std::string why;
+  EXPECT_TRUE(D415Color(DistortionModel::kRationalPolynomial, kRationalCoeffs).IsValid(&why))
+      << why;
+  // k4..k6 with another model: refused, whichever of the three.
+  for (int i = 5; i < kLensCoefficients; ++i) {
+    std::array<double, kLensCoefficients> coeffs = kLensCoeffs;
+    coeffs[i] = 0.01;
+    for (DistortionModel model : {DistortionModel::kNone, DistortionModel::kBrownConrady,
+                                  DistortionModel::kInverseBrownConrady}) {
+      EXPECT_FALSE(D415Color(model, coeffs).IsValid(&why)) << i;
+      EXPECT_NE(why.find("k4, k5 and k6 belong to the rational_polynomial lens model only"),
+                std::string::npos)
+          << why;
+    }
+    EXPECT_TRUE(D415Color(DistortionModel::kRationalPolynomial, coeffs).IsValid());
+  }
+  // k4 = 9: x / (1 + 9 r2) never grows past 1/6 (at r = 1/3), so the image's corners (r about
+  // 0.8) have no ray: refused.
+  EXPECT_FALSE(
+      D415Color(DistortionModel::kRationalPolynomial, {0, 0, 0, 0, 0, 9, 0, 0}).IsValid(&why));
+  EXPECT_EQ(why, "the rational_polynomial lens is not invertible over the image");
+  // A denominator through zero inside the image (1 - 3 r2 at r2 = 1/3): refused.
+  EXPECT_FALSE(
+      D415Color(DistortionModel::kRationalPolynomial, {0, 0, 0, 0, 0, -3, 0, 0}).IsValid(&why));
+  EXPECT_EQ(why, "the rational_polynomial lens is not invertible over the image");
+  // A mistyped sign on an Azure Kinect's k5 folds the image over.
+  std::array<double, kLensCoefficients> mistyped = kRationalCoeffs;
+  mistyped[6] = -mistyped[6];
+  EXPECT_FALSE(D415Color(DistortionModel::kRationalPolynomial, mistyped).IsValid(&why));
+}
+
 TEST(Intrinsics, ModelNamesRoundTripInBothSpellings) {
   for (DistortionModel model :
        {DistortionModel::kNone, DistortionModel::kBrownConrady,
@@ -119,6 +207,12 @@ TEST(Intrinsics, ModelNamesRoundTripInBothSpellings) {
   EXPECT_EQ(RealSenseDistortionName(DistortionModel::kInverseBrownConrady),
             "Inverse Brown Conrady");
   EXPECT_FALSE(ParseDistortionModel("Kannala Brandt4").has_value());
+  // The rational model is ours and ROS's, not the SDK's: it has no SDK spelling, and an empty
+  // name is no model.
+  EXPECT_EQ(DistortionModelName(DistortionModel::kRationalPolynomial), "rational_polynomial");
+  EXPECT_EQ(ParseDistortionModel("rational_polynomial"), DistortionModel::kRationalPolynomial);
+  EXPECT_EQ(RealSenseDistortionName(DistortionModel::kRationalPolynomial), "");
+  EXPECT_FALSE(ParseDistortionModel("").has_value());
 }
 
 TEST(Intrinsics, ValidityNamesTheProblem) {

@@ -44,8 +44,8 @@ TEST(BoardPose, PnpRecoversExactPoses) {
                                       DistortionModel::kInverseBrownConrady}) {
     k.model = model;
     k.coeffs = model == DistortionModel::kNone
-                   ? std::array<double, 5>{}
-                   : std::array<double, 5>{0.1, -0.2, 0.001, 0.002, 0.05};
+                   ? std::array<double, kLensCoefficients>{}
+                   : std::array<double, kLensCoefficients>{0.1, -0.2, 0.001, 0.002, 0.05};
     const Rigid3d truth = testing::LookAtBoard(board, 1.0, 30, -20, 10, {0.1, 0.05});
     const Correspondences c = Project(board, truth, k);
     const BoardPose pose = EstimatePosePnp(c.pixels, c.points, k);
