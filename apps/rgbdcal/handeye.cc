@@ -59,9 +59,10 @@ void PrintText(const HandEyeCalibration& calibration, const HandEyeData& data) {
         const std::array<double, 5>& sd = r.color_distortion_std;
         std::printf(
             "  lens (%s): k1 %.5f +- %.5f, k2 %.5f +- %.5f, p1 %.6f +- %.6f, p2 %.6f +- %.6f, k3 "
-            "%.5f (held); up to %.2f px from the recording's\n",
+            "%.5f (held)%s; up to %.2f px from the recording's\n",
             std::string(DistortionModelName(k.model)).c_str(), k.coeffs[0], sd[0], k.coeffs[1],
             sd[1], k.coeffs[2], sd[2], k.coeffs[3], sd[3], k.coeffs[4],
+            k.model == DistortionModel::kRationalPolynomial ? ", k4 k5 k6 held" : "",
             LensModelDifferencePx(k, recorded));
       }
       std::printf(

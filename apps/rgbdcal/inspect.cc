@@ -120,9 +120,16 @@ void PrintText(const RealSenseBagReader& reader) {
       std::printf("              %s%s%s\n", stream.data_topic.c_str(),
                   stream.compression.empty() ? "" : ", compressed: ", stream.compression.c_str());
     }
-    std::printf("              fx %.3f fy %.3f cx %.3f cy %.3f, %s [%g %g %g %g %g]\n", k.fx, k.fy,
-                k.cx, k.cy, std::string(DistortionModelName(k.model)).c_str(), k.coeffs[0],
-                k.coeffs[1], k.coeffs[2], k.coeffs[3], k.coeffs[4]);
+    // k1 k2 p1 p2 k3, and a rational lens's k4 k5 k6.
+    std::string lens;
+    const int count = k.model == DistortionModel::kRationalPolynomial ? kLensCoefficients : 5;
+    for (int i = 0; i < count; ++i) {
+      char number[32];
+      std::snprintf(number, sizeof(number), "%s%g", i > 0 ? " " : "", k.coeffs[i]);
+      lens += number;
+    }
+    std::printf("              fx %.3f fy %.3f cx %.3f cy %.3f, %s [%s]\n", k.fx, k.fy, k.cx, k.cy,
+                std::string(DistortionModelName(k.model)).c_str(), lens.c_str());
   }
   if (reader.FindStream(StreamType::kDepth) && reader.FindStream(StreamType::kColor)) {
     const Rigid3d color_from_depth = reader.Geometry().color_from_depth;

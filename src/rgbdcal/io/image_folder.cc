@@ -92,6 +92,9 @@ void CheckPngSize(const fs::path& file, const Intrinsics& intrinsics) {
 }  // namespace
 
 json IntrinsicsToJson(const Intrinsics& intrinsics) {
+  // Five coefficients unless the model has eight, so that files stay what they were.
+  const size_t count = intrinsics.model == DistortionModel::kRationalPolynomial ? 8 : 5;
+  const std::vector<double> coeffs(intrinsics.coeffs.begin(), intrinsics.coeffs.begin() + count);
   return {{"width", intrinsics.width},
           {"height", intrinsics.height},
           {"fx", intrinsics.fx},
@@ -99,7 +102,7 @@ json IntrinsicsToJson(const Intrinsics& intrinsics) {
           {"cx", intrinsics.cx},
           {"cy", intrinsics.cy},
           {"model", std::string(DistortionModelName(intrinsics.model))},
-          {"coeffs", intrinsics.coeffs}};
+          {"coeffs", coeffs}};
 }
 
 Intrinsics IntrinsicsFromJson(const json& object, const fs::path& file, const std::string& key) {
@@ -127,11 +130,14 @@ Intrinsics IntrinsicsFromJson(const json& object, const fs::path& file, const st
   const std::optional<DistortionModel> parsed = ParseDistortionModel(model.get<std::string>());
   if (!parsed) {
     Fail(file, "'" + key + ".model' is '" + model.get<std::string>() +
-                   "'; expected none, brown_conrady, modified_brown_conrady or "
-                   "inverse_brown_conrady");
+                   "'; expected none, brown_conrady, modified_brown_conrady, "
+                   "inverse_brown_conrady or rational_polynomial");
   }
   intrinsics.model = *parsed;
-  const std::vector<double> coeffs = RequireNumbers(object, "coeffs", 5, file, key);
+  // k1 k2 p1 p2 k3, and k4 k5 k6 for the rational model.
+  const std::vector<double> coeffs =
+      RequireNumbers(object, "coeffs",
+                     intrinsics.model == DistortionModel::kRationalPolynomial ? 8 : 5, file, key);
   std::copy(coeffs.begin(), coeffs.end(), intrinsics.coeffs.begin());
   std::string why;
   if (!intrinsics.IsValid(&why)) Fail(file, "'" + key + "': " + why);

@@ -8,8 +8,9 @@
 //   DIR/color_NNNN.png    8-bit colour (3 channels), N = 0000, 0001, ...
 //   DIR/depth_NNNN.png    16-bit single channel, value * depth_units = metres along Z; 0 = no data
 //
-// `model` is none | brown_conrady | modified_brown_conrady | inverse_brown_conrady (the RealSense
-// spellings are accepted too), `coeffs` k1 k2 p1 p2 k3. When aligned_to_color is true, depth has
+// `model` is none | brown_conrady | modified_brown_conrady | inverse_brown_conrady |
+// rational_polynomial (the RealSense spellings are accepted too), `coeffs` k1 k2 p1 p2 k3, and
+// k4 k5 k6 after them for rational_polynomial (8 numbers). When aligned_to_color is true, depth has
 // the colour intrinsics and color_from_depth is the identity. The keys are those of `inspect
 // --json`.
 #pragma once

@@ -78,6 +78,44 @@ TEST(ImageFolder, IntrinsicsJsonHasTheDocumentedKeys) {
   EXPECT_EQ(json["color_from_depth"]["rotation_xyzw"].size(), 4u);
 }
 
+// A rational lens (Azure Kinect, Orbbec Femto) has eight coefficients in the file; every other
+// model keeps five, so files written before it read as they did.
+TEST(ImageFolder, RationalLensRoundTripsWithEightCoefficients) {
+  ImageFolderMetadata metadata = Metadata();
+  Intrinsics& color = metadata.geometry.color_intrinsics;
+  color.width = 1280;
+  color.height = 720;
+  color.fx = 605.2;
+  color.fy = 604.9;
+  color.cx = 638.1;
+  color.cy = 366.4;
+  color.model = DistortionModel::kRationalPolynomial;
+  color.coeffs = {0.5157, -2.6167, 0.0007, -0.0002, 1.5485, 0.3964, -2.4426, 1.4748};
+  const nlohmann::json json = nlohmann::json::parse(IntrinsicsJsonText(metadata));
+  EXPECT_EQ(json["color"]["model"], "rational_polynomial");
+  EXPECT_EQ(json["color"]["coeffs"].size(), 8u);
+  EXPECT_EQ(json["depth"]["coeffs"].size(), 5u);
+  EXPECT_EQ(ParseIntrinsicsJson(json.dump(), "intrinsics.json").geometry.color_intrinsics, color);
+  EXPECT_EQ(ParseColorIntrinsicsJson(IntrinsicsToJson(color).dump(), "color.json"), color);
+  // Five numbers for the rational model, eight for another: the count names the model's.
+  nlohmann::json short_lens = json;
+  short_lens["color"]["coeffs"] = {0.5, -2.6, 0, 0, 1.5};
+  EXPECT_THAT([&] { ParseIntrinsicsJson(short_lens.dump(), "intrinsics.json"); },
+              ::testing::ThrowsMessage<InputError>(
+                  HasSubstr("'color.coeffs' must be an array of 8 numbers")));
+  nlohmann::json long_lens = json;
+  long_lens["color"]["model"] = "brown_conrady";
+  EXPECT_THAT([&] { ParseIntrinsicsJson(long_lens.dump(), "intrinsics.json"); },
+              ::testing::ThrowsMessage<InputError>(
+                  HasSubstr("'color.coeffs' must be an array of 5 numbers")));
+  // A lens that folds the image over (k4's sign flipped to -3) is refused with the reason.
+  nlohmann::json folded = json;
+  folded["color"]["coeffs"] = {0, 0, 0, 0, 0, -3, 0, 0};
+  EXPECT_THAT([&] { ParseIntrinsicsJson(folded.dump(), "intrinsics.json"); },
+              ::testing::ThrowsMessage<InputError>(
+                  HasSubstr("the rational_polynomial lens is not invertible over the image")));
+}
+
 class ImageFolderBadInput : public ::testing::Test {
  protected:
   void SetUp() override {

@@ -636,11 +636,11 @@ void HandEyeSection(std::ostream& out, const json& handeye) {
       out << ".</p>";
       // And the lens, when it was estimated too (handeye --distortion).
       if (refined.contains("color_distortion_std") && k.contains("coeffs") &&
-          k["coeffs"].is_array() && k["coeffs"].size() == 5) {
+          k["coeffs"].is_array() && (k["coeffs"].size() == 5 || k["coeffs"].size() == 8)) {
         const json& sd = refined["color_distortion_std"];
-        const char* names[5] = {"k1", "k2", "p1", "p2", "k3"};
+        const char* names[8] = {"k1", "k2", "p1", "p2", "k3", "k4", "k5", "k6"};
         out << "<p>Lens (" << Escape(Str(k, "model", "?")) << "):";
-        for (int i = 0; i < 5; ++i) {
+        for (int i = 0; i < static_cast<int>(k["coeffs"].size()); ++i) {
           const double value = k["coeffs"][i].is_number() ? k["coeffs"][i].get<double>() : 0.0;
           out << (i > 0 ? ", " : " ") << names[i] << " " << Num(value, 5);
           const double sigma = Dbl(sd, names[i]);
