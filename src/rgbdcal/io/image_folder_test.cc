@@ -108,9 +108,10 @@ TEST(ImageFolder, RationalLensRoundTripsWithEightCoefficients) {
   EXPECT_THAT([&] { ParseIntrinsicsJson(long_lens.dump(), "intrinsics.json"); },
               ::testing::ThrowsMessage<InputError>(
                   HasSubstr("'color.coeffs' must be an array of 5 numbers")));
-  // A lens that folds the image over (k4's sign flipped to -3) is refused with the reason.
+  // A lens that folds the image over (x / (1 + 9 r2) never reaches its corners) is refused with
+  // the reason.
   nlohmann::json folded = json;
-  folded["color"]["coeffs"] = {0, 0, 0, 0, 0, -3, 0, 0};
+  folded["color"]["coeffs"] = {0, 0, 0, 0, 0, 9, 0, 0};
   EXPECT_THAT([&] { ParseIntrinsicsJson(folded.dump(), "intrinsics.json"); },
               ::testing::ThrowsMessage<InputError>(
                   HasSubstr("the rational_polynomial lens is not invertible over the image")));

@@ -157,22 +157,75 @@ Eigen::Matrix2d Intrinsics::DistortJacobian(const Eigen::Vector2d& undistorted) 
   return jacobian;
 }
 
-Eigen::Vector2d Intrinsics::Undistort(const Eigen::Vector2d& distorted) const {
-  if (!HasDistortion()) return distorted;
-  // Newton's method on Distort(x) = distorted with the analytic Jacobian (a closed-form 2x2
-  // solve); starts at the distorted point, which is the exact answer for zero distortion.
-  Eigen::Vector2d x = distorted;
+namespace {
+
+// The radial factor f(r2) of `model` (Brown-Conrady's polynomial, or the rational model's ratio)
+// and, in `denominator`, the rational model's denominator (1 for the others).
+double RadialFactor(DistortionModel model, const std::array<double, kLensCoefficients>& c,
+                    double r2, double* denominator) {
+  *denominator = model == DistortionModel::kRationalPolynomial
+                     ? 1 + r2 * (c[5] + r2 * (c[6] + r2 * c[7]))
+                     : 1.0;
+  return (1 + r2 * (c[0] + r2 * (c[1] + r2 * c[4]))) / *denominator;
+}
+
+// Newton's method on Distort(x) = distorted with the analytic Jacobian (a closed-form 2x2 solve)
+// from `x`; true if it converged.
+bool NewtonUndistort(DistortionModel model, const std::array<double, kLensCoefficients>& coeffs,
+                     const Eigen::Vector2d& distorted, Eigen::Vector2d* x) {
   Eigen::Matrix2d jacobian;
   for (int iteration = 0; iteration < 50; ++iteration) {
-    const Eigen::Vector2d residual = DistortWithJacobian(model, coeffs, x, &jacobian) - distorted;
-    if (residual.lpNorm<Eigen::Infinity>() < 1e-15) break;
+    const Eigen::Vector2d residual = DistortWithJacobian(model, coeffs, *x, &jacobian) - distorted;
+    if (residual.lpNorm<Eigen::Infinity>() < 1e-15) return true;
     const double det = jacobian(0, 0) * jacobian(1, 1) - jacobian(0, 1) * jacobian(1, 0);
     const Eigen::Vector2d update(
         (jacobian(1, 1) * residual.x() - jacobian(0, 1) * residual.y()) / det,
         (jacobian(0, 0) * residual.y() - jacobian(1, 0) * residual.x()) / det);
-    if (!update.allFinite()) break;
-    x -= update;
+    if (!update.allFinite()) return false;
+    *x -= update;
   }
+  return (DistortWithJacobian(model, coeffs, *x, nullptr) - distorted).lpNorm<Eigen::Infinity>() <
+         1e-12;
+}
+
+}  // namespace
+
+Eigen::Vector2d Intrinsics::Undistort(const Eigen::Vector2d& distorted) const {
+  if (!HasDistortion()) return distorted;
+  // Newton's method starts at the distorted point, which is the exact answer for zero distortion
+  // and close for the lenses cameras have.
+  Eigen::Vector2d x = distorted;
+  double denominator = 1;
+  if (NewtonUndistort(model, coeffs, distorted, &x) &&
+      RadialFactor(model, coeffs, x.squaredNorm(), &denominator) > 0 && denominator > 0) {
+    return x;
+  }
+  // A strong lens (a rational one's pincushion) can send it past the radius where the lens folds
+  // over, to a root on the far side or none. Start again from the radial part's inverse on the
+  // lens's first branch: r f(r^2) grows from 0 until the fold; bisect r f(r^2) = |distorted|
+  // there.
+  const double target = distorted.norm();
+  constexpr double kStep = 1e-3, kLargestRadius = 10;
+  double low = 0, high = 0, g_low = 0;
+  for (int step = 1; step * kStep <= kLargestRadius; ++step) {
+    const double r = step * kStep;
+    const double g = r * RadialFactor(model, coeffs, r * r, &denominator);
+    if (!(denominator > 0) || !(g > g_low)) break;  // the fold or the pole: no ray beyond
+    if (g >= target) {
+      high = r;
+      break;
+    }
+    low = r;
+    g_low = g;
+  }
+  if (high == 0) return x;  // |distorted| is beyond the fold: no ray lands there
+  for (int i = 0; i < 60; ++i) {
+    const double middle = 0.5 * (low + high);
+    (middle * RadialFactor(model, coeffs, middle * middle, &denominator) < target ? low : high) =
+        middle;
+  }
+  x = distorted * (0.5 * (low + high) / target);
+  NewtonUndistort(model, coeffs, distorted, &x);
   return x;
 }
 

@@ -187,10 +187,18 @@ TEST(Intrinsics, RationalLensMustBeInvertibleAndOnlyRationalHasK4ToK6) {
   EXPECT_FALSE(
       D415Color(DistortionModel::kRationalPolynomial, {0, 0, 0, 0, 0, 9, 0, 0}).IsValid(&why));
   EXPECT_EQ(why, "the rational_polynomial lens is not invertible over the image");
-  // A denominator through zero inside the image (1 - 3 r2 at r2 = 1/3): refused.
-  EXPECT_FALSE(
-      D415Color(DistortionModel::kRationalPolynomial, {0, 0, 0, 0, 0, -3, 0, 0}).IsValid(&why));
-  EXPECT_EQ(why, "the rational_polynomial lens is not invertible over the image");
+  // k4 = -3: a pincushion so strong that Newton's method from the distorted point (r about 0.8 at
+  // the corners) starts beyond the pole (r2 = 1/3) and finds a root on its far side; the lens is
+  // still invertible (x / (1 - 3 r2) grows to the pole), and Deproject finds the ray on its
+  // first branch.
+  const Intrinsics pincushion =
+      D415Color(DistortionModel::kRationalPolynomial, {0, 0, 0, 0, 0, -3, 0, 0});
+  EXPECT_TRUE(pincushion.IsValid(&why)) << why;
+  for (const Eigen::Vector2d& corner : {Eigen::Vector2d(0, 0), Eigen::Vector2d(1279, 719)}) {
+    const Eigen::Vector3d ray = pincushion.Deproject(corner, 1.0);
+    EXPECT_LT(ray.head<2>().squaredNorm(), 1.0 / 3);
+    EXPECT_LT((pincushion.Project(ray) - corner).norm(), 1e-9);
+  }
   // A mistyped sign on an Azure Kinect's k5 folds the image over.
   std::array<double, kLensCoefficients> mistyped = kRationalCoeffs;
   mistyped[6] = -mistyped[6];
