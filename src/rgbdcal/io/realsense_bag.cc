@@ -610,7 +610,9 @@ void RealSenseBagReader::Impl::ReadStreams(
                               camera_info.distortion_model + "' is not supported: using none");
     }
     intrinsics.model = model.value_or(DistortionModel::kNone);
-    for (size_t i = 0; i < std::min<size_t>(5, camera_info.D.size()); ++i) {
+    const size_t lens_coefficients =
+        intrinsics.model == DistortionModel::kRationalPolynomial ? kLensCoefficients : 5;
+    for (size_t i = 0; i < std::min(lens_coefficients, camera_info.D.size()); ++i) {
       intrinsics.coeffs[i] = camera_info.D[i];
     }
     std::string why;
@@ -968,21 +970,30 @@ std::pair<std::string, std::string> RealSenseBagReader::Impl::OpenRosCamera(
     intrinsics.fy = camera_info.K[4];
     intrinsics.cx = camera_info.K[2];
     intrinsics.cy = camera_info.K[5];
-    // plumb_bob is OpenCV's model, k1 k2 p1 p2 k3 (rational_polynomial adds k4..k6).
+    // plumb_bob is OpenCV's model, k1 k2 p1 p2 k3; rational_polynomial adds k4 k5 k6 (and is
+    // plumb_bob when they are zero). Longer D vectors (OpenCV's thin-prism and tilt terms) are
+    // read only when those terms are zero.
     const std::vector<double>& d = camera_info.D;
-    const bool all_zero = std::all_of(d.begin(), d.end(), [](double c) { return c == 0; });
+    auto zero_from = [&](size_t first) {
+      return std::all_of(d.begin() + std::min(first, d.size()), d.end(),
+                         [](double c) { return c == 0; });
+    };
     const std::string& model = camera_info.distortion_model;
-    if (all_zero) {
+    if (zero_from(0)) {
       intrinsics.model = DistortionModel::kNone;
     } else if ((model == "plumb_bob" && d.size() <= 5) ||
-               (model == "rational_polynomial" &&
-                std::all_of(d.begin() + std::min<size_t>(5, d.size()), d.end(),
-                            [](double c) { return c == 0; }))) {
+               (model == "rational_polynomial" && zero_from(5))) {
       intrinsics.model = DistortionModel::kBrownConrady;
       for (size_t i = 0; i < std::min<size_t>(5, d.size()); ++i) intrinsics.coeffs[i] = d[i];
+    } else if (model == "rational_polynomial" && zero_from(kLensCoefficients)) {
+      intrinsics.model = DistortionModel::kRationalPolynomial;
+      for (size_t i = 0; i < std::min<size_t>(kLensCoefficients, d.size()); ++i) {
+        intrinsics.coeffs[i] = d[i];
+      }
     } else {
       Fail(what, "distortion model '" + model + "' with " + std::to_string(d.size()) +
-                     " coefficients is not supported (plumb_bob is)");
+                     " coefficients is not supported (plumb_bob with up to 5 and "
+                     "rational_polynomial with up to 8 are)");
     }
     std::string why;
     if (!intrinsics.IsValid(&why)) Fail(what, "invalid intrinsics: " + why);
@@ -1422,7 +1433,7 @@ struct RealSenseBagWriter::Impl {
       camera_info.width = static_cast<uint32_t>(stream.intrinsics.width);
       camera_info.height = static_cast<uint32_t>(stream.intrinsics.height);
       camera_info.distortion_model = std::string(RealSenseDistortionName(stream.intrinsics.model));
-      camera_info.D.assign(stream.intrinsics.coeffs.begin(), stream.intrinsics.coeffs.end());
+      camera_info.D.assign(stream.intrinsics.coeffs.begin(), stream.intrinsics.coeffs.begin() + 5);
       camera_info.K = {stream.intrinsics.fx,
                        0,
                        stream.intrinsics.cx,
@@ -1462,6 +1473,8 @@ int RealSenseBagWriter::AddStream(StreamType type, int index, PixelFormat format
   THROW_CHECK(!impl_->static_written) << "add every stream before the first frame";
   std::string why;
   THROW_CHECK(intrinsics.IsValid(&why)) << why;
+  THROW_CHECK(intrinsics.model != DistortionModel::kRationalPolynomial)
+      << "the RealSense SDK's format has no rational_polynomial lens model";
   THROW_CHECK(fps > 0) << fps;
   WriterStream stream{type,   index,      type == StreamType::kColor ? 1 : 0,
                       format, intrinsics, stream_from_reference,

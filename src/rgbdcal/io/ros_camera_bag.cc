@@ -315,9 +315,11 @@ sensor_msgs::CameraInfo CameraInfoOf(const Intrinsics& intrinsics, const std::st
   info.header.stamp = stamp;
   info.width = static_cast<uint32_t>(intrinsics.width);
   info.height = static_cast<uint32_t>(intrinsics.height);
-  // As realsense-ros: plumb_bob with the five coefficients (zero on a D415's streams).
-  info.distortion_model = "plumb_bob";
-  info.D.assign(intrinsics.coeffs.begin(), intrinsics.coeffs.end());
+  // As realsense-ros: plumb_bob with the five coefficients (zero on a D415's streams); as the
+  // Azure Kinect and Orbbec drivers: rational_polynomial with eight.
+  const bool rational = intrinsics.model == DistortionModel::kRationalPolynomial;
+  info.distortion_model = rational ? "rational_polynomial" : "plumb_bob";
+  info.D.assign(intrinsics.coeffs.begin(), intrinsics.coeffs.begin() + (rational ? 8 : 5));
   info.K = {intrinsics.fx, 0, intrinsics.cx, 0, intrinsics.fy, intrinsics.cy, 0, 0, 1};
   info.R = {1, 0, 0, 0, 1, 0, 0, 0, 1};
   info.P = {intrinsics.fx, 0, intrinsics.cx, 0, 0, intrinsics.fy, intrinsics.cy, 0, 0, 0, 1, 0};
@@ -473,8 +475,11 @@ RosCameraBagWriter::RosCameraBagWriter(const fs::path& path, const RgbdGeometry&
   for (const Intrinsics* intrinsics : {&geometry.depth_intrinsics, &geometry.color_intrinsics}) {
     const bool no_lens = std::all_of(intrinsics->coeffs.begin(), intrinsics->coeffs.end(),
                                      [](double c) { return c == 0; });
-    THROW_CHECK(no_lens || intrinsics->model == DistortionModel::kBrownConrady)
-        << "plumb_bob states OpenCV's lens model (Brown-Conrady) only";
+    THROW_CHECK(no_lens || intrinsics->model == DistortionModel::kBrownConrady ||
+                intrinsics->model == DistortionModel::kRationalPolynomial)
+        << "camera_info states OpenCV's lens models only (plumb_bob: Brown-Conrady, and "
+           "rational_polynomial), not "
+        << DistortionModelName(intrinsics->model);
   }
   Impl& impl = *impl_;
   const std::string& ns = impl.options.camera_namespace;

@@ -331,6 +331,40 @@ TEST_P(RosCameraBagTest, RawDepthRoundTripsAndMatchesTheSdkRecording) {
   }
 }
 
+// An Azure Kinect's or Orbbec Femto's driver states rational_polynomial lenses (eight
+// coefficients): they read back exactly, on every storage, and the aligner uses them.
+TEST_P(RosCameraBagTest, RationalLensesRoundTrip) {
+  TempDir dir("ros_bag_rational");
+  RgbdGeometry geometry = testing::D415Geometry(80, 60);
+  geometry.color_intrinsics.model = DistortionModel::kRationalPolynomial;
+  geometry.color_intrinsics.coeffs = {0.5157, -2.6167, 0.0007,  -0.0002,
+                                      1.5485, 0.3964,  -2.4426, 1.4748};
+  geometry.depth_intrinsics.model = DistortionModel::kRationalPolynomial;
+  geometry.depth_intrinsics.coeffs = {2.1, 1.3, 0.0001, -0.0003, 0.05, 2.45, 1.9, 0.3};
+  ASSERT_TRUE(geometry.color_intrinsics.IsValid());
+  ASSERT_TRUE(geometry.depth_intrinsics.IsValid());
+  const std::vector<RgbdFrame> frames = testing::RandomRgbdFrames(geometry, 2, 5);
+  const fs::path path = Recording(dir, "ros");
+  WriteRosCameraBag(path, geometry, frames, Options());
+  const RealSenseBagReader reader(path);
+  EXPECT_TRUE(reader.info().warnings.empty());
+  EXPECT_EQ(reader.Geometry().color_intrinsics, geometry.color_intrinsics);
+  EXPECT_EQ(reader.Geometry().depth_intrinsics, geometry.depth_intrinsics);
+  const std::unique_ptr<RgbdSource> source = OpenRgbdSource(path);
+  EXPECT_TRUE(SameBits(source->ReadFrame(1).depth.data, frames[1].depth.data));
+  // Brown-Conrady stays plumb_bob with five: a rational lens whose k4..k6 are zero reads back as
+  // that model, which it is.
+  geometry.color_intrinsics.coeffs = {0.1, -0.2, 0.001, 0.002, 0.05, 0, 0, 0};
+  WriteRosCameraBag(path, geometry, frames, Options());
+  const Intrinsics read = RealSenseBagReader(path).Geometry().color_intrinsics;
+  EXPECT_EQ(read.model, DistortionModel::kBrownConrady);
+  EXPECT_EQ(read.coeffs, geometry.color_intrinsics.coeffs);
+  // The SDK's inverse Brown-Conrady cannot be stated in a camera_info: refused, not renamed.
+  geometry.color_intrinsics.model = DistortionModel::kInverseBrownConrady;
+  geometry.color_intrinsics.coeffs = {0.1, -0.2, 0.001, 0.002, 0.05};
+  EXPECT_THROW(WriteRosCameraBag(dir / "x.bag", geometry, frames, Options()), std::logic_error);
+}
+
 // Recorded through image_transport's plugins, the frames read back as the raw ones: depth bit for
 // bit (PNG and RVL are lossless), colour bit for bit in PNG, and in JPEG within what the codec
 // loses on a smooth picture, with a warning that it is lossy.
@@ -624,6 +658,41 @@ TEST(RosCameraBag, BadCameraInfoImagesAndTfAreNamed) {
   bad.depth_info.D = {0.1, 0.01, 0, 0};
   bad.Write(path);
   ExpectOpenError(path, "distortion model 'equidistant' with 4 coefficients is not supported");
+
+  // rational_polynomial: up to 8 coefficients, more only if OpenCV's thin-prism and tilt terms
+  // after them are zero; plumb_bob has 5.
+  const std::vector<double> kinect = {0.5157, -2.6167, 0.0007,  -0.0002,
+                                      1.5485, 0.3964,  -2.4426, 1.4748};
+  for (const size_t count : {8u, 14u}) {
+    HandBuilt rational;
+    rational.color_info.distortion_model = rational.depth_info.distortion_model =
+        "rational_polynomial";
+    rational.color_info.D = rational.depth_info.D = kinect;
+    rational.color_info.D.resize(count, 0.0);
+    rational.depth_info.D.resize(count, 0.0);
+    rational.Write(path);
+    const Intrinsics color = RealSenseBagReader(path).Geometry().color_intrinsics;
+    EXPECT_EQ(color.model, DistortionModel::kRationalPolynomial) << count;
+    EXPECT_EQ(std::vector<double>(color.coeffs.begin(), color.coeffs.end()), kinect) << count;
+  }
+  bad = {};
+  bad.depth_info.distortion_model = "rational_polynomial";
+  bad.depth_info.D = kinect;
+  bad.depth_info.D.resize(14, 0.0);
+  bad.depth_info.D[8] = 0.001;  // s1
+  bad.Write(path);
+  ExpectOpenError(path,
+                  "distortion model 'rational_polynomial' with 14 coefficients is not supported "
+                  "(plumb_bob with up to 5 and rational_polynomial with up to 8 are)");
+  bad.depth_info.distortion_model = "plumb_bob";
+  bad.depth_info.D = kinect;
+  bad.Write(path);
+  ExpectOpenError(path, "distortion model 'plumb_bob' with 8 coefficients is not supported");
+  // A rational lens that folds the image over (a sign mistyped) is refused, naming why.
+  bad.depth_info.distortion_model = "rational_polynomial";
+  bad.depth_info.D = {0, 0, 0, 0, 0, 30, 0, 0};  // x / (1 + 30 r2) never reaches the corners
+  bad.Write(path);
+  ExpectOpenError(path, "invalid intrinsics: the rational_polynomial lens is not invertible");
 
   bad = {};
   bad.depth_info.binning_x = 2;
