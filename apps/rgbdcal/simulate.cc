@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "commands.h"
+#include "rgbdcal/sensor/intrinsics.h"
 #include "rgbdcal/sim/dataset_writer.h"
 #include "rgbdcal/util/error.h"
 
@@ -23,6 +24,7 @@ CommandAction SetupSimulate(CLI::App& app, const GlobalOptions& globals) {
     std::string recording = "realsense";
     std::string robot_poses = "file";
     std::string color_lens;
+    std::string color_lens_model = "inverse_brown_conrady";
     double rig_build_mm = 0, handeye_error_mm = 0, robot_accuracy_mm = 0;
   };
   auto state = std::make_shared<State>();
@@ -110,9 +112,14 @@ CommandAction SetupSimulate(CLI::App& app, const GlobalOptions& globals) {
                  "Streams whose intrinsics carry those errors: both, color or depth")
       ->capture_default_str();
   app.add_option("--color-lens", state->color_lens,
-                 "The colour lens's true distortion K1,K2[,P1,P2[,K3]] (the stream's inverse "
-                 "Brown-Conrady model); the recordings state zero coefficients, as a D415's do, "
-                 "unless --color-lens-recorded");
+                 "The colour lens's true distortion K1,K2[,P1,P2[,K3[,K4,K5,K6]]] "
+                 "(--color-lens-model's coefficients); the recordings state zero coefficients, "
+                 "as a D415's do, unless --color-lens-recorded");
+  app.add_option("--color-lens-model", state->color_lens_model,
+                 "The colour lens's model: inverse_brown_conrady (a D415's), brown_conrady "
+                 "(OpenCV's plumb_bob) or rational_polynomial (an Azure Kinect's or Orbbec "
+                 "Femto's; K4..K6 too)")
+      ->capture_default_str();
   app.add_flag("--color-lens-recorded", scenario.color_lens_recorded,
                "The recordings state the --color-lens coefficients");
   return [state, &globals] {
@@ -135,8 +142,16 @@ CommandAction SetupSimulate(CLI::App& app, const GlobalOptions& globals) {
       parse_size("--depth-size", state->depth_size, &state->options.scenario.depth_width,
                  &state->options.scenario.depth_height);
     }
+    const std::optional<DistortionModel> lens_model = ParseDistortionModel(state->color_lens_model);
+    if (!lens_model || state->color_lens_model != DistortionModelName(*lens_model)) {
+      throw InputError(
+          "--color-lens-model must be inverse_brown_conrady, brown_conrady or "
+          "rational_polynomial, not '" +
+          state->color_lens_model + "'");
+    }
+    state->options.scenario.color_lens_model = *lens_model;
     if (!state->color_lens.empty()) {
-      // K1,K2[,P1,P2[,K3]]: 2 to 5 numbers, the rest zero.
+      // K1,K2[,P1,P2[,K3[,K4,K5,K6]]]: 2 to 8 numbers, the rest zero.
       static const std::regex kNumber(R"(\s*[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?\s*)");
       std::vector<std::string> fields;
       std::string field;
@@ -145,9 +160,10 @@ CommandAction SetupSimulate(CLI::App& app, const GlobalOptions& globals) {
       const bool numbers = std::all_of(fields.begin(), fields.end(), [](const std::string& f) {
         return std::regex_match(f, kNumber);
       });
-      if (fields.size() < 2 || fields.size() > 5 || !numbers) {
-        throw InputError("--color-lens must be K1,K2[,P1,P2[,K3]] (2 to 5 numbers), not '" +
-                         state->color_lens + "'");
+      if (fields.size() < 2 || fields.size() > 8 || !numbers) {
+        throw InputError(
+            "--color-lens must be K1,K2[,P1,P2[,K3[,K4,K5,K6]]] (2 to 8 numbers), not '" +
+            state->color_lens + "'");
       }
       for (size_t i = 0; i < fields.size(); ++i) {
         state->options.scenario.color_lens[i] = std::stod(fields[i]);

@@ -106,15 +106,42 @@ TEST(Cli, BadFlagIsAUsageError) {
                                                           "--depth-size must be WxH"},
         {"--size", "99999999999x720", "--size must be WxH"},
         {"--depth-size", "100x80", "--depth-size must be between 160x120 and 4096x4096"},
-        {"--color-lens", "0.05", "--color-lens must be K1,K2[,P1,P2[,K3]] (2 to 5 numbers)"},
-        {"--color-lens", "0.05,x", "--color-lens must be K1,K2[,P1,P2[,K3]]"},
-        {"--color-lens", "0.05,-0.1,,0", "--color-lens must be K1,K2[,P1,P2[,K3]]"},
-        {"--color-lens", "0.05,-3", "--color-lens coefficients must be finite and within"}}) {
+        {"--color-lens", "0.05",
+         "--color-lens must be K1,K2[,P1,P2[,K3[,K4,K5,K6]]] (2 to 8 numbers)"},
+        {"--color-lens", "0.05,x", "--color-lens must be K1,K2[,P1,P2[,K3[,K4,K5,K6]]]"},
+        {"--color-lens", "0.05,-0.1,,0", "--color-lens must be K1,K2[,P1,P2[,K3[,K4,K5,K6]]]"},
+        {"--color-lens", "0,0,0,0,0,0,0,0,0", "(2 to 8 numbers)"},
+        {"--color-lens", "0.05,-3", "--color-lens coefficients must be finite and within [-1, 1]"},
+        {"--color-lens", "0.05,0,0,0,0,0.1",
+         "--color-lens K4,K5,K6 need --color-lens-model rational_polynomial"},
+        {"--color-lens-model", "fisheye", "--color-lens-model must be inverse_brown_conrady"},
+        // Our spelling only (the SDK's is for its recordings).
+        {"--color-lens-model", "Brown Conrady", "--color-lens-model must be"}}) {
     const CliResult size =
         RunCli({"simulate", "--scenario", "paper-cuboid", flag, value, "--out", out});
     EXPECT_EQ(size.exit_code, 2) << flag << " " << value;
     EXPECT_THAT(size.err, HasSubstr(message)) << size.err;
     EXPECT_EQ(std::count(size.err.begin(), size.err.end(), '\n'), 1) << size.err;
+    EXPECT_FALSE(std::filesystem::exists(out));
+  }
+  // A rational lens: what a recording can state, and a lens that folds the image over.
+  for (const auto& [args, message] :
+       {std::pair<std::vector<std::string>, std::string>{
+            {"--color-lens-model", "rational_polynomial", "--color-lens",
+             "0.5157,-2.6167,0.0007,-0.0002,1.5485,0.3964,-2.4426,1.4748", "--color-lens-recorded"},
+            "needs a ROS --recording (the RealSense SDK's format has no rational lens model)"},
+        {{"--color-lens", "0.05,-0.1", "--color-lens-recorded", "--recording", "ros2"},
+         "--color-lens-recorded with a ROS --recording needs --color-lens-model brown_conrady"},
+        {{"--color-lens-model", "rational_polynomial", "--color-lens", "0,0,0,0,0,9"},
+         "--color-lens: the rational_polynomial lens is not invertible over the image"},
+        {{"--color-lens-model", "rational_polynomial", "--color-lens", "0,0,0,0,0,0,0,-11"},
+         "within [-10, 10]"}}) {
+    std::vector<std::string> command = {"simulate", "--scenario", "paper-cuboid", "--out", out};
+    command.insert(command.end(), args.begin(), args.end());
+    const CliResult result = RunCli(command);
+    EXPECT_EQ(result.exit_code, 2) << args.front();
+    EXPECT_THAT(result.err, HasSubstr(message)) << result.err;
+    EXPECT_EQ(std::count(result.err.begin(), result.err.end(), '\n'), 1) << result.err;
     EXPECT_FALSE(std::filesystem::exists(out));
   }
 }

@@ -1,5 +1,6 @@
 #include "rgbdcal/sim/dataset_writer.h"
 
+#include <algorithm>
 #include <chrono>
 #include <nlohmann/json.hpp>
 #include <regex>
@@ -362,6 +363,22 @@ void SimulateOptions::Check() const {
         "recording holds no tf)");
   }
   if (threads < 0) throw InputError("--threads must be >= 0");
+  const bool lens_stated = scenario.color_lens_recorded &&
+                           std::any_of(scenario.color_lens.begin(), scenario.color_lens.end(),
+                                       [](double c) { return c != 0; });
+  if (lens_stated && scenario.color_lens_model == DistortionModel::kRationalPolynomial &&
+      recording == RecordingFormat::kRealSense) {
+    throw InputError(
+        "--color-lens-model rational_polynomial --color-lens-recorded needs a ROS --recording (the "
+        "RealSense SDK's format has no rational lens model)");
+  }
+  if (lens_stated && scenario.color_lens_model == DistortionModel::kInverseBrownConrady &&
+      recording != RecordingFormat::kRealSense) {
+    throw InputError(
+        "--color-lens-recorded with a ROS --recording needs --color-lens-model brown_conrady or "
+        "rational_polynomial (camera_info states OpenCV's lens models, not the SDK's inverse "
+        "Brown-Conrady)");
+  }
   if (color_transport != "raw" && color_transport != "jpeg" && color_transport != "png") {
     throw InputError("--color-transport must be raw, jpeg or png, not '" + color_transport + "'");
   }

@@ -262,10 +262,31 @@ void ScenarioOptions::Check() const {
        (depth_width < 160 || depth_height < 120 || depth_width > 4096 || depth_height > 4096))) {
     throw InputError("--depth-size must be between 160x120 and 4096x4096");
   }
-  for (double c : color_lens) {
-    if (!(std::abs(c) <= 1)) {
-      throw InputError("--color-lens coefficients must be finite and within [-1, 1]");
+  const bool rational = color_lens_model == DistortionModel::kRationalPolynomial;
+  if (color_lens_model == DistortionModel::kNone ||
+      color_lens_model == DistortionModel::kModifiedBrownConrady) {
+    throw InputError(
+        "--color-lens-model must be inverse_brown_conrady, brown_conrady or rational_polynomial");
+  }
+  // A rational lens's coefficients are larger (they cancel between numerator and denominator:
+  // an Azure Kinect's reach 2.6); the others' stay within a real lens's.
+  const double largest = rational ? 10 : 1;
+  for (size_t i = 0; i < color_lens.size(); ++i) {
+    if (!(std::abs(color_lens[i]) <= largest)) {
+      throw InputError("--color-lens coefficients must be finite and within [-" +
+                       std::to_string(static_cast<int>(largest)) + ", " +
+                       std::to_string(static_cast<int>(largest)) + "]");
     }
+    if (i >= 5 && !rational && color_lens[i] != 0) {
+      throw InputError("--color-lens K4,K5,K6 need --color-lens-model rational_polynomial");
+    }
+  }
+  if (rational) {
+    Intrinsics lens = MakeCamera(width, height, DepthWidth(), DepthHeight()).color_intrinsics;
+    lens.model = color_lens_model;
+    lens.coeffs = color_lens;
+    std::string why;
+    if (!lens.IsValid(&why)) throw InputError("--color-lens: " + why);
   }
   if (calibration_streams != "both" && calibration_streams != "color" &&
       calibration_streams != "depth") {
@@ -298,6 +319,7 @@ Scenario BuildScenario(const ScenarioOptions& options) {
       MakeCamera(options.width, options.height, options.DepthWidth(), options.DepthHeight());
   scenario.camera.depth_scale_bias =
       std::normal_distribution<double>(0.0, options.depth_scale_bias_sigma)(rng);
+  scenario.camera.color_intrinsics.model = options.color_lens_model;
   scenario.camera.color_intrinsics.coeffs = options.color_lens;
   {
     // A stream of its own, so the other draws of a seed stay what they were without it.
@@ -319,7 +341,11 @@ Scenario BuildScenario(const ScenarioOptions& options) {
         streams == "color" ? scenario.camera.depth_intrinsics : depth;
     scenario.calibration.color_intrinsics =
         streams == "depth" ? scenario.camera.color_intrinsics : color;
-    if (!options.color_lens_recorded) scenario.calibration.color_intrinsics.coeffs = {};
+    if (!options.color_lens_recorded) {
+      // What a D415 states: its inverse Brown-Conrady model with zero coefficients.
+      scenario.calibration.color_intrinsics.model = DistortionModel::kInverseBrownConrady;
+      scenario.calibration.color_intrinsics.coeffs = {};
+    }
     scenario.calibration.color_from_depth =
         scenario.camera.color_from_depth *
         RandomPerturbation(options.calibration_extrinsics_sigma_m,

@@ -80,11 +80,13 @@ struct ScenarioOptions {
   // Which streams' intrinsics carry the focal and principal point errors: "both", "color" or
   // "depth" (the draws are the same whichever: a seed's colour error is the same alone or not).
   std::string calibration_streams = "both";
-  // The colour lens's true distortion, k1, k2, p1, p2, k3 of the stream's (inverse Brown-Conrady)
-  // model (zero: none), and whether the recordings state it. A D415's colour stream states zero
-  // coefficients, though its lens has some (about 1 px at the image's extremes, by the SDK's
-  // maintainers).
-  std::array<double, 5> color_lens{};
+  // The colour lens's true distortion, k1, k2, p1, p2, k3 (and k4, k5, k6 for
+  // kRationalPolynomial) of `color_lens_model` (zero: none), and whether the recordings state it.
+  // A D415's colour stream states zero coefficients of its inverse Brown-Conrady model, though its
+  // lens has some (about 1 px at the image's extremes, by the SDK's maintainers). Azure Kinect and
+  // Orbbec Femto state a rational_polynomial lens (only a ROS recording can).
+  DistortionModel color_lens_model = DistortionModel::kInverseBrownConrady;
+  std::array<double, kLensCoefficients> color_lens{};
   bool color_lens_recorded = false;
   RobotErrorOptions robot;
 
@@ -95,7 +97,7 @@ struct ScenarioOptions {
 // The simulated D415 unit (one camera on the flange, as in the paper).
 struct SimCamera {
   Intrinsics depth_intrinsics;  // left IR imager, Brown-Conrady with zero coefficients
-  Intrinsics color_intrinsics;  // Inverse Brown-Conrady with zero coefficients
+  Intrinsics color_intrinsics;  // Inverse Brown-Conrady with zero coefficients, or the set lens
   Rigid3d color_from_depth;
   double baseline_m = 0.055;
   double depth_scale_bias = 0;

@@ -341,6 +341,35 @@ TEST(Scenario, TheColourLensIsTheCamerasAndStatedOnlyWhenRecorded) {
   }
 }
 
+// A rational lens (an Azure Kinect's): the camera's model and coefficients, stated as they are
+// when recorded, and as a D415 states its lens (inverse Brown-Conrady, zero) when not.
+TEST(Scenario, ARationalColourLensIsTheCamerasModel) {
+  ScenarioOptions options = Options("handeye");
+  options.color_lens_model = DistortionModel::kRationalPolynomial;
+  options.color_lens = {0.5157, -2.6167, 0.0007, -0.0002, 1.5485, 0.3964, -2.4426, 1.4748};
+  const Scenario unstated = BuildScenario(options);
+  EXPECT_EQ(unstated.camera.color_intrinsics.model, DistortionModel::kRationalPolynomial);
+  EXPECT_EQ(unstated.camera.color_intrinsics.coeffs, options.color_lens);
+  EXPECT_EQ(unstated.calibration.color_intrinsics.model, DistortionModel::kInverseBrownConrady);
+  EXPECT_FALSE(unstated.calibration.color_intrinsics.HasDistortion());
+  options.color_lens_recorded = true;
+  const Scenario stated = BuildScenario(options);
+  EXPECT_EQ(stated.calibration.color_intrinsics.model, DistortionModel::kRationalPolynomial);
+  EXPECT_EQ(stated.calibration.color_intrinsics.coeffs, options.color_lens);
+  // Its coefficients may reach 10 (they cancel); another model's stay within 1, without k4..k6.
+  options.color_lens[6] = 9.5;  // k5's sign flipped and grown: the image folds over
+  EXPECT_THROW(options.Check(), InputError);
+  options.color_lens[6] = -10.5;
+  EXPECT_THROW(options.Check(), InputError);
+  options.color_lens_model = DistortionModel::kBrownConrady;
+  options.color_lens = {0.05, -0.1, 0, 0, 0, 0.01, 0, 0};
+  EXPECT_THROW(options.Check(), InputError);
+  options.color_lens[5] = 0;
+  EXPECT_NO_THROW(options.Check());
+  options.color_lens_model = DistortionModel::kNone;
+  EXPECT_THROW(options.Check(), InputError);
+}
+
 TEST(Scenario, BadOptionsAreInputErrors) {
   ScenarioOptions options;
   options.scenario = "paper-pyramid";
