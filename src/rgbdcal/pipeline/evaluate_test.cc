@@ -465,6 +465,54 @@ TEST_F(EvaluateSimulated, ARosCameraDriversRecordingEvaluatesAsTheSdksDoes) {
   }
 }
 
+// A strong rational lens (an Azure Kinect colour camera's coefficients: up to 29 px at this
+// camera's corners) that a ROS 2 recording states is undone: the camera-pose methods place the
+// views as well as on the lens-free cell. The same lens unstated (a recording saying "no lens")
+// misplaces them: the test that the stated lens is what does the work.
+TEST_F(EvaluateSimulated, ARationalLensTheRecordingStatesIsUndone) {
+  EvaluateOptions options = Options(2, "off");
+  options.methods = {"cuboid", "bundle", "truth"};
+  // Mean translation error per method over every view, mm.
+  const auto mean_error_mm = [](const EvaluationResult& result) {
+    std::map<std::string, std::pair<double, int>> sums;
+    for (const PoseError& error : result.pose_errors) {
+      sums[error.method].first += error.translation_mm;
+      ++sums[error.method].second;
+    }
+    std::map<std::string, double> mean;
+    for (const auto& [method, sum] : sums) mean[method] = sum.first / sum.second;
+    return mean;
+  };
+  const std::map<std::string, double> plain = mean_error_mm(EvaluateDataset(dir_->path(), options));
+  std::map<std::string, double> stated, unstated;
+  for (const bool recorded : {true, false}) {
+    TempDir dir(std::string("evaluate_rational_") + (recorded ? "stated" : "unstated"));
+    sim::SimulateOptions simulate = QuietCuboid(3, 1, sim::RecordingFormat::kRos2);
+    simulate.scenario.color_lens_model = DistortionModel::kRationalPolynomial;
+    simulate.scenario.color_lens = {0.5157, -2.6167, 0.0007,  -0.0002,
+                                    1.5485, 0.3964,  -2.4426, 1.4748};
+    simulate.scenario.color_lens_recorded = recorded;
+    sim::SimulateDataset(simulate, dir.path());
+    const EvaluationResult result = EvaluateDataset(dir.path(), options);
+    EXPECT_TRUE(result.skipped.empty());
+    EXPECT_THAT(result.warnings, ::testing::IsEmpty());
+    (recorded ? stated : unstated) = mean_error_mm(result);
+  }
+  for (const char* method : {"cuboid", "bundle"}) {
+    SCOPED_TRACE(method);
+    ASSERT_GT(plain.at(method), 0);
+    // Stated: as good as without a lens, within what re-rendering the images moves (measured,
+    // bundle: 0.51 mm without a lens, 0.48 mm with it stated).
+    EXPECT_LT(stated.at(method), 1.25 * plain.at(method) + 0.1);
+    EXPECT_LT(stated.at(method), unstated.at(method));
+  }
+  // Unstated, the bundle's error more than doubles (measured 0.48 -> 1.06 mm); asserted at 1.6x.
+  EXPECT_GT(unstated.at("bundle"), 1.6 * stated.at("bundle"));
+  RecordProperty("bundle_stated_mm", std::to_string(stated.at("bundle")));
+  RecordProperty("bundle_unstated_mm", std::to_string(unstated.at("bundle")));
+  RecordProperty("bundle_plain_mm", std::to_string(plain.at("bundle")));
+}
+
 // The robot poses read from each recording's /tf (`robot_poses_from_tf`, no robot pose files) place
 // the views where the robtargets do: within their rounding (0.1 um, 1e-9 in the quaternion).
 // A frame the tf does not hold is each view's listed error.
