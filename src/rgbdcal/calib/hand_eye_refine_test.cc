@@ -423,6 +423,50 @@ TEST(HandEyeRefineTest, EstimatedIntrinsicsKeepARecordedLens) {
   EXPECT_EQ(refined.color_distortion_std, (std::array<double, 5>{}));
 }
 
+// An Azure Kinect's rational lens, recorded with its k1, k2, p1, p2 off: the refinement with the
+// distortion estimated recovers them from exact corners (1e-6) and X, and holds k3..k6 as recorded
+// (which here are the truth); with the lens not estimated, the recorded one is kept whole.
+TEST(HandEyeRefineTest, ARationalLensIsRefinedWithK3ToK6Held) {
+  std::mt19937_64 rng(8);
+  const Lens lens{DistortionModel::kRationalPolynomial,
+                  {0.5157, -2.6167, 0.0007, -0.0002, 1.5485, 0.3964, -2.4426, 1.4748}};
+  const CornerScene scene = MakeCornerScene(rng, 20, 1e-9, 0, 0, lens, 0.25);
+  std::vector<HandEyeCorners> corners = WithRecordedIntrinsicsOff(scene);
+  for (HandEyeCorners& c : corners) {
+    c.intrinsics.coeffs[0] += 0.01;
+    c.intrinsics.coeffs[1] -= 0.02;
+    c.intrinsics.coeffs[2] += 0.0003;
+    ASSERT_TRUE(c.intrinsics.IsValid());
+  }
+  const HandEyeResult initial = SolveHandEye(scene.poses, HandEyeMethod::kHoraud);
+  ASSERT_TRUE(initial.summary.success);
+  HandEyeRefineOptions options;
+  options.estimate_robot_errors = false;
+  options.estimate_intrinsics = true;
+  options.estimate_distortion = true;
+  const HandEyeRefineResult refined =
+      RefineHandEyeReprojection(scene.poses, corners, initial, options);
+  ASSERT_TRUE(refined.summary.success) << refined.summary.message;
+  const Intrinsics& k = *refined.color_intrinsics;
+  EXPECT_EQ(k.model, DistortionModel::kRationalPolynomial);
+  EXPECT_LT((LensOf(k) - LensOf(scene.intrinsics)).cwiseAbs().maxCoeff(), 1e-6);
+  for (int i = 4; i < kLensCoefficients; ++i) EXPECT_EQ(k.coeffs[i], lens.coeffs[i]) << i;
+  EXPECT_LT((PinholeOf(k) - PinholeOf(scene.intrinsics)).cwiseAbs().maxCoeff(), 1e-4);
+  EXPECT_THAT(refined.x, Rigid3dNear(scene.tcp_from_cam, 1e-6, 1e-6));
+  EXPECT_LT(refined.summary.reprojection_rms_px, 1e-5);
+  EXPECT_TRUE(refined.summary.covariance_ok);
+  for (int i = 0; i < 4; ++i) EXPECT_GT(refined.color_distortion_std[i], 0) << i;
+  EXPECT_EQ(refined.color_distortion_std[4], 0);
+
+  options.estimate_distortion = false;
+  const HandEyeRefineResult held =
+      RefineHandEyeReprojection(scene.poses, corners, initial, options);
+  ASSERT_TRUE(held.summary.success);
+  EXPECT_EQ(held.color_intrinsics->coeffs, corners.front().intrinsics.coeffs);
+  // The recorded lens is off: the corners no longer fit (measured 0.04 px against 1e-5).
+  EXPECT_GT(held.summary.reprojection_rms_px, 0.01);
+}
+
 // A lens the recording does not state (as the D415's colour stream states zero coefficients),
 // here stronger than a D415's so that exact corners pin it down: with the distortion estimated
 // too the refinement recovers the lens (1e-6), the pinhole part (1e-4 px) and X (1e-6 m, rad);
