@@ -44,7 +44,9 @@ void BM_AlignPoints(benchmark::State& state) {
 }
 BENCHMARK(BM_AlignPoints)->Arg(252)->Arg(10000);
 
-// Deprojection of every pixel of a 1280x720 image, pinhole vs. a distorted lens (Newton inverse).
+// Deprojection of every pixel of a 1280x720 image, pinhole vs. a distorted lens (Newton inverse):
+// 0 none, 1 inverse Brown-Conrady (a D415-sized lens), 2 an Azure Kinect's rational lens, 3 a
+// strong rational pincushion (k4 = -3) whose outer pixels need the bisection restart.
 void BM_IntrinsicsDeprojectImage(benchmark::State& state) {
   Intrinsics intrinsics;
   intrinsics.width = 1280;
@@ -52,9 +54,24 @@ void BM_IntrinsicsDeprojectImage(benchmark::State& state) {
   intrinsics.fx = intrinsics.fy = 920;
   intrinsics.cx = 640;
   intrinsics.cy = 360;
-  intrinsics.model =
-      state.range(0) ? DistortionModel::kInverseBrownConrady : DistortionModel::kNone;
-  if (state.range(0)) intrinsics.coeffs = {0.12, -0.25, 0.0012, -0.0008, 0.09};
+  const char* label = "none";
+  switch (state.range(0)) {
+    case 1:
+      intrinsics.model = DistortionModel::kInverseBrownConrady;
+      intrinsics.coeffs = {0.12, -0.25, 0.0012, -0.0008, 0.09};
+      label = "inverse_brown_conrady";
+      break;
+    case 2:
+      intrinsics.model = DistortionModel::kRationalPolynomial;
+      intrinsics.coeffs = {0.5157, -2.6167, 0.0007, -0.0002, 1.5485, 0.3964, -2.4426, 1.4748};
+      label = "rational_polynomial";
+      break;
+    case 3:
+      intrinsics.model = DistortionModel::kRationalPolynomial;
+      intrinsics.coeffs = {0, 0, 0, 0, 0, -3, 0, 0};
+      label = "rational_pincushion";
+      break;
+  }
   for (auto _ : state) {
     Eigen::Vector3d sum = Eigen::Vector3d::Zero();
     for (int v = 0; v < intrinsics.height; ++v) {
@@ -63,9 +80,9 @@ void BM_IntrinsicsDeprojectImage(benchmark::State& state) {
     benchmark::DoNotOptimize(sum);
   }
   state.SetItemsProcessed(state.iterations() * 1280 * 720);
-  state.SetLabel(state.range(0) ? "inverse_brown_conrady" : "none");
+  state.SetLabel(label);
 }
-BENCHMARK(BM_IntrinsicsDeprojectImage)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_IntrinsicsDeprojectImage)->DenseRange(0, 3)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace rgbdcal

@@ -205,7 +205,7 @@ Eigen::Vector2d Intrinsics::Undistort(const Eigen::Vector2d& distorted) const {
   // lens's first branch: r f(r^2) grows from 0 until the fold; bisect r f(r^2) = |distorted|
   // there.
   const double target = distorted.norm();
-  constexpr double kStep = 1e-3, kLargestRadius = 10;
+  constexpr double kStep = 5e-3, kLargestRadius = 10;
   double low = 0, high = 0, g_low = 0;
   for (int step = 1; step * kStep <= kLargestRadius; ++step) {
     const double r = step * kStep;
