@@ -25,6 +25,8 @@ CommandAction SetupSimulate(CLI::App& app, const GlobalOptions& globals) {
     std::string robot_poses = "file";
     std::string color_lens;
     std::string color_lens_model = "inverse_brown_conrady";
+    std::string depth_lens;
+    std::string depth_lens_model = "brown_conrady";
     double rig_build_mm = 0, handeye_error_mm = 0, robot_accuracy_mm = 0;
   };
   auto state = std::make_shared<State>();
@@ -120,8 +122,17 @@ CommandAction SetupSimulate(CLI::App& app, const GlobalOptions& globals) {
                  "(OpenCV's plumb_bob) or rational_polynomial (an Azure Kinect's or Orbbec "
                  "Femto's; K4..K6 too)")
       ->capture_default_str();
-  app.add_flag("--color-lens-recorded", scenario.color_lens_recorded,
+  app.add_flag("--color-lens-recorded", scenario.color_lens.recorded,
                "The recordings state the --color-lens coefficients");
+  app.add_option("--depth-lens", state->depth_lens,
+                 "The depth camera's true distortion K1,K2[,P1,P2[,K3[,K4,K5,K6]]] (a D415's depth "
+                 "is rectified: none); the recordings state it only with --depth-lens-recorded");
+  app.add_option("--depth-lens-model", state->depth_lens_model,
+                 "The depth lens's model: brown_conrady or rational_polynomial (a time-of-flight "
+                 "camera's, whose depth is not rectified)")
+      ->capture_default_str();
+  app.add_flag("--depth-lens-recorded", scenario.depth_lens.recorded,
+               "The recordings state the --depth-lens coefficients");
   return [state, &globals] {
     state->options.scenario.rig_build_sigma_m = state->rig_build_mm * 1e-3;
     state->options.scenario.handeye_error_sigma_m = state->handeye_error_mm * 1e-3;
@@ -142,33 +153,35 @@ CommandAction SetupSimulate(CLI::App& app, const GlobalOptions& globals) {
       parse_size("--depth-size", state->depth_size, &state->options.scenario.depth_width,
                  &state->options.scenario.depth_height);
     }
-    const std::optional<DistortionModel> lens_model = ParseDistortionModel(state->color_lens_model);
-    if (!lens_model || state->color_lens_model != DistortionModelName(*lens_model)) {
-      throw InputError(
-          "--color-lens-model must be inverse_brown_conrady, brown_conrady or "
-          "rational_polynomial, not '" +
-          state->color_lens_model + "'");
-    }
-    state->options.scenario.color_lens_model = *lens_model;
-    if (!state->color_lens.empty()) {
-      // K1,K2[,P1,P2[,K3[,K4,K5,K6]]]: 2 to 8 numbers, the rest zero.
+    // K1,K2[,P1,P2[,K3[,K4,K5,K6]]]: 2 to 8 numbers, the rest zero; the model in our spelling.
+    const auto parse_lens = [](const std::string& flag, const std::string& model,
+                               const std::string& text, const std::string& models,
+                               sim::SimLens* lens) {
+      const std::optional<DistortionModel> parsed = ParseDistortionModel(model);
+      if (!parsed || model != DistortionModelName(*parsed)) {
+        throw InputError(flag + "-model must be " + models + ", not '" + model + "'");
+      }
+      lens->model = *parsed;
+      if (text.empty()) return;
       static const std::regex kNumber(R"(\s*[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?\s*)");
       std::vector<std::string> fields;
       std::string field;
-      std::istringstream in(state->color_lens + ",");
+      std::istringstream in(text + ",");
       while (std::getline(in, field, ',')) fields.push_back(field);
       const bool numbers = std::all_of(fields.begin(), fields.end(), [](const std::string& f) {
         return std::regex_match(f, kNumber);
       });
       if (fields.size() < 2 || fields.size() > 8 || !numbers) {
-        throw InputError(
-            "--color-lens must be K1,K2[,P1,P2[,K3[,K4,K5,K6]]] (2 to 8 numbers), not '" +
-            state->color_lens + "'");
+        throw InputError(flag + " must be K1,K2[,P1,P2[,K3[,K4,K5,K6]]] (2 to 8 numbers), not '" +
+                         text + "'");
       }
-      for (size_t i = 0; i < fields.size(); ++i) {
-        state->options.scenario.color_lens[i] = std::stod(fields[i]);
-      }
-    }
+      for (size_t i = 0; i < fields.size(); ++i) lens->coeffs[i] = std::stod(fields[i]);
+    };
+    parse_lens("--color-lens", state->color_lens_model, state->color_lens,
+               "inverse_brown_conrady, brown_conrady or rational_polynomial",
+               &state->options.scenario.color_lens);
+    parse_lens("--depth-lens", state->depth_lens_model, state->depth_lens,
+               "brown_conrady or rational_polynomial", &state->options.scenario.depth_lens);
     if (state->noise != "d415" && state->noise != "none") {
       throw InputError("--noise must be d415 or none, not '" + state->noise + "'");
     }

@@ -115,6 +115,9 @@ TEST(Cli, BadFlagIsAUsageError) {
         {"--color-lens", "0.05,0,0,0,0,0.1",
          "--color-lens K4,K5,K6 need --color-lens-model rational_polynomial"},
         {"--color-lens-model", "fisheye", "--color-lens-model must be inverse_brown_conrady"},
+        {"--depth-lens-model", "inverse_brown_conrady",
+         "--depth-lens-model must be brown_conrady or rational_polynomial"},
+        {"--depth-lens", "0.05,1.5", "--depth-lens coefficients must be finite and within [-1, 1]"},
         // Our spelling only (the SDK's is for its recordings).
         {"--color-lens-model", "Brown Conrady", "--color-lens-model must be"}}) {
     const CliResult size =
@@ -130,6 +133,9 @@ TEST(Cli, BadFlagIsAUsageError) {
             {"--color-lens-model", "rational_polynomial", "--color-lens",
              "0.5157,-2.6167,0.0007,-0.0002,1.5485,0.3964,-2.4426,1.4748", "--color-lens-recorded"},
             "needs a ROS --recording (the RealSense SDK's format has no rational lens model)"},
+        {{"--depth-lens-model", "rational_polynomial", "--depth-lens", "0.1,0.1",
+          "--depth-lens-recorded"},
+         "--depth-lens-model rational_polynomial --depth-lens-recorded needs a ROS --recording"},
         {{"--color-lens", "0.05,-0.1", "--color-lens-recorded", "--recording", "ros2"},
          "--color-lens-recorded with a ROS --recording needs --color-lens-model brown_conrady"},
         {{"--color-lens-model", "rational_polynomial", "--color-lens", "0,0,0,0,0,9"},

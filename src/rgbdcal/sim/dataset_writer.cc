@@ -363,21 +363,24 @@ void SimulateOptions::Check() const {
         "recording holds no tf)");
   }
   if (threads < 0) throw InputError("--threads must be >= 0");
-  const bool lens_stated = scenario.color_lens_recorded &&
-                           std::any_of(scenario.color_lens.begin(), scenario.color_lens.end(),
-                                       [](double c) { return c != 0; });
-  if (lens_stated && scenario.color_lens_model == DistortionModel::kRationalPolynomial &&
-      recording == RecordingFormat::kRealSense) {
-    throw InputError(
-        "--color-lens-model rational_polynomial --color-lens-recorded needs a ROS --recording (the "
-        "RealSense SDK's format has no rational lens model)");
-  }
-  if (lens_stated && scenario.color_lens_model == DistortionModel::kInverseBrownConrady &&
-      recording != RecordingFormat::kRealSense) {
-    throw InputError(
-        "--color-lens-recorded with a ROS --recording needs --color-lens-model brown_conrady or "
-        "rational_polynomial (camera_info states OpenCV's lens models, not the SDK's inverse "
-        "Brown-Conrady)");
+  // What each recording can state: an SDK recording has no rational lens; a ROS camera_info has
+  // no inverse Brown-Conrady.
+  for (const auto& [flag, lens] : {std::pair{"--color-lens", &scenario.color_lens},
+                                   std::pair{"--depth-lens", &scenario.depth_lens}}) {
+    if (!lens->recorded || !lens->HasDistortion()) continue;
+    const std::string f = flag;
+    if (lens->model == DistortionModel::kRationalPolynomial &&
+        recording == RecordingFormat::kRealSense) {
+      throw InputError(f + "-model rational_polynomial " + f +
+                       "-recorded needs a ROS --recording (the RealSense SDK's format has no "
+                       "rational lens model)");
+    }
+    if (lens->model == DistortionModel::kInverseBrownConrady &&
+        recording != RecordingFormat::kRealSense) {
+      throw InputError(f + "-recorded with a ROS --recording needs " + f +
+                       "-model brown_conrady or rational_polynomial (camera_info states OpenCV's "
+                       "lens models, not the SDK's inverse Brown-Conrady)");
+    }
   }
   if (color_transport != "raw" && color_transport != "jpeg" && color_transport != "png") {
     throw InputError("--color-transport must be raw, jpeg or png, not '" + color_transport + "'");

@@ -1,5 +1,6 @@
 #include "rgbdcal/sim/scenario.h"
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 
@@ -236,6 +237,32 @@ Rigid3d PaperTcpFromCam() {
                                              1.1774, 0.4859);
 }
 
+bool SimLens::HasDistortion() const {
+  return std::any_of(coeffs.begin(), coeffs.end(), [](double c) { return c != 0; });
+}
+
+void SimLens::Check(const std::string& flag, const Intrinsics& camera) const {
+  const bool rational = model == DistortionModel::kRationalPolynomial;
+  const double largest = rational ? 10 : 1;
+  for (size_t i = 0; i < coeffs.size(); ++i) {
+    if (!(std::abs(coeffs[i]) <= largest)) {
+      throw InputError(flag + " coefficients must be finite and within [-" +
+                       std::to_string(static_cast<int>(largest)) + ", " +
+                       std::to_string(static_cast<int>(largest)) + "]");
+    }
+    if (i >= 5 && !rational && coeffs[i] != 0) {
+      throw InputError(flag + " K4,K5,K6 need " + flag + "-model rational_polynomial");
+    }
+  }
+  if (rational) {
+    Intrinsics lens = camera;
+    lens.model = model;
+    lens.coeffs = coeffs;
+    std::string why;
+    if (!lens.IsValid(&why)) throw InputError(flag + ": " + why);
+  }
+}
+
 void ScenarioOptions::Check() const {
   if (scenario != "paper-cuboid" && scenario != "paper-double-sided" && scenario != "handeye") {
     throw InputError("unknown scenario '" + scenario +
@@ -262,32 +289,19 @@ void ScenarioOptions::Check() const {
        (depth_width < 160 || depth_height < 120 || depth_width > 4096 || depth_height > 4096))) {
     throw InputError("--depth-size must be between 160x120 and 4096x4096");
   }
-  const bool rational = color_lens_model == DistortionModel::kRationalPolynomial;
-  if (color_lens_model == DistortionModel::kNone ||
-      color_lens_model == DistortionModel::kModifiedBrownConrady) {
+  if (color_lens.model != DistortionModel::kInverseBrownConrady &&
+      color_lens.model != DistortionModel::kBrownConrady &&
+      color_lens.model != DistortionModel::kRationalPolynomial) {
     throw InputError(
         "--color-lens-model must be inverse_brown_conrady, brown_conrady or rational_polynomial");
   }
-  // A rational lens's coefficients are larger (they cancel between numerator and denominator:
-  // an Azure Kinect's reach 2.6); the others' stay within a real lens's.
-  const double largest = rational ? 10 : 1;
-  for (size_t i = 0; i < color_lens.size(); ++i) {
-    if (!(std::abs(color_lens[i]) <= largest)) {
-      throw InputError("--color-lens coefficients must be finite and within [-" +
-                       std::to_string(static_cast<int>(largest)) + ", " +
-                       std::to_string(static_cast<int>(largest)) + "]");
-    }
-    if (i >= 5 && !rational && color_lens[i] != 0) {
-      throw InputError("--color-lens K4,K5,K6 need --color-lens-model rational_polynomial");
-    }
+  if (depth_lens.model != DistortionModel::kBrownConrady &&
+      depth_lens.model != DistortionModel::kRationalPolynomial) {
+    throw InputError("--depth-lens-model must be brown_conrady or rational_polynomial");
   }
-  if (rational) {
-    Intrinsics lens = MakeCamera(width, height, DepthWidth(), DepthHeight()).color_intrinsics;
-    lens.model = color_lens_model;
-    lens.coeffs = color_lens;
-    std::string why;
-    if (!lens.IsValid(&why)) throw InputError("--color-lens: " + why);
-  }
+  const SimCamera camera = MakeCamera(width, height, DepthWidth(), DepthHeight());
+  color_lens.Check("--color-lens", camera.color_intrinsics);
+  depth_lens.Check("--depth-lens", camera.depth_intrinsics);
   if (calibration_streams != "both" && calibration_streams != "color" &&
       calibration_streams != "depth") {
     throw InputError("--calibration-streams must be both, color or depth, not '" +
@@ -319,8 +333,14 @@ Scenario BuildScenario(const ScenarioOptions& options) {
       MakeCamera(options.width, options.height, options.DepthWidth(), options.DepthHeight());
   scenario.camera.depth_scale_bias =
       std::normal_distribution<double>(0.0, options.depth_scale_bias_sigma)(rng);
-  scenario.camera.color_intrinsics.model = options.color_lens_model;
-  scenario.camera.color_intrinsics.coeffs = options.color_lens;
+  // The true lenses (MakeCamera's models when none is set: the recordings then state those).
+  for (const auto& [lens, intrinsics] :
+       {std::pair{&options.color_lens, &scenario.camera.color_intrinsics},
+        std::pair{&options.depth_lens, &scenario.camera.depth_intrinsics}}) {
+    if (!lens->HasDistortion()) continue;
+    intrinsics->model = lens->model;
+    intrinsics->coeffs = lens->coeffs;
+  }
   {
     // A stream of its own, so the other draws of a seed stay what they were without it.
     std::mt19937_64 calibration_rng(options.seed * 0x9E3779B97F4A7C15ull + 29);
@@ -341,10 +361,16 @@ Scenario BuildScenario(const ScenarioOptions& options) {
         streams == "color" ? scenario.camera.depth_intrinsics : depth;
     scenario.calibration.color_intrinsics =
         streams == "depth" ? scenario.camera.color_intrinsics : color;
-    if (!options.color_lens_recorded) {
-      // What a D415 states: its inverse Brown-Conrady model with zero coefficients.
-      scenario.calibration.color_intrinsics.model = DistortionModel::kInverseBrownConrady;
+    // An unstated lens: what a D415 states, its stream's model with zero coefficients.
+    const SimCamera d415 =
+        MakeCamera(options.width, options.height, options.DepthWidth(), options.DepthHeight());
+    if (!options.color_lens.recorded) {
+      scenario.calibration.color_intrinsics.model = d415.color_intrinsics.model;
       scenario.calibration.color_intrinsics.coeffs = {};
+    }
+    if (!options.depth_lens.recorded) {
+      scenario.calibration.depth_intrinsics.model = d415.depth_intrinsics.model;
+      scenario.calibration.depth_intrinsics.coeffs = {};
     }
     scenario.calibration.color_from_depth =
         scenario.camera.color_from_depth *

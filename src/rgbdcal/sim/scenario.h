@@ -34,6 +34,22 @@
 
 namespace rgbdcal::sim {
 
+// A stream's true lens: `coeffs` k1, k2, p1, p2, k3 (and k4, k5, k6 for kRationalPolynomial) of
+// `model` (zero: none), and whether the recordings state it (otherwise they state zero
+// coefficients of the stream's default model).
+struct SimLens {
+  DistortionModel model = DistortionModel::kBrownConrady;
+  std::array<double, kLensCoefficients> coeffs{};
+  bool recorded = false;
+
+  bool HasDistortion() const;
+  // Throws InputError naming `flag` (e.g. "--color-lens") for a model a simulated stream cannot
+  // have, coefficients out of range (within [-1, 1]; [-10, 10] for a rational lens, whose
+  // coefficients cancel), k4..k6 without the rational model, or a lens `camera` (the stream's
+  // pinhole part) cannot invert over its image.
+  void Check(const std::string& flag, const Intrinsics& camera) const;
+};
+
 struct ScenarioOptions {
   std::string scenario = "paper-cuboid";  // paper-cuboid | paper-double-sided | handeye
   int sets = 20;                          // takes per camera position
@@ -80,14 +96,14 @@ struct ScenarioOptions {
   // Which streams' intrinsics carry the focal and principal point errors: "both", "color" or
   // "depth" (the draws are the same whichever: a seed's colour error is the same alone or not).
   std::string calibration_streams = "both";
-  // The colour lens's true distortion, k1, k2, p1, p2, k3 (and k4, k5, k6 for
-  // kRationalPolynomial) of `color_lens_model` (zero: none), and whether the recordings state it.
-  // A D415's colour stream states zero coefficients of its inverse Brown-Conrady model, though its
-  // lens has some (about 1 px at the image's extremes, by the SDK's maintainers). Azure Kinect and
-  // Orbbec Femto state a rational_polynomial lens (only a ROS recording can).
-  DistortionModel color_lens_model = DistortionModel::kInverseBrownConrady;
-  std::array<double, kLensCoefficients> color_lens{};
-  bool color_lens_recorded = false;
+  // The colour lens: a D415's colour stream states zero coefficients of its inverse Brown-Conrady
+  // model, though its lens has some (about 1 px at the image's extremes, by the SDK's
+  // maintainers). Azure Kinect and Orbbec Femto state rational_polynomial lenses (only a ROS
+  // recording can).
+  SimLens color_lens{DistortionModel::kInverseBrownConrady};
+  // The depth camera's lens: a D415's depth is rectified (Brown-Conrady, zero); a time-of-flight
+  // camera's (Azure Kinect, Femto) is not, and its driver states a rational_polynomial lens.
+  SimLens depth_lens{DistortionModel::kBrownConrady};
   RobotErrorOptions robot;
 
   // Throws InputError for an unknown scenario or out-of-range values.
@@ -96,8 +112,8 @@ struct ScenarioOptions {
 
 // The simulated D415 unit (one camera on the flange, as in the paper).
 struct SimCamera {
-  Intrinsics depth_intrinsics;  // left IR imager, Brown-Conrady with zero coefficients
-  Intrinsics color_intrinsics;  // Inverse Brown-Conrady with zero coefficients, or the set lens
+  Intrinsics depth_intrinsics;  // left IR imager: Brown-Conrady with zero coefficients, or the lens
+  Intrinsics color_intrinsics;  // Inverse Brown-Conrady with zero coefficients, or the lens
   Rigid3d color_from_depth;
   double baseline_m = 0.055;
   double depth_scale_bias = 0;

@@ -321,14 +321,14 @@ TEST(Scenario, CalibrationErrorsLandOnTheStreamsNamed) {
 TEST(Scenario, TheColourLensIsTheCamerasAndStatedOnlyWhenRecorded) {
   ScenarioOptions options = Options("handeye");
   const Scenario plain = BuildScenario(options);
-  options.color_lens = {0.05, -0.1, 0.0005, -0.0003, 0};
+  options.color_lens.coeffs = {0.05, -0.1, 0.0005, -0.0003, 0};
   const Scenario unstated = BuildScenario(options);
-  options.color_lens_recorded = true;
+  options.color_lens.recorded = true;
   const Scenario stated = BuildScenario(options);
   EXPECT_FALSE(plain.camera.color_intrinsics.HasDistortion());
-  EXPECT_EQ(unstated.camera.color_intrinsics.coeffs, options.color_lens);
+  EXPECT_EQ(unstated.camera.color_intrinsics.coeffs, options.color_lens.coeffs);
   EXPECT_FALSE(unstated.calibration.color_intrinsics.HasDistortion());
-  EXPECT_EQ(stated.calibration.color_intrinsics.coeffs, options.color_lens);
+  EXPECT_EQ(stated.calibration.color_intrinsics.coeffs, options.color_lens.coeffs);
   EXPECT_FALSE(stated.camera.depth_intrinsics.HasDistortion());
   EXPECT_TRUE(unstated.tcp_from_cam_estimate.translation ==
               plain.tcp_from_cam_estimate.translation);
@@ -336,37 +336,62 @@ TEST(Scenario, TheColourLensIsTheCamerasAndStatedOnlyWhenRecorded) {
   EXPECT_TRUE(unstated.views.back().base_from_tcp_reported.translation ==
               plain.views.back().base_from_tcp_reported.translation);
   for (double bad : {1.5, -2.0, std::nan("")}) {
-    options.color_lens[1] = bad;
+    options.color_lens.coeffs[1] = bad;
     EXPECT_THROW(options.Check(), InputError) << bad;
   }
 }
 
-// A rational lens (an Azure Kinect's): the camera's model and coefficients, stated as they are
-// when recorded, and as a D415 states its lens (inverse Brown-Conrady, zero) when not.
+// A rational lens (of an Azure Kinect's size): the camera's model and coefficients, stated as they
+// are when recorded, and as a D415 states its lens (inverse Brown-Conrady, zero) when not.
 TEST(Scenario, ARationalColourLensIsTheCamerasModel) {
   ScenarioOptions options = Options("handeye");
-  options.color_lens_model = DistortionModel::kRationalPolynomial;
-  options.color_lens = {0.5157, -2.6167, 0.0007, -0.0002, 1.5485, 0.3964, -2.4426, 1.4748};
+  options.color_lens.model = DistortionModel::kRationalPolynomial;
+  options.color_lens.coeffs = {0.5157, -2.6167, 0.0007, -0.0002, 1.5485, 0.3964, -2.4426, 1.4748};
   const Scenario unstated = BuildScenario(options);
   EXPECT_EQ(unstated.camera.color_intrinsics.model, DistortionModel::kRationalPolynomial);
-  EXPECT_EQ(unstated.camera.color_intrinsics.coeffs, options.color_lens);
+  EXPECT_EQ(unstated.camera.color_intrinsics.coeffs, options.color_lens.coeffs);
   EXPECT_EQ(unstated.calibration.color_intrinsics.model, DistortionModel::kInverseBrownConrady);
   EXPECT_FALSE(unstated.calibration.color_intrinsics.HasDistortion());
-  options.color_lens_recorded = true;
+  options.color_lens.recorded = true;
   const Scenario stated = BuildScenario(options);
   EXPECT_EQ(stated.calibration.color_intrinsics.model, DistortionModel::kRationalPolynomial);
-  EXPECT_EQ(stated.calibration.color_intrinsics.coeffs, options.color_lens);
+  EXPECT_EQ(stated.calibration.color_intrinsics.coeffs, options.color_lens.coeffs);
   // Its coefficients may reach 10 (they cancel); another model's stay within 1, without k4..k6.
-  options.color_lens[6] = 9.5;  // k5's sign flipped and grown: the image folds over
+  options.color_lens.coeffs[6] = 9.5;  // k5's sign flipped and grown: the image folds over
   EXPECT_THROW(options.Check(), InputError);
-  options.color_lens[6] = -10.5;
+  options.color_lens.coeffs[6] = -10.5;
   EXPECT_THROW(options.Check(), InputError);
-  options.color_lens_model = DistortionModel::kBrownConrady;
-  options.color_lens = {0.05, -0.1, 0, 0, 0, 0.01, 0, 0};
+  options.color_lens.model = DistortionModel::kBrownConrady;
+  options.color_lens.coeffs = {0.05, -0.1, 0, 0, 0, 0.01, 0, 0};
   EXPECT_THROW(options.Check(), InputError);
-  options.color_lens[5] = 0;
+  options.color_lens.coeffs[5] = 0;
   EXPECT_NO_THROW(options.Check());
-  options.color_lens_model = DistortionModel::kNone;
+  options.color_lens.model = DistortionModel::kNone;
+  EXPECT_THROW(options.Check(), InputError);
+}
+
+// The depth camera's lens likewise: the true depth camera's, and stated only when recorded (a
+// D415's depth stream is rectified: Brown-Conrady with zero coefficients).
+TEST(Scenario, ADepthLensIsTheDepthCamerasAndStatedOnlyWhenRecorded) {
+  ScenarioOptions options = Options("handeye");
+  options.depth_lens.model = DistortionModel::kRationalPolynomial;
+  options.depth_lens.coeffs = {5.2, 3.4, 0.00002, -0.00005, 0.17, 5.5, 5.2, 0.9};
+  const Scenario unstated = BuildScenario(options);
+  EXPECT_EQ(unstated.camera.depth_intrinsics.model, DistortionModel::kRationalPolynomial);
+  EXPECT_EQ(unstated.camera.depth_intrinsics.coeffs, options.depth_lens.coeffs);
+  EXPECT_EQ(unstated.calibration.depth_intrinsics.model, DistortionModel::kBrownConrady);
+  EXPECT_FALSE(unstated.calibration.depth_intrinsics.HasDistortion());
+  EXPECT_FALSE(unstated.camera.color_intrinsics.HasDistortion());
+  options.depth_lens.recorded = true;
+  const Scenario stated = BuildScenario(options);
+  EXPECT_EQ(stated.calibration.depth_intrinsics.coeffs, options.depth_lens.coeffs);
+  // The SDK's inverse Brown-Conrady is a colour model: refused for depth.
+  options.depth_lens.model = DistortionModel::kInverseBrownConrady;
+  options.depth_lens.coeffs = {0.05, -0.1};
+  EXPECT_THROW(options.Check(), InputError);
+  options.depth_lens.model = DistortionModel::kBrownConrady;
+  EXPECT_NO_THROW(options.Check());
+  options.depth_lens.coeffs[0] = 2;
   EXPECT_THROW(options.Check(), InputError);
 }
 
