@@ -45,8 +45,8 @@ void BM_AlignPoints(benchmark::State& state) {
 BENCHMARK(BM_AlignPoints)->Arg(252)->Arg(10000);
 
 // Deprojection of every pixel of a 1280x720 image, pinhole vs. a distorted lens (Newton inverse):
-// 0 none, 1 inverse Brown-Conrady (a D415-sized lens), 2 an Azure Kinect's rational lens, 3 a
-// strong rational pincushion (k4 = -3) whose outer pixels need the bisection restart.
+// 0 none, 1 inverse Brown-Conrady (a D415-sized lens), 2 a rational lens of an Azure Kinect's size,
+// 3 a strong rational pincushion (k4 = -3) whose outer pixels need the bisection restart.
 void BM_IntrinsicsDeprojectImage(benchmark::State& state) {
   Intrinsics intrinsics;
   intrinsics.width = 1280;

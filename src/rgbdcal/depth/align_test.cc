@@ -205,11 +205,12 @@ struct RoundTripCase {
   AlignedDepthValue value;
   bool distorted_color;
   bool distorted_depth;
-  // The distorted streams' lens is an Azure Kinect colour camera's rational_polynomial one.
+  // The distorted streams' lens is the rational_polynomial one below.
   bool rational = false;
 };
 
-// An Azure Kinect colour camera's rational lens (k1, k2, p1, p2, k3, k4, k5, k6 at 1280x720).
+// A rational lens with coefficients of the size an Azure Kinect's colour calibration states (k1,
+// k2, p1, p2, k3, k4, k5, k6 at 1280x720).
 constexpr std::array<double, kLensCoefficients> kRationalLens = {0.5157, -2.6167, 0.0007,  -0.0002,
                                                                  1.5485, 0.3964,  -2.4426, 1.4748};
 

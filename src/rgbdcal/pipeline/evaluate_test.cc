@@ -15,6 +15,7 @@
 #include "rgbdcal/geometry/rigid3_matchers.h"
 #include "rgbdcal/io/bag_test_util.h"
 #include "rgbdcal/io/realsense_bag.h"
+#include "rgbdcal/io/rgbd_source.h"
 #include "rgbdcal/io/robtarget.h"
 #include "rgbdcal/io/ros_camera_bag.h"
 #include "rgbdcal/pipeline/fuse.h"
@@ -465,10 +466,10 @@ TEST_F(EvaluateSimulated, ARosCameraDriversRecordingEvaluatesAsTheSdksDoes) {
   }
 }
 
-// A strong rational lens (an Azure Kinect colour camera's coefficients: up to 29 px at this
-// camera's corners) that a ROS 2 recording states is undone: the camera-pose methods place the
-// views as well as on the lens-free cell. The same lens unstated (a recording saying "no lens")
-// misplaces them: the test that the stated lens is what does the work.
+// A strong rational lens (coefficients of the size an Azure Kinect's colour calibration states: up
+// to 29 px at this camera's corners) that a ROS 2 recording states is undone: the camera-pose
+// methods place the views as well as on the lens-free cell. The same lens unstated (a recording
+// saying "no lens") misplaces them: the test that the stated lens is what does the work.
 TEST_F(EvaluateSimulated, ARationalLensTheRecordingStatesIsUndone) {
   EvaluateOptions options = Options(2, "off");
   options.methods = {"cuboid", "bundle", "truth"};
@@ -488,10 +489,10 @@ TEST_F(EvaluateSimulated, ARationalLensTheRecordingStatesIsUndone) {
   for (const bool recorded : {true, false}) {
     TempDir dir(std::string("evaluate_rational_") + (recorded ? "stated" : "unstated"));
     sim::SimulateOptions simulate = QuietCuboid(3, 1, sim::RecordingFormat::kRos2);
-    simulate.scenario.color_lens_model = DistortionModel::kRationalPolynomial;
-    simulate.scenario.color_lens = {0.5157, -2.6167, 0.0007,  -0.0002,
-                                    1.5485, 0.3964,  -2.4426, 1.4748};
-    simulate.scenario.color_lens_recorded = recorded;
+    simulate.scenario.color_lens.model = DistortionModel::kRationalPolynomial;
+    simulate.scenario.color_lens.coeffs = {0.5157, -2.6167, 0.0007,  -0.0002,
+                                           1.5485, 0.3964,  -2.4426, 1.4748};
+    simulate.scenario.color_lens.recorded = recorded;
     sim::SimulateDataset(simulate, dir.path());
     const EvaluationResult result = EvaluateDataset(dir.path(), options);
     EXPECT_TRUE(result.skipped.empty());
@@ -511,6 +512,58 @@ TEST_F(EvaluateSimulated, ARationalLensTheRecordingStatesIsUndone) {
   RecordProperty("bundle_stated_mm", std::to_string(stated.at("bundle")));
   RecordProperty("bundle_unstated_mm", std::to_string(unstated.at("bundle")));
   RecordProperty("bundle_plain_mm", std::to_string(plain.at("bundle")));
+}
+
+// A time-of-flight camera's depth is not rectified: its driver states the depth camera's rational
+// lens (here of the size an Azure Kinect's depth camera states: up to 116 px at the corners of
+// this 1280x720 stream). Stated in a ROS 2 recording, it is undone wherever depth is deprojected
+// and aligned: the truth poses' corner RMSE against the truth (the depth-noise floor) and the
+// bundle's pose errors are those of the lens-free cell. (Unstated, the corner statistics hardly
+// move, 4.84 against 4.84 mm, though the aligned depth images differ: within 200 px of the
+// centre, where the boards are, this lens moves a pixel by under 3 px, and a corner's depth is
+// read off its own board. The aligner's and the deprojection's use of a lens are asserted in
+// depth/align_test and depth/point_cloud_test.)
+TEST_F(EvaluateSimulated, ADepthLensTheRecordingStatesIsUndone) {
+  EvaluateOptions options = Options(2, "off");
+  options.methods = {"cuboid", "bundle", "truth"};
+  const auto truth_rmse_mm = [](const EvaluationResult& result) {
+    for (const MethodReferenceStats& stats : result.stats) {
+      if (stats.method == "truth" && stats.reference == "truth") return stats.pooled;
+    }
+    ADD_FAILURE() << "no truth-vs-truth row";
+    return ErrorStats{};
+  };
+  const auto mean_bundle_error_mm = [](const EvaluationResult& result) {
+    double sum = 0;
+    int n = 0;
+    for (const PoseError& error : result.pose_errors) {
+      if (error.method != "bundle") continue;
+      sum += error.translation_mm;
+      ++n;
+    }
+    return n > 0 ? sum / n : 0.0;
+  };
+  const EvaluationResult plain = EvaluateDataset(dir_->path(), options);
+  TempDir dir("evaluate_depth_lens");
+  sim::SimulateOptions simulate = QuietCuboid(3, 1, sim::RecordingFormat::kRos2);
+  simulate.scenario.depth_lens.model = DistortionModel::kRationalPolynomial;
+  simulate.scenario.depth_lens.coeffs = {5.2, 3.4, 0.00002, -0.00005, 0.17, 5.5, 5.2, 0.9};
+  simulate.scenario.depth_lens.recorded = true;
+  sim::SimulateDataset(simulate, dir.path());
+  const Intrinsics recorded = OpenRgbdSource(dir / "cuboid_0_1")->geometry().depth_intrinsics;
+  EXPECT_EQ(recorded.model, DistortionModel::kRationalPolynomial);
+  EXPECT_EQ(recorded.coeffs, simulate.scenario.depth_lens.coeffs);
+  const EvaluationResult stated = EvaluateDataset(dir.path(), options);
+  EXPECT_TRUE(stated.skipped.empty());
+  EXPECT_THAT(stated.warnings, ::testing::IsEmpty());
+  const ErrorStats floor = truth_rmse_mm(stated), plain_floor = truth_rmse_mm(plain);
+  EXPECT_NEAR(floor.rmse_mm, plain_floor.rmse_mm, 0.1 * plain_floor.rmse_mm);
+  EXPECT_NEAR(floor.pairs, plain_floor.pairs, 0.02 * plain_floor.pairs);
+  EXPECT_LT(mean_bundle_error_mm(stated), 1.25 * mean_bundle_error_mm(plain) + 0.1);
+  RecordProperty("truth_rmse_plain_mm", std::to_string(plain_floor.rmse_mm));
+  RecordProperty("truth_rmse_stated_mm", std::to_string(floor.rmse_mm));
+  RecordProperty("bundle_plain_mm", std::to_string(mean_bundle_error_mm(plain)));
+  RecordProperty("bundle_stated_mm", std::to_string(mean_bundle_error_mm(stated)));
 }
 
 // The robot poses read from each recording's /tf (`robot_poses_from_tf`, no robot pose files) place

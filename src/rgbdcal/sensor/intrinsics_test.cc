@@ -25,7 +25,7 @@ Intrinsics D415Color(DistortionModel model, std::array<double, kLensCoefficients
 // Coefficients of the size colour lenses have (a few per cent of radial distortion at the corners).
 constexpr std::array<double, kLensCoefficients> kLensCoeffs = {0.12, -0.25, 0.0012, -0.0008, 0.09};
 
-// A rational lens of an Azure Kinect's colour camera (its calibration's k1..k6 and p1, p2 at
+// A rational lens with coefficients of the size an Azure Kinect's colour calibration states (at
 // 1280x720): large coefficients whose numerator and denominator nearly cancel.
 constexpr std::array<double, kLensCoefficients> kRationalCoeffs = {
     0.5157, -2.6167, 0.0007, -0.0002, 1.5485, 0.3964, -2.4426, 1.4748};
@@ -199,7 +199,7 @@ TEST(Intrinsics, RationalLensMustBeInvertibleAndOnlyRationalHasK4ToK6) {
     EXPECT_LT(ray.head<2>().squaredNorm(), 1.0 / 3);
     EXPECT_LT((pincushion.Project(ray) - corner).norm(), 1e-9);
   }
-  // A mistyped sign on an Azure Kinect's k5 folds the image over.
+  // A mistyped sign on that lens's k5 folds the image over.
   std::array<double, kLensCoefficients> mistyped = kRationalCoeffs;
   mistyped[6] = -mistyped[6];
   EXPECT_FALSE(D415Color(DistortionModel::kRationalPolynomial, mistyped).IsValid(&why));
