@@ -455,7 +455,7 @@ TEST(HandEyeDatasetTest, AnUnstatedLensIsEstimatedWithTheIntrinsics) {
   const fs::path dir = fs::path(::testing::TempDir()) / "rgbdcal_handeye_lens_test";
   fs::remove_all(dir);
   sim::SimulateOptions simulate = SmallHandEyeSequence();
-  simulate.scenario.color_lens = {0.05, -0.1, 0.0005, -0.0003, 0};
+  simulate.scenario.color_lens.coeffs = {0.05, -0.1, 0.0005, -0.0003, 0};
   sim::SimulateDataset(simulate, dir);
   std::ifstream truth_file(dir / "truth.json");
   const nlohmann::json truth = nlohmann::json::parse(truth_file);
