@@ -4,6 +4,7 @@ rgbdcal_add_library(io
     bag_library.cc
     dataset.cc
     image_folder.cc
+    k4a_recording.cc
     mcap.cc
     ply.cc
     realsense_bag.cc
@@ -46,6 +47,7 @@ rgbdcal_add_test(io dataset_test SOURCES dataset_test.cc DEPS rgbdcal_io_test_ut
 rgbdcal_add_test(io ros_camera_bag_test SOURCES ros_camera_bag_test.cc
                  DEPS rgbdcal_io_test_util RosbagStorage::RosbagStorage)
 rgbdcal_add_test(io mcap_test SOURCES mcap_test.cc DEPS rgbdcal_io_test_util)
+rgbdcal_add_test(io k4a_recording_test SOURCES k4a_recording_test.cc DEPS rgbdcal_io_test_util)
 rgbdcal_add_test(io rosbag2_sqlite_test SOURCES rosbag2_sqlite_test.cc DEPS rgbdcal_io_test_util)
 rgbdcal_add_test(io ros2_cdr_test SOURCES ros2_cdr_test.cc
                  DEPS rgbdcal_io_test_util RosbagStorage::RosbagStorage)

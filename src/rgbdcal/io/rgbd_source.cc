@@ -1,6 +1,7 @@
 #include "rgbdcal/io/rgbd_source.h"
 
 #include "rgbdcal/io/image_folder.h"
+#include "rgbdcal/io/k4a_recording.h"
 #include "rgbdcal/io/realsense_bag.h"
 #include "rgbdcal/io/rosbag2.h"
 #include "rgbdcal/util/error.h"
@@ -42,6 +43,7 @@ std::unique_ptr<RgbdSource> OpenRgbdSource(const fs::path& path) {
   if (IsRosbag2Path(path) && fs::exists(path, ec)) return std::make_unique<BagRgbdSource>(path);
   if (fs::is_directory(path, ec)) return std::make_unique<ImageFolderSource>(path);
   if (!fs::exists(path, ec)) throw InputError(path, "does not exist");
+  if (IsK4aRecordingPath(path)) return std::make_unique<K4aRecordingSource>(path);
   return std::make_unique<BagRgbdSource>(path);
 }
 

@@ -1,6 +1,7 @@
-// One interface over every kind of RGB-D recording the tool reads: a RealSense .bag file, or an
-// image folder (color_NNNN.png, depth_NNNN.png, intrinsics.json; see image_folder.h) for users of
-// other cameras (Azure Kinect, Orbbec, ZED, ...) and for exports.
+// One interface over every kind of RGB-D recording the tool reads: a RealSense .bag file (or a
+// ROS camera driver's recording), an Azure Kinect .mkv, or an image folder (color_NNNN.png,
+// depth_NNNN.png, intrinsics.json; see image_folder.h) for users of other cameras (Azure Kinect,
+// Orbbec, ZED, ...) and for exports.
 #pragma once
 
 #include <filesystem>
@@ -41,8 +42,8 @@ class RgbdSource {
 };
 
 // Opens `path`: a .bag file (a RealSense SDK recording or a ROS 1 camera driver's), a ROS 2
-// recording (a rosbag2 folder with metadata.yaml, or its .mcap or .db3 file), or a folder holding
-// intrinsics.json.
+// recording (a rosbag2 folder with metadata.yaml, or its .mcap or .db3 file), an Azure Kinect or
+// Orbbec Femto recording (.mkv, k4a_recording.h), or a folder holding intrinsics.json.
 // Throws InputError naming the path if it is neither, or is unreadable.
 std::unique_ptr<RgbdSource> OpenRgbdSource(const std::filesystem::path& path);
 
