@@ -3,9 +3,11 @@
 #include <cstdio>
 #include <iostream>
 #include <nlohmann/json.hpp>
+#include <tuple>
 
 #include "commands.h"
 #include "rgbdcal/io/image_folder.h"
+#include "rgbdcal/io/k4a_recording.h"
 #include "rgbdcal/io/realsense_bag.h"
 
 namespace rgbdcal::cli {
@@ -168,6 +170,79 @@ void PrintText(const RealSenseBagReader& reader) {
     std::printf("warning      %s\n", warning.c_str());
 }
 
+// An Azure Kinect recording: the keys of a bag's where they apply (layout "k4a").
+nlohmann::json InspectK4aJson(const K4aRecordingSource& source) {
+  const K4aRecordingInfo& info = source.info();
+  const RgbdGeometry& geometry = source.geometry();
+  nlohmann::json streams = nlohmann::json::array();
+  for (const auto& [type, intrinsics, format, frames] :
+       {std::tuple{"depth", geometry.depth_intrinsics, std::string("Z16"), info.depth_blocks},
+        std::tuple{"color", geometry.color_intrinsics, info.color_format, info.color_blocks}}) {
+    streams.push_back({{"type", type},
+                       {"width", intrinsics.width},
+                       {"height", intrinsics.height},
+                       {"format", format},
+                       {"fps", info.fps},
+                       {"frames", frames},
+                       {"intrinsics", IntrinsicsToJson(intrinsics)}});
+  }
+  return {{"file", source.path().string()},
+          {"layout", "k4a"},
+          {"file_size_bytes", info.file_size_bytes},
+          {"duration_s", info.duration_s},
+          {"device", {{"serial_number", info.device_serial}}},
+          {"depth_mode", info.depth_mode},
+          {"color_mode", info.color_mode},
+          {"lens_model", info.lens_model},
+          {"depth_delay_ns", info.depth_delay_ns},
+          {"framesets", source.NumFrames()},
+          {"depth_units_m", 0.001},
+          {"depth_units_source", "k4a"},
+          {"streams", streams},
+          {"color_from_depth", RigidToJson(geometry.color_from_depth)},
+          {"extrinsics_source", "calibration.json"},
+          {"warnings", info.warnings}};
+}
+
+void PrintK4aText(const K4aRecordingSource& source) {
+  const K4aRecordingInfo& info = source.info();
+  const RgbdGeometry& geometry = source.geometry();
+  std::printf("file         %s\n", source.path().string().c_str());
+  std::printf("             %.2f MB, an Azure Kinect recording (k4arecorder's Matroska)%s%s\n",
+              info.file_size_bytes / 1e6, info.device_serial.empty() ? "" : ", serial ",
+              info.device_serial.c_str());
+  std::printf("duration     %.3f s, %zu framesets at %.2f fps (depth delay %lld ns)\n",
+              info.duration_s, source.NumFrames(), info.fps,
+              static_cast<long long>(info.depth_delay_ns));
+  std::printf("modes        depth %s, colour %s\n", info.depth_mode.c_str(),
+              info.color_mode.empty() ? info.color_format.c_str() : info.color_mode.c_str());
+  std::printf("depth units  0.001 m (the device's millimetres)\n");
+  std::printf("streams\n");
+  for (const auto& [name, k, format, frames] :
+       {std::tuple{"Depth", geometry.depth_intrinsics, std::string("Z16"), info.depth_blocks},
+        std::tuple{"Color", geometry.color_intrinsics, info.color_format, info.color_blocks}}) {
+    std::printf("  %-11s %dx%d %-5s %5zu frames\n", name, k.width, k.height, format.c_str(),
+                frames);
+    std::string lens;
+    const int count = k.model == DistortionModel::kRationalPolynomial ? kLensCoefficients : 5;
+    for (int i = 0; i < count; ++i) {
+      char number[32];
+      std::snprintf(number, sizeof(number), "%s%g", i > 0 ? " " : "", k.coeffs[i]);
+      lens += number;
+    }
+    std::printf("              fx %.3f fy %.3f cx %.3f cy %.3f, %s [%s]\n", k.fx, k.fy, k.cx, k.cy,
+                std::string(DistortionModelName(k.model)).c_str(), lens.c_str());
+  }
+  const Eigen::AngleAxisd rotation(geometry.color_from_depth.rotation);
+  const Eigen::Vector3d t_mm = geometry.color_from_depth.translation * 1e3;
+  std::printf(
+      "color_from_depth  t = [%.3f %.3f %.3f] mm, rotation %.4f deg (calibration.json, "
+      "%s)\n",
+      t_mm.x(), t_mm.y(), t_mm.z(), RadToDeg(rotation.angle()), info.lens_model.c_str());
+  for (const std::string& warning : info.warnings)
+    std::printf("warning      %s\n", warning.c_str());
+}
+
 }  // namespace
 
 CommandAction SetupInspect(CLI::App& app, const GlobalOptions&) {
@@ -178,14 +253,32 @@ CommandAction SetupInspect(CLI::App& app, const GlobalOptions&) {
   };
   auto state = std::make_shared<State>();
   app.add_option("FILE", state->file,
-                 "RealSense recording (.bag), or a ROS camera driver's (rosbag record of "
-                 "realsense-ros's topics; ROS 2: the rosbag2 folder, or its .mcap or .db3 file)")
+                 "RealSense recording (.bag), a ROS camera driver's (rosbag record of "
+                 "realsense-ros's topics; ROS 2: the rosbag2 folder, or its .mcap or .db3 file), "
+                 "or an Azure Kinect's (.mkv)")
       ->required();
   app.add_flag("--json", state->json, "Print one JSON object on stdout (keys: see README)");
   app.add_flag("--verify", state->verify,
                "Also read and decode every frame (inspect alone reads the index, so damage inside "
                "the compressed frames shows only here)");
   return [state] {
+    if (IsK4aRecordingPath(state->file)) {
+      const K4aRecordingSource source(state->file);
+      size_t verified = 0;
+      for (size_t k = 0; state->verify && k < source.NumFrames(); ++k, verified += 2) {
+        source.ReadFrame(k);  // throws InputError naming the file and the frame
+      }
+      if (state->json) {
+        nlohmann::json json = InspectK4aJson(source);
+        if (state->verify) json["verified_frames"] = verified;
+        std::cout << json.dump(2) << "\n";
+      } else {
+        PrintK4aText(source);
+        if (state->verify)
+          std::printf("verified     every frame read and decoded (%zu)\n", verified);
+      }
+      return 0;
+    }
     const RealSenseBagReader reader(state->file);
     size_t verified = 0;
     if (state->verify) {

@@ -401,9 +401,9 @@ std::optional<Rigid3d> ReadRobotPose(const DatasetView& view, const DatasetConfi
 DatasetIndex IndexDataset(const fs::path& dir) {
   DatasetIndex index;
   index.config = ReadDatasetConfig(dir);
-  // A view is a .bag (an SDK recording or a ROS 1 driver's), or a ROS 2 recording: rosbag2's
-  // folder (metadata.yaml inside) or its one storage file.
-  static const std::regex kView(R"((.+)_(\d+)_(\d+)(\.bag|\.mcap|\.db3)?)");
+  // A view is a .bag (an SDK recording or a ROS 1 driver's), a ROS 2 recording (rosbag2's
+  // folder, metadata.yaml inside, or its one storage file), or an Azure Kinect .mkv.
+  static const std::regex kView(R"((.+)_(\d+)_(\d+)(\.bag|\.mcap|\.db3|\.mkv)?)");
   std::map<int, DatasetSet> sets;
   std::set<std::string> prefixes;
   // By name, so that what is listed or reported does not depend on the folder's order.
@@ -457,7 +457,7 @@ DatasetIndex IndexDataset(const fs::path& dir) {
   if (sets.empty()) {
     throw InputError(dir,
                      "no <prefix>_<cam>_<take>.bag recordings (nor ROS 2 recordings "
-                     "<prefix>_<cam>_<take>/, .mcap or .db3)");
+                     "<prefix>_<cam>_<take>/, .mcap or .db3, nor Azure Kinect .mkv)");
   }
   if (index.config.prefix.empty()) index.config.prefix = *prefixes.begin();
   for (auto& [take, set] : sets) index.sets.push_back(std::move(set));
