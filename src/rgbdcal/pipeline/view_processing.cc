@@ -107,8 +107,18 @@ ViewData ProcessView(const DatasetView& view, const DatasetConfig& config,
     // the chosen one is read).
     std::map<std::string, DepthImage> depth;
     ColorImage color;
-    DepthFilterChain chain(options.filter_chain);
     const bool filtered = std::count(variants.begin(), variants.end(), "on") > 0;
+    DepthFilterChainOptions chain_options = options.filter_chain;
+    if (filtered && chain_options.disparity_domain && !(geometry.stereo_baseline_m > 0)) {
+      // A time-of-flight camera has no stereo pair, so no disparity: the filters run on depth
+      // (their thresholds then in depth units), as the SDK runs them without its disparity
+      // transform.
+      chain_options.disparity_domain = false;
+      data.recording_warnings.push_back(
+          "no stereo baseline (a time-of-flight camera has none): the depth filters run on depth, "
+          "not disparity");
+    }
+    DepthFilterChain chain(chain_options);
     double read_ms = 0, filter_ms = 0;
     const size_t first = filtered ? 0 : chosen;
     double first_stamp_ms = 0;
@@ -124,9 +134,6 @@ ViewData ProcessView(const DatasetView& view, const DatasetConfig& config,
       read_ms += MsSince(read_start);
       if (k == first) first_stamp_ms = frame.depth.stamp.timestamp_ms;
       if (filtered) {
-        if (!(geometry.stereo_baseline_m > 0)) {
-          throw InputError(view.recording, "no stereo baseline: the filters need it");
-        }
         auto filter_start = Clock::now();
         DepthImage out;
         // The earlier frames only feed the temporal filter's state.
