@@ -47,8 +47,9 @@ CommandAction SetupSimulate(CLI::App& app, const GlobalOptions& globals) {
                  "realsense (default: as the SDK records), ros (rosbag record of realsense-ros's "
                  "colour, raw depth and /tf_static), ros-aligned (its depth aligned to colour), "
                  "ros2 (ros2 bag record of realsense-ros 4's topics: a rosbag2 folder per view, "
-                 "MCAP) or ros2-sqlite (the same in Humble's SQLite storage); the ros formats "
-                 "record depth in millimetres");
+                 "MCAP), ros2-sqlite (the same in Humble's SQLite storage) or k4a (as an Azure "
+                 "Kinect's k4arecorder writes: a .mkv per view; --depth-size 640x576 unless set); "
+                 "the ros and k4a formats record depth in millimetres");
   app.add_option("--color-transport", state->options.color_transport,
                  "ros formats: raw (default: sensor_msgs/Image), jpeg or png (as image_transport's "
                  "compressed plugin records it, on .../image_raw/compressed)");
@@ -190,10 +191,15 @@ CommandAction SetupSimulate(CLI::App& app, const GlobalOptions& globals) {
         sim::ParseRecordingFormat(state->recording);
     if (!recording) {
       throw InputError(
-          "--recording must be realsense, ros, ros-aligned, ros2 or ros2-sqlite, not '" +
+          "--recording must be realsense, ros, ros-aligned, ros2, ros2-sqlite or k4a, not '" +
           state->recording + "'");
     }
     state->options.recording = *recording;
+    if (*recording == sim::RecordingFormat::kK4a && state->depth_size.empty()) {
+      // The Azure Kinect's narrow field of view, unbinned: its default depth mode.
+      state->options.scenario.depth_width = 640;
+      state->options.scenario.depth_height = 576;
+    }
     if (state->robot_poses != "file" && state->robot_poses != "tf") {
       throw InputError("--robot-poses must be file or tf, not '" + state->robot_poses + "'");
     }

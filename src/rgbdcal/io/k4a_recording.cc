@@ -216,6 +216,13 @@ bool IsK4aRecordingPath(const fs::path& path) {
   return extension == ".mkv";
 }
 
+std::string K4aDepthModeOfSize(int width, int height) {
+  const DepthMode* mode = DepthModeOfSize(width, height);
+  return mode ? mode->name : "";
+}
+
+bool IsK4aColorSize(int width, int height) { return FindColorMode(width, height) != nullptr; }
+
 // --- Calibration -----------------------------------------------------------------------------
 
 namespace internal {
@@ -380,7 +387,7 @@ std::string K4aCalibrationJson(const RgbdGeometry& geometry, const std::string& 
   const auto camera = [](const Intrinsics& k, int binned_width, int binned_height, int crop_x,
                          int crop_y, int sensor_width, int sensor_height, const char* location,
                          const Rigid3d& from_world) {
-    if (k.model != DistortionModel::kNone && k.model != DistortionModel::kRationalPolynomial &&
+    if (k.HasDistortion() && k.model != DistortionModel::kRationalPolynomial &&
         !(k.model == DistortionModel::kBrownConrady && k.coeffs[5] == 0 && k.coeffs[6] == 0 &&
           k.coeffs[7] == 0)) {
       throw std::invalid_argument("the device's lens model is OpenCV's rational one");

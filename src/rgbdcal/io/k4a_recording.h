@@ -31,6 +31,10 @@ namespace rgbdcal {
 
 // True for a path that names a Matroska recording (.mkv).
 bool IsK4aRecordingPath(const std::filesystem::path& path);
+// The depth mode of a depth image of that size (NFOV_UNBINNED for 640x576, ...); "" if none.
+std::string K4aDepthModeOfSize(int width, int height);
+// Whether the device's colour camera has that resolution.
+bool IsK4aColorSize(int width, int height);
 
 struct K4aRecordingInfo {
   std::string device_serial;  // K4A_DEVICE_SERIAL_NUMBER ("" if absent)

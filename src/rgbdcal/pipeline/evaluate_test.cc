@@ -566,6 +566,54 @@ TEST_F(EvaluateSimulated, ADepthLensTheRecordingStatesIsUndone) {
   RecordProperty("bundle_stated_mm", std::to_string(mean_bundle_error_mm(stated)));
 }
 
+// The same cell recorded as an Azure Kinect's k4arecorder writes it (.mkv, MJPG colour, the
+// calibration as calibration.json) evaluates as its SDK recording at the same depth size: depth is
+// stored losslessly, so only the colour's JPEG (quality 95) moves the corners. Filtered, the
+// filters run on depth (a time-of-flight camera has no stereo baseline), with a warning.
+TEST_F(EvaluateSimulated, AnAzureKinectRecordingEvaluatesAsTheSdksDoes) {
+  EvaluateOptions options = Options(2, "off");
+  options.methods = {"tcp", "cuboid", "truth"};
+  std::map<sim::RecordingFormat, EvaluationResult> results;
+  for (const sim::RecordingFormat format :
+       {sim::RecordingFormat::kRealSense, sim::RecordingFormat::kK4a}) {
+    TempDir dir(format == sim::RecordingFormat::kK4a ? "evaluate_k4a" : "evaluate_k4a_sdk");
+    sim::SimulateOptions simulate = QuietCuboid(3, 1, format);
+    simulate.scenario.depth_width = 640;  // NFOV_UNBINNED
+    simulate.scenario.depth_height = 576;
+    sim::SimulateDataset(simulate, dir.path());
+    results[format] = EvaluateDataset(dir.path(), options);
+    if (format == sim::RecordingFormat::kK4a) {
+      EXPECT_TRUE(fs::exists(dir / "cuboid_0_1.mkv"));
+      options.filters = "on";
+      const EvaluationResult filtered = EvaluateDataset(dir.path(), options);
+      EXPECT_TRUE(filtered.skipped.empty());
+      ASSERT_EQ(filtered.warnings.size(), 1u);
+      EXPECT_THAT(filtered.warnings[0],
+                  HasSubstr("no stereo baseline (a time-of-flight camera has none): the depth "
+                            "filters run on depth"));
+      options.filters = "off";
+    }
+  }
+  const EvaluationResult& sdk = results[sim::RecordingFormat::kRealSense];
+  const EvaluationResult& k4a = results[sim::RecordingFormat::kK4a];
+  EXPECT_TRUE(k4a.skipped.empty());
+  EXPECT_THAT(k4a.warnings, ::testing::IsEmpty());
+  ASSERT_EQ(k4a.stats.size(), sdk.stats.size());
+  for (size_t i = 0; i < k4a.stats.size(); ++i) {
+    const MethodReferenceStats& a = k4a.stats[i];
+    const MethodReferenceStats& b = sdk.stats[i];
+    const std::string what = a.method + " vs " + a.reference;
+    EXPECT_GT(b.pooled.pairs, 1000u) << what;
+    EXPECT_NEAR(a.pooled.pairs, b.pooled.pairs, 0.01 * b.pooled.pairs) << what;
+    EXPECT_NEAR(a.pooled.rmse_mm, b.pooled.rmse_mm, 0.05) << what;
+  }
+  ASSERT_EQ(k4a.pose_errors.size(), sdk.pose_errors.size());
+  for (size_t i = 0; i < k4a.pose_errors.size(); ++i) {
+    EXPECT_NEAR(k4a.pose_errors[i].translation_mm, sdk.pose_errors[i].translation_mm, 0.3)
+        << k4a.pose_errors[i].method << " camera " << k4a.pose_errors[i].camera;
+  }
+}
+
 // The robot poses read from each recording's /tf (`robot_poses_from_tf`, no robot pose files) place
 // the views where the robtargets do: within their rounding (0.1 um, 1e-9 in the quaternion).
 // A frame the tf does not hold is each view's listed error.

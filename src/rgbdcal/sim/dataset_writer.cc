@@ -9,6 +9,7 @@
 
 #include "rgbdcal/depth/align.h"
 #include "rgbdcal/io/image_folder.h"
+#include "rgbdcal/io/k4a_recording.h"
 #include "rgbdcal/io/realsense_bag.h"
 #include "rgbdcal/io/robtarget.h"
 #include "rgbdcal/io/ros_camera_bag.h"
@@ -107,10 +108,32 @@ void WriteView(const Scenario& scenario, const CameraRays& rays, const ScenarioV
     return FrameStamp{static_cast<uint64_t>(k + 1), 1.0e6 + frame_time_ns(k) * 1e-6 + 0.5};
   };
   const bool ros2 = IsRos2(options.recording);
-  // A ROS 2 recording is a folder (rosbag2's), the others a .bag file.
-  const fs::path bag_path = out_dir / (ros2 ? stem : stem + ".bag");
+  // A ROS 2 recording is a folder (rosbag2's), an Azure Kinect's a .mkv, the others a .bag file.
+  const fs::path bag_path =
+      out_dir /
+      (ros2 ? stem : stem + (options.recording == RecordingFormat::kK4a ? ".mkv" : ".bag"));
 
-  if (options.recording == RecordingFormat::kRealSense) {
+  if (options.recording == RecordingFormat::kK4a) {
+    // As k4arecorder writes: millimetres, the unit's calibration as calibration.json.
+    depth_options.depth_units_m = 0.001;
+    RgbdGeometry geometry;
+    geometry.depth_intrinsics = recorded.depth_intrinsics;
+    geometry.color_intrinsics = recorded.color_intrinsics;
+    geometry.color_from_depth = recorded.color_from_depth;
+    std::vector<RgbdFrame> frames;
+    for (int k = 0; k < options.frames; ++k) {
+      RgbdFrame frame;
+      frame.depth = SimulateDepth(depth_truth, right_sees, board_mask, camera.depth_intrinsics,
+                                  depth_options, rng);
+      frame.color.data = ExposeColor(blurred, options.color, rng);
+      frames.push_back(std::move(frame));
+    }
+    K4aWriterOptions k4a;
+    k4a.depth_mode =
+        K4aDepthModeOfSize(geometry.depth_intrinsics.width, geometry.depth_intrinsics.height);
+    k4a.device_serial = "SIM" + std::to_string(options.scenario.seed);
+    WriteK4aRecording(bag_path, geometry, frames, k4a);
+  } else if (options.recording == RecordingFormat::kRealSense) {
     BagWriterOptions bag_options;
     bag_options.device_name = "Intel RealSense D415 (rgbdcal simulator)";
     bag_options.serial_number = "SIM" + std::to_string(options.scenario.seed);
@@ -299,7 +322,8 @@ std::string TruthJson(const Scenario& scenario, const SimulateOptions& options) 
 
 // See the header: refuses a recorded dataset, removes an earlier simulation's rgbdcal.yaml and
 // truth.json and the views this one will not write. Returns the number of views' files removed.
-size_t ClearEarlierSimulation(const Scenario& scenario, const fs::path& out_dir, bool ros2) {
+size_t ClearEarlierSimulation(const Scenario& scenario, const fs::path& out_dir, bool ros2,
+                              const std::string& extension) {
   std::error_code ec;
   if (fs::exists(out_dir / "rgbdcal.yaml", ec) && !fs::exists(out_dir / "truth.json", ec)) {
     throw InputError(out_dir,
@@ -311,7 +335,7 @@ size_t ClearEarlierSimulation(const Scenario& scenario, const fs::path& out_dir,
   RemoveEarlierOutput(out_dir / "truth.json");
   std::set<std::string> written;
   for (const ScenarioView& view : scenario.views) written.insert(ViewStem(scenario, view));
-  static const std::regex kSimulatedView(R"((cuboid|double|handeye)_\d+_\d+(\.(bag|txt))?)");
+  static const std::regex kSimulatedView(R"((cuboid|double|handeye)_\d+_\d+(\.(bag|mkv|txt))?)");
   size_t removed = 0;
   for (const fs::directory_entry& entry : fs::directory_iterator(out_dir)) {
     const std::string name = entry.path().filename().string();
@@ -320,8 +344,10 @@ size_t ClearEarlierSimulation(const Scenario& scenario, const fs::path& out_dir,
     // (a .bag where it writes a folder) goes too, or the dataset would hold the view twice.
     const bool is_folder = entry.is_directory(ec);
     if (is_folder ? !IsRosbag2Path(entry.path()) : !entry.is_regular_file(ec)) continue;
-    const bool is_recording = is_folder || entry.path().extension() == ".bag";
-    if (written.count(entry.path().stem().string()) && (!is_recording || is_folder == ros2)) {
+    const bool is_recording =
+        is_folder || entry.path().extension() == ".bag" || entry.path().extension() == ".mkv";
+    if (written.count(entry.path().stem().string()) &&
+        (!is_recording || (is_folder == ros2 && entry.path().extension() == extension))) {
       continue;
     }
     if (is_folder) {
@@ -351,16 +377,32 @@ std::optional<RecordingFormat> ParseRecordingFormat(const std::string& name) {
   if (name == "ros-aligned") return RecordingFormat::kRosAligned;
   if (name == "ros2") return RecordingFormat::kRos2;
   if (name == "ros2-sqlite") return RecordingFormat::kRos2Sqlite;
+  if (name == "k4a") return RecordingFormat::kK4a;
   return std::nullopt;
 }
 
 void SimulateOptions::Check() const {
   scenario.Check();
   if (frames < 1 || frames > 300) throw InputError("--frames must be between 1 and 300");
-  if (robot_poses_from_tf && recording == RecordingFormat::kRealSense) {
+  const bool ros = recording != RecordingFormat::kRealSense && recording != RecordingFormat::kK4a;
+  if (robot_poses_from_tf && !ros) {
     throw InputError(
         "--robot-poses tf needs a ROS --recording (ros, ros-aligned, ros2 or ros2-sqlite; an SDK "
-        "recording holds no tf)");
+        "or Azure Kinect recording holds no tf)");
+  }
+  if (recording == RecordingFormat::kK4a) {
+    const int dw = scenario.DepthWidth(), dh = scenario.DepthHeight();
+    if (K4aDepthModeOfSize(dw, dh).empty()) {
+      throw InputError(
+          "--recording k4a needs an Azure Kinect depth mode's --depth-size (640x576, "
+          "320x288, 512x512 or 1024x1024), not " +
+          std::to_string(dw) + "x" + std::to_string(dh));
+    }
+    if (!IsK4aColorSize(scenario.width, scenario.height)) {
+      throw InputError(
+          "--recording k4a needs an Azure Kinect colour --size (1280x720, 1920x1080, "
+          "2560x1440, 2048x1536, 3840x2160 or 4096x3072)");
+    }
   }
   if (threads < 0) throw InputError("--threads must be >= 0");
   // What each recording can state: an SDK recording has no rational lens; a ROS camera_info has
@@ -369,14 +411,19 @@ void SimulateOptions::Check() const {
                                    std::pair{"--depth-lens", &scenario.depth_lens}}) {
     if (!lens->recorded || !lens->HasDistortion()) continue;
     const std::string f = flag;
+    if (lens->model != DistortionModel::kRationalPolynomial && recording == RecordingFormat::kK4a &&
+        !(lens->model == DistortionModel::kBrownConrady && lens->coeffs[5] == 0)) {
+      throw InputError(f + "-recorded with --recording k4a needs " + f +
+                       "-model rational_polynomial or brown_conrady (the device's calibration "
+                       "states OpenCV's rational lens)");
+    }
     if (lens->model == DistortionModel::kRationalPolynomial &&
         recording == RecordingFormat::kRealSense) {
       throw InputError(f + "-model rational_polynomial " + f +
                        "-recorded needs a ROS --recording (the RealSense SDK's format has no "
                        "rational lens model)");
     }
-    if (lens->model == DistortionModel::kInverseBrownConrady &&
-        recording != RecordingFormat::kRealSense) {
+    if (lens->model == DistortionModel::kInverseBrownConrady && ros) {
       throw InputError(f + "-recorded with a ROS --recording needs " + f +
                        "-model brown_conrady or rational_polynomial (camera_info states OpenCV's "
                        "lens models, not the SDK's inverse Brown-Conrady)");
@@ -399,14 +446,15 @@ void SimulateOptions::Check() const {
         "--depth-encoding 32FC1 takes --depth-transport raw (compressedDepth quantises 32FC1, "
         "lossily)");
   }
-  if (recording == RecordingFormat::kRealSense && depth_encoding != "16UC1") {
-    throw InputError("--depth-encoding needs a ROS --recording (an SDK recording holds Z16)");
+  if (!ros && depth_encoding != "16UC1") {
+    throw InputError(
+        "--depth-encoding needs a ROS --recording (an SDK or Azure Kinect recording holds "
+        "16-bit millimetres)");
   }
-  if (recording == RecordingFormat::kRealSense &&
-      (color_transport != "raw" || depth_transport != "raw")) {
+  if (!ros && (color_transport != "raw" || depth_transport != "raw")) {
     throw InputError(
         "--color-transport and --depth-transport need a ROS --recording (an SDK recording "
-        "holds raw images)");
+        "holds raw images, an Azure Kinect's MJPG colour)");
   }
 }
 
@@ -432,7 +480,11 @@ SimulateSummary SimulateDataset(const SimulateOptions& options, const fs::path& 
   }
   const auto start = std::chrono::steady_clock::now();
   const Scenario scenario = BuildScenario(options.scenario);
-  const size_t stale = ClearEarlierSimulation(scenario, out_dir, IsRos2(options.recording));
+  const size_t stale =
+      ClearEarlierSimulation(scenario, out_dir, IsRos2(options.recording),
+                             IsRos2(options.recording)                    ? ""
+                             : options.recording == RecordingFormat::kK4a ? ".mkv"
+                                                                          : ".bag");
   Progress progress("simulate " + scenario.name, scenario.views.size(), options.progress);
   ParallelOptions parallel;
   parallel.num_threads = options.threads;

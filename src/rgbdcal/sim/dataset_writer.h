@@ -37,8 +37,9 @@ namespace rgbdcal::sim {
 // depth, /camera/camera/...), a rosbag2 folder <prefix>_<cam>_<take>/ in MCAP (Iron and later)
 // or SQLite (Humble). A driver's 16-bit depth is millimetres, so the ROS formats record 1 mm depth
 // units even with --noise none.
-enum class RecordingFormat { kRealSense, kRos, kRosAligned, kRos2, kRos2Sqlite };
-// "realsense", "ros", "ros-aligned", "ros2", "ros2-sqlite"; nullopt for anything else.
+enum class RecordingFormat { kRealSense, kRos, kRosAligned, kRos2, kRos2Sqlite, kK4a };
+// "realsense", "ros", "ros-aligned", "ros2", "ros2-sqlite", "k4a" (an Azure Kinect's .mkv, as
+// k4arecorder writes it); nullopt for anything else.
 std::optional<RecordingFormat> ParseRecordingFormat(const std::string& name);
 inline bool IsRos2(RecordingFormat format) {
   return format == RecordingFormat::kRos2 || format == RecordingFormat::kRos2Sqlite;
