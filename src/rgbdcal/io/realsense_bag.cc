@@ -1196,7 +1196,13 @@ VideoFrame RealSenseBagReader::ReadFrame(const BagStreamInfo& stream, size_t k) 
 }
 
 size_t RealSenseBagReader::FrameSetCount() const {
-  return impl_->depth_stream < 0 ? 0 : impl_->record_times_ns[impl_->depth_stream].size();
+  // A frameset pairs a depth frame with a colour frame: none without a colour frame (a stream
+  // whose frames were all lost).
+  if (impl_->depth_stream < 0 || impl_->color_stream < 0 ||
+      impl_->record_times_ns[impl_->color_stream].empty()) {
+    return 0;
+  }
+  return impl_->record_times_ns[impl_->depth_stream].size();
 }
 
 namespace {
@@ -1226,8 +1232,8 @@ RealSenseBagReader::FrameSet RealSenseBagReader::ReadFrameSet(size_t k) const {
       << "framesets need a depth and a colour stream";
   const std::vector<uint64_t>& depth_frames = impl_->record_times_ns[impl_->depth_stream];
   const std::vector<uint64_t>& color_frames = impl_->record_times_ns[impl_->color_stream];
-  if (k >= depth_frames.size()) {
-    throw std::out_of_range("recording has " + std::to_string(depth_frames.size()) +
+  if (k >= FrameSetCount()) {
+    throw std::out_of_range("recording has " + std::to_string(FrameSetCount()) +
                             " framesets, asked for " + std::to_string(k));
   }
   // Nearest colour frame in record time: binary search over the time-ordered colour frames.

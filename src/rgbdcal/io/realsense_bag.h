@@ -168,7 +168,7 @@ class RealSenseBagReader {
     size_t color_index = 0;
     double gap_ms = 0;  // |frame timestamp of colour - frame timestamp of depth|
   };
-  size_t FrameSetCount() const;  // = depth frame count
+  size_t FrameSetCount() const;  // = depth frame count (0 without a colour frame to pair)
   FrameSet ReadFrameSet(size_t k) const;
   // The depth frame of frameset k (= ReadFrameSet(k).frame.depth) without decoding its colour.
   DepthImage ReadDepthFrame(size_t k) const;

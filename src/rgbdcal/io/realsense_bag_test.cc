@@ -209,6 +209,34 @@ TEST(BagWriter, FramesetsPairByFrameTimestamp) {
   }
 }
 
+// A colour stream whose frames were all lost pairs with no depth frame: no framesets, and asking
+// for one is out of range (found by fuzzing: the nearest colour frame of none was frame -1).
+TEST(BagBadInput, AColourStreamWithoutFramesGivesNoFramesets) {
+  TempDir dir("bag_no_colour_frames");
+  const RgbdGeometry geometry = testing::D415Geometry(16, 12);
+  {
+    RealSenseBagWriter writer(dir / "depth_only.bag");
+    const int depth = writer.AddStream(StreamType::kDepth, 0, PixelFormat::kZ16,
+                                       geometry.depth_intrinsics, Rigid3d::Identity());
+    writer.AddStream(StreamType::kColor, 0, PixelFormat::kRgb8, geometry.color_intrinsics,
+                     geometry.color_from_depth);
+    for (int k = 0; k < 2; ++k) {
+      writer.WriteFrame(depth, cv::Mat(12, 16, CV_16UC1, cv::Scalar(500)),
+                        {static_cast<uint64_t>(k), 1000.0 + 33 * k}, 1000 + k * 33000000ull);
+    }
+    writer.Close();
+  }
+  // An RGB-D reader refuses it when opening; one that takes any stream reads the depth.
+  EXPECT_THAT([&] { OpenRgbdSource(dir / "depth_only.bag"); },
+              ::testing::ThrowsMessage<InputError>(HasSubstr("the colour stream has no frames")));
+  BagReaderOptions any_stream;
+  any_stream.require_depth_and_color = false;
+  const RealSenseBagReader reader(dir / "depth_only.bag", any_stream);
+  EXPECT_EQ(reader.FrameSetCount(), 0u);
+  EXPECT_THROW(reader.ReadFrameSet(0), std::out_of_range);
+  EXPECT_NO_THROW(reader.ReadDepthFrame(1));  // the depth itself is there
+}
+
 // A recording of one frameset: depth of 900 units everywhere and `color` in `format`.
 void WriteOneFrameset(const fs::path& path, const RgbdGeometry& geometry, PixelFormat format,
                       const cv::Mat& color) {
