@@ -15,7 +15,8 @@ if(NOT RGBDCAL_SANITIZE)
   message(FATAL_ERROR "RGBDCAL_FUZZ=ON needs a sanitizer, e.g. -DRGBDCAL_SANITIZE=address,undefined")
 endif()
 if(RGBDCAL_BUILD_TESTS)
-  set(parser_sources io/bag_container.cc io/dataset.cc io/image_folder.cc io/mcap.cc
+  set(parser_sources io/bag_container.cc io/dataset.cc io/image_folder.cc io/k4a_recording.cc
+      io/mcap.cc
       io/realsense_bag.cc io/rgbd_source.cc io/robtarget.cc io/ros2_cdr.cc io/ros_compressed_image.cc
       io/rosbag2.cc target/rig.cc target/rig_io.cc calib/hand_eye.cc
       pipeline/hand_eye_dataset.cc)
@@ -39,9 +40,10 @@ rgbdcal_add_fuzzer(dataset_truth_fuzz SOURCES dataset_truth_fuzz.cc DEPS rgbdcal
 rgbdcal_add_fuzzer(hand_eye_pairs_fuzz SOURCES hand_eye_pairs_fuzz.cc DEPS rgbdcal::pipeline)
 rgbdcal_add_fuzzer(intrinsics_json_fuzz SOURCES intrinsics_json_fuzz.cc DEPS rgbdcal::io)
 rgbdcal_add_fuzzer(image_folder_fuzz SOURCES image_folder_fuzz.cc DEPS rgbdcal::io)
+rgbdcal_add_fuzzer(k4a_recording_fuzz SOURCES k4a_recording_fuzz.cc DEPS rgbdcal::io)
 set(RGBDCAL_FUZZ_TARGETS bag_reader_fuzz ros2_recording_fuzz mcap_storage_fuzz compressed_image_fuzz
     robtarget_fuzz rig_yaml_fuzz dataset_config_fuzz dataset_truth_fuzz hand_eye_pairs_fuzz intrinsics_json_fuzz
-    image_folder_fuzz)
+    image_folder_fuzz k4a_recording_fuzz)
 
 add_executable(rgbdcal_fuzz_seeds make_seeds.cc)
 target_link_libraries(rgbdcal_fuzz_seeds PRIVATE rgbdcal_io_test_util rgbdcal_opencv_core

@@ -10,6 +10,7 @@
 
 #include "rgbdcal/io/bag_test_util.h"
 #include "rgbdcal/io/image_folder.h"
+#include "rgbdcal/io/k4a_recording.h"
 #include "rgbdcal/io/robtarget.h"
 #include "rgbdcal/io/ros_camera_bag.h"
 #include "rgbdcal/io/ros_compressed_image.h"
@@ -163,6 +164,30 @@ void Ros2Seeds(const fs::path& dir) {
   DriverSeeds(dir, "mcap", geometry, testing::RandomRgbdFrames(geometry, 2, 1));
 }
 
+// Azure Kinect recordings: the smallest depth mode beside the smallest colour resolution, flat
+// pictures (so that the JPEGs are small), in each colour format the writer has.
+void K4aSeeds(const fs::path& dir) {
+  fs::create_directories(dir);
+  RgbdGeometry geometry = testing::D415Geometry(320, 288);
+  const RgbdGeometry color = testing::D415Geometry(1280, 720);
+  geometry.color_intrinsics = color.color_intrinsics;
+  std::vector<RgbdFrame> frames(2);
+  for (RgbdFrame& frame : frames) {
+    frame.depth = DepthImage(320, 288, 0.001);
+    frame.depth.data.setTo(1000);
+    frame.depth.data(cv::Rect(100, 100, 50, 40)).setTo(900);
+    frame.color = ColorImage(1280, 720);
+    frame.color.data.setTo(cv::Scalar(90, 120, 150));
+  }
+  K4aWriterOptions options;
+  options.depth_mode = "NFOV_2X2BINNED";
+  options.depth_delay_ns = 2000000;
+  for (const char* format : {"MJPG", "NV12", "BGRA"}) {
+    options.color_format = format;
+    WriteK4aRecording(dir / (std::string("k4a_") + format + ".mkv"), geometry, frames, options);
+  }
+}
+
 void RobTargetSeeds(const fs::path& dir) {
   Write(dir / "formatted.txt", FormatRobTarget(Pose(1, 2, 3, 40, 0.8, -0.2, 1.1)));
   Write(dir / "rapid.txt",
@@ -275,6 +300,7 @@ int main(int argc, char** argv) {
   HandEyePairsSeeds(root / "hand_eye_pairs_fuzz");
   IntrinsicsSeeds(root / "intrinsics_json_fuzz");
   ImageFolderSeeds(root / "image_folder_fuzz");
+  K4aSeeds(root / "k4a_recording_fuzz");
   std::printf("seeds written to %s\n", root.c_str());
   return 0;
 }
