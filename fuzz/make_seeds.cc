@@ -164,8 +164,9 @@ void Ros2Seeds(const fs::path& dir) {
   DriverSeeds(dir, "mcap", geometry, testing::RandomRgbdFrames(geometry, 2, 1));
 }
 
-// Azure Kinect recordings: the smallest depth mode beside the smallest colour resolution, flat
-// pictures (so that the JPEGs are small), in each colour format the writer has.
+// An Azure Kinect recording: the smallest depth mode beside the smallest colour resolution, flat
+// pictures (so that the JPEGs are small), MJPG (raw NV12 or BGRA at 1280x720 would make every
+// input megabytes).
 void K4aSeeds(const fs::path& dir) {
   fs::create_directories(dir);
   RgbdGeometry geometry = testing::D415Geometry(320, 288);
@@ -182,10 +183,7 @@ void K4aSeeds(const fs::path& dir) {
   K4aWriterOptions options;
   options.depth_mode = "NFOV_2X2BINNED";
   options.depth_delay_ns = 2000000;
-  for (const char* format : {"MJPG", "NV12", "BGRA"}) {
-    options.color_format = format;
-    WriteK4aRecording(dir / (std::string("k4a_") + format + ".mkv"), geometry, frames, options);
-  }
+  WriteK4aRecording(dir / "k4a_mjpg.mkv", geometry, frames, options);
 }
 
 void RobTargetSeeds(const fs::path& dir) {
