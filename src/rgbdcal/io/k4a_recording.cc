@@ -605,6 +605,10 @@ bool K4aRecordingSource::Impl::IndexCluster(const Element& cluster, uint64_t seg
     }
     if (child->unknown_size || child->data_offset + child->size > limit) return false;
     if (child->id == kTimestamp) {
+      if (child->size > 8) {
+        Fail(path, "a cluster Timestamp of " + std::to_string(child->size) + " bytes at offset " +
+                       std::to_string(child->offset));
+      }
       const std::vector<uint8_t> value = ReadBytes(child->data_offset, child->size);
       cluster_ticks = static_cast<int64_t>(UnsignedOf(value.data(), value.size()));
     } else if (child->id == kSimpleBlock || child->id == kBlockGroup) {
