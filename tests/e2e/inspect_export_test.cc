@@ -10,6 +10,7 @@
 #include "rgbdcal/io/bag_test_util.h"
 #include "rgbdcal/io/image_folder.h"
 #include "rgbdcal/io/realsense_bag.h"
+#include "rgbdcal/io/rgbd_source.h"
 #include "rgbdcal/io/ros_camera_bag.h"
 #include "tests/e2e/cli_runner.h"
 
@@ -231,6 +232,62 @@ TEST(Inspect, ShowsARos2CameraDriversRecording) {
   ASSERT_EQ(as_bags.exit_code, 0) << as_bags.err;
   EXPECT_TRUE(fs::exists(dir / "sim/cuboid_3_1.bag"));
   EXPECT_FALSE(fs::exists(dir / "sim/cuboid_3_1"));
+}
+
+// An Azure Kinect recording through the CLI: simulate writes one per view (k4arecorder's
+// layout), inspect shows its modes, lenses and calibration (text and JSON, --verify), export gives
+// the depth back bit for bit, and a cut or damaged file is one line naming it.
+TEST(Inspect, ShowsAnAzureKinectRecording) {
+  TempDir dir("e2e_inspect_k4a");
+  const CliResult simulated =
+      RunCli({"simulate", "--scenario", "paper-cuboid", "--sets", "1", "--frames", "2",
+              "--recording", "k4a", "--out", (dir / "sim").string(), "-q"});
+  ASSERT_EQ(simulated.exit_code, 0) << simulated.err;
+  const fs::path view = dir / "sim/cuboid_0_1.mkv";
+  ASSERT_TRUE(fs::exists(view));
+  const CliResult text = RunCli({"inspect", view.string()});
+  ASSERT_EQ(text.exit_code, 0) << text.err;
+  EXPECT_THAT(text.out,
+              HasSubstr("an Azure Kinect recording (k4arecorder's Matroska), serial SIM"));
+  EXPECT_THAT(text.out, HasSubstr("modes        depth NFOV_UNBINNED, colour MJPG_720P"));
+  EXPECT_THAT(text.out, HasSubstr("Depth       640x576 Z16       2 frames"));
+  const CliResult json_run = RunCli({"inspect", "--json", "--verify", view.string()});
+  ASSERT_EQ(json_run.exit_code, 0) << json_run.err;
+  const nlohmann::json json = nlohmann::json::parse(json_run.out);
+  EXPECT_EQ(json["layout"], "k4a");
+  EXPECT_EQ(json["depth_mode"], "NFOV_UNBINNED");
+  EXPECT_EQ(json["framesets"], 2);
+  EXPECT_EQ(json["verified_frames"], 4);
+  EXPECT_EQ(json["streams"][1]["format"], "MJPG");
+  EXPECT_EQ(json["streams"][0]["intrinsics"]["width"], 640);
+
+  const CliResult exported =
+      RunCli({"export", view.string(), "--out", (dir / "out").string(), "-q"});
+  ASSERT_EQ(exported.exit_code, 0) << exported.err;
+  const ImageFolderSource folder(dir / "out");
+  const std::unique_ptr<RgbdSource> source = OpenRgbdSource(view);
+  ASSERT_EQ(folder.NumFrames(), 2u);
+  EXPECT_EQ(cv::countNonZero(folder.ReadFrame(1).depth.data != source->ReadFrame(1).depth.data), 0);
+
+  // Cut inside its headers: one line naming the file; not Matroska at all: likewise.
+  const fs::path cut = dir / "cut.mkv";
+  fs::copy_file(view, cut);
+  fs::resize_file(cut, 200);
+  for (const fs::path& bad : {cut, dir / "sim/cuboid_0_1.txt"}) {
+    const fs::path as_mkv = bad.extension() == ".mkv" ? bad : dir / "text.mkv";
+    if (as_mkv != bad) fs::copy_file(bad, as_mkv);
+    const CliResult result = RunCli({"inspect", as_mkv.string()});
+    EXPECT_EQ(result.exit_code, 2);
+    EXPECT_EQ(CountLines(result.err), 1u) << result.err;
+    EXPECT_THAT(result.err, HasSubstr(as_mkv.string()));
+  }
+  // What an Azure Kinect recording cannot hold is refused before anything is written.
+  const CliResult wrong_size =
+      RunCli({"simulate", "--scenario", "paper-cuboid", "--recording", "k4a", "--depth-size",
+              "1280x720", "--out", (dir / "never").string()});
+  EXPECT_EQ(wrong_size.exit_code, 2);
+  EXPECT_THAT(wrong_size.err, HasSubstr("--recording k4a needs an Azure Kinect depth mode's"));
+  EXPECT_FALSE(fs::exists(dir / "never"));
 }
 
 // Compressed image topics through the CLI: inspect names each stream's compression and the JPEG
