@@ -40,7 +40,7 @@ bool IsRgbdSource(const fs::path& path) {
   if (fs::is_directory(path, ec)) return true;
   std::string extension = path.extension().string();
   for (char& c : extension) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  return extension == ".bag" || extension == ".mcap" || extension == ".db3";
+  return extension == ".bag" || extension == ".mcap" || extension == ".db3" || extension == ".mkv";
 }
 
 ViewInput ReadInput(const fs::path& path, size_t frame) {
@@ -72,9 +72,10 @@ ViewInput ReadInput(const fs::path& path, size_t frame) {
   return input;
 }
 
-// The <cam> of a dataset's <prefix>_<cam>_<take>.bag (or ROS 2 recording: folder, .mcap, .db3).
+// The <cam> of a dataset's <prefix>_<cam>_<take>.bag (or ROS 2 recording: folder, .mcap, .db3; or
+// an Azure Kinect's .mkv).
 std::optional<int> ViewFromFileName(const fs::path& path) {
-  static const std::regex pattern(R"(^.+_(\d{1,3})_\d+(\.bag|\.mcap|\.db3)?$)");
+  static const std::regex pattern(R"(^.+_(\d{1,3})_\d+(\.bag|\.mcap|\.db3|\.mkv)?$)");
   std::smatch match;
   const std::string name = path.filename().string();
   if (std::regex_match(name, match, pattern)) return std::stoi(match[1].str());
@@ -227,7 +228,7 @@ CommandAction SetupDetect(CLI::App& app, const GlobalOptions&) {
   auto state = std::make_shared<State>();
   app.add_option("INPUT", state->input,
                  "A colour image (PNG, JPEG, ...), a recording (.bag; ROS 2: its folder, .mcap or "
-                 ".db3) or an image folder "
+                 ".db3; Azure Kinect: .mkv) or an image folder "
                  "(intrinsics.json + color_NNNN.png + depth_NNNN.png)")
       ->required();
   app.add_option("--rig", state->rig,

@@ -50,7 +50,8 @@ CommandAction SetupExport(CLI::App& app, const GlobalOptions& globals) {
   };
   auto state = std::make_shared<State>();
   app.add_option("FILE", state->input,
-                 "Recording (.bag; ROS 2: the rosbag2 folder, .mcap or .db3) or image folder")
+                 "Recording (.bag; ROS 2: the rosbag2 folder, .mcap or .db3; Azure Kinect: .mkv) "
+                 "or image folder")
       ->required();
   app.add_option("-o,--out", state->out, "Output folder (created if needed)")->required();
   app.add_flag("--align", state->align,
