@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "rgbdcal/io/bag_container.h"
+#include "rgbdcal/io/k4a_recording.h"
 #include "rgbdcal/io/realsense_bag.h"
 #include "rgbdcal/io/ros_camera_bag.h"
 #include "rgbdcal/io/ros_compressed_image.h"
@@ -213,6 +214,42 @@ void BM_Ros2McapCompressedJpegPngReadAllFrames(benchmark::State& state) {
   ReadAllFrames(state, Ros2McapJpegPngRecording30());
 }
 BENCHMARK(BM_Ros2McapCompressedJpegPngReadAllFrames)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// The same 30 colour frames as an Azure Kinect records them (k4arecorder's .mkv: MJPG colour at
+// quality 95, 640x576 NFOV_UNBINNED depth cut from the synthetic depth, big-endian), opened and
+// every frameset read and decoded. Its depth has 0.4x the pixels of the 1280x720 recordings'.
+void BM_K4aReadAllFrames(benchmark::State& state) {
+  static const TemporaryRecording recording([] {
+    const fs::path path =
+        fs::temp_directory_path() / ("rgbdcal_bench_k4a_" + std::to_string(::getpid()) + ".mkv");
+    RgbdGeometry geometry = BenchGeometry();
+    geometry.depth_intrinsics.width = 640;
+    geometry.depth_intrinsics.height = 576;
+    geometry.depth_intrinsics.cx = 320;
+    geometry.depth_intrinsics.cy = 288;
+    geometry.depth_intrinsics.model = DistortionModel::kNone;
+    std::vector<RgbdFrame> frames;
+    const std::vector<RgbdFrame> distinct = DistinctFrames(30);
+    for (int k = 0; k < 30; ++k) {
+      RgbdFrame frame = distinct[static_cast<size_t>(k) % distinct.size()];
+      frame.depth.data = frame.depth.data(cv::Rect(320, 72, 640, 576)).clone();
+      frames.push_back(std::move(frame));
+    }
+    WriteK4aRecording(path, geometry, frames);
+    return path;
+  }());
+  size_t frames = 0;
+  for (auto _ : state) {
+    const K4aRecordingSource source(recording.path);
+    frames = source.NumFrames();
+    for (size_t k = 0; k < frames; ++k) {
+      benchmark::DoNotOptimize(source.ReadFrame(k).color.data.data);
+    }
+  }
+  state.counters["frames"] = static_cast<double>(frames * 2);
+  state.counters["file_mb"] = static_cast<double>(fs::file_size(recording.path)) / 1e6;
+}
+BENCHMARK(BM_K4aReadAllFrames)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // One 1280x720 frame of the synthetic content through image_transport's codecs (decoding only):
 // 0 depth PNG, 1 depth RVL, 2 colour PNG, 3 colour JPEG (quality 95). compressed_ratio is the raw
