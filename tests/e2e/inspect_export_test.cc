@@ -165,8 +165,8 @@ TEST(Inspect, ShowsARosCameraDriversRecording) {
   const CliResult unknown = RunCli({"simulate", "--scenario", "paper-cuboid", "--recording", "mcap",
                                     "--out", (dir / "sim2").string()});
   EXPECT_EQ(unknown.exit_code, 2);
-  EXPECT_THAT(unknown.err, HasSubstr("--recording must be realsense, ros, ros-aligned, ros2 or "
-                                     "ros2-sqlite, not 'mcap'"));
+  EXPECT_THAT(unknown.err, HasSubstr("--recording must be realsense, ros, ros-aligned, ros2, "
+                                     "ros2-sqlite or k4a, not 'mcap'"));
   EXPECT_FALSE(fs::exists(dir / "sim2"));
   const CliResult file_poses = RunCli({"simulate", "--scenario", "paper-cuboid", "--robot-poses",
                                        "tf", "--out", (dir / "sim3").string()});
