@@ -236,6 +236,14 @@ struct RawCamera {
   Eigen::Vector3d translation_m = Eigen::Vector3d::Zero();
 };
 
+// Whether a calibration.json camera entry is the one at `location` (a Location that is not a
+// string is no location).
+bool IsCameraAt(const json& camera, const std::string& location) {
+  if (!camera.is_object()) return false;
+  const auto found = camera.find("Location");
+  return found != camera.end() && found->is_string() && found->get<std::string>() == location;
+}
+
 RawCamera FindCamera(const json& root, const std::string& location, const fs::path& file) {
   const auto fail = [&](const std::string& what) { Fail(file, "calibration.json: " + what); };
   const json* cameras = nullptr;
@@ -246,14 +254,23 @@ RawCamera FindCamera(const json& root, const std::string& location, const fs::pa
   }
   if (!cameras || !cameras->is_array()) fail("no CalibrationInformation.Cameras");
   for (const json& camera : *cameras) {
-    if (!camera.is_object() || camera.value("Location", "") != location) continue;
+    if (!IsCameraAt(camera, location)) continue;
     RawCamera raw;
+    // A whole number in range (a float or a huge value cast to int would be undefined).
+    const auto integer = [&](const json& value, const char* key) {
+      if (!value.is_number_integer() || value.get<int64_t>() < 0 || value.get<int64_t>() > 100000) {
+        fail(location + ": " + key + " must be a whole number from 0 to 100000");
+      }
+      return static_cast<int>(value.get<int64_t>());
+    };
     try {
-      raw.sensor_width = camera.at("SensorWidth").get<int>();
-      raw.sensor_height = camera.at("SensorHeight").get<int>();
+      raw.sensor_width = integer(camera.at("SensorWidth"), "SensorWidth");
+      raw.sensor_height = integer(camera.at("SensorHeight"), "SensorHeight");
       const json& intrinsics = camera.at("Intrinsics");
       raw.model = intrinsics.at("ModelType").get<std::string>();
-      const int count = intrinsics.value("ModelParameterCount", 0);
+      const int count = intrinsics.contains("ModelParameterCount")
+                            ? integer(intrinsics["ModelParameterCount"], "ModelParameterCount")
+                            : 0;
       raw.parameters = intrinsics.at("ModelParameters").get<std::vector<double>>();
       if (count < 14 || raw.parameters.size() < 14 ||
           static_cast<size_t>(count) > raw.parameters.size()) {
@@ -846,10 +863,12 @@ void K4aRecordingSource::Impl::Open() {
   geometry = internal::K4aGeometryFromCalibration(calibration->data, info.depth_mode, color.width,
                                                   color.height, path);
   {
+    // (K4aGeometryFromCalibration has read the colour camera's entry: it is there.)
     const json root = json::parse(calibration->data);
-    for (const json& camera : root["CalibrationInformation"]["Cameras"]) {
-      if (camera.value("Location", "") == "CALIBRATION_CameraLocationPV0") {
-        info.lens_model = camera["Intrinsics"].value("ModelType", "");
+    for (const json& camera : root.at("CalibrationInformation").at("Cameras")) {
+      if (internal::IsCameraAt(camera, "CALIBRATION_CameraLocationPV0")) {
+        info.lens_model = camera.at("Intrinsics").at("ModelType").get<std::string>();
+        break;
       }
     }
   }

@@ -253,6 +253,20 @@ TEST(K4aCalibration, WhatCannotBeReadIsNamed) {
   small_sensor["CalibrationInformation"]["Cameras"][0]["SensorWidth"] = 512;
   expect_error(small_sensor, "NFOV_UNBINNED", 1280, 720, "the depth sensor is 512x1024");
   expect_error(json::array(), "NFOV_UNBINNED", 1280, 720, "no CalibrationInformation.Cameras");
+  // Values of the wrong kind are named, not cast: a fractional or huge size, a numeric Location.
+  json fractional = good;
+  fractional["CalibrationInformation"]["Cameras"][0]["SensorWidth"] = 1024.5;
+  expect_error(fractional, "NFOV_UNBINNED", 1280, 720,
+               "SensorWidth must be a whole number from 0 to 100000");
+  json huge = good;
+  huge["CalibrationInformation"]["Cameras"][1]["Intrinsics"]["ModelParameterCount"] = 1e300;
+  expect_error(huge, "NFOV_UNBINNED", 1280, 720, "ModelParameterCount must be a whole number");
+  json numeric_location = good;
+  numeric_location["CalibrationInformation"]["Cameras"].insert(
+      numeric_location["CalibrationInformation"]["Cameras"].begin(), json{{"Location", 7}});
+  numeric_location["CalibrationInformation"]["Cameras"].push_back(5);
+  EXPECT_NO_THROW(internal::K4aGeometryFromCalibration(numeric_location.dump(), "NFOV_UNBINNED",
+                                                       1280, 720, "v.mkv"));
   EXPECT_THAT([] { internal::K4aGeometryFromCalibration("{", "NFOV_UNBINNED", 1280, 720, "v"); },
               ::testing::ThrowsMessage<InputError>(HasSubstr("is not valid JSON")));
 }
