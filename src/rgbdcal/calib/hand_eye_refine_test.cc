@@ -423,9 +423,9 @@ TEST(HandEyeRefineTest, EstimatedIntrinsicsKeepARecordedLens) {
   EXPECT_EQ(refined.color_distortion_std, (std::array<double, 5>{}));
 }
 
-// A rational lens of an Azure Kinect's size, recorded with its k1, k2, p1, p2 off: the refinement with the
-// distortion estimated recovers them from exact corners (1e-6) and X, and holds k3..k6 as recorded
-// (which here are the truth); with the lens not estimated, the recorded one is kept whole.
+// A rational lens of an Azure Kinect's size, recorded with its k1, k2, p1, p2 off: the refinement
+// with the distortion estimated recovers them from exact corners (1e-6) and X, and holds k3..k6 as
+// recorded (which here are the truth); with the lens not estimated, the recorded one is kept whole.
 TEST(HandEyeRefineTest, ARationalLensIsRefinedWithK3ToK6Held) {
   std::mt19937_64 rng(8);
   const Lens lens{DistortionModel::kRationalPolynomial,
