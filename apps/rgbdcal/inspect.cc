@@ -19,6 +19,19 @@ std::string Lower(std::string_view text) {
   return lower;
 }
 
+// "fx ... cy ..., model [k1 k2 p1 p2 k3]" (and a rational lens's k4 k5 k6), indented under a
+// stream's line.
+void PrintIntrinsics(const Intrinsics& k) {
+  std::string lens;
+  for (int i = 0; i < LensCoefficientCount(k.model); ++i) {
+    char number[32];
+    std::snprintf(number, sizeof(number), "%s%g", i > 0 ? " " : "", k.coeffs[i]);
+    lens += number;
+  }
+  std::printf("              fx %.3f fy %.3f cx %.3f cy %.3f, %s [%s]\n", k.fx, k.fy, k.cx, k.cy,
+              std::string(DistortionModelName(k.model)).c_str(), lens.c_str());
+}
+
 nlohmann::json InspectJson(const RealSenseBagReader& reader) {
   const BagInfo& info = reader.info();
   nlohmann::json streams = nlohmann::json::array();
@@ -122,16 +135,7 @@ void PrintText(const RealSenseBagReader& reader) {
       std::printf("              %s%s%s\n", stream.data_topic.c_str(),
                   stream.compression.empty() ? "" : ", compressed: ", stream.compression.c_str());
     }
-    // k1 k2 p1 p2 k3, and a rational lens's k4 k5 k6.
-    std::string lens;
-    const int count = k.model == DistortionModel::kRationalPolynomial ? kLensCoefficients : 5;
-    for (int i = 0; i < count; ++i) {
-      char number[32];
-      std::snprintf(number, sizeof(number), "%s%g", i > 0 ? " " : "", k.coeffs[i]);
-      lens += number;
-    }
-    std::printf("              fx %.3f fy %.3f cx %.3f cy %.3f, %s [%s]\n", k.fx, k.fy, k.cx, k.cy,
-                std::string(DistortionModelName(k.model)).c_str(), lens.c_str());
+    PrintIntrinsics(k);
   }
   if (reader.FindStream(StreamType::kDepth) && reader.FindStream(StreamType::kColor)) {
     const Rigid3d color_from_depth = reader.Geometry().color_from_depth;
@@ -223,15 +227,7 @@ void PrintK4aText(const K4aRecordingSource& source) {
         std::tuple{"Color", geometry.color_intrinsics, info.color_format, info.color_blocks}}) {
     std::printf("  %-11s %dx%d %-5s %5zu frames\n", name, k.width, k.height, format.c_str(),
                 frames);
-    std::string lens;
-    const int count = k.model == DistortionModel::kRationalPolynomial ? kLensCoefficients : 5;
-    for (int i = 0; i < count; ++i) {
-      char number[32];
-      std::snprintf(number, sizeof(number), "%s%g", i > 0 ? " " : "", k.coeffs[i]);
-      lens += number;
-    }
-    std::printf("              fx %.3f fy %.3f cx %.3f cy %.3f, %s [%s]\n", k.fx, k.fy, k.cx, k.cy,
-                std::string(DistortionModelName(k.model)).c_str(), lens.c_str());
+    PrintIntrinsics(k);
   }
   const Eigen::AngleAxisd rotation(geometry.color_from_depth.rotation);
   const Eigen::Vector3d t_mm = geometry.color_from_depth.translation * 1e3;

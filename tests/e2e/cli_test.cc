@@ -137,7 +137,11 @@ TEST(Cli, BadFlagIsAUsageError) {
           "--depth-lens-recorded"},
          "--depth-lens-model rational_polynomial --depth-lens-recorded needs a ROS --recording"},
         {{"--color-lens", "0.05,-0.1", "--color-lens-recorded", "--recording", "ros2"},
-         "--color-lens-recorded with a ROS --recording needs --color-lens-model brown_conrady"},
+         "--color-lens-recorded with a ROS or k4a --recording needs --color-lens-model "
+         "brown_conrady"},
+        {{"--color-lens", "0.05,-0.1", "--color-lens-recorded", "--recording", "k4a"},
+         "--color-lens-recorded with a ROS or k4a --recording needs --color-lens-model "
+         "brown_conrady"},
         {{"--color-lens-model", "rational_polynomial", "--color-lens", "0,0,0,0,0,9"},
          "--color-lens: the rational_polynomial lens is not invertible over the image"},
         {{"--color-lens-model", "rational_polynomial", "--color-lens", "0,0,0,0,0,0,0,-11"},

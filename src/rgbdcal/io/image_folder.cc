@@ -93,8 +93,9 @@ void CheckPngSize(const fs::path& file, const Intrinsics& intrinsics) {
 
 json IntrinsicsToJson(const Intrinsics& intrinsics) {
   // Five coefficients unless the model has eight, so that files stay what they were.
-  const size_t count = intrinsics.model == DistortionModel::kRationalPolynomial ? 8 : 5;
-  const std::vector<double> coeffs(intrinsics.coeffs.begin(), intrinsics.coeffs.begin() + count);
+  const std::vector<double> coeffs(
+      intrinsics.coeffs.begin(),
+      intrinsics.coeffs.begin() + LensCoefficientCount(intrinsics.model));
   return {{"width", intrinsics.width},
           {"height", intrinsics.height},
           {"fx", intrinsics.fx},
@@ -136,8 +137,7 @@ Intrinsics IntrinsicsFromJson(const json& object, const fs::path& file, const st
   intrinsics.model = *parsed;
   // k1 k2 p1 p2 k3, and k4 k5 k6 for the rational model.
   const std::vector<double> coeffs =
-      RequireNumbers(object, "coeffs",
-                     intrinsics.model == DistortionModel::kRationalPolynomial ? 8 : 5, file, key);
+      RequireNumbers(object, "coeffs", LensCoefficientCount(intrinsics.model), file, key);
   std::copy(coeffs.begin(), coeffs.end(), intrinsics.coeffs.begin());
   std::string why;
   if (!intrinsics.IsValid(&why)) Fail(file, "'" + key + "': " + why);

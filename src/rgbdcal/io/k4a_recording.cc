@@ -42,6 +42,12 @@ constexpr uint32_t kCluster = 0x1F43B675, kTimestamp = 0xE7, kSimpleBlock = 0xA3
                    kBlockGroup = 0xA0, kBlock = 0xA1;
 constexpr uint32_t kCues = 0x1C53BB6B, kSeekHead = 0x114D9B74, kChapters = 0x1043A770;
 
+// The Segment's own children: where an unknown-size cluster (a recorder that died) ends.
+bool IsTopLevel(uint32_t id) {
+  return id == kCluster || id == kCues || id == kTags || id == kSeekHead || id == kChapters ||
+         id == kAttachments || id == kTracks || id == kInfo;
+}
+
 // The fourccs of the BITMAPINFOHEADER's biCompression (little-endian "b16g", "MJPG", ...).
 constexpr uint32_t Fourcc(const char (&name)[5]) {
   return uint32_t(uint8_t(name[0])) | uint32_t(uint8_t(name[1])) << 8 |
@@ -151,7 +157,7 @@ struct Tag {
 
 struct Attachment {
   uint64_t uid = 0;
-  std::string name, mime;
+  std::string name;
   std::string data;
 };
 
@@ -593,7 +599,6 @@ void K4aRecordingSource::Impl::ParseSection(const Element& element, std::vector<
         ForEachChild(d, n, [&](uint32_t field, const uint8_t* v, size_t m) {
           if (field == kFileUid) attachment.uid = UnsignedOf(v, m);
           if (field == kFileName) attachment.name = StringOf(v, m);
-          if (field == kFileMimeType) attachment.mime = StringOf(v, m);
           if (field == kFileData) attachment.data = StringOf(v, m);
         });
         attachments->push_back(std::move(attachment));
@@ -615,9 +620,7 @@ bool K4aRecordingSource::Impl::IndexCluster(const Element& cluster, uint64_t seg
   while (at < limit) {
     const std::optional<Element> child = HeaderAt(at, limit);
     if (!child) return false;
-    if (cluster.unknown_size &&
-        (child->id == kCluster || child->id == kCues || child->id == kTags ||
-         child->id == kSeekHead || child->id == kChapters || child->id == kAttachments)) {
+    if (cluster.unknown_size && IsTopLevel(child->id)) {
       return true;  // an unknown-size cluster ends where the next top-level element starts
     }
     if (child->unknown_size || child->data_offset + child->size > limit) return false;
@@ -651,13 +654,11 @@ bool K4aRecordingSource::Impl::IndexCluster(const Element& cluster, uint64_t seg
           continue;
         }
       }
-      // Block header: track number (vint), int16 relative time, flags.
-      uint8_t head[12] = {};
-      const uint64_t n = std::min<uint64_t>(sizeof(head), block.size);
-      const std::vector<uint8_t> bytes = ReadBytes(block.data_offset, n);
-      std::copy(bytes.begin(), bytes.end(), head);
+      // Block header: track number (vint, at most 8 bytes), int16 relative time, flags.
+      const std::vector<uint8_t> head =
+          ReadBytes(block.data_offset, std::min<uint64_t>(11, block.size));
       uint64_t track = 0;
-      const int length = ReadVint(head, static_cast<size_t>(n), false, &track);
+      const int length = ReadVint(head.data(), head.size(), false, &track);
       if (length == 0 || static_cast<uint64_t>(length) + 3 > block.size) {
         Fail(path, "a damaged block at offset " + std::to_string(block.offset));
       }
@@ -740,8 +741,7 @@ void K4aRecordingSource::Impl::Open() {
         uint64_t child = element->data_offset;
         while (child < segment_end) {
           const std::optional<Element> part = HeaderAt(child, segment_end);
-          if (!part || part->id == kCluster || part->id == kCues || part->id == kTags ||
-              part->unknown_size) {
+          if (!part || IsTopLevel(part->id) || part->unknown_size) {
             break;
           }
           child = part->data_offset + part->size;

@@ -610,8 +610,7 @@ void RealSenseBagReader::Impl::ReadStreams(
                               camera_info.distortion_model + "' is not supported: using none");
     }
     intrinsics.model = model.value_or(DistortionModel::kNone);
-    const size_t lens_coefficients =
-        intrinsics.model == DistortionModel::kRationalPolynomial ? kLensCoefficients : 5;
+    const size_t lens_coefficients = LensCoefficientCount(intrinsics.model);
     for (size_t i = 0; i < std::min(lens_coefficients, camera_info.D.size()); ++i) {
       intrinsics.coeffs[i] = camera_info.D[i];
     }

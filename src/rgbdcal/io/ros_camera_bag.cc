@@ -317,9 +317,11 @@ sensor_msgs::CameraInfo CameraInfoOf(const Intrinsics& intrinsics, const std::st
   info.height = static_cast<uint32_t>(intrinsics.height);
   // As realsense-ros: plumb_bob with the five coefficients (zero on a D415's streams); as the
   // Azure Kinect and Orbbec drivers: rational_polynomial with eight.
-  const bool rational = intrinsics.model == DistortionModel::kRationalPolynomial;
-  info.distortion_model = rational ? "rational_polynomial" : "plumb_bob";
-  info.D.assign(intrinsics.coeffs.begin(), intrinsics.coeffs.begin() + (rational ? 8 : 5));
+  info.distortion_model = intrinsics.model == DistortionModel::kRationalPolynomial
+                              ? "rational_polynomial"
+                              : "plumb_bob";
+  info.D.assign(intrinsics.coeffs.begin(),
+                intrinsics.coeffs.begin() + LensCoefficientCount(intrinsics.model));
   info.K = {intrinsics.fx, 0, intrinsics.cx, 0, intrinsics.fy, intrinsics.cy, 0, 0, 1};
   info.R = {1, 0, 0, 0, 1, 0, 0, 0, 1};
   info.P = {intrinsics.fx, 0, intrinsics.cx, 0, 0, intrinsics.fy, intrinsics.cy, 0, 0, 0, 1, 0};

@@ -52,6 +52,20 @@ std::optional<DistortionModel> ParseDistortionModel(std::string_view name) {
   return std::nullopt;
 }
 
+namespace {
+
+// The radial factor f(r2) of `model` (Brown-Conrady's polynomial, or the rational model's ratio)
+// and, in `denominator`, the rational model's denominator (1 for the others).
+double RadialFactor(DistortionModel model, const std::array<double, kLensCoefficients>& c,
+                    double r2, double* denominator) {
+  *denominator = model == DistortionModel::kRationalPolynomial
+                     ? 1 + r2 * (c[5] + r2 * (c[6] + r2 * c[7]))
+                     : 1.0;
+  return (1 + r2 * (c[0] + r2 * (c[1] + r2 * c[4]))) / *denominator;
+}
+
+}  // namespace
+
 bool Intrinsics::IsValid(std::string* why) const {
   auto fail = [&](const char* reason) {
     if (why) *why = reason;
@@ -80,8 +94,8 @@ bool Intrinsics::IsValid(std::string* why) const {
                                            Eigen::Vector2d(0, s * h), Eigen::Vector2d(w, s * h)}) {
         const Eigen::Vector2d ray =
             Undistort(Eigen::Vector2d((pixel.x() - cx) / fx, (pixel.y() - cy) / fy));
-        const double r2 = ray.squaredNorm();
-        const double denominator = 1 + r2 * (coeffs[5] + r2 * (coeffs[6] + r2 * coeffs[7]));
+        double denominator = 1;
+        RadialFactor(model, coeffs, ray.squaredNorm(), &denominator);
         const Eigen::Vector2d back = Distort(ray);
         const Eigen::Vector2d there(back.x() * fx + cx, back.y() * fy + cy);
         if (!(denominator > 0) || !((there - pixel).norm() < 1e-6)) {
@@ -158,16 +172,6 @@ Eigen::Matrix2d Intrinsics::DistortJacobian(const Eigen::Vector2d& undistorted) 
 }
 
 namespace {
-
-// The radial factor f(r2) of `model` (Brown-Conrady's polynomial, or the rational model's ratio)
-// and, in `denominator`, the rational model's denominator (1 for the others).
-double RadialFactor(DistortionModel model, const std::array<double, kLensCoefficients>& c,
-                    double r2, double* denominator) {
-  *denominator = model == DistortionModel::kRationalPolynomial
-                     ? 1 + r2 * (c[5] + r2 * (c[6] + r2 * c[7]))
-                     : 1.0;
-  return (1 + r2 * (c[0] + r2 * (c[1] + r2 * c[4]))) / *denominator;
-}
 
 // Newton's method on Distort(x) = distorted with the analytic Jacobian (a closed-form 2x2 solve)
 // from `x`; true if it converged.

@@ -47,6 +47,11 @@ std::string_view DistortionModelName(DistortionModel model);
 // "Modified Brown Conrady", "Inverse Brown Conrady"; "" for kRationalPolynomial (not an SDK
 // model).
 std::string_view RealSenseDistortionName(DistortionModel model);
+// How many coefficients a model's calibration files state: 8 for kRationalPolynomial (k1, k2, p1,
+// p2, k3, k4, k5, k6), 5 for the others (k1, k2, p1, p2, k3).
+constexpr int LensCoefficientCount(DistortionModel model) {
+  return model == DistortionModel::kRationalPolynomial ? 8 : 5;
+}
 // Accepts either spelling; nullopt for anything else.
 std::optional<DistortionModel> ParseDistortionModel(std::string_view name);
 

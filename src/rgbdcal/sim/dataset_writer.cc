@@ -108,10 +108,7 @@ void WriteView(const Scenario& scenario, const CameraRays& rays, const ScenarioV
     return FrameStamp{static_cast<uint64_t>(k + 1), 1.0e6 + frame_time_ns(k) * 1e-6 + 0.5};
   };
   const bool ros2 = IsRos2(options.recording);
-  // A ROS 2 recording is a folder (rosbag2's), an Azure Kinect's a .mkv, the others a .bag file.
-  const fs::path bag_path =
-      out_dir /
-      (ros2 ? stem : stem + (options.recording == RecordingFormat::kK4a ? ".mkv" : ".bag"));
+  const fs::path bag_path = out_dir / (stem + RecordingExtension(options.recording));
 
   if (options.recording == RecordingFormat::kK4a) {
     // As k4arecorder writes: millimetres, the unit's calibration as calibration.json.
@@ -322,7 +319,7 @@ std::string TruthJson(const Scenario& scenario, const SimulateOptions& options) 
 
 // See the header: refuses a recorded dataset, removes an earlier simulation's rgbdcal.yaml and
 // truth.json and the views this one will not write. Returns the number of views' files removed.
-size_t ClearEarlierSimulation(const Scenario& scenario, const fs::path& out_dir, bool ros2,
+size_t ClearEarlierSimulation(const Scenario& scenario, const fs::path& out_dir,
                               const std::string& extension) {
   std::error_code ec;
   if (fs::exists(out_dir / "rgbdcal.yaml", ec) && !fs::exists(out_dir / "truth.json", ec)) {
@@ -347,7 +344,8 @@ size_t ClearEarlierSimulation(const Scenario& scenario, const fs::path& out_dir,
     const bool is_recording =
         is_folder || entry.path().extension() == ".bag" || entry.path().extension() == ".mkv";
     if (written.count(entry.path().stem().string()) &&
-        (!is_recording || (is_folder == ros2 && entry.path().extension() == extension))) {
+        (!is_recording ||
+         (is_folder == extension.empty() && entry.path().extension() == extension))) {
       continue;
     }
     if (is_folder) {
@@ -369,6 +367,11 @@ std::string SimulateSummary::StaleNote() const {
   if (stale_files_removed == 0) return "";
   return ", removed " + std::to_string(stale_files_removed) +
          " files of views an earlier simulation left";
+}
+
+std::string RecordingExtension(RecordingFormat format) {
+  if (IsRos2(format)) return "";
+  return format == RecordingFormat::kK4a ? ".mkv" : ".bag";
 }
 
 std::optional<RecordingFormat> ParseRecordingFormat(const std::string& name) {
@@ -405,28 +408,24 @@ void SimulateOptions::Check() const {
     }
   }
   if (threads < 0) throw InputError("--threads must be >= 0");
-  // What each recording can state: an SDK recording has no rational lens; a ROS camera_info has
-  // no inverse Brown-Conrady.
+  // What each recording can state: an SDK recording has no rational lens; a ROS camera_info and an
+  // Azure Kinect's calibration have no inverse Brown-Conrady.
   for (const auto& [flag, lens] : {std::pair{"--color-lens", &scenario.color_lens},
                                    std::pair{"--depth-lens", &scenario.depth_lens}}) {
     if (!lens->recorded || !lens->HasDistortion()) continue;
     const std::string f = flag;
-    if (lens->model != DistortionModel::kRationalPolynomial && recording == RecordingFormat::kK4a &&
-        !(lens->model == DistortionModel::kBrownConrady && lens->coeffs[5] == 0)) {
-      throw InputError(f + "-recorded with --recording k4a needs " + f +
-                       "-model rational_polynomial or brown_conrady (the device's calibration "
-                       "states OpenCV's rational lens)");
-    }
     if (lens->model == DistortionModel::kRationalPolynomial &&
         recording == RecordingFormat::kRealSense) {
       throw InputError(f + "-model rational_polynomial " + f +
                        "-recorded needs a ROS --recording (the RealSense SDK's format has no "
                        "rational lens model)");
     }
-    if (lens->model == DistortionModel::kInverseBrownConrady && ros) {
-      throw InputError(f + "-recorded with a ROS --recording needs " + f +
-                       "-model brown_conrady or rational_polynomial (camera_info states OpenCV's "
-                       "lens models, not the SDK's inverse Brown-Conrady)");
+    if (lens->model == DistortionModel::kInverseBrownConrady &&
+        recording != RecordingFormat::kRealSense) {
+      throw InputError(f + "-recorded with a ROS or k4a --recording needs " + f +
+                       "-model brown_conrady or rational_polynomial (camera_info and the Azure "
+                       "Kinect's calibration state OpenCV's lens models, not the SDK's inverse "
+                       "Brown-Conrady)");
     }
   }
   if (color_transport != "raw" && color_transport != "jpeg" && color_transport != "png") {
@@ -481,10 +480,7 @@ SimulateSummary SimulateDataset(const SimulateOptions& options, const fs::path& 
   const auto start = std::chrono::steady_clock::now();
   const Scenario scenario = BuildScenario(options.scenario);
   const size_t stale =
-      ClearEarlierSimulation(scenario, out_dir, IsRos2(options.recording),
-                             IsRos2(options.recording)                    ? ""
-                             : options.recording == RecordingFormat::kK4a ? ".mkv"
-                                                                          : ".bag");
+      ClearEarlierSimulation(scenario, out_dir, RecordingExtension(options.recording));
   Progress progress("simulate " + scenario.name, scenario.views.size(), options.progress);
   ParallelOptions parallel;
   parallel.num_threads = options.threads;

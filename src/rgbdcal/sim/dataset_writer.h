@@ -41,6 +41,8 @@ enum class RecordingFormat { kRealSense, kRos, kRosAligned, kRos2, kRos2Sqlite, 
 // "realsense", "ros", "ros-aligned", "ros2", "ros2-sqlite", "k4a" (an Azure Kinect's .mkv, as
 // k4arecorder writes it); nullopt for anything else.
 std::optional<RecordingFormat> ParseRecordingFormat(const std::string& name);
+// The view's recording beside its stem: "" for a ROS 2 folder, ".mkv", or ".bag".
+std::string RecordingExtension(RecordingFormat format);
 inline bool IsRos2(RecordingFormat format) {
   return format == RecordingFormat::kRos2 || format == RecordingFormat::kRos2Sqlite;
 }

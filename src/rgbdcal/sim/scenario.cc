@@ -333,7 +333,10 @@ Scenario BuildScenario(const ScenarioOptions& options) {
       MakeCamera(options.width, options.height, options.DepthWidth(), options.DepthHeight());
   scenario.camera.depth_scale_bias =
       std::normal_distribution<double>(0.0, options.depth_scale_bias_sigma)(rng);
-  // The true lenses (MakeCamera's models when none is set: the recordings then state those).
+  // The true lenses (MakeCamera's models when none is set). An unstated lens is recorded as a
+  // D415 states its streams': MakeCamera's models with zero coefficients.
+  const DistortionModel d415_color_model = scenario.camera.color_intrinsics.model;
+  const DistortionModel d415_depth_model = scenario.camera.depth_intrinsics.model;
   for (const auto& [lens, intrinsics] :
        {std::pair{&options.color_lens, &scenario.camera.color_intrinsics},
         std::pair{&options.depth_lens, &scenario.camera.depth_intrinsics}}) {
@@ -361,15 +364,12 @@ Scenario BuildScenario(const ScenarioOptions& options) {
         streams == "color" ? scenario.camera.depth_intrinsics : depth;
     scenario.calibration.color_intrinsics =
         streams == "depth" ? scenario.camera.color_intrinsics : color;
-    // An unstated lens: what a D415 states, its stream's model with zero coefficients.
-    const SimCamera d415 =
-        MakeCamera(options.width, options.height, options.DepthWidth(), options.DepthHeight());
     if (!options.color_lens.recorded) {
-      scenario.calibration.color_intrinsics.model = d415.color_intrinsics.model;
+      scenario.calibration.color_intrinsics.model = d415_color_model;
       scenario.calibration.color_intrinsics.coeffs = {};
     }
     if (!options.depth_lens.recorded) {
-      scenario.calibration.depth_intrinsics.model = d415.depth_intrinsics.model;
+      scenario.calibration.depth_intrinsics.model = d415_depth_model;
       scenario.calibration.depth_intrinsics.coeffs = {};
     }
     scenario.calibration.color_from_depth =
