@@ -536,7 +536,12 @@ EvaluationResult EvaluateDataset(const fs::path& dir, const EvaluateOptions& opt
 
 namespace {
 
+// Without pairs there is no statistic: null, not a 0 that reads as a perfect method.
 json StatsJson(const ErrorStats& stats) {
+  if (stats.pairs == 0) {
+    return {{"mae_mm", nullptr}, {"mse_mm2", nullptr}, {"rmse_mm", nullptr}, {"median_mm", nullptr},
+            {"p95_mm", nullptr}, {"max_mm", nullptr},  {"pairs", 0}};
+  }
   return {{"mae_mm", stats.mae_mm},       {"mse_mm2", stats.mse_mm2}, {"rmse_mm", stats.rmse_mm},
           {"median_mm", stats.median_mm}, {"p95_mm", stats.p95_mm},   {"max_mm", stats.max_mm},
           {"pairs", stats.pairs}};
@@ -706,9 +711,15 @@ std::string FormatTables(const std::vector<EvaluationResult>& results) {
         for (const auto& [aggregation, stats] :
              {std::pair<const char*, ErrorStats>{"pooled", entry.pooled},
               {"mean-of-sets", entry.mean_of_sets}}) {
-          std::snprintf(line, sizeof(line), "    %-13s %-6s %-13s %9.3f %9.3f %9.3f %9.3f %8zu\n",
-                        entry.method.c_str(), entry.reference.c_str(), aggregation, stats.mae_mm,
-                        stats.mse_mm2, stats.rmse_mm, stats.p95_mm, stats.pairs);
+          if (stats.pairs == 0) {
+            std::snprintf(line, sizeof(line), "    %-13s %-6s %-13s %9s %9s %9s %9s %8d\n",
+                          entry.method.c_str(), entry.reference.c_str(), aggregation, "-", "-", "-",
+                          "-", 0);
+          } else {
+            std::snprintf(line, sizeof(line), "    %-13s %-6s %-13s %9.3f %9.3f %9.3f %9.3f %8zu\n",
+                          entry.method.c_str(), entry.reference.c_str(), aggregation, stats.mae_mm,
+                          stats.mse_mm2, stats.rmse_mm, stats.p95_mm, stats.pairs);
+          }
           out << line;
         }
       }

@@ -312,6 +312,38 @@ TEST_F(EvaluateSimulated, ViewsAMethodCannotPlaceAreListed) {
   fs::remove_all(data);
 }
 
+// Without camera 0's robot poses the rig chain has no anchor: it places nothing, and its rows
+// have no statistics (null in results.json, "-" in the tables), not a perfect 0.
+TEST_F(EvaluateSimulated, AMethodThatPlacedNothingHasNoStatistics) {
+  const fs::path data = Copy("_no_anchor");
+  for (int take : {1, 2, 3})
+    ASSERT_TRUE(fs::remove(data / ("cuboid_0_" + std::to_string(take) + ".txt")));
+  EvaluateOptions options = Options(2, "off");
+  options.methods = {"tcp", "cuboid"};
+  options.references = {"truth"};
+  const EvaluationResult result = EvaluateDataset(data, options);
+  const json results = ResultsJson({result});
+  int cuboid_rows = 0;
+  for (const json& row : results["summary"]) {
+    if (row["method"] == "cuboid") {
+      ++cuboid_rows;
+      EXPECT_EQ(row["pairs"], 0) << row;
+      EXPECT_TRUE(row["rmse_mm"].is_null()) << row;
+      EXPECT_TRUE(row["mae_mm"].is_null()) << row;
+    } else {
+      EXPECT_GT(row["rmse_mm"].get<double>(), 0) << row;
+    }
+  }
+  EXPECT_EQ(cuboid_rows, 2);
+  const std::string tables = FormatTables({result});
+  EXPECT_THAT(tables, HasSubstr("cuboid placed no pose for 18 view(s) (anchor camera has no robot "
+                                "pose)"));
+  EXPECT_THAT(tables,
+              HasSubstr("    cuboid        truth  pooled                -         -         "
+                        "-         -        0\n"));
+  fs::remove_all(data);
+}
+
 // What is evaluated but looks wrong is said: a camera the rig names that no set recorded, and a
 // view whose recording is a copy of another's.
 TEST_F(EvaluateSimulated, MissingCamerasAndCopiedRecordingsAreWarnedAbout) {

@@ -185,6 +185,20 @@ std::vector<std::string> DatasetMethods(const json& results, const std::string& 
   return methods;
 }
 
+// (pooled RMSE, method), best first. A method that placed nothing has no RMSE (null), and no rank.
+std::vector<std::pair<double, std::string>> RankedByPooledRmse(const json& results,
+                                                               const std::string& dataset,
+                                                               const std::string& reference,
+                                                               const std::string& filters) {
+  std::vector<std::pair<double, std::string>> ranked;
+  for (const std::string& method : DatasetMethods(results, dataset)) {
+    const json* row = FindSummary(results, dataset, method, reference, filters, "pooled");
+    if (row && std::isfinite(Dbl(*row, "rmse_mm")))
+      ranked.push_back({Dbl(*row, "rmse_mm"), method});
+  }
+  std::sort(ranked.begin(), ranked.end());
+  return ranked;
+}
 // ---------------------------------------------------------------- sections
 
 void StatCells(std::ostream& out, const json* row, bool mse_mm2 = true) {
@@ -216,12 +230,7 @@ void SummaryCards(std::ostream& out, const json& results) {
         std::find(filters.begin(), filters.end(), "on") != filters.end() ? "on" : "off";
     for (const char* reference : {"truth", "paper"}) {
       if (!HasReference(results, name, reference)) continue;
-      std::vector<std::pair<double, std::string>> ranked;
-      for (const std::string& method : DatasetMethods(results, name)) {
-        const json* row = FindSummary(results, name, method, reference, variant, "pooled");
-        if (row) ranked.push_back({Dbl(*row, "rmse_mm"), method});
-      }
-      std::sort(ranked.begin(), ranked.end());
+      const auto ranked = RankedByPooledRmse(results, name, reference, variant);
       out << "<p>Pooled RMSE against the <b>" << reference << "</b> reference, filters " << variant
           << ": ";
       for (size_t i = 0; i < ranked.size(); ++i) {
@@ -1087,12 +1096,7 @@ std::string FormatRunSummary(const json& results, const ReportSummary& report) {
     out << "  " << name << ": " << Arr(dataset, "sets").size() << " sets, " << skipped
         << " inputs skipped, depth " << (variant == "on" ? "filtered" : "unfiltered") << "\n";
     for (const std::string& reference : Distinct(Arr(results, "summary"), "reference", name)) {
-      std::vector<std::pair<double, std::string>> ranked;
-      for (const std::string& method : DatasetMethods(results, name)) {
-        const json* row = FindSummary(results, name, method, reference, variant, "pooled");
-        if (row) ranked.push_back({Dbl(*row, "rmse_mm"), method});
-      }
-      std::sort(ranked.begin(), ranked.end());
+      const auto ranked = RankedByPooledRmse(results, name, reference, variant);
       std::snprintf(line, sizeof(line), "    vs %-6s", reference.c_str());
       out << line;
       for (size_t i = 0; i < ranked.size(); ++i) {

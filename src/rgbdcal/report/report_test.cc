@@ -376,6 +376,32 @@ TEST(Report, WritesThePageWithDecimatedCloudsExportsAndHandEye) {
   fs::remove_all(dir);
 }
 
+// A method that placed no view has no statistics (null, pairs 0): it is shown without numbers
+// and not ranked, where a 0 would have ranked it first.
+TEST(Report, AMethodWithoutPairsIsNotRanked) {
+  const fs::path dir = TempDir("nopairs");
+  json results = SmallResults();
+  for (json& row : results["summary"]) {
+    if (row["method"] != "cuboid") continue;
+    for (const char* key : {"mae_mm", "mse_mm2", "rmse_mm", "median_mm", "p95_mm", "max_mm"}) {
+      row[key] = nullptr;
+    }
+    row["pairs"] = 0;
+  }
+  std::ofstream(dir / "results.json") << results.dump();
+  ReportOptions options;
+  options.progress.enabled = false;
+  const ReportSummary summary = WriteReport(dir, options);
+  const std::string text = FormatRunSummary(results, summary);
+  EXPECT_THAT(text, HasSubstr("vs truth  tcp 1.00 | icp-point-to-plane 1.50 | truth 1.75\n"));
+  EXPECT_THAT(text, Not(HasSubstr("cuboid 0.00")));
+  std::ifstream in(summary.html);
+  const std::string html((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_THAT(html, HasSubstr("<span class=m>tcp</span> 1.00 mm &middot; <span "
+                              "class=m>icp-point-to-plane</span>"));
+  fs::remove_all(dir);
+}
+
 TEST(Report, WithoutThreeJsThePageSaysWhatIsMissing) {
   const fs::path dir = TempDir("nothree");
   std::ofstream(dir / "results.json") << SmallResults().dump();
