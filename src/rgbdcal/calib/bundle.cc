@@ -224,16 +224,24 @@ BundleResult BundleAdjustSet(const std::vector<BundleView>& views, const RigSpec
   }
   if (options.use_tcp_priors && !tcp_from_cam) return fail("TCP priors need tcp_from_cam");
 
-  // The start: base_from_rig from the caller or the first view with a robot and a board pose.
+  // The start: base_from_rig from the caller or the first view with a known or robot pose and a
+  // board pose.
   std::optional<Rigid3d> base_from_rig = initial_base_from_rig;
   for (const BundleView& view : views) {
     if (base_from_rig) break;
-    if (view.base_from_tcp && view.cam_from_board && view.board >= 0 && tcp_from_cam) {
-      base_from_rig = *view.base_from_tcp * *tcp_from_cam * *view.cam_from_board *
-                      rig.boards[static_cast<size_t>(view.board)].rig_from_board.Inverse();
+    if (!view.cam_from_board || view.board < 0) continue;
+    const Rigid3d& rig_from_board = rig.boards[static_cast<size_t>(view.board)].rig_from_board;
+    if (view.fixed_base_from_cam) {
+      base_from_rig = *view.fixed_base_from_cam * *view.cam_from_board * rig_from_board.Inverse();
+    } else if (view.base_from_tcp && tcp_from_cam) {
+      base_from_rig =
+          *view.base_from_tcp * *tcp_from_cam * *view.cam_from_board * rig_from_board.Inverse();
     }
   }
-  if (!base_from_rig) return fail("no view has both a robot pose and a board pose");
+  if (!base_from_rig) return fail("no view has both a robot (or known) pose and a board pose");
+  const bool any_fixed = std::any_of(views.begin(), views.end(), [](const BundleView& view) {
+    return view.fixed_base_from_cam.has_value();
+  });
 
   std::set<int> units;
   for (const BundleView& view : views) units.insert(view.unit);
@@ -271,14 +279,16 @@ BundleResult BundleAdjustSet(const std::vector<BundleView>& views, const RigSpec
     const bool has_corners =
         view.board >= 0 && static_cast<int>(view.pixels.size()) >= options.min_corners;
     const bool has_tcp = with_tcp && view.base_from_tcp.has_value();
-    if (!has_corners && !has_tcp) {
+    if (!has_corners && !has_tcp && !view.fixed_base_from_cam) {
       result.failures[view.camera] = view.board < 0 || view.pixels.empty()
                                          ? "no corners and no robot prior"
                                          : "too few corners and no robot prior";
       continue;
     }
     PoseBlock& cam = cam_blocks[i];
-    if (has_corners && view.cam_from_board) {
+    if (view.fixed_base_from_cam) {
+      cam.Set(*view.fixed_base_from_cam);
+    } else if (has_corners && view.cam_from_board) {
       cam.Set(*base_from_rig * rig.boards[static_cast<size_t>(view.board)].rig_from_board *
               view.cam_from_board->Inverse());
     } else if (view.base_from_tcp && tcp_from_cam) {
@@ -319,7 +329,15 @@ BundleResult BundleAdjustSet(const std::vector<BundleView>& views, const RigSpec
                                1 / options.robot_translation_sigma_m}),
           nullptr, cam.q, cam.p, x_block.q, x_block.p);
     }
+    if (!problem.HasParameterBlock(cam.q)) {
+      // A known pose without corners: nothing to solve for it, and it is what it is.
+      continue;
+    }
     problem.SetManifold(cam.q, new ceres::EigenQuaternionManifold);
+    if (view.fixed_base_from_cam) {
+      problem.SetParameterBlockConstant(cam.q);
+      problem.SetParameterBlockConstant(cam.p);
+    }
   }
   if (!pixel_ids.empty()) static_cast<void>(loss_owner.release());
   if (!depth_ids.empty()) static_cast<void>(depth_loss_owner.release());
@@ -330,7 +348,7 @@ BundleResult BundleAdjustSet(const std::vector<BundleView>& views, const RigSpec
   // Fixed and free blocks.
   if (problem.HasParameterBlock(rig_block.q)) {
     problem.SetManifold(rig_block.q, new ceres::EigenQuaternionManifold);
-    if (!with_tcp) {
+    if (!with_tcp && !any_fixed) {
       problem.SetParameterBlockConstant(rig_block.q);
       problem.SetParameterBlockConstant(rig_block.p);
     }
@@ -448,9 +466,14 @@ BundleResult BundleAdjustSet(const std::vector<BundleView>& views, const RigSpec
     covariance_options.sparse_linear_algebra_library_type = ceres::EIGEN_SPARSE;
     covariance_options.num_threads = 1;
     ceres::Covariance covariance(covariance_options);
+    // A held pose has no covariance (it stays zero).
+    std::vector<bool> estimated(views.size());
+    for (size_t i = 0; i < views.size(); ++i) {
+      estimated[i] = placed[i] && !views[i].fixed_base_from_cam;
+    }
     std::vector<std::pair<const double*, const double*>> blocks;
     for (size_t i = 0; i < views.size(); ++i) {
-      if (!placed[i]) continue;
+      if (!estimated[i]) continue;
       blocks.push_back({cam_blocks[i].q, cam_blocks[i].q});
       blocks.push_back({cam_blocks[i].p, cam_blocks[i].p});
       blocks.push_back({cam_blocks[i].q, cam_blocks[i].p});
@@ -462,7 +485,7 @@ BundleResult BundleAdjustSet(const std::vector<BundleView>& views, const RigSpec
     if (covariance.Compute(blocks, &problem)) {
       summary.covariance_ok = true;
       for (size_t i = 0; i < views.size(); ++i) {
-        if (!placed[i]) continue;
+        if (!estimated[i]) continue;
         // Ceres returns row-major blocks.
         Eigen::Matrix<double, 3, 3, Eigen::RowMajor> rotation, translation, cross;
         covariance.GetCovarianceBlockInTangentSpace(cam_blocks[i].q, cam_blocks[i].q,

@@ -17,8 +17,9 @@
 //    robot pose error of the stated per-axis sigmas (the arm's absolute accuracy, repeating per
 //    pose), and tcp_from_cam = nominal * F with F of the hand-eye calibration's sigmas;
 //  - rig (when refined): rig_from_board = nominal * G_b, G_b of the build tolerance's sigmas.
-// Without the TCP chain nothing ties the set to the base frame: base_from_rig is then held at its
-// initial value (the caller's, e.g. the rig chain anchored by one robot pose).
+// Without the TCP chain nothing ties the set to the base frame but a view whose pose is known
+// (BundleView::fixed_base_from_cam); without one either, base_from_rig is held at its initial
+// value (the caller's, e.g. the rig chain anchored by one robot pose).
 //
 // Noise levels: the robot, hand-eye and rig sigmas are taken as stated; the pixel and depth noise
 // are estimated from their own residuals (robustly, 1.4826 x the median absolute residual) and the
@@ -51,6 +52,9 @@ struct BundleView {
   std::vector<Eigen::Vector3d> depth_points;     // lifted corners, colour camera frame, m
   std::optional<Rigid3d> base_from_tcp;          // the robot's reported pose
   std::optional<Rigid3d> cam_from_board;         // initial board pose (PnP), if any
+  // A pose known exactly, held (a cell without a robot: its world camera, at the identity). It
+  // fixes the gauge in place of the TCP priors: base_from_rig is then free.
+  std::optional<Rigid3d> fixed_base_from_cam;
 };
 
 struct BundleOptions {
@@ -131,9 +135,10 @@ struct BundleResult {
 };
 
 // `tcp_from_cam` is the hand-eye calibration (required with use_tcp_priors; else only the initial
-// guess). `initial_base_from_rig`: the start (and, without TCP priors, the fixed value); nullopt:
-// from the first view with a TCP pose and a board pose. Views without a board pose start from
-// their TCP pose. Fails (success = false) when no view has corners or nothing anchors the set.
+// guess). `initial_base_from_rig`: the start (and, without TCP priors or a fixed view, the fixed
+// value); nullopt: from the first view with a fixed or TCP pose and a board pose. Views without a
+// board pose start from their TCP pose. Fails (success = false) when no view has corners or nothing
+// anchors the set.
 BundleResult BundleAdjustSet(const std::vector<BundleView>& views, const RigSpec& rig,
                              const std::optional<Rigid3d>& tcp_from_cam,
                              const std::optional<Rigid3d>& initial_base_from_rig,

@@ -60,6 +60,39 @@ TEST(Bundle, WithoutRobotPriorsTheRigStaysWhereItStarts) {
   EXPECT_EQ(none.failures.size(), 6u);
 }
 
+// A cell without a robot: one camera's pose is known (the world's origin) and held; the rig is
+// then free, and a start far off it is found again. (The rig as built is not observable in one
+// set without a robot: nothing but the rig file relates one face's cameras to another's.)
+TEST(Bundle, AHeldCameraAnchorsASetWithoutRobotPriors) {
+  const Cell cell;
+  std::mt19937_64 rng(5);
+  BundleOptions options;
+  options.use_tcp_priors = false;
+  options.estimate_tcp_from_cam = false;
+  std::vector<BundleView> views = cell.Views();
+  for (BundleView& view : views) view.base_from_tcp.reset();
+  views[2].fixed_base_from_cam = cell.base_from_cam[2];
+  const Rigid3d start = cell.base_from_rig * Perturbation(0.02, 2, rng);
+  const BundleResult result =
+      BundleAdjustSet(views, cell.rig_nominal, std::nullopt, start, options);
+  ExpectPosesNear(result, cell, 1e-6);
+  EXPECT_THAT(result.base_from_rig, Rigid3dNear(cell.base_from_rig, 1e-6, 1e-6));
+  // Held exactly, and without a spread; the others have one.
+  EXPECT_EQ(result.cameras.at(2).base_from_cam.translation, cell.base_from_cam[2].translation);
+  EXPECT_TRUE(result.summary.covariance_ok);
+  EXPECT_EQ(result.cameras.at(2).covariance, (Eigen::Matrix<double, 6, 6>::Zero()));
+  EXPECT_GT(result.cameras.at(3).translation_std_mm.norm(), 0);
+  // Known but without a board, it ties nothing to the rig: the set cannot be placed.
+  views[2].pixels.clear();
+  views[2].points_in_board.clear();
+  views[2].cam_from_board.reset();
+  const BundleResult blind =
+      BundleAdjustSet(views, cell.rig_nominal, std::nullopt, std::nullopt, options);
+  EXPECT_FALSE(blind.summary.success);
+  EXPECT_THAT(blind.summary.message,
+              ::testing::HasSubstr("no view has both a robot (or known) pose"));
+}
+
 TEST(Bundle, DepthScaleAndOffsetRecovered) {
   Cell cell;
   cell.depth_scale_true = 1 / 1.004;  // the camera reads 0.4 % long

@@ -210,7 +210,8 @@ DatasetConfig ParseConfigRoot(const YAML::Node& root, const fs::path& file) {
   if (!root.IsMap()) throw InputError(file, "must hold a YAML mapping");
   static const std::set<std::string> kKeys = {
       "prefix",      "rig",         "tcp_from_cam",     "configuration",
-      "conventions", "uncertainty", "color_intrinsics", "robot_poses_from_tf"};
+      "conventions", "uncertainty", "color_intrinsics", "robot_poses_from_tf",
+      "world_camera"};
   for (const auto& entry : root) {
     if (!entry.first.IsScalar()) throw InputError(file, "keys must be plain names");
     const std::string& key = entry.first.Scalar();
@@ -328,6 +329,29 @@ DatasetConfig ParseConfigRoot(const YAML::Node& root, const fs::path& file) {
   if (const YAML::Node intrinsics = root["color_intrinsics"]) {
     config.color_intrinsics =
         ParseColorIntrinsicsKey(intrinsics, file, &config.color_intrinsics_file);
+  }
+  if (const YAML::Node world = root["world_camera"]) {
+    int camera = -1;
+    if (!world.IsScalar() || !YAML::convert<int>::decode(world, camera) || camera < 0 ||
+        camera > 999) {
+      throw InputError(file,
+                       "'world_camera' must be a camera position (the <cam> of the file names, "
+                       "0-999)");
+    }
+    // A cell without a robot: nothing the robot's keys say could be used.
+    for (const char* key : {"tcp_from_cam", "robot_poses_from_tf", "conventions"}) {
+      if (root[key]) {
+        throw InputError(file, std::string("'world_camera' (a cell without a robot) and '") + key +
+                                   "' exclude each other");
+      }
+    }
+    if (config.uncertainty.robot_accuracy_m || config.uncertainty.robot_accuracy_deg ||
+        config.uncertainty.handeye_m || config.uncertainty.handeye_deg) {
+      throw InputError(file,
+                       "'world_camera' (a cell without a robot) leaves only the rig's "
+                       "uncertainty (rig_build_mm, rig_build_deg) to state");
+    }
+    config.world_camera = camera;
   }
   return config;
 }

@@ -18,6 +18,9 @@
 //                                      # recordings' (`rgbdcal handeye --refine --intrinsics`), a
 //                                      # JSON file as `detect --intrinsics` reads, or inline
 //                                      # {width, height, fx, fy, cx, cy, model, coeffs}
+//   world_camera: 0                    # a cell without a robot (fixed cameras): no tcp_from_cam
+//                                      # and no robot poses; every pose is in this camera's
+//                                      # colour frame
 // Unknown keys are an error.
 #pragma once
 
@@ -75,6 +78,10 @@ struct DatasetConfig {
   // off), and where they came from (the file named, or rgbdcal.yaml itself).
   std::optional<Intrinsics> color_intrinsics;
   std::filesystem::path color_intrinsics_file;
+  // `world_camera: N`: a cell of fixed cameras without a robot. The world frame is camera N's
+  // colour frame (the same in every set: the cameras stand still), the rig chain is anchored
+  // there, and each position is its own camera unit.
+  std::optional<int> world_camera;
 };
 
 // Throws InputError naming the file and key for a missing or malformed rgbdcal.yaml.

@@ -235,6 +235,32 @@ TEST(DatasetConfig, NonScalarKeysAndValuesAreInputErrors) {
               HasSubstr("unknown key 'conventions.quaternion'"));
 }
 
+// A cell without a robot names its world camera, and then none of the robot's keys.
+TEST(DatasetConfig, AWorldCameraCellHasNoRobot) {
+  const DatasetConfig config = ParseDatasetConfig(
+      RigBlock() + "world_camera: 2\nuncertainty: {rig_build_mm: 0.5}\n", "data/rgbdcal.yaml");
+  EXPECT_EQ(config.world_camera, 2);
+  EXPECT_FALSE(config.tcp_from_cam.has_value());
+  EXPECT_EQ(config.uncertainty.rig_build_m, 0.0005);
+  EXPECT_FALSE(ParseDatasetConfig(RigBlock(), "data/rgbdcal.yaml").world_camera.has_value());
+  for (const char* bad : {"world_camera: -1\n", "world_camera: 1.5\n", "world_camera: [0]\n",
+                          "world_camera: first\n", "world_camera: 1000\n"}) {
+    EXPECT_THAT(ConfigError(RigBlock() + bad),
+                HasSubstr("'world_camera' must be a camera position"))
+        << bad;
+  }
+  EXPECT_THAT(ConfigError(RigBlock() + "world_camera: 0\ntcp_from_cam: {translation: [0, 0, 0.1], "
+                                       "rotation_xyzw: [0, 0, 0, 1]}\n"),
+              HasSubstr("'world_camera' (a cell without a robot) and 'tcp_from_cam' exclude"));
+  EXPECT_THAT(ConfigError(RigBlock() + "world_camera: 0\n"
+                                       "robot_poses_from_tf: {base_frame: a, tcp_frame: b}\n"),
+              HasSubstr("and 'robot_poses_from_tf' exclude each other"));
+  EXPECT_THAT(ConfigError(RigBlock() + "world_camera: 0\nconventions: {robot_position_unit: m}\n"),
+              HasSubstr("and 'conventions' exclude each other"));
+  EXPECT_THAT(ConfigError(RigBlock() + "world_camera: 0\nuncertainty: {robot_accuracy_mm: 1}\n"),
+              HasSubstr("leaves only the rig's uncertainty"));
+}
+
 // The message of the InputError that parsing `json` as truth.json throws ("" if none).
 std::string TruthError(const std::string& json) {
   try {
