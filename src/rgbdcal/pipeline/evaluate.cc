@@ -342,7 +342,13 @@ EvaluationResult EvaluateDataset(const fs::path& dir, const EvaluateOptions& opt
   }
   // Every method for every set, the sets in parallel: the bundle methods cost ~0.2 s a set, which
   // run serially would be a fifth of the whole evaluation on two threads.
-  const int anchor = cameras.empty() ? 0 : *cameras.begin();  // camera 0 in the paper's layout
+  // Camera 0 in the paper's layout; without a robot, the world camera.
+  const int anchor =
+      config.world_camera ? *config.world_camera : (cameras.empty() ? 0 : *cameras.begin());
+  if (config.world_camera && !cameras.count(anchor)) {
+    throw InputError(dir / "rgbdcal.yaml",
+                     "world_camera " + std::to_string(anchor) + " has no recording in any set");
+  }
   std::vector<std::map<std::string, PoseMethodResult>> set_poses(complete_sets.size());
   {
     Progress progress("estimate " + result.dataset, complete_sets.size(), options.progress);
@@ -351,8 +357,9 @@ EvaluationResult EvaluateDataset(const fs::path& dir, const EvaluateOptions& opt
     ParallelFor(
         complete_sets.size(),
         [&](size_t k) {
-          set_poses[k] = internal::EstimateSetPoses(methods, *complete_sets[k], config, truth,
-                                                    result.takes[k], anchor);
+          set_poses[k] = internal::EstimateSetPoses(
+              methods, *complete_sets[k], config,
+              internal::TruthInWorld(truth, config, result.takes[k]), result.takes[k], anchor);
           progress.Advance();
         },
         parallel);
@@ -361,6 +368,7 @@ EvaluationResult EvaluateDataset(const fs::path& dir, const EvaluateOptions& opt
     const int take = result.takes[k];
     const std::map<int, const ViewData*>& set_views = *complete_sets[k];
     std::map<std::string, PoseMethodResult>& poses = set_poses[k];
+    const std::optional<DatasetTruth> set_truth = internal::TruthInWorld(truth, config, take);
     for (const std::string& method : methods) {
       result.timings_ms["method_" + method] += poses[method].time_ms;
       for (const auto& [camera, pose_std] : poses[method].pose_std) {
@@ -405,13 +413,13 @@ EvaluationResult EvaluateDataset(const fs::path& dir, const EvaluateOptions& opt
              {"file", view != set_views.end() ? view->second->file.filename().string() : ""},
              {"reason", why}});
       }
-      if (truth) {
+      if (set_truth) {
         for (const auto& [camera, pose] : poses[method].base_from_cam) {
-          const auto exact_pose = truth->base_from_cam.find({take, camera});
-          if (exact_pose == truth->base_from_cam.end()) continue;
+          const auto exact_pose = set_truth->base_from_cam.find({take, camera});
+          if (exact_pose == set_truth->base_from_cam.end()) continue;
           const Rigid3d& exact = exact_pose->second;
           const double board_rms_mm =
-              BoardRmsMm(pose, exact, set_views.at(camera)->board, config.rig, *truth);
+              BoardRmsMm(pose, exact, set_views.at(camera)->board, config.rig, *set_truth);
           for (const std::string& variant : variants) {
             result.pose_errors.push_back({take, camera, method, variant,
                                           RadToDeg(RotationDistanceRad(pose, exact)),
@@ -424,16 +432,18 @@ EvaluationResult EvaluateDataset(const fs::path& dir, const EvaluateOptions& opt
     for (const std::string& variant : variants) {
       std::map<std::string, ReferencePoints> reference_points;
       const std::optional<Rigid3d> base_from_anchor =
-          anchor_view.base_from_tcp && config.tcp_from_cam
-              ? std::optional<Rigid3d>(*anchor_view.base_from_tcp * *config.tcp_from_cam)
+          anchor_view.base_from_tcp && (config.tcp_from_cam || config.world_camera)
+              ? std::optional<Rigid3d>(*anchor_view.base_from_tcp *
+                                       internal::ChainTcpFromCam(config))
               : std::nullopt;
       for (const std::string& reference : references) {
         if (reference == "truth") {
+          if (!set_truth) continue;  // truth.json has no pose of this set's world camera
           ReferencePoints points;
           for (int b = 0; b < static_cast<int>(config.rig.boards.size()); ++b) {
             const auto board =
-                truth->corners_in_base.find(config.rig.boards[static_cast<size_t>(b)].name);
-            if (board == truth->corners_in_base.end()) continue;
+                set_truth->corners_in_base.find(config.rig.boards[static_cast<size_t>(b)].name);
+            if (board == set_truth->corners_in_base.end()) continue;
             for (const auto& [label, point] : board->second) points[{b, label}] = point;
           }
           reference_points[reference] = points;
@@ -516,7 +526,9 @@ EvaluationResult EvaluateDataset(const fs::path& dir, const EvaluateOptions& opt
                    {"labels", CornerDepthModeName(options.labels)},
                    {"frame", options.frame},
                    {"z_range_m", {options.min_z_m, options.max_z_m}},
-                   {"threads", EffectiveNumThreads({options.threads})}};
+                   {"threads", EffectiveNumThreads({options.threads})},
+                   // Without a robot, the camera whose colour frame the poses are in.
+                   {"world_camera", config.world_camera ? json(*config.world_camera) : json()}};
   {
     // The priors the bundle methods and the predictions weighed (rgbdcal.yaml's uncertainty, the
     // hand-eye file's standard deviations, or the defaults), per-axis sigmas.

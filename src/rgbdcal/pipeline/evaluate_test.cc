@@ -8,6 +8,7 @@
 #include <fstream>
 #include <map>
 #include <random>
+#include <regex>
 #include <set>
 #include <sstream>
 #include <tuple>
@@ -30,6 +31,11 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 using rgbdcal::testing::TempDir;
 using ::testing::HasSubstr;
+
+std::string FileText(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
 
 // The simulated paper cuboid without progress output: `sets` sets of `frames` frames per view,
 // recorded as `format`, the robot poses in pose files or only in the recordings' tf.
@@ -686,6 +692,96 @@ TEST_F(EvaluateSimulated, RobotPosesFromTheRecordingsTfGiveTheSamePoses) {
 
 // What a recording's reader warns of reaches the results, each text once with the views it
 // concerns: here colour recorded as JPEG, in every view of a set.
+// A cell of fixed cameras without a robot (simulate --fixed-cameras; rgbdcal.yaml world_camera:
+// 0): no robot pose files, the methods that need a robot do not apply, and every pose is in camera
+// 0's colour frame, the truth's too.
+TEST(EvaluateFixedCameras, PosesAreInTheWorldCamerasFrame) {
+  TempDir dir("evaluate_fixed");
+  sim::SimulateOptions simulate = QuietCuboid(3, 1);
+  simulate.scenario.fixed_cameras = true;
+  sim::SimulateDataset(simulate, dir.path());
+  for (const fs::directory_entry& entry : fs::directory_iterator(dir.path())) {
+    EXPECT_NE(entry.path().extension(), ".txt") << entry.path();
+  }
+  EvaluateOptions options;
+  options.filters = "on";
+  options.progress.enabled = false;
+  const EvaluationResult result = EvaluateDataset(dir.path(), options);
+  EXPECT_EQ(result.config["methods"],
+            (std::vector<std::string>{"cuboid", "bundle", "bundle-depth", "truth"}));
+  EXPECT_EQ(result.config["world_camera"], 0);
+  EXPECT_EQ(result.takes, (std::vector<int>{1, 2, 3}));
+  EXPECT_TRUE(result.pose_failures.empty()) << result.pose_failures;
+  // Camera 0 is the world's origin, exactly, whatever the method.
+  for (const SetPose& pose : result.poses) {
+    if (pose.camera != 0) continue;
+    EXPECT_EQ(pose.base_from_cam.translation, Eigen::Vector3d::Zero()) << pose.method;
+    EXPECT_EQ(pose.base_from_cam.RotationAngleRad(), 0) << pose.method;
+  }
+  // The others against the truth moved into camera 0's frame: as far off as the robot cell's rig
+  // chain (its anchor by the robot, 1.3-1.7 mm), not metres (the simulator's base frame).
+  std::map<std::string, double> sum_mm, sum_deg;
+  std::map<std::string, int> count;
+  for (const PoseError& error : result.pose_errors) {
+    if (error.camera == 0) continue;
+    sum_mm[error.method] += error.translation_mm;
+    sum_deg[error.method] += error.rotation_deg;
+    ++count[error.method];
+  }
+  for (const char* method : {"cuboid", "bundle", "bundle-depth"}) {
+    ASSERT_EQ(count[method], 15) << method;  // 3 sets, 5 cameras
+    EXPECT_LT(sum_mm[method] / count[method], 3.0) << method;
+    EXPECT_LT(sum_deg[method] / count[method], 0.4) << method;
+  }
+  EXPECT_EQ(sum_mm["truth"], 0);
+  // The truth reference in camera 0's frame too: the rig chain's corners are as near it as the
+  // depth noise lets the truth poses' be.
+  auto pooled = [&](const std::string& method) {
+    for (const MethodReferenceStats& stats : result.stats) {
+      if (stats.method == method && stats.reference == "truth" && stats.filters == "on") {
+        return stats.pooled;
+      }
+    }
+    return ErrorStats();
+  };
+  EXPECT_GT(pooled("truth").pairs, 3000u);
+  EXPECT_LT(pooled("cuboid").rmse_mm, 1.2 * pooled("truth").rmse_mm);
+  // Each fixed camera is its own unit: bundle-depth estimates each one's depth scale (the
+  // simulator's six share one, so each comes out near it).
+  const double true_scale =
+      1 / (1 + json::parse(FileText(dir.path() / "truth.json"))["depth_scale_bias"].get<double>());
+  std::set<int> scaled;
+  for (const json& estimate : result.estimates) {
+    if (estimate["method"] != "bundle-depth") continue;
+    scaled.insert(estimate["camera"].get<int>());
+    EXPECT_NEAR(estimate["depth_scale"].get<double>(), true_scale, 1e-3) << estimate;
+  }
+  EXPECT_EQ(scaled.size(), 6u);
+  EXPECT_LT(pooled("bundle-depth").rmse_mm, pooled("cuboid").rmse_mm);
+
+  // tcp and the ICP baselines need a robot.
+  options.methods = {"tcp"};
+  try {
+    EvaluateDataset(dir.path(), options);
+    ADD_FAILURE() << "tcp evaluated without a robot";
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("method 'tcp' needs a robot, and world_camera says"));
+  }
+  options.methods = {"icp-p2plane"};
+  EXPECT_THROW(EvaluateDataset(dir.path(), options), InputError);
+  // A world camera no set recorded.
+  const std::string yaml = FileText(dir.path() / "rgbdcal.yaml");
+  std::ofstream(dir.path() / "rgbdcal.yaml")
+      << std::regex_replace(yaml, std::regex("world_camera: 0"), "world_camera: 7");
+  options.methods = {};
+  try {
+    EvaluateDataset(dir.path(), options);
+    ADD_FAILURE() << "a world camera without recordings";
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("world_camera 7 has no recording in any set"));
+  }
+}
+
 TEST(RecordingWarnings, EachTextIsSaidOnceWithItsViews) {
   EXPECT_EQ(
       internal::GroupRecordingWarnings({{"a.bag", {"cut", "jpeg"}},

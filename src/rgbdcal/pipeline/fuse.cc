@@ -161,9 +161,11 @@ std::vector<FuseResult> FuseDataset(const fs::path& dir, const FuseOptions& opti
     }
     throw InputError(dir, why);
   }
-  const int anchor = set->views.begin()->first;
-  const std::map<std::string, PoseMethodResult> all_poses =
-      internal::EstimateSetPoses(methods, set_views, config, truth, set->take, anchor);
+  // Camera 0 in the paper's layout; without a robot, the world camera.
+  const int anchor = config.world_camera.value_or(set->views.begin()->first);
+  const std::map<std::string, PoseMethodResult> all_poses = internal::EstimateSetPoses(
+      methods, set_views, config, internal::TruthInWorld(truth, config, set->take), set->take,
+      anchor);
 
   std::vector<FuseResult> results;
   for (const std::string& method : methods) {

@@ -73,11 +73,14 @@ struct OnTheFaces {
     return errors_mm[static_cast<size_t>(static_cast<double>(errors_mm.size() - 1) * q)];
   }
 };
-OnTheFaces PointsOnTheTrueFaces(const FuseResult& result, const sim::Scenario& scenario) {
+// `base_from_cloud`: where the cloud's frame is in the simulator's base (a cell without a robot:
+// its world camera's pose).
+OnTheFaces PointsOnTheTrueFaces(const FuseResult& result, const sim::Scenario& scenario,
+                                const Rigid3d& base_from_cloud = Rigid3d()) {
   OnTheFaces out;
   out.points_per_view.assign(result.cloud.view_names.size(), 0);
   for (size_t i = 0; i < result.cloud.size(); ++i) {
-    const Eigen::Vector3d x_in_base = result.cloud.points_m[i].cast<double>();
+    const Eigen::Vector3d x_in_base = base_from_cloud * result.cloud.points_m[i].cast<double>();
     // Distance to the nearest face whose print the point lies over (faces meet at the rig's
     // edges, so a point can be near two planes).
     double nearest_m = INFINITY;
@@ -144,6 +147,39 @@ TEST_F(FuseSimulated, TruthPosesPutEveryViewOnTheTrueFaces) {
   const FuseResult voxels = FuseDataset(dir_->path(), options);
   EXPECT_LT(voxels.cloud.size(), result.cloud.size() / 10);
   EXPECT_GT(voxels.cloud.size(), 1000u);
+}
+
+// A cell of fixed cameras without a robot: the cloud is in camera 0's colour frame. Placed there
+// by the truth, every view lies on the true faces as in the robot cell; by the rig chain, within
+// the rig's build error (~1 mm here).
+TEST_F(FuseSimulated, FixedCamerasAreFusedInTheWorldCamerasFrame) {
+  TempDir dir("fuse_exact_fixed");
+  sim::SimulateOptions simulate = *options_;
+  simulate.scenario.fixed_cameras = true;
+  sim::SimulateDataset(simulate, dir.path());
+  const sim::Scenario scenario = sim::BuildScenario(simulate.scenario);
+  Rigid3d base_from_world;
+  for (const sim::ScenarioView& view : scenario.views) {
+    if (view.take == 2 && view.camera == 0) base_from_world = view.base_from_cam_true;
+  }
+  FuseOptions options;
+  options.filters = "off";
+  options.set = 2;
+  options.progress.enabled = false;
+  const std::vector<FuseResult> fused = FuseDataset(dir.path(), options, {"truth", "cuboid"});
+  ASSERT_EQ(fused.size(), 2u);
+  for (const FuseResult& result : fused) {
+    EXPECT_TRUE(result.skipped.empty()) << result.method;
+    const OnTheFaces faces = PointsOnTheTrueFaces(result, scenario, base_from_world);
+    for (size_t v = 0; v < 6; ++v) {
+      EXPECT_GT(faces.points_per_view[v], 15000) << result.method << " view " << v;
+    }
+    EXPECT_LT(faces.Quantile(0.5), result.method == "truth" ? 0.4 : 1.0) << result.method;
+    std::printf("fixed cameras, %s: median %.3f, P99 %.3f mm from the true faces\n",
+                result.method.c_str(), faces.Quantile(0.5), faces.Quantile(0.99));
+  }
+  // In the simulator's base frame (as if camera 0 stood at the origin), it would not lie there.
+  EXPECT_LT(PointsOnTheTrueFaces(fused[0], scenario).errors_mm.size(), 1000u);
 }
 
 // Depth recorded smaller than colour (848x480 under 1280x720, as many recordings are made): each

@@ -216,8 +216,11 @@ ViewData ProcessView(const DatasetView& view, const DatasetConfig& config,
         points.no_depth = lifted.summary.num_no_depth;
       }
     }
-    // Where the arm stood when the colour frame used was exposed.
-    data.base_from_tcp = ReadRobotPose(view, config, *source, color.stamp.timestamp_ms);
+    // Where the arm stood when the colour frame used was exposed (without a robot: the world
+    // camera's stand-in, WorldCameraPose).
+    data.base_from_tcp = config.world_camera
+                             ? WorldCameraPose(config, view.camera)
+                             : ReadRobotPose(view, config, *source, color.stamp.timestamp_ms);
     // From the tf, the earlier frames' poses too: an arm still settling mixes them in the
     // temporal filter.
     if (config.robot_poses_from_tf && first < chosen) {
@@ -350,11 +353,42 @@ std::string RigMethodName(const RigSpec& rig) {
   return rig.boards.size() >= 3 ? "cuboid" : "double-sided";
 }
 
-std::vector<std::string> ApplicableMethods(const RigSpec& rig, bool has_truth, bool with_icp) {
+bool NeedsRobot(const std::string& method) { return method == "tcp" || IsIcpMethod(method); }
+
+std::optional<Rigid3d> WorldCameraPose(const DatasetConfig& config, int camera) {
+  if (!config.world_camera || camera != *config.world_camera) return std::nullopt;
+  return Rigid3d();
+}
+
+Rigid3d ChainTcpFromCam(const DatasetConfig& config) {
+  return config.world_camera ? Rigid3d() : config.tcp_from_cam.value();
+}
+
+std::optional<DatasetTruth> TruthInWorld(const std::optional<DatasetTruth>& truth,
+                                         const DatasetConfig& config, int take) {
+  if (!truth || !config.world_camera) return truth;
+  const auto world = truth->base_from_cam.find({take, *config.world_camera});
+  if (world == truth->base_from_cam.end()) return std::nullopt;
+  const Rigid3d world_from_base = world->second.Inverse();
+  DatasetTruth in_world = *truth;
+  in_world.base_from_cam.clear();
+  for (const auto& [key, pose] : truth->base_from_cam) {
+    if (key.first == take) in_world.base_from_cam[key] = world_from_base * pose;
+  }
+  in_world.base_from_rig = world_from_base * truth->base_from_rig;
+  for (auto& [board, corners] : in_world.corners_in_base) {
+    for (auto& [label, point] : corners) point = world_from_base * point;
+  }
+  return in_world;
+}
+
+std::vector<std::string> ApplicableMethods(const RigSpec& rig, bool has_truth, bool with_icp,
+                                           bool with_robot) {
   const std::string rig_method = RigMethodName(rig);
   std::vector<std::string> methods;
   for (const std::string& name : KnownMethods()) {
     if (name == "truth" || (IsIcpMethod(name) && !with_icp)) continue;
+    if (NeedsRobot(name) && !with_robot) continue;
     if ((name == "cuboid" || name == "double-sided") && name != rig_method) continue;
     methods.push_back(name);
   }
@@ -368,10 +402,18 @@ std::vector<std::string> ResolveMethods(const fs::path& dir,
                                         bool with_icp) {
   const std::string rig_method = RigMethodName(config.rig);
   std::vector<std::string> methods = requested;
-  if (methods.empty()) methods = ApplicableMethods(config.rig, has_truth, with_icp);
+  if (methods.empty()) {
+    methods = ApplicableMethods(config.rig, has_truth, with_icp, !config.world_camera);
+  }
   for (const std::string& method : methods) {
     if (!IsKnownMethod(method)) {
       throw InputError("unknown method '" + method + "' (" + KnownMethodList() + ")");
+    }
+    if (config.world_camera && NeedsRobot(method)) {
+      throw InputError(dir / "rgbdcal.yaml",
+                       "method '" + method +
+                           "' needs a robot, and world_camera says this cell has none (the rig "
+                           "methods and truth apply)");
     }
     if (method == "truth" && !has_truth) throw InputError(dir, "method 'truth' needs truth.json");
     if ((method == "cuboid" || method == "double-sided") && method != rig_method) {
@@ -379,8 +421,10 @@ std::vector<std::string> ResolveMethods(const fs::path& dir,
                                 std::to_string(config.rig.boards.size()) +
                                 " boards: " + rig_method + ")");
     }
-    if (method != "truth" && !config.tcp_from_cam) {
-      throw InputError(dir / "rgbdcal.yaml", "no tcp_from_cam: the tcp and rig methods need it");
+    if (method != "truth" && !config.tcp_from_cam && !config.world_camera) {
+      throw InputError(dir / "rgbdcal.yaml",
+                       "no tcp_from_cam: the tcp and rig methods need it (a cell of fixed "
+                       "cameras without a robot says world_camera: N instead)");
     }
   }
   return methods;
@@ -419,7 +463,13 @@ std::vector<Eigen::Vector3d> BoardCornersInBase(const ViewData& view, const RigS
 PoseErrorBudget BudgetOf(const DatasetConfig& config) {
   BundleOptions options;
   ApplyErrorBudget(config, &options);
-  return BudgetOf(options);
+  PoseErrorBudget budget = BudgetOf(options);
+  if (config.world_camera) {
+    // The world camera is the origin by definition: no robot, no hand-eye, no error.
+    budget.robot_translation_m = budget.robot_rotation_deg = 0;
+    budget.handeye_translation_m = budget.handeye_rotation_deg = 0;
+  }
+  return budget;
 }
 
 // tcp's and the rig chain's predicted accuracy (Monte Carlo over the budget and the board poses'
@@ -438,7 +488,7 @@ void PredictChainAccuracy(ChainMethod method, const std::map<int, const ViewData
     }
   }
   const std::map<int, Matrix6d> covariance =
-      PredictPoseCovariance(method, views, config.rig, *config.tcp_from_cam, BudgetOf(config),
+      PredictPoseCovariance(method, views, config.rig, ChainTcpFromCam(config), BudgetOf(config),
                             anchor, 256, static_cast<uint64_t>(take));
   for (const auto& [camera, c] : covariance) {
     const auto pose = result->base_from_cam.find(camera);
@@ -454,17 +504,24 @@ void PredictChainAccuracy(ChainMethod method, const std::map<int, const ViewData
 PoseMethodResult EstimateBundlePoses(bool with_depth,
                                      const std::map<int, const ViewData*>& set_views,
                                      const DatasetConfig& config, int anchor) {
+  // The depth correction's unit: one camera carried to every position, or (a cell without a
+  // robot) one at each.
+  const auto unit_of = [&](int camera) { return config.world_camera ? camera : 0; };
   std::vector<BundleView> views;
   for (const auto& [camera, view] : set_views) {
     BundleView& entry = views.emplace_back();
     entry.camera = camera;
     entry.board = view->board;
-    entry.unit = 0;  // one camera carried to every position
+    entry.unit = unit_of(camera);
     entry.intrinsics = view->color_intrinsics;
     entry.pixels = view->charuco_pixels;
     entry.points_in_board = view->charuco_points_in_board;
-    entry.base_from_tcp = view->base_from_tcp;
     entry.cam_from_board = view->cam_from_board;
+    if (config.world_camera) {
+      entry.fixed_base_from_cam = WorldCameraPose(config, camera);
+    } else {
+      entry.base_from_tcp = view->base_from_tcp;
+    }
     if (with_depth && !view->variants.empty()) {
       // The filtered depth when it was processed: its scale is the raw depth's, and with less
       // noise less of it is read short where alignment keeps the nearest of overlapping depth
@@ -482,7 +539,7 @@ PoseMethodResult EstimateBundlePoses(bool with_depth,
   if (anchor_view != set_views.end() && anchor_view->second->base_from_tcp &&
       anchor_view->second->cam_from_board && anchor_view->second->board >= 0) {
     const ViewData& view = *anchor_view->second;
-    start = *view.base_from_tcp * *config.tcp_from_cam * *view.cam_from_board *
+    start = *view.base_from_tcp * ChainTcpFromCam(config) * *view.cam_from_board *
             config.rig.boards[static_cast<size_t>(view.board)].rig_from_board.Inverse();
   }
   BundleOptions options;
@@ -490,6 +547,11 @@ PoseMethodResult EstimateBundlePoses(bool with_depth,
   options.use_depth = with_depth;
   options.estimate_depth_scale = with_depth;
   ApplyErrorBudget(config, &options);
+  if (config.world_camera) {
+    // No robot: the world camera, held, anchors the set.
+    options.use_tcp_priors = false;
+    options.estimate_tcp_from_cam = false;
+  }
   const BundleResult bundle =
       BundleAdjustSet(views, config.rig, config.tcp_from_cam, start, options);
   PoseMethodResult result;
@@ -508,7 +570,7 @@ PoseMethodResult EstimateBundlePoses(bool with_depth,
       }
     }
     if (with_depth) {
-      const auto depth = bundle.depth_corrections.find(0);
+      const auto depth = bundle.depth_corrections.find(unit_of(camera));
       if (depth != bundle.depth_corrections.end()) {
         result.depth_correction[camera] = {depth->second.scale, depth->second.offset_m,
                                            depth->second.scale_std, depth->second.offset_std_m};
@@ -590,16 +652,17 @@ std::map<std::string, PoseMethodResult> EstimateSetPoses(
     } else if (method == "truth") {
       PoseMethodResult exact;
       for (const auto& [camera, view] : set_views) {
-        const auto pose = truth->base_from_cam.find({take, camera});
-        if (pose != truth->base_from_cam.end()) {
-          exact.base_from_cam[camera] = pose->second;
-        } else {
+        // No truth at all: without a robot, truth.json has no pose of this set's world camera.
+        if (!truth || !truth->base_from_cam.count({take, camera})) {
           exact.failures[camera] = "truth.json has no pose for this view";
+          continue;
         }
+        exact.base_from_cam[camera] = truth->base_from_cam.at({take, camera});
       }
       poses[method] = exact;
     } else {
-      poses[method] = EstimateRigChainPoses(observations, config.rig, *config.tcp_from_cam, anchor);
+      poses[method] =
+          EstimateRigChainPoses(observations, config.rig, ChainTcpFromCam(config), anchor);
       PredictChainAccuracy(ChainMethod::kRigChain, set_views, config, take, anchor, &poses[method]);
     }
     poses[method].time_ms = MsSince(start);

@@ -122,8 +122,25 @@ std::string KnownMethodList();
 
 std::string RigMethodName(const RigSpec& rig);
 // The methods that apply to a rig, in KnownMethods' order with truth last: tcp, the rig chain's
-// name, bundle, bundle-depth, the ICP baselines if `with_icp`, truth if `has_truth`.
-std::vector<std::string> ApplicableMethods(const RigSpec& rig, bool has_truth, bool with_icp);
+// name, bundle, bundle-depth, the ICP baselines if `with_icp`, truth if `has_truth`; without a
+// robot (`with_robot` false) not those that need one (NeedsRobot).
+std::vector<std::string> ApplicableMethods(const RigSpec& rig, bool has_truth, bool with_icp,
+                                           bool with_robot = true);
+// tcp, and the ICP baselines (they start from the TCP poses).
+bool NeedsRobot(const std::string& method);
+
+// A cell without a robot (DatasetConfig::world_camera): its world frame is the world camera's
+// colour frame. The rig chain and the references place the views through the anchor's
+// base_from_tcp * tcp_from_cam; here the world camera is given a stand-in for them that is exact,
+// the identity for both (WorldCameraPose: the identity for the world camera, nullopt for the
+// others and in a cell with a robot; ChainTcpFromCam: the identity, or the cell's tcp_from_cam).
+std::optional<Rigid3d> WorldCameraPose(const DatasetConfig& config, int camera);
+Rigid3d ChainTcpFromCam(const DatasetConfig& config);
+// The truth of set `take` in the dataset's world frame: as it is with a robot (its base frame);
+// without one, its poses and corners moved into the world camera's frame of that set (nullopt if
+// truth.json has no pose for it).
+std::optional<DatasetTruth> TruthInWorld(const std::optional<DatasetTruth>& truth,
+                                         const DatasetConfig& config, int take);
 // The method names to run on a dataset: `requested` after checking it against the dataset (throws
 // InputError naming `dataset_dir`), or when empty the applicable ones (the slow ICP baselines only
 // `with_icp`).
