@@ -63,11 +63,27 @@ std::vector<ExtrinsicsExport> ExtrinsicsFromResults(const json& results) {
       throw InputError(std::string("results.json: malformed pose entry: ") + e.what());
     }
   }
+  // Datasets without a robot: their world camera (datasets[].config.world_camera).
+  std::map<std::string, int> world_camera;
+  for (const json& dataset : results.value("datasets", json::array())) {
+    const json config = dataset.value("config", json::object());
+    const auto world = config.find("world_camera");
+    if (world != config.end() && world->is_number_integer() && dataset.contains("dataset") &&
+        dataset.at("dataset").is_string()) {
+      world_camera[dataset.at("dataset").get<std::string>()] = world->get<int>();
+    }
+  }
   std::vector<ExtrinsicsExport> exports;
   for (const auto& [key, cameras] : grouped) {
     ExtrinsicsExport& out = exports.emplace_back();
     out.dataset = key.first;
     out.method = key.second;
+    const auto world = world_camera.find(out.dataset);
+    if (world != world_camera.end()) {
+      out.parent_frame = "world";
+      out.parent_description =
+          "camera " + std::to_string(world->second) + "'s colour optical frame (no robot)";
+    }
     for (const auto& [camera, poses] : cameras) {
       CameraExtrinsics& entry = out.cameras.emplace_back();
       entry.camera = camera;
@@ -94,7 +110,7 @@ std::string ExtrinsicsJson(const ExtrinsicsExport& extrinsics) {
     for (int r = 0; r < 4; ++r) matrix.push_back({m(r, 0), m(r, 1), m(r, 2), m(r, 3)});
     cameras.push_back({{"camera", camera.camera},
                        {"frame", FrameName(camera.camera)},
-                       {"base_from_cam",
+                       {extrinsics.parent_frame + "_from_cam",
                         {{"translation_m", {t.x(), t.y(), t.z()}},
                          {"rotation_xyzw", {q.x(), q.y(), q.z(), q.w()}},
                          {"matrix", matrix}}},
@@ -102,21 +118,26 @@ std::string ExtrinsicsJson(const ExtrinsicsExport& extrinsics) {
                        {"spread_mm", camera.spread_mm},
                        {"spread_deg", camera.spread_deg}});
   }
-  const json out = {{"dataset", extrinsics.dataset},
-                    {"method", extrinsics.method},
-                    {"parent_frame", "base"},
-                    {"convention",
-                     "x_in_base = R * x_in_cam + t; cam_K is the colour camera's optical frame (x "
-                     "right, y down, z forward); metres; mean over the evaluated sets"},
-                    {"cameras", cameras}};
+  const json out = {
+      {"dataset", extrinsics.dataset},
+      {"method", extrinsics.method},
+      {"parent_frame", extrinsics.parent_frame},
+      {"convention", "x_in_" + extrinsics.parent_frame +
+                         " = R * x_in_cam + t; cam_K is the colour camera's optical frame (x "
+                         "right, y down, z forward); " +
+                         extrinsics.parent_frame + " is " + extrinsics.parent_description +
+                         "; metres; mean over the evaluated sets"},
+      {"cameras", cameras}};
   return out.dump(2) + "\n";
 }
 
 std::string ExtrinsicsOpenCvYaml(const ExtrinsicsExport& extrinsics) {
   std::ostringstream out;
   out << "%YAML:1.0\n---\n";
-  out << "# base_from_cam_<K>: 4x4, metres, x_in_base = R * x_in_cam + t; the colour camera's\n"
-         "# optical frame; the mean over the evaluated sets.\n";
+  const std::string& parent = extrinsics.parent_frame;
+  out << "# " << parent << "_from_cam_<K>: 4x4, metres, x_in_" << parent
+      << " = R * x_in_cam + t; the colour camera's\n# optical frame in " << parent << ", "
+      << extrinsics.parent_description << "; the mean over the evaluated sets.\n";
   out << "dataset: \"" << extrinsics.dataset << "\"\n";
   out << "method: \"" << extrinsics.method << "\"\n";
   out << "cameras: [";
@@ -126,7 +147,7 @@ std::string ExtrinsicsOpenCvYaml(const ExtrinsicsExport& extrinsics) {
   out << (extrinsics.cameras.empty() ? "]\n" : " ]\n");
   for (const CameraExtrinsics& camera : extrinsics.cameras) {
     const Eigen::Matrix4d m = camera.base_from_cam.ToMatrix();
-    out << "base_from_cam_" << camera.camera << ": !!opencv-matrix\n"
+    out << parent << "_from_cam_" << camera.camera << ": !!opencv-matrix\n"
         << "   rows: 4\n   cols: 4\n   dt: d\n   data: [";
     for (int r = 0; r < 4; ++r) {
       for (int c = 0; c < 4; ++c) out << ((r || c) ? ", " : " ") << Real(m(r, c));
@@ -147,7 +168,8 @@ std::string StaticTransformArgs(const ExtrinsicsExport& extrinsics) {
     const Eigen::Vector3d& t = camera.base_from_cam.translation;
     out << Fixed(t.x(), 9) << " " << Fixed(t.y(), 9) << " " << Fixed(t.z(), 9) << " "
         << Fixed(q.x(), 12) << " " << Fixed(q.y(), 12) << " " << Fixed(q.z(), 12) << " "
-        << Fixed(q.w(), 12) << " base " << FrameName(camera.camera) << "\n";
+        << Fixed(q.w(), 12) << " " << extrinsics.parent_frame << " " << FrameName(camera.camera)
+        << "\n";
   }
   return out.str();
 }
@@ -172,16 +194,19 @@ std::string UrdfSnippet(const ExtrinsicsExport& extrinsics) {
   std::ostringstream out;
   out << "<?xml version=\"1.0\"?>\n"
       << "<!-- " << extrinsics.dataset << ", method " << extrinsics.method
-      << ": the cameras' colour optical frames (x right, y down, z forward) in the robot base\n"
-         "     frame; metres, radians (URDF's fixed-axis roll, pitch, yaw). -->\n"
-      << "<robot name=\"rgbdcal_cameras\">\n  <link name=\"base\"/>\n";
+      << ": the cameras' colour optical frames (x right, y down, z forward) in "
+      << extrinsics.parent_frame << ",\n     " << extrinsics.parent_description
+      << "; metres, radians (URDF's fixed-axis roll, pitch, yaw). -->\n"
+      << "<robot name=\"rgbdcal_cameras\">\n  <link name=\"" << extrinsics.parent_frame << "\"/>\n";
   for (const CameraExtrinsics& camera : extrinsics.cameras) {
     const Eigen::Vector3d& t = camera.base_from_cam.translation;
     const Eigen::Vector3d rpy = RollPitchYaw(camera.base_from_cam.RotationMatrix());
     const std::string frame = FrameName(camera.camera);
     out << "  <link name=\"" << frame << "\"/>\n"
-        << "  <joint name=\"base_to_" << frame << "\" type=\"fixed\">\n"
-        << "    <parent link=\"base\"/>\n    <child link=\"" << frame << "\"/>\n"
+        << "  <joint name=\"" << extrinsics.parent_frame << "_to_" << frame
+        << "\" type=\"fixed\">\n"
+        << "    <parent link=\"" << extrinsics.parent_frame << "\"/>\n    <child link=\"" << frame
+        << "\"/>\n"
         << "    <origin xyz=\"" << Fixed(t.x(), 9) << " " << Fixed(t.y(), 9) << " "
         << Fixed(t.z(), 9) << "\" rpy=\"" << Fixed(rpy.x(), 12) << " " << Fixed(rpy.y(), 12) << " "
         << Fixed(rpy.z(), 12) << "\"/>\n  </joint>\n";

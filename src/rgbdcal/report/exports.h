@@ -11,7 +11,9 @@
 //  - extrinsics/<dataset>_<method>.urdf   a URDF snippet: link `base`, one fixed joint per camera
 //                                          to link `cam_<K>` (origin xyz in m, rpy in rad)
 // Frames: `base` is the robot base; `cam_<K>` is camera position K's colour camera in the optical
-// convention (x right, y down, z forward), x_in_base = R * x_in_cam + t. Metres and radians.
+// convention (x right, y down, z forward), x_in_base = R * x_in_cam + t. Metres and radians. In a
+// cell without a robot (rgbdcal.yaml's world_camera: N) the parent is `world`, camera N's colour
+// frame, and the keys say world_from_cam.
 #pragma once
 
 #include <Eigen/Core>
@@ -36,6 +38,9 @@ struct ExtrinsicsExport {
   std::string dataset;
   std::string method;
   std::vector<CameraExtrinsics> cameras;  // by camera position
+  // The frame the poses are in: "base" (the robot base) or, without a robot, "world".
+  std::string parent_frame = "base";
+  std::string parent_description = "the robot base";
 };
 
 // One export per (dataset, method) of results.json's `poses` (empty if it has none). Throws

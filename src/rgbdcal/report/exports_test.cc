@@ -19,6 +19,7 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 using ::testing::HasSubstr;
+using ::testing::Not;
 
 Rigid3d RandomPose(std::mt19937& rng) {
   std::normal_distribution<double> n(0, 1);
@@ -121,6 +122,41 @@ TEST(Exports, JsonStaticTransformsAndUrdfAgree) {
   const std::string urdf = UrdfSnippet(extrinsics);
   EXPECT_THAT(urdf, HasSubstr("<joint name=\"base_to_cam_3\" type=\"fixed\">"));
   EXPECT_THAT(urdf, HasSubstr("<child link=\"cam_0\"/>"));
+}
+
+// A cell without a robot: its poses are in its world camera's frame, and every export says so.
+TEST(Exports, ACellWithoutARobotIsInItsWorldFrame) {
+  std::mt19937 rng(9);
+  const Rigid3d pose = RandomPose(rng);
+  const json results = {
+      {"poses", {PoseJson("cuboid", 1, 0, Rigid3d()), PoseJson("cuboid", 1, 2, pose)}},
+      {"datasets", {{{"dataset", "paper-cuboid"}, {"config", {{"world_camera", 0}}}}}}};
+  const auto exports = ExtrinsicsFromResults(results);
+  ASSERT_EQ(exports.size(), 1u);
+  EXPECT_EQ(exports[0].parent_frame, "world");
+  const json j = json::parse(ExtrinsicsJson(exports[0]));
+  EXPECT_EQ(j["parent_frame"], "world");
+  EXPECT_THAT(j["convention"].get<std::string>(),
+              HasSubstr("world is camera 0's colour optical frame (no robot)"));
+  EXPECT_EQ(j["cameras"][1]["world_from_cam"]["translation_m"][0].get<double>(),
+            pose.translation.x());
+  EXPECT_FALSE(j["cameras"][1].contains("base_from_cam"));
+  cv::FileStorage fs(ExtrinsicsOpenCvYaml(exports[0]),
+                     cv::FileStorage::READ | cv::FileStorage::MEMORY);
+  cv::Mat m;
+  fs["world_from_cam_2"] >> m;
+  ASSERT_EQ(m.rows, 4);
+  EXPECT_EQ(m.at<double>(0, 3), pose.translation.x());
+  EXPECT_THAT(StaticTransformArgs(exports[0]), HasSubstr(" world cam_2\n"));
+  const std::string urdf = UrdfSnippet(exports[0]);
+  EXPECT_THAT(urdf, HasSubstr("<link name=\"world\"/>"));
+  EXPECT_THAT(urdf, HasSubstr("<joint name=\"world_to_cam_2\" type=\"fixed\">"));
+  EXPECT_THAT(urdf, Not(HasSubstr("\"base")));
+  // With a robot (world_camera null, as evaluate writes it), the base.
+  const json with_robot = {
+      {"poses", {PoseJson("cuboid", 1, 0, pose)}},
+      {"datasets", {{{"dataset", "paper-cuboid"}, {"config", {{"world_camera", nullptr}}}}}}};
+  EXPECT_EQ(ExtrinsicsFromResults(with_robot)[0].parent_frame, "base");
 }
 
 TEST(Exports, RollPitchYawRebuildsTheRotation) {
