@@ -64,6 +64,10 @@ CommandAction SetupSimulate(CLI::App& app, const GlobalOptions& globals) {
   app.add_option("--robot-poses", state->robot_poses,
                  "file (default: a robot pose file beside each recording) or tf (ros formats: "
                  "only in each recording's /tf, base_link -> tool0)");
+  app.add_flag("--fixed-cameras", state->options.scenario.fixed_cameras,
+               "Paper scenarios: no robot, a fixed camera at each position (off its taught pose "
+               "by a mounting error, the same in every set); no robot pose files, and "
+               "rgbdcal.yaml says world_camera: 0 (every pose in camera 0's frame)");
   app.add_option(
       "--cell", state->options.scenario.cell,
       "Paper scenarios' camera positions: per-rig (default; taught to face each rig) or "

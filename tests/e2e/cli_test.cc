@@ -100,6 +100,19 @@ TEST(Cli, BadFlagIsAUsageError) {
   EXPECT_EQ(cell.exit_code, 2);
   EXPECT_THAT(cell.err, HasSubstr("--cell must be per-rig or shared, not 'mixed'"));
   EXPECT_FALSE(std::filesystem::exists(out));
+  // Fixed cameras have no robot: nothing that needs one.
+  for (const auto& [args, message] :
+       {std::pair<std::vector<std::string>, std::string>{
+            {"--scenario", "handeye"}, "--fixed-cameras applies to the paper scenarios"},
+        {{"--scenario", "paper-cuboid", "--recording", "ros", "--robot-poses", "tf"},
+         "--fixed-cameras has no robot"}}) {
+    std::vector<std::string> command = {"simulate", "--fixed-cameras", "--out", out};
+    command.insert(command.end(), args.begin(), args.end());
+    const CliResult fixed = RunCli(command);
+    EXPECT_EQ(fixed.exit_code, 2) << message;
+    EXPECT_THAT(fixed.err, HasSubstr(message));
+    EXPECT_FALSE(std::filesystem::exists(out));
+  }
   // Sizes: not WxH, too many digits for an int, or out of range.
   for (const auto& [flag, value, message] :
        {std::tuple<std::string, std::string, std::string>{"--depth-size", "848",

@@ -186,16 +186,21 @@ void WriteView(const Scenario& scenario, const CameraRays& rays, const ScenarioV
       }
       // The arm's pose as robot_state_publisher broadcasts it, around each frame's stamps.
       const uint64_t t = frame_time_ns(k);
-      writer.WriteTransform("base_link", "tool0", view.base_from_tcp_reported,
-                            depth.stamp.timestamp_ms - 10, t);
+      const bool robot = !options.scenario.fixed_cameras;
+      if (robot) {
+        writer.WriteTransform("base_link", "tool0", view.base_from_tcp_reported,
+                              depth.stamp.timestamp_ms - 10, t);
+      }
       writer.WriteDepth(depth, t);
       writer.WriteColor(color, t + 500000);
-      writer.WriteTransform("base_link", "tool0", view.base_from_tcp_reported,
-                            color.stamp.timestamp_ms + 10, t + 600000);
+      if (robot) {
+        writer.WriteTransform("base_link", "tool0", view.base_from_tcp_reported,
+                              color.stamp.timestamp_ms + 10, t + 600000);
+      }
     }
     writer.Close();
   }
-  if (!options.robot_poses_from_tf) {
+  if (!options.robot_poses_from_tf && !options.scenario.fixed_cameras) {
     WriteFileAtomically(out_dir / (stem + ".txt"), FormatRobTarget(view.base_from_tcp_reported));
   }
 }
@@ -207,7 +212,10 @@ std::string ConfigYaml(const Scenario& scenario, const SimulateOptions& options)
        << "# Frames: transforms are target_from_source (x_in_target = R x_in_source + t), metres;\n"
        << "# cam = the colour camera's optical frame; robtargets are mm with quaternions w,x,y,z.\n"
        << "prefix: " << scenario.prefix << "\n"
-       << (options.robot_poses_from_tf
+       << (options.scenario.fixed_cameras
+               ? "# Fixed cameras, no robot: every pose is in camera 0's colour frame.\n"
+                 "world_camera: 0\n"
+           : options.robot_poses_from_tf
                ? "# The robot poses: each recording's /tf, at its colour frame.\n"
                  "robot_poses_from_tf: {base_frame: base_link, tcp_frame: tool0}\n"
                : "# The robot pose files: ABB robtargets (the defaults, written out).\n"
@@ -216,8 +224,10 @@ std::string ConfigYaml(const Scenario& scenario, const SimulateOptions& options)
        << Indent(RigToYaml(scenario.rig_nominal), "  ")
        << (scenario.eye_to_hand ? "configuration: eye_to_hand  # the camera fixed, the board on "
                                   "the flange\n"
-                                : "# The hand-eye estimate (not the truth: see truth.json).\n");
-  if (scenario.eye_to_hand) {
+           : options.scenario.fixed_cameras
+               ? ""
+               : "# The hand-eye estimate (not the truth: see truth.json).\n");
+  if (scenario.eye_to_hand || options.scenario.fixed_cameras) {
     // No tcp_from_cam: the camera is not on the flange.
   } else if (options.tcp_from_cam_file.empty()) {
     yaml << "tcp_from_cam: " << YamlTransform(scenario.tcp_from_cam_estimate) << "\n";
@@ -231,14 +241,16 @@ std::string ConfigYaml(const Scenario& scenario, const SimulateOptions& options)
     // drew from. A sigma of 0 (a perfect rig, say) is left out: a prior cannot be exact, and the
     // default stands in.
     const ScenarioOptions& s = options.scenario;
-    std::vector<std::pair<const char*, double>> budget = {
-        {"robot_accuracy_mm", 1e3 * s.robot.accuracy_sigma_m},
-        {"robot_accuracy_deg", s.robot.accuracy_sigma_deg}};
+    std::vector<std::pair<const char*, double>> budget;
+    if (!s.fixed_cameras) {
+      budget.push_back({"robot_accuracy_mm", 1e3 * s.robot.accuracy_sigma_m});
+      budget.push_back({"robot_accuracy_deg", s.robot.accuracy_sigma_deg});
+    }
     if (scenario.rig_nominal.boards.size() > 1) {
       budget.push_back({"rig_build_mm", 1e3 * s.rig_build_sigma_m});
       budget.push_back({"rig_build_deg", s.rig_build_sigma_deg});
     }
-    if (!scenario.eye_to_hand && options.tcp_from_cam_file.empty()) {
+    if (!scenario.eye_to_hand && !s.fixed_cameras && options.tcp_from_cam_file.empty()) {
       budget.push_back({"handeye_mm", 1e3 * s.handeye_error_sigma_m});
       budget.push_back({"handeye_deg", s.handeye_error_sigma_deg});
     }
@@ -298,6 +310,7 @@ std::string TruthJson(const Scenario& scenario, const SimulateOptions& options) 
   }
   const json truth = {{"scenario", scenario.name},
                       {"cell", options.scenario.cell},
+                      {"fixed_cameras", options.scenario.fixed_cameras},
                       {"seed", options.scenario.seed},
                       {"noise", options.noise ? "d415" : "none"},
                       {"frames", options.frames},
@@ -388,6 +401,9 @@ void SimulateOptions::Check() const {
   scenario.Check();
   if (frames < 1 || frames > 300) throw InputError("--frames must be between 1 and 300");
   const bool ros = recording != RecordingFormat::kRealSense && recording != RecordingFormat::kK4a;
+  if (scenario.fixed_cameras && (robot_poses_from_tf || !tcp_from_cam_file.empty())) {
+    throw InputError("--fixed-cameras has no robot: no --robot-poses tf, no --tcp-from-cam");
+  }
   if (robot_poses_from_tf && !ros) {
     throw InputError(
         "--robot-poses tf needs a ROS --recording (ros, ros-aligned, ros2 or ros2-sqlite; an SDK "

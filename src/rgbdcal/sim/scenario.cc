@@ -274,6 +274,9 @@ void ScenarioOptions::Check() const {
   if (cell != "per-rig" && cell != "shared") {
     throw InputError("--cell must be per-rig or shared, not '" + cell + "'");
   }
+  if (fixed_cameras && scenario == "handeye") {
+    throw InputError("--fixed-cameras applies to the paper scenarios (a hand-eye needs a robot)");
+  }
   if (configuration == "eye_to_hand" && scenario != "handeye") {
     throw InputError("--configuration eye_to_hand applies to the handeye scenario only");
   }
@@ -575,7 +578,13 @@ Scenario BuildScenario(const ScenarioOptions& options) {
 
   // Visits: every set re-visits every taught pose; the hand-eye sequence visits each pose once.
   const int sets = options.scenario == "handeye" ? 1 : options.sets;
-  const auto visits = SimulateVisits(base_from_tcp_nominal, sets, options.robot, rng);
+  RobotErrorOptions robot = options.robot;
+  if (options.fixed_cameras) {
+    // Mounted once: the pose error of each stays, none is added per set.
+    robot.repeatability_sigma_m = 0;
+    robot.repeatability_sigma_deg = 0;
+  }
+  const auto visits = SimulateVisits(base_from_tcp_nominal, sets, robot, rng);
   for (int set = 0; set < sets; ++set) {
     for (size_t pose = 0; pose < base_from_tcp_nominal.size(); ++pose) {
       ScenarioView view;

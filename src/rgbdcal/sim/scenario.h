@@ -17,6 +17,7 @@
 //    deg off its normal, with rolls of up to +-70 deg, at least 20 deg apart pairwise: well-spread
 //    rotation axes for AX = XB.
 // Every set re-visits the same taught poses (robot.h's error model); the rig stays where it is.
+// With fixed cameras there is no robot, and nothing moves between sets.
 #pragma once
 
 #include <array>
@@ -61,6 +62,10 @@ struct ScenarioOptions {
   // their normals) or shared (one set of six for both rigs, as a cell whose job fixes them: the
   // cuboid's, and the double-sided pair tilted 45 deg where the cuboid stood, 36-45 deg off it).
   std::string cell = "per-rig";
+  // A cell of fixed cameras without a robot (paper scenarios): one camera stands at each position,
+  // off its taught pose by the arm's accuracy error (its mounting), and stays there in every set;
+  // the dataset names camera 0 as its world (DatasetConfig::world_camera).
+  bool fixed_cameras = false;
   uint64_t seed = 1;
   int width = 1280;  // the colour stream's, and the depth stream's unless depth_width is set
   int height = 720;
