@@ -27,7 +27,7 @@ CommandAction SetupSimulate(CLI::App& app, const GlobalOptions& globals) {
     std::string color_lens_model = "inverse_brown_conrady";
     std::string depth_lens;
     std::string depth_lens_model = "brown_conrady";
-    double rig_build_mm = 0, handeye_error_mm = 0, robot_accuracy_mm = 0;
+    double rig_build_mm = 0, handeye_error_mm = 0, robot_accuracy_mm = 0, rig_move_mm = 0;
   };
   auto state = std::make_shared<State>();
   app.add_option("--scenario", state->options.scenario.scenario,
@@ -84,6 +84,14 @@ CommandAction SetupSimulate(CLI::App& app, const GlobalOptions& globals) {
   state->rig_build_mm = scenario.rig_build_sigma_m * 1e3;
   state->handeye_error_mm = scenario.handeye_error_sigma_m * 1e3;
   state->robot_accuracy_mm = scenario.robot.accuracy_sigma_m * 1e3;
+  state->rig_move_mm = scenario.rig_move_m * 1e3;
+  app.add_option("--rig-move-deg", scenario.rig_move_deg,
+                 "--fixed-cameras: the rig is turned between sets within +-this about the "
+                 "vertical through its centre (a third of it about the horizontal axes)")
+      ->capture_default_str();
+  app.add_option("--rig-move-mm", state->rig_move_mm,
+                 "--fixed-cameras: ... and shifted within +-this (a third of it vertically)")
+      ->capture_default_str();
   app.add_option("--rig-build-mm", state->rig_build_mm,
                  "Rig build error: per-axis sigma of each face's offset from the rig file, mm")
       ->capture_default_str();
@@ -142,6 +150,7 @@ CommandAction SetupSimulate(CLI::App& app, const GlobalOptions& globals) {
     state->options.scenario.rig_build_sigma_m = state->rig_build_mm * 1e-3;
     state->options.scenario.handeye_error_sigma_m = state->handeye_error_mm * 1e-3;
     state->options.scenario.robot.accuracy_sigma_m = state->robot_accuracy_mm * 1e-3;
+    state->options.scenario.rig_move_m = state->rig_move_mm * 1e-3;
     const auto parse_size = [](const std::string& flag, const std::string& text, int* width,
                                int* height) {
       static const std::regex kSize(R"((\d{1,5})x(\d{1,5}))");

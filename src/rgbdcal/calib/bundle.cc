@@ -224,35 +224,59 @@ BundleResult BundleAdjustSet(const std::vector<BundleView>& views, const RigSpec
   }
   if (options.use_tcp_priors && !tcp_from_cam) return fail("TCP priors need tcp_from_cam");
 
-  // The start: base_from_rig from the caller or the first view with a known or robot pose and a
-  // board pose.
-  std::optional<Rigid3d> base_from_rig = initial_base_from_rig;
-  for (const BundleView& view : views) {
-    if (base_from_rig) break;
-    if (!view.cam_from_board || view.board < 0) continue;
-    const Rigid3d& rig_from_board = rig.boards[static_cast<size_t>(view.board)].rig_from_board;
-    if (view.fixed_base_from_cam) {
-      base_from_rig = *view.fixed_base_from_cam * *view.cam_from_board * rig_from_board.Inverse();
-    } else if (view.base_from_tcp && tcp_from_cam) {
-      base_from_rig =
-          *view.base_from_tcp * *tcp_from_cam * *view.cam_from_board * rig_from_board.Inverse();
-    }
+  // Cameras (views of one camera share its pose) and placements (each its own base_from_rig), in
+  // the order the views first name them.
+  std::vector<int> cameras, placements;
+  std::vector<size_t> camera_of(views.size()), placement_of(views.size());
+  for (size_t i = 0; i < views.size(); ++i) {
+    const auto add = [](std::vector<int>& list, int value) {
+      const auto found = std::find(list.begin(), list.end(), value);
+      if (found != list.end()) return static_cast<size_t>(found - list.begin());
+      list.push_back(value);
+      return list.size() - 1;
+    };
+    camera_of[i] = add(cameras, views[i].camera);
+    placement_of[i] = add(placements, views[i].placement);
   }
-  if (!base_from_rig) return fail("no view has both a robot (or known) pose and a board pose");
   const bool any_fixed = std::any_of(views.begin(), views.end(), [](const BundleView& view) {
     return view.fixed_base_from_cam.has_value();
   });
 
+  // The start of each placement's base_from_rig: the caller's (one placement), else from its first
+  // view with a known or robot pose and a board pose.
+  std::vector<std::optional<Rigid3d>> base_from_rig(placements.size());
+  if (placements.size() == 1) base_from_rig[0] = initial_base_from_rig;
+  for (size_t i = 0; i < views.size(); ++i) {
+    const BundleView& view = views[i];
+    std::optional<Rigid3d>& start_rig = base_from_rig[placement_of[i]];
+    if (start_rig || !view.cam_from_board || view.board < 0) continue;
+    const Rigid3d board_from_rig =
+        rig.boards[static_cast<size_t>(view.board)].rig_from_board.Inverse();
+    if (view.fixed_base_from_cam) {
+      start_rig = *view.fixed_base_from_cam * *view.cam_from_board * board_from_rig;
+    } else if (view.base_from_tcp && tcp_from_cam) {
+      start_rig = *view.base_from_tcp * *tcp_from_cam * *view.cam_from_board * board_from_rig;
+    }
+  }
+  if (std::none_of(base_from_rig.begin(), base_from_rig.end(),
+                   [](const std::optional<Rigid3d>& pose) { return pose.has_value(); })) {
+    return fail("no view has both a robot (or known) pose and a board pose");
+  }
+
   std::set<int> units;
   for (const BundleView& view : views) units.insert(view.unit);
-  ParameterStorage storage(7 * (2 + rig.boards.size() + views.size()) + 2 * units.size());
-  const PoseBlock rig_block = storage.Pose(*base_from_rig);
+  ParameterStorage storage(7 * (1 + placements.size() + rig.boards.size() + cameras.size()) +
+                           2 * units.size());
+  std::vector<PoseBlock> rig_blocks;
+  for (const std::optional<Rigid3d>& pose : base_from_rig) {
+    rig_blocks.push_back(storage.Pose(pose.value_or(Rigid3d())));
+  }
   const PoseBlock x_block = storage.Pose(tcp_from_cam.value_or(Rigid3d()));
   std::vector<PoseBlock> board_blocks;
   for (const BoardSpec& board : rig.boards)
     board_blocks.push_back(storage.Pose(board.rig_from_board));
   std::vector<PoseBlock> cam_blocks;
-  for (size_t i = 0; i < views.size(); ++i) cam_blocks.push_back(storage.Pose(Rigid3d()));
+  for (size_t c = 0; c < cameras.size(); ++c) cam_blocks.push_back(storage.Pose(Rigid3d()));
   // Per camera unit (z_true = scale * z_measured + offset), added to the problem when used.
   std::map<int, double*> depth_blocks, unit_depth;
   for (int unit : units) {
@@ -260,9 +284,47 @@ BundleResult BundleAdjustSet(const std::vector<BundleView>& views, const RigSpec
     depth[0] = 1.0;
     unit_depth[unit] = depth;
   }
-  std::vector<bool> placed(views.size(), false);
-  std::vector<int> corners_used(views.size(), 0), depth_used(views.size(), 0);
 
+  // Each camera's start: known, else from its first view with corners on a started placement, else
+  // its robot pose.
+  const auto has_corners = [&](const BundleView& view) {
+    return view.board >= 0 && static_cast<int>(view.pixels.size()) >= options.min_corners;
+  };
+  const bool with_tcp = options.use_tcp_priors;
+  std::vector<bool> started(cameras.size(), false);
+  for (int pass = 0; pass < 3; ++pass) {
+    for (size_t i = 0; i < views.size(); ++i) {
+      const BundleView& view = views[i];
+      const size_t c = camera_of[i];
+      if (started[c]) continue;
+      const std::optional<Rigid3d>& rig_start = base_from_rig[placement_of[i]];
+      if (view.fixed_base_from_cam) {
+        cam_blocks[c].Set(*view.fixed_base_from_cam);
+      } else if (pass == 0 && has_corners(view) && view.cam_from_board && rig_start) {
+        cam_blocks[c].Set(*rig_start * rig.boards[static_cast<size_t>(view.board)].rig_from_board *
+                          view.cam_from_board->Inverse());
+      } else if (pass == 1 && view.base_from_tcp && tcp_from_cam) {
+        cam_blocks[c].Set(*view.base_from_tcp * *tcp_from_cam);
+      } else {
+        continue;
+      }
+      started[c] = true;
+    }
+    // A placement no known or robot pose started: from a started camera's view of it.
+    for (size_t i = 0; i < views.size(); ++i) {
+      const BundleView& view = views[i];
+      std::optional<Rigid3d>& rig_start = base_from_rig[placement_of[i]];
+      if (rig_start || !started[camera_of[i]] || !has_corners(view) || !view.cam_from_board) {
+        continue;
+      }
+      rig_start = cam_blocks[camera_of[i]].Get() * *view.cam_from_board *
+                  rig.boards[static_cast<size_t>(view.board)].rig_from_board.Inverse();
+      rig_blocks[placement_of[i]].Set(*rig_start);
+    }
+  }
+
+  std::vector<bool> placed(cameras.size(), false);
+  std::vector<int> corners_used(cameras.size(), 0), depth_used(cameras.size(), 0);
   double inverse_pixel_sigma = 1 / options.pixel_sigma_px;
   double inverse_depth_sigma = 1 / options.depth_sigma_1m_m;
   ceres::Problem problem;
@@ -272,33 +334,28 @@ BundleResult BundleAdjustSet(const std::vector<BundleView>& views, const RigSpec
   ceres::LossFunction* loss = loss_owner.get();
   ceres::LossFunction* depth_loss = depth_loss_owner.get();
   std::vector<ceres::ResidualBlockId> pixel_ids, depth_ids;
-  std::vector<int> depth_units;  // per depth residual, the unit (for the counts)
-  const bool with_tcp = options.use_tcp_priors;
+  std::vector<int> depth_units;        // per depth residual, the unit (for the counts)
+  std::vector<double> depth_point_z;   // ... and the measured z (for the plane distances)
+  std::map<int, std::string> why_not;  // camera -> why a view of it adds nothing
   for (size_t i = 0; i < views.size(); ++i) {
     const BundleView& view = views[i];
-    const bool has_corners =
-        view.board >= 0 && static_cast<int>(view.pixels.size()) >= options.min_corners;
+    const size_t c = camera_of[i];
+    PoseBlock& cam = cam_blocks[c];
+    PoseBlock& rig_block = rig_blocks[placement_of[i]];
+    const bool corners = has_corners(view) && base_from_rig[placement_of[i]].has_value();
     const bool has_tcp = with_tcp && view.base_from_tcp.has_value();
-    if (!has_corners && !has_tcp && !view.fixed_base_from_cam) {
-      result.failures[view.camera] = view.board < 0 || view.pixels.empty()
-                                         ? "no corners and no robot prior"
-                                         : "too few corners and no robot prior";
+    if (!started[c]) {
+      why_not[view.camera] = "no board pose and no robot pose to start from";
       continue;
     }
-    PoseBlock& cam = cam_blocks[i];
-    if (view.fixed_base_from_cam) {
-      cam.Set(*view.fixed_base_from_cam);
-    } else if (has_corners && view.cam_from_board) {
-      cam.Set(*base_from_rig * rig.boards[static_cast<size_t>(view.board)].rig_from_board *
-              view.cam_from_board->Inverse());
-    } else if (view.base_from_tcp && tcp_from_cam) {
-      cam.Set(*view.base_from_tcp * *tcp_from_cam);
-    } else {
-      result.failures[view.camera] = "no board pose and no robot pose to start from";
+    if (!corners && !has_tcp && !view.fixed_base_from_cam) {
+      why_not[view.camera] = view.board < 0 || view.pixels.empty()
+                                 ? "no corners and no robot prior"
+                                 : "too few corners and no robot prior";
       continue;
     }
-    placed[i] = true;
-    if (has_corners) {
+    placed[c] = true;
+    if (corners) {
       PoseBlock& board = board_blocks[static_cast<size_t>(view.board)];
       for (size_t k = 0; k < view.pixels.size(); ++k) {
         const Eigen::Vector3d ray = view.intrinsics.Deproject(view.pixels[k], 1.0);
@@ -308,7 +365,7 @@ BundleResult BundleAdjustSet(const std::vector<BundleView>& views, const RigSpec
                                      view.intrinsics.fy, &inverse_pixel_sigma}),
             loss, cam.q, cam.p, rig_block.q, rig_block.p, board.q, board.p));
       }
-      corners_used[i] = static_cast<int>(view.pixels.size());
+      corners_used[c] += static_cast<int>(view.pixels.size());
       if (options.use_depth) {
         double* depth = depth_blocks.try_emplace(view.unit, unit_depth.at(view.unit)).first->second;
         for (const Eigen::Vector3d& point : view.depth_points) {
@@ -318,7 +375,8 @@ BundleResult BundleAdjustSet(const std::vector<BundleView>& views, const RigSpec
                   new DepthCost{point, &inverse_depth_sigma}),
               depth_loss, cam.q, cam.p, rig_block.q, rig_block.p, board.q, board.p, depth));
           depth_units.push_back(view.unit);
-          ++depth_used[i];
+          depth_point_z.push_back(point.z());
+          ++depth_used[c];
         }
       }
     }
@@ -329,12 +387,19 @@ BundleResult BundleAdjustSet(const std::vector<BundleView>& views, const RigSpec
                                1 / options.robot_translation_sigma_m}),
           nullptr, cam.q, cam.p, x_block.q, x_block.p);
     }
-    if (!problem.HasParameterBlock(cam.q)) {
-      // A known pose without corners: nothing to solve for it, and it is what it is.
-      continue;
+  }
+  for (size_t c = 0; c < cameras.size(); ++c) {
+    if (!placed[c]) {
+      const auto why = why_not.find(cameras[c]);
+      result.failures[cameras[c]] = why != why_not.end() ? why->second : "not placed";
     }
+  }
+  // A known pose is what it is: held (and without corners not in the problem at all).
+  for (size_t i = 0; i < views.size(); ++i) {
+    const PoseBlock& cam = cam_blocks[camera_of[i]];
+    if (!problem.HasParameterBlock(cam.q) || problem.HasManifold(cam.q)) continue;
     problem.SetManifold(cam.q, new ceres::EigenQuaternionManifold);
-    if (view.fixed_base_from_cam) {
+    if (views[i].fixed_base_from_cam) {
       problem.SetParameterBlockConstant(cam.q);
       problem.SetParameterBlockConstant(cam.p);
     }
@@ -345,8 +410,10 @@ BundleResult BundleAdjustSet(const std::vector<BundleView>& views, const RigSpec
   if (summary.views == 0) return fail("no view has corners or a robot prior");
   if (pixel_ids.empty() && !with_tcp) return fail("no view has enough corners");
 
-  // Fixed and free blocks.
-  if (problem.HasParameterBlock(rig_block.q)) {
+  // Fixed and free blocks. Without the TCP chain or a known pose nothing ties a placement to the
+  // base frame: its rig is held where it started.
+  for (PoseBlock& rig_block : rig_blocks) {
+    if (!problem.HasParameterBlock(rig_block.q)) continue;
     problem.SetManifold(rig_block.q, new ceres::EigenQuaternionManifold);
     if (!with_tcp && !any_fixed) {
       problem.SetParameterBlockConstant(rig_block.q);
@@ -429,26 +496,24 @@ BundleResult BundleAdjustSet(const std::vector<BundleView>& views, const RigSpec
   {
     // Plane distances in metres (the residuals are in sigma(z) units).
     std::vector<double> distances = Residuals(problem, depth_ids);
-    size_t k = 0;
-    for (size_t i = 0; i < views.size(); ++i) {
-      if (!placed[i] || corners_used[i] == 0 || !options.use_depth) continue;
-      for (const Eigen::Vector3d& point : views[i].depth_points) {
-        if (!(point.z() > 0)) continue;
-        distances[k++] *= point.z() * point.z() / inverse_depth_sigma;
-      }
+    for (size_t k = 0; k < distances.size(); ++k) {
+      distances[k] *= depth_point_z[k] * depth_point_z[k] / inverse_depth_sigma;
     }
     summary.depth_rms_m = Rms(distances, 1);
   }
 
-  result.base_from_rig = rig_block.Get();
+  result.base_from_rig = rig_blocks.front().Get();
+  for (size_t p = 0; p < placements.size(); ++p) {
+    if (base_from_rig[p]) result.placements[placements[p]] = rig_blocks[p].Get();
+  }
   result.tcp_from_cam = x_block.Get();
   for (size_t b = 0; b < board_blocks.size(); ++b) result.rig_from_board[b] = board_blocks[b].Get();
-  for (size_t i = 0; i < views.size(); ++i) {
-    if (!placed[i]) continue;
-    BundleCameraPose& pose = result.cameras[views[i].camera];
-    pose.base_from_cam = cam_blocks[i].Get();
-    pose.corners = corners_used[i];
-    pose.depth_points = depth_used[i];
+  for (size_t c = 0; c < cameras.size(); ++c) {
+    if (!placed[c]) continue;
+    BundleCameraPose& pose = result.cameras[cameras[c]];
+    pose.base_from_cam = cam_blocks[c].Get();
+    pose.corners = corners_used[c];
+    pose.depth_points = depth_used[c];
   }
   for (const auto& [unit, depth] : depth_blocks) {
     BundleDepthCorrection& correction = result.depth_corrections[unit];
@@ -467,16 +532,17 @@ BundleResult BundleAdjustSet(const std::vector<BundleView>& views, const RigSpec
     covariance_options.num_threads = 1;
     ceres::Covariance covariance(covariance_options);
     // A held pose has no covariance (it stays zero).
-    std::vector<bool> estimated(views.size());
-    for (size_t i = 0; i < views.size(); ++i) {
-      estimated[i] = placed[i] && !views[i].fixed_base_from_cam;
+    std::vector<bool> estimated(cameras.size());
+    for (size_t c = 0; c < cameras.size(); ++c) {
+      estimated[c] = placed[c] && problem.HasParameterBlock(cam_blocks[c].q) &&
+                     !problem.IsParameterBlockConstant(cam_blocks[c].q);
     }
     std::vector<std::pair<const double*, const double*>> blocks;
-    for (size_t i = 0; i < views.size(); ++i) {
-      if (!estimated[i]) continue;
-      blocks.push_back({cam_blocks[i].q, cam_blocks[i].q});
-      blocks.push_back({cam_blocks[i].p, cam_blocks[i].p});
-      blocks.push_back({cam_blocks[i].q, cam_blocks[i].p});
+    for (size_t c = 0; c < cameras.size(); ++c) {
+      if (!estimated[c]) continue;
+      blocks.push_back({cam_blocks[c].q, cam_blocks[c].q});
+      blocks.push_back({cam_blocks[c].p, cam_blocks[c].p});
+      blocks.push_back({cam_blocks[c].q, cam_blocks[c].p});
     }
     const bool depth_free = options.estimate_depth_scale || options.estimate_depth_offset;
     for (const auto& [unit, depth] : depth_blocks) {
@@ -484,16 +550,16 @@ BundleResult BundleAdjustSet(const std::vector<BundleView>& views, const RigSpec
     }
     if (covariance.Compute(blocks, &problem)) {
       summary.covariance_ok = true;
-      for (size_t i = 0; i < views.size(); ++i) {
-        if (!estimated[i]) continue;
+      for (size_t c = 0; c < cameras.size(); ++c) {
+        if (!estimated[c]) continue;
         // Ceres returns row-major blocks.
         Eigen::Matrix<double, 3, 3, Eigen::RowMajor> rotation, translation, cross;
-        covariance.GetCovarianceBlockInTangentSpace(cam_blocks[i].q, cam_blocks[i].q,
+        covariance.GetCovarianceBlockInTangentSpace(cam_blocks[c].q, cam_blocks[c].q,
                                                     rotation.data());
-        covariance.GetCovarianceBlockInTangentSpace(cam_blocks[i].p, cam_blocks[i].p,
+        covariance.GetCovarianceBlockInTangentSpace(cam_blocks[c].p, cam_blocks[c].p,
                                                     translation.data());
-        covariance.GetCovarianceBlockInTangentSpace(cam_blocks[i].q, cam_blocks[i].p, cross.data());
-        BundleCameraPose& pose = result.cameras[views[i].camera];
+        covariance.GetCovarianceBlockInTangentSpace(cam_blocks[c].q, cam_blocks[c].p, cross.data());
+        BundleCameraPose& pose = result.cameras[cameras[c]];
         // EigenQuaternionManifold's Plus(q, d) = [cos|d|, sin|d| d/|d|] * q turns by 2|d| about
         // d, in the base frame: the rotation vector is 2 d, and the angle's std 2 std(d).
         pose.rotation_std_deg = 2 * rotation.diagonal().cwiseMax(0).cwiseSqrt() * (180.0 / kPi);

@@ -4,7 +4,8 @@
 // Frames: base (robot base), tcp (tool flange), cam (colour camera, x right, y down, z forward),
 // rig (the rig file's frame), board (a rig board's frame, target/board.h). Metres and radians.
 //
-// Unknowns: base_from_cam of every view and base_from_rig (the rig stands still during a set);
+// Unknowns: base_from_cam of every camera and base_from_rig of every placement of the rig (it
+// stands still during a set: one placement per set, several when fixed cameras see it moved);
 // optionally tcp_from_cam (one hand-eye for all views), the rig_from_board of every board but the
 // first (the first board fixes the rig frame), and a depth correction per camera unit,
 //   z_true = scale * z_measured + offset   (applied along the pixel's ray).
@@ -41,9 +42,14 @@
 
 namespace rgbdcal {
 
-// What one view of a set contributes.
+// What one view contributes.
 struct BundleView {
-  int camera = 0;         // camera position (the result's key)
+  // Camera position (the result's key). Views of one camera share its pose: a fixed camera seen
+  // in several placements of the rig.
+  int camera = 0;
+  // The rig's placement it sees (each placement has its own base_from_rig): one per set where the
+  // rig is moved between sets in front of fixed cameras; 0 for one set.
+  int placement = 0;
   int board = -1;         // index into the rig's boards of the board it sees; -1: none
   int unit = 0;           // the physical camera: views of one unit share its depth correction
   Intrinsics intrinsics;  // colour camera
@@ -128,17 +134,19 @@ struct BundleResult {
   std::map<int, BundleCameraPose> cameras;                 // camera -> pose
   std::map<int, std::string> failures;                     // camera -> why it has no pose
   std::map<int, BundleDepthCorrection> depth_corrections;  // unit -> correction
-  Rigid3d base_from_rig;
+  Rigid3d base_from_rig;                                   // of the first placement
+  std::map<int, Rigid3d> placements;                       // placement -> its base_from_rig
   Rigid3d tcp_from_cam;
   std::vector<Rigid3d> rig_from_board;  // as used (refined or nominal), one per rig board
   BundleSummary summary;
 };
 
 // `tcp_from_cam` is the hand-eye calibration (required with use_tcp_priors; else only the initial
-// guess). `initial_base_from_rig`: the start (and, without TCP priors or a fixed view, the fixed
-// value); nullopt: from the first view with a fixed or TCP pose and a board pose. Views without a
-// board pose start from their TCP pose. Fails (success = false) when no view has corners or nothing
-// anchors the set.
+// guess). `initial_base_from_rig`: with one placement, the start (and, without TCP priors or a
+// fixed view, the fixed value); nullopt, or several placements: each from its first view with a
+// fixed or TCP pose and a board pose, else from a camera started in another placement. Views
+// without a board pose start from their TCP pose. Fails (success = false) when no view has corners
+// or nothing anchors the set.
 BundleResult BundleAdjustSet(const std::vector<BundleView>& views, const RigSpec& rig,
                              const std::optional<Rigid3d>& tcp_from_cam,
                              const std::optional<Rigid3d>& initial_base_from_rig,

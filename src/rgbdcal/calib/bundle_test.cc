@@ -93,6 +93,58 @@ TEST(Bundle, AHeldCameraAnchorsASetWithoutRobotPriors) {
               ::testing::HasSubstr("no view has both a robot (or known) pose"));
 }
 
+// Fixed cameras and the rig moved between placements (a cell without a robot, one placement per
+// set): each camera has one pose over all of them, each placement its own rig pose. The faces'
+// build errors, which one placement cannot see, are then found too, from exact corners.
+TEST(Bundle, FixedCamerasOverSeveralPlacementsFindTheRigAsBuilt) {
+  Cell cell;
+  std::mt19937_64 rng(12);
+  cell.BuildOffCad(0.0006, 0.12, rng);
+  std::vector<BundleView> views;
+  std::vector<Rigid3d> placements;
+  for (int placement = 0; placement < 4; ++placement) {
+    // The rig turned by up to ~10 deg about every axis and shifted by centimetres; the cameras
+    // stay.
+    Cell moved = cell;
+    moved.base_from_rig = cell.base_from_rig * Perturbation(0.02, 5, rng);
+    placements.push_back(moved.base_from_rig);
+    for (BundleView& view : moved.Views()) {
+      view.placement = placement;
+      view.base_from_tcp.reset();
+      if (view.camera == 0) view.fixed_base_from_cam = cell.base_from_cam[0];
+      views.push_back(view);
+    }
+  }
+  BundleOptions options;
+  options.use_tcp_priors = false;
+  options.estimate_tcp_from_cam = false;
+  options.refine_rig = true;
+  options.rig_translation_sigma_m = 1;
+  options.rig_rotation_sigma_deg = 90;
+  const BundleResult result =
+      BundleAdjustSet(views, cell.rig_nominal, std::nullopt, std::nullopt, options);
+  ExpectPosesNear(result, cell, 1e-6);
+  ASSERT_EQ(result.placements.size(), 4u);
+  for (int placement = 0; placement < 4; ++placement) {
+    EXPECT_THAT(result.placements.at(placement),
+                Rigid3dNear(placements[static_cast<size_t>(placement)], 1e-6, 1e-6));
+  }
+  for (size_t b = 0; b < cell.rig_true.boards.size(); ++b) {
+    EXPECT_THAT(result.rig_from_board[b],
+                Rigid3dNear(cell.rig_true.boards[b].rig_from_board, 1e-6, 1e-6));
+  }
+  EXPECT_EQ(result.cameras.at(3).corners, 4 * 104);
+  // One placement alone (the others' views left out) cannot: the faces stay where the rig file
+  // puts them, and their cameras with them.
+  std::vector<BundleView> one(views.begin(), views.begin() + 6);
+  options.rig_translation_sigma_m = 0.0006;
+  options.rig_rotation_sigma_deg = 0.12;
+  const BundleResult alone =
+      BundleAdjustSet(one, cell.rig_nominal, std::nullopt, std::nullopt, options);
+  ASSERT_TRUE(alone.summary.success);
+  EXPECT_GT(TranslationDistance(alone.cameras.at(3).base_from_cam, cell.base_from_cam[3]), 1e-4);
+}
+
 TEST(Bundle, DepthScaleAndOffsetRecovered) {
   Cell cell;
   cell.depth_scale_true = 1 / 1.004;  // the camera reads 0.4 % long

@@ -117,7 +117,8 @@ void EstimateRigAsBuilt(const std::vector<std::string>& methods,
                         const RigSpec& rig, const std::optional<DatasetTruth>& truth,
                         EvaluationResult* result) {
   std::string method;
-  for (const char* candidate : {"bundle", "bundle-depth"}) {
+  // bundle-sets sees the faces' build errors where the rig was moved; the others, by the robot.
+  for (const char* candidate : {"bundle-sets", "bundle", "bundle-depth"}) {
     if (std::find(methods.begin(), methods.end(), candidate) != methods.end()) {
       method = candidate;
       break;
@@ -363,6 +364,12 @@ EvaluationResult EvaluateDataset(const fs::path& dir, const EvaluateOptions& opt
           progress.Advance();
         },
         parallel);
+  }
+  for (const std::string& method : methods) {
+    if (!internal::NeedsFixedCameras(method)) continue;
+    const std::vector<PoseMethodResult> all_sets =
+        internal::EstimateFixedCameraPoses(method == "bundle-sets-depth", complete_sets, config);
+    for (size_t k = 0; k < complete_sets.size(); ++k) set_poses[k][method] = all_sets[k];
   }
   for (size_t k = 0; k < complete_sets.size(); ++k) {
     const int take = result.takes[k];
@@ -715,7 +722,7 @@ std::string FormatTables(const std::vector<EvaluationResult>& results) {
         if (!header) {
           out << "  filters " << (std::string(filters) == "on" ? "on (paper preset)" : "off")
               << "\n";
-          std::snprintf(line, sizeof(line), "    %-13s %-6s %-13s %9s %9s %9s %9s %8s\n", "method",
+          std::snprintf(line, sizeof(line), "    %-17s %-6s %-13s %9s %9s %9s %9s %8s\n", "method",
                         "ref", "aggregation", "MAE mm", "MSE mm2", "RMSE mm", "P95 mm", "points");
           out << line;
           header = true;
@@ -724,11 +731,11 @@ std::string FormatTables(const std::vector<EvaluationResult>& results) {
              {std::pair<const char*, ErrorStats>{"pooled", entry.pooled},
               {"mean-of-sets", entry.mean_of_sets}}) {
           if (stats.pairs == 0) {
-            std::snprintf(line, sizeof(line), "    %-13s %-6s %-13s %9s %9s %9s %9s %8d\n",
+            std::snprintf(line, sizeof(line), "    %-17s %-6s %-13s %9s %9s %9s %9s %8d\n",
                           entry.method.c_str(), entry.reference.c_str(), aggregation, "-", "-", "-",
                           "-", 0);
           } else {
-            std::snprintf(line, sizeof(line), "    %-13s %-6s %-13s %9.3f %9.3f %9.3f %9.3f %8zu\n",
+            std::snprintf(line, sizeof(line), "    %-17s %-6s %-13s %9.3f %9.3f %9.3f %9.3f %8zu\n",
                           entry.method.c_str(), entry.reference.c_str(), aggregation, stats.mae_mm,
                           stats.mse_mm2, stats.rmse_mm, stats.p95_mm, stats.pairs);
           }
@@ -753,7 +760,7 @@ std::string FormatTables(const std::vector<EvaluationResult>& results) {
                                     ? time->second / static_cast<double>(result.takes.size())
                                     : 0;
       std::snprintf(line, sizeof(line),
-                    "  pose error vs truth, %-13s mean %.4f deg, %.3f mm; at the corners %.3f mm "
+                    "  pose error vs truth, %-17s mean %.4f deg, %.3f mm; at the corners %.3f mm "
                     "RMS; %8.1f ms per set\n",
                     method.c_str(), sums.first / pose_count[method],
                     sums.second / pose_count[method],
@@ -770,7 +777,7 @@ std::string FormatTables(const std::vector<EvaluationResult>& results) {
       ++entry.second;
     }
     for (const auto& [method, entry] : scales) {
-      std::snprintf(line, sizeof(line), "  depth scale estimated by %-13s mean %.6f over %d sets\n",
+      std::snprintf(line, sizeof(line), "  depth scale estimated by %-17s mean %.6f over %d sets\n",
                     method.c_str(), entry.first / entry.second, entry.second);
       out << line;
     }

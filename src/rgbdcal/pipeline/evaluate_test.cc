@@ -97,9 +97,14 @@ TEST(Methods, ApplicableOnesFollowTheRig) {
   EXPECT_EQ(internal::ApplicableMethods(cuboid, true, true),
             (V{"tcp", "cuboid", "bundle", "bundle-depth", "icp-p2plane", "icp-colored",
                "icp-p2plane-rough", "icp-colored-rough", "icp-multiway", "truth"}));
+  // Without a robot: none that needs one, and the bundle over the sets of fixed cameras.
+  EXPECT_EQ(internal::ApplicableMethods(cuboid, true, true, false),
+            (V{"cuboid", "bundle", "bundle-depth", "bundle-sets", "bundle-sets-depth", "truth"}));
   // Every known method but the other rig's chain, once.
   V all = internal::ApplicableMethods(double_sided, true, true);
   all.push_back("cuboid");
+  all.push_back("bundle-sets");
+  all.push_back("bundle-sets-depth");
   std::sort(all.begin(), all.end());
   V known = internal::KnownMethods();
   std::sort(known.begin(), known.end());
@@ -344,10 +349,24 @@ TEST_F(EvaluateSimulated, AMethodThatPlacedNothingHasNoStatistics) {
   const std::string tables = FormatTables({result});
   EXPECT_THAT(tables, HasSubstr("cuboid placed no pose for 18 view(s) (anchor camera has no robot "
                                 "pose)"));
-  EXPECT_THAT(tables,
-              HasSubstr("    cuboid        truth  pooled                -         -         "
-                        "-         -        0\n"));
+  EXPECT_THAT(tables, HasSubstr("    cuboid            truth  pooled                -         -    "
+                                "     -         -        0\n"));
   fs::remove_all(data);
+}
+
+// The bundle over every set is for fixed cameras: a robot's cell visits its positions anew in
+// each set.
+TEST_F(EvaluateSimulated, TheBundleOverTheSetsNeedsFixedCameras) {
+  EvaluateOptions options = Options(2, "off");
+  for (const char* method : {"bundle-sets", "bundle-sets-depth"}) {
+    options.methods = {method};
+    try {
+      EvaluateDataset(dir_->path(), options);
+      ADD_FAILURE() << method << " evaluated in a robot's cell";
+    } catch (const InputError& e) {
+      EXPECT_THAT(e.what(), HasSubstr("' is for a cell of fixed cameras (world_camera: N)"));
+    }
+  }
 }
 
 // What is evaluated but looks wrong is said: a camera the rig names that no set recorded, and a
@@ -708,7 +727,8 @@ TEST(EvaluateFixedCameras, PosesAreInTheWorldCamerasFrame) {
   options.progress.enabled = false;
   const EvaluationResult result = EvaluateDataset(dir.path(), options);
   EXPECT_EQ(result.config["methods"],
-            (std::vector<std::string>{"cuboid", "bundle", "bundle-depth", "truth"}));
+            (std::vector<std::string>{"cuboid", "bundle", "bundle-depth", "bundle-sets",
+                                      "bundle-sets-depth", "truth"}));
   EXPECT_EQ(result.config["world_camera"], 0);
   EXPECT_EQ(result.takes, (std::vector<int>{1, 2, 3}));
   EXPECT_TRUE(result.pose_failures.empty()) << result.pose_failures;
@@ -728,12 +748,33 @@ TEST(EvaluateFixedCameras, PosesAreInTheWorldCamerasFrame) {
     sum_deg[error.method] += error.rotation_deg;
     ++count[error.method];
   }
-  for (const char* method : {"cuboid", "bundle", "bundle-depth"}) {
+  for (const char* method :
+       {"cuboid", "bundle", "bundle-depth", "bundle-sets", "bundle-sets-depth"}) {
     ASSERT_EQ(count[method], 15) << method;  // 3 sets, 5 cameras
     EXPECT_LT(sum_mm[method] / count[method], 3.0) << method;
     EXPECT_LT(sum_deg[method] / count[method], 0.4) << method;
+    std::printf("fixed cameras, %-17s mean pose error %.3f mm, %.4f deg\n", method,
+                sum_mm[method] / count[method], sum_deg[method] / count[method]);
   }
   EXPECT_EQ(sum_mm["truth"], 0);
+  // One bundle over the sets, with the rig moved between them, sees the faces as built: its
+  // cameras are several times nearer the truth than one set's rig chain, and the same in every
+  // set.
+  EXPECT_LT(sum_mm["bundle-sets"], 0.5 * sum_mm["cuboid"]);
+  EXPECT_LT(sum_deg["bundle-sets"], 0.3 * sum_deg["cuboid"]);
+  std::map<int, Rigid3d> joint;
+  for (const SetPose& pose : result.poses) {
+    if (pose.method != "bundle-sets") continue;
+    const auto [first, inserted] = joint.emplace(pose.camera, pose.base_from_cam);
+    if (!inserted) EXPECT_THAT(pose.base_from_cam, Rigid3dNear(first->second, 0, 0));
+  }
+  EXPECT_EQ(joint.size(), 6u);
+  ASSERT_EQ(result.rig_as_built_json["method"], "bundle-sets");
+  for (const json& board : result.rig_as_built_json["boards"]) {
+    if (board["board"] == "front") continue;  // it defines the rig frame
+    EXPECT_LT(board["error_deg"].get<double>(), 0.5 * board["nominal_error_deg"].get<double>())
+        << board;
+  }
   // The truth reference in camera 0's frame too: the rig chain's corners are as near it as the
   // depth noise lets the truth poses' be.
   auto pooled = [&](const std::string& method) {

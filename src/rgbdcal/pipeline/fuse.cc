@@ -163,9 +163,42 @@ std::vector<FuseResult> FuseDataset(const fs::path& dir, const FuseOptions& opti
   }
   // Camera 0 in the paper's layout; without a robot, the world camera.
   const int anchor = config.world_camera.value_or(set->views.begin()->first);
-  const std::map<std::string, PoseMethodResult> all_poses = internal::EstimateSetPoses(
+  std::map<std::string, PoseMethodResult> all_poses = internal::EstimateSetPoses(
       methods, set_views, config, internal::TruthInWorld(truth, config, set->take), set->take,
       anchor);
+  // bundle-sets places the cameras from every set: the other sets' views are read for it too
+  // (only to place the cameras; the cloud is this set's).
+  std::vector<internal::ViewData> other_data;
+  for (const std::string& method : methods) {
+    if (!internal::NeedsFixedCameras(method)) continue;
+    if (other_data.empty()) {
+      std::vector<const DatasetView*> others;
+      for (const DatasetSet& other : index.sets) {
+        if (other.take == set->take) continue;
+        for (const auto& [camera, view] : other.views) others.push_back(&view);
+      }
+      internal::ViewProcessing light = processing;
+      light.keep_images = false;
+      light.icp_voxel_m = 0;
+      other_data =
+          internal::ProcessViews(others, config, detector, light,
+                                 "fuse " + dataset_name + ": the other sets, for " + method,
+                                 options.threads, options.progress);
+    }
+    std::map<int, std::map<int, const internal::ViewData*>> by_set;
+    by_set[set->take] = set_views;
+    for (const internal::ViewData& view : other_data) {
+      if (view.ok) by_set[view.take][view.camera] = &view;
+    }
+    std::vector<const std::map<int, const internal::ViewData*>*> sets;
+    size_t chosen = 0;
+    for (const auto& [take, views_of_set] : by_set) {
+      if (take == set->take) chosen = sets.size();
+      sets.push_back(&views_of_set);
+    }
+    all_poses[method] =
+        internal::EstimateFixedCameraPoses(method == "bundle-sets-depth", sets, config)[chosen];
+  }
 
   std::vector<FuseResult> results;
   for (const std::string& method : methods) {

@@ -150,8 +150,8 @@ TEST_F(FuseSimulated, TruthPosesPutEveryViewOnTheTrueFaces) {
 }
 
 // A cell of fixed cameras without a robot: the cloud is in camera 0's colour frame. Placed there
-// by the truth, every view lies on the true faces as in the robot cell; by the rig chain, within
-// the rig's build error (~1 mm here).
+// by the truth, every view lies on the true faces as in the robot cell; by the rig chain and the
+// bundle over both sets, within the rig's build error (~1 mm here).
 TEST_F(FuseSimulated, FixedCamerasAreFusedInTheWorldCamerasFrame) {
   TempDir dir("fuse_exact_fixed");
   sim::SimulateOptions simulate = *options_;
@@ -166,8 +166,10 @@ TEST_F(FuseSimulated, FixedCamerasAreFusedInTheWorldCamerasFrame) {
   options.filters = "off";
   options.set = 2;
   options.progress.enabled = false;
-  const std::vector<FuseResult> fused = FuseDataset(dir.path(), options, {"truth", "cuboid"});
-  ASSERT_EQ(fused.size(), 2u);
+  // bundle-sets reads the other set too, to place the cameras from both.
+  const std::vector<FuseResult> fused =
+      FuseDataset(dir.path(), options, {"truth", "cuboid", "bundle-sets"});
+  ASSERT_EQ(fused.size(), 3u);
   for (const FuseResult& result : fused) {
     EXPECT_TRUE(result.skipped.empty()) << result.method;
     const OnTheFaces faces = PointsOnTheTrueFaces(result, scenario, base_from_world);

@@ -296,17 +296,11 @@ std::vector<ViewData> ProcessViews(const std::vector<const DatasetView*>& views,
 }
 
 const std::vector<std::string>& KnownMethods() {
-  static const std::vector<std::string> kMethods = {"tcp",
-                                                    "cuboid",
-                                                    "double-sided",
-                                                    "truth",
-                                                    "bundle",
-                                                    "bundle-depth",
-                                                    "icp-p2plane",
-                                                    "icp-colored",
-                                                    "icp-p2plane-rough",
-                                                    "icp-colored-rough",
-                                                    "icp-multiway"};
+  static const std::vector<std::string> kMethods = {
+      "tcp",         "cuboid",       "double-sided",      "truth",
+      "bundle",      "bundle-depth", "bundle-sets",       "bundle-sets-depth",
+      "icp-p2plane", "icp-colored",  "icp-p2plane-rough", "icp-colored-rough",
+      "icp-multiway"};
   return kMethods;
 }
 
@@ -354,6 +348,7 @@ std::string RigMethodName(const RigSpec& rig) {
 }
 
 bool NeedsRobot(const std::string& method) { return method == "tcp" || IsIcpMethod(method); }
+bool NeedsFixedCameras(const std::string& method) { return method.rfind("bundle-sets", 0) == 0; }
 
 std::optional<Rigid3d> WorldCameraPose(const DatasetConfig& config, int camera) {
   if (!config.world_camera || camera != *config.world_camera) return std::nullopt;
@@ -389,6 +384,7 @@ std::vector<std::string> ApplicableMethods(const RigSpec& rig, bool has_truth, b
   for (const std::string& name : KnownMethods()) {
     if (name == "truth" || (IsIcpMethod(name) && !with_icp)) continue;
     if (NeedsRobot(name) && !with_robot) continue;
+    if (NeedsFixedCameras(name) && with_robot) continue;
     if ((name == "cuboid" || name == "double-sided") && name != rig_method) continue;
     methods.push_back(name);
   }
@@ -414,6 +410,12 @@ std::vector<std::string> ResolveMethods(const fs::path& dir,
                        "method '" + method +
                            "' needs a robot, and world_camera says this cell has none (the rig "
                            "methods and truth apply)");
+    }
+    if (!config.world_camera && NeedsFixedCameras(method)) {
+      throw InputError(dir / "rgbdcal.yaml",
+                       "method '" + method +
+                           "' is for a cell of fixed cameras (world_camera: N), where every set "
+                           "sees the same cameras");
     }
     if (method == "truth" && !has_truth) throw InputError(dir, "method 'truth' needs truth.json");
     if ((method == "cuboid" || method == "double-sided") && method != rig_method) {
@@ -501,37 +503,91 @@ void PredictChainAccuracy(ChainMethod method, const std::map<int, const ViewData
   }
 }
 
+// The depth correction's unit: one camera carried to every position, or (a cell without a robot)
+// one at each.
+int DepthUnitOf(const DatasetConfig& config, int camera) {
+  return config.world_camera ? camera : 0;
+}
+
+// A view as the bundle sees it: its corners, its board pose, its robot pose or (without a robot)
+// the world camera's known one, and with `with_depth` its lifted corners.
+BundleView BundleViewOf(const ViewData& view, int camera, const DatasetConfig& config,
+                        bool with_depth) {
+  BundleView entry;
+  entry.camera = camera;
+  entry.board = view.board;
+  entry.unit = DepthUnitOf(config, camera);
+  entry.intrinsics = view.color_intrinsics;
+  entry.pixels = view.charuco_pixels;
+  entry.points_in_board = view.charuco_points_in_board;
+  entry.cam_from_board = view.cam_from_board;
+  if (config.world_camera) {
+    entry.fixed_base_from_cam = WorldCameraPose(config, camera);
+  } else {
+    entry.base_from_tcp = view.base_from_tcp;
+  }
+  if (with_depth && !view.variants.empty()) {
+    // The filtered depth when it was processed: its scale is the raw depth's, and with less
+    // noise less of it is read short where alignment keeps the nearest of overlapping depth
+    // pixels (on the simulated cuboid the scale came out 0.089 % high from the raw depth,
+    // 0.032 % from the filtered).
+    const auto filtered = view.variants.find("on");
+    const LiftedPoints& points =
+        filtered != view.variants.end() ? filtered->second : view.variants.begin()->second;
+    for (const auto& [label, point] : points.points) entry.depth_points.push_back(point);
+  }
+  return entry;
+}
+
+BundleOptions BundleOptionsFor(const DatasetConfig& config, bool with_depth) {
+  BundleOptions options;
+  options.refine_rig = true;
+  options.use_depth = with_depth;
+  options.estimate_depth_scale = with_depth;
+  ApplyErrorBudget(config, &options);
+  if (config.world_camera) {
+    // No robot: the world camera, held, anchors the sets.
+    options.use_tcp_priors = false;
+    options.estimate_tcp_from_cam = false;
+  }
+  return options;
+}
+
+// The bundle's pose of `camera` (its view `view`) into `result`: pose, deviations, the pose error
+// expected at its board's corners, and its unit's depth correction.
+void AddBundlePose(const BundleResult& bundle, int camera, const ViewData& view,
+                   const DatasetConfig& config, PoseMethodResult* result) {
+  const auto found = bundle.cameras.find(camera);
+  if (found == bundle.cameras.end()) {
+    const auto why = bundle.failures.find(camera);
+    result->failures[camera] = why != bundle.failures.end() ? why->second : "not placed";
+    return;
+  }
+  const BundleCameraPose& pose = found->second;
+  result->base_from_cam[camera] = pose.base_from_cam;
+  result->pose_std[camera] = {pose.rotation_std_deg, pose.translation_std_mm};
+  if (bundle.summary.covariance_ok) {
+    const std::vector<Eigen::Vector3d> corners =
+        BoardCornersInBase(view, config.rig, pose.base_from_cam);
+    if (!corners.empty()) {
+      result->predicted_board_rms_m[camera] =
+          PredictedRmsDisplacement(pose.covariance, pose.base_from_cam.translation, corners);
+    }
+  }
+  // (The bundle corrects depth only when it uses it.)
+  const auto depth = bundle.depth_corrections.find(DepthUnitOf(config, camera));
+  if (depth != bundle.depth_corrections.end()) {
+    result->depth_correction[camera] = {depth->second.scale, depth->second.offset_m,
+                                        depth->second.scale_std, depth->second.offset_std_m};
+  }
+}
+
 PoseMethodResult EstimateBundlePoses(bool with_depth,
                                      const std::map<int, const ViewData*>& set_views,
                                      const DatasetConfig& config, int anchor) {
-  // The depth correction's unit: one camera carried to every position, or (a cell without a
-  // robot) one at each.
-  const auto unit_of = [&](int camera) { return config.world_camera ? camera : 0; };
   std::vector<BundleView> views;
   for (const auto& [camera, view] : set_views) {
-    BundleView& entry = views.emplace_back();
-    entry.camera = camera;
-    entry.board = view->board;
-    entry.unit = unit_of(camera);
-    entry.intrinsics = view->color_intrinsics;
-    entry.pixels = view->charuco_pixels;
-    entry.points_in_board = view->charuco_points_in_board;
-    entry.cam_from_board = view->cam_from_board;
-    if (config.world_camera) {
-      entry.fixed_base_from_cam = WorldCameraPose(config, camera);
-    } else {
-      entry.base_from_tcp = view->base_from_tcp;
-    }
-    if (with_depth && !view->variants.empty()) {
-      // The filtered depth when it was processed: its scale is the raw depth's, and with less
-      // noise less of it is read short where alignment keeps the nearest of overlapping depth
-      // pixels (on the simulated cuboid the scale came out 0.089 % high from the raw depth,
-      // 0.032 % from the filtered).
-      const auto filtered = view->variants.find("on");
-      const LiftedPoints& points =
-          filtered != view->variants.end() ? filtered->second : view->variants.begin()->second;
-      for (const auto& [label, point] : points.points) entry.depth_points.push_back(point);
-    }
+    views.push_back(BundleViewOf(*view, camera, config, with_depth));
   }
   // The start: the rig chain's placement by the anchor (the cuboid method's).
   std::optional<Rigid3d> start;
@@ -542,41 +598,13 @@ PoseMethodResult EstimateBundlePoses(bool with_depth,
     start = *view.base_from_tcp * ChainTcpFromCam(config) * *view.cam_from_board *
             config.rig.boards[static_cast<size_t>(view.board)].rig_from_board.Inverse();
   }
-  BundleOptions options;
-  options.refine_rig = true;
-  options.use_depth = with_depth;
-  options.estimate_depth_scale = with_depth;
-  ApplyErrorBudget(config, &options);
-  if (config.world_camera) {
-    // No robot: the world camera, held, anchors the set.
-    options.use_tcp_priors = false;
-    options.estimate_tcp_from_cam = false;
-  }
-  const BundleResult bundle =
-      BundleAdjustSet(views, config.rig, config.tcp_from_cam, start, options);
+  const BundleResult bundle = BundleAdjustSet(views, config.rig, config.tcp_from_cam, start,
+                                              BundleOptionsFor(config, with_depth));
   PoseMethodResult result;
-  result.failures = bundle.failures;
   result.message = bundle.summary.message;
   if (bundle.summary.success) result.rig_from_board = bundle.rig_from_board;
-  for (const auto& [camera, pose] : bundle.cameras) {
-    result.base_from_cam[camera] = pose.base_from_cam;
-    result.pose_std[camera] = {pose.rotation_std_deg, pose.translation_std_mm};
-    if (bundle.summary.covariance_ok) {
-      const std::vector<Eigen::Vector3d> corners =
-          BoardCornersInBase(*set_views.at(camera), config.rig, pose.base_from_cam);
-      if (!corners.empty()) {
-        result.predicted_board_rms_m[camera] =
-            PredictedRmsDisplacement(pose.covariance, pose.base_from_cam.translation, corners);
-      }
-    }
-    if (with_depth) {
-      const auto depth = bundle.depth_corrections.find(unit_of(camera));
-      if (depth != bundle.depth_corrections.end()) {
-        result.depth_correction[camera] = {depth->second.scale, depth->second.offset_m,
-                                           depth->second.scale_std, depth->second.offset_std_m};
-      }
-    }
-  }
+  for (const auto& [camera, view] : set_views)
+    AddBundlePose(bundle, camera, *view, config, &result);
   return result;
 }
 
@@ -641,6 +669,7 @@ std::map<std::string, PoseMethodResult> EstimateSetPoses(
   }
   std::map<std::string, PoseMethodResult> poses;
   for (const std::string& method : methods) {
+    if (NeedsFixedCameras(method)) continue;  // over every set: EstimateFixedCameraPoses
     const auto start = Clock::now();
     if (method == "bundle" || method == "bundle-depth") {
       poses[method] = EstimateBundlePoses(method == "bundle-depth", set_views, config, anchor);
@@ -668,6 +697,33 @@ std::map<std::string, PoseMethodResult> EstimateSetPoses(
     poses[method].time_ms = MsSince(start);
   }
   return poses;
+}
+
+std::vector<PoseMethodResult> EstimateFixedCameraPoses(
+    bool with_depth, const std::vector<const std::map<int, const ViewData*>*>& sets,
+    const DatasetConfig& config) {
+  const auto start = Clock::now();
+  std::vector<BundleView> views;
+  for (size_t k = 0; k < sets.size(); ++k) {
+    for (const auto& [camera, view] : *sets[k]) {
+      views.push_back(BundleViewOf(*view, camera, config, with_depth));
+      views.back().placement = static_cast<int>(k);
+    }
+  }
+  const BundleResult bundle = BundleAdjustSet(views, config.rig, std::nullopt, std::nullopt,
+                                              BundleOptionsFor(config, with_depth));
+  std::vector<PoseMethodResult> results(sets.size());
+  const double ms_per_set = MsSince(start) / static_cast<double>(std::max<size_t>(1, sets.size()));
+  for (size_t k = 0; k < sets.size(); ++k) {
+    PoseMethodResult& result = results[k];
+    result.message = bundle.summary.message;
+    result.time_ms = ms_per_set;
+    if (bundle.summary.success) result.rig_from_board = bundle.rig_from_board;
+    for (const auto& [camera, view] : *sets[k]) {
+      AddBundlePose(bundle, camera, *view, config, &result);
+    }
+  }
+  return results;
 }
 
 std::vector<std::string> GroupRecordingWarnings(

@@ -108,7 +108,8 @@ std::vector<std::string> GroupRecordingWarnings(const std::vector<ViewData>& vie
 std::string UnusedHandEyeIntrinsicsWarning(const DatasetConfig& config,
                                            const std::vector<ViewData>& views);
 
-// Every pose method's name: tcp, cuboid, double-sided, truth, bundle, bundle-depth, and the ICP
+// Every pose method's name: tcp, cuboid, double-sided, truth, bundle, bundle-depth, bundle-sets and
+// bundle-sets-depth (a cell of fixed cameras: one bundle over every set), and the ICP
 // baselines icp-p2plane, icp-colored (each view onto the rest, from the TCP poses),
 // icp-p2plane-rough, icp-colored-rough (from the TCP poses off by ~1 cm and ~1 deg per axis, a
 // rough guess), icp-multiway (Open3D's pose graph, from the TCP poses, the anchor held).
@@ -128,6 +129,10 @@ std::vector<std::string> ApplicableMethods(const RigSpec& rig, bool has_truth, b
                                            bool with_robot = true);
 // tcp, and the ICP baselines (they start from the TCP poses).
 bool NeedsRobot(const std::string& method);
+// bundle-sets and bundle-sets-depth: one problem over every set, for a cell whose cameras stay
+// where they are (world_camera); EstimateFixedCameraPoses, not EstimateSetPoses, places their
+// views.
+bool NeedsFixedCameras(const std::string& method);
 
 // A cell without a robot (DatasetConfig::world_camera): its world frame is the world camera's
 // colour frame. The rig chain and the references place the views through the anchor's
@@ -161,5 +166,15 @@ void ApplyErrorBudget(const DatasetConfig& config, BundleOptions* options);
 std::map<std::string, PoseMethodResult> EstimateSetPoses(
     const std::vector<std::string>& methods, const std::map<int, const ViewData*>& set_views,
     const DatasetConfig& config, const std::optional<DatasetTruth>& truth, int take, int anchor);
+
+// bundle-sets, for a cell of fixed cameras (world_camera): one bundle over the complete `sets`,
+// each camera's pose once (the world camera held at the origin), the rig's pose per set (it may be
+// moved between sets), the rig's faces refined within their build tolerance once for all: moved
+// rigs show the faces' build errors, which one set cannot. Per set, the same camera poses.
+// `with_depth` (bundle-sets-depth): with the lifted corners against their board planes and each
+// camera's depth scale, as bundle-depth.
+std::vector<PoseMethodResult> EstimateFixedCameraPoses(
+    bool with_depth, const std::vector<const std::map<int, const ViewData*>*>& sets,
+    const DatasetConfig& config);
 
 }  // namespace rgbdcal::internal

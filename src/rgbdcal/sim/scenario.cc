@@ -274,6 +274,9 @@ void ScenarioOptions::Check() const {
   if (cell != "per-rig" && cell != "shared") {
     throw InputError("--cell must be per-rig or shared, not '" + cell + "'");
   }
+  if (!(rig_move_deg >= 0 && rig_move_deg <= 30 && rig_move_m >= 0 && rig_move_m <= 0.2)) {
+    throw InputError("--rig-move-deg must be within 0-30 and --rig-move-mm within 0-200");
+  }
   if (fixed_cameras && scenario == "handeye") {
     throw InputError("--fixed-cameras applies to the paper scenarios (a hand-eye needs a robot)");
   }
@@ -585,6 +588,30 @@ Scenario BuildScenario(const ScenarioOptions& options) {
     robot.repeatability_sigma_deg = 0;
   }
   const auto visits = SimulateVisits(base_from_tcp_nominal, sets, robot, rng);
+  // Fixed cameras: the rig moved between sets, seen as every camera moved by the inverse (a stream
+  // of its own, so that the rest is drawn as in the robot's cell).
+  std::vector<Rigid3d> base_from_moved_base(static_cast<size_t>(sets));
+  if (options.fixed_cameras) {
+    Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+    for (const BoardSpec& board : scenario.rig_nominal.boards) {
+      centre += scenario.base_from_rig * board.rig_from_board *
+                Eigen::Vector3d(board.width() / 2, board.height() / 2, 0);
+    }
+    centre /= static_cast<double>(scenario.rig_nominal.boards.size());
+    std::mt19937_64 move_rng(options.seed * 1000003 + 7);
+    std::uniform_real_distribution<double> unit(-1, 1);
+    for (int set = 1; set < sets; ++set) {
+      const double deg = options.rig_move_deg, m = options.rig_move_m;
+      const Eigen::Matrix3d turn = (Eigen::AngleAxisd(DegToRad(deg * unit(move_rng)), Z) *
+                                    Eigen::AngleAxisd(DegToRad(deg / 3 * unit(move_rng)), X) *
+                                    Eigen::AngleAxisd(DegToRad(deg / 3 * unit(move_rng)), Y))
+                                       .toRotationMatrix();
+      const Eigen::Vector3d shift(m * unit(move_rng), m * unit(move_rng), m / 3 * unit(move_rng));
+      // x -> turn (x - centre) + centre + shift: the rig's move in the base frame.
+      const Rigid3d rig_move(Eigen::Quaterniond(turn), centre + shift - turn * centre);
+      base_from_moved_base[static_cast<size_t>(set)] = rig_move.Inverse();
+    }
+  }
   for (int set = 0; set < sets; ++set) {
     for (size_t pose = 0; pose < base_from_tcp_nominal.size(); ++pose) {
       ScenarioView view;
@@ -600,7 +627,8 @@ Scenario BuildScenario(const ScenarioOptions& options) {
                                        view.base_from_tcp_true * scenario.tcp_from_board_true;
         view.scene_from_cam_true = scene_from_board * cam_from_board.Inverse();
       } else {
-        view.base_from_cam_true = view.base_from_tcp_true * scenario.tcp_from_cam_true;
+        view.base_from_cam_true = base_from_moved_base[static_cast<size_t>(set)] *
+                                  view.base_from_tcp_true * scenario.tcp_from_cam_true;
         view.scene_from_cam_true = view.base_from_cam_true;
       }
       scenario.views.push_back(view);

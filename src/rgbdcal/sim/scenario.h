@@ -66,6 +66,14 @@ struct ScenarioOptions {
   // off its taught pose by the arm's accuracy error (its mounting), and stays there in every set;
   // the dataset names camera 0 as its world (DatasetConfig::world_camera).
   bool fixed_cameras = false;
+  // With fixed cameras, how far the rig is moved between sets (the cameras cannot move): from set 2
+  // on it is turned uniformly within +-rig_move_deg about the vertical through its centre (a third
+  // of that about the horizontal axes) and shifted within +-rig_move_m (a third of it vertically);
+  // set 1 is where it stands. Zero: it stays. The simulator keeps the room and the rig where they
+  // are and moves the cameras together by the inverse: the same views of the rig, with the room
+  // moving along with it.
+  double rig_move_deg = 10;
+  double rig_move_m = 0.03;
   uint64_t seed = 1;
   int width = 1280;  // the colour stream's, and the depth stream's unless depth_width is set
   int height = 720;
