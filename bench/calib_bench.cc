@@ -22,14 +22,16 @@ Rigid3d Perturbation(double sigma_m, double sigma_deg, std::mt19937_64& rng) {
 }
 
 // One noisy set: corner noise 0.1 px, depth noise 1.5 mm at 1 m and a 0.3 % scale error, the
-// simulator's rig build, hand-eye and robot errors, PnP starts off by millimetres.
+// simulator's rig build, hand-eye and robot errors, PnP starts off by millimetres. With several
+// `placements`: a cell of fixed cameras without a robot (bundle-sets), the rig moved by ~2 cm and
+// ~5 deg per axis between them, camera 0 the known origin.
 struct NoisySet {
   RigSpec rig = PaperCuboidRig();
   Rigid3d tcp_from_cam =
       Rigid3d::FromTranslationEulerXyzDeg({-0.05, -0.044, 0.078}, 90.9, 1.2, 0.5);
   std::vector<BundleView> views;
 
-  NoisySet() {
+  explicit NoisySet(int placements = 1) {
     std::mt19937_64 rng(5);
     std::normal_distribution<double> normal(0, 1);
     RigSpec built = rig;
@@ -45,6 +47,19 @@ struct NoisySet {
     intrinsics.fx = intrinsics.fy = 920;
     intrinsics.cx = 640;
     intrinsics.cy = 360;
+    for (int placement = 0; placement < placements; ++placement) {
+      const Rigid3d base_from_placed_rig =
+          placement == 0 ? base_from_rig : base_from_rig * Perturbation(0.02, 5, rng);
+      AddViews(built, base_from_rig, base_from_placed_rig, handeye, intrinsics, placement,
+               placements > 1, rng);
+    }
+  }
+
+  void AddViews(const RigSpec& built, const Rigid3d& base_from_rig,
+                const Rigid3d& base_from_placed_rig, const Rigid3d& handeye,
+                const Intrinsics& intrinsics, int placement, bool fixed_cameras,
+                std::mt19937_64& rng) {
+    std::normal_distribution<double> normal(0, 1);
     for (int camera = 0; camera < 6; ++camera) {
       const double sign = camera % 2 == 0 ? 1 : -1;
       const BoardSpec& board = built.boards[static_cast<size_t>(camera / 2)];
@@ -53,7 +68,8 @@ struct NoisySet {
           Rigid3d::FromTranslationEulerXyzDeg({0, 0, 0}, 8 * sign, 25 * sign, 3 * camera) *
           Rigid3d(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0, 0, -1.0));
       const Rigid3d base_from_cam = base_from_rig * board.rig_from_board * board_from_cam;
-      const Rigid3d cam_from_board = board_from_cam.Inverse();
+      const Rigid3d cam_from_board =
+          base_from_cam.Inverse() * base_from_placed_rig * board.rig_from_board;
       BundleView view;
       view.camera = camera;
       view.board = camera / 2;
@@ -71,6 +87,12 @@ struct NoisySet {
       }
       view.base_from_tcp = base_from_cam * handeye.Inverse() * Perturbation(0.00015, 0.015, rng);
       view.cam_from_board = cam_from_board * Perturbation(0.002, 0.1, rng);
+      if (fixed_cameras) {
+        view.placement = placement;
+        view.unit = camera;
+        view.base_from_tcp.reset();
+        if (camera == 0) view.fixed_base_from_cam = base_from_cam;
+      }
       views.push_back(view);
     }
   }
@@ -106,6 +128,33 @@ BENCHMARK(BM_BundleAdjustSet)
     ->Args({1, 1})
     ->Args({0, 0})
     ->Args({1, 0})
+    ->Unit(benchmark::kMillisecond);
+
+// bundle-sets: one bundle over range(0) placements of the rig before six fixed cameras (the
+// pipeline's options for it: rig refined, no robot, camera 0 held; with the covariance).
+// range(1): 1 = with depth and each camera's scale (bundle-sets-depth).
+void BM_BundleFixedCameras(benchmark::State& state) {
+  const NoisySet cell(static_cast<int>(state.range(0)));
+  BundleOptions options;
+  options.refine_rig = true;
+  options.use_tcp_priors = false;
+  options.estimate_tcp_from_cam = false;
+  options.use_depth = state.range(1) == 1;
+  options.estimate_depth_scale = options.use_depth;
+  size_t residuals = 0;
+  for (auto _ : state) {
+    const BundleResult result =
+        BundleAdjustSet(cell.views, cell.rig, std::nullopt, std::nullopt, options);
+    if (!result.summary.success) state.SkipWithError(result.summary.message.c_str());
+    residuals = static_cast<size_t>(result.summary.residuals);
+    benchmark::DoNotOptimize(result);
+  }
+  state.counters["residuals"] = static_cast<double>(residuals);
+}
+BENCHMARK(BM_BundleFixedCameras)
+    ->Args({5, 0})
+    ->Args({20, 0})
+    ->Args({20, 1})
     ->Unit(benchmark::kMillisecond);
 
 }  // namespace
