@@ -286,42 +286,48 @@ BundleResult BundleAdjustSet(const std::vector<BundleView>& views, const RigSpec
   }
 
   // Each camera's start: known, else from its first view with corners on a started placement, else
-  // its robot pose.
+  // its robot pose; and a placement no known or robot pose started, from a started camera's view
+  // of it. Started cameras start placements and placements cameras, until neither starts more.
   const auto has_corners = [&](const BundleView& view) {
     return view.board >= 0 && static_cast<int>(view.pixels.size()) >= options.min_corners;
   };
   const bool with_tcp = options.use_tcp_priors;
   std::vector<bool> started(cameras.size(), false);
-  for (int pass = 0; pass < 3; ++pass) {
-    for (size_t i = 0; i < views.size(); ++i) {
-      const BundleView& view = views[i];
-      const size_t c = camera_of[i];
-      if (started[c]) continue;
-      const std::optional<Rigid3d>& rig_start = base_from_rig[placement_of[i]];
-      if (view.fixed_base_from_cam) {
-        cam_blocks[c].Set(*view.fixed_base_from_cam);
-      } else if (pass == 0 && has_corners(view) && view.cam_from_board && rig_start) {
-        cam_blocks[c].Set(*rig_start * rig.boards[static_cast<size_t>(view.board)].rig_from_board *
-                          view.cam_from_board->Inverse());
-      } else if (pass == 1 && view.base_from_tcp && tcp_from_cam) {
-        cam_blocks[c].Set(*view.base_from_tcp * *tcp_from_cam);
-      } else {
-        continue;
+  const auto propagate = [&] {
+    for (bool progress = true; progress;) {
+      progress = false;
+      for (size_t i = 0; i < views.size(); ++i) {
+        const BundleView& view = views[i];
+        const size_t c = camera_of[i];
+        std::optional<Rigid3d>& rig_start = base_from_rig[placement_of[i]];
+        const bool seen = has_corners(view) && view.cam_from_board.has_value();
+        const Rigid3d* rig_from_board =
+            view.board >= 0 ? &rig.boards[static_cast<size_t>(view.board)].rig_from_board : nullptr;
+        if (!started[c] && view.fixed_base_from_cam) {
+          cam_blocks[c].Set(*view.fixed_base_from_cam);
+        } else if (!started[c] && seen && rig_start) {
+          cam_blocks[c].Set(*rig_start * *rig_from_board * view.cam_from_board->Inverse());
+        } else if (started[c] && seen && !rig_start) {
+          rig_start = cam_blocks[c].Get() * *view.cam_from_board * rig_from_board->Inverse();
+          rig_blocks[placement_of[i]].Set(*rig_start);
+          progress = true;
+          continue;
+        } else {
+          continue;
+        }
+        started[c] = true;
+        progress = true;
       }
-      started[c] = true;
     }
-    // A placement no known or robot pose started: from a started camera's view of it.
-    for (size_t i = 0; i < views.size(); ++i) {
-      const BundleView& view = views[i];
-      std::optional<Rigid3d>& rig_start = base_from_rig[placement_of[i]];
-      if (rig_start || !started[camera_of[i]] || !has_corners(view) || !view.cam_from_board) {
-        continue;
-      }
-      rig_start = cam_blocks[camera_of[i]].Get() * *view.cam_from_board *
-                  rig.boards[static_cast<size_t>(view.board)].rig_from_board.Inverse();
-      rig_blocks[placement_of[i]].Set(*rig_start);
-    }
+  };
+  propagate();
+  for (size_t i = 0; i < views.size(); ++i) {
+    const size_t c = camera_of[i];
+    if (started[c] || !views[i].base_from_tcp || !tcp_from_cam) continue;
+    cam_blocks[c].Set(*views[i].base_from_tcp * *tcp_from_cam);
+    started[c] = true;
   }
+  propagate();
 
   std::vector<bool> placed(cameras.size(), false);
   std::vector<int> corners_used(cameras.size(), 0), depth_used(cameras.size(), 0);

@@ -112,6 +112,14 @@ TEST(Bundle, FixedCamerasOverSeveralPlacementsFindTheRigAsBuilt) {
       view.placement = placement;
       view.base_from_tcp.reset();
       if (view.camera == 0) view.fixed_base_from_cam = cell.base_from_cam[0];
+      // In the third placement camera 0 sees nothing: that placement starts from the cameras
+      // the others placed, and camera 3, seen only there, from it.
+      if (placement == 2 && view.camera == 0) {
+        view.pixels.clear();
+        view.points_in_board.clear();
+        view.cam_from_board.reset();
+      }
+      if (placement != 2 && view.camera == 3) continue;
       views.push_back(view);
     }
   }
@@ -133,16 +141,17 @@ TEST(Bundle, FixedCamerasOverSeveralPlacementsFindTheRigAsBuilt) {
     EXPECT_THAT(result.rig_from_board[b],
                 Rigid3dNear(cell.rig_true.boards[b].rig_from_board, 1e-6, 1e-6));
   }
-  EXPECT_EQ(result.cameras.at(3).corners, 4 * 104);
+  EXPECT_EQ(result.cameras.at(3).corners, 104);
+  EXPECT_EQ(result.cameras.at(0).corners, 3 * 104);
   // One placement alone (the others' views left out) cannot: the faces stay where the rig file
   // puts them, and their cameras with them.
-  std::vector<BundleView> one(views.begin(), views.begin() + 6);
+  std::vector<BundleView> one(views.begin(), views.begin() + 5);
   options.rig_translation_sigma_m = 0.0006;
   options.rig_rotation_sigma_deg = 0.12;
   const BundleResult alone =
       BundleAdjustSet(one, cell.rig_nominal, std::nullopt, std::nullopt, options);
   ASSERT_TRUE(alone.summary.success);
-  EXPECT_GT(TranslationDistance(alone.cameras.at(3).base_from_cam, cell.base_from_cam[3]), 1e-4);
+  EXPECT_GT(TranslationDistance(alone.cameras.at(4).base_from_cam, cell.base_from_cam[4]), 1e-4);
 }
 
 TEST(Bundle, DepthScaleAndOffsetRecovered) {

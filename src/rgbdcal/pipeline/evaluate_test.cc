@@ -766,7 +766,9 @@ TEST(EvaluateFixedCameras, PosesAreInTheWorldCamerasFrame) {
   for (const SetPose& pose : result.poses) {
     if (pose.method != "bundle-sets") continue;
     const auto [first, inserted] = joint.emplace(pose.camera, pose.base_from_cam);
-    if (!inserted) EXPECT_THAT(pose.base_from_cam, Rigid3dNear(first->second, 0, 0));
+    if (!inserted) {
+      EXPECT_THAT(pose.base_from_cam, Rigid3dNear(first->second, 0, 0));
+    }
   }
   EXPECT_EQ(joint.size(), 6u);
   ASSERT_EQ(result.rig_as_built_json["method"], "bundle-sets");

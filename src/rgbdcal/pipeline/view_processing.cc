@@ -603,8 +603,9 @@ PoseMethodResult EstimateBundlePoses(bool with_depth,
   PoseMethodResult result;
   result.message = bundle.summary.message;
   if (bundle.summary.success) result.rig_from_board = bundle.rig_from_board;
-  for (const auto& [camera, view] : set_views)
+  for (const auto& [camera, view] : set_views) {
     AddBundlePose(bundle, camera, *view, config, &result);
+  }
   return result;
 }
 
