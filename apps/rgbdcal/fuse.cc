@@ -1,4 +1,5 @@
-// rgbdcal fuse DIR --method M [--set N] --out CLOUD.ply: one set's views in the base frame.
+// rgbdcal fuse DIR --method M [--set N] --out CLOUD.ply: one set's views in the base frame (without
+// a robot, the world camera's).
 #include <cctype>
 #include <cstdio>
 #include <filesystem>

@@ -208,10 +208,11 @@ Intrinsics ParseColorIntrinsicsKey(const YAML::Node& node, const fs::path& file,
 
 DatasetConfig ParseConfigRoot(const YAML::Node& root, const fs::path& file) {
   if (!root.IsMap()) throw InputError(file, "must hold a YAML mapping");
-  static const std::set<std::string> kKeys = {
-      "prefix",      "rig",         "tcp_from_cam",     "configuration",
-      "conventions", "uncertainty", "color_intrinsics", "robot_poses_from_tf",
-      "world_camera"};
+  static const std::set<std::string> kKeys = {"prefix",           "rig",
+                                              "tcp_from_cam",     "configuration",
+                                              "conventions",      "uncertainty",
+                                              "color_intrinsics", "robot_poses_from_tf",
+                                              "world_camera",     "color_intrinsics_per_camera"};
   for (const auto& entry : root) {
     if (!entry.first.IsScalar()) throw InputError(file, "keys must be plain names");
     const std::string& key = entry.first.Scalar();
@@ -330,6 +331,21 @@ DatasetConfig ParseConfigRoot(const YAML::Node& root, const fs::path& file) {
     config.color_intrinsics =
         ParseColorIntrinsicsKey(intrinsics, file, &config.color_intrinsics_file);
   }
+  if (const YAML::Node per_camera = root["color_intrinsics_per_camera"]) {
+    const char* kShape =
+        "'color_intrinsics_per_camera' must map camera positions (0-999) to intrinsics or the "
+        "names of files holding them";
+    if (!per_camera.IsMap()) throw InputError(file, kShape);
+    for (const auto& entry : per_camera) {
+      int camera = -1;
+      if (!entry.first.IsScalar() || !YAML::convert<int>::decode(entry.first, camera) ||
+          camera < 0 || camera > 999) {
+        throw InputError(file, kShape);
+      }
+      DatasetConfig::StatedIntrinsics& stated = config.color_intrinsics_per_camera[camera];
+      stated.intrinsics = ParseColorIntrinsicsKey(entry.second, file, &stated.file);
+    }
+  }
   if (const YAML::Node world = root["world_camera"]) {
     int camera = -1;
     if (!world.IsScalar() || !YAML::convert<int>::decode(world, camera) || camera < 0 ||
@@ -384,15 +400,19 @@ Intrinsics ReadColorIntrinsicsFile(const fs::path& file) {
 }
 
 Intrinsics ColorIntrinsicsFor(const DatasetConfig& config, const Intrinsics& recorded,
-                              const fs::path& recording) {
-  if (!config.color_intrinsics) return recorded;
-  const Intrinsics& stated = *config.color_intrinsics;
+                              const fs::path& recording, int camera) {
+  const auto of_camera = config.color_intrinsics_per_camera.find(camera);
+  const bool per_camera = of_camera != config.color_intrinsics_per_camera.end();
+  if (!per_camera && !config.color_intrinsics) return recorded;
+  const Intrinsics& stated = per_camera ? of_camera->second.intrinsics : *config.color_intrinsics;
+  const fs::path& source = per_camera ? of_camera->second.file : config.color_intrinsics_file;
   if (stated.width != recorded.width || stated.height != recorded.height) {
-    throw InputError(recording,
-                     "colour stream is " + std::to_string(recorded.width) + "x" +
-                         std::to_string(recorded.height) + ", but the color_intrinsics " + "of " +
-                         config.color_intrinsics_file.string() + " are for " +
-                         std::to_string(stated.width) + "x" + std::to_string(stated.height));
+    throw InputError(
+        recording, "colour stream is " + std::to_string(recorded.width) + "x" +
+                       std::to_string(recorded.height) + ", but the " +
+                       (per_camera ? "color_intrinsics_per_camera" : "color_intrinsics") + " of " +
+                       source.string() + " are for " + std::to_string(stated.width) + "x" +
+                       std::to_string(stated.height));
   }
   return stated;
 }

@@ -18,6 +18,7 @@
 //                                      # recordings' (`rgbdcal handeye --refine --intrinsics`), a
 //                                      # JSON file as `detect --intrinsics` reads, or inline
 //                                      # {width, height, fx, fy, cx, cy, model, coeffs}
+//   color_intrinsics_per_camera: {0: cam0.yaml}  # optional: per camera position, first
 //   world_camera: 0                    # a cell without a robot (fixed cameras): no tcp_from_cam
 //                                      # and no robot poses; every pose is in this camera's
 //                                      # colour frame
@@ -78,6 +79,14 @@ struct DatasetConfig {
   // off), and where they came from (the file named, or rgbdcal.yaml itself).
   std::optional<Intrinsics> color_intrinsics;
   std::filesystem::path color_intrinsics_file;
+  // `color_intrinsics_per_camera: {0: FILE, 3: {...}}`: one camera position's colour intrinsics
+  // (each as color_intrinsics is given), before color_intrinsics and the recordings': in a cell of
+  // fixed cameras each position is its own camera.
+  struct StatedIntrinsics {
+    Intrinsics intrinsics;
+    std::filesystem::path file;  // where they came from
+  };
+  std::map<int, StatedIntrinsics> color_intrinsics_per_camera;
   // `world_camera: N`: a cell of fixed cameras without a robot. The world frame is camera N's
   // colour frame (the same in every set: the cameras stand still), the rig chain is anchored
   // there, and each position is its own camera unit.
@@ -95,11 +104,12 @@ DatasetConfig ParseDatasetConfig(std::string_view text, const std::filesystem::p
 // (io/image_folder.h). Throws InputError naming the file.
 Intrinsics ReadColorIntrinsicsFile(const std::filesystem::path& file);
 
-// The colour intrinsics to use for `recording`, whose stream states `recorded`: the config's
-// color_intrinsics when it has them, else `recorded`. Throws InputError naming the recording when
-// the stated ones are for another image size.
+// The colour intrinsics to use for `recording` of camera position `camera`, whose stream states
+// `recorded`: the config's color_intrinsics_per_camera of that camera, else its color_intrinsics,
+// else `recorded`. Throws InputError naming the recording when the stated ones are for another
+// image size.
 Intrinsics ColorIntrinsicsFor(const DatasetConfig& config, const Intrinsics& recorded,
-                              const std::filesystem::path& recording);
+                              const std::filesystem::path& recording, int camera);
 
 struct DatasetView {
   int camera = 0;

@@ -145,14 +145,44 @@ TEST(DatasetConfig, ColourIntrinsicsAreStatedInlineOrByAFile) {
   // Used in place of a recording's of the same size; another size is an error naming both.
   Intrinsics recorded = *from_json.color_intrinsics;
   recorded.fx = 600;
-  EXPECT_DOUBLE_EQ(ColorIntrinsicsFor(from_json, recorded, "v_0_1.bag").fx, 611);
-  EXPECT_DOUBLE_EQ(ColorIntrinsicsFor(none, recorded, "v_0_1.bag").fx, 600);
+  EXPECT_DOUBLE_EQ(ColorIntrinsicsFor(from_json, recorded, "v_0_1.bag", 0).fx, 611);
+  EXPECT_DOUBLE_EQ(ColorIntrinsicsFor(none, recorded, "v_0_1.bag", 0).fx, 600);
+
+  // Per camera position (a cell of fixed cameras): before color_intrinsics, for that camera only.
+  const DatasetConfig per_camera = ParseDatasetConfig(
+      RigBlock() +
+          "color_intrinsics: camera.json\ncolor_intrinsics_per_camera: {2: handeye.yaml, "
+          "4: " +
+          kIntrinsics + "}\n",
+      dir / "rgbdcal.yaml");
+  EXPECT_DOUBLE_EQ(ColorIntrinsicsFor(per_camera, recorded, "v_2_1.bag", 2).fx, 610.5);
+  EXPECT_DOUBLE_EQ(ColorIntrinsicsFor(per_camera, recorded, "v_4_1.bag", 4).fy, 610.25);
+  EXPECT_DOUBLE_EQ(ColorIntrinsicsFor(per_camera, recorded, "v_1_1.bag", 1).fx, 611);
+  EXPECT_EQ(per_camera.color_intrinsics_per_camera.at(2).file, dir / "handeye.yaml");
+  for (const char* bad : {"color_intrinsics_per_camera: camera.json\n",
+                          "color_intrinsics_per_camera: {first: camera.json}\n",
+                          "color_intrinsics_per_camera: {-1: camera.json}\n"}) {
+    try {
+      ParseDatasetConfig(RigBlock() + bad, dir / "rgbdcal.yaml");
+      ADD_FAILURE() << bad;
+    } catch (const InputError& e) {
+      EXPECT_THAT(e.what(), HasSubstr("'color_intrinsics_per_camera' must map camera positions"));
+    }
+  }
+  EXPECT_THROW(ParseDatasetConfig(RigBlock() + "color_intrinsics_per_camera: {1: nowhere.json}\n",
+                                  dir / "rgbdcal.yaml"),
+               InputError);
+
   recorded.width = 1280;
   recorded.height = 720;
-  EXPECT_THAT([&] { ColorIntrinsicsFor(from_json, recorded, "v_0_1.bag"); },
+  EXPECT_THAT([&] { ColorIntrinsicsFor(from_json, recorded, "v_0_1.bag", 0); },
               ::testing::ThrowsMessage<InputError>(
                   HasSubstr("v_0_1.bag: colour stream is 1280x720, but the color_intrinsics of " +
                             (dir / "camera.json").string() + " are for 848x480")));
+  EXPECT_THAT([&] { ColorIntrinsicsFor(per_camera, recorded, "v_2_1.bag", 2); },
+              ::testing::ThrowsMessage<InputError>(HasSubstr(
+                  "v_2_1.bag: colour stream is 1280x720, but the color_intrinsics_per_camera of " +
+                  (dir / "handeye.yaml").string() + " are for 848x480")));
 
   // Errors name the file and the key.
   const auto error_in = [&](const std::string& value) {

@@ -286,8 +286,8 @@ HandEyeData ReadHandEyeDataset(const fs::path& dir, const HandEyeDatasetOptions&
         view.pose.base_from_tcp =
             *ReadRobotPose(*views[i], index.config, *source, frame.color.stamp.timestamp_ms);
         RgbdGeometry geometry = source->geometry();
-        geometry.color_intrinsics =
-            ColorIntrinsicsFor(index.config, geometry.color_intrinsics, views[i]->recording);
+        geometry.color_intrinsics = ColorIntrinsicsFor(index.config, geometry.color_intrinsics,
+                                                       views[i]->recording, views[i]->camera);
         const Intrinsics& intrinsics = geometry.color_intrinsics;
         const Detection detection = detector.Detect(frame.color, std::nullopt);
         const BoardPose pose = EstimateBoardPosePnp(detection, 0, board, intrinsics, options.pnp);

@@ -95,7 +95,7 @@ ViewData ProcessView(const DatasetView& view, const DatasetConfig& config,
     RgbdGeometry geometry = source->geometry();
     // rgbdcal.yaml's colour intrinsics replace the recording's everywhere: alignment, PnP, lifting.
     geometry.color_intrinsics =
-        ColorIntrinsicsFor(config, geometry.color_intrinsics, view.recording);
+        ColorIntrinsicsFor(config, geometry.color_intrinsics, view.recording, view.camera);
     const size_t count = source->NumFrames();
     if (count == 0) throw InputError(view.recording, "recording has no frames");
     const size_t chosen = options.frame < 0 ? count - 1 : static_cast<size_t>(options.frame);

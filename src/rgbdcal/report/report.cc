@@ -720,7 +720,8 @@ void TimingTables(std::ostream& out, const json& results) {
 
 void ViewerSection(std::ostream& out, bool have_three, const std::string& why) {
   out << "<section id=viewer-section><h2>Fused clouds</h2><p class=note>The first set's views "
-         "placed in the robot base frame by each method (filtered depth). Drag to orbit, wheel "
+         "placed in the robot base frame (without a robot: the world camera's frame) by each "
+         "method (filtered depth). Drag to orbit, wheel "
          "to zoom, right-drag to pan. Cameras are drawn as frusta with their ids.</p>"
          "<div id=viewer-controls class=controls></div><div id=viewer class=viewer>";
   if (!have_three) out << "<p class=warn>3-D viewer unavailable: " << Escape(why) << "</p>";
