@@ -716,7 +716,7 @@ TEST_F(EvaluateSimulated, RobotPosesFromTheRecordingsTfGiveTheSamePoses) {
 // 0's colour frame, the truth's too.
 TEST(EvaluateFixedCameras, PosesAreInTheWorldCamerasFrame) {
   TempDir dir("evaluate_fixed");
-  sim::SimulateOptions simulate = QuietCuboid(3, 1);
+  sim::SimulateOptions simulate = QuietCuboid(5, 1);
   simulate.scenario.fixed_cameras = true;
   sim::SimulateDataset(simulate, dir.path());
   for (const fs::directory_entry& entry : fs::directory_iterator(dir.path())) {
@@ -730,7 +730,7 @@ TEST(EvaluateFixedCameras, PosesAreInTheWorldCamerasFrame) {
             (std::vector<std::string>{"cuboid", "bundle", "bundle-depth", "bundle-sets",
                                       "bundle-sets-depth", "truth"}));
   EXPECT_EQ(result.config["world_camera"], 0);
-  EXPECT_EQ(result.takes, (std::vector<int>{1, 2, 3}));
+  EXPECT_EQ(result.takes, (std::vector<int>{1, 2, 3, 4, 5}));
   EXPECT_TRUE(result.pose_failures.empty()) << result.pose_failures;
   // Camera 0 is the world's origin, exactly, whatever the method.
   for (const SetPose& pose : result.poses) {
@@ -750,7 +750,7 @@ TEST(EvaluateFixedCameras, PosesAreInTheWorldCamerasFrame) {
   }
   for (const char* method :
        {"cuboid", "bundle", "bundle-depth", "bundle-sets", "bundle-sets-depth"}) {
-    ASSERT_EQ(count[method], 15) << method;  // 3 sets, 5 cameras
+    ASSERT_EQ(count[method], 25) << method;  // 5 sets, 5 cameras
     EXPECT_LT(sum_mm[method] / count[method], 3.0) << method;
     EXPECT_LT(sum_deg[method] / count[method], 0.4) << method;
     std::printf("fixed cameras, %-17s mean pose error %.3f mm, %.4f deg\n", method,
@@ -789,17 +789,22 @@ TEST(EvaluateFixedCameras, PosesAreInTheWorldCamerasFrame) {
   };
   EXPECT_GT(pooled("truth").pairs, 3000u);
   EXPECT_LT(pooled("cuboid").rmse_mm, 1.2 * pooled("truth").rmse_mm);
-  // Each fixed camera is its own unit: bundle-depth estimates each one's depth scale (the
-  // simulator's six share one, so each comes out near it).
-  const double true_scale =
-      1 / (1 + json::parse(FileText(dir.path() / "truth.json"))["depth_scale_bias"].get<double>());
-  std::set<int> scaled;
+  // Each fixed camera is its own unit with its own depth-scale bias, and the -depth bundles
+  // estimate each one's in every set.
+  const json biases =
+      json::parse(FileText(dir.path() / "truth.json"))["depth_scale_bias_per_camera"];
+  ASSERT_EQ(biases.size(), 6u);
+  std::set<std::pair<std::string, int>> scaled;
   for (const json& estimate : result.estimates) {
-    if (estimate["method"] != "bundle-depth") continue;
-    scaled.insert(estimate["camera"].get<int>());
-    EXPECT_NEAR(estimate["depth_scale"].get<double>(), true_scale, 1e-3) << estimate;
+    if (!estimate.contains("depth_scale")) continue;
+    const int camera = estimate["camera"];
+    scaled.insert({estimate["method"], camera});
+    const double true_scale = 1 / (1 + biases[std::to_string(camera)].get<double>());
+    // The scale reads 0.03-0.06 % high, as in the robot's cell (bundle-depth's note there); the
+    // cameras' own are 0.2 % apart and more.
+    EXPECT_NEAR(estimate["depth_scale"].get<double>(), true_scale, 8e-4) << estimate;
   }
-  EXPECT_EQ(scaled.size(), 6u);
+  EXPECT_EQ(scaled.size(), 12u);  // bundle-depth and bundle-sets-depth, six cameras each
   EXPECT_LT(pooled("bundle-depth").rmse_mm, pooled("cuboid").rmse_mm);
 
   // tcp and the ICP baselines need a robot.

@@ -92,7 +92,7 @@ void WriteView(const Scenario& scenario, const CameraRays& rays, const ScenarioV
   D415DepthOptions depth_options = options.depth;
   depth_options.enabled = options.noise;
   depth_options.baseline_m = camera.baseline_m;
-  depth_options.depth_scale_bias = options.noise ? camera.depth_scale_bias : 0.0;
+  depth_options.depth_scale_bias = options.noise ? scenario.DepthScaleBias(view.camera) : 0.0;
   if (!options.noise) depth_options.depth_units_m = 0.0001;
 
   const std::string stem = ViewStem(scenario, view);
@@ -308,6 +308,14 @@ std::string TruthJson(const Scenario& scenario, const SimulateOptions& options) 
                .dump(1) +
            "\n";
   }
+  // Fixed cameras: each position's unit's bias (null otherwise: one unit).
+  json per_camera_bias;
+  for (const auto& [camera, bias] : scenario.depth_scale_bias_of_camera) {
+    if (per_camera_bias.is_null()) {
+      per_camera_bias[std::to_string(0)] = options.noise ? scenario.camera.depth_scale_bias : 0.0;
+    }
+    per_camera_bias[std::to_string(camera)] = options.noise ? bias : 0.0;
+  }
   const json truth = {{"scenario", scenario.name},
                       {"cell", options.scenario.cell},
                       {"fixed_cameras", options.scenario.fixed_cameras},
@@ -325,6 +333,7 @@ std::string TruthJson(const Scenario& scenario, const SimulateOptions& options) 
                         {"recorded_color", IntrinsicsToJson(recorded.color_intrinsics)},
                         {"recorded_depth", IntrinsicsToJson(recorded.depth_intrinsics)}}},
                       {"depth_scale_bias", options.noise ? scenario.camera.depth_scale_bias : 0.0},
+                      {"depth_scale_bias_per_camera", per_camera_bias},
                       {"boards", boards},
                       {"views", views}};
   return truth.dump(1) + "\n";

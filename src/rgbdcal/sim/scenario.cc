@@ -599,14 +599,23 @@ Scenario BuildScenario(const ScenarioOptions& options) {
     }
     centre /= static_cast<double>(scenario.rig_nominal.boards.size());
     std::mt19937_64 move_rng(options.seed * 1000003 + 7);
+    std::mt19937_64 unit_rng(options.seed * 1000033 + 11);
+    for (size_t pose = 1; pose < base_from_tcp_nominal.size(); ++pose) {
+      scenario.depth_scale_bias_of_camera[static_cast<int>(pose)] =
+          std::normal_distribution<double>(0.0, options.depth_scale_bias_sigma)(unit_rng);
+    }
     std::uniform_real_distribution<double> unit(-1, 1);
     for (int set = 1; set < sets; ++set) {
+      // One draw per statement (the order of a product's or a constructor's operands is
+      // unspecified: the moves must not depend on the compiler).
+      double draws[6];
+      for (double& draw : draws) draw = unit(move_rng);
       const double deg = options.rig_move_deg, m = options.rig_move_m;
-      const Eigen::Matrix3d turn = (Eigen::AngleAxisd(DegToRad(deg * unit(move_rng)), Z) *
-                                    Eigen::AngleAxisd(DegToRad(deg / 3 * unit(move_rng)), X) *
-                                    Eigen::AngleAxisd(DegToRad(deg / 3 * unit(move_rng)), Y))
+      const Eigen::Matrix3d turn = (Eigen::AngleAxisd(DegToRad(deg * draws[0]), Z) *
+                                    Eigen::AngleAxisd(DegToRad(deg / 3 * draws[1]), X) *
+                                    Eigen::AngleAxisd(DegToRad(deg / 3 * draws[2]), Y))
                                        .toRotationMatrix();
-      const Eigen::Vector3d shift(m * unit(move_rng), m * unit(move_rng), m / 3 * unit(move_rng));
+      const Eigen::Vector3d shift(m * draws[3], m * draws[4], m / 3 * draws[5]);
       // x -> turn (x - centre) + centre + shift: the rig's move in the base frame.
       const Rigid3d rig_move(Eigen::Quaterniond(turn), centre + shift - turn * centre);
       base_from_moved_base[static_cast<size_t>(set)] = rig_move.Inverse();

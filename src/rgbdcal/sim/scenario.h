@@ -22,6 +22,7 @@
 
 #include <array>
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -166,6 +167,13 @@ struct Scenario {
   Rigid3d tcp_from_board_true;
   SimCamera camera;            // the truth: what the renderer uses
   SimCalibration calibration;  // what the recordings carry (with --noise d415)
+  // Fixed cameras: each position is a unit of its own, with its own depth-scale bias (camera 0's
+  // is camera.depth_scale_bias); their geometry and factory calibration are camera's.
+  std::map<int, double> depth_scale_bias_of_camera;
+  double DepthScaleBias(int camera_position) const {
+    const auto own = depth_scale_bias_of_camera.find(camera_position);
+    return own != depth_scale_bias_of_camera.end() ? own->second : camera.depth_scale_bias;
+  }
   Scene scene;
   std::vector<ScenarioView> views;  // camera-major within each take: take 1 cams 0..5, take 2, ...
 };
