@@ -767,19 +767,33 @@ std::string FormatTables(const std::vector<EvaluationResult>& results) {
                     std::sqrt(board_sum_sq[method] / pose_count[method]), ms_per_set);
       out << line;
     }
-    // Estimated depth corrections (bundle-depth), mean over sets.
-    std::map<std::string, std::pair<double, int>> scales;
+    // Estimated depth corrections (bundle-depth), mean over sets: of the one camera carried to
+    // every position (its estimate for the first position), or, without a robot, of each camera.
+    const bool per_camera = result.config.value("world_camera", json()).is_number();
+    std::map<std::string, std::map<int, std::pair<double, int>>> scales;
     for (const json& estimate : result.estimates) {
-      if (!estimate.contains("depth_scale") || estimate["camera"] != result.estimates[0]["camera"])
-        continue;
-      auto& entry = scales[estimate["method"].get<std::string>()];
+      if (!estimate.contains("depth_scale")) continue;
+      const int camera = estimate["camera"];
+      if (!per_camera && camera != result.estimates[0]["camera"]) continue;
+      auto& entry = scales[estimate["method"].get<std::string>()][camera];
       entry.first += estimate["depth_scale"].get<double>();
       ++entry.second;
     }
-    for (const auto& [method, entry] : scales) {
-      std::snprintf(line, sizeof(line), "  depth scale estimated by %-17s mean %.6f over %d sets\n",
-                    method.c_str(), entry.first / entry.second, entry.second);
+    for (const auto& [method, cameras] : scales) {
+      std::snprintf(line, sizeof(line), "  depth scale estimated by %-17s", method.c_str());
       out << line;
+      int sets = 0;
+      for (const auto& [camera, entry] : cameras) {
+        if (per_camera) {
+          std::snprintf(line, sizeof(line), " camera %d %.5f", camera, entry.first / entry.second);
+        } else {
+          std::snprintf(line, sizeof(line), " mean %.6f", entry.first / entry.second);
+        }
+        out << line;
+        sets = std::max(sets, entry.second);
+      }
+      out << (per_camera ? " (means over " : " over ") << sets
+          << (per_camera ? " sets)\n" : " sets\n");
     }
   }
   out << "\nPublished (Esper et al. 2022, paper reference, mean of sets; its MSE column as "

@@ -805,6 +805,9 @@ TEST(EvaluateFixedCameras, PosesAreInTheWorldCamerasFrame) {
     EXPECT_NEAR(estimate["depth_scale"].get<double>(), true_scale, 8e-4) << estimate;
   }
   EXPECT_EQ(scaled.size(), 12u);  // bundle-depth and bundle-sets-depth, six cameras each
+  EXPECT_THAT(FormatTables({result}),
+              HasSubstr("depth scale estimated by bundle-sets-depth camera 0 "));
+  EXPECT_THAT(FormatTables({result}), HasSubstr(" camera 5 "));
   EXPECT_LT(pooled("bundle-depth").rmse_mm, pooled("cuboid").rmse_mm);
 
   // tcp and the ICP baselines need a robot.
