@@ -392,7 +392,13 @@ EvaluationResult EvaluateDataset(const fs::path& dir, const EvaluateOptions& opt
         }
         result.estimates.push_back(estimate);
       }
+      // The world camera (a cell without a robot) is the origin by definition, exactly: its zero
+      // error, predicted or measured, would flatter every method.
+      const auto is_world = [&](int camera) {
+        return config.world_camera && camera == *config.world_camera;
+      };
       for (const auto& [camera, rms_m] : poses[method].predicted_board_rms_m) {
+        if (is_world(camera)) continue;
         result.predictions.push_back(
             {{"set", take}, {"camera", camera}, {"method", method}, {"board_rms_mm", 1e3 * rms_m}});
       }
@@ -423,7 +429,7 @@ EvaluationResult EvaluateDataset(const fs::path& dir, const EvaluateOptions& opt
       if (set_truth) {
         for (const auto& [camera, pose] : poses[method].base_from_cam) {
           const auto exact_pose = set_truth->base_from_cam.find({take, camera});
-          if (exact_pose == set_truth->base_from_cam.end()) continue;
+          if (exact_pose == set_truth->base_from_cam.end() || is_world(camera)) continue;
           const Rigid3d& exact = exact_pose->second;
           const double board_rms_mm =
               BoardRmsMm(pose, exact, set_views.at(camera)->board, config.rig, *set_truth);
@@ -769,7 +775,8 @@ std::string FormatTables(const std::vector<EvaluationResult>& results) {
     }
     // Estimated depth corrections (bundle-depth), mean over sets: of the one camera carried to
     // every position (its estimate for the first position), or, without a robot, of each camera.
-    const bool per_camera = result.config.value("world_camera", json()).is_number();
+    const bool per_camera = result.config.is_object() && result.config.contains("world_camera") &&
+                            result.config["world_camera"].is_number();
     std::map<std::string, std::map<int, std::pair<double, int>>> scales;
     for (const json& estimate : result.estimates) {
       if (!estimate.contains("depth_scale")) continue;

@@ -743,7 +743,8 @@ TEST(EvaluateFixedCameras, PosesAreInTheWorldCamerasFrame) {
   std::map<std::string, double> sum_mm, sum_deg;
   std::map<std::string, int> count;
   for (const PoseError& error : result.pose_errors) {
-    if (error.camera == 0) continue;
+    // Camera 0 is the origin by definition: its zero error is not one.
+    EXPECT_NE(error.camera, 0) << error.method;
     sum_mm[error.method] += error.translation_mm;
     sum_deg[error.method] += error.rotation_deg;
     ++count[error.method];
@@ -757,6 +758,8 @@ TEST(EvaluateFixedCameras, PosesAreInTheWorldCamerasFrame) {
                 sum_mm[method] / count[method], sum_deg[method] / count[method]);
   }
   EXPECT_EQ(sum_mm["truth"], 0);
+  for (const json& prediction : result.predictions)
+    EXPECT_NE(prediction["camera"], 0) << prediction;
   // One bundle over the sets, with the rig moved between them, sees the faces as built: its
   // cameras are several times nearer the truth than one set's rig chain, and the same in every
   // set.
