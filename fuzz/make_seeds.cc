@@ -220,6 +220,12 @@ void DatasetConfigSeeds(const fs::path& dir) {
             "color_intrinsics: {width: 1280, height: 720, fx: 920.5, fy: 920, cx: 640, cy: 360, "
             "model: inverse_brown_conrady, coeffs: [0, 0, 0, 0, 0]}\n"
             "uncertainty: {robot_accuracy_mm: 1}\n");
+  // A cell of fixed cameras: no robot, each camera's own intrinsics.
+  Write(dir / "fixed_cameras.yaml",
+        "rig:\n" + indented +
+            "world_camera: 0\nuncertainty: {rig_build_mm: 0.5}\n"
+            "color_intrinsics_per_camera: {1: {width: 1280, height: 720, fx: 920.5, fy: 920, cx: "
+            "640, cy: 360, model: inverse_brown_conrady, coeffs: [0, 0, 0, 0, 0]}}\n");
 }
 
 void DatasetTruthSeeds(const fs::path& dir) {
