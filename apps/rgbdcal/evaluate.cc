@@ -76,7 +76,8 @@ CommandAction SetupEvaluate(CLI::App& app, const GlobalOptions& globals) {
   app.add_option("-o,--out", state->out, "Output folder for results.json")->required();
   app.add_option("--methods", state->methods,
                  "Comma-separated: tcp, cuboid | double-sided, bundle, bundle-depth, truth "
-                 "(default: all that apply); the ICP baselines on request: icp-p2plane, "
+                 "(default: all that apply); without a robot (world_camera) bundle-sets, "
+                 "bundle-sets-depth and no tcp; the ICP baselines on request: icp-p2plane, "
                  "icp-colored, icp-p2plane-rough, icp-colored-rough, icp-multiway")
       ->check(NameList());
   app.add_option("--reference", state->references,
