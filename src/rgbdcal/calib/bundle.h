@@ -117,7 +117,7 @@ struct BundleDepthCorrection {
 struct BundleSummary {
   bool success = false;
   std::string message;
-  int views = 0;       // views placed
+  int views = 0;       // cameras placed (over several placements, a camera's views are one)
   int residuals = 0;   // scalar residuals
   int iterations = 0;  // over all passes
   int passes = 0;

@@ -162,12 +162,9 @@ TEST(DatasetConfig, ColourIntrinsicsAreStatedInlineOrByAFile) {
   for (const char* bad : {"color_intrinsics_per_camera: camera.json\n",
                           "color_intrinsics_per_camera: {first: camera.json}\n",
                           "color_intrinsics_per_camera: {-1: camera.json}\n"}) {
-    try {
-      ParseDatasetConfig(RigBlock() + bad, dir / "rgbdcal.yaml");
-      ADD_FAILURE() << bad;
-    } catch (const InputError& e) {
-      EXPECT_THAT(e.what(), HasSubstr("'color_intrinsics_per_camera' must map camera positions"));
-    }
+    EXPECT_THAT(ConfigError(RigBlock() + bad),
+                HasSubstr("'color_intrinsics_per_camera' must map camera positions"))
+        << bad;
   }
   EXPECT_THROW(ParseDatasetConfig(RigBlock() + "color_intrinsics_per_camera: {1: nowhere.json}\n",
                                   dir / "rgbdcal.yaml"),

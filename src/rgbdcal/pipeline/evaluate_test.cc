@@ -254,11 +254,7 @@ TEST_F(EvaluateSimulated, MultiwayListsEveryPairOfEverySet) {
 TEST_F(EvaluateSimulated, CorruptSetsAreListedAndTheOthersEvaluated) {
   const fs::path data = Copy("_corrupt");
   const fs::path cut = data / "cuboid_3_1.bag";
-  std::string bytes;
-  {
-    std::ifstream in(cut, std::ios::binary);
-    bytes.assign(std::istreambuf_iterator<char>(in), {});
-  }
+  const std::string bytes = FileText(cut);
   fs::remove(cut);  // a hard link: replace, do not edit
   std::ofstream(cut, std::ios::binary) << bytes.substr(0, bytes.size() / 3);
   const fs::path random = data / "cuboid_0_3.bag";
@@ -410,11 +406,7 @@ TEST_F(EvaluateSimulated, RobotPosesInOtherConventionsGiveTheSamePoses) {
     fs::remove(entry.path());
     std::ofstream(entry.path()) << text;
   }
-  std::string yaml;
-  {
-    std::ifstream in(data / "rgbdcal.yaml");
-    yaml.assign(std::istreambuf_iterator<char>(in), {});
-  }
+  std::string yaml = FileText(data / "rgbdcal.yaml");
   const std::string abb_conventions =
       "conventions: {robot_position_unit: mm, robot_rotation: quaternion_wxyz}";
   ASSERT_NE(yaml.find(abb_conventions), std::string::npos);
@@ -692,11 +684,7 @@ TEST_F(EvaluateSimulated, RobotPosesFromTheRecordingsTfGiveTheSamePoses) {
         << tf.poses[i].method << " set " << tf.poses[i].take << " camera " << tf.poses[i].camera;
   }
 
-  std::string yaml;
-  {
-    std::ifstream in(dir.path() / "rgbdcal.yaml");
-    yaml.assign(std::istreambuf_iterator<char>(in), {});
-  }
+  std::string yaml = FileText(dir.path() / "rgbdcal.yaml");
   const std::string frames = "robot_poses_from_tf: {base_frame: base_link, tcp_frame: tool0}";
   ASSERT_NE(yaml.find(frames), std::string::npos);
   yaml.replace(yaml.find(frames), frames.size(),

@@ -310,11 +310,11 @@ std::string TruthJson(const Scenario& scenario, const SimulateOptions& options) 
   }
   // Fixed cameras: each position's unit's bias (null otherwise: one unit).
   json per_camera_bias;
-  for (const auto& [camera, bias] : scenario.depth_scale_bias_of_camera) {
-    if (per_camera_bias.is_null()) {
-      per_camera_bias[std::to_string(0)] = options.noise ? scenario.camera.depth_scale_bias : 0.0;
+  if (options.scenario.fixed_cameras) {
+    for (const ScenarioView& view : scenario.views) {
+      per_camera_bias[std::to_string(view.camera)] =
+          options.noise ? scenario.DepthScaleBias(view.camera) : 0.0;
     }
-    per_camera_bias[std::to_string(camera)] = options.noise ? bias : 0.0;
   }
   const json truth = {{"scenario", scenario.name},
                       {"cell", options.scenario.cell},
