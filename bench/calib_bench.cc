@@ -132,7 +132,8 @@ BENCHMARK(BM_BundleAdjustSet)
 
 // bundle-sets: one bundle over range(0) placements of the rig before six fixed cameras (the
 // pipeline's options for it: rig refined, no robot, camera 0 held; with the covariance).
-// range(1): 1 = with depth and each camera's scale (bundle-sets-depth).
+// range(1): 1 = with depth and each camera's scale (bundle-sets-depth), 2 = with each camera's
+// colour fx, fy, cx, cy (bundle-sets-intrinsics).
 void BM_BundleFixedCameras(benchmark::State& state) {
   const NoisySet cell(static_cast<int>(state.range(0)));
   BundleOptions options;
@@ -141,6 +142,7 @@ void BM_BundleFixedCameras(benchmark::State& state) {
   options.estimate_tcp_from_cam = false;
   options.use_depth = state.range(1) == 1;
   options.estimate_depth_scale = options.use_depth;
+  options.estimate_intrinsics = state.range(1) == 2;
   size_t residuals = 0;
   for (auto _ : state) {
     const BundleResult result =
@@ -155,6 +157,7 @@ BENCHMARK(BM_BundleFixedCameras)
     ->Args({5, 0})
     ->Args({20, 0})
     ->Args({20, 1})
+    ->Args({20, 2})
     ->Unit(benchmark::kMillisecond);
 
 }  // namespace

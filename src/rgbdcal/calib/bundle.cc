@@ -82,6 +82,41 @@ struct ReprojectionCost {
   const double* inverse_sigma;  // 1 / pixel sigma, px^-1 (changes between passes)
 };
 
+// A corner through an estimated pinhole k = (fx, fy, cx, cy) and the recorded lens, in pixels.
+struct IntrinsicReprojectionCost {
+  template <typename T>
+  bool operator()(const T* qc, const T* tc, const T* qr, const T* tr, const T* qb, const T* tb,
+                  const T* k, T* residual) const {
+    const Eigen::Map<const Eigen::Quaternion<T>> cam_q(qc);
+    const Eigen::Map<const Vec3<T>> cam_t(tc);
+    const Vec3<T> in_base = BoardToBase(qr, tr, qb, tb, point.cast<T>().eval());
+    const Vec3<T> p = cam_q.conjugate() * (in_base - cam_t);
+    if (p.z() <= T(1e-6)) return false;
+    T coeffs[kLensCoefficients];
+    for (int j = 0; j < kLensCoefficients; ++j) coeffs[j] = T(lens->coeffs[static_cast<size_t>(j)]);
+    const Eigen::Matrix<T, 2, 1> d =
+        DistortNormalized(lens->model, coeffs, T(p.x() / p.z()), T(p.y() / p.z()));
+    const T scale = T(*inverse_sigma);
+    residual[0] = scale * (k[0] * d.x() + k[2] - T(pixel.x()));
+    residual[1] = scale * (k[1] * d.y() + k[3] - T(pixel.y()));
+    return true;
+  }
+  Eigen::Vector3d point;  // in the board
+  Eigen::Vector2d pixel;  // observed
+  const Intrinsics* lens;
+  const double* inverse_sigma;
+};
+
+// The estimated pinhole within the factory calibration's sigmas of the recorded one.
+struct IntrinsicsPriorCost {
+  template <typename T>
+  bool operator()(const T* k, T* residual) const {
+    for (int j = 0; j < 4; ++j) residual[j] = (k[j] - T(recorded[j])) * T(inverse_sigma[j]);
+    return true;
+  }
+  Eigen::Vector4d recorded, inverse_sigma;
+};
+
 // A lifted corner against its board's plane z = 0, after the depth correction (scale, offset).
 struct DepthCost {
   template <typename T>
@@ -196,6 +231,8 @@ void BundleOptions::Check() const {
   require(handeye_translation_sigma_m > 0 && handeye_rotation_sigma_deg > 0,
           "hand-eye sigmas must be > 0");
   require(rig_translation_sigma_m > 0 && rig_rotation_sigma_deg > 0, "rig sigmas must be > 0");
+  require(intrinsics_focal_sigma > 0 && intrinsics_center_sigma_px > 0,
+          "intrinsics sigmas must be > 0");
   require(max_iterations > 0, "max_iterations must be > 0");
 }
 
@@ -266,7 +303,7 @@ BundleResult BundleAdjustSet(const std::vector<BundleView>& views, const RigSpec
   std::set<int> units;
   for (const BundleView& view : views) units.insert(view.unit);
   ParameterStorage storage(7 * (1 + placements.size() + rig.boards.size() + cameras.size()) +
-                           2 * units.size());
+                           6 * units.size());
   std::vector<PoseBlock> rig_blocks;
   for (const std::optional<Rigid3d>& pose : base_from_rig) {
     rig_blocks.push_back(storage.Pose(pose.value_or(Rigid3d())));
@@ -283,6 +320,23 @@ BundleResult BundleAdjustSet(const std::vector<BundleView>& views, const RigSpec
     double* depth = storage.Take(2);
     depth[0] = 1.0;
     unit_depth[unit] = depth;
+  }
+  // Per unit (fx, fy, cx, cy), from its views' recorded intrinsics, when estimated.
+  std::map<int, double*> intrinsics_blocks;
+  std::map<int, const Intrinsics*> recorded_intrinsics;
+  if (options.estimate_intrinsics) {
+    for (const BundleView& view : views) {
+      const auto [found, added] = recorded_intrinsics.try_emplace(view.unit, &view.intrinsics);
+      if (!added && *found->second != view.intrinsics) {
+        return fail("the views of camera unit " + std::to_string(view.unit) +
+                    " state different colour intrinsics; one estimate cannot serve them");
+      }
+    }
+    for (const auto& [unit, recorded] : recorded_intrinsics) {
+      double* k = storage.Take(4);
+      k[0] = recorded->fx, k[1] = recorded->fy, k[2] = recorded->cx, k[3] = recorded->cy;
+      intrinsics_blocks[unit] = k;
+    }
   }
 
   // Each camera's start: known, else from its first view with corners on a started placement, else
@@ -363,7 +417,17 @@ BundleResult BundleAdjustSet(const std::vector<BundleView>& views, const RigSpec
     placed[c] = true;
     if (corners) {
       PoseBlock& board = board_blocks[static_cast<size_t>(view.board)];
+      double* const k_block =
+          options.estimate_intrinsics ? intrinsics_blocks.at(view.unit) : nullptr;
       for (size_t k = 0; k < view.pixels.size(); ++k) {
+        if (k_block) {
+          pixel_ids.push_back(problem.AddResidualBlock(
+              new ceres::AutoDiffCostFunction<IntrinsicReprojectionCost, 2, 4, 3, 4, 3, 4, 3, 4>(
+                  new IntrinsicReprojectionCost{view.points_in_board[k], view.pixels[k],
+                                                &view.intrinsics, &inverse_pixel_sigma}),
+              loss, cam.q, cam.p, rig_block.q, rig_block.p, board.q, board.p, k_block));
+          continue;
+        }
         const Eigen::Vector3d ray = view.intrinsics.Deproject(view.pixels[k], 1.0);
         pixel_ids.push_back(problem.AddResidualBlock(
             new ceres::AutoDiffCostFunction<ReprojectionCost, 2, 4, 3, 4, 3, 4, 3>(
@@ -454,6 +518,18 @@ BundleResult BundleAdjustSet(const std::vector<BundleView>& views, const RigSpec
       problem.SetParameterBlockConstant(board.p);
     }
   }
+  for (const auto& [unit, k] : intrinsics_blocks) {
+    if (!problem.HasParameterBlock(k)) continue;
+    const Intrinsics& recorded = *recorded_intrinsics.at(unit);
+    const double center_sigma_px = options.intrinsics_center_sigma_px * recorded.width / 1280.0;
+    problem.AddResidualBlock(
+        new ceres::AutoDiffCostFunction<IntrinsicsPriorCost, 4, 4>(new IntrinsicsPriorCost{
+            Eigen::Vector4d(recorded.fx, recorded.fy, recorded.cx, recorded.cy),
+            Eigen::Vector4d(1 / (options.intrinsics_focal_sigma * recorded.fx),
+                            1 / (options.intrinsics_focal_sigma * recorded.fy), 1 / center_sigma_px,
+                            1 / center_sigma_px)}),
+        nullptr, k);
+  }
   for (auto& [unit, depth] : depth_blocks) {
     if (options.estimate_depth_scale && options.estimate_depth_offset) continue;
     if (options.estimate_depth_scale) {
@@ -521,6 +597,20 @@ BundleResult BundleAdjustSet(const std::vector<BundleView>& views, const RigSpec
     pose.corners = corners_used[c];
     pose.depth_points = depth_used[c];
   }
+  for (const auto& [unit, k] : intrinsics_blocks) {
+    if (!problem.HasParameterBlock(k)) continue;
+    BundleIntrinsics& estimate = result.intrinsics[unit];
+    estimate.intrinsics = *recorded_intrinsics.at(unit);
+    estimate.intrinsics.fx = k[0], estimate.intrinsics.fy = k[1];
+    estimate.intrinsics.cx = k[2], estimate.intrinsics.cy = k[3];
+  }
+  for (size_t i = 0; i < views.size(); ++i) {
+    const auto found = result.intrinsics.find(views[i].unit);
+    if (found != result.intrinsics.end() && placed[camera_of[i]] && has_corners(views[i]) &&
+        base_from_rig[placement_of[i]]) {
+      found->second.corners += static_cast<int>(views[i].pixels.size());
+    }
+  }
   for (const auto& [unit, depth] : depth_blocks) {
     BundleDepthCorrection& correction = result.depth_corrections[unit];
     correction.scale = depth[0];
@@ -554,6 +644,9 @@ BundleResult BundleAdjustSet(const std::vector<BundleView>& views, const RigSpec
     for (const auto& [unit, depth] : depth_blocks) {
       if (depth_free) blocks.push_back({depth, depth});
     }
+    for (const auto& [unit, k] : intrinsics_blocks) {
+      if (problem.HasParameterBlock(k)) blocks.push_back({k, k});
+    }
     if (covariance.Compute(blocks, &problem)) {
       summary.covariance_ok = true;
       for (size_t c = 0; c < cameras.size(); ++c) {
@@ -574,6 +667,13 @@ BundleResult BundleAdjustSet(const std::vector<BundleView>& views, const RigSpec
         pose.covariance.topRightCorner<3, 3>() = 2 * cross;
         pose.covariance.bottomLeftCorner<3, 3>() = 2 * cross.transpose();
         pose.covariance.bottomRightCorner<3, 3>() = translation;
+      }
+      for (const auto& [unit, k] : intrinsics_blocks) {
+        if (!problem.HasParameterBlock(k)) continue;
+        Eigen::Matrix4d c;
+        covariance.GetCovarianceBlock(k, k, c.data());
+        result.intrinsics.at(unit).covariance = c;
+        result.intrinsics.at(unit).std_px = c.diagonal().cwiseMax(0).cwiseSqrt();
       }
       for (auto& [unit, depth] : depth_blocks) {
         if (!depth_free) continue;

@@ -7,8 +7,9 @@
 // Unknowns: base_from_cam of every camera and base_from_rig of every placement of the rig (it
 // stands still during a set: one placement per set, several when fixed cameras see it moved);
 // optionally tcp_from_cam (one hand-eye for all views), the rig_from_board of every board but the
-// first (the first board fixes the rig frame), and a depth correction per camera unit,
-//   z_true = scale * z_measured + offset   (applied along the pixel's ray).
+// first (the first board fixes the rig frame), a depth correction per camera unit,
+//   z_true = scale * z_measured + offset   (applied along the pixel's ray),
+// and the colour camera's pinhole part (fx, fy, cx, cy) per unit, the lens held as recorded.
 // Observations:
 //  - reprojection: every ChArUco corner of the view's board, in pixels (undistorted once with the
 //    view's lens model and compared in normalised coordinates scaled by fx, fy), robust loss;
@@ -17,7 +18,12 @@
 //  - TCP chain (optional): base_from_cam_i = base_from_tcp_i * E_i * tcp_from_cam with E_i a
 //    robot pose error of the stated per-axis sigmas (the arm's absolute accuracy, repeating per
 //    pose), and tcp_from_cam = nominal * F with F of the hand-eye calibration's sigmas;
-//  - rig (when refined): rig_from_board = nominal * G_b, G_b of the build tolerance's sigmas.
+//  - rig (when refined): rig_from_board = nominal * G_b, G_b of the build tolerance's sigmas;
+//  - intrinsics (when estimated): the recorded ones, within the factory calibration's stated
+//    sigmas. The corners then reproject through the estimated pinhole and the recorded lens. The
+//    lifted corners stay as lifted: depth aligned to colour through the recorded intrinsics holds,
+//    at a pixel, the depth where the recorded intrinsics' ray meets the surface, so the point
+//    lifted along that ray lies on the board whichever intrinsics are right.
 // Without the TCP chain nothing ties the set to the base frame but a view whose pose is known
 // (BundleView::fixed_base_from_cam); without one either, base_from_rig is held at its initial
 // value (the caller's, e.g. the rig chain anchored by one robot pose).
@@ -85,6 +91,13 @@ struct BundleOptions {
   double rig_translation_sigma_m = 0.0006;  // per axis (a hand-built rig's tolerance)
   double rig_rotation_sigma_deg = 0.12;
 
+  // Each unit's colour fx, fy, cx, cy. A board seen from one direction cannot tell a focal length
+  // from a distance: this needs a unit's views to see its board from several, e.g. the rig moved
+  // between sets in front of fixed cameras. Views of one unit must state the same intrinsics.
+  bool estimate_intrinsics = false;
+  double intrinsics_focal_sigma = 0.005;  // relative, per focal length (a factory calibration's)
+  double intrinsics_center_sigma_px = 2;  // per axis, px at 1280 px width (scaled with it)
+
   bool estimate_noise = true;  // re-solve with the pixel / depth noise estimated from residuals
   int max_iterations = 50;
   bool compute_covariance = true;
@@ -114,6 +127,13 @@ struct BundleDepthCorrection {
   int points = 0;
 };
 
+struct BundleIntrinsics {
+  Intrinsics intrinsics;                                 // estimated (the lens as recorded)
+  Eigen::Vector4d std_px = Eigen::Vector4d::Zero();      // fx, fy, cx, cy; zero without covariance
+  Eigen::Matrix4d covariance = Eigen::Matrix4d::Zero();  // of fx, fy, cx, cy, px^2
+  int corners = 0;
+};
+
 struct BundleSummary {
   bool success = false;
   std::string message;
@@ -134,6 +154,7 @@ struct BundleResult {
   std::map<int, BundleCameraPose> cameras;                 // camera -> pose
   std::map<int, std::string> failures;                     // camera -> why it has no pose
   std::map<int, BundleDepthCorrection> depth_corrections;  // unit -> correction
+  std::map<int, BundleIntrinsics> intrinsics;              // unit -> (estimate_intrinsics)
   Rigid3d base_from_rig;                                   // of the first placement
   std::map<int, Rigid3d> placements;                       // placement -> its base_from_rig
   Rigid3d tcp_from_cam;

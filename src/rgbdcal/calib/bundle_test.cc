@@ -154,6 +154,143 @@ TEST(Bundle, FixedCamerasOverSeveralPlacementsFindTheRigAsBuilt) {
   EXPECT_GT(TranslationDistance(alone.cameras.at(4).base_from_cam, cell.base_from_cam[4]), 1e-4);
 }
 
+// Fixed cameras whose recorded colour intrinsics are off (each its own unit, by its own error):
+// the rig moved between placements shows each camera's board from several directions, and the
+// bundle finds each camera's fx, fy, cx, cy with its pose, from exact corners through a lens that
+// is held as recorded; with depth too.
+std::vector<BundleView> FixedCameraViews(const Cell& cell, int num_placements,
+                                         const std::vector<Intrinsics>& recorded,
+                                         std::mt19937_64& rng, std::vector<Rigid3d>* placements) {
+  std::vector<BundleView> views;
+  for (int placement = 0; placement < num_placements; ++placement) {
+    Cell moved = cell;
+    moved.base_from_rig = cell.base_from_rig * Perturbation(0.02, 5, rng);
+    placements->push_back(moved.base_from_rig);
+    for (BundleView& view : moved.Views()) {
+      view.placement = placement;
+      view.unit = view.camera;
+      view.base_from_tcp.reset();
+      if (view.camera == 0) view.fixed_base_from_cam = cell.base_from_cam[0];
+      // Lifted as the camera would: depth aligned through the recorded intrinsics holds, at the
+      // corner's pixel, the depth where the recorded ray meets the board (times the depth error).
+      const Intrinsics& own = recorded[static_cast<size_t>(view.camera)];
+      const BoardSpec& board = cell.rig_true.boards[static_cast<size_t>(view.board)];
+      const Rigid3d cam_from_board =
+          cell.base_from_cam[static_cast<size_t>(view.camera)].Inverse() * moved.base_from_rig *
+          board.rig_from_board;
+      const Eigen::Vector3d normal = cam_from_board.rotation * Eigen::Vector3d::UnitZ();
+      for (Eigen::Vector3d& point : view.depth_points) {
+        const Eigen::Vector3d ray = own.Deproject(cell.intrinsics.Project(point), 1.0);
+        const Eigen::Vector3d on_board =
+            ray * (normal.dot(cam_from_board.translation) / normal.dot(ray));
+        const double z_measured = (on_board.z() - cell.depth_offset_true) / cell.depth_scale_true;
+        point = on_board * (z_measured / on_board.z());
+      }
+      view.intrinsics = own;
+      views.push_back(view);
+    }
+  }
+  return views;
+}
+
+std::vector<Intrinsics> OffByFactoryErrors(const Intrinsics& exact, std::mt19937_64& rng) {
+  std::normal_distribution<double> normal(0, 1);
+  std::vector<Intrinsics> recorded(6, exact);
+  for (Intrinsics& own : recorded) {
+    own.fx *= 1 + 0.005 * normal(rng);
+    own.fy *= 1 + 0.005 * normal(rng);
+    own.cx += 2 * normal(rng);
+    own.cy += 2 * normal(rng);
+  }
+  return recorded;
+}
+
+void ExpectIntrinsicsNear(const BundleResult& result, const Intrinsics& exact, int first_camera,
+                          double tolerance_px) {
+  for (int camera = first_camera; camera < 6; ++camera) {
+    ASSERT_TRUE(result.intrinsics.count(camera)) << "camera " << camera;
+    const BundleIntrinsics& estimate = result.intrinsics.at(camera);
+    EXPECT_NEAR(estimate.intrinsics.fx, exact.fx, tolerance_px) << "camera " << camera;
+    EXPECT_NEAR(estimate.intrinsics.fy, exact.fy, tolerance_px) << "camera " << camera;
+    EXPECT_NEAR(estimate.intrinsics.cx, exact.cx, tolerance_px) << "camera " << camera;
+    EXPECT_NEAR(estimate.intrinsics.cy, exact.cy, tolerance_px) << "camera " << camera;
+    EXPECT_EQ(estimate.intrinsics.coeffs, exact.coeffs);  // the lens, held
+    EXPECT_GT(estimate.std_px.minCoeff(), 0);
+  }
+}
+
+TEST(Bundle, FixedCamerasOverSeveralPlacementsFindEachCamerasIntrinsics) {
+  Cell cell;
+  cell.intrinsics.coeffs = {0.05, -0.1, 0.001, -0.0005, 0, 0, 0, 0};
+  std::mt19937_64 rng(21);
+  const std::vector<Intrinsics> recorded = OffByFactoryErrors(cell.intrinsics, rng);
+  std::vector<Rigid3d> placements;
+  const std::vector<BundleView> views = FixedCameraViews(cell, 6, recorded, rng, &placements);
+  BundleOptions options;
+  options.use_tcp_priors = false;
+  options.estimate_tcp_from_cam = false;
+  options.estimate_intrinsics = true;
+  const BundleResult result =
+      BundleAdjustSet(views, cell.rig_nominal, std::nullopt, std::nullopt, options);
+  ExpectPosesNear(result, cell, 1e-6);
+  // Camera 0 is held: its intrinsics are seen only through its own views' corners, but those
+  // suffice (its pose is known).
+  ExpectIntrinsicsNear(result, cell.intrinsics, 0, 1e-4);
+  EXPECT_EQ(result.intrinsics.at(2).corners, 6 * 104);
+  for (int placement = 0; placement < 6; ++placement) {
+    EXPECT_THAT(result.placements.at(placement),
+                Rigid3dNear(placements[static_cast<size_t>(placement)], 1e-6, 1e-6));
+  }
+  // The recorded intrinsics held, the same corners misplace the cameras by millimetres.
+  options.estimate_intrinsics = false;
+  const BundleResult held =
+      BundleAdjustSet(views, cell.rig_nominal, std::nullopt, std::nullopt, options);
+  ASSERT_TRUE(held.summary.success);
+  EXPECT_TRUE(held.intrinsics.empty());
+  double worst_m = 0;
+  for (int camera = 1; camera < 6; ++camera) {
+    worst_m =
+        std::max(worst_m, TranslationDistance(held.cameras.at(camera).base_from_cam,
+                                              cell.base_from_cam[static_cast<size_t>(camera)]));
+  }
+  EXPECT_GT(worst_m, 1e-3);
+}
+
+TEST(Bundle, IntrinsicsWithDepthAndItsScale) {
+  Cell cell;
+  cell.depth_scale_true = 1 / 1.003;
+  std::mt19937_64 rng(22);
+  const std::vector<Intrinsics> recorded = OffByFactoryErrors(cell.intrinsics, rng);
+  std::vector<Rigid3d> placements;
+  const std::vector<BundleView> views = FixedCameraViews(cell, 5, recorded, rng, &placements);
+  BundleOptions options;
+  options.use_tcp_priors = false;
+  options.estimate_tcp_from_cam = false;
+  options.estimate_intrinsics = true;
+  options.use_depth = true;
+  options.estimate_depth_scale = true;
+  const BundleResult result =
+      BundleAdjustSet(views, cell.rig_nominal, std::nullopt, std::nullopt, options);
+  ExpectPosesNear(result, cell, 1e-6);
+  ExpectIntrinsicsNear(result, cell.intrinsics, 0, 1e-4);
+  for (int camera = 0; camera < 6; ++camera) {
+    EXPECT_NEAR(result.depth_corrections.at(camera).scale, cell.depth_scale_true, 1e-6);
+  }
+  EXPECT_LT(result.summary.depth_rms_m, 1e-6);
+}
+
+TEST(Bundle, OneEstimateCannotServeViewsOfDifferentIntrinsics) {
+  const Cell cell;
+  std::vector<BundleView> views = cell.Views();
+  views[4].intrinsics.fx += 1;  // every view is unit 0
+  BundleOptions options;
+  options.estimate_intrinsics = true;
+  const BundleResult result =
+      BundleAdjustSet(views, cell.rig_nominal, cell.tcp_from_cam, std::nullopt, options);
+  EXPECT_FALSE(result.summary.success);
+  EXPECT_THAT(result.summary.message, ::testing::HasSubstr("state different colour intrinsics"));
+}
+
 TEST(Bundle, DepthScaleAndOffsetRecovered) {
   Cell cell;
   cell.depth_scale_true = 1 / 1.004;  // the camera reads 0.4 % long
