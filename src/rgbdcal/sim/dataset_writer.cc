@@ -25,9 +25,11 @@ using nlohmann::json;
 
 namespace {
 
-// With --noise none the recordings carry the exact geometry.
-SimCalibration RecordedCalibration(const Scenario& scenario, const SimulateOptions& options) {
-  if (options.noise) return scenario.calibration;
+// With --noise none the recordings carry the exact geometry; else camera position `camera`'s
+// unit's factory calibration.
+SimCalibration RecordedCalibration(const Scenario& scenario, const SimulateOptions& options,
+                                   int camera = 0) {
+  if (options.noise) return scenario.CalibrationOf(camera);
   return {scenario.camera.depth_intrinsics, scenario.camera.color_intrinsics,
           scenario.camera.color_from_depth};
 }
@@ -97,7 +99,7 @@ void WriteView(const Scenario& scenario, const CameraRays& rays, const ScenarioV
 
   const std::string stem = ViewStem(scenario, view);
   // The recording carries the unit's factory calibration, not the renderer's exact geometry.
-  const SimCalibration recorded = RecordedCalibration(scenario, options);
+  const SimCalibration recorded = RecordedCalibration(scenario, options, view.camera);
   FastRandom rng(ViewSeed(options.scenario.seed, view));
   constexpr uint64_t kFramePeriodNs = 33333333;  // 30 fps
   auto frame_time_ns = [](int k) { return 1000 + static_cast<uint64_t>(k) * kFramePeriodNs; };
@@ -308,12 +310,15 @@ std::string TruthJson(const Scenario& scenario, const SimulateOptions& options) 
                .dump(1) +
            "\n";
   }
-  // Fixed cameras: each position's unit's bias (null otherwise: one unit).
-  json per_camera_bias;
+  // Fixed cameras: each position's unit's bias and recorded colour intrinsics (null otherwise:
+  // one unit).
+  json per_camera_bias, per_camera_color;
   if (options.scenario.fixed_cameras) {
     for (const ScenarioView& view : scenario.views) {
-      per_camera_bias[std::to_string(view.camera)] =
-          options.noise ? scenario.DepthScaleBias(view.camera) : 0.0;
+      const std::string camera = std::to_string(view.camera);
+      per_camera_bias[camera] = options.noise ? scenario.DepthScaleBias(view.camera) : 0.0;
+      per_camera_color[camera] =
+          IntrinsicsToJson(RecordedCalibration(scenario, options, view.camera).color_intrinsics);
     }
   }
   const json truth = {{"scenario", scenario.name},
@@ -334,6 +339,7 @@ std::string TruthJson(const Scenario& scenario, const SimulateOptions& options) 
                         {"recorded_depth", IntrinsicsToJson(recorded.depth_intrinsics)}}},
                       {"depth_scale_bias", options.noise ? scenario.camera.depth_scale_bias : 0.0},
                       {"depth_scale_bias_per_camera", per_camera_bias},
+                      {"recorded_color_intrinsics_per_camera", per_camera_color},
                       {"boards", boards},
                       {"views", views}};
   return truth.dump(1) + "\n";

@@ -350,9 +350,9 @@ Scenario BuildScenario(const ScenarioOptions& options) {
     intrinsics->model = lens->model;
     intrinsics->coeffs = lens->coeffs;
   }
-  {
-    // A stream of its own, so the other draws of a seed stay what they were without it.
-    std::mt19937_64 calibration_rng(options.seed * 0x9E3779B97F4A7C15ull + 29);
+  // A unit's factory calibration: the true geometry off by the calibration sigmas.
+  const auto draw_calibration = [&](std::mt19937_64& calibration_rng) {
+    SimCalibration drawn;
     std::normal_distribution<double> normal(0.0, 1.0);
     auto perturb = [&](const Intrinsics& exact) {
       const double scale = exact.width / 1280.0;  // the sigma is in pixels at 1280 px width
@@ -366,22 +366,26 @@ Scenario BuildScenario(const ScenarioOptions& options) {
     const Intrinsics depth = perturb(scenario.camera.depth_intrinsics);
     const Intrinsics color = perturb(scenario.camera.color_intrinsics);
     const std::string& streams = options.calibration_streams;
-    scenario.calibration.depth_intrinsics =
-        streams == "color" ? scenario.camera.depth_intrinsics : depth;
-    scenario.calibration.color_intrinsics =
-        streams == "depth" ? scenario.camera.color_intrinsics : color;
+    drawn.depth_intrinsics = streams == "color" ? scenario.camera.depth_intrinsics : depth;
+    drawn.color_intrinsics = streams == "depth" ? scenario.camera.color_intrinsics : color;
     if (!options.color_lens.recorded) {
-      scenario.calibration.color_intrinsics.model = d415_color_model;
-      scenario.calibration.color_intrinsics.coeffs = {};
+      drawn.color_intrinsics.model = d415_color_model;
+      drawn.color_intrinsics.coeffs = {};
     }
     if (!options.depth_lens.recorded) {
-      scenario.calibration.depth_intrinsics.model = d415_depth_model;
-      scenario.calibration.depth_intrinsics.coeffs = {};
+      drawn.depth_intrinsics.model = d415_depth_model;
+      drawn.depth_intrinsics.coeffs = {};
     }
-    scenario.calibration.color_from_depth =
+    drawn.color_from_depth =
         scenario.camera.color_from_depth *
         RandomPerturbation(options.calibration_extrinsics_sigma_m,
                            options.calibration_extrinsics_sigma_deg, calibration_rng);
+    return drawn;
+  };
+  {
+    // A stream of its own, so the other draws of a seed stay what they were without it.
+    std::mt19937_64 calibration_rng(options.seed * 0x9E3779B97F4A7C15ull + 29);
+    scenario.calibration = draw_calibration(calibration_rng);
   }
   scenario.tcp_from_cam_true = PaperTcpFromCam();
   scenario.tcp_from_cam_estimate =
@@ -600,9 +604,12 @@ Scenario BuildScenario(const ScenarioOptions& options) {
     centre /= static_cast<double>(scenario.rig_nominal.boards.size());
     std::mt19937_64 move_rng(options.seed * 1000003 + 7);
     std::mt19937_64 unit_rng(options.seed * 1000033 + 11);
+    std::mt19937_64 unit_calibration_rng(options.seed * 1000037 + 13);
     for (size_t pose = 1; pose < base_from_tcp_nominal.size(); ++pose) {
       scenario.depth_scale_bias_of_camera[static_cast<int>(pose)] =
           std::normal_distribution<double>(0.0, options.depth_scale_bias_sigma)(unit_rng);
+      scenario.calibration_of_camera[static_cast<int>(pose)] =
+          draw_calibration(unit_calibration_rng);
     }
     std::uniform_real_distribution<double> unit(-1, 1);
     for (int set = 1; set < sets; ++set) {

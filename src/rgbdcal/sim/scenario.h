@@ -167,12 +167,18 @@ struct Scenario {
   Rigid3d tcp_from_board_true;
   SimCamera camera;            // the truth: what the renderer uses
   SimCalibration calibration;  // what the recordings carry (with --noise d415)
-  // Fixed cameras: each position is a unit of its own, with its own depth-scale bias (camera 0's
-  // is camera.depth_scale_bias); their geometry and factory calibration are camera's.
+  // Fixed cameras: each position is a unit of its own, with its own depth-scale bias and factory
+  // calibration (camera 0's are camera.depth_scale_bias and calibration); their true geometry is
+  // camera's.
   std::map<int, double> depth_scale_bias_of_camera;
+  std::map<int, SimCalibration> calibration_of_camera;
   double DepthScaleBias(int camera_position) const {
     const auto own = depth_scale_bias_of_camera.find(camera_position);
     return own != depth_scale_bias_of_camera.end() ? own->second : camera.depth_scale_bias;
+  }
+  const SimCalibration& CalibrationOf(int camera_position) const {
+    const auto own = calibration_of_camera.find(camera_position);
+    return own != calibration_of_camera.end() ? own->second : calibration;
   }
   Scene scene;
   std::vector<ScenarioView> views;  // camera-major within each take: take 1 cams 0..5, take 2, ...
