@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <set>
 #include <tuple>
 
 #include "rgbdcal/geometry/rigid3_matchers.h"
@@ -314,6 +315,35 @@ TEST(Scenario, CalibrationErrorsLandOnTheStreamsNamed) {
   EXPECT_EQ(pinhole(depth.calibration.color_intrinsics), exact_color);
   options.calibration_streams = "infrared";
   EXPECT_THROW(options.Check(), InputError);
+}
+
+// Fixed cameras are six units: each its own factory calibration (camera 0 the cell's, so that a
+// robot cell's draws stay what they were), on the streams named; the true geometry is shared.
+TEST(Scenario, FixedCamerasEachHaveTheirOwnFactoryCalibration) {
+  ScenarioOptions options = Options("paper-cuboid");
+  options.calibration_focal_sigma = 0.005;
+  options.calibration_center_sigma_px = 2;
+  options.calibration_streams = "color";
+  const Scenario robot = BuildScenario(options);
+  EXPECT_TRUE(robot.calibration_of_camera.empty());
+  options.fixed_cameras = true;
+  const Scenario fixed = BuildScenario(options);
+  const auto pinhole = [](const Intrinsics& k) { return Eigen::Vector4d(k.fx, k.fy, k.cx, k.cy); };
+  EXPECT_EQ(pinhole(fixed.CalibrationOf(0).color_intrinsics),
+            pinhole(robot.calibration.color_intrinsics));
+  ASSERT_EQ(fixed.calibration_of_camera.size(), 5u);
+  std::set<double> focal_lengths;
+  for (int camera = 0; camera < 6; ++camera) {
+    const SimCalibration& own = fixed.CalibrationOf(camera);
+    focal_lengths.insert(own.color_intrinsics.fx);
+    EXPECT_GT((pinhole(own.color_intrinsics) - pinhole(fixed.camera.color_intrinsics))
+                  .cwiseAbs()
+                  .maxCoeff(),
+              0.01)
+        << camera;
+    EXPECT_EQ(pinhole(own.depth_intrinsics), pinhole(fixed.camera.depth_intrinsics)) << camera;
+  }
+  EXPECT_EQ(focal_lengths.size(), 6u);
 }
 
 // The colour lens is the true camera's; the recordings state it only when told (a D415's colour
