@@ -61,6 +61,26 @@ void WriteResults(const std::vector<EvaluationResult>& results, const std::strin
               "it.\n";
     WriteFileAtomically(file, header.str() + RigToYaml(*result.rig_as_built));
   }
+  // The colour intrinsics a method estimated, one file per camera, as color_intrinsics_per_camera
+  // reads them; an earlier run's of the same dataset go first (they would pass for this run's).
+  const std::filesystem::path intrinsics_dir = std::filesystem::path(out) / "intrinsics";
+  for (const EvaluationResult& result : results) {
+    std::error_code ec;
+    if (std::filesystem::is_directory(intrinsics_dir, ec)) {
+      const std::string earlier = result.dataset + "_bundle-sets-intrinsics_cam";
+      for (const auto& entry : std::filesystem::directory_iterator(intrinsics_dir, ec)) {
+        if (entry.path().filename().string().rfind(earlier, 0) == 0) {
+          RemoveEarlierOutput(entry.path());
+        }
+      }
+    }
+    for (const nlohmann::json& estimate : result.color_intrinsics) {
+      const std::filesystem::path file =
+          std::filesystem::path(out) / estimate["file"].get<std::string>();
+      EnsureWritableDirectory(file.parent_path());
+      WriteFileAtomically(file, estimate["estimated"].dump(1) + "\n");
+    }
+  }
   WriteFileAtomically(std::filesystem::path(out) / "results.json",
                       ResultsJson(results).dump(1) + "\n");
 }
@@ -77,7 +97,9 @@ CommandAction SetupEvaluate(CLI::App& app, const GlobalOptions& globals) {
   app.add_option("--methods", state->methods,
                  "Comma-separated: tcp, cuboid | double-sided, bundle, bundle-depth, truth "
                  "(default: all that apply); without a robot (world_camera) bundle-sets, "
-                 "bundle-sets-depth and no tcp; the ICP baselines on request: icp-p2plane, "
+                 "bundle-sets-depth, bundle-sets-intrinsics (each camera's colour intrinsics "
+                 "estimated too, written to OUT/intrinsics/) and no tcp; the ICP baselines on "
+                 "request: icp-p2plane, "
                  "icp-colored, icp-p2plane-rough, icp-colored-rough, icp-multiway")
       ->check(NameList());
   app.add_option("--reference", state->references,

@@ -19,10 +19,12 @@ CommandAction SetupFuse(CLI::App& app, const GlobalOptions& globals) {
   };
   auto state = std::make_shared<State>();
   app.add_option("DIR", state->dataset, "Dataset folder (rgbdcal.yaml + recordings)")->required();
-  app.add_option("--method", state->options.method,
-                 "tcp, cuboid | double-sided, bundle, bundle-depth, truth, icp-p2plane, "
-                 "icp-colored, icp-p2plane-rough, icp-colored-rough, icp-multiway; without a "
-                 "robot (world_camera) bundle-sets, bundle-sets-depth and no tcp or icp")
+  app.add_option(
+         "--method", state->options.method,
+         "tcp, cuboid | double-sided, bundle, bundle-depth, truth, icp-p2plane, "
+         "icp-colored, icp-p2plane-rough, icp-colored-rough, icp-multiway; without a "
+         "robot (world_camera) bundle-sets, bundle-sets-depth, bundle-sets-intrinsics and no "
+         "tcp or icp")
       ->required();
   app.add_option("--set", state->options.set, "Take number to fuse (default: the first set)")
       ->check(AtLeast(1));

@@ -12,6 +12,7 @@
 
 #include "rgbdcal/calib/icp.h"
 #include "rgbdcal/geometry/rigid3.h"
+#include "rgbdcal/sensor/intrinsics.h"
 #include "rgbdcal/target/rig.h"
 
 namespace rgbdcal {
@@ -43,6 +44,15 @@ struct PoseStd {
   Eigen::Vector3d translation_mm = Eigen::Vector3d::Zero();
 };
 
+// A camera's colour intrinsics as a method estimated them (the lens held as recorded), beside the
+// ones it started from (the recording's, or rgbdcal.yaml's).
+struct EstimatedColorIntrinsics {
+  Intrinsics estimated;
+  Intrinsics recorded;
+  Eigen::Vector4d std_px = Eigen::Vector4d::Zero();  // fx, fy, cx, cy
+  Eigen::Matrix4d covariance = Eigen::Matrix4d::Zero();
+};
+
 struct PoseMethodResult {
   std::map<int, Rigid3d> base_from_cam;  // camera -> pose
   std::map<int, std::string> failures;   // camera -> why it has no pose
@@ -57,6 +67,9 @@ struct PoseMethodResult {
   std::vector<IcpPair> icp_pairs;  // icp-multiway: its pairwise registrations
   // Methods that refine the rig (bundle): rig_from_board of every rig board as estimated.
   std::vector<Rigid3d> rig_from_board;
+  // Methods that estimate them (bundle-sets-intrinsics): camera -> its colour intrinsics. The
+  // corners of its views are still lifted with the recorded ones.
+  std::map<int, EstimatedColorIntrinsics> color_intrinsics;
   double time_ms = 0;   // the method's run time for the set
   std::string message;  // the method's own summary (e.g. the solver's report), if any
 };

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <limits>
 #include <nlohmann/json.hpp>
@@ -76,39 +77,48 @@ int JsonIndex(const nlohmann::json& value, const fs::path& file, const std::stri
 }
 
 // `uncertainty: {robot_accuracy_mm, robot_accuracy_deg, rig_build_mm, rig_build_deg, handeye_mm,
-// handeye_deg}`: each a sigma above 0 (a zero would make its prior a constraint) and at most
-// 100 mm or 10 deg.
+// handeye_deg, color_focal_pct, color_center_px}`: each a sigma above 0 (a zero would make its
+// prior a constraint) and at most 100 mm, 10 deg, 10 % or 100 px.
 ErrorBudget ParseErrorBudget(const YAML::Node& node, const fs::path& file) {
   static const char* kKeys =
       "robot_accuracy_mm, robot_accuracy_deg, rig_build_mm, rig_build_deg, handeye_mm, "
-      "handeye_deg";
+      "handeye_deg, color_focal_pct, color_center_px";
   if (!node.IsMap()) {
     throw InputError(file, std::string("'uncertainty' must be a mapping (") + kKeys + ")");
   }
   ErrorBudget budget;
-  const std::map<std::string, std::pair<std::optional<double>*, double>> fields = {
-      {"robot_accuracy_mm", {&budget.robot_accuracy_m, 1e-3}},
-      {"robot_accuracy_deg", {&budget.robot_accuracy_deg, 1.0}},
-      {"rig_build_mm", {&budget.rig_build_m, 1e-3}},
-      {"rig_build_deg", {&budget.rig_build_deg, 1.0}},
-      {"handeye_mm", {&budget.handeye_m, 1e-3}},
-      {"handeye_deg", {&budget.handeye_deg, 1.0}}};
+  struct Field {
+    std::optional<double>* value;
+    double factor;  // to the budget's unit
+    double limit;   // in the key's unit
+    const char* unit;
+  };
+  const std::map<std::string, Field> fields = {
+      {"robot_accuracy_mm", {&budget.robot_accuracy_m, 1e-3, 100, "mm"}},
+      {"robot_accuracy_deg", {&budget.robot_accuracy_deg, 1.0, 10, "deg"}},
+      {"rig_build_mm", {&budget.rig_build_m, 1e-3, 100, "mm"}},
+      {"rig_build_deg", {&budget.rig_build_deg, 1.0, 10, "deg"}},
+      {"handeye_mm", {&budget.handeye_m, 1e-3, 100, "mm"}},
+      {"handeye_deg", {&budget.handeye_deg, 1.0, 10, "deg"}},
+      {"color_focal_pct", {&budget.color_focal, 1e-2, 10, "%"}},
+      {"color_center_px", {&budget.color_center_px, 1.0, 100, "px"}}};
   for (const auto& entry : node) {
     const std::string key = entry.first.IsScalar() ? entry.first.Scalar() : "";
     const auto field = fields.find(key);
     if (field == fields.end()) {
       throw InputError(file, "unknown key 'uncertainty." + key + "' (" + kKeys + ")");
     }
-    const bool degrees = key.size() > 4 && key.compare(key.size() - 4, 4, "_deg") == 0;
-    const double limit = degrees ? 10.0 : 100.0;
+    const Field& f = field->second;
     double value = 0;
     // !(0 < value <= limit) rejects NaN too.
     if (!entry.second.IsScalar() || !YAML::convert<double>::decode(entry.second, value) ||
-        !(value > 0 && value <= limit)) {
-      throw InputError(file, "'uncertainty." + key + "' must be a number above 0 and at most " +
-                                 (degrees ? "10 (deg)" : "100 (mm)"));
+        !(value > 0 && value <= f.limit)) {
+      char limit[48];
+      std::snprintf(limit, sizeof(limit), "%g (%s)", f.limit, f.unit);
+      throw InputError(file,
+                       "'uncertainty." + key + "' must be a number above 0 and at most " + limit);
     }
-    *field->second.first = value * field->second.second;
+    *f.value = value * f.factor;
   }
   return budget;
 }
@@ -364,8 +374,9 @@ DatasetConfig ParseConfigRoot(const YAML::Node& root, const fs::path& file) {
     if (config.uncertainty.robot_accuracy_m || config.uncertainty.robot_accuracy_deg ||
         config.uncertainty.handeye_m || config.uncertainty.handeye_deg) {
       throw InputError(file,
-                       "'world_camera' (a cell without a robot) leaves only the rig's "
-                       "uncertainty (rig_build_mm, rig_build_deg) to state");
+                       "'world_camera' (a cell without a robot) leaves only the rig's and the "
+                       "colour cameras' uncertainty (rig_build_mm, rig_build_deg, color_focal_pct, "
+                       "color_center_px) to state");
     }
     config.world_camera = camera;
   }
@@ -518,6 +529,10 @@ DatasetTruth ParseDatasetTruth(std::string_view text, const fs::path& file) {
       truth.base_from_cam[{JsonIndex(view.at("take"), file, "views[].take"),
                            JsonIndex(view.at("camera"), file, "views[].camera")}] =
           RigidFromJson(view.at("base_from_cam"), file, "views[].base_from_cam");
+    }
+    if (root.contains("intrinsics") && root["intrinsics"].contains("color")) {
+      truth.color_intrinsics =
+          IntrinsicsFromJson(root["intrinsics"]["color"], file, "intrinsics.color");
     }
     for (const auto& [name, board] : root.at("boards").items()) {
       if (board.contains("rig_from_board")) {

@@ -13,7 +13,8 @@
 //   tcp_from_cam: handeye.yaml         # or: the output of `rgbdcal handeye --out`, relative path
 //   configuration: eye_in_hand         # hand-eye datasets: eye_in_hand (default) or eye_to_hand
 //   uncertainty: {robot_accuracy_mm: 0.15, robot_accuracy_deg: 0.015, rig_build_mm: 0.6,
-//                 rig_build_deg: 0.12, handeye_mm: 0.4, handeye_deg: 0.03}   # optional, each key
+//                 rig_build_deg: 0.12, handeye_mm: 0.4, handeye_deg: 0.03,
+//                 color_focal_pct: 0.5, color_center_px: 2}   # optional, each key
 //   color_intrinsics: handeye.yaml     # optional: the colour camera's intrinsics in place of the
 //                                      # recordings' (`rgbdcal handeye --refine --intrinsics`), a
 //                                      # JSON file as `detect --intrinsics` reads, or inline
@@ -47,6 +48,9 @@ struct ErrorBudget {
   std::optional<double> robot_accuracy_m, robot_accuracy_deg;
   std::optional<double> rig_build_m, rig_build_deg;
   std::optional<double> handeye_m, handeye_deg;
+  // The colour cameras' factory calibration (bundle-sets-intrinsics' prior): focal length,
+  // relative (color_focal_pct / 100); principal point, px at 1280 px width.
+  std::optional<double> color_focal, color_center_px;
 };
 
 struct DatasetConfig {
@@ -151,6 +155,8 @@ struct DatasetTruth {
   std::map<std::string, std::map<int, Eigen::Vector3d>> corners_in_base;
   // Per board name: the board's pose in the rig as built (when truth.json states it).
   std::map<std::string, Rigid3d> rig_from_board;
+  // The colour camera's true intrinsics (truth.json's intrinsics.color, when it states them).
+  std::optional<Intrinsics> color_intrinsics;
 };
 // Throws InputError naming truth.json if it is malformed.
 std::optional<DatasetTruth> ReadDatasetTruth(const std::filesystem::path& dataset_dir);

@@ -103,6 +103,12 @@ TEST(DatasetConfig, UncertaintyStatesTheErrorBudgetKeyByKey) {
   }
   EXPECT_THAT(ConfigError(RigBlock() + "uncertainty: {handeye_deg: 11}\n"),
               HasSubstr("'uncertainty.handeye_deg' must be a number above 0 and at most 10 (deg)"));
+  EXPECT_THAT(
+      ConfigError(RigBlock() + "uncertainty: {color_focal_pct: 12}\n"),
+      HasSubstr("'uncertainty.color_focal_pct' must be a number above 0 and at most 10 (%)"));
+  EXPECT_THAT(ConfigError(RigBlock() + "uncertainty: {color_center_px: 0}\n"),
+              HasSubstr("'uncertainty.color_center_px' must be a number above 0 and at most 100 "
+                        "(px)"));
   EXPECT_THAT(ConfigError(RigBlock() + "uncertainty: {robot_accuracy_deg: 0.1}\n"),
               ::testing::IsEmpty());
 }
@@ -285,7 +291,12 @@ TEST(DatasetConfig, AWorldCameraCellHasNoRobot) {
   EXPECT_THAT(ConfigError(RigBlock() + "world_camera: 0\nconventions: {robot_position_unit: m}\n"),
               HasSubstr("and 'conventions' exclude each other"));
   EXPECT_THAT(ConfigError(RigBlock() + "world_camera: 0\nuncertainty: {robot_accuracy_mm: 1}\n"),
-              HasSubstr("leaves only the rig's uncertainty"));
+              HasSubstr("leaves only the rig's and the colour cameras' uncertainty"));
+  const DatasetConfig colour = ParseDatasetConfig(
+      RigBlock() + "world_camera: 0\nuncertainty: {color_focal_pct: 0.2, color_center_px: 1.5}\n",
+      "data/rgbdcal.yaml");
+  EXPECT_DOUBLE_EQ(*colour.uncertainty.color_focal, 0.002);
+  EXPECT_DOUBLE_EQ(*colour.uncertainty.color_center_px, 1.5);
 }
 
 // The message of the InputError that parsing `json` as truth.json throws ("" if none).

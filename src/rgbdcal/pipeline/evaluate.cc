@@ -1,5 +1,6 @@
 #include "rgbdcal/pipeline/evaluate.h"
 
+#include <Eigen/Cholesky>
 #include <Eigen/Core>
 #include <chrono>
 #include <cmath>
@@ -171,6 +172,73 @@ void EstimateRigAsBuilt(const std::vector<std::string>& methods,
                                {"sets", per_board.front().size()},
                                {"file", "rigs/" + result->dataset + ".yaml"},
                                {"boards", boards}};
+}
+
+// Below this chance the recorded colour intrinsics are taken to be off (about 5.9 standard
+// deviations of one normal variable).
+constexpr double kUnlikelyIntrinsics = 1e-6;
+
+// What a method estimated of the cameras' colour intrinsics (EvaluationResult::color_intrinsics),
+// and a warning for each camera whose recorded ones it finds off.
+void AddColorIntrinsicsEstimates(const std::string& method,
+                                 const std::map<int, EstimatedColorIntrinsics>& estimates,
+                                 const std::optional<DatasetTruth>& truth,
+                                 EvaluationResult* result) {
+  const auto pinhole = [](const Intrinsics& k) { return Eigen::Vector4d(k.fx, k.fy, k.cx, k.cy); };
+  const auto named = [](const Eigen::Vector4d& v) {
+    return json{{"fx", v[0]}, {"fy", v[1]}, {"cx", v[2]}, {"cy", v[3]}};
+  };
+  for (const auto& [camera, estimate] : estimates) {
+    // How far the recorded ones are from the estimate in its covariance (fx and fy move together:
+    // a distance and a focal length trade), and how likely so far or farther by chance: the
+    // chi-square distribution's tail with 4 degrees of freedom, exp(-d2/2) (1 + d2/2).
+    const Eigen::Vector4d change = pinhole(estimate.recorded) - pinhole(estimate.estimated);
+    const Eigen::LDLT<Eigen::Matrix4d> ldlt(estimate.covariance);
+    json distance = nullptr, p_value = nullptr;
+    if (estimate.covariance.allFinite() && ldlt.info() == Eigen::Success && ldlt.isPositive() &&
+        estimate.std_px.minCoeff() > 0) {
+      const double d2 = change.dot(ldlt.solve(change));
+      if (std::isfinite(d2) && d2 >= 0) {
+        distance = std::sqrt(d2);
+        p_value = std::exp(-d2 / 2) * (1 + d2 / 2);
+      }
+    }
+    json entry = {{"method", method},
+                  {"camera", camera},
+                  {"recorded", IntrinsicsToJson(estimate.recorded)},
+                  {"estimated", IntrinsicsToJson(estimate.estimated)},
+                  {"std_px", named(estimate.std_px)},
+                  {"mahalanobis", distance},
+                  {"p_value", p_value},
+                  {"file", "intrinsics/" + result->dataset + "_" + method + "_cam" +
+                               std::to_string(camera) + ".json"}};
+    // Worth a warning when the recorded ones are both unlikely (on simulated cells with exact
+    // intrinsics, 20 sets: Mahalanobis 2.4-4.1; with a 0.2 % / 1 px factory error: 24-240) and
+    // off by a material amount. (Not each by 4 of its deviations: fx and fy are correlated, and a
+    // difference between them is far better determined than either.)
+    const std::string material = MaterialPinholeDifferences(estimate.estimated, estimate.recorded);
+    if (p_value.is_number() && p_value.get<double>() < kUnlikelyIntrinsics && !material.empty()) {
+      char text[64];
+      std::snprintf(text, sizeof(text), "Mahalanobis %.1f, p %.1e", distance.get<double>(),
+                    p_value.get<double>());
+      result->warnings.push_back(
+          "camera " + std::to_string(camera) +
+          "'s colour intrinsics are not what its corners over the sets show (" + text + "; " +
+          material + "): " + method +
+          " estimated them; to lift and place every method's corners "
+          "with them, name " +
+          entry["file"].get<std::string>() +
+          " (in the output folder) under color_intrinsics_per_camera in rgbdcal.yaml and "
+          "evaluate again");
+    }
+    if (truth && truth->color_intrinsics &&
+        truth->color_intrinsics->width == estimate.estimated.width) {
+      const Eigen::Vector4d exact = pinhole(*truth->color_intrinsics);
+      entry["truth_error_px"] = named(pinhole(estimate.estimated) - exact);
+      entry["recorded_truth_error_px"] = named(pinhole(estimate.recorded) - exact);
+    }
+    result->color_intrinsics.push_back(entry);
+  }
 }
 
 }  // namespace
@@ -368,8 +436,11 @@ EvaluationResult EvaluateDataset(const fs::path& dir, const EvaluateOptions& opt
   for (const std::string& method : methods) {
     if (!internal::NeedsFixedCameras(method)) continue;
     const std::vector<PoseMethodResult> all_sets =
-        internal::EstimateFixedCameraPoses(method == "bundle-sets-depth", complete_sets, config);
+        internal::EstimateFixedCameraPoses(method, complete_sets, config);
     for (size_t k = 0; k < complete_sets.size(); ++k) set_poses[k][method] = all_sets[k];
+    if (!all_sets.empty()) {
+      AddColorIntrinsicsEstimates(method, all_sets.front().color_intrinsics, truth, &result);
+    }
   }
   for (size_t k = 0; k < complete_sets.size(); ++k) {
     const int take = result.takes[k];
@@ -666,6 +737,7 @@ json ResultsJson(const std::vector<EvaluationResult>& results) {
                         {"icp_pairs", result.icp_pairs},
                         {"pose_failures", result.pose_failures},
                         {"rig_as_built", result.rig_as_built_json},
+                        {"color_intrinsics", result.color_intrinsics},
                         {"warnings", result.warnings},
                         {"inputs", result.inputs},
                         {"views", result.views},
@@ -728,7 +800,7 @@ std::string FormatTables(const std::vector<EvaluationResult>& results) {
         if (!header) {
           out << "  filters " << (std::string(filters) == "on" ? "on (paper preset)" : "off")
               << "\n";
-          std::snprintf(line, sizeof(line), "    %-17s %-6s %-13s %9s %9s %9s %9s %8s\n", "method",
+          std::snprintf(line, sizeof(line), "    %-22s %-6s %-13s %9s %9s %9s %9s %8s\n", "method",
                         "ref", "aggregation", "MAE mm", "MSE mm2", "RMSE mm", "P95 mm", "points");
           out << line;
           header = true;
@@ -737,11 +809,11 @@ std::string FormatTables(const std::vector<EvaluationResult>& results) {
              {std::pair<const char*, ErrorStats>{"pooled", entry.pooled},
               {"mean-of-sets", entry.mean_of_sets}}) {
           if (stats.pairs == 0) {
-            std::snprintf(line, sizeof(line), "    %-17s %-6s %-13s %9s %9s %9s %9s %8d\n",
+            std::snprintf(line, sizeof(line), "    %-22s %-6s %-13s %9s %9s %9s %9s %8d\n",
                           entry.method.c_str(), entry.reference.c_str(), aggregation, "-", "-", "-",
                           "-", 0);
           } else {
-            std::snprintf(line, sizeof(line), "    %-17s %-6s %-13s %9.3f %9.3f %9.3f %9.3f %8zu\n",
+            std::snprintf(line, sizeof(line), "    %-22s %-6s %-13s %9.3f %9.3f %9.3f %9.3f %8zu\n",
                           entry.method.c_str(), entry.reference.c_str(), aggregation, stats.mae_mm,
                           stats.mse_mm2, stats.rmse_mm, stats.p95_mm, stats.pairs);
           }
@@ -766,7 +838,7 @@ std::string FormatTables(const std::vector<EvaluationResult>& results) {
                                     ? time->second / static_cast<double>(result.takes.size())
                                     : 0;
       std::snprintf(line, sizeof(line),
-                    "  pose error vs truth, %-17s mean %.4f deg, %.3f mm; at the corners %.3f mm "
+                    "  pose error vs truth, %-22s mean %.4f deg, %.3f mm; at the corners %.3f mm "
                     "RMS; %8.1f ms per set\n",
                     method.c_str(), sums.first / pose_count[method],
                     sums.second / pose_count[method],
@@ -787,7 +859,7 @@ std::string FormatTables(const std::vector<EvaluationResult>& results) {
       ++entry.second;
     }
     for (const auto& [method, cameras] : scales) {
-      std::snprintf(line, sizeof(line), "  depth scale estimated by %-17s", method.c_str());
+      std::snprintf(line, sizeof(line), "  depth scale estimated by %-22s", method.c_str());
       out << line;
       int sets = 0;
       for (const auto& [camera, entry] : cameras) {
@@ -801,6 +873,42 @@ std::string FormatTables(const std::vector<EvaluationResult>& results) {
       }
       out << (per_camera ? " (means over " : " over ") << sets
           << (per_camera ? " sets)\n" : " sets\n");
+    }
+    // Estimated colour intrinsics (bundle-sets-intrinsics), per camera.
+    std::string intrinsics_method;
+    for (const json& entry : result.color_intrinsics) {
+      const std::string method = entry["method"];
+      if (method != intrinsics_method) {
+        out << "  colour intrinsics estimated by " << method
+            << " (px; recorded -> estimated +- std)\n";
+        intrinsics_method = method;
+      }
+      std::snprintf(line, sizeof(line), "    camera %d", entry["camera"].get<int>());
+      out << line;
+      for (const char* key : {"fx", "fy", "cx", "cy"}) {
+        std::snprintf(line, sizeof(line), "  %s %.2f -> %.2f +- %.2f", key,
+                      entry["recorded"][key].get<double>(), entry["estimated"][key].get<double>(),
+                      entry["std_px"][key].get<double>());
+        out << line;
+      }
+      if (entry["mahalanobis"].is_number()) {
+        std::snprintf(line, sizeof(line), "; the recorded at Mahalanobis %.1f (p %.2g)",
+                      entry["mahalanobis"].get<double>(), entry["p_value"].get<double>());
+        out << line;
+      }
+      if (entry.contains("truth_error_px")) {
+        double recorded_px = 0, estimated_px = 0;
+        for (const char* key : {"fx", "fy", "cx", "cy"}) {
+          recorded_px =
+              std::max(recorded_px, std::abs(entry["recorded_truth_error_px"][key].get<double>()));
+          estimated_px =
+              std::max(estimated_px, std::abs(entry["truth_error_px"][key].get<double>()));
+        }
+        std::snprintf(line, sizeof(line), "; off the truth by up to %.2f (recorded %.2f)",
+                      estimated_px, recorded_px);
+        out << line;
+      }
+      out << "\n";
     }
   }
   out << "\nPublished (Esper et al. 2022, paper reference, mean of sets; its MSE column as "

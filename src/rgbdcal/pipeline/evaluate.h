@@ -126,6 +126,13 @@ struct EvaluationResult {
   // the rig.
   std::optional<RigSpec> rig_as_built;
   nlohmann::json rig_as_built_json;
+  // The colour intrinsics a method estimated (bundle-sets-intrinsics), per camera: {method,
+  // camera, recorded, estimated (each {width, height, fx, fy, cx, cy, model, coeffs}), std_px
+  // {fx, fy, cx, cy}, mahalanobis (the recorded fx, fy, cx, cy's distance from the estimate in its
+  // covariance) and p_value (the chance of one as far or farther, were the recorded right), file
+  // (where evaluate writes the estimate, relative to its output folder), and, when truth.json
+  // states them, truth_error_px and recorded_truth_error_px {fx, fy, cx, cy}}.
+  nlohmann::json color_intrinsics = nlohmann::json::array();
 };
 
 // Throws InputError for a missing or malformed dataset (no rgbdcal.yaml, no recordings).

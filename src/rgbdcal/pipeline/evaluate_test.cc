@@ -31,6 +31,7 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 using rgbdcal::testing::TempDir;
 using ::testing::HasSubstr;
+using ::testing::Not;
 
 std::string FileText(const fs::path& file) {
   std::ifstream in(file, std::ios::binary);
@@ -99,12 +100,14 @@ TEST(Methods, ApplicableOnesFollowTheRig) {
                "icp-p2plane-rough", "icp-colored-rough", "icp-multiway", "truth"}));
   // Without a robot: none that needs one, and the bundle over the sets of fixed cameras.
   EXPECT_EQ(internal::ApplicableMethods(cuboid, true, true, false),
-            (V{"cuboid", "bundle", "bundle-depth", "bundle-sets", "bundle-sets-depth", "truth"}));
+            (V{"cuboid", "bundle", "bundle-depth", "bundle-sets", "bundle-sets-depth",
+               "bundle-sets-intrinsics", "truth"}));
   // Every known method but the other rig's chain, once.
   V all = internal::ApplicableMethods(double_sided, true, true);
   all.push_back("cuboid");
   all.push_back("bundle-sets");
   all.push_back("bundle-sets-depth");
+  all.push_back("bundle-sets-intrinsics");
   std::sort(all.begin(), all.end());
   V known = internal::KnownMethods();
   std::sort(known.begin(), known.end());
@@ -345,8 +348,8 @@ TEST_F(EvaluateSimulated, AMethodThatPlacedNothingHasNoStatistics) {
   const std::string tables = FormatTables({result});
   EXPECT_THAT(tables, HasSubstr("cuboid placed no pose for 18 view(s) (anchor camera has no robot "
                                 "pose)"));
-  EXPECT_THAT(tables, HasSubstr("    cuboid            truth  pooled                -         -    "
-                                "     -         -        0\n"));
+  EXPECT_THAT(tables, HasSubstr("    cuboid                 truth  pooled                -         "
+                                "-         -         -        0\n"));
   fs::remove_all(data);
 }
 
@@ -354,7 +357,7 @@ TEST_F(EvaluateSimulated, AMethodThatPlacedNothingHasNoStatistics) {
 // each set.
 TEST_F(EvaluateSimulated, TheBundleOverTheSetsNeedsFixedCameras) {
   EvaluateOptions options = Options(2, "off");
-  for (const char* method : {"bundle-sets", "bundle-sets-depth"}) {
+  for (const char* method : {"bundle-sets", "bundle-sets-depth", "bundle-sets-intrinsics"}) {
     options.methods = {method};
     try {
       EvaluateDataset(dir_->path(), options);
@@ -716,7 +719,7 @@ TEST(EvaluateFixedCameras, PosesAreInTheWorldCamerasFrame) {
   const EvaluationResult result = EvaluateDataset(dir.path(), options);
   EXPECT_EQ(result.config["methods"],
             (std::vector<std::string>{"cuboid", "bundle", "bundle-depth", "bundle-sets",
-                                      "bundle-sets-depth", "truth"}));
+                                      "bundle-sets-depth", "bundle-sets-intrinsics", "truth"}));
   EXPECT_EQ(result.config["world_camera"], 0);
   EXPECT_EQ(result.takes, (std::vector<int>{1, 2, 3, 4, 5}));
   EXPECT_TRUE(result.pose_failures.empty()) << result.pose_failures;
@@ -797,9 +800,15 @@ TEST(EvaluateFixedCameras, PosesAreInTheWorldCamerasFrame) {
   }
   EXPECT_EQ(scaled.size(), 12u);  // bundle-depth and bundle-sets-depth, six cameras each
   EXPECT_THAT(FormatTables({result}),
-              HasSubstr("depth scale estimated by bundle-sets-depth camera 0 "));
+              HasSubstr("depth scale estimated by bundle-sets-depth      camera 0 "));
   EXPECT_THAT(FormatTables({result}), HasSubstr(" camera 5 "));
   EXPECT_LT(pooled("bundle-depth").rmse_mm, pooled("cuboid").rmse_mm);
+  // Exact colour intrinsics: bundle-sets-intrinsics estimates each camera's, and finds no reason
+  // to say the recorded ones are off.
+  EXPECT_EQ(result.color_intrinsics.size(), 6u);
+  for (const std::string& warning : result.warnings) {
+    EXPECT_THAT(warning, Not(HasSubstr("colour intrinsics are not"))) << warning;
+  }
 
   // tcp and the ICP baselines need a robot.
   options.methods = {"tcp"};
@@ -822,6 +831,127 @@ TEST(EvaluateFixedCameras, PosesAreInTheWorldCamerasFrame) {
   } catch (const InputError& e) {
     EXPECT_THAT(e.what(), HasSubstr("world_camera 7 has no recording in any set"));
   }
+}
+
+// Mean pose error (mm) and RMS error at the board's corners (mm) per method, and the RMS expected
+// at the corners without the truth.
+struct MethodErrors {
+  double translation_mm = 0, board_rms_mm = 0, expected_board_rms_mm = 0;
+  int views = 0;
+};
+std::map<std::string, MethodErrors> ErrorsByMethod(const EvaluationResult& result) {
+  std::map<std::string, MethodErrors> errors;
+  for (const PoseError& error : result.pose_errors) {
+    MethodErrors& e = errors[error.method];
+    e.translation_mm += error.translation_mm;
+    e.board_rms_mm += error.board_rms_mm * error.board_rms_mm;
+    ++e.views;
+  }
+  for (auto& [method, e] : errors) {
+    e.translation_mm /= e.views;
+    e.board_rms_mm = std::sqrt(e.board_rms_mm / e.views);
+  }
+  for (const json& accuracy : result.accuracy) {
+    errors[accuracy["method"]].expected_board_rms_mm = accuracy["predicted_board_rms_mm"];
+  }
+  return errors;
+}
+
+// Fixed cameras whose colour factory calibrations are each off: bundle-sets-intrinsics finds each
+// camera's fx, fy, cx, cy from its corners over the moved rig, nearer the truth than the recorded
+// ones; its cameras are nearer the truth than bundle-sets', and its expected error says what it
+// has, where bundle-sets' does not. The estimates, named in rgbdcal.yaml, then place the rig chain
+// better too.
+TEST(EvaluateFixedCameras, EachCamerasColourIntrinsicsFromTheMovedRig) {
+  TempDir dir("evaluate_fixed_intrinsics");
+  sim::SimulateOptions simulate = QuietCuboid(6, 1);
+  simulate.scenario.fixed_cameras = true;
+  simulate.scenario.rig_move_deg = 20;
+  simulate.scenario.rig_move_m = 0.06;
+  simulate.scenario.calibration_focal_sigma = 0.003;
+  simulate.scenario.calibration_center_sigma_px = 1.5;
+  simulate.scenario.calibration_streams = "color";
+  sim::SimulateDataset(simulate, dir.path());
+  const json truth = json::parse(FileText(dir.path() / "truth.json"));
+  const json& exact = truth["intrinsics"]["color"];
+  EvaluateOptions options;
+  options.filters = "on";
+  options.references = {"truth"};
+  options.progress.enabled = false;
+  options.methods = {"cuboid", "bundle-sets", "bundle-sets-intrinsics", "truth"};
+  const EvaluationResult result = EvaluateDataset(dir.path(), options);
+  ASSERT_EQ(result.color_intrinsics.size(), 6u) << result.color_intrinsics;
+  // Each camera its own error (the simulator's truth.json); the estimates nearer the truth.
+  double recorded_off_px = 0, estimated_off_px = 0;
+  int warned = 0;
+  for (const json& estimate : result.color_intrinsics) {
+    const int camera = estimate["camera"];
+    EXPECT_EQ(estimate["method"], "bundle-sets-intrinsics");
+    EXPECT_EQ(estimate["recorded"],
+              truth["recorded_color_intrinsics_per_camera"][std::to_string(camera)]);
+    for (const char* key : {"fx", "fy", "cx", "cy"}) {
+      const double recorded_px = estimate["recorded"][key].get<double>() - exact[key].get<double>();
+      const double estimated_px =
+          estimate["estimated"][key].get<double>() - exact[key].get<double>();
+      EXPECT_NEAR(estimate["truth_error_px"][key].get<double>(), estimated_px, 1e-9);
+      recorded_off_px += recorded_px * recorded_px;
+      estimated_off_px += estimated_px * estimated_px;
+      // Within 4 of its standard deviations, or a pixel (the estimate's own bias, measured on
+      // 20-set cells: up to 0.6 px at 4 deviations).
+      EXPECT_LT(std::abs(estimated_px), std::max(1.0, 4 * estimate["std_px"][key].get<double>()))
+          << camera << " " << key;
+    }
+    EXPECT_EQ(estimate["estimated"]["coeffs"], estimate["recorded"]["coeffs"]);
+    for (const std::string& warning : result.warnings) {
+      if (warning.rfind("camera " + std::to_string(camera) + "'s colour intrinsics are not", 0) ==
+          0) {
+        ++warned;
+        EXPECT_THAT(warning, HasSubstr(estimate["file"].get<std::string>()));
+        EXPECT_LT(estimate["p_value"].get<double>(), 1e-6);
+      }
+    }
+  }
+  EXPECT_LT(std::sqrt(estimated_off_px), 0.3 * std::sqrt(recorded_off_px));
+  std::printf("off intrinsics: %d of 6 cameras warned of\n", warned);
+  EXPECT_GE(warned, 5) << ::testing::PrintToString(result.warnings);
+  EXPECT_THAT(FormatTables({result}),
+              HasSubstr("colour intrinsics estimated by bundle-sets-intrinsics"));
+
+  std::map<std::string, MethodErrors> errors = ErrorsByMethod(result);
+  for (const auto& [method, e] : errors) {
+    std::printf(
+        "off intrinsics, %-22s mean pose error %.3f mm, at the corners %.3f mm (expected "
+        "%.3f)\n",
+        method.c_str(), e.translation_mm, e.board_rms_mm, e.expected_board_rms_mm);
+  }
+  EXPECT_LT(errors["bundle-sets-intrinsics"].translation_mm,
+            0.5 * errors["bundle-sets"].translation_mm);
+  EXPECT_LT(errors["bundle-sets-intrinsics"].board_rms_mm,
+            0.5 * errors["bundle-sets"].board_rms_mm);
+  // Honest within a factor of two, where holding the recorded intrinsics expects a tenth of what
+  // it has.
+  EXPECT_GT(errors["bundle-sets-intrinsics"].expected_board_rms_mm,
+            0.5 * errors["bundle-sets-intrinsics"].board_rms_mm);
+  EXPECT_LT(errors["bundle-sets-intrinsics"].expected_board_rms_mm,
+            2 * errors["bundle-sets-intrinsics"].board_rms_mm);
+  EXPECT_LT(errors["bundle-sets"].expected_board_rms_mm, 0.1 * errors["bundle-sets"].board_rms_mm);
+
+  // Named per camera, the estimates lift and place every method's corners.
+  std::ofstream yaml(dir.path() / "rgbdcal.yaml", std::ios::app);
+  yaml << "color_intrinsics_per_camera:\n";
+  for (const json& estimate : result.color_intrinsics) {
+    const std::string file = "camera" + std::to_string(estimate["camera"].get<int>()) + ".json";
+    std::ofstream(dir.path() / file) << estimate["estimated"].dump();
+    yaml << "  " << estimate["camera"] << ": " << file << "\n";
+  }
+  yaml.close();
+  options.methods = {"cuboid", "truth"};
+  const EvaluationResult named = EvaluateDataset(dir.path(), options);
+  std::map<std::string, MethodErrors> named_errors = ErrorsByMethod(named);
+  std::printf("named intrinsics, cuboid mean pose error %.3f mm, at the corners %.3f mm\n",
+              named_errors["cuboid"].translation_mm, named_errors["cuboid"].board_rms_mm);
+  EXPECT_LT(named_errors["cuboid"].translation_mm, 0.5 * errors["cuboid"].translation_mm);
+  EXPECT_LT(named_errors["cuboid"].board_rms_mm, 0.7 * errors["cuboid"].board_rms_mm);
 }
 
 TEST(RecordingWarnings, EachTextIsSaidOnceWithItsViews) {

@@ -196,8 +196,7 @@ std::vector<FuseResult> FuseDataset(const fs::path& dir, const FuseOptions& opti
       if (take == set->take) chosen = sets.size();
       sets.push_back(&views_of_set);
     }
-    all_poses[method] =
-        internal::EstimateFixedCameraPoses(method == "bundle-sets-depth", sets, config)[chosen];
+    all_poses[method] = internal::EstimateFixedCameraPoses(method, sets, config)[chosen];
   }
 
   std::vector<FuseResult> results;

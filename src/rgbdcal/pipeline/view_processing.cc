@@ -296,11 +296,20 @@ std::vector<ViewData> ProcessViews(const std::vector<const DatasetView*>& views,
 }
 
 const std::vector<std::string>& KnownMethods() {
-  static const std::vector<std::string> kMethods = {
-      "tcp",         "cuboid",       "double-sided",      "truth",
-      "bundle",      "bundle-depth", "bundle-sets",       "bundle-sets-depth",
-      "icp-p2plane", "icp-colored",  "icp-p2plane-rough", "icp-colored-rough",
-      "icp-multiway"};
+  static const std::vector<std::string> kMethods = {"tcp",
+                                                    "cuboid",
+                                                    "double-sided",
+                                                    "truth",
+                                                    "bundle",
+                                                    "bundle-depth",
+                                                    "bundle-sets",
+                                                    "bundle-sets-depth",
+                                                    "bundle-sets-intrinsics",
+                                                    "icp-p2plane",
+                                                    "icp-colored",
+                                                    "icp-p2plane-rough",
+                                                    "icp-colored-rough",
+                                                    "icp-multiway"};
   return kMethods;
 }
 
@@ -701,9 +710,10 @@ std::map<std::string, PoseMethodResult> EstimateSetPoses(
 }
 
 std::vector<PoseMethodResult> EstimateFixedCameraPoses(
-    bool with_depth, const std::vector<const std::map<int, const ViewData*>*>& sets,
+    const std::string& method, const std::vector<const std::map<int, const ViewData*>*>& sets,
     const DatasetConfig& config) {
   const auto start = Clock::now();
+  const bool with_depth = method == "bundle-sets-depth";
   std::vector<BundleView> views;
   for (size_t k = 0; k < sets.size(); ++k) {
     for (const auto& [camera, view] : *sets[k]) {
@@ -711,8 +721,25 @@ std::vector<PoseMethodResult> EstimateFixedCameraPoses(
       views.back().placement = static_cast<int>(k);
     }
   }
-  const BundleResult bundle = BundleAdjustSet(views, config.rig, std::nullopt, std::nullopt,
-                                              BundleOptionsFor(config, with_depth));
+  BundleOptions options = BundleOptionsFor(config, with_depth);
+  if (method == "bundle-sets-intrinsics") {
+    options.estimate_intrinsics = true;
+    options.intrinsics_focal_sigma =
+        config.uncertainty.color_focal.value_or(options.intrinsics_focal_sigma);
+    options.intrinsics_center_sigma_px =
+        config.uncertainty.color_center_px.value_or(options.intrinsics_center_sigma_px);
+  }
+  const BundleResult bundle =
+      BundleAdjustSet(views, config.rig, std::nullopt, std::nullopt, options);
+  std::map<int, EstimatedColorIntrinsics> intrinsics;
+  for (const auto& [unit, estimate] : bundle.intrinsics) {
+    // In a cell of fixed cameras each camera is its own unit (DepthUnitOf).
+    for (const BundleView& view : views) {
+      if (view.unit != unit) continue;
+      intrinsics[view.camera] = {estimate.intrinsics, view.intrinsics, estimate.std_px,
+                                 estimate.covariance};
+    }
+  }
   std::vector<PoseMethodResult> results(sets.size());
   const double ms_per_set = MsSince(start) / static_cast<double>(std::max<size_t>(1, sets.size()));
   for (size_t k = 0; k < sets.size(); ++k) {
@@ -720,6 +747,7 @@ std::vector<PoseMethodResult> EstimateFixedCameraPoses(
     result.message = bundle.summary.message;
     result.time_ms = ms_per_set;
     if (bundle.summary.success) result.rig_from_board = bundle.rig_from_board;
+    result.color_intrinsics = intrinsics;
     for (const auto& [camera, view] : *sets[k]) {
       AddBundlePose(bundle, camera, *view, config, &result);
     }

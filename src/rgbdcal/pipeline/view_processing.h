@@ -129,7 +129,8 @@ std::vector<std::string> ApplicableMethods(const RigSpec& rig, bool has_truth, b
                                            bool with_robot = true);
 // tcp, and the ICP baselines (they start from the TCP poses).
 bool NeedsRobot(const std::string& method);
-// bundle-sets and bundle-sets-depth: one problem over every set, for a cell whose cameras stay
+// bundle-sets, bundle-sets-depth and bundle-sets-intrinsics: one problem over every set, for a
+// cell whose cameras stay
 // where they are (world_camera); EstimateFixedCameraPoses, not EstimateSetPoses, places their
 // views.
 bool NeedsFixedCameras(const std::string& method);
@@ -171,10 +172,12 @@ std::map<std::string, PoseMethodResult> EstimateSetPoses(
 // each camera's pose once (the world camera held at the origin), the rig's pose per set (it may be
 // moved between sets), the rig's faces refined within their build tolerance once for all: moved
 // rigs show the faces' build errors, which one set cannot. Per set, the same camera poses.
-// `with_depth` (bundle-sets-depth): with the lifted corners against their board planes and each
-// camera's depth scale, as bundle-depth.
+// `method` bundle-sets-depth: with the lifted corners against their board planes and each
+// camera's depth scale, as bundle-depth; bundle-sets-intrinsics: with each camera's colour fx, fy,
+// cx, cy estimated from its corners, within `uncertainty:`'s color_focal_pct and color_center_px
+// of the recorded (or stated) ones (each PoseMethodResult's color_intrinsics).
 std::vector<PoseMethodResult> EstimateFixedCameraPoses(
-    bool with_depth, const std::vector<const std::map<int, const ViewData*>*>& sets,
+    const std::string& method, const std::vector<const std::map<int, const ViewData*>*>& sets,
     const DatasetConfig& config);
 
 }  // namespace rgbdcal::internal
