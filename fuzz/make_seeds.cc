@@ -223,7 +223,8 @@ void DatasetConfigSeeds(const fs::path& dir) {
   // A cell of fixed cameras: no robot, each camera's own intrinsics.
   Write(dir / "fixed_cameras.yaml",
         "rig:\n" + indented +
-            "world_camera: 0\nuncertainty: {rig_build_mm: 0.5}\n"
+            "world_camera: 0\nuncertainty: {rig_build_mm: 0.5, color_focal_pct: 0.2, "
+            "color_center_px: 1}\n"
             "color_intrinsics_per_camera: {1: {width: 1280, height: 720, fx: 920.5, fy: 920, cx: "
             "640, cy: 360, model: inverse_brown_conrady, coeffs: [0, 0, 0, 0, 0]}}\n");
 }
@@ -237,6 +238,18 @@ void DatasetTruthSeeds(const fs::path& dir) {
       {"boards",
        {{"front", {{"corners_in_base", {{"0", {0.1, 0.2, 0.3}}, {"5", {0.4, 0.5, 0.6}}}}}}}}};
   Write(dir / "truth.json", truth.dump(1));
+  // With the camera's true colour intrinsics (a simulated cell's).
+  json with_intrinsics = truth;
+  with_intrinsics["intrinsics"] = {{"color",
+                                    {{"width", 1280},
+                                     {"height", 720},
+                                     {"fx", 921.4},
+                                     {"fy", 920.2},
+                                     {"cx", 642.7},
+                                     {"cy", 360.8},
+                                     {"model", "inverse_brown_conrady"},
+                                     {"coeffs", {0, 0, 0, 0, 0}}}}};
+  Write(dir / "truth_intrinsics.json", with_intrinsics.dump(1));
 }
 
 void HandEyePairsSeeds(const fs::path& dir) {

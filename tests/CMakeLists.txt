@@ -15,6 +15,8 @@ rgbdcal_add_test(e2e handeye_test SOURCES e2e/handeye_test.cc
                  DEPS rgbdcal_cli_runner rgbdcal::io LABELS e2e)
 rgbdcal_add_test(e2e demo_test SOURCES e2e/demo_test.cc
                  DEPS rgbdcal_cli_runner rgbdcal::io LABELS e2e)
+rgbdcal_add_test(e2e fixed_cameras_test SOURCES e2e/fixed_cameras_test.cc
+                 DEPS rgbdcal_cli_runner LABELS e2e)
 rgbdcal_add_test(e2e bad_input_test SOURCES e2e/bad_input_test.cc
                  DEPS rgbdcal_cli_runner rgbdcal_io_test_util LABELS e2e)
 # The HTML report in headless Chromium (Debian's chromium) and the exports through Open3D's and

@@ -433,13 +433,27 @@ EvaluationResult EvaluateDataset(const fs::path& dir, const EvaluateOptions& opt
         },
         parallel);
   }
-  for (const std::string& method : methods) {
-    if (!internal::NeedsFixedCameras(method)) continue;
-    const std::vector<PoseMethodResult> all_sets =
-        internal::EstimateFixedCameraPoses(method, complete_sets, config);
-    for (size_t k = 0; k < complete_sets.size(); ++k) set_poses[k][method] = all_sets[k];
-    if (!all_sets.empty()) {
-      AddColorIntrinsicsEstimates(method, all_sets.front().color_intrinsics, truth, &result);
+  {
+    // The bundles over every set, one problem each: side by side.
+    std::vector<std::string> over_sets;
+    for (const std::string& method : methods) {
+      if (internal::NeedsFixedCameras(method)) over_sets.push_back(method);
+    }
+    std::vector<std::vector<PoseMethodResult>> all_sets(over_sets.size());
+    ParallelOptions parallel;
+    parallel.num_threads = options.threads;
+    ParallelFor(
+        over_sets.size(),
+        [&](size_t m) {
+          all_sets[m] = internal::EstimateFixedCameraPoses(over_sets[m], complete_sets, config);
+        },
+        parallel);
+    for (size_t m = 0; m < over_sets.size(); ++m) {
+      for (size_t k = 0; k < complete_sets.size(); ++k) set_poses[k][over_sets[m]] = all_sets[m][k];
+      if (!all_sets[m].empty()) {
+        AddColorIntrinsicsEstimates(over_sets[m], all_sets[m].front().color_intrinsics, truth,
+                                    &result);
+      }
     }
   }
   for (size_t k = 0; k < complete_sets.size(); ++k) {
