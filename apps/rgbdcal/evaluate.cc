@@ -99,7 +99,7 @@ CommandAction SetupEvaluate(CLI::App& app, const GlobalOptions& globals) {
                  "(default: all that apply); without a robot (world_camera) bundle-sets, "
                  "bundle-sets-depth, bundle-sets-intrinsics (each camera's colour intrinsics "
                  "estimated too, written to OUT/intrinsics/) and no tcp; the ICP baselines on "
-                 "request: icp-p2plane, "
+                 "request (without a robot, from the rig chain's poses): icp-p2plane, "
                  "icp-colored, icp-p2plane-rough, icp-colored-rough, icp-multiway")
       ->check(NameList());
   app.add_option("--reference", state->references,

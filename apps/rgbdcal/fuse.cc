@@ -24,7 +24,7 @@ CommandAction SetupFuse(CLI::App& app, const GlobalOptions& globals) {
          "tcp, cuboid | double-sided, bundle, bundle-depth, truth, icp-p2plane, "
          "icp-colored, icp-p2plane-rough, icp-colored-rough, icp-multiway; without a "
          "robot (world_camera) bundle-sets, bundle-sets-depth, bundle-sets-intrinsics and no "
-         "tcp or icp")
+         "tcp (icp then starts from the rig chain)")
       ->required();
   app.add_option("--set", state->options.set, "Take number to fuse (default: the first set)")
       ->check(AtLeast(1));

@@ -99,9 +99,13 @@ TEST(Methods, ApplicableOnesFollowTheRig) {
             (V{"tcp", "cuboid", "bundle", "bundle-depth", "icp-p2plane", "icp-colored",
                "icp-p2plane-rough", "icp-colored-rough", "icp-multiway", "truth"}));
   // Without a robot: none that needs one, and the bundle over the sets of fixed cameras.
-  EXPECT_EQ(internal::ApplicableMethods(cuboid, true, true, false),
+  EXPECT_EQ(internal::ApplicableMethods(cuboid, true, false, false),
             (V{"cuboid", "bundle", "bundle-depth", "bundle-sets", "bundle-sets-depth",
                "bundle-sets-intrinsics", "truth"}));
+  EXPECT_EQ(internal::ApplicableMethods(cuboid, true, true, false),
+            (V{"cuboid", "bundle", "bundle-depth", "bundle-sets", "bundle-sets-depth",
+               "bundle-sets-intrinsics", "icp-p2plane", "icp-colored", "icp-p2plane-rough",
+               "icp-colored-rough", "icp-multiway", "truth"}));
   // Every known method but the other rig's chain, once.
   V all = internal::ApplicableMethods(double_sided, true, true);
   all.push_back("cuboid");
@@ -702,6 +706,30 @@ TEST_F(EvaluateSimulated, RobotPosesFromTheRecordingsTfGiveTheSamePoses) {
 
 // What a recording's reader warns of reaches the results, each text once with the views it
 // concerns: here colour recorded as JPEG, in every view of a set.
+// Mean pose error (mm) and RMS error at the board's corners (mm) per method, and the RMS expected
+// at the corners without the truth.
+struct MethodErrors {
+  double translation_mm = 0, board_rms_mm = 0, expected_board_rms_mm = 0;
+  int views = 0;
+};
+std::map<std::string, MethodErrors> ErrorsByMethod(const EvaluationResult& result) {
+  std::map<std::string, MethodErrors> errors;
+  for (const PoseError& error : result.pose_errors) {
+    MethodErrors& e = errors[error.method];
+    e.translation_mm += error.translation_mm;
+    e.board_rms_mm += error.board_rms_mm * error.board_rms_mm;
+    ++e.views;
+  }
+  for (auto& [method, e] : errors) {
+    e.translation_mm /= e.views;
+    e.board_rms_mm = std::sqrt(e.board_rms_mm / e.views);
+  }
+  for (const json& accuracy : result.accuracy) {
+    errors[accuracy["method"]].expected_board_rms_mm = accuracy["predicted_board_rms_mm"];
+  }
+  return errors;
+}
+
 // A cell of fixed cameras without a robot (simulate --fixed-cameras; rgbdcal.yaml world_camera:
 // 0): no robot pose files, the methods that need a robot do not apply, and every pose is in camera
 // 0's colour frame, the truth's too.
@@ -810,7 +838,30 @@ TEST(EvaluateFixedCameras, PosesAreInTheWorldCamerasFrame) {
     EXPECT_THAT(warning, Not(HasSubstr("colour intrinsics are not"))) << warning;
   }
 
-  // tcp and the ICP baselines need a robot.
+  // The ICP baselines start from the rig chain, and keep the world camera at the origin.
+  options.methods = {"cuboid", "icp-p2plane", "icp-multiway", "truth"};
+  const EvaluationResult icp = EvaluateDataset(dir.path(), options);
+  std::map<std::string, MethodErrors> icp_errors = ErrorsByMethod(icp);
+  for (const char* method : {"icp-p2plane", "icp-multiway"}) {
+    std::printf(
+        "fixed cameras, %-12s mean pose error %.3f mm, at the corners %.3f mm (cuboid "
+        "%.3f, %.3f)\n",
+        method, icp_errors[method].translation_mm, icp_errors[method].board_rms_mm,
+        icp_errors["cuboid"].translation_mm, icp_errors["cuboid"].board_rms_mm);
+    EXPECT_EQ(icp_errors[method].views, 25) << method;
+  }
+  // As in the robot's cell (the README's ICP section): point-to-plane ICP on these mostly planar
+  // views slides them off a good start by millimetres, and the pose graph by more.
+  EXPECT_LT(icp_errors["icp-p2plane"].translation_mm, 15.0);
+  EXPECT_GT(icp_errors["icp-p2plane"].board_rms_mm, icp_errors["cuboid"].board_rms_mm);
+  for (const SetPose& pose : icp.poses) {
+    if (pose.camera != 0) continue;
+    EXPECT_EQ(pose.base_from_cam.translation, Eigen::Vector3d::Zero()) << pose.method;
+    EXPECT_EQ(pose.base_from_cam.RotationAngleRad(), 0) << pose.method;
+  }
+  EXPECT_TRUE(icp.pose_failures.empty()) << icp.pose_failures;
+
+  // tcp needs a robot.
   options.methods = {"tcp"};
   try {
     EvaluateDataset(dir.path(), options);
@@ -818,8 +869,6 @@ TEST(EvaluateFixedCameras, PosesAreInTheWorldCamerasFrame) {
   } catch (const InputError& e) {
     EXPECT_THAT(e.what(), HasSubstr("method 'tcp' needs a robot, and world_camera says"));
   }
-  options.methods = {"icp-p2plane"};
-  EXPECT_THROW(EvaluateDataset(dir.path(), options), InputError);
   // A world camera no set recorded.
   const std::string yaml = FileText(dir.path() / "rgbdcal.yaml");
   std::ofstream(dir.path() / "rgbdcal.yaml")
@@ -831,30 +880,6 @@ TEST(EvaluateFixedCameras, PosesAreInTheWorldCamerasFrame) {
   } catch (const InputError& e) {
     EXPECT_THAT(e.what(), HasSubstr("world_camera 7 has no recording in any set"));
   }
-}
-
-// Mean pose error (mm) and RMS error at the board's corners (mm) per method, and the RMS expected
-// at the corners without the truth.
-struct MethodErrors {
-  double translation_mm = 0, board_rms_mm = 0, expected_board_rms_mm = 0;
-  int views = 0;
-};
-std::map<std::string, MethodErrors> ErrorsByMethod(const EvaluationResult& result) {
-  std::map<std::string, MethodErrors> errors;
-  for (const PoseError& error : result.pose_errors) {
-    MethodErrors& e = errors[error.method];
-    e.translation_mm += error.translation_mm;
-    e.board_rms_mm += error.board_rms_mm * error.board_rms_mm;
-    ++e.views;
-  }
-  for (auto& [method, e] : errors) {
-    e.translation_mm /= e.views;
-    e.board_rms_mm = std::sqrt(e.board_rms_mm / e.views);
-  }
-  for (const json& accuracy : result.accuracy) {
-    errors[accuracy["method"]].expected_board_rms_mm = accuracy["predicted_board_rms_mm"];
-  }
-  return errors;
 }
 
 // Fixed cameras whose colour factory calibrations are each off: bundle-sets-intrinsics finds each

@@ -356,7 +356,7 @@ std::string RigMethodName(const RigSpec& rig) {
   return rig.boards.size() >= 3 ? "cuboid" : "double-sided";
 }
 
-bool NeedsRobot(const std::string& method) { return method == "tcp" || IsIcpMethod(method); }
+bool NeedsRobot(const std::string& method) { return method == "tcp"; }
 bool NeedsFixedCameras(const std::string& method) { return method.rfind("bundle-sets", 0) == 0; }
 
 std::optional<Rigid3d> WorldCameraPose(const DatasetConfig& config, int camera) {
@@ -618,16 +618,28 @@ PoseMethodResult EstimateBundlePoses(bool with_depth,
   return result;
 }
 
-// The ICP baselines from the TCP poses (rough: off by a fixed pseudo-random error per view, ~1 cm
-// and ~1 deg per axis, the same on every run).
+// The ICP baselines from the TCP poses, or without a robot from the rig chain's (rough: off by a
+// fixed pseudo-random error per view, ~1 cm and ~1 deg per axis, the same on every run; never the
+// world camera, which is known).
 PoseMethodResult EstimateIcpPoses(const std::string& method,
                                   const std::map<int, const ViewData*>& set_views,
+                                  const std::vector<PoseObservation>& observations,
                                   const DatasetConfig& config, int take, int anchor) {
   PoseMethodResult result;
   std::vector<IcpView> views;
   const bool rough = method.size() > 6 && method.compare(method.size() - 6, 6, "-rough") == 0;
+  std::map<int, Rigid3d> start;
+  if (config.world_camera) {
+    start = EstimateRigChainPoses(observations, config.rig, ChainTcpFromCam(config), anchor)
+                .base_from_cam;
+  }
   for (const auto& [camera, view] : set_views) {
-    if (!view->base_from_tcp) {
+    const bool world = config.world_camera && camera == *config.world_camera;
+    if (config.world_camera && !start.count(camera)) {
+      result.failures[camera] = "the rig chain placed no pose to start from";
+      continue;
+    }
+    if (!config.world_camera && !view->base_from_tcp) {
       result.failures[camera] = "no robot pose to start from";
       continue;
     }
@@ -635,8 +647,9 @@ PoseMethodResult EstimateIcpPoses(const std::string& method,
     entry.camera = camera;
     entry.points_in_cam = view->icp_cloud.points_m;
     entry.colors_rgb = view->icp_cloud.colors_rgb;
-    entry.initial_base_from_cam = *view->base_from_tcp * *config.tcp_from_cam;
-    if (rough) {
+    entry.initial_base_from_cam =
+        config.world_camera ? start.at(camera) : *view->base_from_tcp * *config.tcp_from_cam;
+    if (rough && !world) {
       std::mt19937_64 rng(static_cast<uint64_t>(take) * 1000 + static_cast<uint64_t>(camera));
       std::normal_distribution<double> normal(0, 1);
       // One draw per statement, z to x (a constructor's arguments are evaluated in an unspecified
@@ -657,6 +670,12 @@ PoseMethodResult EstimateIcpPoses(const std::string& method,
   const IcpResult icp = RegisterViewsIcp(views, options);
   for (const auto& [camera, why] : icp.failures) result.failures[camera] = why;
   for (const auto& [camera, pose] : icp.cameras) {
+    // The world camera is the origin by definition; the others were registered onto the rest
+    // placed in its frame.
+    if (config.world_camera && camera == *config.world_camera) {
+      result.base_from_cam[camera] = *WorldCameraPose(config, camera);
+      continue;
+    }
     if (!pose.registered) {
       result.failures[camera] = "too little overlap (fitness " + std::to_string(pose.fitness) + ")";
       continue;
@@ -684,7 +703,7 @@ std::map<std::string, PoseMethodResult> EstimateSetPoses(
     if (method == "bundle" || method == "bundle-depth") {
       poses[method] = EstimateBundlePoses(method == "bundle-depth", set_views, config, anchor);
     } else if (IsIcpMethod(method)) {
-      poses[method] = EstimateIcpPoses(method, set_views, config, take, anchor);
+      poses[method] = EstimateIcpPoses(method, set_views, observations, config, take, anchor);
     } else if (method == "tcp") {
       poses[method] = EstimateTcpPoses(observations, *config.tcp_from_cam);
       PredictChainAccuracy(ChainMethod::kTcp, set_views, config, take, anchor, &poses[method]);

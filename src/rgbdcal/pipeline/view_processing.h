@@ -127,7 +127,7 @@ std::string RigMethodName(const RigSpec& rig);
 // robot (`with_robot` false) not those that need one (NeedsRobot).
 std::vector<std::string> ApplicableMethods(const RigSpec& rig, bool has_truth, bool with_icp,
                                            bool with_robot = true);
-// tcp, and the ICP baselines (they start from the TCP poses).
+// tcp. (The ICP baselines start from the TCP poses with a robot, from the rig chain's without.)
 bool NeedsRobot(const std::string& method);
 // bundle-sets, bundle-sets-depth and bundle-sets-intrinsics: one problem over every set, for a
 // cell whose cameras stay
