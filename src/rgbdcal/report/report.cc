@@ -92,6 +92,12 @@ const json& Arr(const json& j, const char* key) {
   return it != j.end() && it->is_array() ? *it : kEmpty;
 }
 
+const json& Obj(const json& j, const char* key) {
+  static const json kEmpty = json::object();
+  const auto it = j.find(key);
+  return it != j.end() && it->is_object() ? *it : kEmpty;
+}
+
 // Makes a JSON text safe inside <script>: "</" cannot end the element ("<\/" is the same JSON).
 std::string ScriptSafe(std::string text) {
   std::string out;
@@ -481,6 +487,66 @@ void RigAsBuiltTables(std::ostream& out, const json& results) {
             << Num(Dbl(board, "error_deg", 0), 4) << "</td><td>"
             << Num(Dbl(board, "nominal_error_mm", 0), 3) << "</td><td>"
             << Num(Dbl(board, "nominal_error_deg", 0), 4) << "</td>";
+      }
+      out << "</tr>";
+    }
+    out << "</tbody></table>";
+  }
+  if (any) out << "</section>\n";
+}
+
+// Each camera's colour intrinsics as a method estimated them (results.json's
+// datasets[].color_intrinsics), per dataset.
+void ColorIntrinsicsTables(std::ostream& out, const json& results) {
+  bool any = false;
+  for (const json& dataset : Arr(results, "datasets")) {
+    const json& estimates = Arr(dataset, "color_intrinsics");
+    if (estimates.empty()) continue;
+    if (!any) {
+      out << "<section id=color-intrinsics><h2>Each camera's colour intrinsics</h2><p "
+             "class=note>As the bundle over the sets estimated them from each camera's corners "
+             "(the lens as recorded), beside the recorded ones; the recorded ones' distance from "
+             "the estimate in its covariance (Mahalanobis) and the chance of one as far were they "
+             "right. The estimates are in <code>intrinsics/</code>: name them under "
+             "<code>color_intrinsics_per_camera</code> in rgbdcal.yaml to lift every method's "
+             "corners with them.</p>";
+      any = true;
+    }
+    const bool truth = !Obj(estimates.front(), "truth_error_px").empty();
+    out << "<h3>" << Escape(Str(dataset, "dataset")) << " ("
+        << Escape(Str(estimates.front(), "method"))
+        << ")</h3><table class=pose><thead><tr><th>camera</th><th>fx px</th><th>fy px</th>"
+           "<th>cx px</th><th>cy px</th><th>recorded fx, fy, cx, cy</th><th>Mahalanobis</th>"
+           "<th>p</th>";
+    if (truth) out << "<th>estimate off the truth, px</th><th>recorded off the truth, px</th>";
+    out << "</tr></thead><tbody>";
+    for (const json& estimate : estimates) {
+      const json& estimated = Obj(estimate, "estimated");
+      const json& recorded = Obj(estimate, "recorded");
+      const json& std_px = Obj(estimate, "std_px");
+      out << "<tr><td class=m>" << Int(estimate, "camera") << "</td>";
+      for (const char* key : {"fx", "fy", "cx", "cy"}) {
+        out << "<td>" << Num(Dbl(estimated, key, 0), 2) << " &plusmn; "
+            << Num(Dbl(std_px, key, 0), 2) << "</td>";
+      }
+      out << "<td>";
+      for (const char* key : {"fx", "fy", "cx", "cy"}) {
+        out << (std::string(key) == "fx" ? "" : ", ") << Num(Dbl(recorded, key, 0), 2);
+      }
+      out << "</td><td>" << Num(Dbl(estimate, "mahalanobis"), 1) << "</td><td>";
+      const double p_value = Dbl(estimate, "p_value");
+      char p[32];
+      std::snprintf(p, sizeof(p), "%.2g", p_value);
+      out << (std::isfinite(p_value) ? p : "&mdash;") << "</td>";
+      if (truth) {
+        for (const char* which : {"truth_error_px", "recorded_truth_error_px"}) {
+          const json& error = Obj(estimate, which);
+          double largest = 0;
+          for (const char* key : {"fx", "fy", "cx", "cy"}) {
+            largest = std::max(largest, std::abs(Dbl(error, key, 0)));
+          }
+          out << "<td>up to " << Num(largest, 2) << "</td>";
+        }
       }
       out << "</tr>";
     }
@@ -1015,6 +1081,7 @@ std::string RenderPage(const json& results, const std::vector<EmbeddedCloud>& cl
   PoseErrorTables(out, results);
   ExpectedAccuracyTables(out, results);
   RigAsBuiltTables(out, results);
+  ColorIntrinsicsTables(out, results);
   ChartSections(out);
   DepthTables(out, results);
   HandEyeSection(out, handeye);
@@ -1300,6 +1367,29 @@ std::string RenderReportMarkdown(const json& results) {
           out << " | " << (board.contains(key) ? Num(Dbl(board, key, 0), deg ? 4 : 3) : "-");
         }
         out << " |\n";
+      }
+    }
+    const json& intrinsics = Arr(dataset, "color_intrinsics");
+    if (!intrinsics.empty()) {
+      out << "\n### Each camera's colour intrinsics (`" << Str(intrinsics.front(), "method")
+          << "`)\n\n| camera | fx px | fy px | cx px | cy px | recorded fx, fy, cx, cy | "
+             "Mahalanobis | p |\n|---:|---:|---:|---:|---:|---|---:|---:|\n";
+      for (const json& estimate : intrinsics) {
+        out << "| " << Int(estimate, "camera");
+        for (const char* key : {"fx", "fy", "cx", "cy"}) {
+          out << " | " << Num(Dbl(Obj(estimate, "estimated"), key), 2) << " +- "
+              << Num(Dbl(Obj(estimate, "std_px"), key), 2);
+        }
+        out << " | ";
+        for (const char* key : {"fx", "fy", "cx", "cy"}) {
+          out << (std::string(key) == "fx" ? "" : ", ")
+              << Num(Dbl(Obj(estimate, "recorded"), key), 2);
+        }
+        const double p_value = Dbl(estimate, "p_value");
+        char p[32];
+        std::snprintf(p, sizeof(p), "%.2g", p_value);
+        out << " | " << Num(Dbl(estimate, "mahalanobis"), 1) << " | "
+            << (std::isfinite(p_value) ? p : "-") << " |\n";
       }
     }
     // The paper's Tables 2-3 beside ours (its reference, mean of sets).

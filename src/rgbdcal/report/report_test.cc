@@ -194,6 +194,31 @@ TEST(Report, MarkdownHoldsEverySummaryRowPoseErrorsAndThePaper) {
   EXPECT_THAT(html, HasSubstr("<section id=rig-as-built>"));
   EXPECT_THAT(html, HasSubstr("<td class=m>top</td><td>0.250</td><td>0.1250</td>"));
   EXPECT_THAT(RenderReportHtml(SmallResults()), Not(HasSubstr("<section id=rig-as-built>")));
+  // Each camera's colour intrinsics, as bundle-sets-intrinsics estimated them; a malformed entry
+  // is shown as unknown, not a crash.
+  const json pinhole = {{"fx", 921.25}, {"fy", 920.5}, {"cx", 642.75}, {"cy", 360.5}};
+  results["datasets"][0]["color_intrinsics"] = {
+      {{"method", "bundle-sets-intrinsics"},
+       {"camera", 3},
+       {"estimated", pinhole},
+       {"recorded", {{"fx", 924.25}, {"fy", 920.75}, {"cx", 642.0}, {"cy", 360.5}}},
+       {"std_px", {{"fx", 0.25}, {"fy", 0.25}, {"cx", 0.125}, {"cy", 0.375}}},
+       {"mahalanobis", 80.5},
+       {"p_value", 0.0},
+       {"truth_error_px", {{"fx", 0.5}, {"fy", -0.25}, {"cx", 0}, {"cy", 0}}},
+       {"recorded_truth_error_px", {{"fx", 2.92}, {"fy", 0.5}, {"cx", -0.65}, {"cy", 0}}}},
+      {{"method", "bundle-sets-intrinsics"}, {"camera", "four"}, {"mahalanobis", nullptr}}};
+  const std::string with_intrinsics = RenderReportHtml(results);
+  EXPECT_THAT(with_intrinsics, HasSubstr("<section id=color-intrinsics>"));
+  EXPECT_THAT(with_intrinsics,
+              HasSubstr("<td class=m>3</td><td>921.25 &plusmn; 0.25</td><td>920.50 &plusmn; "
+                        "0.25</td><td>642.75 &plusmn; 0.12</td><td>360.50 &plusmn; 0.38</td>"
+                        "<td>924.25, 920.75, 642.00, 360.50</td><td>80.5</td><td>0</td><td>up "
+                        "to 0.50</td><td>up to 2.92</td>"));
+  EXPECT_THAT(RenderReportMarkdown(results),
+              HasSubstr("| 3 | 921.25 +- 0.25 | 920.50 +- 0.25 | 642.75 +- 0.12 | 360.50 +- 0.38 "
+                        "| 924.25, 920.75, 642.00, 360.50 | 80.5 | 0 |\n"));
+  EXPECT_THAT(RenderReportMarkdown(results), HasSubstr("| -1 | &mdash; +- &mdash;"));
   // Which method to trust: the expected errors, and the actual ones when there is truth.
   results["datasets"][0]["accuracy"] = {{{"method", "bundle"},
                                          {"views", 12},
