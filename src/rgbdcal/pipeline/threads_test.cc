@@ -102,6 +102,41 @@ TEST_F(ThreadsCuboid, FuseOnTwoThreadsEqualsOne) {
   EXPECT_EQ(two.cloud.view, one.cloud.view);
 }
 
+// A cell of fixed cameras, two sets at 848x480: the bundles over the sets run side by side on two
+// threads, and give what they give one after the other.
+TEST(ThreadsFixedCameras, BundlesOverTheSetsOnTwoThreadsEqualOne) {
+  RunOpenCvSequentially();
+  TempDir dir("threads_fixed");
+  sim::SimulateOptions simulate;
+  simulate.scenario.sets = 2;
+  simulate.scenario.fixed_cameras = true;
+  simulate.scenario.width = 848;
+  simulate.scenario.height = 480;
+  simulate.frames = 1;
+  simulate.threads = 2;
+  simulate.progress.enabled = false;
+  sim::SimulateDataset(simulate, dir.path());
+  EvaluateOptions options;
+  options.methods = {"bundle-sets", "bundle-sets-intrinsics", "truth"};
+  options.filters = "on";
+  options.progress.enabled = false;
+  options.threads = 1;
+  const EvaluationResult one = EvaluateDataset(dir.path(), options);
+  options.threads = 2;
+  const EvaluationResult two = EvaluateDataset(dir.path(), options);
+  EXPECT_TRUE(one.skipped.empty());
+  ASSERT_EQ(two.poses.size(), one.poses.size());
+  ASSERT_GT(one.poses.size(), 12u);
+  for (size_t i = 0; i < one.poses.size(); ++i) {
+    EXPECT_EQ(two.poses[i].method, one.poses[i].method);
+    EXPECT_EQ(two.poses[i].base_from_cam.ToMatrix(), one.poses[i].base_from_cam.ToMatrix())
+        << one.poses[i].method << " camera " << one.poses[i].camera;
+  }
+  // (At this size not every camera finds enough corners to be placed.)
+  EXPECT_GE(one.color_intrinsics.size(), 3u);
+  EXPECT_EQ(two.color_intrinsics, one.color_intrinsics);
+}
+
 // Six hand-eye poses at 848x480 (simulated on two threads), read on two threads and calibrated.
 TEST(ThreadsHandEye, ReadOnTwoThreadsEqualsOne) {
   RunOpenCvSequentially();
