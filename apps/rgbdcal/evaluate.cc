@@ -134,6 +134,24 @@ CommandAction SetupEvaluate(CLI::App& app, const GlobalOptions& globals) {
     std::cout << FormatTables({result});
     const ReportSummary report = WriteReportFor(state->out, globals);
     std::cout << FormatRunSummary(ResultsJson({result}), report);
+    // The lines that would use the estimates of the cameras whose recorded intrinsics are off.
+    std::string lines;
+    for (const nlohmann::json& estimate : result.color_intrinsics) {
+      if (!estimate.value("recorded_off", false)) continue;
+      lines += "  " + std::to_string(estimate["camera"].get<int>()) + ": " +
+               std::filesystem::absolute(std::filesystem::path(state->out) /
+                                         estimate["file"].get<std::string>())
+                   .lexically_normal()
+                   .string() +
+               "\n";
+    }
+    if (!lines.empty()) {
+      std::cout << "\nTo lift and place every method's corners with the estimated colour "
+                   "intrinsics, add to "
+                << (std::filesystem::path(state->dataset) / "rgbdcal.yaml").string()
+                << " and evaluate again:\ncolor_intrinsics_per_camera:\n"
+                << lines;
+    }
     return 0;
   };
 }

@@ -63,16 +63,21 @@ TEST(FixedCameras, EstimatedIntrinsicsAreWrittenAndReadBack) {
   const json& estimates = results["datasets"][0]["color_intrinsics"];
   ASSERT_EQ(estimates.size(), 6u);
 
-  // Each file is the estimate, and rgbdcal.yaml takes it as that camera's intrinsics.
+  // Each file is the estimate, and the lines evaluate prints for the cameras it warned of (here
+  // every one) make rgbdcal.yaml take them.
+  const std::string lines = "color_intrinsics_per_camera:\n";
+  const size_t at = first.out.find(lines);
+  ASSERT_NE(at, std::string::npos) << first.out;
   std::ofstream yaml(cell / "rgbdcal.yaml", std::ios::app);
-  yaml << "color_intrinsics_per_camera:\n";
+  yaml << first.out.substr(at);
+  yaml.close();
   for (const json& estimate : estimates) {
     const fs::path file = out / estimate["file"].get<std::string>();
     ASSERT_TRUE(fs::exists(file)) << file;
     EXPECT_EQ(ReadJson(file), estimate["estimated"]);
-    yaml << "  " << estimate["camera"] << ": " << fs::absolute(file).string() << "\n";
+    EXPECT_TRUE(estimate["recorded_off"].get<bool>()) << estimate;
+    EXPECT_THAT(first.out.substr(at), HasSubstr(fs::absolute(file).lexically_normal().string()));
   }
-  yaml.close();
   const fs::path again = dir / "again";
   const CliResult second =
       RunCli({"--quiet", "evaluate", cell.string(), "--methods", "bundle-sets-intrinsics,truth",
@@ -80,6 +85,7 @@ TEST(FixedCameras, EstimatedIntrinsicsAreWrittenAndReadBack) {
   ASSERT_EQ(second.exit_code, 0) << second.err;
   // Started from the estimates, the corners find them again: nothing is off any more.
   EXPECT_THAT(second.out, Not(HasSubstr("colour intrinsics are not what"))) << second.out;
+  EXPECT_THAT(second.out, Not(HasSubstr(lines)));
   for (const json& estimate : ReadJson(again / "results.json")["datasets"][0]["color_intrinsics"]) {
     EXPECT_EQ(estimate["recorded"], estimates[estimate["camera"].get<size_t>()]["estimated"]);
     EXPECT_LT(estimate["mahalanobis"].get<double>(), 1.0) << estimate;

@@ -217,7 +217,9 @@ void AddColorIntrinsicsEstimates(const std::string& method,
     // off by a material amount. (Not each by 4 of its deviations: fx and fy are correlated, and a
     // difference between them is far better determined than either.)
     const std::string material = MaterialPinholeDifferences(estimate.estimated, estimate.recorded);
-    if (p_value.is_number() && p_value.get<double>() < kUnlikelyIntrinsics && !material.empty()) {
+    entry["recorded_off"] =
+        p_value.is_number() && p_value.get<double>() < kUnlikelyIntrinsics && !material.empty();
+    if (entry["recorded_off"].get<bool>()) {
       char text[64];
       std::snprintf(text, sizeof(text), "Mahalanobis %.1f, p %.1e", distance.get<double>(),
                     p_value.get<double>());

@@ -129,7 +129,8 @@ struct EvaluationResult {
   // The colour intrinsics a method estimated (bundle-sets-intrinsics), per camera: {method,
   // camera, recorded, estimated (each {width, height, fx, fy, cx, cy, model, coeffs}), std_px
   // {fx, fy, cx, cy}, mahalanobis (the recorded fx, fy, cx, cy's distance from the estimate in its
-  // covariance) and p_value (the chance of one as far or farther, were the recorded right), file
+  // covariance) and p_value (the chance of one as far or farther, were the recorded right),
+  // recorded_off (that chance below 1e-6 and the difference material: a warning says so), file
   // (where evaluate writes the estimate, relative to its output folder), and, when truth.json
   // states them, truth_error_px and recorded_truth_error_px {fx, fy, cx, cy}}.
   nlohmann::json color_intrinsics = nlohmann::json::array();
