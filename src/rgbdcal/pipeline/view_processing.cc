@@ -418,7 +418,7 @@ std::vector<std::string> ResolveMethods(const fs::path& dir,
       throw InputError(dir / "rgbdcal.yaml",
                        "method '" + method +
                            "' needs a robot, and world_camera says this cell has none (the rig "
-                           "methods and truth apply)");
+                           "chain, the bundles, ICP from the rig chain and truth apply)");
     }
     if (!config.world_camera && NeedsFixedCameras(method)) {
       throw InputError(dir / "rgbdcal.yaml",
