@@ -63,15 +63,15 @@ void WriteResults(const std::vector<EvaluationResult>& results, const std::strin
   }
   // The colour intrinsics a method estimated, one file per camera, as color_intrinsics_per_camera
   // reads them; an earlier run's of the same dataset go first (they would pass for this run's).
-  const std::filesystem::path intrinsics_dir = std::filesystem::path(out) / "intrinsics";
   for (const EvaluationResult& result : results) {
+    const std::filesystem::path earlier =
+        std::filesystem::path(out) /
+        EstimatedIntrinsicsPrefix(result.dataset, "bundle-sets-intrinsics");
     std::error_code ec;
-    if (std::filesystem::is_directory(intrinsics_dir, ec)) {
-      const std::string earlier = result.dataset + "_bundle-sets-intrinsics_cam";
-      for (const auto& entry : std::filesystem::directory_iterator(intrinsics_dir, ec)) {
-        if (entry.path().filename().string().rfind(earlier, 0) == 0) {
-          RemoveEarlierOutput(entry.path());
-        }
+    if (std::filesystem::is_directory(earlier.parent_path(), ec)) {
+      const std::string stem = earlier.filename().string();
+      for (const auto& entry : std::filesystem::directory_iterator(earlier.parent_path(), ec)) {
+        if (entry.path().filename().string().rfind(stem, 0) == 0) RemoveEarlierOutput(entry.path());
       }
     }
     for (const nlohmann::json& estimate : result.color_intrinsics) {

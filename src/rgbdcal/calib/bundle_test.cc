@@ -16,6 +16,14 @@ namespace {
 using bundle_test::Cell;
 using bundle_test::Perturbation;
 
+// A cell without a robot: no TCP priors, no hand-eye.
+BundleOptions WithoutRobot() {
+  BundleOptions options;
+  options.use_tcp_priors = false;
+  options.estimate_tcp_from_cam = false;
+  return options;
+}
+
 void ExpectPosesNear(const BundleResult& result, const Cell& cell, double tolerance_m) {
   ASSERT_TRUE(result.summary.success) << result.summary.message;
   ASSERT_EQ(result.cameras.size(), 6u);
@@ -66,9 +74,7 @@ TEST(Bundle, WithoutRobotPriorsTheRigStaysWhereItStarts) {
 TEST(Bundle, AHeldCameraAnchorsASetWithoutRobotPriors) {
   const Cell cell;
   std::mt19937_64 rng(5);
-  BundleOptions options;
-  options.use_tcp_priors = false;
-  options.estimate_tcp_from_cam = false;
+  BundleOptions options = WithoutRobot();
   std::vector<BundleView> views = cell.Views();
   for (BundleView& view : views) view.base_from_tcp.reset();
   views[2].fixed_base_from_cam = cell.base_from_cam[2];
@@ -123,9 +129,7 @@ TEST(Bundle, FixedCamerasOverSeveralPlacementsFindTheRigAsBuilt) {
       views.push_back(view);
     }
   }
-  BundleOptions options;
-  options.use_tcp_priors = false;
-  options.estimate_tcp_from_cam = false;
+  BundleOptions options = WithoutRobot();
   options.refine_rig = true;
   options.rig_translation_sigma_m = 1;
   options.rig_rotation_sigma_deg = 90;
@@ -226,9 +230,7 @@ TEST(Bundle, FixedCamerasOverSeveralPlacementsFindEachCamerasIntrinsics) {
   const std::vector<Intrinsics> recorded = OffByFactoryErrors(cell.intrinsics, rng);
   std::vector<Rigid3d> placements;
   const std::vector<BundleView> views = FixedCameraViews(cell, 6, recorded, rng, &placements);
-  BundleOptions options;
-  options.use_tcp_priors = false;
-  options.estimate_tcp_from_cam = false;
+  BundleOptions options = WithoutRobot();
   options.estimate_intrinsics = true;
   const BundleResult result =
       BundleAdjustSet(views, cell.rig_nominal, std::nullopt, std::nullopt, options);
@@ -263,9 +265,7 @@ TEST(Bundle, IntrinsicsWithDepthAndItsScale) {
   const std::vector<Intrinsics> recorded = OffByFactoryErrors(cell.intrinsics, rng);
   std::vector<Rigid3d> placements;
   const std::vector<BundleView> views = FixedCameraViews(cell, 5, recorded, rng, &placements);
-  BundleOptions options;
-  options.use_tcp_priors = false;
-  options.estimate_tcp_from_cam = false;
+  BundleOptions options = WithoutRobot();
   options.estimate_intrinsics = true;
   options.use_depth = true;
   options.estimate_depth_scale = true;

@@ -210,8 +210,7 @@ void AddColorIntrinsicsEstimates(const std::string& method,
                   {"std_px", named(estimate.std_px)},
                   {"mahalanobis", distance},
                   {"p_value", p_value},
-                  {"file", "intrinsics/" + result->dataset + "_" + method + "_cam" +
-                               std::to_string(camera) + ".json"}};
+                  {"file", EstimatedIntrinsicsFile(result->dataset, method, camera)}};
     // Worth a warning when the recorded ones are both unlikely (on simulated cells with exact
     // intrinsics, 20 sets: Mahalanobis 2.4-4.1; with a 0.2 % / 1 px factory error: 24-240) and
     // off by a material amount. (Not each by 4 of its deviations: fx and fy are correlated, and a
@@ -244,6 +243,15 @@ void AddColorIntrinsicsEstimates(const std::string& method,
 }
 
 }  // namespace
+
+std::string EstimatedIntrinsicsPrefix(const std::string& dataset, const std::string& method) {
+  return "intrinsics/" + dataset + "_" + method + "_cam";
+}
+
+std::string EstimatedIntrinsicsFile(const std::string& dataset, const std::string& method,
+                                    int camera) {
+  return EstimatedIntrinsicsPrefix(dataset, method) + std::to_string(camera) + ".json";
+}
 
 void EvaluateOptions::Check() const {
   for (const std::string& method : methods) {

@@ -136,6 +136,13 @@ struct EvaluationResult {
   nlohmann::json color_intrinsics = nlohmann::json::array();
 };
 
+// Where evaluate writes camera `camera`'s colour intrinsics as `method` estimated them, relative to
+// its output folder: EstimatedIntrinsicsPrefix(dataset, method) + "<camera>.json", i.e.
+// intrinsics/<dataset>_<method>_cam<camera>.json.
+std::string EstimatedIntrinsicsPrefix(const std::string& dataset, const std::string& method);
+std::string EstimatedIntrinsicsFile(const std::string& dataset, const std::string& method,
+                                    int camera);
+
 // Throws InputError for a missing or malformed dataset (no rgbdcal.yaml, no recordings).
 EvaluationResult EvaluateDataset(const std::filesystem::path& dataset_dir,
                                  const EvaluateOptions& options);

@@ -25,21 +25,27 @@ using rgbdcal::testing::TempDir;
 // about our threads, so OpenCV runs sequentially here.
 void RunOpenCvSequentially() { cv::setNumThreads(0); }
 
-// Two sets of the paper's cuboid (six views each) at 848x480, one frame per recording, written by
-// two threads (at 424x240 the markers are too few pixels to be found). Two sets, so that the
+// The simulations here: 848x480 (at 424x240 the markers are too few pixels to be found), one frame
+// per recording, written by two threads.
+sim::SimulateOptions SmallSimulation() {
+  sim::SimulateOptions options;
+  options.scenario.width = 848;
+  options.scenario.height = 480;
+  options.frames = 1;
+  options.threads = 2;
+  options.progress.enabled = false;
+  return options;
+}
+
+// Two sets of the paper's cuboid (six views each), a SmallSimulation. Two sets, so that the
 // evaluation's methods also run on two threads (over the sets).
 class ThreadsCuboid : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     RunOpenCvSequentially();
     dir_ = new TempDir("threads_cuboid");
-    sim::SimulateOptions options;
+    sim::SimulateOptions options = SmallSimulation();
     options.scenario.sets = 2;
-    options.scenario.width = 848;
-    options.scenario.height = 480;
-    options.frames = 1;
-    options.threads = 2;
-    options.progress.enabled = false;
     sim::SimulateDataset(options, dir_->path());
   }
   static void TearDownTestSuite() { delete dir_; }
@@ -102,19 +108,14 @@ TEST_F(ThreadsCuboid, FuseOnTwoThreadsEqualsOne) {
   EXPECT_EQ(two.cloud.view, one.cloud.view);
 }
 
-// A cell of fixed cameras, two sets at 848x480: the bundles over the sets run side by side on two
-// threads, and give what they give one after the other.
+// A cell of fixed cameras, two sets (a SmallSimulation): the bundles over the sets run side by side
+// on two threads, and give what they give one after the other.
 TEST(ThreadsFixedCameras, BundlesOverTheSetsOnTwoThreadsEqualOne) {
   RunOpenCvSequentially();
   TempDir dir("threads_fixed");
-  sim::SimulateOptions simulate;
+  sim::SimulateOptions simulate = SmallSimulation();
   simulate.scenario.sets = 2;
   simulate.scenario.fixed_cameras = true;
-  simulate.scenario.width = 848;
-  simulate.scenario.height = 480;
-  simulate.frames = 1;
-  simulate.threads = 2;
-  simulate.progress.enabled = false;
   sim::SimulateDataset(simulate, dir.path());
   EvaluateOptions options;
   options.methods = {"bundle-sets", "bundle-sets-intrinsics", "truth"};
@@ -137,18 +138,13 @@ TEST(ThreadsFixedCameras, BundlesOverTheSetsOnTwoThreadsEqualOne) {
   EXPECT_EQ(two.color_intrinsics, one.color_intrinsics);
 }
 
-// Six hand-eye poses at 848x480 (simulated on two threads), read on two threads and calibrated.
+// Six hand-eye poses (a SmallSimulation), read on two threads and calibrated.
 TEST(ThreadsHandEye, ReadOnTwoThreadsEqualsOne) {
   RunOpenCvSequentially();
   TempDir dir("threads_handeye");
-  sim::SimulateOptions simulate;
+  sim::SimulateOptions simulate = SmallSimulation();
   simulate.scenario.scenario = "handeye";
   simulate.scenario.handeye_poses = 6;
-  simulate.scenario.width = 848;
-  simulate.scenario.height = 480;
-  simulate.frames = 1;
-  simulate.threads = 2;
-  simulate.progress.enabled = false;
   sim::SimulateDataset(simulate, dir.path());
   HandEyeDatasetOptions read;
   read.depth = true;
