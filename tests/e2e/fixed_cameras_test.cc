@@ -52,13 +52,17 @@ TEST(FixedCameras, EstimatedIntrinsicsAreWrittenAndReadBack) {
                                      "--out",
                                      cell.string()});
   ASSERT_EQ(simulate.exit_code, 0) << simulate.err;
-  const CliResult first =
-      RunCli({"--quiet", "evaluate", cell.string(), "--methods", "bundle-sets-intrinsics,truth",
-              "--filters", "on", "--out", out.string()});
+  const CliResult first = RunCli({"--quiet", "evaluate", cell.string(), "--methods",
+                                  "bundle-sets,bundle-sets-intrinsics,truth", "--filters", "on",
+                                  "--out", out.string()});
   ASSERT_EQ(first.exit_code, 0) << first.err;
   EXPECT_THAT(first.out, HasSubstr("colour intrinsics estimated by bundle-sets-intrinsics"));
   EXPECT_THAT(first.out,
               HasSubstr("colour intrinsics are not what its corners over the sets show"));
+  // Which to trust: not bundle-sets, whose expectation holds the refuted intrinsics.
+  EXPECT_THAT(first.out, HasSubstr("-> trust bundle-sets-intrinsics\n      not ranked (they hold "
+                                   "the recorded colour intrinsics of cameras 0, 1, 2, 3, 4, 5"));
+  EXPECT_THAT(first.out, HasSubstr("and their expected errors leave that out): bundle-sets "));
   const json results = ReadJson(out / "results.json");
   const json& estimates = results["datasets"][0]["color_intrinsics"];
   ASSERT_EQ(estimates.size(), 6u);
@@ -79,13 +83,14 @@ TEST(FixedCameras, EstimatedIntrinsicsAreWrittenAndReadBack) {
     EXPECT_THAT(first.out.substr(at), HasSubstr(fs::absolute(file).lexically_normal().string()));
   }
   const fs::path again = dir / "again";
-  const CliResult second =
-      RunCli({"--quiet", "evaluate", cell.string(), "--methods", "bundle-sets-intrinsics,truth",
-              "--filters", "on", "--out", again.string()});
+  const CliResult second = RunCli({"--quiet", "evaluate", cell.string(), "--methods",
+                                   "bundle-sets,bundle-sets-intrinsics,truth", "--filters", "on",
+                                   "--out", again.string()});
   ASSERT_EQ(second.exit_code, 0) << second.err;
   // Started from the estimates, the corners find them again: nothing is off any more.
   EXPECT_THAT(second.out, Not(HasSubstr("colour intrinsics are not what"))) << second.out;
   EXPECT_THAT(second.out, Not(HasSubstr(lines)));
+  EXPECT_THAT(second.out, Not(HasSubstr("not ranked"))) << second.out;
   for (const json& estimate : ReadJson(again / "results.json")["datasets"][0]["color_intrinsics"]) {
     EXPECT_EQ(estimate["recorded"], estimates[estimate["camera"].get<size_t>()]["estimated"]);
     EXPECT_LT(estimate["mahalanobis"].get<double>(), 1.0) << estimate;

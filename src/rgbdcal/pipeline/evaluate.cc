@@ -2,6 +2,7 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -11,6 +12,7 @@
 #include <optional>
 #include <set>
 #include <sstream>
+#include <tuple>
 
 #include "rgbdcal/calib/pose_methods.h"
 #include "rgbdcal/calib/pose_uncertainty.h"
@@ -75,14 +77,36 @@ json AccuracySummary(const EvaluationResult& result) {
       ++s.actual_views;
     }
   }
-  std::vector<std::pair<double, std::string>> order;
+  // A method's expectation assumes the colour intrinsics it lifts and places the corners with.
+  // Where a method that estimated them found a camera's recorded ones off, the expectations of
+  // the methods that hold the recorded ones are not to be ranked: their budget leaves out an
+  // error the corners show (on a 6-set cell 0.2 % / 1 px off: bundle-sets expected 0.15 mm at the
+  // corners, actual 2.76; bundle-sets-intrinsics 1.48 and 0.97).
+  std::set<std::string> estimating;
+  std::vector<int> refuted_cameras;
+  for (const json& entry : result.color_intrinsics) {
+    estimating.insert(entry["method"].get<std::string>());
+    if (entry["recorded_off"].get<bool>()) refuted_cameras.push_back(entry["camera"]);
+  }
+  std::sort(refuted_cameras.begin(), refuted_cameras.end());
+  refuted_cameras.erase(std::unique(refuted_cameras.begin(), refuted_cameras.end()),
+                        refuted_cameras.end());
+  const auto ranked = [&](const std::string& method) {
+    return refuted_cameras.empty() || estimating.count(method) > 0;
+  };
+  // Ranked first, each part lowest predicted first.
+  std::vector<std::tuple<bool, double, std::string>> order;
   for (const auto& [method, s] : sums)
-    order.push_back({std::sqrt(s.predicted_sq / s.views), method});
+    order.push_back({!ranked(method), std::sqrt(s.predicted_sq / s.views), method});
   std::sort(order.begin(), order.end());
   json out = json::array();
-  for (const auto& [predicted_mm, method] : order) {
+  for (const auto& [unranked, predicted_mm, method] : order) {
     const Sums& s = sums.at(method);
-    json entry = {{"method", method}, {"views", s.views}, {"predicted_board_rms_mm", predicted_mm}};
+    json entry = {{"method", method},
+                  {"views", s.views},
+                  {"predicted_board_rms_mm", predicted_mm},
+                  {"ranked", !unranked}};
+    if (unranked) entry["recorded_intrinsics_off_cameras"] = refuted_cameras;
     if (s.actual_views == s.views) entry["actual_board_rms_mm"] = std::sqrt(s.actual_sq / s.views);
     out.push_back(entry);
   }

@@ -105,8 +105,11 @@ struct EvaluationResult {
   // Which method to trust, without the truth: per set, camera and method the pose error predicted
   // at the corners of the view's board from the error budget (calib/pose_uncertainty.h),
   // {set, camera, method, board_rms_mm}; and per method over the views, `accuracy`:
-  // {method, views, predicted_board_rms_mm (RMS), and with the truth actual_board_rms_mm (RMS of
-  // pose_errors' board_rms_mm over the same views)}, lowest predicted first.
+  // {method, views, predicted_board_rms_mm (RMS), ranked, and with the truth actual_board_rms_mm
+  // (RMS of pose_errors' board_rms_mm over the same views)}, ranked first, lowest predicted first.
+  // A method is not ranked (ranked false, recorded_intrinsics_off_cameras [...]) when it holds the
+  // recorded colour intrinsics and a method that estimated them (color_intrinsics) found some
+  // camera's off: its expectation leaves that error out.
   nlohmann::json predictions = nlohmann::json::array();
   nlohmann::json accuracy = nlohmann::json::array();
   // icp-multiway's pairwise registrations, per set (see IcpPair).

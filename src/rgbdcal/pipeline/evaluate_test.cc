@@ -837,6 +837,12 @@ TEST(EvaluateFixedCameras, PosesAreInTheWorldCamerasFrame) {
   for (const std::string& warning : result.warnings) {
     EXPECT_THAT(warning, Not(HasSubstr("colour intrinsics are not"))) << warning;
   }
+  // So every method's expectation takes part in the ranking.
+  ASSERT_EQ(result.accuracy.size(), 6u) << result.accuracy;
+  for (const json& entry : result.accuracy) {
+    EXPECT_TRUE(entry["ranked"].get<bool>()) << entry;
+    EXPECT_FALSE(entry.contains("recorded_intrinsics_off_cameras")) << entry;
+  }
 
   // The ICP baselines start from the rig chain, and keep the world camera at the origin.
   options.methods = {"cuboid", "icp-p2plane", "icp-multiway", "truth"};
@@ -960,6 +966,26 @@ TEST(EvaluateFixedCameras, EachCamerasColourIntrinsicsFromTheMovedRig) {
   EXPECT_LT(errors["bundle-sets-intrinsics"].expected_board_rms_mm,
             2 * errors["bundle-sets-intrinsics"].board_rms_mm);
   EXPECT_LT(errors["bundle-sets"].expected_board_rms_mm, 0.1 * errors["bundle-sets"].board_rms_mm);
+  // So which to trust is not ranked among the methods that hold the refuted intrinsics: the one
+  // that estimated them comes first, alone ranked, and it is the one nearest the truth.
+  std::vector<int> warned_cameras;
+  for (const json& estimate : result.color_intrinsics) {
+    if (estimate["recorded_off"].get<bool>()) warned_cameras.push_back(estimate["camera"]);
+  }
+  ASSERT_EQ(result.accuracy.size(), 3u) << result.accuracy;
+  EXPECT_EQ(result.accuracy[0]["method"], "bundle-sets-intrinsics");
+  EXPECT_TRUE(result.accuracy[0]["ranked"].get<bool>());
+  for (size_t i = 1; i < result.accuracy.size(); ++i) {
+    const json& entry = result.accuracy[i];
+    EXPECT_FALSE(entry["ranked"].get<bool>()) << entry;
+    EXPECT_EQ(entry["recorded_intrinsics_off_cameras"], warned_cameras) << entry;
+    EXPECT_LT(result.accuracy[0]["actual_board_rms_mm"].get<double>(),
+              entry["actual_board_rms_mm"].get<double>())
+        << entry;
+  }
+  // Unranked, bundle-sets' expectation would have come first.
+  EXPECT_LT(errors["bundle-sets"].expected_board_rms_mm,
+            errors["bundle-sets-intrinsics"].expected_board_rms_mm);
 
   // Named per camera, the estimates lift and place every method's corners.
   std::ofstream yaml(dir.path() / "rgbdcal.yaml", std::ios::app);
@@ -977,6 +1003,9 @@ TEST(EvaluateFixedCameras, EachCamerasColourIntrinsicsFromTheMovedRig) {
               named_errors["cuboid"].translation_mm, named_errors["cuboid"].board_rms_mm);
   EXPECT_LT(named_errors["cuboid"].translation_mm, 0.5 * errors["cuboid"].translation_mm);
   EXPECT_LT(named_errors["cuboid"].board_rms_mm, 0.7 * errors["cuboid"].board_rms_mm);
+  // No estimate to refute the named ones: cuboid is ranked again.
+  ASSERT_EQ(named.accuracy.size(), 1u) << named.accuracy;
+  EXPECT_TRUE(named.accuracy[0]["ranked"].get<bool>());
 }
 
 TEST(RecordingWarnings, EachTextIsSaidOnceWithItsViews) {

@@ -98,6 +98,28 @@ const json& Obj(const json& j, const char* key) {
   return it != j.end() && it->is_object() ? *it : kEmpty;
 }
 
+// Whether an accuracy entry takes part in the ranking (results.json from before `ranked` have
+// every entry ranked).
+bool Ranked(const json& entry) {
+  const auto it = entry.find("ranked");
+  return it == entry.end() || !it->is_boolean() || it->get<bool>();
+}
+
+// Why an accuracy entry is not ranked: "the recorded colour intrinsics of cameras 0, 2, which
+// their corners refute".
+std::string UnrankedWhy(const json& entry) {
+  std::string cameras;
+  int count = 0;
+  for (const json& camera : Arr(entry, "recorded_intrinsics_off_cameras")) {
+    if (!camera.is_number_integer()) continue;
+    cameras += (cameras.empty() ? " " : ", ") + std::to_string(camera.get<long long>());
+    ++count;
+  }
+  return "the recorded colour intrinsics" +
+         (count == 0 ? std::string() : (count == 1 ? " of camera" : " of cameras") + cameras) +
+         ", which " + (count == 1 ? "its" : "their") + " corners refute";
+}
+
 // Makes a JSON text safe inside <script>: "</" cannot end the element ("<\/" is the same JSON).
 std::string ScriptSafe(std::string text) {
   std::string out;
@@ -440,13 +462,19 @@ void ExpectedAccuracyTables(std::ostream& out, const json& results) {
         << "<th>method</th><th>views</th><th>expected mm</th>"
         << (actual ? "<th>actual mm</th>" : "") << "</tr></thead><tbody>";
     for (const json& entry : accuracy) {
-      out << "<tr><td class=m>" << Escape(Str(entry, "method")) << "</td><td>"
-          << Int(entry, "views") << "</td><td>" << Num(Dbl(entry, "predicted_board_rms_mm", 0), 3)
-          << "</td>";
+      out << "<tr><td class=m>" << Escape(Str(entry, "method"))
+          << (Ranked(entry) ? "" : " (not ranked)") << "</td><td>" << Int(entry, "views")
+          << "</td><td>" << Num(Dbl(entry, "predicted_board_rms_mm", 0), 3) << "</td>";
       if (actual) out << "<td>" << Num(Dbl(entry, "actual_board_rms_mm", 0), 3) << "</td>";
       out << "</tr>";
     }
     out << "</tbody></table>";
+    for (const json& entry : accuracy) {
+      if (Ranked(entry)) continue;
+      out << "<p class=note>Not ranked: the methods that hold " << Escape(UnrankedWhy(entry))
+          << "; their expected errors leave that error out.</p>";
+      break;
+    }
   }
   if (any) out << "</section>\n";
 }
@@ -1213,24 +1241,48 @@ std::string FormatRunSummary(const json& results, const ReportSummary& report) {
     }
     // Which to trust without the truth: the expected error at the corners, lowest first.
     const json& accuracy = Arr(dataset, "accuracy");
+    std::vector<const json*> ranked, unranked;
+    for (const json& entry : accuracy) (Ranked(entry) ? ranked : unranked).push_back(&entry);
+    // Lowest expected first, as evaluate writes them (a hand-edited file need not be).
+    for (std::vector<const json*>* part : {&ranked, &unranked}) {
+      std::stable_sort(part->begin(), part->end(), [](const json* a, const json* b) {
+        return Dbl(*a, "predicted_board_rms_mm", 0) < Dbl(*b, "predicted_board_rms_mm", 0);
+      });
+    }
     if (!accuracy.empty()) {
       out << "    expected at its board's corners (RMS mm, from the error budget; no truth needed)";
-      for (size_t i = 0; i < accuracy.size(); ++i) {
+      for (size_t i = 0; i < ranked.size(); ++i) {
         std::snprintf(line, sizeof(line), "%s%s %.2f", i ? " | " : " ",
-                      Str(accuracy[i], "method").c_str(),
-                      Dbl(accuracy[i], "predicted_board_rms_mm", 0));
+                      Str(*ranked[i], "method").c_str(),
+                      Dbl(*ranked[i], "predicted_board_rms_mm", 0));
         out << line;
       }
-      // Methods within 10 % of the best are named with it: the expectation cannot tell them apart.
-      const double best = Dbl(accuracy[0], "predicted_board_rms_mm", 0);
-      out << "\n      -> trust " << Str(accuracy[0], "method");
-      std::string close;
-      for (size_t i = 1; i < accuracy.size(); ++i) {
-        if (Dbl(accuracy[i], "predicted_board_rms_mm", 0) <= 1.1 * best) {
-          close += " or " + Str(accuracy[i], "method");
+      if (!ranked.empty()) {
+        // Methods within 10 % of the best are named with it: the expectation cannot tell them
+        // apart.
+        const double best = Dbl(*ranked[0], "predicted_board_rms_mm", 0);
+        out << "\n      -> trust " << Str(*ranked[0], "method");
+        std::string close;
+        for (size_t i = 1; i < ranked.size(); ++i) {
+          if (Dbl(*ranked[i], "predicted_board_rms_mm", 0) <= 1.1 * best) {
+            close += " or " + Str(*ranked[i], "method");
+          }
         }
+        out << (close.empty() ? "" : close + " (within 10 %)");
       }
-      out << (close.empty() ? "" : close + " (within 10 %)") << "\n";
+      out << "\n";
+    }
+    if (!unranked.empty()) {
+      // Their expectations leave out the intrinsics' error: shown, but not as a choice.
+      out << "      not ranked (they hold " << UnrankedWhy(*unranked[0])
+          << ", and their expected errors leave that out):";
+      for (size_t i = 0; i < unranked.size(); ++i) {
+        std::snprintf(line, sizeof(line), "%s%s %.2f", i ? " | " : " ",
+                      Str(*unranked[i], "method").c_str(),
+                      Dbl(*unranked[i], "predicted_board_rms_mm", 0));
+        out << line;
+      }
+      out << "\n";
     }
     const json& rig = dataset.contains("rig_as_built") ? dataset["rig_as_built"] : json();
     if (rig.is_object()) {
@@ -1344,11 +1396,18 @@ std::string RenderReportMarkdown(const json& results) {
           << "From the error budget and each board pose's own uncertainty, no truth needed; RMS "
              "over the views, mm, lowest first.\n\n| method | views | expected mm |"
           << (actual ? " actual mm |\n|---|---:|---:|---:|\n" : "\n|---|---:|---:|\n");
+      std::string unranked_why;
       for (const json& entry : accuracy) {
-        out << "| " << Str(entry, "method") << " | " << Int(entry, "views") << " | "
-            << Num(Dbl(entry, "predicted_board_rms_mm", 0), 3) << " |";
+        out << "| " << Str(entry, "method") << (Ranked(entry) ? "" : " (not ranked)") << " | "
+            << Int(entry, "views") << " | " << Num(Dbl(entry, "predicted_board_rms_mm", 0), 3)
+            << " |";
         if (actual) out << " " << Num(Dbl(entry, "actual_board_rms_mm", 0), 3) << " |";
         out << "\n";
+        if (!Ranked(entry) && unranked_why.empty()) unranked_why = UnrankedWhy(entry);
+      }
+      if (!unranked_why.empty()) {
+        out << "\nNot ranked: the methods that hold " << unranked_why
+            << "; their expected errors leave that error out.\n";
       }
     }
     const json& as_built = dataset.contains("rig_as_built") ? dataset["rig_as_built"] : json();
