@@ -61,8 +61,9 @@ TEST(FixedCameras, EstimatedIntrinsicsAreWrittenAndReadBack) {
               HasSubstr("colour intrinsics are not what its corners over the sets show"));
   // Which to trust: not bundle-sets, whose expectation holds the refuted intrinsics.
   EXPECT_THAT(first.out, HasSubstr("-> trust bundle-sets-intrinsics\n      not ranked (they hold "
-                                   "the recorded colour intrinsics of cameras 0, 1, 2, 3, 4, 5"));
-  EXPECT_THAT(first.out, HasSubstr("and their expected errors leave that out): bundle-sets "));
+                                   "the recorded colour intrinsics of cameras 0, 1, 2, 3, 4, 5, "
+                                   "which their corners refute"));
+  EXPECT_THAT(first.out, HasSubstr("): bundle-sets "));
   const json results = ReadJson(out / "results.json");
   const json& estimates = results["datasets"][0]["color_intrinsics"];
   ASSERT_EQ(estimates.size(), 6u);

@@ -3,6 +3,7 @@ rgbdcal_add_library(calib
     bundle.cc
     hand_eye.cc
     hand_eye_refine.cc
+    model_fit.cc
     pose_methods.cc
     pose_uncertainty.cc
   DEPS
@@ -20,6 +21,7 @@ rgbdcal_add_test(calib hand_eye_test SOURCES hand_eye_test.cc DEPS rgbdcal::cali
                  rgbdcal_opencv_calib3d)
 rgbdcal_add_test(calib hand_eye_refine_test SOURCES hand_eye_refine_test.cc DEPS rgbdcal::calib)
 rgbdcal_add_test(calib bundle_test SOURCES bundle_test.cc DEPS rgbdcal::calib)
+rgbdcal_add_test(calib model_fit_test SOURCES model_fit_test.cc DEPS rgbdcal::calib)
 rgbdcal_add_test(calib bundle_study_test SOURCES bundle_study_test.cc DEPS rgbdcal::calib
                  LABELS study)
 

@@ -394,6 +394,10 @@ BundleResult BundleAdjustSet(const std::vector<BundleView>& views, const RigSpec
   ceres::LossFunction* loss = loss_owner.get();
   ceres::LossFunction* depth_loss = depth_loss_owner.get();
   std::vector<ceres::ResidualBlockId> pixel_ids, depth_ids;
+  // The priors' residuals, in their stated sigmas: how far the data pulled each from its value.
+  std::vector<ceres::ResidualBlockId> robot_prior_ids, hand_eye_prior_ids, rig_prior_ids,
+      intrinsics_prior_ids;
+  std::vector<size_t> pixel_view;      // per reprojection residual, the view (for its fit)
   std::vector<int> depth_units;        // per depth residual, the unit (for the counts)
   std::vector<double> depth_point_z;   // ... and the measured z (for the plane distances)
   std::map<int, std::string> why_not;  // camera -> why a view of it adds nothing
@@ -426,6 +430,7 @@ BundleResult BundleAdjustSet(const std::vector<BundleView>& views, const RigSpec
                   new IntrinsicReprojectionCost{view.points_in_board[k], view.pixels[k],
                                                 &view.intrinsics, &inverse_pixel_sigma}),
               loss, cam.q, cam.p, rig_block.q, rig_block.p, board.q, board.p, k_block));
+          pixel_view.push_back(i);
           continue;
         }
         const Eigen::Vector3d ray = view.intrinsics.Deproject(view.pixels[k], 1.0);
@@ -434,6 +439,7 @@ BundleResult BundleAdjustSet(const std::vector<BundleView>& views, const RigSpec
                 new ReprojectionCost{view.points_in_board[k], ray.head<2>(), view.intrinsics.fx,
                                      view.intrinsics.fy, &inverse_pixel_sigma}),
             loss, cam.q, cam.p, rig_block.q, rig_block.p, board.q, board.p));
+        pixel_view.push_back(i);
       }
       corners_used[c] += static_cast<int>(view.pixels.size());
       if (options.use_depth) {
@@ -451,11 +457,11 @@ BundleResult BundleAdjustSet(const std::vector<BundleView>& views, const RigSpec
       }
     }
     if (has_tcp) {
-      problem.AddResidualBlock(
+      robot_prior_ids.push_back(problem.AddResidualBlock(
           new ceres::AutoDiffCostFunction<TcpPriorCost, 6, 4, 3, 4, 3>(
               new TcpPriorCost{*view.base_from_tcp, 1 / DegToRad(options.robot_rotation_sigma_deg),
                                1 / options.robot_translation_sigma_m}),
-          nullptr, cam.q, cam.p, x_block.q, x_block.p);
+          nullptr, cam.q, cam.p, x_block.q, x_block.p));
     }
   }
   for (size_t c = 0; c < cameras.size(); ++c) {
@@ -493,11 +499,11 @@ BundleResult BundleAdjustSet(const std::vector<BundleView>& views, const RigSpec
   if (problem.HasParameterBlock(x_block.q)) {
     problem.SetManifold(x_block.q, new ceres::EigenQuaternionManifold);
     if (options.estimate_tcp_from_cam) {
-      problem.AddResidualBlock(
+      hand_eye_prior_ids.push_back(problem.AddResidualBlock(
           new ceres::AutoDiffCostFunction<PosePriorCost, 6, 4, 3>(
               new PosePriorCost{*tcp_from_cam, 1 / DegToRad(options.handeye_rotation_sigma_deg),
                                 1 / options.handeye_translation_sigma_m}),
-          nullptr, x_block.q, x_block.p);
+          nullptr, x_block.q, x_block.p));
     } else {
       problem.SetParameterBlockConstant(x_block.q);
       problem.SetParameterBlockConstant(x_block.p);
@@ -508,11 +514,11 @@ BundleResult BundleAdjustSet(const std::vector<BundleView>& views, const RigSpec
     if (!problem.HasParameterBlock(board.q)) continue;
     problem.SetManifold(board.q, new ceres::EigenQuaternionManifold);
     if (options.refine_rig && b > 0) {
-      problem.AddResidualBlock(
+      rig_prior_ids.push_back(problem.AddResidualBlock(
           new ceres::AutoDiffCostFunction<PosePriorCost, 6, 4, 3>(new PosePriorCost{
               rig.boards[b].rig_from_board, 1 / DegToRad(options.rig_rotation_sigma_deg),
               1 / options.rig_translation_sigma_m}),
-          nullptr, board.q, board.p);
+          nullptr, board.q, board.p));
     } else {
       problem.SetParameterBlockConstant(board.q);
       problem.SetParameterBlockConstant(board.p);
@@ -522,13 +528,13 @@ BundleResult BundleAdjustSet(const std::vector<BundleView>& views, const RigSpec
     if (!problem.HasParameterBlock(k)) continue;
     const Intrinsics& recorded = *recorded_intrinsics.at(unit);
     const double center_sigma_px = options.intrinsics_center_sigma_px * recorded.width / 1280.0;
-    problem.AddResidualBlock(
+    intrinsics_prior_ids.push_back(problem.AddResidualBlock(
         new ceres::AutoDiffCostFunction<IntrinsicsPriorCost, 4, 4>(new IntrinsicsPriorCost{
             Eigen::Vector4d(recorded.fx, recorded.fy, recorded.cx, recorded.cy),
             Eigen::Vector4d(1 / (options.intrinsics_focal_sigma * recorded.fx),
                             1 / (options.intrinsics_focal_sigma * recorded.fy), 1 / center_sigma_px,
                             1 / center_sigma_px)}),
-        nullptr, k);
+        nullptr, k));
   }
   for (auto& [unit, depth] : depth_blocks) {
     if (options.estimate_depth_scale && options.estimate_depth_offset) continue;
@@ -575,6 +581,37 @@ BundleResult BundleAdjustSet(const std::vector<BundleView>& views, const RigSpec
   summary.pixel_sigma_px = 1 / inverse_pixel_sigma;
   summary.depth_sigma_1m_m = options.use_depth ? 1 / inverse_depth_sigma : 0;
   summary.reprojection_rms_px = Rms(Residuals(problem, pixel_ids), 2) / inverse_pixel_sigma;
+  const auto prior_fit = [&](const std::vector<ceres::ResidualBlockId>& ids) {
+    BundlePriorFit fit;
+    for (double r : Residuals(problem, ids)) {
+      fit.chi2 += r * r;
+      ++fit.components;
+    }
+    return fit;
+  };
+  {
+    // Each view's squared reprojection residuals in px^2 (the residuals are in sigma units), and
+    // the free parameters that move corners or priors (the depth corrections move neither).
+    const std::vector<double> pixel = Residuals(problem, pixel_ids);
+    result.view_fits.assign(views.size(), BundleViewFit());
+    for (size_t r = 0; r < pixel.size(); ++r) {
+      BundleViewFit& fit = result.view_fits[pixel_view[r / 2]];
+      fit.ss_px2 += std::pow(pixel[r] / inverse_pixel_sigma, 2);
+      if (r % 2 == 0) ++fit.corners;
+    }
+    std::set<const double*> depth_parameters;
+    for (const auto& [unit, depth] : depth_blocks) depth_parameters.insert(depth);
+    std::vector<double*> parameters;
+    problem.GetParameterBlocks(&parameters);
+    for (double* block : parameters) {
+      if (problem.IsParameterBlockConstant(block) || depth_parameters.count(block)) continue;
+      summary.free_parameters += problem.ParameterBlockTangentSize(block);
+    }
+  }
+  summary.robot_prior = prior_fit(robot_prior_ids);
+  summary.hand_eye_prior = prior_fit(hand_eye_prior_ids);
+  summary.rig_prior = prior_fit(rig_prior_ids);
+  summary.intrinsics_prior = prior_fit(intrinsics_prior_ids);
   {
     // Plane distances in metres (the residuals are in sigma(z) units).
     std::vector<double> distances = Residuals(problem, depth_ids);

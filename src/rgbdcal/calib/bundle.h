@@ -134,6 +134,21 @@ struct BundleIntrinsics {
   int corners = 0;
 };
 
+// How far the solution pulled one kind of prior from its stated values: the sum of its squared
+// residuals in their stated sigmas over its scalar components. Were the sigmas right and the
+// model too, its expectation is at most `components` (less where the data alone pin a value down
+// and the prior's residual stays small); far more says the data and the stated errors disagree.
+struct BundlePriorFit {
+  double chi2 = 0;
+  int components = 0;
+};
+
+// One view's reprojection at the solution: its corners used and their squared residuals (px^2).
+struct BundleViewFit {
+  int corners = 0;
+  double ss_px2 = 0;
+};
+
 struct BundleSummary {
   bool success = false;
   std::string message;
@@ -146,6 +161,12 @@ struct BundleSummary {
   double depth_rms_m = 0;          // plane distance RMS over depth points
   double pixel_sigma_px = 0;       // the noise levels finally used
   double depth_sigma_1m_m = 0;
+  // The priors at the solution: the robot's pose errors, the hand-eye's, the rig's build, the
+  // intrinsics' (components 0 when not in the problem).
+  BundlePriorFit robot_prior, hand_eye_prior, rig_prior, intrinsics_prior;
+  // The free parameters' count (tangent dimensions) but the depth corrections': what the
+  // reprojections and the priors are fitted with.
+  int free_parameters = 0;
   bool covariance_ok = false;
   double time_ms = 0;
 };
@@ -158,7 +179,8 @@ struct BundleResult {
   Rigid3d base_from_rig;                                   // of the first placement
   std::map<int, Rigid3d> placements;                       // placement -> its base_from_rig
   Rigid3d tcp_from_cam;
-  std::vector<Rigid3d> rig_from_board;  // as used (refined or nominal), one per rig board
+  std::vector<Rigid3d> rig_from_board;   // as used (refined or nominal), one per rig board
+  std::vector<BundleViewFit> view_fits;  // per input view
   BundleSummary summary;
 };
 

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "rgbdcal/calib/icp.h"
+#include "rgbdcal/calib/model_fit.h"
 #include "rgbdcal/geometry/rigid3.h"
 #include "rgbdcal/sensor/intrinsics.h"
 #include "rgbdcal/target/rig.h"
@@ -70,6 +71,8 @@ struct PoseMethodResult {
   // Methods that estimate them (bundle-sets-intrinsics): camera -> its colour intrinsics. The
   // corners of its views are still lifted with the recorded ones.
   std::map<int, EstimatedColorIntrinsics> color_intrinsics;
+  // Methods that fit a model to every view (bundle): whether it fits them and its stated errors.
+  std::optional<ModelFit> model_fit;
   double time_ms = 0;   // the method's run time for the set
   std::string message;  // the method's own summary (e.g. the solver's report), if any
 };

@@ -55,8 +55,155 @@ double BoardRmsMm(const Rigid3d& estimate, const Rigid3d& exact, int board, cons
              : PoseErrorAtPointsMm(estimate, exact, corners->second);
 }
 
+// printf into a string, for the messages' numbers.
+template <typename... Args>
+std::string Format(const char* format, Args... args) {
+  char text[256];
+  std::snprintf(text, sizeof(text), format, args...);
+  return text;
+}
+
+// A bundle's model fit (calib/model_fit.h) as results.json's datasets[].model_fits[] entry.
+json ModelFitJson(const ModelFit& fit, const std::string& method, const json& set) {
+  json entry = {{"set", set}, {"method", method}, {"tested", fit.tested}};
+  if (!fit.tested) {
+    entry["untested_why"] = fit.untested_why;
+    return entry;
+  }
+  json priors = json::object();
+  for (const auto& [kind, prior] : fit.priors) {
+    priors[kind] = {{"chi2", prior.chi2}, {"components", prior.components}};
+  }
+  entry.update({{"views", fit.views},
+                {"corners", fit.corners},
+                {"reprojection_rms_px", fit.reprojection_rms_px},
+                {"views_rms_px", fit.views_rms_px},
+                {"chi2", fit.chi2},
+                {"dof", fit.dof},
+                {"p_value", fit.p_value},
+                {"priors", priors},
+                {"misfit", fit.misfit},
+                {"pulled", fit.pulled},
+                {"refuted", fit.refuted}});
+  if (fit.hand_eye_moved_mm) {
+    entry["hand_eye_moved_mm"] = *fit.hand_eye_moved_mm;
+    entry["hand_eye_moved_deg"] = *fit.hand_eye_moved_deg;
+  }
+  return entry;
+}
+
+double Median(std::vector<double> values) {
+  if (values.empty()) return NAN;
+  std::sort(values.begin(), values.end());
+  const size_t n = values.size();
+  return n % 2 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
+}
+
+// Per method, from its model fits (datasets[].model_fits): refuted when at least half of its
+// tested fits are. Says so in a warning with what the data show, and returns the methods whose
+// expected error that refutes, with why: the method itself, and where it pulled the stated
+// robot, hand-eye or rig errors, tcp and the rig chain, whose expectations rest on them too.
+std::map<std::string, std::string> ModelFitVerdicts(const DatasetConfig& config,
+                                                    EvaluationResult* result) {
+  struct Tally {
+    int tested = 0, refuted = 0;
+    std::vector<double> ratios, bundle_px, own_px, hand_eye_mm, hand_eye_deg;
+    std::map<std::string, std::vector<double>> pulls;  // kind -> RMS pull in sigmas
+    int misfits = 0;
+  };
+  std::map<std::string, Tally> tallies;
+  std::vector<std::string> order;
+  for (const json& fit : result->model_fits) {
+    if (!fit["tested"].get<bool>()) continue;
+    const std::string method = fit["method"];
+    if (!tallies.count(method)) order.push_back(method);
+    Tally& tally = tallies[method];
+    ++tally.tested;
+    if (!fit["refuted"].get<bool>()) continue;
+    ++tally.refuted;
+    tally.bundle_px.push_back(fit["reprojection_rms_px"]);
+    tally.own_px.push_back(fit["views_rms_px"]);
+    tally.ratios.push_back(tally.bundle_px.back() / tally.own_px.back());
+    if (fit["misfit"].get<bool>()) ++tally.misfits;
+    for (const json& kind : fit["pulled"]) {
+      const json& prior = fit["priors"][kind.get<std::string>()];
+      tally.pulls[kind].push_back(
+          std::sqrt(prior["chi2"].get<double>() / prior["components"].get<double>()));
+    }
+    if (fit.contains("hand_eye_moved_mm")) {
+      tally.hand_eye_mm.push_back(fit["hand_eye_moved_mm"]);
+      tally.hand_eye_deg.push_back(fit["hand_eye_moved_deg"]);
+    }
+  }
+  BundleOptions stated;
+  internal::ApplyErrorBudget(config, &stated);
+  const std::map<std::string, std::string> names = {{"robot", "the robot poses"},
+                                                    {"hand_eye", "the hand-eye"},
+                                                    {"rig", "the rig's faces"},
+                                                    {"intrinsics", "the colour intrinsics"}};
+  const std::map<std::string, std::string> budgets = {
+      {"robot", Format("the arm's stated accuracy (%.3g mm, %.3g deg)",
+                       1e3 * stated.robot_translation_sigma_m, stated.robot_rotation_sigma_deg)},
+      {"hand_eye",
+       Format("the hand-eye's stated accuracy (%.3g mm, %.3g deg)",
+              1e3 * stated.handeye_translation_sigma_m, stated.handeye_rotation_sigma_deg)},
+      {"rig", Format("the rig's stated build tolerance (%.3g mm, %.3g deg)",
+                     1e3 * stated.rig_translation_sigma_m, stated.rig_rotation_sigma_deg)},
+      {"intrinsics", "the factory calibration's stated accuracy"}};
+  const std::map<std::string, std::string> short_budgets = {
+      {"robot", "the arm's stated accuracy"},
+      {"hand_eye", "the hand-eye's stated accuracy"},
+      {"rig", "the rig's stated build tolerance"}};
+  std::map<std::string, std::string> why;
+  for (const std::string& method : order) {
+    const Tally& tally = tallies[method];
+    if (tally.refuted == 0 || 2 * tally.refuted < tally.tested) continue;
+    std::string shows;
+    if (tally.misfits > 0) {
+      shows = Format(
+          "its corners reproject %.3gx worse than each view alone fits them (%.3g against %.3g px "
+          "RMS)",
+          Median(tally.ratios), Median(tally.bundle_px), Median(tally.own_px));
+    }
+    for (const auto& [kind, pulls] : tally.pulls) {
+      shows += (shows.empty() ? "it pulled " : "; it pulled ") + names.at(kind) +
+               Format(" %.2g sigma (RMS) beyond ", Median(pulls)) + budgets.at(kind);
+      if (kind == "hand_eye" && !tally.hand_eye_mm.empty()) {
+        shows += Format(", moving it %.3g mm, %.3g deg", Median(tally.hand_eye_mm),
+                        Median(tally.hand_eye_deg));
+      }
+    }
+    const std::string sets = tally.tested == 1
+                                 ? std::string("over the sets")
+                                 : Format("in %d of %d sets", tally.refuted, tally.tested);
+    result->warnings.push_back(
+        method + ": its model does not fit the data " + sets + " (chance below 1e-6): " + shows +
+        ". The colour intrinsics or the stated errors (uncertainty: in rgbdcal.yaml) are off" +
+        (config.world_camera ? ""
+                             : " (rgbdcal handeye --refine --intrinsics measures the intrinsics)") +
+        "; its expected error assumes they are not, and it is not ranked");
+    why[method] = "their model does not fit the data";
+    for (const auto& [kind, pulls] : tally.pulls) {
+      if (kind == "intrinsics") continue;
+      std::vector<std::string> resting;
+      if (kind != "rig") resting.push_back("tcp");
+      resting.push_back("cuboid");
+      resting.push_back("double-sided");
+      for (const std::string& other : resting) {
+        std::string& text = why[other];
+        const std::string reason =
+            "they rest on " + short_budgets.at(kind) + ", which the bundle's fit refutes";
+        if (text.find(reason) == std::string::npos) text += (text.empty() ? "" : "; ") + reason;
+      }
+    }
+  }
+  return why;
+}
+
 // EvaluationResult::accuracy from its predictions and, when there is truth, its pose errors.
-json AccuracySummary(const EvaluationResult& result) {
+// `why_not_ranked`: methods whose expectation the model fits refute (ModelFitVerdicts).
+json AccuracySummary(const EvaluationResult& result,
+                     const std::map<std::string, std::string>& why_not_ranked) {
   std::map<std::tuple<std::string, int, int>, double> actual_mm;
   for (const PoseError& error : result.pose_errors) {
     actual_mm[{error.method, error.take, error.camera}] = error.board_rms_mm;
@@ -91,9 +238,21 @@ json AccuracySummary(const EvaluationResult& result) {
   std::sort(refuted_cameras.begin(), refuted_cameras.end());
   refuted_cameras.erase(std::unique(refuted_cameras.begin(), refuted_cameras.end()),
                         refuted_cameras.end());
-  const auto ranked = [&](const std::string& method) {
-    return refuted_cameras.empty() || estimating.count(method) > 0;
+  std::string cameras;
+  for (int camera : refuted_cameras)
+    cameras += (cameras.empty() ? " " : ", ") + std::to_string(camera);
+  const std::string intrinsics_why = "they hold the recorded colour intrinsics of camera" +
+                                     std::string(refuted_cameras.size() == 1 ? "" : "s") + cameras +
+                                     ", which " + (refuted_cameras.size() == 1 ? "its" : "their") +
+                                     " corners refute";
+  const auto why = [&](const std::string& method) {
+    std::string text;
+    if (!refuted_cameras.empty() && estimating.count(method) == 0) text = intrinsics_why;
+    const auto fit = why_not_ranked.find(method);
+    if (fit != why_not_ranked.end()) text += (text.empty() ? "" : "; ") + fit->second;
+    return text;
   };
+  const auto ranked = [&](const std::string& method) { return why(method).empty(); };
   // Ranked first, each part lowest predicted first.
   std::vector<std::tuple<bool, double, std::string>> order;
   for (const auto& [method, s] : sums)
@@ -106,7 +265,12 @@ json AccuracySummary(const EvaluationResult& result) {
                   {"views", s.views},
                   {"predicted_board_rms_mm", predicted_mm},
                   {"ranked", !unranked}};
-    if (unranked) entry["recorded_intrinsics_off_cameras"] = refuted_cameras;
+    if (unranked) {
+      entry["why_not_ranked"] = why(method);
+      if (!refuted_cameras.empty() && estimating.count(method) == 0) {
+        entry["recorded_intrinsics_off_cameras"] = refuted_cameras;
+      }
+    }
     if (s.actual_views == s.views) entry["actual_board_rms_mm"] = std::sqrt(s.actual_sq / s.views);
     out.push_back(entry);
   }
@@ -497,6 +661,12 @@ EvaluationResult EvaluateDataset(const fs::path& dir, const EvaluateOptions& opt
     const std::optional<DatasetTruth> set_truth = internal::TruthInWorld(truth, config, take);
     for (const std::string& method : methods) {
       result.timings_ms["method_" + method] += poses[method].time_ms;
+      if (poses[method].model_fit) {
+        // One fit per set, or for the bundles over the sets one for them all (set null).
+        result.model_fits.push_back(
+            ModelFitJson(*poses[method].model_fit, method,
+                         internal::NeedsFixedCameras(method) ? json() : json(take)));
+      }
       for (const auto& [camera, pose_std] : poses[method].pose_std) {
         json estimate = {{"set", take},
                          {"camera", camera},
@@ -648,7 +818,7 @@ EvaluationResult EvaluateDataset(const fs::path& dir, const EvaluateOptions& opt
     }
     result.stats.push_back(entry);
   }
-  result.accuracy = AccuracySummary(result);
+  result.accuracy = AccuracySummary(result, ModelFitVerdicts(config, &result));
   result.timings_ms["evaluate"] = MsSince(evaluate_start);
   result.timings_ms["wall"] = MsSince(wall_start);
   result.config = {{"methods", methods},
@@ -786,6 +956,7 @@ json ResultsJson(const std::vector<EvaluationResult>& results) {
                         {"pose_failures", result.pose_failures},
                         {"rig_as_built", result.rig_as_built_json},
                         {"color_intrinsics", result.color_intrinsics},
+                        {"model_fits", result.model_fits},
                         {"warnings", result.warnings},
                         {"inputs", result.inputs},
                         {"views", result.views},

@@ -107,9 +107,10 @@ struct EvaluationResult {
   // {set, camera, method, board_rms_mm}; and per method over the views, `accuracy`:
   // {method, views, predicted_board_rms_mm (RMS), ranked, and with the truth actual_board_rms_mm
   // (RMS of pose_errors' board_rms_mm over the same views)}, ranked first, lowest predicted first.
-  // A method is not ranked (ranked false, recorded_intrinsics_off_cameras [...]) when it holds the
-  // recorded colour intrinsics and a method that estimated them (color_intrinsics) found some
-  // camera's off: its expectation leaves that error out.
+  // A method is not ranked (ranked false, why_not_ranked) when it holds the recorded colour
+  // intrinsics and a method that estimated them (color_intrinsics) found some camera's off
+  // (recorded_intrinsics_off_cameras [...]): its expectation leaves that error out; or when the
+  // model fits refute its expectation (model_fits).
   nlohmann::json predictions = nlohmann::json::array();
   nlohmann::json accuracy = nlohmann::json::array();
   // icp-multiway's pairwise registrations, per set (see IcpPair).
@@ -137,6 +138,14 @@ struct EvaluationResult {
   // (where evaluate writes the estimate, relative to its output folder), and, when truth.json
   // states them, truth_error_px and recorded_truth_error_px {fx, fy, cx, cy}}.
   nlohmann::json color_intrinsics = nlohmann::json::array();
+  // Whether each bundle's model fits the data and its stated errors (calib/model_fit.h), per set
+  // and method (set null: one bundle over the sets): {set, method, tested (else untested_why),
+  // views, corners, reprojection_rms_px (the bundle's) and views_rms_px (each view's own board
+  // pose's, over the same corners), chi2, dof, p_value, priors {robot, hand_eye, rig, intrinsics:
+  // {chi2, components}}, misfit, pulled [kinds], refuted, hand_eye_moved_mm / _deg}. A method
+  // refuted in at least half of its sets is warned of and not ranked in `accuracy`, nor are tcp
+  // and the rig chain when it pulled the robot, hand-eye or rig errors their expectations use.
+  nlohmann::json model_fits = nlohmann::json::array();
 };
 
 // Where evaluate writes camera `camera`'s colour intrinsics as `method` estimated them, relative to

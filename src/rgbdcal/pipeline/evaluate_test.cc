@@ -1258,6 +1258,118 @@ TEST(EvaluateColourIntrinsics, StatedIntrinsicsReplaceAnOffFactoryCalibration) {
 // fits them, not the recordings'. When rgbdcal.yaml takes its tcp_from_cam but not its intrinsics,
 // and the recordings' differ materially, evaluate says so and how to use them; once rgbdcal.yaml
 // names them too, or when they agree with the recordings', it does not.
+// Whether each bundle's model fits (calib/model_fit.h), on seed 3's 2-set cuboid: a unit whose
+// colour intrinsics are off, and a hand-eye off by more than rgbdcal.yaml says. Each is refuted,
+// warned of and not ranked, and the expectations that rest on what it refutes are not either;
+// stated as they are, nothing is refuted and the bundle is ranked first, as its pose is the best.
+struct FitOutcome {
+  int fits = 0, refuted = 0;
+  std::set<std::string> pulled;
+  double hand_eye_moved_mm = 0;
+  std::map<std::string, json> accuracy;  // method -> its entry
+  std::vector<std::string> warnings;
+};
+FitOutcome EvaluateFit(const fs::path& dir) {
+  EvaluateOptions options;
+  options.methods = {"tcp", "cuboid", "bundle", "truth"};
+  options.references = {"truth"};
+  options.filters = "on";
+  options.progress.enabled = false;
+  const EvaluationResult result = EvaluateDataset(dir, options);
+  FitOutcome outcome;
+  for (const json& fit : result.model_fits) {
+    EXPECT_EQ(fit["method"], "bundle");
+    EXPECT_TRUE(fit["tested"].get<bool>()) << fit;
+    // 6 views' own poses, 54 prior components (robot, hand-eye, rig), 60 free parameters.
+    EXPECT_EQ(fit["dof"], 30) << fit;
+    ++outcome.fits;
+    if (!fit["refuted"].get<bool>()) continue;
+    ++outcome.refuted;
+    for (const json& kind : fit["pulled"]) outcome.pulled.insert(kind);
+    if (fit.contains("hand_eye_moved_mm")) {
+      outcome.hand_eye_moved_mm =
+          std::max(outcome.hand_eye_moved_mm, fit["hand_eye_moved_mm"].get<double>());
+    }
+  }
+  for (const json& entry : result.accuracy) outcome.accuracy[entry["method"]] = entry;
+  outcome.warnings = result.warnings;
+  return outcome;
+}
+
+bool Warned(const FitOutcome& outcome, const std::string& text) {
+  return std::any_of(outcome.warnings.begin(), outcome.warnings.end(),
+                     [&](const std::string& w) { return w.find(text) != std::string::npos; });
+}
+
+TEST(EvaluateModelFit, OffIntrinsicsAndAnUnderstatedHandEyeAreRefuted) {
+  TempDir exact("fit_exact"), off("fit_off_intrinsics");
+  SimulateColourCalibrationError(exact.path(), 2, 0, 0);
+  SimulateColourCalibrationError(off.path(), 2, 0.005, 2);
+
+  const FitOutcome right = EvaluateFit(exact.path());
+  EXPECT_EQ(right.fits, 2);
+  EXPECT_EQ(right.refuted, 0);
+  EXPECT_FALSE(Warned(right, "its model does not fit"));
+  for (const auto& [method, entry] : right.accuracy) {
+    EXPECT_TRUE(entry["ranked"].get<bool>()) << entry;
+  }
+  EXPECT_LT(right.accuracy.at("bundle")["predicted_board_rms_mm"].get<double>(),
+            right.accuracy.at("tcp")["predicted_board_rms_mm"].get<double>());
+
+  // Off intrinsics: the corners cannot all fit (2.9x the views' own RMS on 3 sets).
+  const FitOutcome intrinsics = EvaluateFit(off.path());
+  EXPECT_EQ(intrinsics.refuted, 2);
+  EXPECT_TRUE(Warned(intrinsics, "bundle: its model does not fit the data in 2 of 2 sets"));
+  EXPECT_TRUE(Warned(intrinsics, "its corners reproject "));
+  EXPECT_TRUE(Warned(intrinsics, "rgbdcal handeye --refine --intrinsics measures"));
+  const json& bundle = intrinsics.accuracy.at("bundle");
+  EXPECT_FALSE(bundle["ranked"].get<bool>());
+  EXPECT_THAT(bundle["why_not_ranked"].get<std::string>(),
+              HasSubstr("their model does not fit the data"));
+  // Rightly: it expected a fifth of what it has.
+  EXPECT_GT(bundle["actual_board_rms_mm"].get<double>(),
+            3 * bundle["predicted_board_rms_mm"].get<double>());
+
+  // A hand-eye off by 3 mm and 0.3 deg per axis, stated at 0.4 mm and 0.03 deg.
+  TempDir hand_eye("fit_hand_eye");
+  sim::SimulateOptions simulate;
+  simulate.scenario.sets = 2;
+  simulate.scenario.seed = 3;
+  simulate.scenario.handeye_error_sigma_m = 0.003;
+  simulate.scenario.handeye_error_sigma_deg = 0.3;
+  simulate.frames = 1;
+  simulate.progress.enabled = false;
+  sim::SimulateDataset(simulate, hand_eye.path());
+  const fs::path yaml = hand_eye.path() / "rgbdcal.yaml";
+  const std::string stated = FileText(yaml);
+  ASSERT_THAT(stated, HasSubstr("handeye_mm: 3, handeye_deg: 0.3}"));
+  const FitOutcome honest = EvaluateFit(hand_eye.path());
+  EXPECT_EQ(honest.refuted, 0);
+  for (const auto& [method, entry] : honest.accuracy) {
+    EXPECT_TRUE(entry["ranked"].get<bool>()) << entry;
+  }
+  std::ofstream(yaml) << std::regex_replace(stated, std::regex("handeye_mm: 3, handeye_deg: 0.3"),
+                                            "handeye_mm: 0.4, handeye_deg: 0.03");
+  const FitOutcome understated = EvaluateFit(hand_eye.path());
+  std::printf("understated hand-eye: %d of %d fits refuted, the hand-eye moved %.2f mm\n",
+              understated.refuted, understated.fits, understated.hand_eye_moved_mm);
+  EXPECT_EQ(understated.refuted, 2);
+  EXPECT_EQ(understated.pulled, std::set<std::string>{"hand_eye"});
+  EXPECT_GT(understated.hand_eye_moved_mm, 2.0);
+  EXPECT_TRUE(Warned(understated, "it pulled the hand-eye "));
+  EXPECT_TRUE(Warned(understated, " beyond the hand-eye's stated accuracy (0.4 mm, 0.03 deg)"));
+  // tcp and the rig chain rest on that accuracy too, and are far worse than they expect.
+  for (const char* method : {"tcp", "cuboid"}) {
+    const json& entry = understated.accuracy.at(method);
+    EXPECT_FALSE(entry["ranked"].get<bool>()) << entry;
+    EXPECT_EQ(entry["why_not_ranked"],
+              "they rest on the hand-eye's stated accuracy, which the bundle's fit refutes");
+    EXPECT_GT(entry["actual_board_rms_mm"].get<double>(),
+              3 * entry["predicted_board_rms_mm"].get<double>());
+  }
+  EXPECT_FALSE(understated.accuracy.at("bundle")["ranked"].get<bool>());
+}
+
 TEST(EvaluateColourIntrinsics, AHandEyeResultsOwnIntrinsicsAreNotSilentlyDropped) {
   const auto simulate = [](const fs::path& dir, double focal_sigma, double center_sigma_px) {
     SimulateColourCalibrationError(dir, 1, focal_sigma, center_sigma_px);

@@ -595,8 +595,10 @@ PoseMethodResult EstimateBundlePoses(bool with_depth,
                                      const std::map<int, const ViewData*>& set_views,
                                      const DatasetConfig& config, int anchor) {
   std::vector<BundleView> views;
+  std::vector<double> own_rms_px;  // each view's own fit: its PnP board pose's
   for (const auto& [camera, view] : set_views) {
     views.push_back(BundleViewOf(*view, camera, config, with_depth));
+    own_rms_px.push_back(view->cam_from_board ? view->pnp_rms_px : 0.0);
   }
   // The start: the rig chain's placement by the anchor (the cuboid method's).
   std::optional<Rigid3d> start;
@@ -612,6 +614,7 @@ PoseMethodResult EstimateBundlePoses(bool with_depth,
   PoseMethodResult result;
   result.message = bundle.summary.message;
   if (bundle.summary.success) result.rig_from_board = bundle.rig_from_board;
+  result.model_fit = FitOfBundle(bundle, own_rms_px, config.tcp_from_cam);
   for (const auto& [camera, view] : set_views) {
     AddBundlePose(bundle, camera, *view, config, &result);
   }
@@ -734,10 +737,12 @@ std::vector<PoseMethodResult> EstimateFixedCameraPoses(
   const auto start = Clock::now();
   const bool with_depth = method == "bundle-sets-depth";
   std::vector<BundleView> views;
+  std::vector<double> own_rms_px;  // each view's own fit: its PnP board pose's
   for (size_t k = 0; k < sets.size(); ++k) {
     for (const auto& [camera, view] : *sets[k]) {
       views.push_back(BundleViewOf(*view, camera, config, with_depth));
       views.back().placement = static_cast<int>(k);
+      own_rms_px.push_back(view->cam_from_board ? view->pnp_rms_px : 0.0);
     }
   }
   BundleOptions options = BundleOptionsFor(config, with_depth);
@@ -767,6 +772,8 @@ std::vector<PoseMethodResult> EstimateFixedCameraPoses(
     result.time_ms = ms_per_set;
     if (bundle.summary.success) result.rig_from_board = bundle.rig_from_board;
     result.color_intrinsics = intrinsics;
+    // One fit for all the sets: the first set's result carries it.
+    if (k == 0) result.model_fit = FitOfBundle(bundle, own_rms_px);
     for (const auto& [camera, view] : *sets[k]) {
       AddBundlePose(bundle, camera, *view, config, &result);
     }

@@ -105,19 +105,36 @@ bool Ranked(const json& entry) {
   return it == entry.end() || !it->is_boolean() || it->get<bool>();
 }
 
-// Why an accuracy entry is not ranked: "the recorded colour intrinsics of cameras 0, 2, which
-// their corners refute".
-std::string UnrankedWhy(const json& entry) {
-  std::string cameras;
-  int count = 0;
-  for (const json& camera : Arr(entry, "recorded_intrinsics_off_cameras")) {
-    if (!camera.is_number_integer()) continue;
-    cameras += (cameras.empty() ? " " : ", ") + std::to_string(camera.get<long long>());
-    ++count;
+// The accuracy entries that are not ranked, grouped by why (evaluate's why_not_ranked), in their
+// order.
+std::vector<std::pair<std::string, std::vector<const json*>>> UnrankedGroups(
+    const std::vector<const json*>& entries) {
+  std::vector<std::pair<std::string, std::vector<const json*>>> groups;
+  for (const json* entry : entries) {
+    if (Ranked(*entry)) continue;
+    const std::string why =
+        Str(*entry, "why_not_ranked", "its expected error leaves out an error the data show");
+    auto group =
+        std::find_if(groups.begin(), groups.end(), [&](const auto& g) { return g.first == why; });
+    if (group == groups.end()) group = groups.insert(groups.end(), {why, {}});
+    group->second.push_back(entry);
   }
-  return "the recorded colour intrinsics" +
-         (count == 0 ? std::string() : (count == 1 ? " of camera" : " of cameras") + cameras) +
-         ", which " + (count == 1 ? "its" : "their") + " corners refute";
+  return groups;
+}
+
+std::vector<const json*> Pointers(const json& array) {
+  std::vector<const json*> out;
+  for (const json& entry : array) out.push_back(&entry);
+  return out;
+}
+
+// "a, b and c".
+std::string MethodList(const std::vector<const json*>& entries) {
+  std::string list;
+  for (size_t i = 0; i < entries.size(); ++i) {
+    list += (i == 0 ? "" : i + 1 == entries.size() ? " and " : ", ") + Str(*entries[i], "method");
+  }
+  return list;
 }
 
 // Makes a JSON text safe inside <script>: "</" cannot end the element ("<\/" is the same JSON).
@@ -469,11 +486,9 @@ void ExpectedAccuracyTables(std::ostream& out, const json& results) {
       out << "</tr>";
     }
     out << "</tbody></table>";
-    for (const json& entry : accuracy) {
-      if (Ranked(entry)) continue;
-      out << "<p class=note>Not ranked: the methods that hold " << Escape(UnrankedWhy(entry))
-          << "; their expected errors leave that error out.</p>";
-      break;
+    for (const auto& [why, entries] : UnrankedGroups(Pointers(accuracy))) {
+      out << "<p class=note>Not ranked: " << Escape(MethodList(entries)) << ", as " << Escape(why)
+          << ".</p>";
     }
   }
   if (any) out << "</section>\n";
@@ -1272,14 +1287,17 @@ std::string FormatRunSummary(const json& results, const ReportSummary& report) {
       }
       out << "\n";
     }
-    if (!unranked.empty()) {
-      // Their expectations leave out the intrinsics' error: shown, but not as a choice.
-      out << "      not ranked (they hold " << UnrankedWhy(*unranked[0])
-          << ", and their expected errors leave that out):";
-      for (size_t i = 0; i < unranked.size(); ++i) {
+    if (ranked.empty() && !unranked.empty()) {
+      out << "      -> trust none by the expected errors: the data refute them all (below, and "
+             "the warnings)\n";
+    }
+    // Expectations that leave out an error the data show: shown, but not as a choice.
+    for (const auto& [why, entries] : UnrankedGroups(unranked)) {
+      out << "      not ranked (" << why << "):";
+      for (size_t i = 0; i < entries.size(); ++i) {
         std::snprintf(line, sizeof(line), "%s%s %.2f", i ? " | " : " ",
-                      Str(*unranked[i], "method").c_str(),
-                      Dbl(*unranked[i], "predicted_board_rms_mm", 0));
+                      Str(*entries[i], "method").c_str(),
+                      Dbl(*entries[i], "predicted_board_rms_mm", 0));
         out << line;
       }
       out << "\n";
@@ -1396,18 +1414,15 @@ std::string RenderReportMarkdown(const json& results) {
           << "From the error budget and each board pose's own uncertainty, no truth needed; RMS "
              "over the views, mm, lowest first.\n\n| method | views | expected mm |"
           << (actual ? " actual mm |\n|---|---:|---:|---:|\n" : "\n|---|---:|---:|\n");
-      std::string unranked_why;
       for (const json& entry : accuracy) {
         out << "| " << Str(entry, "method") << (Ranked(entry) ? "" : " (not ranked)") << " | "
             << Int(entry, "views") << " | " << Num(Dbl(entry, "predicted_board_rms_mm", 0), 3)
             << " |";
         if (actual) out << " " << Num(Dbl(entry, "actual_board_rms_mm", 0), 3) << " |";
         out << "\n";
-        if (!Ranked(entry) && unranked_why.empty()) unranked_why = UnrankedWhy(entry);
       }
-      if (!unranked_why.empty()) {
-        out << "\nNot ranked: the methods that hold " << unranked_why
-            << "; their expected errors leave that error out.\n";
+      for (const auto& [why, entries] : UnrankedGroups(Pointers(accuracy))) {
+        out << "\nNot ranked: " << MethodList(entries) << ", as " << why << ".\n";
       }
     }
     const json& as_built = dataset.contains("rig_as_built") ? dataset["rig_as_built"] : json();

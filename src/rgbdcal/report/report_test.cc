@@ -427,55 +427,71 @@ TEST(Report, AMethodWithoutPairsIsNotRanked) {
   fs::remove_all(dir);
 }
 
-// A method's expectation that holds colour intrinsics the corners refute is shown but not ranked,
-// nor named to trust; results.json from before `ranked` rank every entry.
-TEST(Report, AMethodHoldingRefutedIntrinsicsIsNotTrusted) {
+// An expectation the data refute (evaluate's why_not_ranked) is shown but not ranked, nor named
+// to trust, grouped by why; results.json from before `ranked` rank every entry.
+TEST(Report, AnExpectationTheDataRefuteIsNotTrusted) {
   const fs::path dir = TempDir("refuted");
   json results = SmallResults();
-  results["datasets"][0]["accuracy"] = {{{"method", "bundle-sets-intrinsics"},
-                                         {"views", 30},
-                                         {"predicted_board_rms_mm", 1.5},
-                                         {"ranked", true},
-                                         {"actual_board_rms_mm", 0.75}},
-                                        {{"method", "bundle-sets"},
-                                         {"views", 30},
-                                         {"predicted_board_rms_mm", 0.25},
-                                         {"ranked", false},
-                                         {"recorded_intrinsics_off_cameras", {0, 2}},
-                                         {"actual_board_rms_mm", 2.75}},
-                                        {{"method", "cuboid"},
-                                         {"views", 30},
-                                         {"predicted_board_rms_mm", 1.0},
-                                         {"ranked", false},
-                                         {"recorded_intrinsics_off_cameras", {0, 2}},
-                                         {"actual_board_rms_mm", 3.0}}};
+  const std::string intrinsics =
+      "they hold the recorded colour intrinsics of cameras 0, 2, which their corners refute";
+  results["datasets"][0]["accuracy"] = {
+      {{"method", "bundle-sets-intrinsics"},
+       {"views", 30},
+       {"predicted_board_rms_mm", 1.5},
+       {"ranked", true},
+       {"actual_board_rms_mm", 0.75}},
+      {{"method", "bundle-sets"},
+       {"views", 30},
+       {"predicted_board_rms_mm", 0.25},
+       {"ranked", false},
+       {"why_not_ranked", intrinsics + "; their model does not fit the data"},
+       {"actual_board_rms_mm", 2.75}},
+      {{"method", "cuboid"},
+       {"views", 30},
+       {"predicted_board_rms_mm", 1.0},
+       {"ranked", false},
+       {"why_not_ranked", intrinsics},
+       {"actual_board_rms_mm", 3.0}},
+      {{"method", "bundle"},
+       {"views", 30},
+       {"predicted_board_rms_mm", 1.25},
+       {"ranked", false},
+       {"why_not_ranked", intrinsics},
+       {"actual_board_rms_mm", 3.0}}};
   std::ofstream(dir / "results.json") << results.dump();
   ReportOptions options;
   options.progress.enabled = false;
   const ReportSummary summary = WriteReport(dir, options);
   const std::string text = FormatRunSummary(results, summary);
   EXPECT_THAT(text, HasSubstr("no truth needed) bundle-sets-intrinsics 1.50\n      -> trust "
-                              "bundle-sets-intrinsics\n      not ranked (they hold the recorded "
-                              "colour intrinsics of cameras 0, 2, which their corners refute, and "
-                              "their expected errors leave that out): bundle-sets 0.25 | cuboid "
-                              "1.00\n"));
+                              "bundle-sets-intrinsics\n      not ranked (" +
+                              intrinsics +
+                              "; their model does not fit the data): bundle-sets 0.25\n      not "
+                              "ranked (" +
+                              intrinsics + "): cuboid 1.00 | bundle 1.25\n"));
   const std::string md = RenderReportMarkdown(results);
   EXPECT_THAT(md, HasSubstr("| bundle-sets-intrinsics | 30 | 1.500 | 0.750 |\n| bundle-sets (not "
                             "ranked) | 30 | 0.250 | 2.750 |\n"));
-  EXPECT_THAT(md, HasSubstr("\nNot ranked: the methods that hold the recorded colour intrinsics "
-                            "of cameras 0, 2, which their corners refute; their expected errors "
-                            "leave that error out.\n"));
+  EXPECT_THAT(md, HasSubstr("\nNot ranked: cuboid and bundle, as " + intrinsics + ".\n"));
   const std::string html = RenderReportHtml(results);
   EXPECT_THAT(html, HasSubstr("<td class=m>bundle-sets (not ranked)</td><td>30</td><td>0.250"));
-  EXPECT_THAT(html, HasSubstr("<p class=note>Not ranked: the methods that hold the recorded "
-                              "colour intrinsics of cameras 0, 2"));
-  // One camera, and an entry from before `ranked` (or a malformed one) is ranked.
-  results["datasets"][0]["accuracy"][1]["recorded_intrinsics_off_cameras"] = {3};
+  EXPECT_THAT(html, HasSubstr("<p class=note>Not ranked: bundle-sets, as " + intrinsics +
+                              "; their model does not fit the data.</p>"));
+  // Nothing ranked: nothing to trust by its expectation.
+  results["datasets"][0]["accuracy"][0]["ranked"] = false;
+  EXPECT_THAT(FormatRunSummary(results, summary),
+              HasSubstr("no truth needed)\n      -> trust none by the expected errors: the data "
+                        "refute them all"));
+  // An entry from before `ranked` (or a malformed one) is ranked; one without a reason says so.
+  results["datasets"][0]["accuracy"][0]["ranked"] = "yes";
   results["datasets"][0]["accuracy"][2].erase("ranked");
-  const std::string one = FormatRunSummary(results, summary);
-  EXPECT_THAT(one, HasSubstr("no truth needed) cuboid 1.00 | bundle-sets-intrinsics 1.50\n      "
-                             "-> trust cuboid\n      not ranked (they hold the recorded colour "
-                             "intrinsics of camera 3, which its corners refute"));
+  results["datasets"][0]["accuracy"][3].erase("why_not_ranked");
+  EXPECT_THAT(FormatRunSummary(results, summary),
+              HasSubstr("no truth needed) cuboid 1.00 | bundle-sets-intrinsics 1.50\n      -> "
+                        "trust cuboid\n"));
+  EXPECT_THAT(FormatRunSummary(results, summary),
+              HasSubstr("not ranked (its expected error leaves out an error the data show): "
+                        "bundle 1.25\n"));
   fs::remove_all(dir);
 }
 
