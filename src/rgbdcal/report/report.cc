@@ -540,6 +540,104 @@ void RigAsBuiltTables(std::ostream& out, const json& results) {
 
 // Each camera's colour intrinsics as a method estimated them (results.json's
 // datasets[].color_intrinsics), per dataset.
+// One row per method of results.json's datasets[].model_fits: its tested fits, how many were
+// refuted, the range of chi2 / dof, the least chance, the corners' RMS (the bundle's and the
+// views' own, medians) and the priors its refuted fits pulled.
+struct FitRow {
+  std::string method;
+  int tested = 0, refuted = 0;
+  double ratio_min = NAN, ratio_max = NAN, p_min = NAN;
+  std::vector<double> bundle_px, own_px;
+  std::set<std::string> pulled;
+};
+std::vector<FitRow> FitRows(const json& dataset) {
+  std::vector<FitRow> rows;
+  for (const json& fit : Arr(dataset, "model_fits")) {
+    const auto tested = fit.find("tested");
+    if (tested == fit.end() || !tested->is_boolean() || !tested->get<bool>()) continue;
+    const std::string method = Str(fit, "method");
+    auto row =
+        std::find_if(rows.begin(), rows.end(), [&](const FitRow& r) { return r.method == method; });
+    if (row == rows.end()) {
+      row = rows.insert(rows.end(), FitRow());
+      row->method = method;
+    }
+    ++row->tested;
+    const auto refuted = fit.find("refuted");
+    if (refuted != fit.end() && refuted->is_boolean() && refuted->get<bool>()) ++row->refuted;
+    const double ratio = Dbl(fit, "chi2") / static_cast<double>(Int(fit, "dof", 0));
+    if (std::isfinite(ratio)) {
+      row->ratio_min = std::isnan(row->ratio_min) ? ratio : std::min(row->ratio_min, ratio);
+      row->ratio_max = std::isnan(row->ratio_max) ? ratio : std::max(row->ratio_max, ratio);
+    }
+    const double p = Dbl(fit, "p_value");
+    if (std::isfinite(p)) row->p_min = std::isnan(row->p_min) ? p : std::min(row->p_min, p);
+    row->bundle_px.push_back(Dbl(fit, "reprojection_rms_px"));
+    row->own_px.push_back(Dbl(fit, "views_rms_px"));
+    for (const json& kind : Arr(fit, "pulled")) {
+      if (kind.is_string()) row->pulled.insert(kind.get<std::string>());
+    }
+  }
+  return rows;
+}
+
+double MedianOf(std::vector<double> values) {
+  values.erase(
+      std::remove_if(values.begin(), values.end(), [](double v) { return !std::isfinite(v); }),
+      values.end());
+  if (values.empty()) return NAN;
+  std::sort(values.begin(), values.end());
+  const size_t n = values.size();
+  return n % 2 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
+}
+
+// The cells of a FitRow: fits, refuted, chi2 / dof, least chance, corners px, pulled.
+std::vector<std::string> FitCells(const FitRow& row) {
+  char p[32];
+  std::snprintf(p, sizeof(p), "%.2g", row.p_min);
+  std::string pulled;
+  for (const std::string& kind : row.pulled) pulled += (pulled.empty() ? "" : ", ") + kind;
+  return {
+      std::to_string(row.tested),
+      std::to_string(row.refuted),
+      Num(row.ratio_min, 2) + (row.ratio_max > row.ratio_min ? "-" + Num(row.ratio_max, 2) : ""),
+      std::isfinite(row.p_min) ? p : "-",
+      Num(MedianOf(row.bundle_px), 3) + " / " + Num(MedianOf(row.own_px), 3),
+      pulled.empty() ? "-" : pulled};
+}
+
+// Whether each bundle's model fits the data (results.json's datasets[].model_fits), per dataset.
+void ModelFitTables(std::ostream& out, const json& results) {
+  bool any = false;
+  for (const json& dataset : Arr(results, "datasets")) {
+    const std::vector<FitRow> rows = FitRows(dataset);
+    if (rows.empty()) continue;
+    if (!any) {
+      out << "<section id=model-fit><h2>Whether the bundles' models fit</h2><p class=note>Each "
+             "bundle's corners against each view's own fit (its PnP board pose), and its priors "
+             "against the sigmas rgbdcal.yaml states, in one chi-square test per set. A method "
+             "refuted in half its sets or more (chance below 1e-6 and the corners 1.2x worse or "
+             "a prior pulled by 2 sigmas) is warned of, and its expected error is not ranked.</p>";
+      any = true;
+    }
+    out << "<h3>" << Escape(Str(dataset, "dataset"))
+        << "</h3><table class=pose><thead><tr><th>method</th><th>fits</th><th>refuted</th>"
+           "<th>chi2 / dof</th><th>least chance</th><th>corners px RMS: bundle / views' "
+           "own</th><th>pulled</th></tr></thead><tbody>";
+    for (const FitRow& row : rows) {
+      out << "<tr><td class=m>" << Escape(row.method) << "</td>";
+      const std::vector<std::string> cells = FitCells(row);
+      for (size_t i = 0; i < cells.size(); ++i) {
+        // The numbers are the page's own; the kinds come from the file.
+        out << "<td>" << (i + 1 == cells.size() ? Escape(cells[i]) : cells[i]) << "</td>";
+      }
+      out << "</tr>";
+    }
+    out << "</tbody></table>";
+  }
+  if (any) out << "</section>\n";
+}
+
 void ColorIntrinsicsTables(std::ostream& out, const json& results) {
   bool any = false;
   for (const json& dataset : Arr(results, "datasets")) {
@@ -1113,7 +1211,8 @@ std::string RenderPage(const json& results, const std::vector<EmbeddedCloud>& cl
   }
   out << ". Lengths in mm, angles in degrees.</p><nav><a href=\"#overview\">overview</a> "
          "<a href=\"#paper-tables\">paper tables</a> <a href=\"#pose-errors\">pose errors</a> "
-         "<a href=\"#trust\">trust</a> <a href=\"#rig-as-built\">rig</a> "
+         "<a href=\"#trust\">trust</a> <a href=\"#model-fit\">fit</a> "
+         "<a href=\"#rig-as-built\">rig</a> "
          "<a href=\"#charts-section\">charts</a> <a href=\"#corners-section\">corners</a> "
          "<a href=\"#no-depth\">depth</a> <a href=\"#handeye\">hand-eye</a> "
          "<a href=\"#timings\">timings</a> <a href=\"#viewer-section\">3-D</a> "
@@ -1124,6 +1223,7 @@ std::string RenderPage(const json& results, const std::vector<EmbeddedCloud>& cl
   PoseErrorTables(out, results);
   ExpectedAccuracyTables(out, results);
   RigAsBuiltTables(out, results);
+  ModelFitTables(out, results);
   ColorIntrinsicsTables(out, results);
   ChartSections(out);
   DepthTables(out, results);
@@ -1440,6 +1540,18 @@ std::string RenderReportMarkdown(const json& results) {
           const bool deg = std::string(key).find("deg") != std::string::npos;
           out << " | " << (board.contains(key) ? Num(Dbl(board, key, 0), deg ? 4 : 3) : "-");
         }
+        out << " |\n";
+      }
+    }
+    const std::vector<FitRow> fits = FitRows(dataset);
+    if (!fits.empty()) {
+      out << "\n### Whether the bundles' models fit\n\nEach bundle's corners against each view's "
+             "own fit and its priors against their stated sigmas, one chi-square test per set.\n\n"
+             "| method | fits | refuted | chi2 / dof | least chance | corners px RMS: bundle / "
+             "views' own | pulled |\n|---|---:|---:|---:|---:|---:|---|\n";
+      for (const FitRow& row : fits) {
+        out << "| " << row.method;
+        for (const std::string& cell : FitCells(row)) out << " | " << cell;
         out << " |\n";
       }
     }

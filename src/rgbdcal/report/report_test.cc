@@ -495,6 +495,39 @@ TEST(Report, AnExpectationTheDataRefuteIsNotTrusted) {
   fs::remove_all(dir);
 }
 
+// Each bundle's model fits, one row per method; an untested or malformed fit is left out.
+TEST(Report, ModelFitsOneRowPerMethod) {
+  json results = SmallResults();
+  const auto fit = [](int set, double chi2, double p, bool refuted, json pulled) {
+    return json{{"set", set},
+                {"method", "bundle"},
+                {"tested", true},
+                {"chi2", chi2},
+                {"dof", 30},
+                {"p_value", p},
+                {"reprojection_rms_px", refuted ? 0.5 : 0.125},
+                {"views_rms_px", 0.125},
+                {"refuted", refuted},
+                {"pulled", pulled}};
+  };
+  results["datasets"][0]["model_fits"] = {
+      fit(1, 30, 0.5, false, json::array()), fit(2, 450, 1e-9, true, {"hand_eye", "<robot>"}),
+      fit(3, 60, 0.001, false, json::array()),
+      json{{"set", 1}, {"method", "bundle-depth"}, {"tested", false}},
+      json{{"method", 7}, {"tested", "yes"}}};
+  const std::string md = RenderReportMarkdown(results);
+  EXPECT_THAT(md, HasSubstr("### Whether the bundles' models fit"));
+  EXPECT_THAT(md, HasSubstr("| bundle | 3 | 1 | 1.00-15.00 | 1e-09 | 0.125 / 0.125 | <robot>, "
+                            "hand_eye |\n"));
+  EXPECT_THAT(md, Not(HasSubstr("| bundle-depth |")));
+  const std::string html = RenderReportHtml(results);
+  EXPECT_THAT(html, HasSubstr("<section id=model-fit>"));
+  EXPECT_THAT(html, HasSubstr("<td class=m>bundle</td><td>3</td><td>1</td><td>1.00-15.00</td>"
+                              "<td>1e-09</td><td>0.125 / 0.125</td><td>&lt;robot&gt;, "
+                              "hand_eye</td>"));
+  EXPECT_THAT(RenderReportHtml(SmallResults()), Not(HasSubstr("<section id=model-fit>")));
+}
+
 TEST(Report, WithoutThreeJsThePageSaysWhatIsMissing) {
   const fs::path dir = TempDir("nothree");
   std::ofstream(dir / "results.json") << SmallResults().dump();
