@@ -529,6 +529,28 @@ HandEyeRefineResult RefineHandEyeReprojection(const std::vector<HandEyePose>& po
     }
   }
   result.summary.reprojection_rms_px = n > 0 ? std::sqrt(sum / n) : 0;
+  result.summary.corners = n;
+  result.summary.reprojection_ss_px2 = sum;
+  {
+    int poses_used = 0;
+    for (size_t i = 0; i < poses.size(); ++i) {
+      if (corners[i].pixels.size() < 4) continue;
+      ++poses_used;
+      if (!options.estimate_robot_errors) continue;
+      const double rotation_sigma_rad = DegToRad(options.robot_rotation_sigma_deg);
+      for (int k = 0; k < 3; ++k) {
+        result.summary.robot_prior_chi2 +=
+            std::pow(corrections[i][static_cast<size_t>(k)] / rotation_sigma_rad, 2) +
+            std::pow(corrections[i][static_cast<size_t>(3 + k)] / options.robot_translation_sigma_m,
+                     2);
+      }
+      result.summary.robot_prior_components += 6;
+    }
+    // X and Y, each pose's robot correction, the pinhole part and the lens's k1, k2, p1, p2.
+    result.summary.free_parameters =
+        12 + (options.estimate_robot_errors ? 6 * poses_used : 0) +
+        (intrinsics_block != nullptr ? (options.estimate_distortion ? 8 : 4) : 0);
+  }
   result.summary.depth_residuals = depth_residuals;
   result.summary.depth_scale = depth_scale;
   result.summary.depth_rms_mm = depth_n > 0 ? std::sqrt(depth_sum / depth_n) * 1e3 : 0;

@@ -105,11 +105,19 @@ struct HandEyeRefineSummary {
   double initial_rms = 0;
   double final_rms = 0;
   double reprojection_rms_px = 0;  // reprojection only: per-corner 2-D RMS of the refined model, px
-  double pixel_sigma_px = 0;       // reprojection only: the corner noise estimated (else given)
-  double variance_factor = 0;      // the covariance's scale (1: the noise levels are as used)
-  int depth_residuals = 0;         // use_depth: corners with a measured depth
-  double depth_scale = 1;          // use_depth: measured depth = scale * true depth (estimated)
-  double depth_rms_mm = 0;         // use_depth: RMS of scale * z_model - z_measured
+  // Reprojection only, for its model fit (calib/model_fit.h): the corners and their squared
+  // residuals (px^2) at the solution; the robot corrections' squared residuals in their sigmas
+  // and their components; the free parameters but the depth scale.
+  int corners = 0;
+  double reprojection_ss_px2 = 0;
+  double robot_prior_chi2 = 0;
+  int robot_prior_components = 0;
+  int free_parameters = 0;
+  double pixel_sigma_px = 0;   // reprojection only: the corner noise estimated (else given)
+  double variance_factor = 0;  // the covariance's scale (1: the noise levels are as used)
+  int depth_residuals = 0;     // use_depth: corners with a measured depth
+  double depth_scale = 1;      // use_depth: measured depth = scale * true depth (estimated)
+  double depth_rms_mm = 0;     // use_depth: RMS of scale * z_model - z_measured
   bool covariance_ok = false;
   double time_ms = 0;
 };

@@ -40,50 +40,21 @@ double ChiSquareUpperTail(double chi2, int dof) {
   return std::exp(log_prefix) * h;
 }
 
-ModelFit FitOfBundle(const BundleResult& bundle, const std::vector<double>& own_rms_px,
-                     const std::optional<Rigid3d>& stated_tcp_from_cam) {
+ModelFit TestModelFit(const ModelFitInputs& inputs) {
   ModelFit fit;
-  const BundleSummary& summary = bundle.summary;
-  if (!summary.success) {
-    fit.untested_why = "the bundle failed";
-    return fit;
-  }
-  const std::pair<const char*, const BundlePriorFit*> kinds[] = {
-      {"robot", &summary.robot_prior},
-      {"hand_eye", &summary.hand_eye_prior},
-      {"rig", &summary.rig_prior},
-      {"intrinsics", &summary.intrinsics_prior}};
   int prior_components = 0;
   double prior_chi2 = 0;
-  for (const auto& [name, prior] : kinds) {
-    if (prior->components == 0) continue;
-    fit.priors[name] = *prior;
-    prior_components += prior->components;
-    prior_chi2 += prior->chi2;
+  for (const auto& [name, prior] : inputs.priors) {
+    if (prior.components == 0) continue;
+    fit.priors[name] = prior;
+    prior_components += prior.components;
+    prior_chi2 += prior.chi2;
   }
-  if (stated_tcp_from_cam && summary.hand_eye_prior.components > 0) {
-    fit.hand_eye_moved_mm = 1e3 * TranslationDistance(bundle.tcp_from_cam, *stated_tcp_from_cam);
-    fit.hand_eye_moved_deg =
-        RadToDeg(RotationDistanceRad(bundle.tcp_from_cam, *stated_tcp_from_cam));
-  }
-  double bundle_ss = 0, own_ss = 0;
-  for (size_t i = 0; i < bundle.view_fits.size(); ++i) {
-    const BundleViewFit& view = bundle.view_fits[i];
-    if (view.corners == 0) continue;
-    const double own = i < own_rms_px.size() ? own_rms_px[i] : 0;
-    if (!(own > 0)) {
-      // Its corners constrain the bundle, but no fit of its own says what they allow.
-      fit.untested_why = "a view whose corners the bundle used has no board pose of its own";
-      return fit;
-    }
-    ++fit.views;
-    fit.corners += view.corners;
-    bundle_ss += view.ss_px2;
-    own_ss += own * own * view.corners;
-  }
+  fit.views = inputs.views;
+  fit.corners = inputs.corners;
   const int own_dof = 2 * fit.corners - 6 * fit.views;
-  fit.dof = 6 * fit.views + prior_components - summary.free_parameters;
-  if (fit.views == 0 || own_dof <= 0 || !(own_ss > 0)) {
+  fit.dof = 6 * fit.views + prior_components - inputs.free_parameters;
+  if (fit.views == 0 || own_dof <= 0 || !(inputs.own_ss_px2 > 0)) {
     fit.untested_why = "no view has a board pose of its own";
     return fit;
   }
@@ -92,10 +63,10 @@ ModelFit FitOfBundle(const BundleResult& bundle, const std::vector<double>& own_
     return fit;
   }
   fit.tested = true;
-  fit.reprojection_rms_px = std::sqrt(bundle_ss / fit.corners);
-  fit.views_rms_px = std::sqrt(own_ss / fit.corners);
-  const double sigma2 = own_ss / own_dof;
-  fit.chi2 = std::max(0.0, bundle_ss - own_ss) / sigma2 + prior_chi2;
+  fit.reprojection_rms_px = std::sqrt(inputs.fitted_ss_px2 / fit.corners);
+  fit.views_rms_px = std::sqrt(inputs.own_ss_px2 / fit.corners);
+  const double sigma2 = inputs.own_ss_px2 / own_dof;
+  fit.chi2 = std::max(0.0, inputs.fitted_ss_px2 - inputs.own_ss_px2) / sigma2 + prior_chi2;
   fit.p_value = ChiSquareUpperTail(fit.chi2, fit.dof);
   fit.misfit = fit.reprojection_rms_px >= kMisfitRatio * fit.views_rms_px;
   for (const auto& [name, prior] : fit.priors) {
@@ -104,6 +75,44 @@ ModelFit FitOfBundle(const BundleResult& bundle, const std::vector<double>& own_
     }
   }
   fit.refuted = fit.p_value < kUnlikelyFit && (fit.misfit || !fit.pulled.empty());
+  return fit;
+}
+
+ModelFit FitOfBundle(const BundleResult& bundle, const std::vector<double>& own_rms_px,
+                     const std::optional<Rigid3d>& stated_tcp_from_cam) {
+  const BundleSummary& summary = bundle.summary;
+  if (!summary.success) {
+    ModelFit fit;
+    fit.untested_why = "the bundle failed";
+    return fit;
+  }
+  ModelFitInputs inputs;
+  inputs.priors = {{"robot", summary.robot_prior},
+                   {"hand_eye", summary.hand_eye_prior},
+                   {"rig", summary.rig_prior},
+                   {"intrinsics", summary.intrinsics_prior}};
+  inputs.free_parameters = summary.free_parameters;
+  for (size_t i = 0; i < bundle.view_fits.size(); ++i) {
+    const BundleViewFit& view = bundle.view_fits[i];
+    if (view.corners == 0) continue;
+    const double own = i < own_rms_px.size() ? own_rms_px[i] : 0;
+    if (!(own > 0)) {
+      // Its corners constrain the bundle, but no fit of its own says what they allow.
+      ModelFit fit;
+      fit.untested_why = "a view whose corners the bundle used has no board pose of its own";
+      return fit;
+    }
+    ++inputs.views;
+    inputs.corners += view.corners;
+    inputs.fitted_ss_px2 += view.ss_px2;
+    inputs.own_ss_px2 += own * own * view.corners;
+  }
+  ModelFit fit = TestModelFit(inputs);
+  if (stated_tcp_from_cam && summary.hand_eye_prior.components > 0) {
+    fit.hand_eye_moved_mm = 1e3 * TranslationDistance(bundle.tcp_from_cam, *stated_tcp_from_cam);
+    fit.hand_eye_moved_deg =
+        RadToDeg(RotationDistanceRad(bundle.tcp_from_cam, *stated_tcp_from_cam));
+  }
   return fit;
 }
 

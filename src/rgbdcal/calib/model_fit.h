@@ -57,6 +57,17 @@ constexpr double kUnlikelyFit = 1e-6;
 constexpr double kMisfitRatio = 1.2;
 constexpr double kPulledPriorRms = 2.0;
 
+// What the test weighs, from any fit of a model to several views' corners with priors.
+struct ModelFitInputs {
+  int views = 0;             // views with corners, each with a fit of its own (6 parameters)
+  int corners = 0;           // their corners
+  double fitted_ss_px2 = 0;  // the model's squared reprojection residuals over them, px^2
+  double own_ss_px2 = 0;     // the views' own fits', over the same corners
+  std::map<std::string, BundlePriorFit> priors;  // by kind; components 0 left out
+  int free_parameters = 0;  // the model's, but those that move neither corners nor priors
+};
+ModelFit TestModelFit(const ModelFitInputs& inputs);
+
 // `own_rms_px[i]`: view i's own fit (2-D RMS px over the same corners: its PnP board pose), for
 // the views given to BundleAdjustSet; 0 or NaN where it has none. `stated_tcp_from_cam`: the
 // hand-eye the bundle started from, for how far it moved it.

@@ -65,30 +65,8 @@ std::string Format(const char* format, Args... args) {
 
 // A bundle's model fit (calib/model_fit.h) as results.json's datasets[].model_fits[] entry.
 json ModelFitJson(const ModelFit& fit, const std::string& method, const json& set) {
-  json entry = {{"set", set}, {"method", method}, {"tested", fit.tested}};
-  if (!fit.tested) {
-    entry["untested_why"] = fit.untested_why;
-    return entry;
-  }
-  json priors = json::object();
-  for (const auto& [kind, prior] : fit.priors) {
-    priors[kind] = {{"chi2", prior.chi2}, {"components", prior.components}};
-  }
-  entry.update({{"views", fit.views},
-                {"corners", fit.corners},
-                {"reprojection_rms_px", fit.reprojection_rms_px},
-                {"views_rms_px", fit.views_rms_px},
-                {"chi2", fit.chi2},
-                {"dof", fit.dof},
-                {"p_value", fit.p_value},
-                {"priors", priors},
-                {"misfit", fit.misfit},
-                {"pulled", fit.pulled},
-                {"refuted", fit.refuted}});
-  if (fit.hand_eye_moved_mm) {
-    entry["hand_eye_moved_mm"] = *fit.hand_eye_moved_mm;
-    entry["hand_eye_moved_deg"] = *fit.hand_eye_moved_deg;
-  }
+  json entry = {{"set", set}, {"method", method}};
+  entry.update(internal::ModelFitToJson(fit));
   return entry;
 }
 

@@ -321,6 +321,24 @@ HandEyeData ReadHandEyeDataset(const fs::path& dir, const HandEyeDatasetOptions&
   return data;
 }
 
+// Whether the refined model fits (calib/model_fit.h): its corners against each pose's own board
+// pose, and the robot corrections against the arm's stated accuracy.
+ModelFit HandEyeModelFit(const HandEyeData& data, const HandEyeRefineResult& refined) {
+  ModelFitInputs inputs;
+  for (const HandEyeView& view : data.views) {
+    if (!view.used || view.corners.pixels.size() < 4) continue;
+    ++inputs.views;
+    inputs.own_ss_px2 += view.reprojection_rms_px * view.reprojection_rms_px *
+                         static_cast<double>(view.corners.pixels.size());
+  }
+  const HandEyeRefineSummary& summary = refined.summary;
+  inputs.corners = summary.corners;
+  inputs.fitted_ss_px2 = summary.reprojection_ss_px2;
+  inputs.priors["robot"] = {summary.robot_prior_chi2, summary.robot_prior_components};
+  inputs.free_parameters = summary.free_parameters;
+  return TestModelFit(inputs);
+}
+
 HandEyeCalibration CalibrateHandEye(const HandEyeData& data,
                                     const HandEyeCalibrationOptions& options) {
   HandEyeCalibration out;
@@ -427,6 +445,42 @@ HandEyeCalibration CalibrateHandEye(const HandEyeData& data,
     }
     if (!out.refined->summary.success) {
       out.warnings.push_back("refinement failed: " + out.refined->summary.message);
+    }
+    if (out.refined->summary.success && out.refined_objective == "reprojection") {
+      out.model_fit = HandEyeModelFit(data, *out.refined);
+      const ModelFit& fit = *out.model_fit;
+      if (fit.refuted) {
+        std::ostringstream w;
+        w.precision(3);
+        w << "the refined model does not fit the data (chance below 1e-6):";
+        if (fit.misfit) {
+          w << " the corners reproject " << fit.reprojection_rms_px / fit.views_rms_px
+            << "x worse than each pose alone fits them (" << fit.reprojection_rms_px << " against "
+            << fit.views_rms_px << " px RMS)";
+        }
+        if (!fit.pulled.empty()) {
+          const BundlePriorFit& robot = fit.priors.at("robot");
+          w << (fit.misfit ? ";" : "") << " it pulled the robot poses "
+            << std::sqrt(robot.chi2 / robot.components)
+            << " sigma (RMS) beyond the arm's stated accuracy ("
+            << 1e3 * refine.robot_translation_sigma_m << " mm, " << refine.robot_rotation_sigma_deg
+            << " deg)";
+        }
+        w << ": ";
+        if (!refine.estimate_intrinsics) {
+          w << "the colour intrinsics are likely off (--intrinsics estimates them)";
+        } else if (!refine.estimate_distortion) {
+          w << "the lens may be off too (--distortion estimates it)";
+        } else {
+          w << "check the robot poses and the corners";
+        }
+        if (!fit.pulled.empty()) {
+          w << ", or state the arm's accuracy (uncertainty: robot_accuracy_mm, "
+               "robot_accuracy_deg in rgbdcal.yaml)";
+        }
+        w << "; the standard deviations assume the model fits";
+        out.warnings.push_back(w.str());
+      }
     }
     if (out.refined->summary.success && out.refined->color_intrinsics) {
       // Recorded intrinsics measurably and materially off misplace every view: say so, and how
@@ -536,6 +590,7 @@ nlohmann::json HandEyeCalibrationToJson(const HandEyeCalibration& calibration,
         m["depth_scale"] = r.summary.depth_scale;
         m["depth_rms_mm"] = r.summary.depth_rms_mm;
       }
+      if (calibration.model_fit) m["model_fit"] = internal::ModelFitToJson(*calibration.model_fit);
       m["covariance_scale"] = r.summary.variance_factor;
       m["rms_sigma"] = r.summary.final_rms;
       m["initial_rms_sigma"] = r.summary.initial_rms;

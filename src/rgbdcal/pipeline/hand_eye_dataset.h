@@ -27,6 +27,7 @@
 
 #include "rgbdcal/calib/hand_eye.h"
 #include "rgbdcal/calib/hand_eye_refine.h"
+#include "rgbdcal/calib/model_fit.h"
 #include "rgbdcal/target/board_pose.h"
 #include "rgbdcal/target/detect.h"
 #include "rgbdcal/util/parallel.h"
@@ -103,6 +104,10 @@ struct HandEyeCalibration {
   // (translation_rms_mm + 10 * rotation_rms_deg); -1 if none succeeded.
   int best = -1;
   std::optional<HandEyeRefineResult> refined;
+  // The reprojection refinement's model fit (calib/model_fit.h): its corners against each pose's
+  // own board pose, its robot corrections against the arm's stated accuracy. A refuted one is
+  // warned of.
+  std::optional<ModelFit> model_fit;
   std::string refined_objective;      // "reprojection" or "poses"
   bool distortion_estimated = false;  // the refinement estimated the colour camera's lens too
   // The robot-error prior the reprojection refinement weighed each pose by (per-axis sigmas: the

@@ -446,6 +446,68 @@ TEST(HandEyeDatasetTest, TheColourIntrinsicsAreEstimatedWhenTheFactoryCalibratio
   fs::remove_all(dir);
 }
 
+// Whether the refined model fits (calib/model_fit.h): a unit whose colour intrinsics are only
+// slightly off (0.1 % focal and 0.5 px sigmas) fits the poses well enough that the closed forms
+// raise nothing, but its corners reproject worse than each pose alone fits them, and the refinement
+// says so and how to mend it; with --intrinsics, and on the exact unit, nothing is refuted.
+TEST(HandEyeDatasetTest, TheModelFitSaysWhenTheIntrinsicsAreSlightlyOff) {
+  const fs::path exact_dir = fs::path(::testing::TempDir()) / "rgbdcal_handeye_fit_exact";
+  const fs::path off_dir = fs::path(::testing::TempDir()) / "rgbdcal_handeye_fit_off";
+  fs::remove_all(exact_dir);
+  fs::remove_all(off_dir);
+  sim::SimulateOptions simulate = SmallHandEyeSequence();
+  sim::SimulateDataset(simulate, exact_dir);
+  simulate.scenario.calibration_focal_sigma = 0.001;
+  simulate.scenario.calibration_center_sigma_px = 0.5;
+  simulate.scenario.calibration_streams = "color";
+  sim::SimulateDataset(simulate, off_dir);
+  HandEyeCalibrationOptions options;
+  options.refine = true;
+  const auto fit_of = [&](const fs::path& dir) {
+    const HandEyeData data = ReadHandEyeDataset(dir);
+    HandEyeCalibration calibration = CalibrateHandEye(data, options);
+    EXPECT_TRUE(calibration.model_fit.has_value());
+    const nlohmann::json json = HandEyeCalibrationToJson(calibration, data);
+    EXPECT_EQ(json["methods"]["refined"]["model_fit"]["refuted"].get<bool>(),
+              calibration.model_fit && calibration.model_fit->refuted);
+    return calibration;
+  };
+  const auto said = [](const HandEyeCalibration& calibration) {
+    for (const std::string& warning : calibration.warnings) {
+      if (warning.rfind("the refined model does not fit the data", 0) == 0) return warning;
+    }
+    return std::string();
+  };
+  const HandEyeCalibration exact = fit_of(exact_dir);
+  ASSERT_TRUE(exact.model_fit && exact.model_fit->tested) << exact.model_fit->untested_why;
+  // 20 poses: 6 parameters of their own each, robot corrections of 6 each, X and Y.
+  EXPECT_EQ(exact.model_fit->dof, 6 * 20 + 6 * 20 - (12 + 6 * 20));
+  EXPECT_FALSE(exact.model_fit->refuted);
+  EXPECT_EQ(said(exact), "");
+
+  const HandEyeCalibration off = fit_of(off_dir);
+  ASSERT_TRUE(off.model_fit && off.model_fit->tested);
+  std::printf(
+      "  intrinsics slightly off: corners %.4f against the poses' own %.4f px, chi2 %.0f / "
+      "%d; exact unit %.4f against %.4f px\n",
+      off.model_fit->reprojection_rms_px, off.model_fit->views_rms_px, off.model_fit->chi2,
+      off.model_fit->dof, exact.model_fit->reprojection_rms_px, exact.model_fit->views_rms_px);
+  for (const std::string& warning : off.warnings) {
+    EXPECT_THAT(warning, Not(HasSubstr("fits the poses badly"))) << warning;
+  }
+  EXPECT_TRUE(off.model_fit->refuted);
+  EXPECT_TRUE(off.model_fit->misfit);
+  EXPECT_THAT(said(off), HasSubstr("the colour intrinsics are likely off (--intrinsics estimates "
+                                   "them)"));
+  options.refine_options.estimate_intrinsics = true;
+  const HandEyeCalibration mended = fit_of(off_dir);
+  ASSERT_TRUE(mended.model_fit && mended.model_fit->tested);
+  EXPECT_FALSE(mended.model_fit->refuted);
+  EXPECT_EQ(said(mended), "");
+  fs::remove_all(exact_dir);
+  fs::remove_all(off_dir);
+}
+
 // A colour lens the recordings do not state (`simulate --color-lens`, as a D415's stream states
 // zero coefficients), here a stronger one than a D415's (k1 0.05, k2 -0.1: ~7 px at the image's
 // corners): with the pinhole part alone estimated the refinement cannot fit the corners and X

@@ -781,6 +781,34 @@ std::vector<PoseMethodResult> EstimateFixedCameraPoses(
   return results;
 }
 
+nlohmann::json ModelFitToJson(const ModelFit& fit) {
+  nlohmann::json entry = {{"tested", fit.tested}};
+  if (!fit.tested) {
+    entry["untested_why"] = fit.untested_why;
+    return entry;
+  }
+  nlohmann::json priors = nlohmann::json::object();
+  for (const auto& [kind, prior] : fit.priors) {
+    priors[kind] = {{"chi2", prior.chi2}, {"components", prior.components}};
+  }
+  entry.update({{"views", fit.views},
+                {"corners", fit.corners},
+                {"reprojection_rms_px", fit.reprojection_rms_px},
+                {"views_rms_px", fit.views_rms_px},
+                {"chi2", fit.chi2},
+                {"dof", fit.dof},
+                {"p_value", fit.p_value},
+                {"priors", priors},
+                {"misfit", fit.misfit},
+                {"pulled", fit.pulled},
+                {"refuted", fit.refuted}});
+  if (fit.hand_eye_moved_mm) {
+    entry["hand_eye_moved_mm"] = *fit.hand_eye_moved_mm;
+    entry["hand_eye_moved_deg"] = *fit.hand_eye_moved_deg;
+  }
+  return entry;
+}
+
 std::vector<std::string> GroupRecordingWarnings(
     const std::vector<std::pair<std::string, std::vector<std::string>>>& views) {
   std::vector<std::string> order;

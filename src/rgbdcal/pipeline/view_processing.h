@@ -101,6 +101,11 @@ std::vector<std::string> GroupRecordingWarnings(
     const std::vector<std::pair<std::string, std::vector<std::string>>>& views);
 std::vector<std::string> GroupRecordingWarnings(const std::vector<ViewData>& views);
 
+// A model fit (calib/model_fit.h) as JSON: {tested (else untested_why), views, corners,
+// reprojection_rms_px, views_rms_px, chi2, dof, p_value, priors {kind: {chi2, components}},
+// misfit, pulled, refuted, and hand_eye_moved_mm / _deg when known}.
+nlohmann::json ModelFitToJson(const ModelFit& fit);
+
 // When rgbdcal.yaml takes a hand-eye result's tcp_from_cam but not the colour intrinsics it was
 // estimated with (`handeye --intrinsics`), and those differ materially and measurably from the
 // recordings' (sensor/intrinsics.h MaterialIntrinsicsDifferences): the warning that says so and
