@@ -13,6 +13,7 @@
 #include "rgbdcal/geometry/rotation_averaging.h"
 #include "rgbdcal/geometry/symmetric_eigen.h"
 #include "rgbdcal/util/error.h"
+#include "rgbdcal/util/statistics.h"
 
 namespace rgbdcal {
 namespace {
@@ -175,12 +176,6 @@ bool SolveOpenCv(const std::vector<HandEyePose>& poses, HandEyeMethod method,
   return true;
 }
 
-double Median(std::vector<double> values) {
-  if (values.empty()) return 0;
-  std::nth_element(values.begin(), values.begin() + values.size() / 2, values.end());
-  return values[values.size() / 2];
-}
-
 }  // namespace
 
 const char* HandEyeConfigurationName(HandEyeConfiguration configuration) {
@@ -340,8 +335,11 @@ std::vector<std::string> HandEyeMotionWarnings(const std::vector<HandEyePose>& p
     warnings.push_back(out.str());
   }
   if (residuals && residuals->pose_rotation_deg.size() == poses.size()) {
-    const double median_r = Median(residuals->pose_rotation_deg);
-    const double median_t = Median(residuals->pose_translation_mm);
+    // (None: 0, so that nothing is an outlier.)
+    const double median_r =
+        residuals->pose_rotation_deg.empty() ? 0 : Median(residuals->pose_rotation_deg);
+    const double median_t =
+        residuals->pose_translation_mm.empty() ? 0 : Median(residuals->pose_translation_mm);
     for (size_t i = 0; i < poses.size(); ++i) {
       const double r = residuals->pose_rotation_deg[i];
       const double t = residuals->pose_translation_mm[i];

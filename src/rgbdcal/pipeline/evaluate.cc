@@ -31,6 +31,7 @@
 #include "rgbdcal/util/error.h"
 #include "rgbdcal/util/parallel.h"
 #include "rgbdcal/util/progress.h"
+#include "rgbdcal/util/statistics.h"
 #include "rgbdcal/util/version.h"
 
 namespace rgbdcal {
@@ -68,13 +69,6 @@ json ModelFitJson(const ModelFit& fit, const std::string& method, const json& se
   json entry = {{"set", set}, {"method", method}};
   entry.update(internal::ModelFitToJson(fit));
   return entry;
-}
-
-double Median(std::vector<double> values) {
-  if (values.empty()) return NAN;
-  std::sort(values.begin(), values.end());
-  const size_t n = values.size();
-  return n % 2 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
 }
 
 // Per method, from its model fits (datasets[].model_fits): refuted when at least half of its
@@ -151,7 +145,7 @@ std::map<std::string, std::string> ModelFitVerdicts(const DatasetConfig& config,
                         Median(tally.hand_eye_deg));
       }
     }
-    const std::string sets = tally.tested == 1
+    const std::string sets = internal::NeedsFixedCameras(method)
                                  ? std::string("over the sets")
                                  : Format("in %d of %d sets", tally.refuted, tally.tested);
     result->warnings.push_back(

@@ -24,6 +24,7 @@
 #include "rgbdcal/report/exports.h"
 #include "rgbdcal/util/atomic_file.h"
 #include "rgbdcal/util/error.h"
+#include "rgbdcal/util/statistics.h"
 
 namespace rgbdcal {
 namespace fs = std::filesystem;
@@ -572,23 +573,16 @@ std::vector<FitRow> FitRows(const json& dataset) {
     }
     const double p = Dbl(fit, "p_value");
     if (std::isfinite(p)) row->p_min = std::isnan(row->p_min) ? p : std::min(row->p_min, p);
-    row->bundle_px.push_back(Dbl(fit, "reprojection_rms_px"));
-    row->own_px.push_back(Dbl(fit, "views_rms_px"));
+    for (const auto& [key, values] :
+         {std::pair{"reprojection_rms_px", &row->bundle_px}, {"views_rms_px", &row->own_px}}) {
+      const double px = Dbl(fit, key);
+      if (std::isfinite(px)) values->push_back(px);
+    }
     for (const json& kind : Arr(fit, "pulled")) {
       if (kind.is_string()) row->pulled.insert(kind.get<std::string>());
     }
   }
   return rows;
-}
-
-double MedianOf(std::vector<double> values) {
-  values.erase(
-      std::remove_if(values.begin(), values.end(), [](double v) { return !std::isfinite(v); }),
-      values.end());
-  if (values.empty()) return NAN;
-  std::sort(values.begin(), values.end());
-  const size_t n = values.size();
-  return n % 2 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
 }
 
 // The cells of a FitRow: fits, refuted, chi2 / dof, least chance, corners px, pulled.
@@ -602,7 +596,7 @@ std::vector<std::string> FitCells(const FitRow& row) {
       std::to_string(row.refuted),
       Num(row.ratio_min, 2) + (row.ratio_max > row.ratio_min ? "-" + Num(row.ratio_max, 2) : ""),
       std::isfinite(row.p_min) ? p : "-",
-      Num(MedianOf(row.bundle_px), 3) + " / " + Num(MedianOf(row.own_px), 3),
+      Num(Median(row.bundle_px), 3) + " / " + Num(Median(row.own_px), 3),
       pulled.empty() ? "-" : pulled};
 }
 

@@ -9,6 +9,7 @@
 #include "rgbdcal/geometry/align_points.h"
 #include "rgbdcal/geometry/symmetric_eigen.h"
 #include "rgbdcal/util/error.h"
+#include "rgbdcal/util/statistics.h"
 
 namespace rgbdcal {
 namespace {
@@ -17,12 +18,6 @@ std::string Format(const char* format, double value) {
   char text[64];
   std::snprintf(text, sizeof(text), format, value);
   return text;
-}
-
-double Median(std::vector<double> values) {
-  const size_t mid = values.size() / 2;
-  std::nth_element(values.begin(), values.begin() + mid, values.end());
-  return values[mid];
 }
 
 // Ratio of the second to the first singular value of the centred 2-D layout: 0 for collinear.

@@ -6,6 +6,7 @@
 
 #include "rgbdcal/geometry/symmetric_eigen.h"
 #include "rgbdcal/util/error.h"
+#include "rgbdcal/util/statistics.h"
 
 namespace rgbdcal {
 namespace {
@@ -14,12 +15,6 @@ struct DepthSample {
   Eigen::Vector2d normalized;  // X/Z, Y/Z of the pixel's ray
   double z = 0;
 };
-
-double Median(std::vector<double> values) {
-  const size_t mid = values.size() / 2;
-  std::nth_element(values.begin(), values.begin() + mid, values.end());
-  return values[mid];
-}
 
 std::optional<Eigen::Vector3d> PaperPoint(const Eigen::Vector2d& pixel, const DepthImage& depth,
                                           const Intrinsics& intrinsics,
