@@ -983,6 +983,17 @@ TEST(EvaluateFixedCameras, EachCamerasColourIntrinsicsFromTheMovedRig) {
               entry["actual_board_rms_mm"].get<double>())
         << entry;
   }
+  // The corners show it: bundle-sets' do not fit its model (the views' own fits through the
+  // recorded intrinsics), bundle-sets-intrinsics' fit theirs (through its estimates).
+  std::map<std::string, json> fits;
+  for (const json& fit : result.model_fits) fits[fit["method"]] = fit;
+  ASSERT_TRUE(fits.count("bundle-sets") && fits.count("bundle-sets-intrinsics"));
+  EXPECT_TRUE(fits["bundle-sets"]["refuted"].get<bool>()) << fits["bundle-sets"];
+  EXPECT_TRUE(fits["bundle-sets"]["misfit"].get<bool>());
+  EXPECT_FALSE(fits["bundle-sets-intrinsics"]["refuted"].get<bool>())
+      << fits["bundle-sets-intrinsics"];
+  EXPECT_LT(fits["bundle-sets-intrinsics"]["reprojection_rms_px"].get<double>(),
+            1.05 * fits["bundle-sets-intrinsics"]["views_rms_px"].get<double>());
   // Unranked, bundle-sets' expectation would have come first.
   EXPECT_LT(errors["bundle-sets"].expected_board_rms_mm,
             errors["bundle-sets-intrinsics"].expected_board_rms_mm);

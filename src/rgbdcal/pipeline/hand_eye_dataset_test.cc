@@ -503,6 +503,10 @@ TEST(HandEyeDatasetTest, TheModelFitSaysWhenTheIntrinsicsAreSlightlyOff) {
   const HandEyeCalibration mended = fit_of(off_dir);
   ASSERT_TRUE(mended.model_fit && mended.model_fit->tested);
   EXPECT_FALSE(mended.model_fit->refuted);
+  // Each pose's own fit is through the estimate too: better than through the recorded ones, and
+  // the refined corners as good as it.
+  EXPECT_LT(mended.model_fit->views_rms_px, 0.9 * off.model_fit->views_rms_px);
+  EXPECT_LT(mended.model_fit->reprojection_rms_px, 1.1 * mended.model_fit->views_rms_px);
   EXPECT_EQ(said(mended), "");
   fs::remove_all(exact_dir);
   fs::remove_all(off_dir);

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <fstream>
+#include <limits>
 #include <random>
 
 #include "rgbdcal/calib/bundle.h"
@@ -731,6 +732,28 @@ std::map<std::string, PoseMethodResult> EstimateSetPoses(
   return poses;
 }
 
+namespace {
+
+// The views' own fits (PnP RMS) through the intrinsics the bundle used: where it estimated a
+// unit's, through the estimate (the recorded ones would make the views' own fits look worse than
+// they are); 0 where a view has no pose through them.
+std::vector<double> OwnFitsThrough(const BundleResult& bundle, const std::vector<BundleView>& views,
+                                   std::vector<double> own_rms_px) {
+  PnpPoseOptions any_fit;
+  any_fit.min_points = 4;
+  any_fit.max_reprojection_rms_px = std::numeric_limits<double>::infinity();
+  for (size_t i = 0; i < views.size(); ++i) {
+    const auto estimate = bundle.intrinsics.find(views[i].unit);
+    if (estimate == bundle.intrinsics.end() || !(own_rms_px[i] > 0)) continue;
+    const BoardPose pose = EstimatePosePnp(views[i].pixels, views[i].points_in_board,
+                                           estimate->second.intrinsics, any_fit);
+    own_rms_px[i] = pose.summary.success ? pose.summary.reprojection_rms_px : 0.0;
+  }
+  return own_rms_px;
+}
+
+}  // namespace
+
 std::vector<PoseMethodResult> EstimateFixedCameraPoses(
     const std::string& method, const std::vector<const std::map<int, const ViewData*>*>& sets,
     const DatasetConfig& config) {
@@ -773,7 +796,7 @@ std::vector<PoseMethodResult> EstimateFixedCameraPoses(
     if (bundle.summary.success) result.rig_from_board = bundle.rig_from_board;
     result.color_intrinsics = intrinsics;
     // One fit for all the sets: the first set's result carries it.
-    if (k == 0) result.model_fit = FitOfBundle(bundle, own_rms_px);
+    if (k == 0) result.model_fit = FitOfBundle(bundle, OwnFitsThrough(bundle, views, own_rms_px));
     for (const auto& [camera, view] : *sets[k]) {
       AddBundlePose(bundle, camera, *view, config, &result);
     }
