@@ -100,7 +100,8 @@ CommandAction SetupHandEye(CLI::App& app, const GlobalOptions& globals) {
                  "horaud | tsai | park | andreff | daniilidis | opencv_horaud | all (default)");
   app.add_flag("--refine", state->refine,
                "Refine the best closed form (reprojection of every corner; pose pairs: pose "
-               "discrepancies) and report standard deviations");
+               "discrepancies) and report standard deviations; on a dataset, warn when the "
+               "refined model does not fit (its corners against each pose's own fit)");
   app.add_flag("--depth", state->depth,
                "With --refine on a dataset: add each corner's measured depth to the refinement "
                "(and estimate the depth scale)");
