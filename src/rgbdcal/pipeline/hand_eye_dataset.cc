@@ -321,6 +321,8 @@ HandEyeData ReadHandEyeDataset(const fs::path& dir, const HandEyeDatasetOptions&
   return data;
 }
 
+namespace {
+
 // Whether the refined model fits (calib/model_fit.h): its corners against each pose's own board
 // pose, and the robot corrections against the arm's stated accuracy.
 ModelFit HandEyeModelFit(const HandEyeData& data, const HandEyeRefineResult& refined) {
@@ -353,6 +355,8 @@ ModelFit HandEyeModelFit(const HandEyeData& data, const HandEyeRefineResult& ref
   inputs.free_parameters = summary.free_parameters;
   return TestModelFit(inputs);
 }
+
+}  // namespace
 
 HandEyeCalibration CalibrateHandEye(const HandEyeData& data,
                                     const HandEyeCalibrationOptions& options) {
