@@ -1313,19 +1313,8 @@ bool Warned(const FitOutcome& outcome, const std::string& text) {
 }
 
 TEST(EvaluateModelFit, OffIntrinsicsAndAnUnderstatedHandEyeAreRefuted) {
-  TempDir exact("fit_exact"), off("fit_off_intrinsics");
-  SimulateColourCalibrationError(exact.path(), 2, 0, 0);
+  TempDir off("fit_off_intrinsics");
   SimulateColourCalibrationError(off.path(), 2, 0.005, 2);
-
-  const FitOutcome right = EvaluateFit(exact.path());
-  EXPECT_EQ(right.fits, 2);
-  EXPECT_EQ(right.refuted, 0);
-  EXPECT_FALSE(Warned(right, "its model does not fit"));
-  for (const auto& [method, entry] : right.accuracy) {
-    EXPECT_TRUE(entry["ranked"].get<bool>()) << entry;
-  }
-  EXPECT_LT(right.accuracy.at("bundle")["predicted_board_rms_mm"].get<double>(),
-            right.accuracy.at("tcp")["predicted_board_rms_mm"].get<double>());
 
   // Off intrinsics: the corners cannot all fit (2.9x the views' own RMS on 3 sets).
   const FitOutcome intrinsics = EvaluateFit(off.path());
@@ -1354,11 +1343,17 @@ TEST(EvaluateModelFit, OffIntrinsicsAndAnUnderstatedHandEyeAreRefuted) {
   const fs::path yaml = hand_eye.path() / "rgbdcal.yaml";
   const std::string stated = FileText(yaml);
   ASSERT_THAT(stated, HasSubstr("handeye_mm: 3, handeye_deg: 0.3}"));
+  // Stated as it is, the model is right: nothing is refuted, nothing warned of, every method
+  // ranked, the bundle first.
   const FitOutcome honest = EvaluateFit(hand_eye.path());
+  EXPECT_EQ(honest.fits, 2);
   EXPECT_EQ(honest.refuted, 0);
+  EXPECT_FALSE(Warned(honest, "its model does not fit"));
   for (const auto& [method, entry] : honest.accuracy) {
     EXPECT_TRUE(entry["ranked"].get<bool>()) << entry;
   }
+  EXPECT_LT(honest.accuracy.at("bundle")["predicted_board_rms_mm"].get<double>(),
+            honest.accuracy.at("tcp")["predicted_board_rms_mm"].get<double>());
   std::ofstream(yaml) << std::regex_replace(stated, std::regex("handeye_mm: 3, handeye_deg: 0.3"),
                                             "handeye_mm: 0.4, handeye_deg: 0.03");
   const FitOutcome understated = EvaluateFit(hand_eye.path());
