@@ -539,8 +539,6 @@ void RigAsBuiltTables(std::ostream& out, const json& results) {
   if (any) out << "</section>\n";
 }
 
-// Each camera's colour intrinsics as a method estimated them (results.json's
-// datasets[].color_intrinsics), per dataset.
 // One row per method of results.json's datasets[].model_fits: its tested fits, how many were
 // refuted, the range of chi2 / dof, the least chance, the corners' RMS (the bundle's and the
 // views' own, medians) and the priors its refuted fits pulled.
@@ -632,6 +630,8 @@ void ModelFitTables(std::ostream& out, const json& results) {
   if (any) out << "</section>\n";
 }
 
+// Each camera's colour intrinsics as a method estimated them (results.json's
+// datasets[].color_intrinsics), per dataset.
 void ColorIntrinsicsTables(std::ostream& out, const json& results) {
   bool any = false;
   for (const json& dataset : Arr(results, "datasets")) {
