@@ -580,7 +580,8 @@ BundleResult BundleAdjustSet(const std::vector<BundleView>& views, const RigSpec
   summary.residuals = problem.NumResiduals();
   summary.pixel_sigma_px = 1 / inverse_pixel_sigma;
   summary.depth_sigma_1m_m = options.use_depth ? 1 / inverse_depth_sigma : 0;
-  summary.reprojection_rms_px = Rms(Residuals(problem, pixel_ids), 2) / inverse_pixel_sigma;
+  const std::vector<double> pixel = Residuals(problem, pixel_ids);
+  summary.reprojection_rms_px = Rms(pixel, 2) / inverse_pixel_sigma;
   const auto prior_fit = [&](const std::vector<ceres::ResidualBlockId>& ids) {
     BundlePriorFit fit;
     for (double r : Residuals(problem, ids)) {
@@ -592,7 +593,6 @@ BundleResult BundleAdjustSet(const std::vector<BundleView>& views, const RigSpec
   {
     // Each view's squared reprojection residuals in px^2 (the residuals are in sigma units), and
     // the free parameters that move corners or priors (the depth corrections move neither).
-    const std::vector<double> pixel = Residuals(problem, pixel_ids);
     result.view_fits.assign(views.size(), BundleViewFit());
     for (size_t r = 0; r < pixel.size(); ++r) {
       BundleViewFit& fit = result.view_fits[pixel_view[r / 2]];

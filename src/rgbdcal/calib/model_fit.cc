@@ -3,6 +3,8 @@
 #include <cmath>
 #include <limits>
 
+#include "rgbdcal/target/board_pose.h"
+
 namespace rgbdcal {
 
 double ChiSquareUpperTail(double chi2, int dof) {
@@ -38,6 +40,16 @@ double ChiSquareUpperTail(double chi2, int dof) {
     if (std::abs(delta - 1) < kEpsilon) break;
   }
   return std::exp(log_prefix) * h;
+}
+
+double OwnFitRmsPx(const std::vector<Eigen::Vector2d>& pixels,
+                   const std::vector<Eigen::Vector3d>& points_in_board,
+                   const Intrinsics& intrinsics) {
+  PnpPoseOptions any_fit;
+  any_fit.min_points = 4;
+  any_fit.max_reprojection_rms_px = std::numeric_limits<double>::infinity();
+  const BoardPose pose = EstimatePosePnp(pixels, points_in_board, intrinsics, any_fit);
+  return pose.summary.success ? pose.summary.reprojection_rms_px : 0.0;
 }
 
 ModelFit TestModelFit(const ModelFitInputs& inputs) {

@@ -20,6 +20,7 @@
 // the corner noise per coordinate, is the views' own: SS_views / (2 N - 6 V) over N corners.
 #pragma once
 
+#include <Eigen/Core>
 #include <map>
 #include <optional>
 #include <string>
@@ -27,6 +28,7 @@
 
 #include "rgbdcal/calib/bundle.h"
 #include "rgbdcal/geometry/rigid3.h"
+#include "rgbdcal/sensor/intrinsics.h"
 
 namespace rgbdcal {
 
@@ -73,6 +75,12 @@ ModelFit TestModelFit(const ModelFitInputs& inputs);
 // hand-eye the bundle started from, for how far it moved it.
 ModelFit FitOfBundle(const BundleResult& bundle, const std::vector<double>& own_rms_px,
                      const std::optional<Rigid3d>& stated_tcp_from_cam = std::nullopt);
+
+// A view's own fit: the 2-D RMS (px) of its corners about their PnP board pose through
+// `intrinsics`, however large; 0 when PnP finds no pose.
+double OwnFitRmsPx(const std::vector<Eigen::Vector2d>& pixels,
+                   const std::vector<Eigen::Vector3d>& points_in_board,
+                   const Intrinsics& intrinsics);
 
 // The chi-square distribution's upper tail: P(X >= chi2) for `dof` degrees of freedom.
 double ChiSquareUpperTail(double chi2, int dof);

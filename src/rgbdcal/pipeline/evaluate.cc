@@ -113,19 +113,19 @@ std::map<std::string, std::string> ModelFitVerdicts(const DatasetConfig& config,
                                                     {"hand_eye", "the hand-eye"},
                                                     {"rig", "the rig's faces"},
                                                     {"intrinsics", "the colour intrinsics"}};
-  const std::map<std::string, std::string> budgets = {
-      {"robot", Format("the arm's stated accuracy (%.3g mm, %.3g deg)",
-                       1e3 * stated.robot_translation_sigma_m, stated.robot_rotation_sigma_deg)},
-      {"hand_eye",
-       Format("the hand-eye's stated accuracy (%.3g mm, %.3g deg)",
-              1e3 * stated.handeye_translation_sigma_m, stated.handeye_rotation_sigma_deg)},
-      {"rig", Format("the rig's stated build tolerance (%.3g mm, %.3g deg)",
-                     1e3 * stated.rig_translation_sigma_m, stated.rig_rotation_sigma_deg)},
-      {"intrinsics", "the factory calibration's stated accuracy"}};
+  // What each kind of prior states, and its sigmas.
   const std::map<std::string, std::string> short_budgets = {
       {"robot", "the arm's stated accuracy"},
       {"hand_eye", "the hand-eye's stated accuracy"},
-      {"rig", "the rig's stated build tolerance"}};
+      {"rig", "the rig's stated build tolerance"},
+      {"intrinsics", "the factory calibration's stated accuracy"}};
+  std::map<std::string, std::string> budgets = short_budgets;
+  budgets["robot"] += Format(" (%.3g mm, %.3g deg)", 1e3 * stated.robot_translation_sigma_m,
+                             stated.robot_rotation_sigma_deg);
+  budgets["hand_eye"] += Format(" (%.3g mm, %.3g deg)", 1e3 * stated.handeye_translation_sigma_m,
+                                stated.handeye_rotation_sigma_deg);
+  budgets["rig"] += Format(" (%.3g mm, %.3g deg)", 1e3 * stated.rig_translation_sigma_m,
+                           stated.rig_rotation_sigma_deg);
   std::map<std::string, std::string> why;
   for (const std::string& method : order) {
     const Tally& tally = tallies[method];

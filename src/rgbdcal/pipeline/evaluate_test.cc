@@ -1332,13 +1332,10 @@ TEST(EvaluateModelFit, OffIntrinsicsAndAnUnderstatedHandEyeAreRefuted) {
 
   // A hand-eye off by 3 mm and 0.3 deg per axis, stated at 0.4 mm and 0.03 deg.
   TempDir hand_eye("fit_hand_eye");
-  sim::SimulateOptions simulate;
-  simulate.scenario.sets = 2;
+  sim::SimulateOptions simulate = QuietCuboid(2, 1);
   simulate.scenario.seed = 3;
   simulate.scenario.handeye_error_sigma_m = 0.003;
   simulate.scenario.handeye_error_sigma_deg = 0.3;
-  simulate.frames = 1;
-  simulate.progress.enabled = false;
   sim::SimulateDataset(simulate, hand_eye.path());
   const fs::path yaml = hand_eye.path() / "rgbdcal.yaml";
   const std::string stated = FileText(yaml);

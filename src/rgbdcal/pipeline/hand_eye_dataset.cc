@@ -329,21 +329,16 @@ ModelFit HandEyeModelFit(const HandEyeData& data, const HandEyeRefineResult& ref
   ModelFitInputs inputs;
   // Each pose's own fit through the intrinsics the refinement used: with --intrinsics, its
   // estimate (the recorded ones would make the poses' own fits look worse than they are).
-  PnpPoseOptions any_fit;
-  any_fit.min_points = 4;
-  any_fit.max_reprojection_rms_px = std::numeric_limits<double>::infinity();
   for (const HandEyeView& view : data.views) {
     if (!view.used || view.corners.pixels.size() < 4) continue;
-    double own_px = view.reprojection_rms_px;
-    if (refined.color_intrinsics) {
-      const BoardPose pose = EstimatePosePnp(view.corners.pixels, view.corners.points_in_target,
-                                             *refined.color_intrinsics, any_fit);
-      if (!pose.summary.success) {
-        ModelFit untested;
-        untested.untested_why = view.name + " has no board pose through the estimated intrinsics";
-        return untested;
-      }
-      own_px = pose.summary.reprojection_rms_px;
+    const double own_px = refined.color_intrinsics
+                              ? OwnFitRmsPx(view.corners.pixels, view.corners.points_in_target,
+                                            *refined.color_intrinsics)
+                              : view.reprojection_rms_px;
+    if (!(own_px > 0)) {
+      ModelFit untested;
+      untested.untested_why = view.name + " has no board pose through the estimated intrinsics";
+      return untested;
     }
     ++inputs.views;
     inputs.own_ss_px2 += own_px * own_px * static_cast<double>(view.corners.pixels.size());

@@ -4,7 +4,6 @@
 #include <algorithm>
 #include <cstdio>
 #include <fstream>
-#include <limits>
 #include <random>
 
 #include "rgbdcal/calib/bundle.h"
@@ -739,15 +738,11 @@ namespace {
 // they are); 0 where a view has no pose through them.
 std::vector<double> OwnFitsThrough(const BundleResult& bundle, const std::vector<BundleView>& views,
                                    std::vector<double> own_rms_px) {
-  PnpPoseOptions any_fit;
-  any_fit.min_points = 4;
-  any_fit.max_reprojection_rms_px = std::numeric_limits<double>::infinity();
   for (size_t i = 0; i < views.size(); ++i) {
     const auto estimate = bundle.intrinsics.find(views[i].unit);
     if (estimate == bundle.intrinsics.end() || !(own_rms_px[i] > 0)) continue;
-    const BoardPose pose = EstimatePosePnp(views[i].pixels, views[i].points_in_board,
-                                           estimate->second.intrinsics, any_fit);
-    own_rms_px[i] = pose.summary.success ? pose.summary.reprojection_rms_px : 0.0;
+    own_rms_px[i] =
+        OwnFitRmsPx(views[i].pixels, views[i].points_in_board, estimate->second.intrinsics);
   }
   return own_rms_px;
 }
